@@ -1,0 +1,171 @@
+//! The one error type of the crate.
+
+use std::path::PathBuf;
+
+/// Everything that can go wrong in jounce, with the numbers needed to act on it.
+///
+/// Stopping on a terminal event or on detected Zeno behaviour is *not* an error: those are
+/// [`StopReason`](crate::StopReason)s of a successful run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A solver or analysis option is out of its valid range.
+    #[error("invalid option `{name}` = {value}: {why}")]
+    InvalidOption {
+        /// Name of the option, as spelled in the API.
+        name: &'static str,
+        /// The offending value, formatted.
+        value: String,
+        /// What the option must satisfy.
+        why: &'static str,
+    },
+
+    /// A physical model parameter is out of its valid range.
+    #[error("invalid parameter `{name}` = {value}: {why}")]
+    InvalidParameter {
+        /// Name of the parameter (the serde field name where there is one).
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// What the parameter must satisfy.
+        why: &'static str,
+    },
+
+    /// A state component is NaN or infinite (initial state, or produced by the model).
+    #[error(
+        "non-finite state component x[{index}] = {value} at t = {t}; check the initial state and the model's flow"
+    )]
+    NonFiniteState {
+        /// Time at which the state was found non-finite.
+        t: f64,
+        /// Index of the first non-finite component.
+        index: usize,
+        /// The non-finite value.
+        value: f64,
+    },
+
+    /// The adaptive step size fell below what f64 can resolve at `t`.
+    #[error(
+        "step size underflow at t = {t} (h = {h:e}): the problem is stiff or singular there; loosen rtol/atol or check the model"
+    )]
+    StepSizeUnderflow {
+        /// Time of the failed step.
+        t: f64,
+        /// The step size that was too small.
+        h: f64,
+    },
+
+    /// The run needed more steps than allowed.
+    #[error("maximum number of steps ({max_steps}) reached at t = {t}; raise `max_steps` or loosen the tolerances")]
+    MaxStepsReached {
+        /// Time reached.
+        t: f64,
+        /// The limit that was hit.
+        max_steps: usize,
+    },
+
+    /// The model handed to the exact integrator is not piecewise linear as it claims.
+    #[error(
+        "model inconsistency in mode {mode}: {what} differs from its piecewise-linear description by {mismatch:e}; the flow/guard and the matrices must describe the same system"
+    )]
+    InconsistentModel {
+        /// The mode, formatted with `Debug`.
+        mode: String,
+        /// What disagreed (`flow` or `guard`).
+        what: &'static str,
+        /// Largest relative mismatch found.
+        mismatch: f64,
+    },
+
+    /// A linear-algebra step failed (eigendecomposition, inverse, matrix exponential).
+    #[error("linear algebra failure in mode {mode}: {what}")]
+    LinearAlgebra {
+        /// The mode, formatted with `Debug`.
+        mode: String,
+        /// What failed.
+        what: &'static str,
+    },
+
+    /// A steady-state computation did not settle.
+    #[error(
+        "steady state not reached after {periods} periods (relative change {residual:e} > {tol:e}); raise `max_periods` or check that the system is damped"
+    )]
+    SteadyStateNotConverged {
+        /// Periods integrated.
+        periods: usize,
+        /// Relative change of the periodic state over the last period.
+        residual: f64,
+        /// The requested tolerance.
+        tol: f64,
+    },
+
+    /// A parameter file could not be understood.
+    #[error("cannot read parameters from {path}: {why}")]
+    Config {
+        /// The file.
+        path: PathBuf,
+        /// Parser message (names the field where the parser can).
+        why: String,
+    },
+
+    /// An input/output operation failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The file or folder.
+        path: PathBuf,
+        /// The underlying error.
+        #[source]
+        source: std::io::Error,
+    },
+
+    /// A figure could not be drawn.
+    #[error("cannot draw figure {path}: {why}")]
+    Plot {
+        /// The output file.
+        path: PathBuf,
+        /// The backend's message.
+        why: String,
+    },
+}
+
+/// Result alias used throughout the crate.
+pub type Result<T, E = Error> = std::result::Result<T, E>;
+
+/// Check that a value is finite and strictly positive.
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            why: "must be finite and > 0",
+        })
+    }
+}
+
+/// Check that a value is finite and non-negative.
+pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            why: "must be finite and >= 0",
+        })
+    }
+}
+
+/// Check a solver option that must be finite and strictly positive.
+pub(crate) fn positive_option(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidOption {
+            name,
+            value: format!("{value}"),
+            why: "must be finite and > 0",
+        })
+    }
+}

@@ -1,0 +1,129 @@
+//! A bracketing root finder in the spirit of Brent–Dekker.
+//!
+//! The bracket `[lo, hi]` is kept explicitly, with `f(lo)` on the side before the crossing and
+//! `f(hi)` on the side after it, so that an event can be reported at a point that lies
+//! *past* the crossing (the guard already has its new sign there and does not fire again at the
+//! restart). Each iteration tries inverse quadratic interpolation (or the secant), nudged at
+//! least half a tolerance inside the bracket so that the bracket itself collapses, and falls
+//! back to bisection whenever two iterations fail to halve the bracket.
+
+/// The result of a root search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bracket {
+    /// Point on the pre-crossing side (or the root itself if it was hit exactly).
+    pub lo: f64,
+    /// Point on the post-crossing side (or the root itself if it was hit exactly).
+    pub hi: f64,
+    /// Function evaluations spent.
+    pub evals: usize,
+}
+
+impl Bracket {
+    /// Width of the final bracket.
+    pub fn width(&self) -> f64 {
+        (self.hi - self.lo).abs()
+    }
+}
+
+/// Find a zero of `f` between `a` and `b` (`a < b`), given `fa = f(a)` and `fb = f(b)` of
+/// opposite signs, until the bracket is no wider than `tol` or no `f64` lies strictly inside it.
+///
+/// ```
+/// use jounce::events::find_root;
+/// let f = |x: f64| x * x - 2.0;
+/// let br = find_root(f, 1.0, f(1.0), 2.0, f(2.0), 1e-15);
+/// assert!((br.hi - 2f64.sqrt()).abs() <= 1e-15);
+/// assert!(f(br.hi) >= 0.0 && f(br.lo) <= 0.0);
+/// ```
+pub fn find_root<F: FnMut(f64) -> f64>(
+    mut f: F,
+    a: f64,
+    fa: f64,
+    b: f64,
+    fb: f64,
+    tol: f64,
+) -> Bracket {
+    let (mut lo, mut flo, mut hi, mut fhi) = (a, fa, b, fb);
+    let mut third: Option<(f64, f64)> = None;
+    let mut evals = 0;
+    let mut widths = [hi - lo, hi - lo];
+    let mut force_bisect = false;
+    for _ in 0..400 {
+        let w = hi - lo;
+        if w <= tol {
+            break;
+        }
+        let mut x = if force_bisect {
+            lo + 0.5 * w
+        } else {
+            interpolate(lo, flo, hi, fhi, third)
+        };
+        let d = (0.5 * tol).min(0.25 * w);
+        if !(x > lo && x < hi) {
+            x = lo + 0.5 * w;
+        }
+        x = x.clamp(lo + d, hi - d);
+        if x <= lo || x >= hi {
+            break; // no representable point strictly inside
+        }
+        let fx = f(x);
+        evals += 1;
+        if fx == 0.0 {
+            return Bracket { lo: x, hi: x, evals };
+        }
+        if (fx < 0.0) == (flo < 0.0) {
+            third = Some((lo, flo));
+            lo = x;
+            flo = fx;
+        } else {
+            third = Some((hi, fhi));
+            hi = x;
+            fhi = fx;
+        }
+        let new_w = hi - lo;
+        force_bisect = new_w > 0.5 * widths[0];
+        widths = [widths[1], new_w];
+    }
+    Bracket { lo, hi, evals }
+}
+
+/// Inverse quadratic interpolation through three points when they are distinct in `f`, else
+/// the secant through the bracket ends.
+fn interpolate(lo: f64, flo: f64, hi: f64, fhi: f64, third: Option<(f64, f64)>) -> f64 {
+    if let Some((c, fc)) = third
+        && fc != flo
+        && fc != fhi
+        && flo != fhi
+    {
+        let (a, fa, b, fb) = (lo, flo, hi, fhi);
+        return a * fb * fc / ((fa - fb) * (fa - fc))
+            + b * fa * fc / ((fb - fa) * (fb - fc))
+            + c * fa * fb / ((fc - fa) * (fc - fb));
+    }
+    lo - flo * (hi - lo) / (fhi - flo)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn brackets_collapse_to_tolerance() {
+        // cos has a root at pi/2; a tolerance far below the value's ulp is stopped by
+        // representability, not by the iteration cap.
+        let f = |x: f64| x.cos();
+        let br = find_root(f, 1.0, f(1.0), 2.0, f(2.0), 1e-30);
+        assert!(br.width() <= 2.0 * f64::EPSILON * 2.0);
+        assert!((br.hi - std::f64::consts::FRAC_PI_2).abs() < 4e-16);
+        assert!(br.evals < 80, "{} evaluations", br.evals);
+    }
+
+    #[test]
+    fn post_side_has_post_sign() {
+        let f = |x: f64| (x - 0.3).powi(3);
+        let br = find_root(f, 0.0, f(0.0), 1.0, f(1.0), 1e-14);
+        assert!(f(br.lo) <= 0.0 && f(br.hi) >= 0.0);
+        assert!(br.width() <= 1e-14);
+        assert!((br.hi - 0.3).abs() <= 1e-14);
+    }
+}

@@ -1,0 +1,343 @@
+//! The exact Laplace-interval integrator for piecewise-linear hybrid systems.
+//!
+//! Inside an interval where the mode is fixed the system `dx/dt = A_m x + f_m(t)` is linear, so
+//! its solution is known in closed form ([`ModeSolution`]): the only numerical work is finding
+//! the next switching instant. As in the paper, the analytic solution is *scanned* with a
+//! nominal step `t_n = 0.1 pi / max(highest natural frequency, forcing frequency)`; each scan
+//! step is an accepted step of the [`Integrator`] interface whose dense output is the exact
+//! solution, so the driver's event location (sign changes, turning points from the analytic
+//! guard derivative, the bracketing root finder) works on exact values. The suggested time
+//! tolerance is `1e-15 t_n`, the paper's criterion.
+//!
+//! Every scan step restarts the closed form from the state at its start, so growing
+//! exponentials never exceed `exp(|lambda| t_n)` and long runs lose no precision.
+//!
+//! Robustness: a mode whose eigenvector matrix is ill-conditioned (repeated, nearly repeated or
+//! defective eigenvalues) or whose forcing is (nearly) resonant with an eigenvalue uses the
+//! matrix exponential of an augmented system instead ([`Formulation::Augmented`]), which is
+//! exact in those cases too (secular terms included).
+
+pub mod laplace;
+mod modal;
+
+pub use modal::{
+    Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModeSolution,
+};
+
+use std::sync::Arc;
+
+use crate::error::{Error, Result};
+use crate::integrators::{DenseOutput, Integrator, Work, check_finite};
+use crate::model::{PiecewiseLinear, State};
+
+/// How the nominal scan step is chosen.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ScanStep {
+    /// `fraction * 2 pi / w_max`, where `w_max` is the largest of the mode's natural
+    /// frequencies `|lambda_k|` and the forcing's angular frequencies. The paper's choice,
+    /// `0.1 pi / w_max`, is `fraction = 0.05` (the default).
+    Auto {
+        /// Fraction of the shortest period.
+        fraction: f64,
+    },
+    /// A fixed step [s].
+    Fixed(f64),
+}
+
+impl Default for ScanStep {
+    fn default() -> Self {
+        ScanStep::Auto { fraction: 0.05 }
+    }
+}
+
+/// The exact integrator. `M` is the system's mode type, `N` the state dimension.
+///
+/// ```
+/// use jounce::{solve, SolveOptions};
+/// use jounce::exact::Exact;
+/// use jounce::model::{QuarterCar, QuarterCarParams};
+///
+/// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0)?;
+/// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default())?;
+/// assert!(sol.events.len() >= 3);
+/// # Ok::<(), jounce::Error>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct Exact<M, const N: usize> {
+    scan: ScanStep,
+    choice: FormulationChoice,
+    check_model: bool,
+    modes: Vec<(M, Arc<ModeSolution<N>>)>,
+    current: Option<Arc<ModeSolution<N>>>,
+    t: f64,
+    x: State<N>,
+    dense: ExactDense<N>,
+    work: Work,
+}
+
+impl<M, const N: usize> Default for Exact<M, N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<M, const N: usize> Exact<M, N> {
+    /// The paper's scan step, automatic choice of formulation, model consistency check on.
+    pub fn new() -> Self {
+        Exact {
+            scan: ScanStep::default(),
+            choice: FormulationChoice::Auto,
+            check_model: true,
+            modes: Vec::new(),
+            current: None,
+            t: 0.0,
+            x: State::<N>::zeros(),
+            dense: ExactDense::empty(),
+            work: Work::default(),
+        }
+    }
+
+    /// Choose the nominal scan step.
+    pub fn scan_step(mut self, scan: ScanStep) -> Self {
+        self.scan = scan;
+        self.modes.clear();
+        self
+    }
+
+    /// Force a formulation (the default chooses per mode).
+    pub fn formulation(mut self, choice: FormulationChoice) -> Self {
+        self.choice = choice;
+        self.modes.clear();
+        self
+    }
+
+    /// Skip the check that the model's flow and guards match its matrices.
+    pub fn skip_model_check(mut self) -> Self {
+        self.check_model = false;
+        self
+    }
+
+    /// The prepared modes so far, with their closed forms.
+    pub fn prepared_modes(&self) -> impl Iterator<Item = (&M, &ModeSolution<N>)> {
+        self.modes.iter().map(|(m, s)| (m, s.as_ref()))
+    }
+}
+
+impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
+    /// The closed form of `mode`, prepared on first use.
+    pub fn mode_solution<S>(&mut self, sys: &S, mode: M) -> Result<Arc<ModeSolution<N>>>
+    where
+        S: PiecewiseLinear<N, Mode = M>,
+    {
+        if let Some((_, ms)) = self.modes.iter().find(|(m, _)| *m == mode) {
+            return Ok(ms.clone());
+        }
+        let label = format!("{mode:?}");
+        let a = sys.matrix(mode);
+        let forcing = sys.forcing(mode);
+        if self.check_model {
+            check_consistency(sys, mode, &a, &forcing, &label)?;
+        }
+        let scan = self.scan;
+        let ms = ModeSolution::new(
+            a,
+            forcing,
+            self.choice,
+            move |w| match scan {
+                ScanStep::Auto { fraction } => fraction * 2.0 * std::f64::consts::PI / w,
+                ScanStep::Fixed(h) => h,
+            },
+            &label,
+        )?;
+        let ms = Arc::new(ms);
+        self.modes.push((mode, ms.clone()));
+        Ok(ms)
+    }
+}
+
+/// Probe the flow and the guards at a few points and compare with the linear description.
+fn check_consistency<S: PiecewiseLinear<N>, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    a: &nalgebra::SMatrix<f64, N, N>,
+    forcing: &crate::model::Forcing<N>,
+    label: &str,
+) -> Result<()> {
+    let mut worst_flow: f64 = 0.0;
+    let mut worst_guard: f64 = 0.0;
+    for p in 0..3 {
+        let t = 0.37 + 0.71 * p as f64;
+        let x = State::<N>::from_fn(|i, _| ((i + 1) as f64 * (1.3 + p as f64)).sin() + 0.1 * p as f64);
+        let f_lin = a * x + forcing.eval(t);
+        let f_sys = sys.flow(mode, t, &x);
+        let scale = f_lin.amax().max(f_sys.amax()).max(1e-300);
+        worst_flow = worst_flow.max((f_lin - f_sys).amax() / scale);
+        for g in 0..sys.guard_count() {
+            if sys.guard_direction(mode, g).is_none() {
+                continue;
+            }
+            let lg = sys.linear_guard(mode, g);
+            let (gl, gs) = (lg.eval(t, &x), sys.guard(mode, g, t, &x));
+            let scale = gl.abs().max(gs.abs()).max(lg.c.amax()).max(1e-300);
+            worst_guard = worst_guard.max((gl - gs).abs() / scale);
+        }
+    }
+    if !(worst_flow <= 1e-10) {
+        return Err(Error::InconsistentModel {
+            mode: label.into(),
+            what: "flow",
+            mismatch: worst_flow,
+        });
+    }
+    if !(worst_guard <= 1e-10) {
+        return Err(Error::InconsistentModel {
+            mode: label.into(),
+            what: "guard",
+            mismatch: worst_guard,
+        });
+    }
+    Ok(())
+}
+
+impl<S, const N: usize> Integrator<S, N> for Exact<S::Mode, N>
+where
+    S: PiecewiseLinear<N>,
+{
+    type Dense = ExactDense<N>;
+
+    fn name(&self) -> &'static str {
+        "exact"
+    }
+
+    fn validate(&self) -> Result<()> {
+        match self.scan {
+            ScanStep::Auto { fraction } if !(fraction.is_finite() && fraction > 0.0) => {
+                Err(Error::InvalidOption {
+                    name: "scan_step.fraction",
+                    value: format!("{fraction}"),
+                    why: "must be finite and > 0",
+                })
+            }
+            ScanStep::Fixed(h) if !(h.is_finite() && h > 0.0) => Err(Error::InvalidOption {
+                name: "scan_step",
+                value: format!("{h}"),
+                why: "must be finite and > 0",
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()> {
+        check_finite(t, &x)?;
+        let ms = self.mode_solution(sys, mode)?;
+        self.t = t;
+        self.x = x;
+        self.dense = ExactDense {
+            mode: Some(ms.clone()),
+            t0: t,
+            h: 0.0,
+            x0: x,
+            x1: x,
+        };
+        self.current = Some(ms);
+        Ok(())
+    }
+
+    fn step(&mut self, _sys: &S, _mode: S::Mode, t_stop: f64) -> Result<()> {
+        let ms = self.current.clone().ok_or(Error::InvalidOption {
+            name: "restart",
+            value: "not called".into(),
+            why: "restart the integrator before stepping",
+        })?;
+        let span = t_stop - self.t;
+        let nominal = self.t + 1.000001 * ms.h_nominal < t_stop;
+        let (h, x1) = if nominal {
+            (ms.h_nominal, ms.step_nominal(self.t, &self.x))
+        } else {
+            (span, ms.eval(self.t, &self.x, span))
+        };
+        let t1 = if nominal { self.t + h } else { t_stop };
+        check_finite(t1, &x1)?;
+        self.work.rhs_evals += 1;
+        self.work.accepted_steps += 1;
+        self.dense = ExactDense {
+            mode: Some(ms),
+            t0: self.t,
+            h,
+            x0: self.x,
+            x1,
+        };
+        self.t = t1;
+        self.x = x1;
+        Ok(())
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+    fn state(&self) -> &State<N> {
+        &self.x
+    }
+    fn dense(&self) -> &Self::Dense {
+        &self.dense
+    }
+    fn work(&self) -> Work {
+        self.work
+    }
+    fn suggested_time_tol(&self) -> Option<f64> {
+        self.current.as_ref().map(|m| 1e-15 * m.h_nominal)
+    }
+}
+
+/// The exact solution over one scan step.
+#[derive(Debug, Clone)]
+pub struct ExactDense<const N: usize> {
+    mode: Option<Arc<ModeSolution<N>>>,
+    t0: f64,
+    h: f64,
+    x0: State<N>,
+    x1: State<N>,
+}
+
+impl<const N: usize> ExactDense<N> {
+    fn empty() -> Self {
+        ExactDense {
+            mode: None,
+            t0: 0.0,
+            h: 0.0,
+            x0: State::<N>::zeros(),
+            x1: State::<N>::zeros(),
+        }
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for ExactDense<N> {
+    fn t_start(&self) -> f64 {
+        self.t0
+    }
+    fn span(&self) -> f64 {
+        self.h
+    }
+    fn eval(&self, s: f64) -> State<N> {
+        if s == 0.0 {
+            return self.x0;
+        }
+        if s == self.h {
+            return self.x1;
+        }
+        match &self.mode {
+            Some(m) => m.eval(self.t0, &self.x0, s),
+            None => self.x0,
+        }
+    }
+    fn eval_derivative(&self, s: f64) -> State<N> {
+        let x = self.eval(s);
+        match &self.mode {
+            Some(m) => m.derivative(self.t0 + s, &x),
+            None => State::<N>::zeros(),
+        }
+    }
+    fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
+        Box::new(self.clone())
+    }
+}

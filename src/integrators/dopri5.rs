@@ -1,0 +1,397 @@
+//! Dormand–Prince 5(4) with FSAL, Hairer's 4th-order dense output and PI step-size control.
+//!
+//! Coefficients, the dense-output formula and the step-size controller follow Hairer, Nørsett &
+//! Wanner, *Solving Ordinary Differential Equations I*, §II.4–II.6 (the `DOPRI5` code).
+
+use super::{DenseOutput, Integrator, Tolerances, Work, check_finite};
+use crate::error::{Error, Result};
+use crate::model::{HybridSystem, State};
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Step-size controller constants (Hairer's defaults).
+const SAFETY: f64 = 0.9;
+const BETA: f64 = 0.04;
+const EXPO1: f64 = 0.2 - BETA * 0.75;
+const FAC_MIN: f64 = 0.2; // largest decrease: h_new >= 0.2 h
+const FAC_MAX: f64 = 10.0; // largest increase: h_new <= 10 h
+
+/// The adaptive Dormand–Prince 5(4) integrator.
+///
+/// ```
+/// use jounce::integrators::Dopri5;
+/// let d = Dopri5::<4>::new().tolerances(1e-10, 1e-12).max_step(0.01);
+/// # let _ = d;
+/// ```
+#[derive(Debug, Clone)]
+pub struct Dopri5<const N: usize> {
+    tol: Tolerances<N>,
+    max_step: f64,
+    max_steps: usize,
+    initial_step: Option<f64>,
+    // run state
+    t: f64,
+    x: State<N>,
+    k1: State<N>,
+    h: f64,
+    facold: f64,
+    fresh: bool,
+    dense: Dopri5Dense<N>,
+    work: Work,
+}
+
+impl<const N: usize> Default for Dopri5<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// Defaults: rtol 1e-6, atol 1e-9, no step limit, at most 1,000,000 steps, automatic
+    /// initial step.
+    pub fn new() -> Self {
+        Dopri5 {
+            tol: Tolerances::scalar(1e-6, 1e-9),
+            max_step: f64::INFINITY,
+            max_steps: 1_000_000,
+            initial_step: None,
+            t: 0.0,
+            x: State::<N>::zeros(),
+            k1: State::<N>::zeros(),
+            h: 0.0,
+            facold: 1e-4,
+            fresh: true,
+            dense: Dopri5Dense::default(),
+            work: Work::default(),
+        }
+    }
+
+    /// Scalar relative and absolute tolerances.
+    pub fn tolerances(mut self, rtol: f64, atol: f64) -> Self {
+        self.tol = Tolerances::scalar(rtol, atol);
+        self
+    }
+
+    /// Per-component tolerances.
+    pub fn component_tolerances(mut self, tol: Tolerances<N>) -> Self {
+        self.tol = tol;
+        self
+    }
+
+    /// Largest step allowed.
+    pub fn max_step(mut self, h: f64) -> Self {
+        self.max_step = h;
+        self
+    }
+
+    /// Most steps (accepted plus rejected) in one run.
+    pub fn max_steps(mut self, n: usize) -> Self {
+        self.max_steps = n;
+        self
+    }
+
+    /// A fixed first trial step instead of the automatic choice.
+    pub fn initial_step(mut self, h: f64) -> Self {
+        self.initial_step = Some(h);
+        self
+    }
+
+    /// The tolerances in force.
+    pub fn tolerance(&self) -> &Tolerances<N> {
+        &self.tol
+    }
+
+    fn rhs<S: HybridSystem<N>>(&mut self, sys: &S, mode: S::Mode, t: f64, x: &State<N>) -> State<N> {
+        self.work.rhs_evals += 1;
+        sys.flow(mode, t, x)
+    }
+
+    /// Hairer's automatic initial step (`hinit`).
+    fn initial_step_guess<S: HybridSystem<N>>(&mut self, sys: &S, mode: S::Mode, span: f64) -> f64 {
+        let (mut dnf, mut dny) = (0.0, 0.0);
+        for i in 0..N {
+            let sk = self.tol.atol[i] + self.tol.rtol[i] * self.x[i].abs();
+            dnf += (self.k1[i] / sk).powi(2);
+            dny += (self.x[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
+        h = h.min(self.max_step).min(span);
+        let x1 = self.x + self.k1 * h;
+        let t = self.t;
+        let f1 = self.rhs(sys, mode, t + h, &x1);
+        let mut der2: f64 = 0.0;
+        for i in 0..N {
+            let sk = self.tol.atol[i] + self.tol.rtol[i] * self.x[i].abs();
+            der2 += ((f1[i] - self.k1[i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.abs().max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        (100.0 * h).min(h1).min(self.max_step).min(span)
+    }
+}
+
+impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
+    type Dense = Dopri5Dense<N>;
+
+    fn name(&self) -> &'static str {
+        "dopri5"
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.tol.validate()?;
+        if !(self.max_step > 0.0) {
+            return Err(Error::InvalidOption {
+                name: "max_step",
+                value: format!("{}", self.max_step),
+                why: "must be > 0",
+            });
+        }
+        if self.max_steps == 0 {
+            return Err(Error::InvalidOption {
+                name: "max_steps",
+                value: "0".into(),
+                why: "must be >= 1",
+            });
+        }
+        if let Some(h) = self.initial_step
+            && !(h.is_finite() && h > 0.0)
+        {
+            return Err(Error::InvalidOption {
+                name: "initial_step",
+                value: format!("{h}"),
+                why: "must be finite and > 0",
+            });
+        }
+        Ok(())
+    }
+
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()> {
+        check_finite(t, &x)?;
+        self.t = t;
+        self.x = x;
+        self.k1 = self.rhs(sys, mode, t, &x);
+        check_finite(t, &self.k1)?;
+        self.facold = 1e-4;
+        if self.h == 0.0 {
+            self.fresh = true;
+        }
+        self.dense = Dopri5Dense::constant(t, x, self.k1);
+        Ok(())
+    }
+
+    fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
+        let span = t_stop - self.t;
+        if self.fresh {
+            self.h = match self.initial_step {
+                Some(h) => h.min(span),
+                None => self.initial_step_guess(sys, mode, span),
+            };
+            self.fresh = false;
+        }
+        let mut rejected_last = false;
+        loop {
+            if self.work.accepted_steps + self.work.rejected_steps >= self.max_steps {
+                return Err(Error::MaxStepsReached {
+                    t: self.t,
+                    max_steps: self.max_steps,
+                });
+            }
+            let mut h = self.h.min(self.max_step);
+            // Land exactly on t_stop, and avoid a sliver of a last step.
+            if h >= span || self.t + 1.01 * h >= t_stop {
+                h = span;
+            }
+            if (h <= 10.0 * f64::EPSILON * self.t.abs() || h <= f64::MIN_POSITIVE) && h < span {
+                return Err(Error::StepSizeUnderflow { t: self.t, h });
+            }
+            let (t, x, k1) = (self.t, self.x, self.k1);
+            let k2 = self.rhs(sys, mode, t + C2 * h, &(x + k1 * (h * A21)));
+            let k3 = self.rhs(sys, mode, t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
+            let k4 = self.rhs(sys, mode, t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h));
+            let k5 = self.rhs(
+                sys,
+                mode,
+                t + C5 * h,
+                &(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h),
+            );
+            let k6 = self.rhs(
+                sys,
+                mode,
+                t + h,
+                &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
+            );
+            let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
+            let t1 = if h == span { t_stop } else { t + h };
+            let k7 = self.rhs(sys, mode, t1, &x1);
+            let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
+            let mut en = self.tol.error_norm(&err, &x, &x1);
+            if !en.is_finite() {
+                en = 1e10; // treat as a large error: shrink the step
+            }
+            let fac11 = en.powf(EXPO1);
+            if en <= 1.0 {
+                let fac = (fac11 / self.facold.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let mut hnew = h / fac;
+                if rejected_last {
+                    hnew = hnew.min(h);
+                }
+                self.facold = en.max(1e-4);
+                check_finite(t1, &x1)?;
+                let ydiff = x1 - x;
+                let bspl = k1 * h - ydiff;
+                self.dense = Dopri5Dense {
+                    t0: t,
+                    h,
+                    r: [
+                        x,
+                        ydiff,
+                        bspl,
+                        ydiff - k7 * h - bspl,
+                        (k1 * D1 + k3 * D3 + k4 * D4 + k5 * D5 + k6 * D6 + k7 * D7) * h,
+                    ],
+                    x1,
+                };
+                self.work.accepted_steps += 1;
+                self.t = t1;
+                self.x = x1;
+                self.k1 = k7;
+                self.h = hnew;
+                return Ok(());
+            }
+            self.work.rejected_steps += 1;
+            rejected_last = true;
+            self.h = h / (fac11 / SAFETY).min(1.0 / FAC_MIN);
+        }
+    }
+
+    fn t(&self) -> f64 {
+        self.t
+    }
+
+    fn state(&self) -> &State<N> {
+        &self.x
+    }
+
+    fn dense(&self) -> &Self::Dense {
+        &self.dense
+    }
+
+    fn work(&self) -> Work {
+        self.work
+    }
+}
+
+/// Hairer's continuous extension of one Dormand–Prince step (4th order).
+#[derive(Debug, Clone, Copy)]
+pub struct Dopri5Dense<const N: usize> {
+    t0: f64,
+    h: f64,
+    r: [State<N>; 5],
+    /// The step's end state, returned exactly at `s = h`.
+    x1: State<N>,
+}
+
+impl<const N: usize> Default for Dopri5Dense<N> {
+    fn default() -> Self {
+        Dopri5Dense {
+            t0: 0.0,
+            h: 0.0,
+            r: [State::<N>::zeros(); 5],
+            x1: State::<N>::zeros(),
+        }
+    }
+}
+
+impl<const N: usize> Dopri5Dense<N> {
+    fn constant(t0: f64, x: State<N>, _dx: State<N>) -> Self {
+        let z = State::<N>::zeros();
+        Dopri5Dense {
+            t0,
+            h: 0.0,
+            r: [x, z, z, z, z],
+            x1: x,
+        }
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for Dopri5Dense<N> {
+    fn t_start(&self) -> f64 {
+        self.t0
+    }
+    fn span(&self) -> f64 {
+        self.h
+    }
+    fn eval(&self, s: f64) -> State<N> {
+        if self.h == 0.0 {
+            return self.r[0];
+        }
+        if s == self.h {
+            return self.x1;
+        }
+        let th = s / self.h;
+        let th1 = 1.0 - th;
+        let [r1, r2, r3, r4, r5] = &self.r;
+        r1 + (r2 + (r3 + (r4 + r5 * th1) * th) * th1) * th
+    }
+    fn eval_derivative(&self, s: f64) -> State<N> {
+        if self.h == 0.0 {
+            return State::<N>::zeros();
+        }
+        let th = s / self.h;
+        let th1 = 1.0 - th;
+        let [_, r2, r3, r4, r5] = &self.r;
+        let c = r4 + r5 * th1;
+        let b = r3 + c * th;
+        let a = r2 + b * th1;
+        let db = c - r5 * th;
+        let da = -b + db * th1;
+        (a + da * th) / self.h
+    }
+    fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
+        Box::new(*self)
+    }
+}

@@ -1,0 +1,14 @@
+#![doc = include_str!("../README.md")]
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod events;
+pub mod exact;
+pub mod integrators;
+pub mod model;
+pub mod solution;
+mod solve;
+
+pub use error::{Error, Result};
+pub use solution::{Event, EventKind, Samples, Segment, Solution, Stats, StopReason};
+pub use solve::{Ivp, SolveOptions, solve};

@@ -1,0 +1,218 @@
+//! Hybrid-system vocabulary (modes, flows, guards, resets) and the models built on it.
+//!
+//! A hybrid system of state dimension `N` has a finite set of *modes* (an enum of the user's).
+//! In each mode the state follows a *flow* `dx/dt = f_m(t, x)`. *Guards* `g_i(t, x)` are watched
+//! while a mode is active; when one crosses zero in its [`Direction`], an *event* fires and the
+//! system's [`HybridSystem::on_event`] decides what happens: switch to another mode and
+//! optionally *reset* the state, only record the crossing, or stop the run.
+//!
+//! A plain smooth ODE is the one-mode special case: implement [`HybridSystem::flow`] and leave
+//! the guard methods at their defaults.
+//!
+//! Piecewise-linear systems ([`PiecewiseLinear`]) additionally expose their matrices so that the
+//! [exact integrator](crate::exact) can solve them in closed form.
+
+pub mod pwl;
+pub mod quarter_car;
+pub mod testbed;
+
+pub use pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear};
+pub use quarter_car::{DamperMode, QuarterCar, QuarterCarParams};
+
+use nalgebra::SVector;
+use std::fmt::Debug;
+
+/// A state vector of dimension `N` (on the stack, `Copy`).
+pub type State<const N: usize> = SVector<f64, N>;
+
+/// Which zero crossings of a guard fire an event.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// From negative to positive.
+    Rising,
+    /// From positive to negative.
+    Falling,
+    /// Either way.
+    Either,
+}
+
+impl Direction {
+    /// Whether a change of sign from `before` to `after` is a crossing in this direction.
+    /// Zero on either side is not a crossing (the caller resolves signs of exact zeros).
+    pub fn accepts(self, before: f64, after: f64) -> bool {
+        match self {
+            Direction::Rising => before < 0.0 && after > 0.0,
+            Direction::Falling => before > 0.0 && after < 0.0,
+            Direction::Either => (before < 0.0 && after > 0.0) || (before > 0.0 && after < 0.0),
+        }
+    }
+
+    /// Whether a guard moving with time derivative `rate` through zero crosses in this direction.
+    pub fn accepts_rate(self, rate: f64) -> bool {
+        self.accepts(-rate, rate)
+    }
+}
+
+/// What an event does: the system's answer in [`HybridSystem::on_event`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum EventAction<M, const N: usize> {
+    /// Continue in `mode` from `state` (the reset map's value; the pre-event state for an
+    /// identity reset).
+    Switch {
+        /// The mode after the event.
+        mode: M,
+        /// The state after the reset.
+        state: State<N>,
+    },
+    /// Record the crossing and carry on unchanged.
+    Record,
+    /// Record the crossing and end the run ([`StopReason::Stopped`](crate::StopReason::Stopped)).
+    Stop,
+}
+
+/// A hybrid dynamical system with state dimension `N`.
+///
+/// Only [`flow`](Self::flow) is required. Guards are numbered `0..guard_count()`; a guard is
+/// watched in a mode when [`guard_direction`](Self::guard_direction) returns `Some`.
+pub trait HybridSystem<const N: usize> {
+    /// The discrete modes (an enum of the user's; a unit type for a plain ODE).
+    type Mode: Copy + PartialEq + Debug + Send + Sync + 'static;
+
+    /// The flow of `mode`: `dx/dt` at `(t, x)`.
+    fn flow(&self, mode: Self::Mode, t: f64, x: &State<N>) -> State<N>;
+
+    /// Number of guard functions (ids `0..guard_count()`). Default: none.
+    fn guard_count(&self) -> usize {
+        0
+    }
+
+    /// The crossing direction that fires guard `guard` in `mode`, or `None` if it is not watched
+    /// there. Default: not watched.
+    fn guard_direction(&self, _mode: Self::Mode, _guard: usize) -> Option<Direction> {
+        None
+    }
+
+    /// Value of guard `guard` at `(t, x)` in `mode`. Default: 1 (never crosses).
+    fn guard(&self, _mode: Self::Mode, _guard: usize, _t: f64, _x: &State<N>) -> f64 {
+        1.0
+    }
+
+    /// Time derivative of guard `guard` along the flow, given the state `x` and its derivative
+    /// `dx`. Optional: when given, event location also catches a pair of crossings inside one
+    /// step (a turning point of the guard) and the start mode on a switching surface is chosen
+    /// without finite differences. Default: `None`.
+    fn guard_rate(
+        &self,
+        _mode: Self::Mode,
+        _guard: usize,
+        _t: f64,
+        _x: &State<N>,
+        _dx: &State<N>,
+    ) -> Option<f64> {
+        None
+    }
+
+    /// What a crossing of `guard` in `mode` at `(t, x)` does. Default: [`EventAction::Record`].
+    fn on_event(
+        &self,
+        _mode: Self::Mode,
+        _guard: usize,
+        _t: f64,
+        _x: &State<N>,
+    ) -> EventAction<Self::Mode, N> {
+        EventAction::Record
+    }
+
+    /// A short name of the guard for event logs and files. Default: `g<id>`.
+    fn guard_name(&self, guard: usize) -> String {
+        format!("g{guard}")
+    }
+
+    /// The mode to start in when the run begins at `(t, x)` and the caller proposed `mode`.
+    ///
+    /// The default handles a start point that lies on a switching surface (the paper's Eq. 12
+    /// generalised): for each guard watched in `mode` whose value is exactly zero, the sign of
+    /// its time derivative along `mode`'s flow decides; if the guard is about to cross in its
+    /// direction, the event's action is applied (up to a few times, to settle chains). The time
+    /// derivative comes from [`guard_rate`](Self::guard_rate), or a central difference along the
+    /// flow when that is `None`. A start point off every switching surface keeps `mode`.
+    fn resolve_start_mode(&self, mode: Self::Mode, t: f64, x: &State<N>) -> Self::Mode {
+        let mut mode = mode;
+        for _ in 0..4 {
+            let mut switched = false;
+            for g in 0..self.guard_count() {
+                let Some(dir) = self.guard_direction(mode, g) else {
+                    continue;
+                };
+                if self.guard(mode, g, t, x) != 0.0 {
+                    continue;
+                }
+                let rate = guard_rate_along_flow(self, mode, g, t, x);
+                if rate != 0.0
+                    && dir.accepts_rate(rate)
+                    && let EventAction::Switch { mode: next, .. } = self.on_event(mode, g, t, x)
+                {
+                    if next != mode {
+                        mode = next;
+                        switched = true;
+                        break;
+                    }
+                }
+            }
+            if !switched {
+                break;
+            }
+        }
+        mode
+    }
+}
+
+/// Time derivative of a guard along the flow of `mode` at `(t, x)`: the system's
+/// [`HybridSystem::guard_rate`] if it gives one, else a central difference along the flow.
+pub fn guard_rate_along_flow<S: HybridSystem<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    guard: usize,
+    t: f64,
+    x: &State<N>,
+) -> f64 {
+    let dx = sys.flow(mode, t, x);
+    if let Some(r) = sys.guard_rate(mode, guard, t, x, &dx) {
+        return r;
+    }
+    let scale = x.amax().max(1.0) / dx.amax().max(1e-300);
+    let h = (f64::EPSILON.cbrt() * scale).min(1e-3 * (1.0 + t.abs()));
+    let gp = sys.guard(mode, guard, t + h, &(x + dx * h));
+    let gm = sys.guard(mode, guard, t - h, &(x - dx * h));
+    (gp - gm) / (2.0 * h)
+}
+
+/// A plain ODE `dx/dt = f(t, x)` as a one-mode hybrid system with no guards.
+///
+/// ```
+/// use jounce::model::{Ode, State};
+/// let decay = Ode::new(|_t, x: &State<1>| -x);
+/// # let _ = decay;
+/// ```
+#[derive(Clone)]
+pub struct Ode<F> {
+    f: F,
+}
+
+impl<F> Ode<F> {
+    /// Wrap a right-hand side.
+    pub fn new(f: F) -> Self {
+        Ode { f }
+    }
+}
+
+impl<F, const N: usize> HybridSystem<N> for Ode<F>
+where
+    F: Fn(f64, &State<N>) -> State<N>,
+{
+    type Mode = ();
+    fn flow(&self, _mode: (), t: f64, x: &State<N>) -> State<N> {
+        (self.f)(t, x)
+    }
+}

@@ -1,0 +1,188 @@
+//! Piecewise-linear hybrid systems: in every mode `dx/dt = A_m x + f_m(t)`, with forcing
+//! `f_m` a finite sum of exponential-polynomial terms and guards linear in the state and time.
+
+use nalgebra::{Complex, SMatrix, SVector};
+
+use super::{HybridSystem, State};
+
+/// A complex vector of dimension `N`.
+pub type CVector<const N: usize> = SVector<Complex<f64>, N>;
+
+/// One forcing term `Re( coeff · t^power · exp(rate · t) )`, with `coeff` a complex vector.
+///
+/// Constants, polynomials, `sin`/`cos`, growing or decaying exponentials and their products
+/// are all of this form:
+///
+/// ```
+/// use jounce::model::{ExpPolyTerm, State};
+/// let e3 = State::<4>::new(0.0, 0.0, 1.0, 0.0);
+/// let w = 2.0;
+/// // w^2 sin(w t) on the third component: the paper's ground-acceleration input
+/// let f = ExpPolyTerm::sin(w, e3 * (w * w));
+/// assert!((f.eval(0.3)[2] - w * w * (w * 0.3).sin()).abs() < 1e-14);
+/// // a decaying ramp t e^{-t}
+/// let r = ExpPolyTerm::constant(e3).times_t(1).times_exp(-1.0);
+/// assert!((r.eval(2.0)[2] - 2.0 * (-2.0f64).exp()).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExpPolyTerm<const N: usize> {
+    /// Complex coefficient vector.
+    pub coeff: CVector<N>,
+    /// Exponential rate (real part: growth, imaginary part: angular frequency [rad/s]).
+    pub rate: Complex<f64>,
+    /// Power of `t`.
+    pub power: u32,
+}
+
+impl<const N: usize> ExpPolyTerm<N> {
+    fn real(v: State<N>) -> CVector<N> {
+        v.map(|a| Complex::new(a, 0.0))
+    }
+
+    /// The constant vector `v`.
+    pub fn constant(v: State<N>) -> Self {
+        ExpPolyTerm {
+            coeff: Self::real(v),
+            rate: Complex::new(0.0, 0.0),
+            power: 0,
+        }
+    }
+
+    /// `v cos(omega t)`.
+    pub fn cos(omega: f64, v: State<N>) -> Self {
+        ExpPolyTerm {
+            coeff: Self::real(v),
+            rate: Complex::new(0.0, omega),
+            power: 0,
+        }
+    }
+
+    /// `v sin(omega t)`.
+    pub fn sin(omega: f64, v: State<N>) -> Self {
+        ExpPolyTerm {
+            coeff: v.map(|a| Complex::new(0.0, -a)),
+            rate: Complex::new(0.0, omega),
+            power: 0,
+        }
+    }
+
+    /// `v cos(omega t + phase)`.
+    pub fn cos_phase(omega: f64, phase: f64, v: State<N>) -> Self {
+        let p = Complex::from_polar(1.0, phase);
+        ExpPolyTerm {
+            coeff: v.map(|a| p * a),
+            rate: Complex::new(0.0, omega),
+            power: 0,
+        }
+    }
+
+    /// This term multiplied by `t^p`.
+    pub fn times_t(mut self, p: u32) -> Self {
+        self.power += p;
+        self
+    }
+
+    /// This term multiplied by `exp(sigma t)`.
+    pub fn times_exp(mut self, sigma: f64) -> Self {
+        self.rate += Complex::new(sigma, 0.0);
+        self
+    }
+
+    /// Value at `t`.
+    pub fn eval(&self, t: f64) -> State<N> {
+        let s = (self.rate * t).exp() * t.powi(self.power as i32);
+        (self.coeff * s).map(|c| c.re)
+    }
+}
+
+/// A forcing `f(t)`: a sum of [`ExpPolyTerm`]s (empty: unforced).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Forcing<const N: usize> {
+    /// The terms.
+    pub terms: Vec<ExpPolyTerm<N>>,
+}
+
+impl<const N: usize> Forcing<N> {
+    /// No forcing.
+    pub fn none() -> Self {
+        Forcing { terms: Vec::new() }
+    }
+    /// Add a term.
+    pub fn with(mut self, term: ExpPolyTerm<N>) -> Self {
+        self.terms.push(term);
+        self
+    }
+    /// Value at `t`.
+    pub fn eval(&self, t: f64) -> State<N> {
+        self.terms
+            .iter()
+            .fold(State::<N>::zeros(), |acc, term| acc + term.eval(t))
+    }
+    /// The largest angular frequency among the terms [rad/s].
+    pub fn max_frequency(&self) -> f64 {
+        self.terms.iter().map(|t| t.rate.im.abs()).fold(0.0, f64::max)
+    }
+}
+
+/// A guard linear in state and time: `g(t, x) = c · x + d + e t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinearGuard<const N: usize> {
+    /// State coefficients.
+    pub c: State<N>,
+    /// Constant term.
+    pub d: f64,
+    /// Time coefficient (a time event `t = t1` is `c = 0, d = -t1, e = 1`).
+    pub e: f64,
+}
+
+impl<const N: usize> LinearGuard<N> {
+    /// The guard `x[i] = 0`.
+    pub fn component(i: usize) -> Self {
+        let mut c = State::<N>::zeros();
+        c[i] = 1.0;
+        LinearGuard { c, d: 0.0, e: 0.0 }
+    }
+    /// The time event `t = t1`.
+    pub fn at_time(t1: f64) -> Self {
+        LinearGuard {
+            c: State::<N>::zeros(),
+            d: -t1,
+            e: 1.0,
+        }
+    }
+    /// Value at `(t, x)`.
+    pub fn eval(&self, t: f64, x: &State<N>) -> f64 {
+        self.c.dot(x) + self.d + self.e * t
+    }
+    /// Time derivative along a trajectory with state derivative `dx`.
+    pub fn rate(&self, dx: &State<N>) -> f64 {
+        self.c.dot(dx) + self.e
+    }
+}
+
+/// A hybrid system that is linear in every mode, so that the
+/// [exact integrator](crate::exact::Exact) can solve it in closed form.
+///
+/// The [`HybridSystem`] methods must describe the same system:
+/// `flow(m, t, x) = matrix(m) x + forcing(m).eval(t)` (use [`pwl_flow`]) and, for every guard
+/// watched in `m`, `guard(m, i, t, x) = linear_guard(m, i).eval(t, x)`. The exact integrator
+/// checks this on first use of each mode and refuses an inconsistent model.
+pub trait PiecewiseLinear<const N: usize>: HybridSystem<N> {
+    /// The matrix `A_m`.
+    fn matrix(&self, mode: Self::Mode) -> SMatrix<f64, N, N>;
+    /// The forcing `f_m(t)`.
+    fn forcing(&self, mode: Self::Mode) -> Forcing<N>;
+    /// Guard `guard` of `mode` as a linear function.
+    fn linear_guard(&self, mode: Self::Mode, guard: usize) -> LinearGuard<N>;
+}
+
+/// `A_m x + f_m(t)`: the flow of a piecewise-linear system, for implementing
+/// [`HybridSystem::flow`].
+pub fn pwl_flow<S: PiecewiseLinear<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    t: f64,
+    x: &State<N>,
+) -> State<N> {
+    sys.matrix(mode) * x + sys.forcing(mode).eval(t)
+}

@@ -1,0 +1,383 @@
+//! The 2-d.o.f. quarter car with an asymmetric suspension damper (the paper's Eq. 1–3).
+//!
+//! Coordinates (the paper's): `y1 = x1 - x0` (tyre spring extension), `y2 = x2 - x1`
+//! (suspension spring extension), `y3 = dy1/dt`, `y4 = dy2/dt`. Ground input
+//! `x0 = delta0 sin(omega t)` with `delta0 = 1`, so displacements are in units of `delta0` and
+//! velocities in units of `delta0` per second (divide by `omega` for the paper's `omega delta0`).
+//!
+//! ```text
+//! m1 y3' + c1 y3 + k1 y1 - (c2 y4 + k2 y2) = m1 omega^2 sin(omega t)
+//! m2 y3' + m2 y4' + c2 y4 + k2 y2          = m2 omega^2 sin(omega t)
+//! c2 = c2_compression while y4 <= 0 (Compression), c2_rebound while y4 >= 0 (Rebound)
+//! ```
+
+use nalgebra::{Complex, SMatrix};
+use serde::{Deserialize, Serialize};
+
+use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear};
+use super::{Direction, EventAction, HybridSystem, State};
+use crate::error::{Error, Result, non_negative, positive};
+use crate::solve::Ivp;
+
+/// The damper's mode: which damping coefficient acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DamperMode {
+    /// `dy2/dt <= 0`: the suspension shortens; coefficient `c2_compression` (the paper's c-).
+    Compression,
+    /// `dy2/dt >= 0`: the suspension extends; coefficient `c2_rebound` (the paper's c+).
+    Rebound,
+}
+
+impl DamperMode {
+    /// The other mode.
+    pub fn other(self) -> Self {
+        match self {
+            DamperMode::Compression => DamperMode::Rebound,
+            DamperMode::Rebound => DamperMode::Compression,
+        }
+    }
+    /// Lower-case name, as in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            DamperMode::Compression => "compression",
+            DamperMode::Rebound => "rebound",
+        }
+    }
+    /// Both modes, compression first.
+    pub const ALL: [DamperMode; 2] = [DamperMode::Compression, DamperMode::Rebound];
+}
+
+/// Physical parameters of the quarter car. Field names are those of parameter files.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct QuarterCarParams {
+    /// Unsprung mass m1 (axle, wheel, tyre) [kg].
+    pub m1: f64,
+    /// Sprung mass m2 (body share) [kg].
+    pub m2: f64,
+    /// Tyre damping c1 [N s/m].
+    pub c1: f64,
+    /// Tyre stiffness k1 [N/m].
+    pub k1: f64,
+    /// Suspension spring stiffness k2 [N/m].
+    pub k2: f64,
+    /// Suspension damping in compression, the paper's c2(-) [N s/m].
+    pub c2_compression: f64,
+    /// Suspension damping in rebound, the paper's c2(+) [N s/m].
+    pub c2_rebound: f64,
+}
+
+/// Names of the built-in parameter presets, for `--preset`.
+pub const PRESETS: [&str; 2] = ["paper", "paper-as-printed"];
+
+impl QuarterCarParams {
+    /// The values that reproduce the paper's Table 1 and its slope -2(c+ - c-)/k2 = -0.27938 1/Hz:
+    /// m1 = 36 kg, m2 = 240 kg, c1 = 50 N s/m, k1 = 160 kN/m, k2 = 16 kN/m, c- = 515 N s/m,
+    /// c+ = 2750 N s/m.
+    ///
+    /// The paper's text prints m1 = 40 kg and k2 = 160 kN/m; with those values the roots of its
+    /// Eq. (5) do not match its own Table 1, whereas these reproduce every printed digit. See
+    /// [`paper_as_printed`](Self::paper_as_printed) for the printed values.
+    pub fn paper() -> Self {
+        QuarterCarParams {
+            m1: 36.0,
+            m2: 240.0,
+            c1: 50.0,
+            k1: 160e3,
+            k2: 16e3,
+            c2_compression: 515.0,
+            c2_rebound: 2750.0,
+        }
+    }
+
+    /// The values exactly as printed in the paper's text (m1 = 40 kg, k2 = 160 kN/m). They do
+    /// *not* reproduce its Table 1 or figures; kept for comparison.
+    pub fn paper_as_printed() -> Self {
+        QuarterCarParams {
+            m1: 40.0,
+            k2: 160e3,
+            ..Self::paper()
+        }
+    }
+
+    /// A preset by name (see [`PRESETS`]).
+    pub fn preset(name: &str) -> Result<Self> {
+        match name {
+            "paper" => Ok(Self::paper()),
+            "paper-as-printed" => Ok(Self::paper_as_printed()),
+            _ => Err(Error::InvalidOption {
+                name: "preset",
+                value: name.to_string(),
+                why: "unknown preset; known presets: paper, paper-as-printed",
+            }),
+        }
+    }
+
+    /// Check every field; the error names the first bad one.
+    pub fn validate(&self) -> Result<()> {
+        positive("m1", self.m1)?;
+        positive("m2", self.m2)?;
+        non_negative("c1", self.c1)?;
+        positive("k1", self.k1)?;
+        positive("k2", self.k2)?;
+        non_negative("c2_compression", self.c2_compression)?;
+        non_negative("c2_rebound", self.c2_rebound)?;
+        Ok(())
+    }
+
+    /// Suspension damping in `mode` [N s/m].
+    pub fn c2(&self, mode: DamperMode) -> f64 {
+        match mode {
+            DamperMode::Compression => self.c2_compression,
+            DamperMode::Rebound => self.c2_rebound,
+        }
+    }
+
+    /// The equivalent linear damping of Eq. (13): `(c+ + c-) / 2` [N s/m].
+    pub fn c_eq(&self) -> f64 {
+        0.5 * (self.c2_compression + self.c2_rebound)
+    }
+
+    /// The same car with both damping coefficients replaced by [`c_eq`](Self::c_eq).
+    pub fn linearised(&self) -> Self {
+        QuarterCarParams {
+            c2_compression: self.c_eq(),
+            c2_rebound: self.c_eq(),
+            ..*self
+        }
+    }
+
+    /// Coefficients of the characteristic polynomial Delta(s) of Eq. (5) in `mode`, highest
+    /// power first: `[m1 m2, (m1+m2) c2 + m2 c1, (m1+m2) k2 + m2 k1 + c1 c2, c1 k2 + c2 k1, k1 k2]`.
+    pub fn characteristic_polynomial(&self, mode: DamperMode) -> [f64; 5] {
+        let QuarterCarParams {
+            m1, m2, c1, k1, k2, ..
+        } = *self;
+        let c2 = self.c2(mode);
+        [
+            m1 * m2,
+            (m1 + m2) * c2 + m2 * c1,
+            (m1 + m2) * k2 + m2 * k1 + c1 * c2,
+            c1 * k2 + c2 * k1,
+            k1 * k2,
+        ]
+    }
+
+    /// The matrix `A` of `dy/dt = A y + f(t)` in `mode`.
+    pub fn matrix(&self, mode: DamperMode) -> SMatrix<f64, 4, 4> {
+        let QuarterCarParams {
+            m1, m2, c1, k1, k2, ..
+        } = *self;
+        let c2 = self.c2(mode);
+        let q = 1.0 / m1 + 1.0 / m2;
+        SMatrix::<f64, 4, 4>::new(
+            0.0, 0.0, 1.0, 0.0, //
+            0.0, 0.0, 0.0, 1.0, //
+            -k1 / m1, k2 / m1, -c1 / m1, c2 / m1, //
+            k1 / m1, -q * k2, c1 / m1, -q * c2,
+        )
+    }
+}
+
+impl Default for QuarterCarParams {
+    fn default() -> Self {
+        Self::paper()
+    }
+}
+
+/// The asymmetric quarter car under harmonic ground input `x0 = sin(omega t)`.
+///
+/// ```
+/// use jounce::model::{QuarterCar, QuarterCarParams, DamperMode, HybridSystem};
+/// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0)?;
+/// let ivp = car.ivp_from_rest(1.0);
+/// // Eq. (12) at rest: the damper starts in compression.
+/// assert_eq!(car.resolve_start_mode(ivp.mode, 0.0, &ivp.x0), DamperMode::Compression);
+/// # Ok::<(), jounce::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuarterCar {
+    params: QuarterCarParams,
+    omega: f64,
+    // Cached flow coefficients.
+    a: [SMatrix<f64, 4, 4>; 2],
+}
+
+impl QuarterCar {
+    /// The car with validated `params`, excited at `freq_hz` [Hz] (> 0).
+    pub fn new(params: QuarterCarParams, freq_hz: f64) -> Result<Self> {
+        params.validate()?;
+        if !(freq_hz.is_finite() && freq_hz > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "freq_hz",
+                value: freq_hz,
+                why: "the excitation frequency must be finite and > 0",
+            });
+        }
+        Ok(QuarterCar {
+            params,
+            omega: 2.0 * std::f64::consts::PI * freq_hz,
+            a: [
+                params.matrix(DamperMode::Compression),
+                params.matrix(DamperMode::Rebound),
+            ],
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &QuarterCarParams {
+        &self.params
+    }
+
+    /// Excitation angular frequency omega [rad/s].
+    pub fn omega(&self) -> f64 {
+        self.omega
+    }
+
+    /// Excitation frequency [Hz].
+    pub fn freq_hz(&self) -> f64 {
+        self.omega / (2.0 * std::f64::consts::PI)
+    }
+
+    /// Excitation period [s].
+    pub fn period(&self) -> f64 {
+        2.0 * std::f64::consts::PI / self.omega
+    }
+
+    /// The linearised car (Eq. 13) at the same frequency.
+    pub fn linearised(&self) -> Self {
+        QuarterCar::new(self.params.linearised(), self.freq_hz()).expect("validated already")
+    }
+
+    /// Ground displacement x0(t) = sin(omega t) [delta0].
+    pub fn ground(&self, t: f64) -> f64 {
+        (self.omega * t).sin()
+    }
+
+    /// Ground velocity dx0/dt [delta0/s].
+    pub fn ground_velocity(&self, t: f64) -> f64 {
+        self.omega * (self.omega * t).cos()
+    }
+
+    /// The state at rest before the input starts: y1 = y2 = y4 = 0, y3 = -omega.
+    pub fn rest_state(&self) -> State<4> {
+        State::<4>::new(0.0, 0.0, -self.omega, 0.0)
+    }
+
+    /// The paper's initial-value problem: from rest at t = 0 until `t_end` [s].
+    pub fn ivp_from_rest(&self, t_end: f64) -> Ivp<DamperMode, 4> {
+        Ivp {
+            t0: 0.0,
+            t_end,
+            x0: self.rest_state(),
+            mode: DamperMode::Compression,
+        }
+    }
+
+    /// d2y2/dt2 by Eq. (12) (valid in either mode where y4 = 0).
+    pub fn suspension_acceleration(&self, mode: DamperMode, x: &State<4>) -> f64 {
+        let p = &self.params;
+        ((p.c1 * x[2] + p.k1 * x[0]) - (1.0 + p.m1 / p.m2) * (p.c2(mode) * x[3] + p.k2 * x[1])) / p.m1
+    }
+
+    fn idx(mode: DamperMode) -> usize {
+        match mode {
+            DamperMode::Compression => 0,
+            DamperMode::Rebound => 1,
+        }
+    }
+}
+
+impl HybridSystem<4> for QuarterCar {
+    type Mode = DamperMode;
+
+    fn flow(&self, mode: DamperMode, t: f64, x: &State<4>) -> State<4> {
+        let mut dx = self.a[Self::idx(mode)] * x;
+        dx[2] += self.omega * self.omega * (self.omega * t).sin();
+        dx
+    }
+
+    fn guard_count(&self) -> usize {
+        1
+    }
+
+    fn guard_direction(&self, mode: DamperMode, _guard: usize) -> Option<Direction> {
+        Some(match mode {
+            DamperMode::Compression => Direction::Rising,
+            DamperMode::Rebound => Direction::Falling,
+        })
+    }
+
+    fn guard(&self, _mode: DamperMode, _guard: usize, _t: f64, x: &State<4>) -> f64 {
+        x[3]
+    }
+
+    fn guard_rate(
+        &self,
+        _mode: DamperMode,
+        _guard: usize,
+        _t: f64,
+        _x: &State<4>,
+        dx: &State<4>,
+    ) -> Option<f64> {
+        Some(dx[3])
+    }
+
+    fn on_event(
+        &self,
+        mode: DamperMode,
+        _guard: usize,
+        _t: f64,
+        x: &State<4>,
+    ) -> EventAction<DamperMode, 4> {
+        EventAction::Switch {
+            mode: mode.other(),
+            state: *x,
+        }
+    }
+
+    fn guard_name(&self, _guard: usize) -> String {
+        "dy2/dt".into()
+    }
+
+    /// The paper's rule: off the switching surface the sign of `dy2/dt` decides; on it
+    /// (`dy2/dt = 0`) the sign of `d2y2/dt2` from Eq. (12). If that is zero too (grazing), the
+    /// proposed mode is kept.
+    fn resolve_start_mode(&self, mode: DamperMode, _t: f64, x: &State<4>) -> DamperMode {
+        let v = if x[3] != 0.0 {
+            x[3]
+        } else {
+            self.suspension_acceleration(mode, x)
+        };
+        if v < 0.0 {
+            DamperMode::Compression
+        } else if v > 0.0 {
+            DamperMode::Rebound
+        } else {
+            mode
+        }
+    }
+}
+
+impl PiecewiseLinear<4> for QuarterCar {
+    fn matrix(&self, mode: DamperMode) -> SMatrix<f64, 4, 4> {
+        self.a[Self::idx(mode)]
+    }
+
+    fn forcing(&self, _mode: DamperMode) -> Forcing<4> {
+        let w = self.omega;
+        Forcing::none().with(ExpPolyTerm::sin(w, State::<4>::new(0.0, 0.0, w * w, 0.0)))
+    }
+
+    fn linear_guard(&self, _mode: DamperMode, _guard: usize) -> LinearGuard<4> {
+        LinearGuard::component(3)
+    }
+}
+
+/// The roots of Delta(s) for `mode` from the companion matrix, each pair ordered by
+/// increasing magnitude, positive imaginary part first.
+pub fn characteristic_roots(params: &QuarterCarParams, mode: DamperMode) -> [Complex<f64>; 4] {
+    let p = params.characteristic_polynomial(mode);
+    crate::exact::laplace::quartic_roots(&p)
+}

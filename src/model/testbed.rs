@@ -1,0 +1,213 @@
+//! Small hybrid models with closed-form solutions, for validating integrators and event
+//! location (each pairs a model with its reference solution).
+
+use nalgebra::SMatrix;
+
+use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear};
+use super::{Direction, EventAction, HybridSystem, State};
+
+/// Sign of the velocity of a 1-d.o.f. oscillator: which damping acts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum VelocitySign {
+    /// v <= 0.
+    Negative,
+    /// v >= 0.
+    Positive,
+}
+
+/// `x'' + 2 zeta omega0 x' + omega0^2 x = 0` with `zeta = zeta_neg` while `v < 0` and
+/// `zeta_pos` while `v > 0` (both underdamped, < 1). State `[x, v]`; guard 0 is `v`.
+///
+/// Released at rest from `x0 > 0` it moves with `v < 0` first; every half cycle in a mode with
+/// damped frequency `wd = omega0 sqrt(1 - zeta^2)` lasts `pi / wd` and multiplies the amplitude by
+/// `-exp(-zeta omega0 pi / wd)`, which gives the switching instants and states in closed form
+/// ([`switches`](Self::switches)).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AsymmetricOscillator {
+    /// Natural frequency [rad/s].
+    pub omega0: f64,
+    /// Damping ratio while moving in the negative direction.
+    pub zeta_neg: f64,
+    /// Damping ratio while moving in the positive direction.
+    pub zeta_pos: f64,
+}
+
+impl AsymmetricOscillator {
+    fn zeta(&self, m: VelocitySign) -> f64 {
+        match m {
+            VelocitySign::Negative => self.zeta_neg,
+            VelocitySign::Positive => self.zeta_pos,
+        }
+    }
+
+    /// Closed form: the first `n` switching instants and positions after release from rest at
+    /// `x0 > 0`, `t = 0`.
+    pub fn switches(&self, x0: f64, n: usize) -> Vec<(f64, f64)> {
+        let mut out = Vec::with_capacity(n);
+        let (mut t, mut x) = (0.0, x0);
+        let mut mode = VelocitySign::Negative;
+        for _ in 0..n {
+            let z = self.zeta(mode);
+            let wd = self.omega0 * (1.0 - z * z).sqrt();
+            t += std::f64::consts::PI / wd;
+            x *= -(-z * self.omega0 * std::f64::consts::PI / wd).exp();
+            out.push((t, x));
+            mode = match mode {
+                VelocitySign::Negative => VelocitySign::Positive,
+                VelocitySign::Positive => VelocitySign::Negative,
+            };
+        }
+        out
+    }
+
+    /// Closed form: the state at `t` (after release from rest at `x0 > 0`).
+    pub fn state_at(&self, x0: f64, t: f64) -> State<2> {
+        let sw = self.switches(x0, 1 + (t * self.omega0) as usize);
+        let (mut ts, mut xs) = (0.0, x0);
+        let mut mode = VelocitySign::Negative;
+        for &(tk, xk) in &sw {
+            if tk > t {
+                break;
+            }
+            ts = tk;
+            xs = xk;
+            mode = match mode {
+                VelocitySign::Negative => VelocitySign::Positive,
+                VelocitySign::Positive => VelocitySign::Negative,
+            };
+        }
+        let z = self.zeta(mode);
+        let s = z * self.omega0;
+        let wd = self.omega0 * (1.0 - z * z).sqrt();
+        let tau = t - ts;
+        let e = (-s * tau).exp();
+        State::<2>::new(
+            xs * e * ((wd * tau).cos() + s / wd * (wd * tau).sin()),
+            -xs * e * (self.omega0 * self.omega0 / wd) * (wd * tau).sin(),
+        )
+    }
+}
+
+impl HybridSystem<2> for AsymmetricOscillator {
+    type Mode = VelocitySign;
+    fn flow(&self, mode: VelocitySign, _t: f64, x: &State<2>) -> State<2> {
+        let w = self.omega0;
+        State::<2>::new(x[1], -2.0 * self.zeta(mode) * w * x[1] - w * w * x[0])
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, mode: VelocitySign, _g: usize) -> Option<Direction> {
+        Some(match mode {
+            VelocitySign::Negative => Direction::Rising,
+            VelocitySign::Positive => Direction::Falling,
+        })
+    }
+    fn guard(&self, _m: VelocitySign, _g: usize, _t: f64, x: &State<2>) -> f64 {
+        x[1]
+    }
+    fn guard_rate(
+        &self,
+        _m: VelocitySign,
+        _g: usize,
+        _t: f64,
+        _x: &State<2>,
+        dx: &State<2>,
+    ) -> Option<f64> {
+        Some(dx[1])
+    }
+    fn on_event(&self, mode: VelocitySign, _g: usize, _t: f64, x: &State<2>) -> EventAction<VelocitySign, 2> {
+        EventAction::Switch {
+            mode: match mode {
+                VelocitySign::Negative => VelocitySign::Positive,
+                VelocitySign::Positive => VelocitySign::Negative,
+            },
+            state: *x,
+        }
+    }
+}
+
+impl PiecewiseLinear<2> for AsymmetricOscillator {
+    fn matrix(&self, mode: VelocitySign) -> SMatrix<f64, 2, 2> {
+        let w = self.omega0;
+        SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * self.zeta(mode) * w)
+    }
+    fn forcing(&self, _mode: VelocitySign) -> Forcing<2> {
+        Forcing::none()
+    }
+    fn linear_guard(&self, _mode: VelocitySign, _g: usize) -> LinearGuard<2> {
+        LinearGuard::component(1)
+    }
+}
+
+/// A ball bouncing on the ground: `y'' = -g`, impact when `y` falls through 0, reset
+/// `v -> -e v`. State `[y, v]`; a single mode; guard 0 is `y` (falling).
+///
+/// Piecewise linear with a double zero eigenvalue and constant forcing: a defective and
+/// resonant case for the exact integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BouncingBall {
+    /// Gravity [m/s^2].
+    pub g: f64,
+    /// Coefficient of restitution, in (0, 1).
+    pub e: f64,
+}
+
+impl BouncingBall {
+    /// Closed form: the first `n` impact times after release from rest at height `h0 > 0`.
+    pub fn impact_times(&self, h0: f64, n: usize) -> Vec<f64> {
+        let t1 = (2.0 * h0 / self.g).sqrt();
+        let v1 = self.g * t1;
+        let mut out = Vec::with_capacity(n);
+        let (mut t, mut v) = (t1, v1);
+        for _ in 0..n {
+            out.push(t);
+            v *= self.e;
+            t += 2.0 * v / self.g;
+        }
+        out
+    }
+
+    /// Closed form: the time at which the impacts accumulate (the ball comes to rest).
+    pub fn accumulation_time(&self, h0: f64) -> f64 {
+        let t1 = (2.0 * h0 / self.g).sqrt();
+        t1 + 2.0 * self.e * t1 / (1.0 - self.e)
+    }
+}
+
+impl HybridSystem<2> for BouncingBall {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -self.g)
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Falling)
+    }
+    fn guard(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> f64 {
+        x[0]
+    }
+    fn guard_rate(&self, _m: (), _g: usize, _t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0])
+    }
+    fn on_event(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> EventAction<(), 2> {
+        EventAction::Switch {
+            mode: (),
+            state: State::<2>::new(x[0], -self.e * x[1]),
+        }
+    }
+}
+
+impl PiecewiseLinear<2> for BouncingBall {
+    fn matrix(&self, _m: ()) -> SMatrix<f64, 2, 2> {
+        SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0)
+    }
+    fn forcing(&self, _m: ()) -> Forcing<2> {
+        Forcing::none().with(ExpPolyTerm::constant(State::<2>::new(0.0, -self.g)))
+    }
+    fn linear_guard(&self, _m: (), _g: usize) -> LinearGuard<2> {
+        LinearGuard::component(0)
+    }
+}

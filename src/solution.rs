@@ -1,0 +1,295 @@
+//! The result of a run: dense output across events, the event log, work counters and the stop
+//! reason.
+
+use crate::error::{Error, Result};
+use crate::integrators::DenseOutput;
+use crate::model::State;
+
+/// Why a run ended. Every variant is a successful run; failures are [`Error`]s.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "reason", rename_all = "snake_case")]
+pub enum StopReason {
+    /// Reached the requested end time.
+    Finished,
+    /// Stopped at the `count`-th occurrence of guard `guard`, as requested by a
+    /// [`Terminal`](crate::events::Terminal).
+    Terminal {
+        /// The guard.
+        guard: usize,
+        /// The occurrence.
+        count: usize,
+    },
+    /// The system's [`on_event`](crate::model::HybridSystem::on_event) returned
+    /// [`EventAction::Stop`](crate::model::EventAction::Stop).
+    Stopped {
+        /// The guard whose crossing stopped the run.
+        guard: usize,
+    },
+    /// More than `count` events within `window` seconds ending at `t`: chattering or Zeno
+    /// behaviour (for example a bouncing ball coming to rest).
+    Zeno {
+        /// Time of the last event.
+        t: f64,
+        /// Number of events in the window.
+        count: usize,
+        /// The window length [s].
+        window: f64,
+    },
+}
+
+/// What an event did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// Mode switch and/or state reset.
+    Switch,
+    /// Recorded only.
+    Record,
+    /// Ended the run.
+    Stop,
+}
+
+/// One entry of the event log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event<M, const N: usize> {
+    /// The switching instant [s] (the post-crossing end of the final bracket).
+    pub t: f64,
+    /// Guards that crossed at this instant (within the time tolerance), lowest id first. The
+    /// action is that of the first one.
+    pub guards: Vec<usize>,
+    /// Mode before the event.
+    pub mode_before: M,
+    /// Mode after the event.
+    pub mode_after: M,
+    /// State just before the event (left limit).
+    pub state_before: State<N>,
+    /// State after the reset.
+    pub state_after: State<N>,
+    /// What the event did.
+    pub kind: EventKind,
+    /// Width of the final root bracket, as an offset inside the step [s].
+    pub bracket_width: f64,
+    /// Start of the step in which the event was located [s].
+    pub step_start: f64,
+    /// Offset of the event from the start of that step [s]. `step_start + offset` is `t`
+    /// up to rounding of the sum.
+    pub offset: f64,
+}
+
+/// Work counters of a run.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    /// Right-hand-side evaluations (closed-form evaluations for the exact integrator).
+    pub rhs_evals: usize,
+    /// Accepted steps.
+    pub accepted_steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Events logged.
+    pub events: usize,
+    /// Guard evaluations, root finding included.
+    pub guard_evals: usize,
+    /// Guard evaluations spent inside the root finder.
+    pub root_evals: usize,
+}
+
+/// One piece of dense output: a (possibly cut) accepted step in one mode.
+#[derive(Debug)]
+pub struct Segment<M, const N: usize> {
+    /// The mode during the segment.
+    pub mode: M,
+    /// Start time [s].
+    pub t_start: f64,
+    /// End time [s] (an event instant, or the end of the step).
+    pub t_end: f64,
+    /// The step's continuous output.
+    pub dense: Box<dyn DenseOutput<N>>,
+}
+
+impl<M, const N: usize> Segment<M, N> {
+    /// State at absolute time `t` (extrapolates outside the segment).
+    pub fn eval(&self, t: f64) -> State<N> {
+        self.dense.eval(t - self.dense.t_start())
+    }
+    /// Time derivative of the state at `t`.
+    pub fn eval_derivative(&self, t: f64) -> State<N> {
+        self.dense.eval_derivative(t - self.dense.t_start())
+    }
+}
+
+/// States on a time grid, with the mode at each point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Samples<M, const N: usize> {
+    /// Times [s]. At an event instant two rows share the time: the left limit, then the
+    /// post-event state.
+    pub t: Vec<f64>,
+    /// States.
+    pub x: Vec<State<N>>,
+    /// Modes.
+    pub mode: Vec<M>,
+}
+
+impl<M, const N: usize> Default for Samples<M, N> {
+    fn default() -> Self {
+        Samples {
+            t: Vec::new(),
+            x: Vec::new(),
+            mode: Vec::new(),
+        }
+    }
+}
+
+impl<M, const N: usize> Samples<M, N> {
+    pub(crate) fn push(&mut self, t: f64, x: State<N>, mode: M) {
+        self.t.push(t);
+        self.x.push(x);
+        self.mode.push(mode);
+    }
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+    /// Whether there are no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The result of [`solve`](crate::solve()).
+#[derive(Debug)]
+pub struct Solution<M, const N: usize> {
+    /// Name of the integrator that produced it.
+    pub integrator: &'static str,
+    /// Start time [s].
+    pub t0: f64,
+    /// Initial state.
+    pub x0: State<N>,
+    /// Mode at the start (after resolving a start on a switching surface).
+    pub mode0: M,
+    /// Time reached [s].
+    pub t_final: f64,
+    /// State at `t_final`.
+    pub x_final: State<N>,
+    /// Mode at `t_final`.
+    pub mode_final: M,
+    /// The event log, in time order.
+    pub events: Vec<Event<M, N>>,
+    /// Work counters.
+    pub stats: Stats,
+    /// Why the run ended.
+    pub stop: StopReason,
+    /// States on the grid requested with [`SolveOptions::save_at`](crate::SolveOptions::save_at),
+    /// event instants included.
+    pub samples: Samples<M, N>,
+    pub(crate) segments: Vec<Segment<M, N>>,
+}
+
+impl<M: Copy, const N: usize> Solution<M, N> {
+    /// The dense-output segments, in time order (empty when dense output was turned off).
+    pub fn segments(&self) -> &[Segment<M, N>] {
+        &self.segments
+    }
+
+    fn check_t(&self, t: f64) -> Result<()> {
+        if self.segments.is_empty() {
+            return Err(Error::InvalidOption {
+                name: "dense",
+                value: "false".into(),
+                why: "this solution keeps no dense output; solve with SolveOptions { dense: true, .. }",
+            });
+        }
+        if !(t >= self.t0 && t <= self.t_final) {
+            return Err(Error::InvalidOption {
+                name: "t",
+                value: format!("{t}"),
+                why: "outside the solved time span",
+            });
+        }
+        Ok(())
+    }
+
+    /// Index of the segment that holds `t`, right-continuous: at an event instant, the segment
+    /// that starts there.
+    fn index_right(&self, t: f64) -> usize {
+        let i = self.segments.partition_point(|s| s.t_start <= t);
+        i.saturating_sub(1)
+    }
+
+    /// Index of the segment that holds `t` from the left: at an event instant, the segment
+    /// that ends there.
+    fn index_left(&self, t: f64) -> usize {
+        let i = self.segments.partition_point(|s| s.t_end < t);
+        i.min(self.segments.len() - 1)
+    }
+
+    /// State at `t`, right-continuous at events (the post-reset state at an event instant).
+    pub fn eval(&self, t: f64) -> Result<State<N>> {
+        self.check_t(t)?;
+        Ok(self.segments[self.index_right(t)].eval(t))
+    }
+
+    /// Left limit of the state at `t` (the pre-event state at an event instant).
+    pub fn eval_left(&self, t: f64) -> Result<State<N>> {
+        self.check_t(t)?;
+        Ok(self.segments[self.index_left(t)].eval(t))
+    }
+
+    /// Time derivative of the state at `t` (right-continuous).
+    pub fn eval_derivative(&self, t: f64) -> Result<State<N>> {
+        self.check_t(t)?;
+        Ok(self.segments[self.index_right(t)].eval_derivative(t))
+    }
+
+    /// Mode at `t` (right-continuous).
+    pub fn mode_at(&self, t: f64) -> Result<M> {
+        self.check_t(t)?;
+        Ok(self.segments[self.index_right(t)].mode)
+    }
+
+    /// Sample on a sorted grid inside the solved span, with every event instant inside the
+    /// grid's range inserted (two rows each: left limit and post-event state).
+    pub fn sample(&self, grid: &[f64]) -> Result<Samples<M, N>> {
+        if grid.windows(2).any(|w| !(w[0] <= w[1])) {
+            return Err(Error::InvalidOption {
+                name: "grid",
+                value: format!("{} points", grid.len()),
+                why: "must be sorted in increasing order (and contain no NaN)",
+            });
+        }
+        let mut out = Samples::default();
+        let (Some(&first), Some(&last)) = (grid.first(), grid.last()) else {
+            return Ok(out);
+        };
+        self.check_t(first)?;
+        self.check_t(last)?;
+        let mut ev = self
+            .events
+            .iter()
+            .filter(|e| e.t >= first && e.t <= last)
+            .peekable();
+        let mut last_event = f64::NAN;
+        for &t in grid {
+            while let Some(e) = ev.peek() {
+                if e.t <= t {
+                    out.push(e.t, e.state_before, e.mode_before);
+                    out.push(e.t, e.state_after, e.mode_after);
+                    last_event = e.t;
+                    ev.next();
+                } else {
+                    break;
+                }
+            }
+            if t == last_event {
+                continue; // the post-event row already stands for this grid point
+            }
+            let i = self.index_right(t);
+            out.push(t, self.segments[i].eval(t), self.segments[i].mode);
+        }
+        Ok(out)
+    }
+
+    /// Switching instants of all events [s].
+    pub fn event_times(&self) -> Vec<f64> {
+        self.events.iter().map(|e| e.t).collect()
+    }
+}
