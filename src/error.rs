@@ -56,7 +56,9 @@ pub enum Error {
     },
 
     /// The run needed more steps than allowed.
-    #[error("maximum number of steps ({max_steps}) reached at t = {t}; raise `max_steps` or loosen the tolerances")]
+    #[error(
+        "maximum number of steps ({max_steps}) reached at t = {t}; raise `max_steps` or loosen the tolerances"
+    )]
     MaxStepsReached {
         /// Time reached.
         t: f64,
@@ -153,19 +155,6 @@ pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
             name,
             value,
             why: "must be finite and >= 0",
-        })
-    }
-}
-
-/// Check a solver option that must be finite and strictly positive.
-pub(crate) fn positive_option(name: &'static str, value: f64) -> Result<f64> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(Error::InvalidOption {
-            name,
-            value: format!("{value}"),
-            why: "must be finite and > 0",
         })
     }
 }

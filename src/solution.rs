@@ -249,7 +249,10 @@ impl<M: Copy, const N: usize> Solution<M, N> {
     /// Sample on a sorted grid inside the solved span, with every event instant inside the
     /// grid's range inserted (two rows each: left limit and post-event state).
     pub fn sample(&self, grid: &[f64]) -> Result<Samples<M, N>> {
-        if grid.windows(2).any(|w| !(w[0] <= w[1])) {
+        if grid
+            .windows(2)
+            .any(|w| w[0].partial_cmp(&w[1]).is_none_or(|o| o.is_gt()))
+        {
             return Err(Error::InvalidOption {
                 name: "grid",
                 value: format!("{} points", grid.len()),

@@ -99,7 +99,7 @@ where
     integrator.validate()?;
     let (t0, t_end) = (ivp.t0, ivp.t_end);
     let ev_opts = &opts.events;
-    let zeno_window = ev_opts.zeno.window.unwrap_or(1e-9 * (t_end - t0));
+    let zeno_window = ev_opts.zeno.window.unwrap_or(1e-6 * (t_end - t0));
     let work0 = integrator.work();
 
     let mut mode = sys.resolve_start_mode(ivp.mode, t0, &ivp.x0);
@@ -217,7 +217,12 @@ where
                     }
                 }
                 if let Some((lo, hi, pre)) = found {
-                    candidates.push(Candidate { guard: g, lo, hi, pre });
+                    candidates.push(Candidate {
+                        guard: g,
+                        lo,
+                        hi,
+                        pre,
+                    });
                     break;
                 }
                 if vr != 0.0 {
@@ -260,10 +265,7 @@ where
             }
             let g = c.guard;
             let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
-            let (flo, fhi) = (
-                if c.pre != 0.0 { f(c.lo) } else { 0.0 },
-                f(c.hi),
-            );
+            let (flo, fhi) = (if c.pre != 0.0 { f(c.lo) } else { 0.0 }, f(c.hi));
             stats.guard_evals += 2;
             let (s_ev, width, post) = if flo == 0.0 {
                 (c.lo, 0.0, sign(fhi))
@@ -283,7 +285,11 @@ where
         group.sort_by_key(|r| r.0);
         let s_ev = group.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
         let width = group.iter().map(|r| r.2).fold(0.0, f64::max);
-        let t_ev = if s_ev == h { integrator.t() } else { t_a + s_ev };
+        let t_ev = if s_ev == h {
+            integrator.t()
+        } else {
+            t_a + s_ev
+        };
         let x_minus = if s_ev == h { x_end } else { dense.eval(s_ev) };
         let first = group[0].0;
         let action = sys.on_event(mode, first, t_ev, &x_minus);
@@ -413,7 +419,9 @@ fn validate<M, const N: usize>(ivp: &Ivp<M, N>, opts: &SolveOptions) -> Result<(
     check_finite(ivp.t0, &ivp.x0)?;
     opts.events.validate()?;
     if let Some(grid) = &opts.save_at
-        && grid.windows(2).any(|w| !(w[0] <= w[1]))
+        && grid
+            .windows(2)
+            .any(|w| w[0].partial_cmp(&w[1]).is_none_or(|o| o.is_gt()))
     {
         return Err(Error::InvalidOption {
             name: "save_at",

@@ -30,7 +30,7 @@ pub struct Terminal {
 pub struct ZenoGuard {
     /// Largest number of events allowed inside one window.
     pub max_events: usize,
-    /// Window length [s]. `None`: 1e-9 of the run's time span.
+    /// Window length [s]. `None`: 1e-6 of the run's time span.
     pub window: Option<f64>,
 }
 

@@ -69,7 +69,11 @@ pub fn find_root<F: FnMut(f64) -> f64>(
         let fx = f(x);
         evals += 1;
         if fx == 0.0 {
-            return Bracket { lo: x, hi: x, evals };
+            return Bracket {
+                lo: x,
+                hi: x,
+                evals,
+            };
         }
         if (fx < 0.0) == (flo < 0.0) {
             third = Some((lo, flo));

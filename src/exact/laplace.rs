@@ -20,7 +20,9 @@ fn horner_derivative(p: &[f64], s: C) -> C {
     p.iter()
         .take(n)
         .enumerate()
-        .fold(C::new(0.0, 0.0), |acc, (i, &c)| acc * s + c * (n - i) as f64)
+        .fold(C::new(0.0, 0.0), |acc, (i, &c)| {
+            acc * s + c * (n - i) as f64
+        })
 }
 
 /// All four roots of the real quartic `p[0] s^4 + ... + p[4]` (`p[0] != 0`): eigenvalues of the
@@ -54,11 +56,7 @@ pub fn quartic_roots(p: &[f64; 5]) -> [C; 4] {
             }
         }
     }
-    r.sort_by(|a, b| {
-        a.norm()
-            .total_cmp(&b.norm())
-            .then(b.im.total_cmp(&a.im))
-    });
+    r.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(b.im.total_cmp(&a.im)));
     [r[0], r[1], r[2], r[3]]
 }
 

@@ -167,7 +167,8 @@ fn check_consistency<S: PiecewiseLinear<N>, const N: usize>(
     let mut worst_guard: f64 = 0.0;
     for p in 0..3 {
         let t = 0.37 + 0.71 * p as f64;
-        let x = State::<N>::from_fn(|i, _| ((i + 1) as f64 * (1.3 + p as f64)).sin() + 0.1 * p as f64);
+        let x =
+            State::<N>::from_fn(|i, _| ((i + 1) as f64 * (1.3 + p as f64)).sin() + 0.1 * p as f64);
         let f_lin = a * x + forcing.eval(t);
         let f_sys = sys.flow(mode, t, &x);
         let scale = f_lin.amax().max(f_sys.amax()).max(1e-300);
@@ -182,14 +183,14 @@ fn check_consistency<S: PiecewiseLinear<N>, const N: usize>(
             worst_guard = worst_guard.max((gl - gs).abs() / scale);
         }
     }
-    if !(worst_flow <= 1e-10) {
+    if worst_flow.is_nan() || worst_flow > 1e-10 {
         return Err(Error::InconsistentModel {
             mode: label.into(),
             what: "flow",
             mismatch: worst_flow,
         });
     }
-    if !(worst_guard <= 1e-10) {
+    if worst_guard.is_nan() || worst_guard > 1e-10 {
         return Err(Error::InconsistentModel {
             mode: label.into(),
             what: "guard",

@@ -216,7 +216,10 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         if ms.phi_h.iter().any(|v| !v.is_finite())
-            || ms.aug_h.as_ref().is_some_and(|m| m.iter().any(|v| !v.is_finite()))
+            || ms
+                .aug_h
+                .as_ref()
+                .is_some_and(|m| m.iter().any(|v| !v.is_finite()))
         {
             return Err(Error::LinearAlgebra {
                 mode: label.into(),
@@ -298,7 +301,11 @@ impl Augmented {
     /// `du_{j,0}/dt = mu u_{j,0}`, `du_{j,q}/dt = mu u_{j,q} + u_{j,q-1}`, each complex value
     /// stored as (re, im); the forcing is `Re(beta_j p_j! u_{j,p_j})`.
     fn new<const N: usize>(a: &SMatrix<f64, N, N>, forcing: &Forcing<N>) -> Self {
-        let k: usize = forcing.terms.iter().map(|t| 2 * (t.power as usize + 1)).sum();
+        let k: usize = forcing
+            .terms
+            .iter()
+            .map(|t| 2 * (t.power as usize + 1))
+            .sum();
         let n = N + k;
         let mut m = DMatrix::<f64>::zeros(n, n);
         for i in 0..N {

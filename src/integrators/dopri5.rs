@@ -136,7 +136,13 @@ impl<const N: usize> Dopri5<N> {
         &self.tol
     }
 
-    fn rhs<S: HybridSystem<N>>(&mut self, sys: &S, mode: S::Mode, t: f64, x: &State<N>) -> State<N> {
+    fn rhs<S: HybridSystem<N>>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: &State<N>,
+    ) -> State<N> {
         self.work.rhs_evals += 1;
         sys.flow(mode, t, x)
     }
@@ -183,7 +189,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
 
     fn validate(&self) -> Result<()> {
         self.tol.validate()?;
-        if !(self.max_step > 0.0) {
+        if self.max_step.is_nan() || self.max_step <= 0.0 {
             return Err(Error::InvalidOption {
                 name: "max_step",
                 value: format!("{}", self.max_step),
@@ -251,7 +257,12 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             let (t, x, k1) = (self.t, self.x, self.k1);
             let k2 = self.rhs(sys, mode, t + C2 * h, &(x + k1 * (h * A21)));
             let k3 = self.rhs(sys, mode, t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
-            let k4 = self.rhs(sys, mode, t + C4 * h, &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h));
+            let k4 = self.rhs(
+                sys,
+                mode,
+                t + C4 * h,
+                &(x + (k1 * A41 + k2 * A42 + k3 * A43) * h),
+            );
             let k5 = self.rhs(
                 sys,
                 mode,
@@ -274,7 +285,8 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             }
             let fac11 = en.powf(EXPO1);
             if en <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac =
+                    (fac11 / self.facold.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut hnew = h / fac;
                 if rejected_last {
                     hnew = hnew.min(h);

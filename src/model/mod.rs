@@ -152,12 +152,11 @@ pub trait HybridSystem<const N: usize> {
                 if rate != 0.0
                     && dir.accepts_rate(rate)
                     && let EventAction::Switch { mode: next, .. } = self.on_event(mode, g, t, x)
+                    && next != mode
                 {
-                    if next != mode {
-                        mode = next;
-                        switched = true;
-                        break;
-                    }
+                    mode = next;
+                    switched = true;
+                    break;
                 }
             }
             if !switched {

@@ -120,7 +120,10 @@ impl<const N: usize> Forcing<N> {
     }
     /// The largest angular frequency among the terms [rad/s].
     pub fn max_frequency(&self) -> f64 {
-        self.terms.iter().map(|t| t.rate.im.abs()).fold(0.0, f64::max)
+        self.terms
+            .iter()
+            .map(|t| t.rate.im.abs())
+            .fold(0.0, f64::max)
     }
 }
 

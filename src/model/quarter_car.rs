@@ -172,10 +172,22 @@ impl QuarterCarParams {
         let c2 = self.c2(mode);
         let q = 1.0 / m1 + 1.0 / m2;
         SMatrix::<f64, 4, 4>::new(
-            0.0, 0.0, 1.0, 0.0, //
-            0.0, 0.0, 0.0, 1.0, //
-            -k1 / m1, k2 / m1, -c1 / m1, c2 / m1, //
-            k1 / m1, -q * k2, c1 / m1, -q * c2,
+            0.0,
+            0.0,
+            1.0,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            1.0, //
+            -k1 / m1,
+            k2 / m1,
+            -c1 / m1,
+            c2 / m1, //
+            k1 / m1,
+            -q * k2,
+            c1 / m1,
+            -q * c2,
         )
     }
 }
@@ -278,7 +290,8 @@ impl QuarterCar {
     /// d2y2/dt2 by Eq. (12) (valid in either mode where y4 = 0).
     pub fn suspension_acceleration(&self, mode: DamperMode, x: &State<4>) -> f64 {
         let p = &self.params;
-        ((p.c1 * x[2] + p.k1 * x[0]) - (1.0 + p.m1 / p.m2) * (p.c2(mode) * x[3] + p.k2 * x[1])) / p.m1
+        ((p.c1 * x[2] + p.k1 * x[0]) - (1.0 + p.m1 / p.m2) * (p.c2(mode) * x[3] + p.k2 * x[1]))
+            / p.m1
     }
 
     fn idx(mode: DamperMode) -> usize {

@@ -116,7 +116,13 @@ impl HybridSystem<2> for AsymmetricOscillator {
     ) -> Option<f64> {
         Some(dx[1])
     }
-    fn on_event(&self, mode: VelocitySign, _g: usize, _t: f64, x: &State<2>) -> EventAction<VelocitySign, 2> {
+    fn on_event(
+        &self,
+        mode: VelocitySign,
+        _g: usize,
+        _t: f64,
+        x: &State<2>,
+    ) -> EventAction<VelocitySign, 2> {
         EventAction::Switch {
             mode: match mode {
                 VelocitySign::Negative => VelocitySign::Positive,
@@ -195,7 +201,9 @@ impl HybridSystem<2> for BouncingBall {
     fn on_event(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> EventAction<(), 2> {
         EventAction::Switch {
             mode: (),
-            state: State::<2>::new(x[0], -self.e * x[1]),
+            // The impact puts the ball back on the ground (the crossing is located a fraction
+            // of an ulp below it).
+            state: State::<2>::new(0.0, -self.e * x[1]),
         }
     }
 }
