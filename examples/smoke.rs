@@ -1,52 +1,30 @@
-use jounce::exact::Exact;
-use jounce::integrators::Dopri5;
-use jounce::model::{DamperMode, QuarterCar, QuarterCarParams, quarter_car::characteristic_roots};
-use jounce::{SolveOptions, solve};
+use jounce::analysis::*;
+use jounce::model::QuarterCarParams;
 fn main() {
     let p = QuarterCarParams::paper();
-    for m in DamperMode::ALL {
-        println!("{:?} {:?}", m, characteristic_roots(&p, m));
+    for f in [0.5, 1.0, 2.0, 5.0, 10.0, 20.0] {
+        let t = std::time::Instant::now();
+        let ss = steady_state(&p, f, &SteadyStateOptions::default()).unwrap();
+        let y2 = ss.get(Quantity::Y2);
+        let y1 = ss.get(Quantity::Y1);
+        let ident = -(p.c2_rebound - p.c2_compression) * ss.rebound_travel * f / p.k2;
+        println!(
+            "{f} Hz: periods {} sw {} mean y1 {:e} mean y2 {:.6} amp {:.6} ratio {:.8} pred {:.8} ident {:e} {:?}",
+            ss.periods,
+            ss.switches_per_period,
+            y1.mean,
+            y2.mean,
+            y2.amp,
+            y2.mean / y2.amp,
+            -2.0 * (p.c2_rebound - p.c2_compression) * f / p.k2,
+            y2.mean - ident,
+            t.elapsed()
+        );
     }
-    let car = QuarterCar::new(p, 2.0).unwrap();
-    let ivp = car.ivp_from_rest(10.0);
+    let freqs = frequency_grid(0.5, 20.0, 100).unwrap();
     let t = std::time::Instant::now();
-    let se = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
-    println!(
-        "exact {:?} {:?} events {} {:?}",
-        t.elapsed(),
-        se.stats,
-        se.events.len(),
-        se.x_final
-    );
-    let t = std::time::Instant::now();
-    let sd = solve(
-        &car,
-        &mut Dopri5::new().tolerances(1e-12, 1e-14),
-        &ivp,
-        &SolveOptions::default(),
-    )
-    .unwrap();
-    println!(
-        "dopri {:?} {:?} events {} {:?}",
-        t.elapsed(),
-        sd.stats,
-        sd.events.len(),
-        sd.x_final
-    );
-    let mx = se
-        .events
-        .iter()
-        .zip(&sd.events)
-        .map(|(a, b)| (a.t - b.t).abs())
-        .fold(0.0f64, f64::max);
-    println!(
-        "max dt {mx:e}; widths exact {:e}",
-        se.events
-            .iter()
-            .map(|e| e.bracket_width)
-            .fold(0.0, f64::max)
-    );
-    for e in se.events.iter().take(4) {
-        println!("{} {:?} {:?}", e.t, e.mode_before, e.state_before);
-    }
+    let pts = sweep(&p, &freqs, &SweepOptions::default(), &|| {}).unwrap();
+    println!("sweep {:?}", t.elapsed());
+    let f = fig13(&p, &pts);
+    println!("{:?} {:?} {}", f.fit_rms, f.fit_amp, f.slope_eq15);
 }

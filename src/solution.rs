@@ -198,7 +198,9 @@ impl<M: Copy, const N: usize> Solution<M, N> {
                 why: "this solution keeps no dense output; solve with SolveOptions { dense: true, .. }",
             });
         }
-        if !(t >= self.t0 && t <= self.t_final) {
+        // A few ulps of slack, so that a grid computed as t_end * k / n is accepted.
+        let slack = 4.0 * f64::EPSILON * self.t0.abs().max(self.t_final.abs());
+        if !(t >= self.t0 - slack && t <= self.t_final + slack) {
             return Err(Error::InvalidOption {
                 name: "t",
                 value: format!("{t}"),

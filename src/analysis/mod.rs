@@ -1,0 +1,287 @@
+//! The paper's study as library functions: periodic steady state under harmonic input, its
+//! per-period statistics, the linearised model's closed-form response (Eq. 13), the zero-mean-
+//! force estimate (Eq. 15), frequency sweeps and the Fig. 13 slope.
+//!
+//! Conventions (the paper's): displacements in units of `delta0` (= 1), velocities in units of
+//! `omega delta0`, time axes as `omega t`. "alternating" components are reported two ways: the
+//! r.m.s. of the mean-free part (the paper's measure) and half the peak-to-peak value.
+
+mod linear;
+mod stats;
+mod sweep;
+
+pub use linear::{LinearResponse, linear_response};
+pub use stats::{PeriodStats, Quantity};
+pub use sweep::{Fig13, LineFit, SweepOptions, SweepPoint, fig13, frequency_grid, sweep};
+
+use crate::error::{Error, Result};
+use crate::exact::Exact;
+use crate::integrators::Dopri5;
+use crate::model::{DamperMode, QuarterCar, QuarterCarParams, State};
+use crate::solution::Solution;
+use crate::solve::{Ivp, SolveOptions, solve};
+use nalgebra::SMatrix;
+
+/// Which integrator runs the non-linear model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// The exact Laplace-interval integrator.
+    Exact,
+    /// Dormand–Prince 5(4) with event location.
+    Rk45 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+}
+
+impl Method {
+    /// Short name ("exact", "rk45").
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Exact => "exact",
+            Method::Rk45 { .. } => "rk45",
+        }
+    }
+}
+
+/// Run the quarter car with `method`.
+pub fn run(
+    car: &QuarterCar,
+    method: Method,
+    ivp: &Ivp<DamperMode, 4>,
+    opts: &SolveOptions,
+) -> Result<Solution<DamperMode, 4>> {
+    match method {
+        Method::Exact => solve(car, &mut Exact::new(), ivp, opts),
+        Method::Rk45 { rtol, atol } => {
+            solve(car, &mut Dopri5::new().tolerances(rtol, atol), ivp, opts)
+        }
+    }
+}
+
+/// Options of a steady-state computation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyStateOptions {
+    /// Integrator.
+    pub method: Method,
+    /// Periodicity tolerance: the state at the same phase of two successive periods agrees to
+    /// this, relative to the state's largest component. Default 1e-10.
+    pub tol: f64,
+    /// Most periods to integrate before giving up. Default 20000.
+    pub max_periods: usize,
+    /// Number of Fourier harmonics to report per quantity. Default 5.
+    pub harmonics: usize,
+    /// Start from the linearised steady state shifted by Eq. (15) (the paper's suggestion)
+    /// instead of from rest. Default on; it only changes how fast the iteration settles.
+    pub informed_start: bool,
+}
+
+impl Default for SteadyStateOptions {
+    fn default() -> Self {
+        SteadyStateOptions {
+            method: Method::Exact,
+            tol: 1e-10,
+            max_periods: 20_000,
+            harmonics: 5,
+            informed_start: true,
+        }
+    }
+}
+
+/// The periodic steady state of the non-linear car at one frequency.
+#[derive(Debug)]
+pub struct SteadyState {
+    /// Excitation frequency [Hz].
+    pub freq_hz: f64,
+    /// Periods integrated until periodic (the reported period excluded).
+    pub periods: usize,
+    /// Relative change of the state over the last period.
+    pub residual: f64,
+    /// Damper switches in one period.
+    pub switches_per_period: usize,
+    /// Total rebound travel of the suspension in one period (sum of the rebound strokes)
+    /// [delta0].
+    pub rebound_travel: f64,
+    /// Statistics of each [`Quantity`] over the period, normalised as the paper does.
+    pub stats: Vec<(Quantity, PeriodStats)>,
+    /// The solution over the reported period (dense output), starting at phase 0.
+    pub period: Solution<DamperMode, 4>,
+}
+
+impl SteadyState {
+    /// Statistics of one quantity.
+    pub fn get(&self, q: Quantity) -> &PeriodStats {
+        &self
+            .stats
+            .iter()
+            .find(|(k, _)| *k == q)
+            .expect("all quantities are computed")
+            .1
+    }
+}
+
+/// The periodic steady state of `params` at `freq_hz`.
+pub fn steady_state(
+    params: &QuarterCarParams,
+    freq_hz: f64,
+    opts: &SteadyStateOptions,
+) -> Result<SteadyState> {
+    if !(opts.tol.is_finite() && opts.tol > 0.0) {
+        return Err(Error::InvalidOption {
+            name: "tol",
+            value: format!("{}", opts.tol),
+            why: "must be finite and > 0",
+        });
+    }
+    if opts.max_periods == 0 {
+        return Err(Error::InvalidOption {
+            name: "max_periods",
+            value: "0".into(),
+            why: "must be >= 1",
+        });
+    }
+    let car = QuarterCar::new(*params, freq_hz)?;
+    let period = car.period();
+    let mut x = if opts.informed_start {
+        informed_start(&car)
+    } else {
+        car.rest_state()
+    };
+    let mut mode = car_start_mode(&car, &x);
+    let fast = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let mut residual = f64::INFINITY;
+    let mut periods = 0;
+    // Newton's method on the period map P (one period from phase 0), with its exact Jacobian:
+    // the vector field is continuous across dy2/dt = 0 (the damper force vanishes there), so
+    // the saltation matrices are the identity and dP/dx is the product of the modes'
+    // propagators exp(A_m dt) between the switches. Plain iteration x <- P(x) is the fallback
+    // whenever a Newton step does not reduce the residual.
+    let mut newton = true;
+    while periods < opts.max_periods {
+        let ivp = Ivp {
+            t0: 0.0,
+            t_end: period,
+            x0: x,
+            mode,
+        };
+        let sol = run(&car, opts.method, &ivp, &fast)?;
+        periods += 1;
+        let r = sol.x_final - x;
+        let new_residual = r.amax() / sol.x_final.amax().max(f64::MIN_POSITIVE);
+        if new_residual <= opts.tol {
+            residual = new_residual;
+            x = sol.x_final;
+            mode = sol.mode_final;
+            break;
+        }
+        if new_residual >= residual {
+            newton = false; // the last Newton step did not help: iterate plainly for a while
+        }
+        residual = new_residual;
+        let step = if newton {
+            let j = monodromy(params, &sol);
+            (SMatrix::<f64, 4, 4>::identity() - j).lu().solve(&r)
+        } else {
+            None
+        };
+        match step {
+            Some(dx) if dx.iter().all(|v| v.is_finite()) => x += dx,
+            _ => x = sol.x_final,
+        }
+        if !newton && periods % 8 == 0 {
+            newton = true;
+        }
+        mode = car_start_mode(&car, &x);
+    }
+    if residual > opts.tol {
+        return Err(Error::SteadyStateNotConverged {
+            periods,
+            residual,
+            tol: opts.tol,
+        });
+    }
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: period,
+        x0: x,
+        mode,
+    };
+    let sol = run(&car, opts.method, &ivp, &SolveOptions::default())?;
+    let stats = Quantity::ALL
+        .iter()
+        .map(|&q| (q, stats::period_stats(&car, &sol, q, opts.harmonics)))
+        .collect();
+    let rebound_travel = rebound_travel(&sol);
+    Ok(SteadyState {
+        freq_hz,
+        periods,
+        residual,
+        switches_per_period: sol.events.len(),
+        rebound_travel,
+        stats,
+        period: sol,
+    })
+}
+
+fn car_start_mode(car: &QuarterCar, x: &State<4>) -> DamperMode {
+    use crate::model::HybridSystem;
+    car.resolve_start_mode(DamperMode::Compression, 0.0, x)
+}
+
+/// d x(T) / d x(0) over one period: the product of exp(A_m dt) over the intervals between
+/// switches.
+fn monodromy(params: &QuarterCarParams, sol: &Solution<DamperMode, 4>) -> SMatrix<f64, 4, 4> {
+    let mut j = SMatrix::<f64, 4, 4>::identity();
+    let (mut t, mut mode) = (sol.t0, sol.mode0);
+    for e in &sol.events {
+        j = (params.matrix(mode) * (e.t - t)).exp() * j;
+        t = e.t;
+        mode = e.mode_after;
+    }
+    (params.matrix(mode) * (sol.t_final - t)).exp() * j
+}
+
+/// The linearised steady state at phase 0 with y2 shifted by Eq. (15).
+fn informed_start(car: &QuarterCar) -> State<4> {
+    let lin = linear_response(car.params(), car.freq_hz());
+    let mut x = lin.state_at(0.0);
+    x[1] += lin.eq15_mean_y2;
+    x
+}
+
+/// Sum of the rebound strokes of y2 over the solution (switch to switch, plus the partial
+/// strokes at both ends).
+fn rebound_travel(sol: &Solution<DamperMode, 4>) -> f64 {
+    let mut pts: Vec<(f64, DamperMode)> = vec![(sol.x0[1], sol.mode0)];
+    for e in &sol.events {
+        pts.push((e.state_before[1], e.mode_after));
+    }
+    pts.push((sol.x_final[1], sol.mode_final));
+    let mut travel = 0.0;
+    for w in pts.windows(2) {
+        // w[0].1 is the mode during the stroke from w[0].0 to w[1].0
+        if w[0].1 == DamperMode::Rebound {
+            travel += w[1].0 - w[0].0;
+        }
+    }
+    travel
+}
+
+/// Eq. (15): the mean suspension extension that makes the mean damper force vanish, from an
+/// alternating amplitude `delta_2a` of y2: `-(c+ - c-) omega / (pi k2) delta_2a`.
+pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 {
+    let omega = 2.0 * std::f64::consts::PI * freq_hz;
+    -(params.c2_rebound - params.c2_compression) * omega / (std::f64::consts::PI * params.k2)
+        * delta_2a
+}
+
+/// The slope Eq. (15) predicts for mean(y2) / (alternating y2) against frequency:
+/// `-2 (c+ - c-) / k2` [1/Hz].
+pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
+    -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
+}
