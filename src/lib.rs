@@ -2,11 +2,15 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod compare;
 pub mod error;
 pub mod events;
 pub mod exact;
 pub mod integrators;
+pub mod io;
 pub mod model;
+#[cfg(feature = "plot")]
+pub mod plot;
 pub mod solution;
 mod solve;
 

@@ -1,0 +1,103 @@
+//! Work-precision diagrams and CSV of a [`compare`](crate::compare::compare) run.
+
+use std::path::{Path, PathBuf};
+
+use super::{Chart, Series, colors, render};
+use crate::compare::Row;
+use crate::error::Result;
+use crate::io::{num, write_table};
+
+/// Families in plotting order, with colours.
+const FAMILIES: [(&str, plotters::style::RGBColor); 6] = [
+    ("exact", colors::ESTIMATE),
+    ("dopri5", colors::NONLINEAR),
+    ("rk4", colors::OTHER),
+    ("ode_solvers-dopri5", colors::LINEAR),
+    ("ode_solvers-dop853", plotters::style::RGBColor(0, 160, 180)),
+    ("naive", plotters::style::RGBColor(120, 120, 120)),
+];
+
+/// Errors below this are drawn at this value (the exact integrator's own error can be 0).
+const FLOOR: f64 = 1e-17;
+
+/// Write `compare.csv` (all frequencies) and, per frequency, the work-precision diagrams
+/// `wp_<f>hz_time` (error against median wall time) and `wp_<f>hz_evals` (error against
+/// right-hand-side evaluations), switching-time error and final-state error each.
+pub fn write(out: &Path, runs: &[(f64, Vec<Row>)]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let mut rows = Vec::new();
+    for (f, rs) in runs {
+        for r in rs {
+            rows.push(vec![
+                num(*f),
+                r.method.to_string(),
+                num(r.setting),
+                num(r.switch_err_s),
+                r.switches.to_string(),
+                num(r.state_err),
+                r.rhs_evals.to_string(),
+                r.steps.to_string(),
+                num(r.wall_s),
+            ]);
+        }
+    }
+    let path = out.join("compare.csv");
+    write_table(
+        &path,
+        &[
+            "f_hz",
+            "method",
+            "setting",
+            "switch_err_s",
+            "switches",
+            "state_err_rel",
+            "rhs_evals",
+            "steps",
+            "wall_s",
+        ],
+        &rows,
+    )?;
+    files.push(path);
+    for (f, rs) in runs {
+        for (axis, label) in [
+            ("time", "log10(median wall time / s)"),
+            ("evals", "log10(right-hand-side evaluations)"),
+        ] {
+            let mut series = Vec::new();
+            for (fam, color) in FAMILIES {
+                let pts = |err: fn(&Row) -> f64| -> Vec<(f64, f64)> {
+                    rs.iter()
+                        .filter(|r| r.method == fam && err(r).is_finite())
+                        .map(|r| {
+                            let x = if axis == "time" {
+                                r.wall_s
+                            } else {
+                                r.rhs_evals as f64
+                            };
+                            (x.max(1e-9).log10(), err(r).max(FLOOR).log10())
+                        })
+                        .collect()
+                };
+                let sw = pts(|r| r.switch_err_s);
+                if !sw.is_empty() {
+                    series
+                        .push(Series::line(format!("{fam}: switching time"), sw, color).markers());
+                }
+                let st = pts(|r| r.state_err);
+                if !st.is_empty() {
+                    series.push(Series::line(format!("{fam}: final state"), st, color).dashed());
+                }
+            }
+            let chart = Chart {
+                title: format!("Work-precision, quarter car from rest, {f} Hz"),
+                x_label: label.into(),
+                y_label: "log10(error): switching time [s] (markers), final state [rel.] (dashed)"
+                    .into(),
+                series,
+                ..Chart::default()
+            };
+            files.extend(render(&chart, &out.join(format!("wp_{f}hz_{axis}")))?);
+        }
+    }
+    Ok(files)
+}

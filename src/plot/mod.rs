@@ -1,0 +1,218 @@
+//! Line charts as PNG and SVG with plotters, fonts embedded (no system library or installed
+//! font needed).
+
+pub mod compare;
+pub mod paper;
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+
+/// One line (or set of markers) on a chart.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend entry.
+    pub name: String,
+    /// (x, y) points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Dashed line instead of solid.
+    pub dashed: bool,
+    /// Markers instead of a line.
+    pub markers: bool,
+}
+
+impl Series {
+    /// A solid line.
+    pub fn line(name: impl Into<String>, points: Vec<(f64, f64)>, color: RGBColor) -> Self {
+        Series {
+            name: name.into(),
+            points,
+            color,
+            dashed: false,
+            markers: false,
+        }
+    }
+    /// A dashed line.
+    pub fn dashed(mut self) -> Self {
+        self.dashed = true;
+        self
+    }
+    /// Markers only.
+    pub fn markers(mut self) -> Self {
+        self.markers = true;
+        self
+    }
+}
+
+/// A chart: axes, series, optional shaded x-intervals.
+#[derive(Debug, Clone, Default)]
+pub struct Chart {
+    /// Title (top).
+    pub title: String,
+    /// x-axis label with unit.
+    pub x_label: String,
+    /// y-axis label with unit.
+    pub y_label: String,
+    /// The series, drawn in order.
+    pub series: Vec<Series>,
+    /// Shaded x-intervals (e.g. damper rebound) and their legend entry.
+    pub bands: Vec<(f64, f64)>,
+    /// Legend entry of the bands.
+    pub band_label: String,
+}
+
+/// Colours used across the figures.
+pub mod colors {
+    use plotters::style::RGBColor;
+    /// Non-linear (asymmetric damper) results.
+    pub const NONLINEAR: RGBColor = RGBColor(200, 30, 30);
+    /// Linearised model.
+    pub const LINEAR: RGBColor = RGBColor(30, 70, 200);
+    /// Estimates and fits.
+    pub const ESTIMATE: RGBColor = RGBColor(20, 140, 60);
+    /// A fourth series.
+    pub const OTHER: RGBColor = RGBColor(120, 60, 160);
+    /// Rebound shading.
+    pub const BAND: RGBColor = RGBColor(255, 228, 196);
+}
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TrueType font shipped by the dejavu crate.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+fn ranges(chart: &Chart) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for s in &chart.series {
+        for &(x, y) in &s.points {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if !x0.is_finite() {
+        return ((0.0, 1.0), (0.0, 1.0));
+    }
+    if x1 <= x0 {
+        x1 = x0 + 1.0;
+    }
+    let pad = 0.06 * (y1 - y0).max(1e-12 * y0.abs().max(1.0));
+    if y1 - y0 < 1e-12 {
+        (y0, y1) = (y0 - 1.0, y1 + 1.0);
+    }
+    // Extra headroom at the top keeps the legend (upper right) off the curves.
+    let legend =
+        0.07 * (y1 - y0) * (chart.series.len() + usize::from(!chart.bands.is_empty())) as f64;
+    ((x0, x1), (y0 - pad, y1 + pad + legend))
+}
+
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    chart: &Chart,
+) -> std::result::Result<(), String> {
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let ((x0, x1), (y0, y1)) = ranges(chart);
+    let mut ctx = ChartBuilder::on(&root)
+        .caption(&chart.title, ("sans-serif", 24))
+        .margin(16)
+        .x_label_area_size(48)
+        .y_label_area_size(78)
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(|e| e.to_string())?;
+    ctx.configure_mesh()
+        .x_desc(&chart.x_label)
+        .y_desc(&chart.y_label)
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    if !chart.bands.is_empty() {
+        let band = colors::BAND.filled();
+        ctx.draw_series(
+            chart
+                .bands
+                .iter()
+                .map(|&(a, b)| Rectangle::new([(a, y0), (b, y1)], band)),
+        )
+        .map_err(|e| e.to_string())?
+        .label(&chart.band_label)
+        .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], colors::BAND.filled()));
+    }
+    for s in &chart.series {
+        let color = s.color;
+        let style = color.stroke_width(2);
+        let pts = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite());
+        let anno = if s.markers {
+            ctx.draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| e.to_string())?
+        } else if s.dashed {
+            ctx.draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(|e| e.to_string())?
+        } else {
+            ctx.draw_series(LineSeries::new(pts, style))
+                .map_err(|e| e.to_string())?
+        };
+        anno.label(&s.name).legend(move |(x, y)| {
+            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+        });
+    }
+    ctx.configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.4))
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Render `chart` to `<stem>.png` and `<stem>.svg` (1000 x 640). Returns both paths.
+pub fn render(chart: &Chart, stem: &Path) -> Result<[PathBuf; 2]> {
+    register_fonts();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw(
+        BitMapBackend::new(&png, (1000, 640)).into_drawing_area(),
+        chart,
+    )
+    .map_err(|why| Error::Plot {
+        path: png.clone(),
+        why,
+    })?;
+    draw(
+        SVGBackend::new(&svg, (1000, 640)).into_drawing_area(),
+        chart,
+    )
+    .map_err(|why| Error::Plot {
+        path: svg.clone(),
+        why,
+    })?;
+    Ok([png, svg])
+}
