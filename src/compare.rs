@@ -16,7 +16,9 @@
 //!   segment, as its users have to: integrate one damper mode until a step ends with
 //!   `dy2/dt` of the wrong sign (its `solout` hook stops it), then locate the crossing by
 //!   bisection, re-integrating from the last step's start to each trial time, and restart in the
-//!   other mode.
+//!   other mode. (`ode_solvers` 0.6.2's Dop853 has its 12th stage at `c12 = 0` instead of 1;
+//!   on this forced system it is therefore inaccurate and very slow, and it is run only down
+//!   to [`DOP853_MIN_RTOL`].)
 //! - `naive`: the damper's sign evaluated inside the right-hand side, one smooth ODE for the
 //!   step-size controller, no event location (switches found afterwards on the dense output,
 //!   for scoring only).
@@ -38,15 +40,15 @@ use crate::solve::{Ivp, SolveOptions, solve};
 pub struct CompareOptions {
     /// Car parameters.
     pub params: QuarterCarParams,
-    /// Excitation frequency [Hz].
+    /// Excitation frequency \[Hz\].
     pub freq_hz: f64,
-    /// Simulated time from rest [s].
+    /// Simulated time from rest \[s\].
     pub t_end: f64,
     /// Repeats per method; the median wall time is reported.
     pub repeats: usize,
     /// Relative tolerances of the adaptive methods.
     pub rtols: Vec<f64>,
-    /// RK4 step sizes [s].
+    /// RK4 step sizes \[s\].
     pub rk4_steps: Vec<f64>,
 }
 
@@ -68,9 +70,9 @@ impl Default for CompareOptions {
 pub struct Row {
     /// Method family.
     pub method: &'static str,
-    /// The setting's value: rtol, or the RK4 step [s]; 0 for the exact integrator.
+    /// The setting's value: rtol, or the RK4 step \[s\]; 0 for the exact integrator.
     pub setting: f64,
-    /// Largest |switching time - reference| [s]; infinite when switches were missed or added.
+    /// Largest |switching time - reference| \[s\]; infinite when switches were missed or added.
     pub switch_err_s: f64,
     /// Switches found.
     pub switches: usize,
@@ -80,7 +82,7 @@ pub struct Row {
     pub rhs_evals: usize,
     /// Accepted plus rejected steps.
     pub steps: usize,
-    /// Median wall time [s].
+    /// Median wall time \[s\].
     pub wall_s: f64,
 }
 
@@ -214,6 +216,12 @@ pub fn compare(opts: &CompareOptions) -> Result<Vec<Row>> {
     }
     for &rtol in &opts.rtols {
         for which in [Peer::Dopri5, Peer::Dop853] {
+            // ode_solvers 0.6.2's Dop853 evaluates its 12th stage at c12 = 0 instead of 1, which
+            // is harmless for autonomous systems but wrecks its error control on this forced
+            // one: below rtol 1e-8 it needs millions of steps or aborts. Not run there.
+            if which == Peer::Dop853 && rtol < DOP853_MIN_RTOL {
+                continue;
+            }
             let (o, wall) = timed(opts.repeats, || segmentwise(&car, which, opts.t_end, rtol))?;
             rows.push(score(which.name(), rtol, &o, wall, (&ref_t, &ref_x)));
         }
@@ -266,6 +274,9 @@ fn naive(car: &QuarterCar, t_end: f64, rtol: f64) -> Result<Outcome> {
         steps: sol.stats.accepted_steps + sol.stats.rejected_steps,
     })
 }
+
+/// Smallest rtol at which `ode_solvers`' Dop853 is run (see [`compare`]).
+pub const DOP853_MIN_RTOL: f64 = 1e-8;
 
 /// The peer integrators from `ode_solvers`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -337,10 +348,29 @@ fn peer_run(
             }
         },
     };
+    // The crate's defaults (safety 0.9, its own step-change limits and beta, automatic first
+    // step), except: the step limit raised and the stiffness detector off, since at loose
+    // tolerances it mistakes the fast rebound mode for stiffness and aborts.
     macro_rules! go {
-        ($solver:ty) => {{
-            let mut s = <$solver>::new(sys, t0, t1, t1 - t0, y0, rtol, atol);
-            s.set_output(ode_solvers::OutputType::Sparse);
+        ($solver:ty, $beta:expr, $fmin:expr, $fmax:expr) => {{
+            let mut s = <$solver>::from_param(
+                sys,
+                t0,
+                t1,
+                t1 - t0,
+                y0,
+                rtol,
+                atol,
+                0.9,
+                $beta,
+                $fmin,
+                $fmax,
+                t1 - t0,
+                0.0,
+                100_000_000,
+                u32::MAX,
+                ode_solvers::OutputType::Sparse,
+            );
             let st = s.integrate().map_err(to_err)?;
             let (xs, ys) = s.results().get();
             (
@@ -352,8 +382,8 @@ fn peer_run(
         }};
     }
     Ok(match which {
-        Peer::Dopri5 => go!(ode_solvers::Dopri5<f64, State<4>, PeerMode>),
-        Peer::Dop853 => go!(ode_solvers::Dop853<f64, State<4>, PeerMode>),
+        Peer::Dopri5 => go!(ode_solvers::Dopri5<f64, State<4>, PeerMode>, 0.04, 0.2, 10.0),
+        Peer::Dop853 => go!(ode_solvers::Dop853<f64, State<4>, PeerMode>, 0.0, 0.333, 6.0),
     })
 }
 

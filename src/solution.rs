@@ -32,7 +32,7 @@ pub enum StopReason {
         t: f64,
         /// Number of events in the window.
         count: usize,
-        /// The window length [s].
+        /// The window length \[s\].
         window: f64,
     },
 }
@@ -52,7 +52,7 @@ pub enum EventKind {
 /// One entry of the event log.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Event<M, const N: usize> {
-    /// The switching instant [s] (the post-crossing end of the final bracket).
+    /// The switching instant \[s\] (the post-crossing end of the final bracket).
     pub t: f64,
     /// Guards that crossed at this instant (within the time tolerance), lowest id first. The
     /// action is that of the first one.
@@ -67,11 +67,11 @@ pub struct Event<M, const N: usize> {
     pub state_after: State<N>,
     /// What the event did.
     pub kind: EventKind,
-    /// Width of the final root bracket, as an offset inside the step [s].
+    /// Width of the final root bracket, as an offset inside the step \[s\].
     pub bracket_width: f64,
-    /// Start of the step in which the event was located [s].
+    /// Start of the step in which the event was located \[s\].
     pub step_start: f64,
-    /// Offset of the event from the start of that step [s]. `step_start + offset` is `t`
+    /// Offset of the event from the start of that step \[s\]. `step_start + offset` is `t`
     /// up to rounding of the sum.
     pub offset: f64,
 }
@@ -98,9 +98,9 @@ pub struct Stats {
 pub struct Segment<M, const N: usize> {
     /// The mode during the segment.
     pub mode: M,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t_start: f64,
-    /// End time [s] (an event instant, or the end of the step).
+    /// End time \[s\] (an event instant, or the end of the step).
     pub t_end: f64,
     /// The step's continuous output.
     pub dense: Box<dyn DenseOutput<N>>,
@@ -120,7 +120,7 @@ impl<M, const N: usize> Segment<M, N> {
 /// States on a time grid, with the mode at each point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Samples<M, const N: usize> {
-    /// Times [s]. At an event instant two rows share the time: the left limit, then the
+    /// Times \[s\]. At an event instant two rows share the time: the left limit, then the
     /// post-event state.
     pub t: Vec<f64>,
     /// States.
@@ -160,13 +160,13 @@ impl<M, const N: usize> Samples<M, N> {
 pub struct Solution<M, const N: usize> {
     /// Name of the integrator that produced it.
     pub integrator: &'static str,
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
     /// Initial state.
     pub x0: State<N>,
     /// Mode at the start (after resolving a start on a switching surface).
     pub mode0: M,
-    /// Time reached [s].
+    /// Time reached \[s\].
     pub t_final: f64,
     /// State at `t_final`.
     pub x_final: State<N>,
@@ -293,7 +293,7 @@ impl<M: Copy, const N: usize> Solution<M, N> {
         Ok(out)
     }
 
-    /// Switching instants of all events [s].
+    /// Switching instants of all events \[s\].
     pub fn event_times(&self) -> Vec<f64> {
         self.events.iter().map(|e| e.t).collect()
     }

@@ -12,9 +12,9 @@ use crate::solution::{Event, EventKind, Samples, Segment, Solution, Stats, StopR
 /// An initial-value problem for a hybrid system: start time, end time, state and mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Ivp<M, const N: usize> {
-    /// Start time [s].
+    /// Start time \[s\].
     pub t0: f64,
-    /// End time [s] (must exceed `t0`).
+    /// End time \[s\] (must exceed `t0`).
     pub t_end: f64,
     /// Initial state.
     pub x0: State<N>,
@@ -51,6 +51,9 @@ struct Track {
     value: f64,
     /// Last non-zero sign seen (0: unknown).
     sign: f64,
+    /// Time derivative of the guard at the current point, if known (reused as the next step's
+    /// left value).
+    rate: Option<f64>,
 }
 
 fn sign(v: f64) -> f64 {
@@ -79,7 +82,7 @@ struct Candidate {
 /// use jounce::integrators::Dopri5;
 /// use jounce::model::{Ode, State};
 ///
-/// let decay = Ode::new(|_t, x: &State<1>| -x);
+/// let decay = Ode::new(|_t: f64, x: &State<1>| -x);
 /// let ivp = Ivp { t0: 0.0, t_end: 1.0, x0: State::<1>::new(1.0), mode: () };
 /// let sol = solve(&decay, &mut Dopri5::new().tolerances(1e-10, 1e-12), &ivp, &SolveOptions::default())?;
 /// assert!((sol.x_final[0] - (-1.0f64).exp()).abs() < 1e-9);
@@ -112,6 +115,7 @@ where
             dir: None,
             value: 0.0,
             sign: 0.0,
+            rate: None,
         };
         n_guards
     ];
@@ -134,6 +138,8 @@ where
     let mut s_pts = vec![0.0; n_inner + 2];
     let mut x_pts = vec![State::<N>::zeros(); n_inner + 2];
     let mut dx_pts: Vec<Option<State<N>>> = vec![None; n_inner + 2];
+    let mut candidates: Vec<Candidate> = Vec::new();
+    let mut end_values: Vec<(f64, Option<f64>)> = vec![(0.0, None); n_guards];
 
     while integrator.t() < t_end {
         integrator.step(sys, mode, t_end)?;
@@ -157,13 +163,16 @@ where
         }
         let any_active = tracks.iter().any(|t| t.dir.is_some());
         if any_active {
+            // The left end's rates are usually known from the previous step.
+            let need_left = ev_opts.turning_points
+                && tracks.iter().any(|t| t.dir.is_some() && t.rate.is_none());
             for j in 0..m {
                 x_pts[j] = if j == m - 1 {
                     x_end
                 } else {
                     dense.eval(s_pts[j])
                 };
-                dx_pts[j] = if ev_opts.turning_points {
+                dx_pts[j] = if ev_opts.turning_points && (j > 0 || need_left) {
                     Some(dense.eval_derivative(s_pts[j]))
                 } else {
                     None
@@ -172,13 +181,14 @@ where
         }
 
         // Scan every watched guard for its first accepted crossing in the step.
-        let mut candidates: Vec<Candidate> = Vec::new();
-        let mut end_values = vec![0.0; n_guards];
+        candidates.clear();
         for g in 0..n_guards {
             let Some(dir) = tracks[g].dir else { continue };
             let mut vl = tracks[g].value;
             let mut cur = if vl != 0.0 { sign(vl) } else { tracks[g].sign };
-            let mut rl = dx_pts[0].and_then(|dx| sys.guard_rate(mode, g, t_a, &x_pts[0], &dx));
+            let mut rl = tracks[g]
+                .rate
+                .or_else(|| dx_pts[0].and_then(|dx| sys.guard_rate(mode, g, t_a, &x_pts[0], &dx)));
             for j in 1..m {
                 let (sl, sr) = (s_pts[j - 1], s_pts[j]);
                 let vr = sys.guard(mode, g, t_a + sr, &x_pts[j]);
@@ -231,7 +241,7 @@ where
                 vl = vr;
                 rl = rr;
                 if j == m - 1 {
-                    end_values[g] = vr;
+                    end_values[g] = (vr, rr);
                     tracks[g].sign = cur;
                 }
             }
@@ -240,7 +250,7 @@ where
         if candidates.is_empty() {
             for (g, tr) in tracks.iter_mut().enumerate() {
                 if tr.dir.is_some() {
-                    tr.value = end_values[g];
+                    (tr.value, tr.rate) = end_values[g];
                 }
             }
             grid.emit((t_a, t_a + h, t_end), dense, mode, &mut samples);
@@ -294,7 +304,13 @@ where
         let first = group[0].0;
         let action = sys.on_event(mode, first, t_ev, &x_minus);
         let (mode_after, x_after, kind) = match action {
-            EventAction::Switch { mode: m2, state } => (m2, state, EventKind::Switch),
+            // The post-event state may lie on another switching surface (a reset that lands
+            // on dy2/dt = 0, say): the start rule picks the mode there.
+            EventAction::Switch { mode: m2, state } => (
+                sys.resolve_start_mode(m2, t_ev, &state),
+                state,
+                EventKind::Switch,
+            ),
             EventAction::Record => (mode, x_minus, EventKind::Record),
             EventAction::Stop => (mode, x_minus, EventKind::Stop),
         };
@@ -446,6 +462,7 @@ fn init_tracks<S: HybridSystem<N>, const N: usize>(
 ) {
     for (g, tr) in tracks.iter_mut().enumerate() {
         tr.dir = sys.guard_direction(mode, g);
+        tr.rate = None;
         if tr.dir.is_none() {
             continue;
         }

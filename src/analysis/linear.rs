@@ -11,14 +11,14 @@ type C = Complex<f64>;
 /// `x0 = sin(omega t)`: every quantity is `Re(X e^{i omega t})` with a complex amplitude `X`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearResponse {
-    /// Excitation frequency [Hz].
+    /// Excitation frequency \[Hz\].
     pub freq_hz: f64,
-    /// Angular frequency [rad/s].
+    /// Angular frequency \[rad/s\].
     pub omega: f64,
     /// Complex amplitudes of the state y1..y4.
     pub phasor: SVector<C, 4>,
     /// Eq. (15)'s estimate of mean(y2) from this response's alternating y2 amplitude and the
-    /// non-linear car's damping asymmetry [delta0].
+    /// non-linear car's damping asymmetry \[delta0\].
     pub eq15_mean_y2: f64,
 }
 

@@ -93,7 +93,7 @@ impl Default for SteadyStateOptions {
 /// The periodic steady state of the non-linear car at one frequency.
 #[derive(Debug)]
 pub struct SteadyState {
-    /// Excitation frequency [Hz].
+    /// Excitation frequency \[Hz\].
     pub freq_hz: f64,
     /// Periods integrated until periodic (the reported period excluded).
     pub periods: usize,
@@ -102,7 +102,7 @@ pub struct SteadyState {
     /// Damper switches in one period.
     pub switches_per_period: usize,
     /// Total rebound travel of the suspension in one period (sum of the rebound strokes)
-    /// [delta0].
+    /// \[delta0\].
     pub rebound_travel: f64,
     /// Statistics of each [`Quantity`] over the period, normalised as the paper does.
     pub stats: Vec<(Quantity, PeriodStats)>,
@@ -281,7 +281,7 @@ pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 
 }
 
 /// The slope Eq. (15) predicts for mean(y2) / (alternating y2) against frequency:
-/// `-2 (c+ - c-) / k2` [1/Hz].
+/// `-2 (c+ - c-) / k2` \[1/Hz\].
 pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
     -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
 }

@@ -9,17 +9,17 @@ use crate::solution::Solution;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Quantity {
-    /// Unsprung-mass displacement x1 = y1 + x0 [delta0].
+    /// Unsprung-mass displacement x1 = y1 + x0 \[delta0\].
     X1,
-    /// Sprung-mass displacement x2 = y2 + y1 + x0 [delta0].
+    /// Sprung-mass displacement x2 = y2 + y1 + x0 \[delta0\].
     X2,
-    /// Tyre spring extension y1 [delta0].
+    /// Tyre spring extension y1 \[delta0\].
     Y1,
-    /// Suspension spring extension y2 [delta0].
+    /// Suspension spring extension y2 \[delta0\].
     Y2,
-    /// Unsprung-mass velocity dx1/dt [omega delta0].
+    /// Unsprung-mass velocity dx1/dt \[omega delta0\].
     V1,
-    /// Sprung-mass velocity dx2/dt [omega delta0].
+    /// Sprung-mass velocity dx2/dt \[omega delta0\].
     V2,
 }
 
@@ -79,7 +79,7 @@ pub struct PeriodStats {
     pub harmonics: Vec<(f64, f64)>,
 }
 
-/// 8-point Gauss–Legendre nodes and weights on [-1, 1].
+/// 8-point Gauss–Legendre nodes and weights on \[-1, 1\].
 const GL_X: [f64; 8] = [
     -0.960_289_856_497_536_3,
     -0.796_666_477_413_626_7,

@@ -17,19 +17,19 @@ pub struct SweepOptions {
 /// Results at one frequency: the non-linear steady state and the linearised model.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SweepPoint {
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub freq_hz: f64,
     /// Non-linear model: (mean, rms, amp) of each [`Quantity`], in `Quantity::ALL` order.
     pub nonlinear: Vec<(f64, f64, f64)>,
     /// Linearised model: (mean, rms, amp) of each quantity (mean is 0 exactly).
     pub linear: Vec<(f64, f64, f64)>,
-    /// Eq. (15)'s estimate of mean(y2) from the linearised alternating y2 [delta0].
+    /// Eq. (15)'s estimate of mean(y2) from the linearised alternating y2 \[delta0\].
     pub eq15_mean_y2: f64,
     /// Damper switches per period (non-linear model).
     pub switches_per_period: usize,
     /// Periods integrated until periodic.
     pub periods: usize,
-    /// Sum of the rebound strokes of y2 per period [delta0].
+    /// Sum of the rebound strokes of y2 per period \[delta0\].
     pub rebound_travel: f64,
 }
 
@@ -149,7 +149,7 @@ fn fit(x: &[f64], y: &[f64]) -> LineFit {
 /// The Fig. 13 study: ratio of mean to alternating y2 against frequency.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Fig13 {
-    /// Frequencies [Hz].
+    /// Frequencies \[Hz\].
     pub freq_hz: Vec<f64>,
     /// mean(y2) / (sqrt(2) rms(y2)): the alternating part measured by its r.m.s., as the
     /// paper's figures do.
@@ -160,7 +160,7 @@ pub struct Fig13 {
     pub fit_rms: LineFit,
     /// Line fit of `ratio_amp`.
     pub fit_amp: LineFit,
-    /// The slope Eq. (15) predicts, `-2 (c+ - c-) / k2` [1/Hz].
+    /// The slope Eq. (15) predicts, `-2 (c+ - c-) / k2` \[1/Hz\].
     pub slope_eq15: f64,
 }
 

@@ -42,15 +42,15 @@ enum Command {
     Simulate {
         #[command(flatten)]
         car: CarArgs,
-        /// Excitation frequency [Hz].
+        /// Excitation frequency \[Hz\].
         #[arg(long, value_name = "HZ")]
         freq_hz: f64,
-        /// End time [s].
+        /// End time \[s\].
         #[arg(long, value_name = "S")]
         t_end: f64,
         #[command(flatten)]
         method: MethodArgs,
-        /// Output interval of trajectory.csv [s] (default: 1/50 of the excitation period).
+        /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
         #[arg(long, value_name = "S")]
         dt: Option<f64>,
         /// Output folder (created).
@@ -61,10 +61,10 @@ enum Command {
     Sweep {
         #[command(flatten)]
         car: CarArgs,
-        /// Lowest frequency [Hz].
+        /// Lowest frequency \[Hz\].
         #[arg(long, value_name = "HZ")]
         f_min: f64,
-        /// Highest frequency [Hz].
+        /// Highest frequency \[Hz\].
         #[arg(long, value_name = "HZ")]
         f_max: f64,
         /// Number of frequencies, both ends included.
@@ -83,10 +83,10 @@ enum Command {
         /// Output folder (created).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
-        /// Lowest sweep frequency [Hz].
+        /// Lowest sweep frequency \[Hz\].
         #[arg(long, value_name = "HZ", default_value_t = 0.5)]
         f_min: f64,
-        /// Highest sweep frequency [Hz].
+        /// Highest sweep frequency \[Hz\].
         #[arg(long, value_name = "HZ", default_value_t = 20.0)]
         f_max: f64,
         /// Sweep points.

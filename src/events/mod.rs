@@ -30,7 +30,7 @@ pub struct Terminal {
 pub struct ZenoGuard {
     /// Largest number of events allowed inside one window.
     pub max_events: usize,
-    /// Window length [s]. `None`: 1e-6 of the run's time span.
+    /// Window length \[s\]. `None`: 1e-6 of the run's time span.
     pub window: Option<f64>,
 }
 
@@ -52,7 +52,7 @@ pub struct EventOptions {
     /// Use the guard's time derivative (when the system provides it) to find a turning point
     /// inside a step and catch a pair of crossings there. Default: on.
     pub turning_points: bool,
-    /// Absolute tolerance on the switching instant (width of the final bracket) [s].
+    /// Absolute tolerance on the switching instant (width of the final bracket) \[s\].
     /// `None`: the integrator's suggestion ([`Integrator::suggested_time_tol`]), else four ulps
     /// of the absolute time.
     ///

@@ -21,10 +21,11 @@ pub mod laplace;
 mod modal;
 
 pub use modal::{
-    Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModeSolution,
+    Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModalCache,
+    ModeSolution,
 };
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::error::{Error, Result};
 use crate::integrators::{DenseOutput, Integrator, Work, check_finite};
@@ -40,7 +41,7 @@ pub enum ScanStep {
         /// Fraction of the shortest period.
         fraction: f64,
     },
-    /// A fixed step [s].
+    /// A fixed step \[s\].
     Fixed(f64),
 }
 
@@ -73,7 +74,15 @@ pub struct Exact<M, const N: usize> {
     x: State<N>,
     dense: ExactDense<N>,
     work: Work,
+    /// exp(mu_j t) of the current mode's forcing terms at `t`, advanced by rotation over
+    /// nominal steps and recomputed every [`PHASE_REFRESH`] steps and at every restart.
+    phase: Vec<nalgebra::Complex<f64>>,
+    phase_age: usize,
 }
+
+/// Nominal steps between fresh evaluations of the forcing phases. The rotation adds about
+/// 2 ulps of relative error per step, below the rounding of `omega t` itself for t > 1 s.
+pub const PHASE_REFRESH: usize = 8;
 
 impl<M, const N: usize> Default for Exact<M, N> {
     fn default() -> Self {
@@ -94,6 +103,8 @@ impl<M, const N: usize> Exact<M, N> {
             x: State::<N>::zeros(),
             dense: ExactDense::empty(),
             work: Work::default(),
+            phase: Vec::new(),
+            phase_age: usize::MAX,
         }
     }
 
@@ -233,29 +244,49 @@ where
         let ms = self.mode_solution(sys, mode)?;
         self.t = t;
         self.x = x;
+        let f = ms.forcing_at(t);
         self.dense = ExactDense {
             mode: Some(ms.clone()),
             t0: t,
             h: 0.0,
             x0: x,
             x1: x,
+            f0: f,
+            f1: f,
+            cache: OnceLock::new(),
         };
         self.current = Some(ms);
+        self.phase_age = usize::MAX;
         Ok(())
     }
 
     fn step(&mut self, _sys: &S, _mode: S::Mode, t_stop: f64) -> Result<()> {
-        let ms = self.current.clone().ok_or(Error::InvalidOption {
+        let ms = self.current.clone().ok_or_else(|| Error::InvalidOption {
             name: "restart",
             value: "not called".into(),
             why: "restart the integrator before stepping",
         })?;
         let span = t_stop - self.t;
         let nominal = self.t + 1.000001 * ms.h_nominal < t_stop;
-        let (h, x1) = if nominal {
-            (ms.h_nominal, ms.step_nominal(self.t, &self.x))
+        let (h, (x1, f0, f1)) = if nominal {
+            if self.phase_age >= PHASE_REFRESH {
+                self.phase = ms.phases(self.t);
+                self.phase_age = 0;
+            }
+            self.phase_age += 1;
+            (
+                ms.h_nominal,
+                ms.step_nominal_phased(self.t, &self.x, &mut self.phase),
+            )
         } else {
-            (span, ms.eval(self.t, &self.x, span))
+            (
+                span,
+                (
+                    ms.eval(self.t, &self.x, span),
+                    ms.forcing_at(self.t),
+                    ms.forcing_at(t_stop),
+                ),
+            )
         };
         let t1 = if nominal { self.t + h } else { t_stop };
         check_finite(t1, &x1)?;
@@ -267,6 +298,9 @@ where
             h,
             x0: self.x,
             x1,
+            f0,
+            f1,
+            cache: OnceLock::new(),
         };
         self.t = t1;
         self.x = x1;
@@ -298,16 +332,25 @@ pub struct ExactDense<const N: usize> {
     h: f64,
     x0: State<N>,
     x1: State<N>,
+    /// Forcing at the start and the end of the step.
+    f0: State<N>,
+    f1: State<N>,
+    /// The modal form's per-step data, computed on the first interior evaluation.
+    cache: OnceLock<Option<ModalCache<N>>>,
 }
 
 impl<const N: usize> ExactDense<N> {
     fn empty() -> Self {
+        let z = State::<N>::zeros();
         ExactDense {
             mode: None,
             t0: 0.0,
             h: 0.0,
-            x0: State::<N>::zeros(),
-            x1: State::<N>::zeros(),
+            x0: z,
+            x1: z,
+            f0: z,
+            f1: z,
+            cache: OnceLock::new(),
         }
     }
 }
@@ -326,16 +369,24 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         if s == self.h {
             return self.x1;
         }
-        match &self.mode {
-            Some(m) => m.eval(self.t0, &self.x0, s),
-            None => self.x0,
+        let Some(m) = &self.mode else {
+            return self.x0;
+        };
+        match self.cache.get_or_init(|| m.cache(self.t0, &self.x0)) {
+            Some(c) => m.eval_cached(c, self.t0, s),
+            None => m.eval(self.t0, &self.x0, s),
         }
     }
     fn eval_derivative(&self, s: f64) -> State<N> {
-        let x = self.eval(s);
-        match &self.mode {
-            Some(m) => m.derivative(self.t0 + s, &x),
-            None => State::<N>::zeros(),
+        let Some(m) = &self.mode else {
+            return State::<N>::zeros();
+        };
+        if s == 0.0 {
+            m.matrix() * self.x0 + self.f0
+        } else if s == self.h {
+            m.matrix() * self.x1 + self.f1
+        } else {
+            m.derivative(self.t0 + s, &self.eval(s))
         }
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {

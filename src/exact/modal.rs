@@ -38,13 +38,56 @@ pub const MAX_MODAL_CONDITION: f64 = 1e6;
 /// Smallest accepted relative distance between a forcing exponent and an eigenvalue.
 pub const MIN_RESONANCE_DISTANCE: f64 = 1e-3;
 
+/// One forcing term with its particular solution, split into real and imaginary parts so that
+/// `Re(c e)` costs two real vector operations.
+#[derive(Debug, Clone)]
+struct Term<const N: usize> {
+    mu: C,
+    /// exp(mu h_nominal).
+    rot_h: C,
+    power: u32,
+    /// Particular-solution coefficients c_q, q = 0..=power: x_p = Re(e^{mu t} sum c_q t^q).
+    c_re: Vec<State<N>>,
+    c_im: Vec<State<N>>,
+    /// The forcing's own coefficient: f = Re(beta t^p e^{mu t}).
+    b_re: State<N>,
+    b_im: State<N>,
+}
+
+impl<const N: usize> Term<N> {
+    /// Particular solution at `t`, given `e = exp(mu t)`.
+    #[inline]
+    fn particular(&self, e: C, t: f64) -> State<N> {
+        let mut x = State::<N>::zeros();
+        let mut tq = 1.0;
+        for (cr, ci) in self.c_re.iter().zip(&self.c_im) {
+            x += (cr * e.re - ci * e.im) * tq;
+            tq *= t;
+        }
+        x
+    }
+    /// Forcing at `t`, given `e = exp(mu t)`.
+    #[inline]
+    fn forcing(&self, e: C, t: f64) -> State<N> {
+        (self.b_re * e.re - self.b_im * e.im) * t.powi(self.power as i32)
+    }
+}
+
 #[derive(Debug, Clone)]
 struct Modal<const N: usize> {
     lambda: SVector<C, N>,
-    v: SMatrix<C, N, N>,
+    v_re: SMatrix<f64, N, N>,
+    v_im: SMatrix<f64, N, N>,
     vinv: SMatrix<C, N, N>,
-    /// Per forcing term: (rate mu, coefficient vectors c_q for q = 0..=p).
-    particular: Vec<(C, Vec<SVector<C, N>>)>,
+    terms: Vec<Term<N>>,
+}
+
+/// What evaluating the modal form inside one step needs, computed once per step on demand:
+/// the modal coordinates of the homogeneous part and `exp(mu t0)` of every forcing term.
+#[derive(Debug, Clone)]
+pub struct ModalCache<const N: usize> {
+    z: SVector<C, N>,
+    e0: Vec<C>,
 }
 
 #[derive(Debug, Clone)]
@@ -72,12 +115,23 @@ pub struct ModeSolution<const N: usize> {
     pub condition: f64,
     /// The formulation in use.
     pub formulation: Formulation,
-    /// The nominal scan step [s].
+    /// The nominal scan step \[s\].
     pub h_nominal: f64,
     form: Form<N>,
     /// Propagator over `h_nominal`: `exp(A h)` (modal) or `exp(M h)` (augmented).
     phi_h: SMatrix<f64, N, N>,
     aug_h: Option<DMatrix<f64>>,
+}
+
+/// `exp(z)`, without the real exponential when `z` is purely imaginary.
+#[inline]
+fn cexp(z: C) -> C {
+    if z.re == 0.0 {
+        let (s, c) = z.im.sin_cos();
+        C::new(c, s)
+    } else {
+        z.exp()
+    }
 }
 
 fn fact(q: u32) -> f64 {
@@ -86,7 +140,7 @@ fn fact(q: u32) -> f64 {
 
 impl<const N: usize> ModeSolution<N> {
     /// Prepare mode `(a, forcing)`. `scan` maps the largest natural frequency of the mode and
-    /// of the forcing [rad/s] to the nominal step. `label` names the mode in errors.
+    /// of the forcing \[rad/s\] to the nominal step. `label` names the mode in errors.
     pub fn new(
         a: SMatrix<f64, N, N>,
         forcing: Forcing<N>,
@@ -148,7 +202,7 @@ impl<const N: usize> ModeSolution<N> {
                     what: "the eigenvector matrix is singular (defective matrix); use the augmented formulation",
                 });
             };
-            let mut particular = Vec::new();
+            let mut terms = Vec::new();
             for term in &forcing.terms {
                 let mu = term.rate;
                 // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally.
@@ -180,13 +234,22 @@ impl<const N: usize> ModeSolution<N> {
                         what: "the forcing is exactly resonant with an eigenvalue; use the augmented formulation",
                     })?;
                 }
-                particular.push((mu, cs));
+                terms.push(Term {
+                    mu,
+                    rot_h: (mu * h_nominal).exp(),
+                    power: term.power,
+                    c_re: cs.iter().map(|c| c.map(|z| z.re)).collect(),
+                    c_im: cs.iter().map(|c| c.map(|z| z.im)).collect(),
+                    b_re: term.coeff.map(|z| z.re),
+                    b_im: term.coeff.map(|z| z.im),
+                });
             }
             Form::Modal(Modal {
                 lambda,
-                v,
+                v_re: v.map(|z| z.re),
+                v_im: v.map(|z| z.im),
                 vinv,
-                particular,
+                terms,
             })
         } else {
             Form::Augmented(Augmented::new(&a, &forcing))
@@ -209,7 +272,8 @@ impl<const N: usize> ModeSolution<N> {
         match &ms.form {
             Form::Modal(m) => {
                 let e = m.lambda.map(|l| (l * h_nominal).exp());
-                ms.phi_h = (m.v * SMatrix::<C, N, N>::from_diagonal(&e) * m.vinv).map(|c| c.re);
+                let v = SMatrix::<C, N, N>::from_fn(|i, j| C::new(m.v_re[(i, j)], m.v_im[(i, j)]));
+                ms.phi_h = (v * SMatrix::<C, N, N>::from_diagonal(&e) * m.vinv).map(|c| c.re);
             }
             Form::Augmented(g) => {
                 ms.aug_h = Some((&g.m * h_nominal).exp());
@@ -244,32 +308,42 @@ impl<const N: usize> ModeSolution<N> {
         self.a * x + self.forcing.eval(t)
     }
 
-    /// The particular solution at `t0 + s` (modal form only), with the exponential split as
-    /// `exp(mu t0) exp(mu s)` so that a small offset keeps its full precision.
-    fn particular(m: &Modal<N>, t0: f64, s: f64) -> State<N> {
-        let t = t0 + s;
-        let mut x = SVector::<C, N>::zeros();
-        for (mu, cs) in &m.particular {
-            let e = (mu * t0).exp() * (mu * s).exp();
-            let mut poly = SVector::<C, N>::zeros();
-            let mut tq = 1.0;
-            for c in cs {
-                poly += c * C::new(tq, 0.0);
-                tq *= t;
-            }
-            x += poly * e;
+    /// The per-step cache of the modal form (`None` for the augmented form).
+    pub fn cache(&self, t0: f64, x0: &State<N>) -> Option<ModalCache<N>> {
+        let Form::Modal(m) = &self.form else {
+            return None;
+        };
+        let e0: Vec<C> = m.terms.iter().map(|term| cexp(term.mu * t0)).collect();
+        let mut xp0 = State::<N>::zeros();
+        for (term, &e) in m.terms.iter().zip(&e0) {
+            xp0 += term.particular(e, t0);
         }
-        x.map(|c| c.re)
+        let z = m.vinv * (x0 - xp0).map(|v| C::new(v, 0.0));
+        Some(ModalCache { z, e0 })
+    }
+
+    /// The state at offset `s` after `t0`, from a [`cache`](Self::cache) of the step (modal
+    /// form). The exponentials are split as `exp(mu t0) exp(mu s)` so that a small offset keeps
+    /// its full precision.
+    pub fn eval_cached(&self, cache: &ModalCache<N>, t0: f64, s: f64) -> State<N> {
+        let Form::Modal(m) = &self.form else {
+            return State::<N>::from_element(f64::NAN);
+        };
+        let t = t0 + s;
+        let mut x = State::<N>::zeros();
+        for (term, &e0) in m.terms.iter().zip(&cache.e0) {
+            x += term.particular(e0 * cexp(term.mu * s), t);
+        }
+        let w = cache.z.zip_map(&m.lambda, |z, l| z * (l * s).exp());
+        x + m.v_re * w.map(|c| c.re) - m.v_im * w.map(|c| c.im)
     }
 
     /// The state at offset `s` after `(t0, x0)`.
     pub fn eval(&self, t0: f64, x0: &State<N>, s: f64) -> State<N> {
         match &self.form {
-            Form::Modal(m) => {
-                let xp0 = Self::particular(m, t0, 0.0);
-                let z = m.vinv * (x0 - xp0).map(|v| C::new(v, 0.0));
-                let e = m.lambda.map(|l| (l * s).exp());
-                Self::particular(m, t0, s) + (m.v * z.component_mul(&e)).map(|c| c.re)
+            Form::Modal(_) => {
+                let cache = self.cache(t0, x0).expect("modal form");
+                self.eval_cached(&cache, t0, s)
             }
             Form::Augmented(g) => {
                 let w0 = g.initial(t0, x0);
@@ -279,14 +353,64 @@ impl<const N: usize> ModeSolution<N> {
         }
     }
 
-    /// The state one nominal scan step after `(t0, x0)`, with the precomputed propagator.
-    pub fn step_nominal(&self, t0: f64, x0: &State<N>) -> State<N> {
+    /// The forcing `f(t)`.
+    pub fn forcing_at(&self, t: f64) -> State<N> {
+        self.forcing.eval(t)
+    }
+
+    /// One nominal scan step after `(t0, x0)`: the state at its end, and the forcing at its
+    /// start and end (for the derivatives there). One complex exponential per forcing term.
+    pub fn step_nominal_full(&self, t0: f64, x0: &State<N>) -> (State<N>, State<N>, State<N>) {
+        let mut phase = self.phases(t0);
+        self.step_nominal_phased(t0, x0, &mut phase)
+    }
+
+    /// `exp(mu_j t)` of every forcing term (modal form; empty for the augmented form).
+    pub fn phases(&self, t: f64) -> Vec<C> {
+        match &self.form {
+            Form::Modal(m) => m.terms.iter().map(|term| cexp(term.mu * t)).collect(),
+            Form::Augmented(_) => Vec::new(),
+        }
+    }
+
+    /// [`step_nominal_full`](Self::step_nominal_full) with the forcing phases `exp(mu_j t0)`
+    /// supplied in `phase`, which is advanced to `exp(mu_j (t0 + h))` by the precomputed
+    /// rotation: no transcendental function is evaluated.
+    pub fn step_nominal_phased(
+        &self,
+        t0: f64,
+        x0: &State<N>,
+        phase: &mut [C],
+    ) -> (State<N>, State<N>, State<N>) {
         let h = self.h_nominal;
         match &self.form {
             Form::Modal(m) => {
-                let xp0 = Self::particular(m, t0, 0.0);
-                Self::particular(m, t0, h) + self.phi_h * (x0 - xp0)
+                let t1 = t0 + h;
+                let z = State::<N>::zeros();
+                let (mut xp0, mut xp1, mut f0, mut f1) = (z, z, z, z);
+                for (term, e) in m.terms.iter().zip(phase.iter_mut()) {
+                    let e0 = *e;
+                    let e1 = e0 * term.rot_h;
+                    xp0 += term.particular(e0, t0);
+                    xp1 += term.particular(e1, t1);
+                    f0 += term.forcing(e0, t0);
+                    f1 += term.forcing(e1, t1);
+                    *e = e1;
+                }
+                (xp1 + self.phi_h * (x0 - xp0), f0, f1)
             }
+            Form::Augmented(_) => (
+                self.step_nominal(t0, x0),
+                self.forcing.eval(t0),
+                self.forcing.eval(t0 + h),
+            ),
+        }
+    }
+
+    /// The state one nominal scan step after `(t0, x0)`, with the precomputed propagator.
+    pub fn step_nominal(&self, t0: f64, x0: &State<N>) -> State<N> {
+        match &self.form {
+            Form::Modal(_) => self.step_nominal_full(t0, x0).0,
             Form::Augmented(g) => {
                 let w0 = g.initial(t0, x0);
                 let w = self.aug_h.as_ref().expect("augmented propagator") * w0;
@@ -297,7 +421,7 @@ impl<const N: usize> ModeSolution<N> {
 }
 
 impl Augmented {
-    /// `M = [[A, C], [0, S]]`: `u_{j,q}(t) = t^q e^{mu_j t} / q!` obey
+    /// `M = [\[A, C\], \[0, S\]]`: `u_{j,q}(t) = t^q e^{mu_j t} / q!` obey
     /// `du_{j,0}/dt = mu u_{j,0}`, `du_{j,q}/dt = mu u_{j,q} + u_{j,q-1}`, each complex value
     /// stored as (re, im); the forcing is `Re(beta_j p_j! u_{j,p_j})`.
     fn new<const N: usize>(a: &SMatrix<f64, N, N>, forcing: &Forcing<N>) -> Self {

@@ -191,7 +191,7 @@ pub fn guard_rate_along_flow<S: HybridSystem<N> + ?Sized, const N: usize>(
 ///
 /// ```
 /// use jounce::model::{Ode, State};
-/// let decay = Ode::new(|_t, x: &State<1>| -x);
+/// let decay = Ode::new(|_t: f64, x: &State<1>| -x);
 /// # let _ = decay;
 /// ```
 #[derive(Clone)]

@@ -28,7 +28,7 @@ pub type CVector<const N: usize> = SVector<Complex<f64>, N>;
 pub struct ExpPolyTerm<const N: usize> {
     /// Complex coefficient vector.
     pub coeff: CVector<N>,
-    /// Exponential rate (real part: growth, imaginary part: angular frequency [rad/s]).
+    /// Exponential rate (real part: growth, imaginary part: angular frequency \[rad/s\]).
     pub rate: Complex<f64>,
     /// Power of `t`.
     pub power: u32,
@@ -118,7 +118,7 @@ impl<const N: usize> Forcing<N> {
             .iter()
             .fold(State::<N>::zeros(), |acc, term| acc + term.eval(t))
     }
-    /// The largest angular frequency among the terms [rad/s].
+    /// The largest angular frequency among the terms \[rad/s\].
     pub fn max_frequency(&self) -> f64 {
         self.terms
             .iter()
@@ -139,7 +139,7 @@ pub struct LinearGuard<const N: usize> {
 }
 
 impl<const N: usize> LinearGuard<N> {
-    /// The guard `x[i] = 0`.
+    /// The guard `x\[i\] = 0`.
     pub fn component(i: usize) -> Self {
         let mut c = State::<N>::zeros();
         c[i] = 1.0;

@@ -52,19 +52,19 @@ impl DamperMode {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct QuarterCarParams {
-    /// Unsprung mass m1 (axle, wheel, tyre) [kg].
+    /// Unsprung mass m1 (axle, wheel, tyre) \[kg\].
     pub m1: f64,
-    /// Sprung mass m2 (body share) [kg].
+    /// Sprung mass m2 (body share) \[kg\].
     pub m2: f64,
-    /// Tyre damping c1 [N s/m].
+    /// Tyre damping c1 \[N s/m\].
     pub c1: f64,
-    /// Tyre stiffness k1 [N/m].
+    /// Tyre stiffness k1 \[N/m\].
     pub k1: f64,
-    /// Suspension spring stiffness k2 [N/m].
+    /// Suspension spring stiffness k2 \[N/m\].
     pub k2: f64,
-    /// Suspension damping in compression, the paper's c2(-) [N s/m].
+    /// Suspension damping in compression, the paper's c2(-) \[N s/m\].
     pub c2_compression: f64,
-    /// Suspension damping in rebound, the paper's c2(+) [N s/m].
+    /// Suspension damping in rebound, the paper's c2(+) \[N s/m\].
     pub c2_rebound: f64,
 }
 
@@ -126,7 +126,7 @@ impl QuarterCarParams {
         Ok(())
     }
 
-    /// Suspension damping in `mode` [N s/m].
+    /// Suspension damping in `mode` \[N s/m\].
     pub fn c2(&self, mode: DamperMode) -> f64 {
         match mode {
             DamperMode::Compression => self.c2_compression,
@@ -134,7 +134,7 @@ impl QuarterCarParams {
         }
     }
 
-    /// The equivalent linear damping of Eq. (13): `(c+ + c-) / 2` [N s/m].
+    /// The equivalent linear damping of Eq. (13): `(c+ + c-) / 2` \[N s/m\].
     pub fn c_eq(&self) -> f64 {
         0.5 * (self.c2_compression + self.c2_rebound)
     }
@@ -149,7 +149,7 @@ impl QuarterCarParams {
     }
 
     /// Coefficients of the characteristic polynomial Delta(s) of Eq. (5) in `mode`, highest
-    /// power first: `[m1 m2, (m1+m2) c2 + m2 c1, (m1+m2) k2 + m2 k1 + c1 c2, c1 k2 + c2 k1, k1 k2]`.
+    /// power first: `\[m1 m2, (m1+m2) c2 + m2 c1, (m1+m2) k2 + m2 k1 + c1 c2, c1 k2 + c2 k1, k1 k2\]`.
     pub fn characteristic_polynomial(&self, mode: DamperMode) -> [f64; 5] {
         let QuarterCarParams {
             m1, m2, c1, k1, k2, ..
@@ -217,7 +217,7 @@ pub struct QuarterCar {
 }
 
 impl QuarterCar {
-    /// The car with validated `params`, excited at `freq_hz` [Hz] (> 0).
+    /// The car with validated `params`, excited at `freq_hz` \[Hz\] (> 0).
     pub fn new(params: QuarterCarParams, freq_hz: f64) -> Result<Self> {
         params.validate()?;
         if !(freq_hz.is_finite() && freq_hz > 0.0) {
@@ -242,17 +242,17 @@ impl QuarterCar {
         &self.params
     }
 
-    /// Excitation angular frequency omega [rad/s].
+    /// Excitation angular frequency omega \[rad/s\].
     pub fn omega(&self) -> f64 {
         self.omega
     }
 
-    /// Excitation frequency [Hz].
+    /// Excitation frequency \[Hz\].
     pub fn freq_hz(&self) -> f64 {
         self.omega / (2.0 * std::f64::consts::PI)
     }
 
-    /// Excitation period [s].
+    /// Excitation period \[s\].
     pub fn period(&self) -> f64 {
         2.0 * std::f64::consts::PI / self.omega
     }
@@ -262,12 +262,12 @@ impl QuarterCar {
         QuarterCar::new(self.params.linearised(), self.freq_hz()).expect("validated already")
     }
 
-    /// Ground displacement x0(t) = sin(omega t) [delta0].
+    /// Ground displacement x0(t) = sin(omega t) \[delta0\].
     pub fn ground(&self, t: f64) -> f64 {
         (self.omega * t).sin()
     }
 
-    /// Ground velocity dx0/dt [delta0/s].
+    /// Ground velocity dx0/dt \[delta0/s\].
     pub fn ground_velocity(&self, t: f64) -> f64 {
         self.omega * (self.omega * t).cos()
     }
@@ -277,7 +277,7 @@ impl QuarterCar {
         State::<4>::new(0.0, 0.0, -self.omega, 0.0)
     }
 
-    /// The paper's initial-value problem: from rest at t = 0 until `t_end` [s].
+    /// The paper's initial-value problem: from rest at t = 0 until `t_end` \[s\].
     pub fn ivp_from_rest(&self, t_end: f64) -> Ivp<DamperMode, 4> {
         Ivp {
             t0: 0.0,

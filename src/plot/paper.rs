@@ -23,9 +23,9 @@ pub const PAPER_TABLE1: [(DamperMode, usize, &str, &str); 4] = [
     (DamperMode::Rebound, 2, "-38.986756", "49.996050"),
 ];
 
-/// The Fig. 13 slope the paper reports from its own data [1/Hz].
+/// The Fig. 13 slope the paper reports from its own data \[1/Hz\].
 pub const PAPER_FIG13_SLOPE: f64 = -0.27953;
-/// The slope the paper computes from Eq. (15) [1/Hz].
+/// The slope the paper computes from Eq. (15) \[1/Hz\].
 pub const PAPER_EQ15_SLOPE: f64 = -0.27938;
 
 /// What to reproduce.
@@ -33,13 +33,13 @@ pub const PAPER_EQ15_SLOPE: f64 = -0.27938;
 pub struct ReproduceOptions {
     /// Car parameters (default: the `paper` preset).
     pub params: QuarterCarParams,
-    /// Lowest sweep frequency [Hz].
+    /// Lowest sweep frequency \[Hz\].
     pub f_min: f64,
-    /// Highest sweep frequency [Hz].
+    /// Highest sweep frequency \[Hz\].
     pub f_max: f64,
     /// Sweep points (both ends included).
     pub points: usize,
-    /// Frequency of the time histories of Figs. 3–6 [Hz] (the paper: 2 Hz).
+    /// Frequency of the time histories of Figs. 3–6 \[Hz\] (the paper: 2 Hz).
     pub history_hz: f64,
     /// Steady-state computation (integrator, tolerance).
     pub steady: SteadyStateOptions,
@@ -67,9 +67,9 @@ pub struct ReproduceReport {
     pub fig13: Fig13,
     /// Table 1 rows as computed: (mode, pair, real, imaginary).
     pub table1: Vec<(DamperMode, usize, f64, f64)>,
-    /// Wall time of the sweep [s].
+    /// Wall time of the sweep \[s\].
     pub sweep_seconds: f64,
-    /// Wall time of everything [s].
+    /// Wall time of everything \[s\].
     pub total_seconds: f64,
 }
 
