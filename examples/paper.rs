@@ -21,7 +21,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use jounce::plot::paper::{PAPER_FIG13_SLOPE, ReproduceOptions, reproduce};
 
 fn main() -> Result<(), jounce::Error> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "figures-example".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "figures-example".into());
     let opts = ReproduceOptions::default(); // the paper preset, 0.5-20 Hz, 100 points, exact
     let done = AtomicUsize::new(0);
     let report = reproduce(

@@ -51,7 +51,9 @@ impl BumpCar {
     }
     fn ground_accel(&self, mode: Mode, t: f64) -> f64 {
         match mode.phase {
-            Phase::OnBump => -self.height * self.w() * self.w() * (self.w() * (t - self.t_on)).sin(),
+            Phase::OnBump => {
+                -self.height * self.w() * self.w() * (self.w() * (t - self.t_on)).sin()
+            }
             _ => 0.0,
         }
     }
@@ -84,7 +86,14 @@ impl HybridSystem<4> for BumpCar {
     fn guard(&self, mode: Mode, g: usize, t: f64, x: &State<4>) -> f64 {
         self.linear_guard(mode, g).eval(t, x)
     }
-    fn guard_rate(&self, mode: Mode, g: usize, _t: f64, _x: &State<4>, dx: &State<4>) -> Option<f64> {
+    fn guard_rate(
+        &self,
+        mode: Mode,
+        g: usize,
+        _t: f64,
+        _x: &State<4>,
+        dx: &State<4>,
+    ) -> Option<f64> {
         Some(self.linear_guard(mode, g).rate(dx))
     }
     fn on_event(&self, mode: Mode, g: usize, _t: f64, x: &State<4>) -> EventAction<Mode, 4> {
@@ -98,13 +107,20 @@ impl HybridSystem<4> for BumpCar {
                 // dx0/dt jumps by +H W at the start and by +H W (from -H W to 0) at the end.
                 y[2] -= self.height * self.w();
                 Mode {
-                    phase: if g == BUMP_START { Phase::OnBump } else { Phase::After },
+                    phase: if g == BUMP_START {
+                        Phase::OnBump
+                    } else {
+                        Phase::After
+                    },
                     ..mode
                 }
             }
             _ => mode,
         };
-        EventAction::Switch { mode: next, state: y }
+        EventAction::Switch {
+            mode: next,
+            state: y,
+        }
     }
     fn guard_name(&self, g: usize) -> String {
         ["dy2/dt", "bump start", "bump end"][g.min(2)].into()
@@ -121,7 +137,11 @@ impl PiecewiseLinear<4> for BumpCar {
                 let w = self.w();
                 // H W^2 sin(W (t - t_on)) = H W^2 cos(W t - W t_on - pi/2)
                 let v = State::<4>::new(0.0, 0.0, self.height * w * w, 0.0);
-                Forcing::none().with(ExpPolyTerm::cos_phase(w, -w * self.t_on - std::f64::consts::FRAC_PI_2, v))
+                Forcing::none().with(ExpPolyTerm::cos_phase(
+                    w,
+                    -w * self.t_on - std::f64::consts::FRAC_PI_2,
+                    v,
+                ))
             }
             _ => Forcing::none(),
         }
@@ -154,8 +174,17 @@ fn main() -> Result<(), jounce::Error> {
         },
     };
     let exact = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default())?;
-    let rk = solve(&car, &mut Dopri5::new().tolerances(1e-11, 1e-13), &ivp, &SolveOptions::default())?;
-    println!("{} events (exact), {} (dopri5)", exact.events.len(), rk.events.len());
+    let rk = solve(
+        &car,
+        &mut Dopri5::new().tolerances(1e-11, 1e-13),
+        &ivp,
+        &SolveOptions::default(),
+    )?;
+    println!(
+        "{} events (exact), {} (dopri5)",
+        exact.events.len(),
+        rk.events.len()
+    );
     let mut worst: f64 = 0.0;
     for (a, b) in exact.events.iter().zip(&rk.events) {
         worst = worst.max((a.t - b.t).abs());
@@ -172,11 +201,16 @@ fn main() -> Result<(), jounce::Error> {
     let peak = exact
         .segments()
         .iter()
-        .flat_map(|s| (0..=8).map(move |k| s.eval(s.t_start + (s.t_end - s.t_start) * k as f64 / 8.0)[1]))
+        .flat_map(|s| {
+            (0..=8).map(move |k| s.eval(s.t_start + (s.t_end - s.t_start) * k as f64 / 8.0)[1])
+        })
         .fold(f64::INFINITY, f64::min);
     println!("largest suspension compression: {:.4} m", -peak);
     println!("largest event-time difference exact vs dopri5 (rtol 1e-11): {worst:.2e} s");
-    println!("final state difference: {:.2e}", (exact.x_final - rk.x_final).amax());
+    println!(
+        "final state difference: {:.2e}",
+        (exact.x_final - rk.x_final).amax()
+    );
     assert_eq!(exact.events.len(), rk.events.len());
     assert!(worst < 1e-8);
     Ok(())

@@ -17,13 +17,18 @@
 use jounce::compare::{CompareOptions, compare};
 
 fn main() -> Result<(), jounce::Error> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "compare-example".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "compare-example".into());
     let opts = CompareOptions {
         repeats: 3,
         ..CompareOptions::default()
     };
     let rows = compare(&opts)?;
-    println!("{:<20} {:>9} {:>12} {:>12} {:>10} {:>10}", "method", "setting", "t_err [s]", "x_err", "rhs", "time [s]");
+    println!(
+        "{:<20} {:>9} {:>12} {:>12} {:>10} {:>10}",
+        "method", "setting", "t_err [s]", "x_err", "rhs", "time [s]"
+    );
     for r in &rows {
         println!(
             "{:<20} {:>9.0e} {:>12.2e} {:>12.2e} {:>10} {:>10.2e}",

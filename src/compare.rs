@@ -86,11 +86,17 @@ pub struct Row {
     pub wall_s: f64,
 }
 
-struct Outcome {
-    switches: Vec<f64>,
-    final_state: State<4>,
-    rhs_evals: usize,
-    steps: usize,
+/// What one run of a method produced.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Switching instants [s].
+    pub switches: Vec<f64>,
+    /// State at the end.
+    pub final_state: State<4>,
+    /// Right-hand-side evaluations.
+    pub rhs_evals: usize,
+    /// Accepted plus rejected steps.
+    pub steps: usize,
 }
 
 fn validate(opts: &CompareOptions) -> Result<QuarterCar> {
@@ -234,7 +240,7 @@ pub fn compare(opts: &CompareOptions) -> Result<Vec<Row>> {
 }
 
 /// The damper's sign inside the right-hand side; switches found afterwards for scoring.
-fn naive(car: &QuarterCar, t_end: f64, rtol: f64) -> Result<Outcome> {
+pub fn naive(car: &QuarterCar, t_end: f64, rtol: f64) -> Result<Outcome> {
     let c = *car;
     let ode = Ode::new(move |t, x: &State<4>| {
         let mode = if x[3] < 0.0 {
@@ -387,8 +393,8 @@ fn peer_run(
     })
 }
 
-/// Drive a peer segment by segment between switches.
-fn segmentwise(car: &QuarterCar, which: Peer, t_end: f64, rtol: f64) -> Result<Outcome> {
+/// Drive a peer segment by segment between switches, from rest until `t_end`.
+pub fn segmentwise(car: &QuarterCar, which: Peer, t_end: f64, rtol: f64) -> Result<Outcome> {
     let params = *car.params();
     let make = |mode| PeerMode {
         a: params.matrix(mode),

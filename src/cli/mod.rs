@@ -43,15 +43,15 @@ enum Command {
         #[command(flatten)]
         car: CarArgs,
         /// Excitation frequency \[Hz\].
-        #[arg(long, value_name = "HZ")]
+        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
         freq_hz: f64,
         /// End time \[s\].
-        #[arg(long, value_name = "S")]
+        #[arg(long, allow_negative_numbers = true, value_name = "S")]
         t_end: f64,
         #[command(flatten)]
         method: MethodArgs,
         /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
-        #[arg(long, value_name = "S")]
+        #[arg(long, allow_negative_numbers = true, value_name = "S")]
         dt: Option<f64>,
         /// Output folder (created).
         #[arg(long, value_name = "DIR")]
@@ -62,10 +62,10 @@ enum Command {
         #[command(flatten)]
         car: CarArgs,
         /// Lowest frequency \[Hz\].
-        #[arg(long, value_name = "HZ")]
+        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
         f_min: f64,
         /// Highest frequency \[Hz\].
-        #[arg(long, value_name = "HZ")]
+        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
         f_max: f64,
         /// Number of frequencies, both ends included.
         #[arg(long, value_name = "N", default_value_t = 100)]
@@ -84,10 +84,20 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Lowest sweep frequency \[Hz\].
-        #[arg(long, value_name = "HZ", default_value_t = 0.5)]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            value_name = "HZ",
+            default_value_t = 0.5
+        )]
         f_min: f64,
         /// Highest sweep frequency \[Hz\].
-        #[arg(long, value_name = "HZ", default_value_t = 20.0)]
+        #[arg(
+            long,
+            allow_negative_numbers = true,
+            value_name = "HZ",
+            default_value_t = 20.0
+        )]
         f_max: f64,
         /// Sweep points.
         #[arg(long, value_name = "N", default_value_t = 100)]
@@ -134,10 +144,20 @@ struct MethodArgs {
     #[arg(long, value_enum, default_value_t = MethodName::Exact)]
     method: MethodName,
     /// Relative tolerance (rk45).
-    #[arg(long, value_name = "R", default_value_t = 1e-10)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "R",
+        default_value_t = 1e-10
+    )]
     rtol: f64,
     /// Absolute tolerance (rk45).
-    #[arg(long, value_name = "A", default_value_t = 1e-12)]
+    #[arg(
+        long,
+        allow_negative_numbers = true,
+        value_name = "A",
+        default_value_t = 1e-12
+    )]
     atol: f64,
 }
 
@@ -191,7 +211,17 @@ fn load_config(path: &Path) -> Result<QuarterCarParams, Error> {
     let parsed = if json {
         serde_json::from_str::<QuarterCarParams>(&text).map_err(|e| e.to_string())
     } else {
-        toml::from_str::<QuarterCarParams>(&text).map_err(|e| e.message().to_string())
+        toml::from_str::<QuarterCarParams>(&text).map_err(|e| {
+            // Point at the offending line, which names the field.
+            match e.span() {
+                Some(span) => {
+                    let line_no = text[..span.start.min(text.len())].matches('\n').count();
+                    let line = text.lines().nth(line_no).unwrap_or("").trim();
+                    format!("{} (line {}: `{line}`)", e.message(), line_no + 1)
+                }
+                None => e.message().to_string(),
+            }
+        })
     };
     parsed.map_err(|why| Error::Config {
         path: path.to_path_buf(),

@@ -1,0 +1,304 @@
+//! The `jounce` binary, run as a user would run it.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+fn jounce(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_jounce"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "jounce-cli-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn roots_json_is_table1() {
+    let o = jounce(&["roots", "--preset", "paper", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 2);
+    assert_eq!(modes[0]["mode"], "compression");
+    assert_eq!(modes[0]["c2"], 515.0);
+    assert_eq!(modes[1]["c2"], 2750.0);
+    let roots = modes[0]["roots"].as_array().unwrap();
+    assert_eq!(roots.len(), 4);
+    let re = roots[0][0].as_f64().unwrap();
+    let im = roots[0][1].as_f64().unwrap();
+    assert_eq!(format!("{re:.8}"), "-0.88846740");
+    assert_eq!(format!("{im:.7}"), "7.7499996");
+    let r = modes[1]["roots"][2].as_array().unwrap();
+    assert_eq!(format!("{:.6}", r[0].as_f64().unwrap()), "-38.986756");
+    // The plain table too.
+    let o = jounce(&["roots"]);
+    assert!(o.status.success() && stdout(&o).contains("rebound"));
+}
+
+#[test]
+fn preset_round_trips_through_config() {
+    let o = jounce(&["preset", "paper"]);
+    assert!(o.status.success());
+    let dir = scratch("preset");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("car.toml");
+    std::fs::write(&file, stdout(&o)).unwrap();
+    let a = jounce(&["roots", "--json", "--config", file.to_str().unwrap()]);
+    let b = jounce(&["roots", "--json"]);
+    assert!(a.status.success(), "{}", stderr(&a));
+    assert_eq!(stdout(&a), stdout(&b));
+    // JSON config as well.
+    let json = dir.join("car.json");
+    std::fs::write(
+        &json,
+        r#"{"m1": 36, "m2": 240, "c1": 50, "k1": 160000, "k2": 16000, "c2_compression": 515, "c2_rebound": 2750}"#,
+    )
+    .unwrap();
+    let c = jounce(&["roots", "--json", "--config", json.to_str().unwrap()]);
+    assert_eq!(stdout(&c), stdout(&b), "{}", stderr(&c));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_writes_trajectory_and_events() {
+    for method in ["exact", "rk45"] {
+        let dir = scratch("sim");
+        let o = jounce(&[
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            "2",
+            "--t-end",
+            "2",
+            "--method",
+            method,
+            "--rtol",
+            "1e-10",
+            "--atol",
+            "1e-12",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let summary: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap();
+        assert_eq!(summary["stop"]["reason"], "finished");
+        let switches = summary["switches"].as_u64().unwrap();
+        assert!(switches >= 7, "{switches}");
+        let traj = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
+        let header = traj.lines().next().unwrap();
+        assert!(header.starts_with("t,y1,y2,y3,y4,"), "{header}");
+        assert!(header.ends_with(",mode"));
+        // Grid rows (2 s / (T/50) + 1) plus two rows per switch.
+        assert_eq!(traj.lines().count() - 1, 201 + 2 * switches as usize);
+        let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
+        let mut lines = events.lines();
+        assert!(lines.next().unwrap().starts_with("t,from,to,y1,y2,y3,y4"));
+        assert_eq!(lines.count() as u64, switches);
+        assert!(events.contains("compression,rebound"));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn sweep_writes_the_documented_columns() {
+    let dir = scratch("sweep");
+    let o = jounce(&[
+        "sweep",
+        "--f-min",
+        "1",
+        "--f-max",
+        "5",
+        "--points",
+        "5",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let mut want = vec!["f_hz".to_string()];
+    for prefix in ["", "lin_"] {
+        for q in ["x1", "x2", "y1", "y2"] {
+            for s in ["mean", "rms", "amp"] {
+                want.push(format!("{prefix}{s}_{q}"));
+            }
+        }
+    }
+    want.push("eq15_mean_y2".into());
+    want.push("switches_per_period".into());
+    for w in &want {
+        assert!(header.contains(&w.as_str()), "missing column {w}");
+    }
+    let rows: Vec<&str> = text.lines().skip(1).collect();
+    assert_eq!(rows.len(), 5);
+    assert!(rows[0].starts_with("1e0,"), "{}", rows[0]);
+    assert!(rows[4].starts_with("5e0,"), "{}", rows[4]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn reproduce_writes_every_figure() {
+    let dir = scratch("repro");
+    let o = jounce(&["reproduce", "--points", "6", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for k in 3..=13 {
+        for ext in ["png", "svg", "csv"] {
+            let f = dir.join(format!("fig{k:02}.{ext}"));
+            assert!(
+                f.metadata().map(|m| m.len() > 100).unwrap_or(false),
+                "{}",
+                f.display()
+            );
+        }
+    }
+    for f in ["table1.csv", "sweep.csv", "summary.md"] {
+        assert!(dir.join(f).exists(), "{f}");
+    }
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap();
+    assert!(!summary.contains("DIFFER"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Bad input: one line on stderr naming the field, non-zero exit, no panic, no output folder.
+#[test]
+fn bad_input_is_a_one_line_error_and_leaves_no_files() {
+    let dir = scratch("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cfg = |name: &str, body: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, body).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good = "m1 = 36.0\nm2 = 240.0\nc1 = 50.0\nk1 = 160000.0\nk2 = 16000.0\nc2_compression = 515.0\nc2_rebound = 2750.0\n";
+    let nan = cfg("nan.toml", &good.replace("m1 = 36.0", "m1 = nan"));
+    let neg = cfg("neg.toml", &good.replace("k2 = 16000.0", "k2 = -1.0"));
+    let zero_mass = cfg("zero.toml", &good.replace("m2 = 240.0", "m2 = 0.0"));
+    let unknown = cfg("unknown.toml", &format!("{good}m3 = 1.0\n"));
+    let wrong_type = cfg("type.toml", &good.replace("m1 = 36.0", "m1 = \"heavy\""));
+    let missing_field = cfg("missing.toml", &good.replace("c1 = 50.0\n", ""));
+    let malformed = cfg("bad.toml", "m1 = = 3");
+    let bad_json = cfg(
+        "bad.json",
+        r#"{"m1": 36, "m2": -240, "c1": 50, "k1": 160000, "k2": 16000, "c2_compression": 515, "c2_rebound": 2750}"#,
+    );
+    let out = dir.join("out");
+    let o_ = out.to_str().unwrap();
+    let sim = |extra: &[&str]| {
+        let mut a = vec!["simulate", "--freq-hz", "2", "--t-end", "1", "--out", o_];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["roots".into(), "--preset".into(), "nosuch".into()],
+            "preset",
+        ),
+        (vec!["preset".into(), "nosuch".into()], "preset"),
+        (
+            vec![
+                "roots".into(),
+                "--config".into(),
+                dir.join("absent.toml").to_str().unwrap().into(),
+            ],
+            "absent.toml",
+        ),
+        (sim(&["--config", &nan]), "m1"),
+        (sim(&["--config", &neg]), "k2"),
+        (sim(&["--config", &zero_mass]), "m2"),
+        (sim(&["--config", &unknown]), "m3"),
+        (sim(&["--config", &wrong_type]), "m1"),
+        (sim(&["--config", &missing_field]), "c1"),
+        (sim(&["--config", &malformed]), "bad.toml"),
+        (sim(&["--config", &bad_json]), "m2"),
+        (
+            vec!["simulate", "--freq-hz", "0", "--t-end", "1", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "freq_hz",
+        ),
+        (
+            vec!["simulate", "--freq-hz", "NaN", "--t-end", "1", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "freq_hz",
+        ),
+        (
+            vec!["simulate", "--freq-hz", "2", "--t-end", "-1", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "t-end",
+        ),
+        (
+            vec!["simulate", "--freq-hz", "2", "--t-end", "abc", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "t-end",
+        ),
+        (sim(&["--method", "rk45", "--rtol", "0"]), "rtol"),
+        (sim(&["--method", "rk45", "--atol", "-1"]), "atol"),
+        (sim(&["--method", "euler"]), "method"),
+        (
+            vec!["sweep", "--f-min", "5", "--f-max", "1", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "f_max",
+        ),
+        (
+            vec!["sweep", "--f-min", "1", "--f-max", "1", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "f_max",
+        ),
+        (
+            vec![
+                "sweep", "--f-min", "1", "--f-max", "5", "--points", "1", "--out", o_,
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "points",
+        ),
+        (
+            vec!["reproduce", "--points", "0", "--out", o_]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "points",
+        ),
+    ];
+    for (args, field) in cases {
+        let a: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = jounce(&a);
+        let err = stderr(&o);
+        assert!(!o.status.success(), "{a:?} succeeded");
+        assert!(!err.contains("panicked"), "{a:?} panicked: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{a:?}: {err}");
+        assert!(err.contains(field), "{a:?}: expected '{field}' in: {err}");
+        assert!(!out.exists(), "{a:?} left {}", out.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
