@@ -154,15 +154,12 @@ where
 
         // Sample points of this step.
         let m = n_inner + 2;
-        for (j, s) in s_pts.iter_mut().enumerate() {
-            *s = if j == m - 1 {
-                h
-            } else {
-                h * j as f64 / (m - 1) as f64
-            };
-        }
         let any_active = tracks.iter().any(|t| t.dir.is_some());
         if any_active {
+            s_pts[m - 1] = h;
+            for (j, s) in s_pts.iter_mut().enumerate().take(m - 1).skip(1) {
+                *s = h * j as f64 / (m - 1) as f64;
+            }
             // The left end's rates are usually known from the previous step.
             let need_left = ev_opts.turning_points
                 && tracks.iter().any(|t| t.dir.is_some() && t.rate.is_none());

@@ -76,6 +76,9 @@ impl<const N: usize> Term<N> {
 #[derive(Debug, Clone)]
 struct Modal<const N: usize> {
     lambda: SVector<C, N>,
+    /// For each eigenvalue, the index of an earlier eigenvalue it is the conjugate of (its
+    /// exponential is then the conjugate of that one's), or `usize::MAX`.
+    conj_of: [usize; N],
     v_re: SMatrix<f64, N, N>,
     v_im: SMatrix<f64, N, N>,
     vinv: SMatrix<C, N, N>,
@@ -244,8 +247,22 @@ impl<const N: usize> ModeSolution<N> {
                     b_im: term.coeff.map(|z| z.im),
                 });
             }
+            let mut conj_of = [usize::MAX; N];
+            for k in 0..N {
+                for j in 0..k {
+                    let l = lambda[k];
+                    if l.im != 0.0
+                        && conj_of[j] == usize::MAX
+                        && (lambda[j].conj() - l).norm() <= 4.0 * f64::EPSILON * l.norm()
+                    {
+                        conj_of[k] = j;
+                        break;
+                    }
+                }
+            }
             Form::Modal(Modal {
                 lambda,
+                conj_of,
                 v_re: v.map(|z| z.re),
                 v_im: v.map(|z| z.im),
                 vinv,
@@ -334,7 +351,14 @@ impl<const N: usize> ModeSolution<N> {
         for (term, &e0) in m.terms.iter().zip(&cache.e0) {
             x += term.particular(e0 * cexp(term.mu * s), t);
         }
-        let w = cache.z.zip_map(&m.lambda, |z, l| z * (l * s).exp());
+        let mut e = SVector::<C, N>::zeros();
+        for k in 0..N {
+            e[k] = match m.conj_of[k] {
+                usize::MAX => (m.lambda[k] * s).exp(),
+                j => e[j].conj(),
+            };
+        }
+        let w = cache.z.component_mul(&e);
         x + m.v_re * w.map(|c| c.re) - m.v_im * w.map(|c| c.im)
     }
 
@@ -391,10 +415,19 @@ impl<const N: usize> ModeSolution<N> {
                 for (term, e) in m.terms.iter().zip(phase.iter_mut()) {
                     let e0 = *e;
                     let e1 = e0 * term.rot_h;
-                    xp0 += term.particular(e0, t0);
-                    xp1 += term.particular(e1, t1);
-                    f0 += term.forcing(e0, t0);
-                    f1 += term.forcing(e1, t1);
+                    if term.power == 0 {
+                        // Harmonic or exponential forcing: no polynomial factor.
+                        let (cr, ci) = (&term.c_re[0], &term.c_im[0]);
+                        xp0 += cr * e0.re - ci * e0.im;
+                        xp1 += cr * e1.re - ci * e1.im;
+                        f0 += term.b_re * e0.re - term.b_im * e0.im;
+                        f1 += term.b_re * e1.re - term.b_im * e1.im;
+                    } else {
+                        xp0 += term.particular(e0, t0);
+                        xp1 += term.particular(e1, t1);
+                        f0 += term.forcing(e0, t0);
+                        f1 += term.forcing(e1, t1);
+                    }
                     *e = e1;
                 }
                 (xp1 + self.phi_h * (x0 - xp0), f0, f1)

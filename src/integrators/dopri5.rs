@@ -50,6 +50,10 @@ const BETA: f64 = 0.04;
 const EXPO1: f64 = 0.2 - BETA * 0.75;
 const FAC_MIN: f64 = 0.2; // largest decrease: h_new >= 0.2 h
 const FAC_MAX: f64 = 10.0; // largest increase: h_new <= 10 h
+/// ln(1e-4), the floor of facold.
+const LN_1E_4: f64 = -9.210_340_371_976_182;
+/// (1e-4)^BETA, facold^BETA at a (re)start.
+const FACOLD0_BETA: f64 = 0.691_830_970_918_936_5;
 
 /// The adaptive Dormand–Prince 5(4) integrator.
 ///
@@ -69,7 +73,8 @@ pub struct Dopri5<const N: usize> {
     x: State<N>,
     k1: State<N>,
     h: f64,
-    facold: f64,
+    /// facold^BETA of the PI controller (facold = the last accepted error, at least 1e-4).
+    facold_beta: f64,
     fresh: bool,
     dense: Dopri5Dense<N>,
     work: Work,
@@ -94,7 +99,7 @@ impl<const N: usize> Dopri5<N> {
             x: State::<N>::zeros(),
             k1: State::<N>::zeros(),
             h: 0.0,
-            facold: 1e-4,
+            facold_beta: FACOLD0_BETA,
             fresh: true,
             dense: Dopri5Dense::default(),
             work: Work::default(),
@@ -221,7 +226,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
         self.x = x;
         self.k1 = self.rhs(sys, mode, t, &x);
         check_finite(t, &self.k1)?;
-        self.facold = 1e-4;
+        self.facold_beta = FACOLD0_BETA;
         if self.h == 0.0 {
             self.fresh = true;
         }
@@ -283,15 +288,17 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             if !en.is_finite() {
                 en = 1e10; // treat as a large error: shrink the step
             }
-            let fac11 = en.powf(EXPO1);
+            // en^EXPO1 and facold^BETA through one logarithm and exponentials (cheaper than
+            // two powf; facold^BETA is kept from the last accepted step).
+            let ln_en = en.max(1e-300).ln();
+            let fac11 = (EXPO1 * ln_en).exp();
             if en <= 1.0 {
-                let fac =
-                    (fac11 / self.facold.powf(BETA) / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
+                let fac = (fac11 / self.facold_beta / SAFETY).clamp(1.0 / FAC_MAX, 1.0 / FAC_MIN);
                 let mut hnew = h / fac;
                 if rejected_last {
                     hnew = hnew.min(h);
                 }
-                self.facold = en.max(1e-4);
+                self.facold_beta = (BETA * ln_en.max(LN_1E_4)).exp();
                 check_finite(t1, &x1)?;
                 let ydiff = x1 - x;
                 let bspl = k1 * h - ydiff;

@@ -1,0 +1,66 @@
+"""Peers measured side by side in one run, whole processes timed (median of repeats).
+
+Workload W: the paper's car from rest for 30 s at 1, 2, 5, 10 and 20 Hz, every switch located.
+jounce's exact integrator, jounce's Dopri5 (rtol 1e-10), ode_solvers' Dopri5 driven segment by
+segment (rtol 1e-10), SciPy solve_ivp RK45 and DOP853 (rtol 1e-10, terminal events, restarts).
+Switching instants are scored against the exact integrator. Run through benches/peers.sh.
+"""
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+W = os.path.join(ROOT, "target", "release", "examples", "workload_w")
+SCIPY = os.path.join(ROOT, "benches", "scipy_w.py")
+
+
+def timed(cmd, repeats):
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        subprocess.run(cmd, check=True)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times)
+
+
+def main():
+    repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
+    tmp = tempfile.mkdtemp()
+    methods = [
+        ("jounce exact", lambda o: [W, "exact", o], repeats),
+        ("jounce dopri5 (rtol 1e-10)", lambda o: [W, "rk45", o], repeats),
+        ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o: [W, "ode_solvers-dopri5", o], repeats),
+        ("scipy RK45 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "RK45", o], max(1, repeats // 2)),
+        ("scipy DOP853 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "DOP853", o], max(1, repeats // 2)),
+    ]
+    results = []
+    for name, cmd, n in methods:
+        out = os.path.join(tmp, name.split()[0] + str(len(results)) + ".json")
+        wall = timed(cmd(out), n)
+        with open(out) as fh:
+            results.append((name, wall, json.load(fh)))
+    ref = results[0][2]
+    base = results[0][1]
+    print(f"Workload W: paper car from rest, 30 s at 1, 2, 5, 10, 20 Hz; whole processes, median of repeats")
+    print(f"{'method':<48} {'wall [s]':>10} {'x exact':>10} {'switches':>9} {'max |dt| vs exact [s]':>24}")
+    for name, wall, doc in results:
+        n = 0
+        worst = 0.0
+        mismatch = False
+        for run, rrun in zip(doc["runs"], ref["runs"]):
+            a, b = run["switches"], rrun["switches"]
+            n += len(a)
+            if len(a) != len(b):
+                mismatch = True
+            for x, y in zip(a, b):
+                worst = max(worst, abs(x - y))
+        err = f"{worst:.2e}" + (" (count differs)" if mismatch else "")
+        print(f"{name:<48} {wall:>10.4f} {wall / base:>10.1f} {n:>9} {err:>24}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+//! Workload W of the peer comparison: the paper's car from rest for 30 s at 1, 2, 5, 10 and
+//! 20 Hz, every damper switch located. Run as a whole process by `benches/peers.py`.
+//!
+//! Model: the `paper` quarter car, `x0 = sin(omega t)`, from rest. Methods: `exact` (the exact
+//! integrator), `rk45` (jounce's Dopri5 with event location, rtol 1e-10, atol 1e-12),
+//! `ode_solvers-dopri5` (that crate driven segment by segment, rtol 1e-10).
+//!
+//! Demonstrates: the same workload under several integrators, switching instants as JSON.
+//!
+//! Writes JSON `{"method": ..., "runs": [{"f_hz": f, "switches": [t, ...]}, ...]}` to the file
+//! given as the second argument (default: standard output).
+//!
+//! ```sh
+//! cargo run --release --example workload_w -- exact w.json
+//! ```
+
+use jounce::compare::{Peer, segmentwise};
+use jounce::exact::Exact;
+use jounce::integrators::Dopri5;
+use jounce::model::{QuarterCar, QuarterCarParams};
+use jounce::{SolveOptions, solve};
+
+fn main() -> Result<(), jounce::Error> {
+    let method = std::env::args().nth(1).unwrap_or_else(|| "exact".into());
+    let out = std::env::args().nth(2);
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let mut runs = Vec::new();
+    for f in [1.0, 2.0, 5.0, 10.0, 20.0] {
+        let car = QuarterCar::new(QuarterCarParams::paper(), f)?;
+        let ivp = car.ivp_from_rest(30.0);
+        let switches = match method.as_str() {
+            "exact" => solve(&car, &mut Exact::new(), &ivp, &opts)?.event_times(),
+            "rk45" => solve(
+                &car,
+                &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                &ivp,
+                &opts,
+            )?
+            .event_times(),
+            "ode_solvers-dopri5" => segmentwise(&car, Peer::Dopri5, 30.0, 1e-10)?.switches,
+            other => {
+                eprintln!("error: unknown method `{other}` (exact, rk45, ode_solvers-dopri5)");
+                std::process::exit(2);
+            }
+        };
+        runs.push(serde_json::json!({ "f_hz": f, "switches": switches }));
+    }
+    let doc = serde_json::json!({ "method": method, "runs": runs }).to_string();
+    match out {
+        Some(path) => std::fs::write(&path, doc).map_err(|source| jounce::Error::Io {
+            path: path.into(),
+            source,
+        })?,
+        None => println!("{doc}"),
+    }
+    Ok(())
+}
