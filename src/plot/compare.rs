@@ -80,12 +80,11 @@ pub fn write(out: &Path, runs: &[(f64, Vec<Row>)]) -> Result<Vec<PathBuf>> {
                 };
                 let sw = pts(|r| r.switch_err_s);
                 if !sw.is_empty() {
-                    series
-                        .push(Series::line(format!("{fam}: switching time"), sw, color).markers());
+                    series.push(Series::line(fam, sw, color).markers());
                 }
                 let st = pts(|r| r.state_err);
                 if !st.is_empty() {
-                    series.push(Series::line(format!("{fam}: final state"), st, color).dashed());
+                    series.push(Series::line("", st, color).dashed());
                 }
             }
             let chart = Chart {

@@ -122,8 +122,8 @@ fn ranges(chart: &Chart) -> ((f64, f64), (f64, f64)) {
         (y0, y1) = (y0 - 1.0, y1 + 1.0);
     }
     // Extra headroom at the top keeps the legend (upper right) off the curves.
-    let legend =
-        0.07 * (y1 - y0) * (chart.series.len() + usize::from(!chart.bands.is_empty())) as f64;
+    let entries = chart.series.iter().filter(|s| !s.name.is_empty()).count();
+    let legend = 0.07 * (y1 - y0) * (entries + usize::from(!chart.bands.is_empty())) as f64;
     ((x0, x1), (y0 - pad, y1 + pad + legend))
 }
 
@@ -168,7 +168,7 @@ fn draw<DB: DrawingBackend>(
             .iter()
             .copied()
             .filter(|p| p.0.is_finite() && p.1.is_finite());
-        let anno = if s.markers {
+        let anno = if s.markers || s.points.len() == 1 {
             ctx.draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))
                 .map_err(|e| e.to_string())?
         } else if s.dashed {
@@ -178,9 +178,11 @@ fn draw<DB: DrawingBackend>(
             ctx.draw_series(LineSeries::new(pts, style))
                 .map_err(|e| e.to_string())?
         };
-        anno.label(&s.name).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-        });
+        if !s.name.is_empty() {
+            anno.label(&s.name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
     }
     ctx.configure_series_labels()
         .position(SeriesLabelPosition::UpperRight)
