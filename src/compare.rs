@@ -89,7 +89,7 @@ pub struct Row {
 /// What one run of a method produced.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Outcome {
-    /// Switching instants [s].
+    /// Switching instants \[s\].
     pub switches: Vec<f64>,
     /// State at the end.
     pub final_state: State<4>,

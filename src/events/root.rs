@@ -1,6 +1,6 @@
 //! A bracketing root finder in the spirit of Brent–Dekker.
 //!
-//! The bracket `\[lo, hi\]` is kept explicitly, with `f(lo)` on the side before the crossing and
+//! The bracket `[lo, hi]` is kept explicitly, with `f(lo)` on the side before the crossing and
 //! `f(hi)` on the side after it, so that an event can be reported at a point that lies
 //! *past* the crossing (the guard already has its new sign there and does not fire again at the
 //! restart). Each iteration tries inverse quadratic interpolation (or the secant), nudged at

@@ -25,7 +25,7 @@ fn horner_derivative(p: &[f64], s: C) -> C {
         })
 }
 
-/// All four roots of the real quartic `p\[0\] s^4 + ... + p\[4\]` (`p\[0\] != 0`): eigenvalues of the
+/// All four roots of the real quartic `p[0] s^4 + ... + p[4]` (`p[0] != 0`): eigenvalues of the
 /// companion matrix (faer), each polished by Newton's method on the polynomial. Ordered as two
 /// pairs by increasing magnitude, within a pair the root with positive imaginary part first.
 pub fn quartic_roots(p: &[f64; 5]) -> [C; 4] {
@@ -97,7 +97,7 @@ pub struct LaplaceMode {
     pub roots: [C; 4],
     /// Delta(s)/(m1 m2) as two real quadratics (the pairs of `roots`).
     pub factors: [Quadratic; 2],
-    /// `alpha[i][j]\[k\]`: residue of `A_ij` at root k (Eq. 8).
+    /// `alpha[i][j][k]`: residue of `A_ij` at root k (Eq. 8).
     pub alpha: [[[C; 4]; 4]; 4],
     /// Residues of `P_i = A_i3 s/(s^2+w^2)` at the roots, and at `s = i w` (Eq. 9).
     beta: [[C; 5]; 4],

@@ -454,7 +454,7 @@ impl<const N: usize> ModeSolution<N> {
 }
 
 impl Augmented {
-    /// `M = [\[A, C\], \[0, S\]]`: `u_{j,q}(t) = t^q e^{mu_j t} / q!` obey
+    /// `M = [[A, C], [0, S]]`: `u_{j,q}(t) = t^q e^{mu_j t} / q!` obey
     /// `du_{j,0}/dt = mu u_{j,0}`, `du_{j,q}/dt = mu u_{j,q} + u_{j,q-1}`, each complex value
     /// stored as (re, im); the forcing is `Re(beta_j p_j! u_{j,p_j})`.
     fn new<const N: usize>(a: &SMatrix<f64, N, N>, forcing: &Forcing<N>) -> Self {

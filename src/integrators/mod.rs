@@ -16,7 +16,7 @@ use crate::error::Result;
 use crate::model::{HybridSystem, State};
 use std::fmt::Debug;
 
-/// The continuous output of one accepted step, valid over offsets `s` in `\[0, span()\]` from
+/// The continuous output of one accepted step, valid over offsets `s` in `[0, span()]` from
 /// `t_start()`.
 ///
 /// Offsets rather than absolute times are used so that a switching instant can be resolved

@@ -139,7 +139,7 @@ pub struct LinearGuard<const N: usize> {
 }
 
 impl<const N: usize> LinearGuard<N> {
-    /// The guard `x\[i\] = 0`.
+    /// The guard `x[i] = 0`.
     pub fn component(i: usize) -> Self {
         let mut c = State::<N>::zeros();
         c[i] = 1.0;

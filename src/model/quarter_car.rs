@@ -149,7 +149,7 @@ impl QuarterCarParams {
     }
 
     /// Coefficients of the characteristic polynomial Delta(s) of Eq. (5) in `mode`, highest
-    /// power first: `\[m1 m2, (m1+m2) c2 + m2 c1, (m1+m2) k2 + m2 k1 + c1 c2, c1 k2 + c2 k1, k1 k2\]`.
+    /// power first: `[m1 m2, (m1+m2) c2 + m2 c1, (m1+m2) k2 + m2 k1 + c1 c2, c1 k2 + c2 k1, k1 k2]`.
     pub fn characteristic_polynomial(&self, mode: DamperMode) -> [f64; 5] {
         let QuarterCarParams {
             m1, m2, c1, k1, k2, ..

@@ -16,7 +16,7 @@ pub enum VelocitySign {
 }
 
 /// `x'' + 2 zeta omega0 x' + omega0^2 x = 0` with `zeta = zeta_neg` while `v < 0` and
-/// `zeta_pos` while `v > 0` (both underdamped, < 1). State `\[x, v\]`; guard 0 is `v`.
+/// `zeta_pos` while `v > 0` (both underdamped, < 1). State `[x, v]`; guard 0 is `v`.
 ///
 /// Released at rest from `x0 > 0` it moves with `v < 0` first; every half cycle in a mode with
 /// damped frequency `wd = omega0 sqrt(1 - zeta^2)` lasts `pi / wd` and multiplies the amplitude by
@@ -147,7 +147,7 @@ impl PiecewiseLinear<2> for AsymmetricOscillator {
 }
 
 /// A ball bouncing on the ground: `y'' = -g`, impact when `y` falls through 0, reset
-/// `v -> -e v`. State `\[y, v\]`; a single mode; guard 0 is `y` (falling).
+/// `v -> -e v`. State `[y, v]`; a single mode; guard 0 is `y` (falling).
 ///
 /// Piecewise linear with a double zero eigenvalue and constant forcing: a defective and
 /// resonant case for the exact integrator.
