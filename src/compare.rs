@@ -27,7 +27,7 @@ use std::time::Instant;
 
 use nalgebra::SMatrix;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::events::find_root;
 use crate::exact::{Exact, FormulationChoice};
 use crate::integrators::{Dopri5, Rk4};
@@ -101,20 +101,8 @@ pub struct Outcome {
 
 fn validate(opts: &CompareOptions) -> Result<QuarterCar> {
     let car = QuarterCar::new(opts.params, opts.freq_hz)?;
-    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
-        return Err(Error::InvalidOption {
-            name: "t_end",
-            value: format!("{}", opts.t_end),
-            why: "must be finite and > 0",
-        });
-    }
-    if opts.repeats == 0 {
-        return Err(Error::InvalidOption {
-            name: "repeats",
-            value: "0".into(),
-            why: "must be >= 1",
-        });
-    }
+    positive_option("t_end", opts.t_end)?;
+    nonzero_count("repeats", opts.repeats)?;
     for &r in &opts.rtols {
         if !(r.is_finite() && r > 0.0) {
             return Err(Error::InvalidOption {

@@ -158,3 +158,29 @@ pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
         })
     }
 }
+
+/// Check a solver or analysis option that must be finite and strictly positive.
+pub(crate) fn positive_option(name: &'static str, value: f64) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidOption {
+            name,
+            value: format!("{value}"),
+            why: "must be finite and > 0",
+        })
+    }
+}
+
+/// Check a count option that must be at least 1.
+pub(crate) fn nonzero_count(name: &'static str, value: usize) -> Result<usize> {
+    if value >= 1 {
+        Ok(value)
+    } else {
+        Err(Error::InvalidOption {
+            name,
+            value: "0".into(),
+            why: "must be >= 1",
+        })
+    }
+}

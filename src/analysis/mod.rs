@@ -14,7 +14,7 @@ pub use linear::{LinearResponse, linear_response};
 pub use stats::{PeriodStats, Quantity};
 pub use sweep::{Fig13, LineFit, SweepOptions, SweepPoint, fig13, frequency_grid, sweep};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::exact::Exact;
 use crate::integrators::Dopri5;
 use crate::model::{DamperMode, QuarterCar, QuarterCarParams, State};
@@ -128,20 +128,8 @@ pub fn steady_state(
     freq_hz: f64,
     opts: &SteadyStateOptions,
 ) -> Result<SteadyState> {
-    if !(opts.tol.is_finite() && opts.tol > 0.0) {
-        return Err(Error::InvalidOption {
-            name: "tol",
-            value: format!("{}", opts.tol),
-            why: "must be finite and > 0",
-        });
-    }
-    if opts.max_periods == 0 {
-        return Err(Error::InvalidOption {
-            name: "max_periods",
-            value: "0".into(),
-            why: "must be >= 1",
-        });
-    }
+    positive_option("tol", opts.tol)?;
+    nonzero_count("max_periods", opts.max_periods)?;
     let car = QuarterCar::new(*params, freq_hz)?;
     let period = car.period();
     let mut x = if opts.informed_start {

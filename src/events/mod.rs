@@ -13,7 +13,7 @@ mod root;
 
 pub use root::{Bracket, find_root};
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, nonzero_count, positive_option};
 
 /// Stop after the `count`-th occurrence of guard `guard`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,30 +79,12 @@ impl Default for EventOptions {
 impl EventOptions {
     /// Validate; errors name the option.
     pub fn validate(&self) -> Result<()> {
-        if let Some(tol) = self.time_tol
-            && !(tol.is_finite() && tol > 0.0)
-        {
-            return Err(Error::InvalidOption {
-                name: "time_tol",
-                value: format!("{tol}"),
-                why: "must be finite and > 0",
-            });
+        if let Some(tol) = self.time_tol {
+            positive_option("time_tol", tol)?;
         }
-        if self.zeno.max_events == 0 {
-            return Err(Error::InvalidOption {
-                name: "zeno.max_events",
-                value: "0".into(),
-                why: "must be >= 1",
-            });
-        }
-        if let Some(w) = self.zeno.window
-            && !(w.is_finite() && w > 0.0)
-        {
-            return Err(Error::InvalidOption {
-                name: "zeno.window",
-                value: format!("{w}"),
-                why: "must be finite and > 0",
-            });
+        nonzero_count("zeno.max_events", self.zeno.max_events)?;
+        if let Some(w) = self.zeno.window {
+            positive_option("zeno.window", w)?;
         }
         for t in &self.terminal {
             if t.count == 0 {

@@ -16,6 +16,10 @@
 //! defective eigenvalues) or whose forcing is (nearly) resonant with an eigenvalue uses the
 //! matrix exponential of an augmented system instead ([`Formulation::Augmented`]), which is
 //! exact in those cases too (secular terms included).
+//!
+//! Grazing — a guard that touches zero with zero time derivative and turns back — is not a
+//! crossing and fires no event (the mode is kept); a turning point that dips through zero and
+//! back inside one scan step is two crossings, and the first one in the guard's direction fires.
 
 pub mod laplace;
 mod modal;

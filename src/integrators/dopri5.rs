@@ -4,7 +4,7 @@
 //! Wanner, *Solving Ordinary Differential Equations I*, §II.4–II.6 (the `DOPRI5` code).
 
 use super::{DenseOutput, Integrator, Tolerances, Work, check_finite};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::model::{HybridSystem, State};
 
 const C2: f64 = 1.0 / 5.0;
@@ -201,21 +201,9 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
                 why: "must be > 0",
             });
         }
-        if self.max_steps == 0 {
-            return Err(Error::InvalidOption {
-                name: "max_steps",
-                value: "0".into(),
-                why: "must be >= 1",
-            });
-        }
-        if let Some(h) = self.initial_step
-            && !(h.is_finite() && h > 0.0)
-        {
-            return Err(Error::InvalidOption {
-                name: "initial_step",
-                value: format!("{h}"),
-                why: "must be finite and > 0",
-            });
+        nonzero_count("max_steps", self.max_steps)?;
+        if let Some(h) = self.initial_step {
+            positive_option("initial_step", h)?;
         }
         Ok(())
     }
