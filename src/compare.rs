@@ -104,22 +104,10 @@ fn validate(opts: &CompareOptions) -> Result<QuarterCar> {
     positive_option("t_end", opts.t_end)?;
     nonzero_count("repeats", opts.repeats)?;
     for &r in &opts.rtols {
-        if !(r.is_finite() && r > 0.0) {
-            return Err(Error::InvalidOption {
-                name: "rtols",
-                value: format!("{r}"),
-                why: "every tolerance must be finite and > 0",
-            });
-        }
+        positive_option("rtols", r)?;
     }
     for &h in &opts.rk4_steps {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(Error::InvalidOption {
-                name: "rk4_steps",
-                value: format!("{h}"),
-                why: "every step must be finite and > 0",
-            });
-        }
+        positive_option("rk4_steps", h)?;
     }
     Ok(car)
 }

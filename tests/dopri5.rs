@@ -18,23 +18,26 @@ fn exact(t: f64) -> State<3> {
     )
 }
 
-#[test]
-fn observed_order_is_five() {
-    let ode = Ode::new(rhs);
+/// Dopri5 at fixed steps h on [0, 4]: a tolerance so loose that every step is accepted, and
+/// the step pinned by max_step = initial_step = h.
+fn fixed_step_run(h: f64) -> jounce::Solution<(), 3> {
     let ivp = Ivp {
         t0: 0.0,
         t_end: 4.0,
         x0: exact(0.0),
         mode: (),
     };
-    // Fixed steps: a tolerance so loose that every step is accepted, and the step pinned by
-    // max_step = initial_step = h.
+    let mut d = Dopri5::new()
+        .tolerances(1.0, 1.0)
+        .max_step(h)
+        .initial_step(h);
+    solve(&Ode::new(rhs), &mut d, &ivp, &SolveOptions::default()).unwrap()
+}
+
+#[test]
+fn observed_order_is_five() {
     let err = |h: f64| {
-        let mut d = Dopri5::new()
-            .tolerances(1.0, 1.0)
-            .max_step(h)
-            .initial_step(h);
-        let sol = solve(&ode, &mut d, &ivp, &SolveOptions::default()).unwrap();
+        let sol = fixed_step_run(h);
         assert_eq!(sol.stats.rejected_steps, 0);
         (sol.x_final - exact(4.0)).amax()
     };
@@ -55,19 +58,8 @@ fn observed_order_is_five() {
 
 #[test]
 fn dense_output_is_fourth_order_accurate() {
-    let ode = Ode::new(rhs);
-    let ivp = Ivp {
-        t0: 0.0,
-        t_end: 4.0,
-        x0: exact(0.0),
-        mode: (),
-    };
     let worst = |h: f64| {
-        let mut d = Dopri5::new()
-            .tolerances(1.0, 1.0)
-            .max_step(h)
-            .initial_step(h);
-        let sol = solve(&ode, &mut d, &ivp, &SolveOptions::default()).unwrap();
+        let sol = fixed_step_run(h);
         (0..400)
             .map(|k| {
                 let t = 0.01 * k as f64 + 0.003;

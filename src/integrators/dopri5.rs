@@ -218,7 +218,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
         if self.h == 0.0 {
             self.fresh = true;
         }
-        self.dense = Dopri5Dense::constant(t, x, self.k1);
+        self.dense = Dopri5Dense::constant(t, x);
         Ok(())
     }
 
@@ -354,7 +354,7 @@ impl<const N: usize> Default for Dopri5Dense<N> {
 }
 
 impl<const N: usize> Dopri5Dense<N> {
-    fn constant(t0: f64, x: State<N>, _dx: State<N>) -> Self {
+    fn constant(t0: f64, x: State<N>) -> Self {
         let z = State::<N>::zeros();
         Dopri5Dense {
             t0,
