@@ -44,7 +44,8 @@ pub enum Error {
         value: f64,
     },
 
-    /// The adaptive step size fell below what f64 can resolve at `t`.
+    /// The adaptive step size underflowed to (nearly) zero near `t = 0`: the error estimate
+    /// cannot be met by any step; the problem is stiff or singular there.
     #[error(
         "step size underflow at t = {t} (h = {h:e}): the problem is stiff or singular there; loosen rtol/atol or check the model"
     )]
@@ -55,15 +56,69 @@ pub enum Error {
         h: f64,
     },
 
-    /// The run needed more steps than allowed.
+    /// The step the tolerances ask for is below the spacing of `f64` values at `t`, so time
+    /// itself cannot advance by it.
     #[error(
-        "maximum number of steps ({max_steps}) reached at t = {t}; raise `max_steps` or loosen the tolerances"
+        "the step h = {h:e} needed at t = {t} is below the resolution of t (f64 spacing {ulp:e} s there); start the time axis near 0 (t0 = 0) or loosen rtol"
+    )]
+    StepBelowTimeResolution {
+        /// Time of the failed step.
+        t: f64,
+        /// The step size asked for.
+        h: f64,
+        /// The spacing of `f64` values at `t`.
+        ulp: f64,
+    },
+
+    /// The run needed more steps than its budget.
+    #[error(
+        "step budget of {max_steps} steps used up at t = {t}; raise `max_steps` (CLI: --max-steps) or loosen the tolerances"
     )]
     MaxStepsReached {
         /// Time reached.
         t: f64,
         /// The limit that was hit.
         max_steps: usize,
+    },
+
+    /// A fixed-step integrator would need more steps than its budget to reach the end time;
+    /// reported before any work is done.
+    #[error(
+        "reaching t = {t_stop} from t = {t} with steps of {h:e} s takes about {needed:e} steps, more than the budget of {max_steps}; raise `max_steps` (CLI: --max-steps), shorten the run, or check the model's time scales"
+    )]
+    StepBudget {
+        /// Time of the check.
+        t: f64,
+        /// The end time asked for.
+        t_stop: f64,
+        /// The step size.
+        h: f64,
+        /// Steps needed.
+        needed: f64,
+        /// The budget.
+        max_steps: usize,
+    },
+
+    /// Resets kept landing on further switching surfaces at one instant.
+    #[error(
+        "event chain at t = {t} did not settle after {links} resets landing on further switching surfaces; check the model's resets"
+    )]
+    EventChain {
+        /// The instant.
+        t: f64,
+        /// Links of the chain processed.
+        links: usize,
+    },
+
+    /// Events kept firing without time advancing (with the Zeno guard off).
+    #[error(
+        "{events} events at t = {t} without time advancing; the events accumulate there (turn the Zeno guard on to stop at the accumulation point)"
+    )]
+    Stalled {
+        /// The instant.
+        t: f64,
+        /// Consecutive events without progress.
+        events: usize,
     },
 
     /// The model handed to the exact integrator is not piecewise linear as it claims.

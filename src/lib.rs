@@ -12,8 +12,8 @@ pub mod model;
 #[cfg(feature = "plot")]
 pub mod plot;
 pub mod solution;
-mod solve;
+pub(crate) mod solve;
 
 pub use error::{Error, Result};
 pub use solution::{Event, EventKind, Samples, Segment, Solution, Stats, StopReason};
-pub use solve::{Ivp, SolveOptions, solve};
+pub use solve::{Ivp, SaveAt, SolveOptions, solve, solve_observed};

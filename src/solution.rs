@@ -2,7 +2,7 @@
 //! reason.
 
 use crate::error::{Error, Result};
-use crate::integrators::DenseOutput;
+use crate::integrators::{DenseOutput, StoredDense};
 use crate::model::State;
 
 /// Why a run ended. Every variant is a successful run; failures are [`Error`]s.
@@ -25,16 +25,83 @@ pub enum StopReason {
         /// The guard whose crossing stopped the run.
         guard: usize,
     },
-    /// More than `count` events within `window` seconds ending at `t`: chattering or Zeno
-    /// behaviour (for example a bouncing ball coming to rest).
+    /// Event intervals shrank towards a limit point (Zeno behaviour, for example a bouncing
+    /// ball coming to rest); see [`ZenoGuard`](crate::events::ZenoGuard).
     Zeno {
-        /// Time of the last event.
+        /// Time of the last event \[s\].
         t: f64,
-        /// Number of events in the window.
-        count: usize,
-        /// The window length \[s\].
-        window: f64,
+        /// Estimated accumulation time \[s\] (sum of the geometric series of the intervals).
+        accumulation: f64,
+        /// Consecutive shrinking intervals seen.
+        events: usize,
     },
+    /// Events piled up closer than the resolution without a limit point (chattering).
+    Chattering {
+        /// Time of the last event \[s\].
+        t: f64,
+        /// Consecutive events closer than `resolution`.
+        events: usize,
+        /// The resolution in force \[s\].
+        resolution: f64,
+    },
+    /// Both modes' flows push the state into a switching surface (a sliding mode, which needs a
+    /// Filippov model that this solver does not build); the run stops there.
+    Sliding {
+        /// The instant \[s\].
+        t: f64,
+        /// The guard of the surface.
+        guard: usize,
+    },
+}
+
+impl StopReason {
+    /// Whether the run ended as asked: at the end time, or at a terminal event the caller
+    /// requested. Every other stop ends the run early.
+    pub fn is_requested(&self) -> bool {
+        matches!(self, StopReason::Finished | StopReason::Terminal { .. })
+    }
+
+    /// The instant of an early stop, if it was one.
+    pub fn early_stop_time(&self) -> Option<f64> {
+        match *self {
+            StopReason::Zeno { t, .. }
+            | StopReason::Chattering { t, .. }
+            | StopReason::Sliding { t, .. } => Some(t),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for StopReason {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StopReason::Finished => write!(f, "reached the end time"),
+            StopReason::Terminal { guard, count } => {
+                write!(f, "terminal event: occurrence {count} of guard {guard}")
+            }
+            StopReason::Stopped { guard } => write!(f, "the model stopped the run at guard {guard}"),
+            StopReason::Zeno {
+                t,
+                accumulation,
+                events,
+            } => write!(
+                f,
+                "Zeno behaviour: event intervals shrank {events} times in a row and accumulate at t = {accumulation} s (last event at t = {t} s)"
+            ),
+            StopReason::Chattering {
+                t,
+                events,
+                resolution,
+            } => write!(
+                f,
+                "chattering: {events} events in a row less than {resolution:e} s apart, up to t = {t} s"
+            ),
+            StopReason::Sliding { t, guard } => write!(
+                f,
+                "sliding mode on guard {guard} at t = {t} s: both modes push the state into the surface"
+            ),
+        }
+    }
 }
 
 /// What an event did.
@@ -50,12 +117,12 @@ pub enum EventKind {
 }
 
 /// One entry of the event log.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Event<M, const N: usize> {
     /// The switching instant \[s\] (the post-crossing end of the final bracket).
     pub t: f64,
-    /// Guards that crossed at this instant (within the time tolerance), lowest id first. The
-    /// action is that of the first one.
+    /// Guards that crossed at this instant (within the time tolerance), lowest id first. Every
+    /// one's action was applied, in this order (see [`events`](crate::events)).
     pub guards: Vec<usize>,
     /// Mode before the event.
     pub mode_before: M,
@@ -103,7 +170,7 @@ pub struct Segment<M, const N: usize> {
     /// End time \[s\] (an event instant, or the end of the step).
     pub t_end: f64,
     /// The step's continuous output.
-    pub dense: Box<dyn DenseOutput<N>>,
+    pub dense: StoredDense<N>,
 }
 
 impl<M, const N: usize> Segment<M, N> {
@@ -140,7 +207,8 @@ impl<M, const N: usize> Default for Samples<M, N> {
 }
 
 impl<M, const N: usize> Samples<M, N> {
-    pub(crate) fn push(&mut self, t: f64, x: State<N>, mode: M) {
+    /// Append a row.
+    pub fn push(&mut self, t: f64, x: State<N>, mode: M) {
         self.t.push(t);
         self.x.push(x);
         self.mode.push(mode);

@@ -1,13 +1,14 @@
-//! The driver: any [`Integrator`] on any [`HybridSystem`], with event location, the event log,
-//! output sampling and dense output.
-
-use std::collections::VecDeque;
+//! The driver: any [`Integrator`] on any [`HybridSystem`], as a short loop over the stages of
+//! [`events`](crate::events) — step, detect, locate, resolve, record.
 
 use crate::error::{Error, Result};
-use crate::events::{EventOptions, find_root};
-use crate::integrators::{DenseOutput, Integrator, check_finite};
-use crate::model::{Direction, EventAction, HybridSystem, State, guard_rate_along_flow};
-use crate::solution::{Event, EventKind, Samples, Segment, Solution, Stats, StopReason};
+use crate::events::{
+    Crossing, EventOptions, Observer, Recorder, Resolution, Terminal, Tracks, ZenoMonitor,
+    locate, resolve,
+};
+use crate::integrators::{DenseOutput, Integrator, Restart, check_finite};
+use crate::model::{HybridSystem, State};
+use crate::solution::{Event, Solution, Stats, StopReason};
 
 /// An initial-value problem for a hybrid system: start time, end time, state and mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,6 +24,22 @@ pub struct Ivp<M, const N: usize> {
     pub mode: M,
 }
 
+/// An output grid.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SaveAt {
+    /// These times, sorted (those outside the run's span are skipped).
+    Times(Vec<f64>),
+    /// `t0 + k dt` for `k = 0, 1, ...` up to `t_end`, and `t_end` itself: no grid is stored, so
+    /// any number of rows costs no memory.
+    Every(f64),
+}
+
+impl From<Vec<f64>> for SaveAt {
+    fn from(t: Vec<f64>) -> Self {
+        SaveAt::Times(t)
+    }
+}
+
 /// Options of one run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveOptions {
@@ -30,8 +47,14 @@ pub struct SolveOptions {
     pub events: EventOptions,
     /// Keep the dense output of every step in the [`Solution`] (default: yes).
     pub dense: bool,
-    /// Record the state on this sorted time grid (event instants are added).
-    pub save_at: Option<Vec<f64>>,
+    /// Record the state on this grid (event instants are added, two rows each).
+    pub save_at: Option<SaveAt>,
+    /// Keep the grid samples in [`Solution::samples`] (default: yes). Turn off when an
+    /// [`Observer`] streams them ([`solve_observed`]).
+    pub keep_samples: bool,
+    /// Keep the event log in [`Solution::events`] (default: yes). Turn off when an
+    /// [`Observer`] streams it.
+    pub keep_events: bool,
 }
 
 impl Default for SolveOptions {
@@ -40,39 +63,10 @@ impl Default for SolveOptions {
             events: EventOptions::default(),
             dense: true,
             save_at: None,
+            keep_samples: true,
+            keep_events: true,
         }
     }
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Track {
-    dir: Option<Direction>,
-    /// Guard value at the current point.
-    value: f64,
-    /// Last non-zero sign seen (0: unknown).
-    sign: f64,
-    /// Time derivative of the guard at the current point, if known (reused as the next step's
-    /// left value).
-    rate: Option<f64>,
-}
-
-fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
-
-/// A crossing found in a step, before refinement.
-struct Candidate {
-    guard: usize,
-    lo: f64,
-    hi: f64,
-    /// Sign of the guard at `lo`.
-    pre: f64,
 }
 
 /// Solve `ivp` for `sys` with `integrator`.
@@ -98,302 +92,124 @@ where
     S: HybridSystem<N>,
     I: Integrator<S, N>,
 {
+    solve_observed(sys, integrator, ivp, opts, &mut ())
+}
+
+/// [`solve`], handing every grid sample and event to `observer` as it is produced (to stream
+/// output files, say, with [`SolveOptions::keep_samples`] and [`SolveOptions::keep_events`]
+/// off so that memory stays flat however long the run). An observer's error ends the run with
+/// that error.
+pub fn solve_observed<S, I, O, const N: usize>(
+    sys: &S,
+    integrator: &mut I,
+    ivp: &Ivp<S::Mode, N>,
+    opts: &SolveOptions,
+    observer: &mut O,
+) -> Result<Solution<S::Mode, N>>
+where
+    S: HybridSystem<N>,
+    I: Integrator<S, N>,
+    O: Observer<S::Mode, N>,
+{
     validate(ivp, opts)?;
     integrator.validate()?;
     let (t0, t_end) = (ivp.t0, ivp.t_end);
     let ev_opts = &opts.events;
-    let zeno_window = ev_opts.zeno.window.unwrap_or(1e-6 * (t_end - t0));
     let work0 = integrator.work();
 
     let mut mode = sys.resolve_start_mode(ivp.mode, t0, &ivp.x0);
     let mode0 = mode;
-    integrator.restart(sys, mode, t0, ivp.x0)?;
-    let n_guards = sys.guard_count();
+    integrator.restart(sys, mode, t0, ivp.x0, Restart::Initial)?;
     let mut stats = Stats::default();
-    let mut tracks = vec![
-        Track {
-            dir: None,
-            value: 0.0,
-            sign: 0.0,
-            rate: None,
-        };
-        n_guards
-    ];
-    init_tracks(sys, mode, t0, &ivp.x0, &mut tracks, &[], &mut stats);
-
-    let mut segments: Vec<Segment<S::Mode, N>> = Vec::new();
-    let mut events: Vec<Event<S::Mode, N>> = Vec::new();
-    let mut samples = Samples::default();
-    let grid_t: &[f64] = opts.save_at.as_deref().unwrap_or(&[]);
-    let mut grid = Grid {
-        t: grid_t,
-        next: grid_t.partition_point(|&t| t < t0),
-    };
-    let mut occurrences = vec![0usize; n_guards];
-    let mut recent: VecDeque<f64> = VecDeque::new();
+    let mut tracks = Tracks::<N>::new(sys.guard_count());
+    tracks.init(sys, mode, t0, &ivp.x0, &[], &mut stats);
+    let mut rec = Recorder::new(
+        opts.save_at.as_ref(),
+        t0,
+        t_end,
+        opts.keep_samples,
+        opts.keep_events,
+        opts.dense,
+        observer,
+    );
+    let mut zeno = ZenoMonitor::new(ev_opts.zeno);
+    let mut occurrences = vec![0usize; sys.guard_count()];
+    let (mut t_now, mut x_now) = (t0, ivp.x0);
     let mut stop = StopReason::Finished;
 
-    // Scratch buffers for the guard scan.
-    let n_inner = ev_opts.interior_samples;
-    let mut s_pts = vec![0.0; n_inner + 2];
-    let mut x_pts = vec![State::<N>::zeros(); n_inner + 2];
-    let mut dx_pts: Vec<Option<State<N>>> = vec![None; n_inner + 2];
-    let mut candidates: Vec<Candidate> = Vec::new();
-    let mut end_values: Vec<(f64, Option<f64>)> = vec![(0.0, None); n_guards];
-
-    while integrator.t() < t_end {
+    'steps: while t_now < t_end {
         integrator.step(sys, mode, t_end)?;
         let dense = integrator.dense();
-        let t_a = dense.t_start();
-        let h = dense.span();
-        let x_end = *integrator.state();
+        let (t_a, h, x_end) = (dense.t_start(), dense.span(), *integrator.state());
         let tol = ev_opts
             .time_tol
             .or_else(|| integrator.suggested_time_tol())
             .unwrap_or(4.0 * f64::EPSILON * (t_a.abs() + h));
-
-        // Sample points of this step.
-        let m = n_inner + 2;
-        let any_active = tracks.iter().any(|t| t.dir.is_some());
-        if any_active {
-            s_pts[m - 1] = h;
-            for (j, s) in s_pts.iter_mut().enumerate().take(m - 1).skip(1) {
-                *s = h * j as f64 / (m - 1) as f64;
+        // Crossings inside this step, earliest first; an event that changes nothing resumes
+        // the scan after itself, inside the same step.
+        let mut s_from = 0.0;
+        loop {
+            tracks.detect(sys, mode, dense, s_from, &x_end, ev_opts, tol, &mut stats);
+            let Some(cx) = locate(sys, mode, dense, &mut tracks.candidates, tol, &mut stats)
+            else {
+                break;
+            };
+            let at_end = cx.s == h;
+            let t_ev = if at_end { integrator.t() } else { t_a + cx.s };
+            let x_minus = if at_end { x_end } else { dense.eval(cx.s) };
+            let members: Vec<usize> = cx.guards.iter().map(|g| g.0).collect();
+            let res = resolve(sys, mode, t_ev, &x_minus, &members)?;
+            check_finite(t_ev, &res.state)?;
+            rec.grid(dense, t_ev, mode)?;
+            record_links(&res, &cx, t_ev, t_a, &mut rec, &mut stats)?;
+            let end = stop_reason(&res, t_ev, &members, &mut zeno, &mut occurrences, ev_opts)?;
+            let done = end.is_some();
+            if let Some(reason) = end {
+                stop = reason;
             }
-            // The left end's rates are usually known from the previous step.
-            let need_left = ev_opts.turning_points
-                && tracks.iter().any(|t| t.dir.is_some() && t.rate.is_none());
-            for j in 0..m {
-                x_pts[j] = if j == m - 1 {
-                    x_end
+            if res.changed(mode, &x_minus) {
+                rec.segment(dense, t_ev, mode);
+                let why = if res.state_reset() {
+                    Restart::Reset
                 } else {
-                    dense.eval(s_pts[j])
+                    Restart::Switch
                 };
-                dx_pts[j] = if ev_opts.turning_points && (j > 0 || need_left) {
-                    Some(dense.eval_derivative(s_pts[j]))
+                mode = res.mode;
+                (t_now, x_now) = (t_ev, res.state);
+                if done {
+                    break 'steps;
+                }
+                integrator.restart(sys, mode, t_ev, x_now, why)?;
+                // Without a reset the located point lies on the post-crossing side of the
+                // group's guards: they keep that sign so that they do not fire again.
+                let keep: &[(usize, f64)] = if why == Restart::Switch {
+                    &cx.guards
                 } else {
-                    None
+                    &[]
                 };
+                tracks.init(sys, mode, t_ev, &x_now, keep, &mut stats);
+                continue 'steps;
             }
-        }
-
-        // Scan every watched guard for its first accepted crossing in the step.
-        candidates.clear();
-        for g in 0..n_guards {
-            let Some(dir) = tracks[g].dir else { continue };
-            let mut vl = tracks[g].value;
-            let mut cur = if vl != 0.0 { sign(vl) } else { tracks[g].sign };
-            let mut rl = tracks[g]
-                .rate
-                .or_else(|| dx_pts[0].and_then(|dx| sys.guard_rate(mode, g, t_a, &x_pts[0], &dx)));
-            for j in 1..m {
-                let (sl, sr) = (s_pts[j - 1], s_pts[j]);
-                let vr = sys.guard(mode, g, t_a + sr, &x_pts[j]);
-                stats.guard_evals += 1;
-                let rr = dx_pts[j].and_then(|dx| sys.guard_rate(mode, g, t_a + sr, &x_pts[j], &dx));
-                let ls = if vl != 0.0 { sign(vl) } else { cur };
-                let mut found = None;
-                if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
-                    if dir.accepts(ls, vr) {
-                        found = Some((sl, sr, ls));
-                    }
-                } else if let (Some(a), Some(b)) = (rl, rr)
-                    && ls != 0.0
-                    && (vr == 0.0 || sign(vr) == ls)
-                    && sign(a) == -ls
-                    && sign(b) == ls
-                {
-                    // The guard turns back inside [sl, sr]: check its extremum.
-                    let rate = |s: f64| {
-                        let x = dense.eval(s);
-                        let dx = dense.eval_derivative(s);
-                        sys.guard_rate(mode, g, t_a + s, &x, &dx).unwrap_or(0.0)
-                    };
-                    let br = find_root(rate, sl, a, sr, b, tol);
-                    stats.root_evals += br.evals;
-                    stats.guard_evals += br.evals;
-                    let sm = br.hi;
-                    let vm = sys.guard(mode, g, t_a + sm, &dense.eval(sm));
-                    stats.guard_evals += 1;
-                    if vm != 0.0 && sign(vm) != ls {
-                        if dir.accepts(ls, vm) {
-                            found = Some((sl, sm, ls));
-                        } else if dir.accepts(vm, ls) {
-                            found = Some((sm, sr, sign(vm)));
-                        }
-                    }
-                }
-                if let Some((lo, hi, pre)) = found {
-                    candidates.push(Candidate {
-                        guard: g,
-                        lo,
-                        hi,
-                        pre,
-                    });
-                    break;
-                }
-                if vr != 0.0 {
-                    cur = sign(vr);
-                }
-                vl = vr;
-                rl = rr;
-                if j == m - 1 {
-                    end_values[g] = (vr, rr);
-                    tracks[g].sign = cur;
-                }
+            if done {
+                rec.segment(dense, t_ev, mode);
+                (t_now, x_now) = (t_ev, x_minus);
+                break 'steps;
             }
-        }
-
-        if candidates.is_empty() {
-            for (g, tr) in tracks.iter_mut().enumerate() {
-                if tr.dir.is_some() {
-                    (tr.value, tr.rate) = end_values[g];
-                }
-            }
-            grid.emit((t_a, t_a + h, t_end), dense, mode, &mut samples);
-            if opts.dense {
-                segments.push(Segment {
-                    mode,
-                    t_start: t_a,
-                    t_end: t_a + h,
-                    dense: dense.clone_box(),
-                });
-            }
-            continue;
-        }
-
-        // Refine: the earliest crossing wins.
-        candidates.sort_by(|a, b| a.lo.total_cmp(&b.lo));
-        let mut roots: Vec<(usize, f64, f64, f64)> = Vec::new(); // guard, s_event, width, post sign
-        let mut best = f64::INFINITY;
-        for c in &candidates {
-            if c.lo > best + tol {
+            if at_end {
+                tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
                 break;
             }
-            let g = c.guard;
-            let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
-            let (flo, fhi) = (if c.pre != 0.0 { f(c.lo) } else { 0.0 }, f(c.hi));
-            stats.guard_evals += 2;
-            let (s_ev, width, post) = if flo == 0.0 {
-                (c.lo, 0.0, sign(fhi))
-            } else if fhi == 0.0 {
-                (c.hi, 0.0, -c.pre)
-            } else {
-                let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
-                stats.root_evals += br.evals;
-                stats.guard_evals += br.evals;
-                (br.hi, br.width(), -c.pre)
-            };
-            best = best.min(s_ev);
-            roots.push((g, s_ev, width, post));
+            tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
+            s_from = cx.s;
         }
-        let mut group: Vec<(usize, f64, f64, f64)> =
-            roots.into_iter().filter(|r| r.1 <= best + tol).collect();
-        group.sort_by_key(|r| r.0);
-        let s_ev = group.iter().map(|r| r.1).fold(f64::INFINITY, f64::min);
-        let width = group.iter().map(|r| r.2).fold(0.0, f64::max);
-        let t_ev = if s_ev == h {
-            integrator.t()
-        } else {
-            t_a + s_ev
-        };
-        let x_minus = if s_ev == h { x_end } else { dense.eval(s_ev) };
-        let first = group[0].0;
-        let action = sys.on_event(mode, first, t_ev, &x_minus);
-        let (mode_after, x_after, kind) = match action {
-            // The post-event state may lie on another switching surface (a reset that lands
-            // on dy2/dt = 0, say): the start rule picks the mode there.
-            EventAction::Switch { mode: m2, state } => (
-                sys.resolve_start_mode(m2, t_ev, &state),
-                state,
-                EventKind::Switch,
-            ),
-            EventAction::Record => (mode, x_minus, EventKind::Record),
-            EventAction::Stop => (mode, x_minus, EventKind::Stop),
-        };
-        check_finite(t_ev, &x_after)?;
-
-        grid.emit((t_a, t_ev, t_end), dense, mode, &mut samples);
-        if opts.save_at.is_some() {
-            samples.push(t_ev, x_minus, mode);
-            samples.push(t_ev, x_after, mode_after);
-        }
-        if opts.dense {
-            segments.push(Segment {
-                mode,
-                t_start: t_a,
-                t_end: t_ev,
-                dense: dense.clone_box(),
-            });
-        }
-        events.push(Event {
-            t: t_ev,
-            guards: group.iter().map(|r| r.0).collect(),
-            mode_before: mode,
-            mode_after,
-            state_before: x_minus,
-            state_after: x_after,
-            kind,
-            bracket_width: width,
-            step_start: t_a,
-            offset: s_ev,
-        });
-        stats.events += 1;
-
-        // Chattering / Zeno protection.
-        recent.push_back(t_ev);
-        while let Some(&t_old) = recent.front() {
-            if t_old < t_ev - zeno_window {
-                recent.pop_front();
-            } else {
-                break;
-            }
-        }
-        let mut done = false;
-        if recent.len() > ev_opts.zeno.max_events {
-            stop = StopReason::Zeno {
-                t: t_ev,
-                count: recent.len(),
-                window: zeno_window,
-            };
-            done = true;
-        }
-        for r in &group {
-            occurrences[r.0] += 1;
-            if !done
-                && let Some(term) = ev_opts
-                    .terminal
-                    .iter()
-                    .find(|tm| tm.guard == r.0 && tm.count == occurrences[r.0])
-            {
-                stop = StopReason::Terminal {
-                    guard: term.guard,
-                    count: term.count,
-                };
-                done = true;
-            }
-        }
-        if kind == EventKind::Stop && !done {
-            stop = StopReason::Stopped { guard: first };
-            done = true;
-        }
-        mode = mode_after;
-        integrator.restart(sys, mode, t_ev, x_after)?;
-        let handled: Vec<(usize, f64)> = group.iter().map(|r| (r.0, r.3)).collect();
-        init_tracks(sys, mode, t_ev, &x_after, &mut tracks, &handled, &mut stats);
-        if done {
-            break;
-        }
+        rec.grid(dense, t_a + h, mode)?;
+        rec.segment(dense, integrator.t(), mode);
+        (t_now, x_now) = (integrator.t(), x_end);
     }
 
-    // The last grid point (t_end itself) if the run finished.
     if stop == StopReason::Finished {
-        while let Some(&t) = grid.t.get(grid.next).filter(|&&t| t <= t_end) {
-            samples.push(t, *integrator.state(), mode);
-            grid.next += 1;
-        }
+        rec.finish(x_now, mode)?;
     }
-
     let w = integrator.work();
     stats.rhs_evals = w.rhs_evals - work0.rhs_evals;
     stats.accepted_steps = w.accepted_steps - work0.accepted_steps;
@@ -403,15 +219,89 @@ where
         t0,
         x0: ivp.x0,
         mode0,
-        t_final: integrator.t(),
-        x_final: *integrator.state(),
+        t_final: t_now,
+        x_final: x_now,
         mode_final: mode,
-        events,
+        events: rec.events,
         stats,
         stop,
-        samples,
-        segments,
+        samples: rec.samples,
+        segments: rec.segments,
     })
+}
+
+/// Log the links of a resolution as events.
+fn record_links<M: Copy, O: Observer<M, N>, const N: usize>(
+    res: &Resolution<M, N>,
+    cx: &Crossing,
+    t_ev: f64,
+    t_a: f64,
+    rec: &mut Recorder<'_, M, O, N>,
+    stats: &mut Stats,
+) -> Result<()> {
+    for link in &res.links {
+        rec.event(Event {
+            t: t_ev,
+            guards: link.guards.clone(),
+            mode_before: link.mode_before,
+            mode_after: link.mode_after,
+            state_before: link.state_before,
+            state_after: link.state_after,
+            kind: link.kind,
+            bracket_width: cx.width,
+            step_start: t_a,
+            offset: cx.s,
+        })?;
+        stats.events += 1;
+    }
+    Ok(())
+}
+
+/// Whether the run ends at this crossing, and why: Zeno or chattering (from the event
+/// instants), a requested terminal occurrence, the model's stop, or a sliding mode.
+fn stop_reason<M, const N: usize>(
+    res: &Resolution<M, N>,
+    t_ev: f64,
+    members: &[usize],
+    zeno: &mut ZenoMonitor,
+    occurrences: &mut [usize],
+    opts: &EventOptions,
+) -> Result<Option<StopReason>> {
+    if res.links.is_empty() {
+        return Ok(res.sliding.then_some(StopReason::Sliding {
+            t: t_ev,
+            guard: members[0],
+        }));
+    }
+    let from_zeno = zeno.push(t_ev)?;
+    let term = terminal(res, occurrences, &opts.terminal);
+    Ok(from_zeno
+        .or(term)
+        .or(res.stopped.map(|guard| StopReason::Stopped { guard })))
+}
+
+/// Count the occurrences of every guard of the resolution; the first requested terminal
+/// occurrence reached stops the run.
+fn terminal<M, const N: usize>(
+    res: &Resolution<M, N>,
+    occurrences: &mut [usize],
+    terminal: &[Terminal],
+) -> Option<StopReason> {
+    let mut stop = None;
+    for &g in res.links.iter().flat_map(|l| l.guards.iter()) {
+        occurrences[g] += 1;
+        if stop.is_none()
+            && let Some(tm) = terminal
+                .iter()
+                .find(|tm| tm.guard == g && tm.count == occurrences[g])
+        {
+            stop = Some(StopReason::Terminal {
+                guard: tm.guard,
+                count: tm.count,
+            });
+        }
+    }
+    stop
 }
 
 fn validate<M, const N: usize>(ivp: &Ivp<M, N>, opts: &SolveOptions) -> Result<()> {
@@ -431,7 +321,16 @@ fn validate<M, const N: usize>(ivp: &Ivp<M, N>, opts: &SolveOptions) -> Result<(
     }
     check_finite(ivp.t0, &ivp.x0)?;
     opts.events.validate()?;
-    if let Some(grid) = &opts.save_at
+    if let Some(SaveAt::Every(dt)) = opts.save_at
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        return Err(Error::InvalidOption {
+            name: "save_at",
+            value: format!("every {dt}"),
+            why: "the interval must be finite and > 0",
+        });
+    }
+    if let Some(SaveAt::Times(grid)) = &opts.save_at
         && grid
             .windows(2)
             .any(|w| w[0].partial_cmp(&w[1]).is_none_or(|o| o.is_gt()))
@@ -445,58 +344,3 @@ fn validate<M, const N: usize>(ivp: &Ivp<M, N>, opts: &SolveOptions) -> Result<(
     Ok(())
 }
 
-/// Guard values and signs at a (re)start point. `handled` lists the guards of the event just
-/// processed with their post-crossing sign: a guard that is exactly zero there takes that sign,
-/// so it does not fire again at the restart.
-fn init_tracks<S: HybridSystem<N>, const N: usize>(
-    sys: &S,
-    mode: S::Mode,
-    t: f64,
-    x: &State<N>,
-    tracks: &mut [Track],
-    handled: &[(usize, f64)],
-    stats: &mut Stats,
-) {
-    for (g, tr) in tracks.iter_mut().enumerate() {
-        tr.dir = sys.guard_direction(mode, g);
-        tr.rate = None;
-        if tr.dir.is_none() {
-            continue;
-        }
-        tr.value = sys.guard(mode, g, t, x);
-        stats.guard_evals += 1;
-        tr.sign = if tr.value != 0.0 {
-            sign(tr.value)
-        } else if let Some(&(_, post)) = handled.iter().find(|h| h.0 == g) {
-            post
-        } else {
-            sign(guard_rate_along_flow(sys, mode, g, t, x))
-        };
-    }
-}
-
-/// The user's output grid and how far it has been recorded.
-struct Grid<'a> {
-    t: &'a [f64],
-    next: usize,
-}
-
-impl Grid<'_> {
-    /// Record grid points in `[t_a, t_b)` (and `t_b` itself when it is the end of the run).
-    fn emit<M: Copy, D: DenseOutput<N> + ?Sized, const N: usize>(
-        &mut self,
-        (t_a, t_b, t_end): (f64, f64, f64),
-        dense: &D,
-        mode: M,
-        out: &mut Samples<M, N>,
-    ) {
-        while let Some(&t) = self.t.get(self.next) {
-            if t < t_b || (t_b >= t_end && t <= t_b) {
-                out.push(t, dense.eval(t - t_a), mode);
-                self.next += 1;
-            } else {
-                break;
-            }
-        }
-    }
-}

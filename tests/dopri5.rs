@@ -28,7 +28,7 @@ fn fixed_step_run(h: f64) -> jounce::Solution<(), 3> {
         mode: (),
     };
     let mut d = Dopri5::new()
-        .tolerances(1.0, 1.0)
+        .tolerances(0.5, 1.0)
         .max_step(h)
         .initial_step(h);
     solve(&Ode::new(rhs), &mut d, &ivp, &SolveOptions::default()).unwrap()

@@ -131,16 +131,24 @@ fn bouncing_ball_impacts_and_zeno() {
         assert!(err < 1e-12, "{integrator}: {err:e}");
         // The run ends by the Zeno guard close to the closed-form accumulation time.
         match sol.stop {
-            StopReason::Zeno { t, count, window } => {
+            StopReason::Zeno {
+                t,
+                accumulation,
+                events,
+            } => {
                 println!(
-                    "{integrator}: Zeno at t = {t} ({count} events in {window:e} s), t_acc = {t_acc}"
+                    "{integrator}: Zeno at t = {t} after {events} shrinking intervals, estimated accumulation {accumulation}, closed form {t_acc}"
                 );
-                assert!(count > ZenoGuard::default().max_events);
+                assert!(events > ZenoGuard::default().min_shrinking);
+                // The last interval is below the resolution (1e-9 s), so the stop is within
+                // about that of the limit point ...
+                assert!(t <= t_acc + 1e-12 && t_acc - t < 1e-8, "stopped at {t}, accumulation at {t_acc}");
+                // ... and the geometric-series estimate carries the impact times' accumulated
+                // error (1e-12, as above) plus the rounding of two intervals of ~1e-9 s.
                 assert!(
-                    (t - t_acc).abs() < 1e-6,
-                    "stopped at {t}, accumulation at {t_acc}"
+                    (accumulation - t_acc).abs() < 1e-11,
+                    "estimated {accumulation}, closed form {t_acc}"
                 );
-                assert!(t <= t_acc + 1e-12);
             }
             other => panic!("{integrator}: expected a Zeno stop, got {other:?}"),
         }
@@ -196,7 +204,7 @@ fn two_crossings_in_one_step() {
         };
         let opts = SolveOptions {
             events: EventOptions {
-                interior_samples: samples,
+                interior_samples: Some(samples),
                 ..Default::default()
             },
             ..Default::default()
@@ -380,7 +388,7 @@ fn sampling_includes_events_and_limits() {
     let osc = oscillator();
     let grid: Vec<f64> = (0..=40).map(|k| 0.05 * k as f64).collect();
     let opts = SolveOptions {
-        save_at: Some(grid.clone()),
+        save_at: Some(grid.clone().into()),
         ..Default::default()
     };
     let sol = solve(&osc, &mut Exact::new(), &osc_ivp(2.0), &opts).unwrap();

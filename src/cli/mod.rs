@@ -455,7 +455,7 @@ fn simulate(
     }
     let opts = SolveOptions {
         dense: false,
-        save_at: Some(grid),
+        save_at: Some(grid.into()),
         ..SolveOptions::default()
     };
     let start = std::time::Instant::now();

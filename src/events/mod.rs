@@ -1,4 +1,36 @@
-//! Event location: options, the bracketing root finder, and the per-step guard scan.
+//! Event handling as a pipeline of four stages, run by the driver ([`solve`](crate::solve()))
+//! on every accepted step of any integrator:
+//!
+//! 1. **detect** — scan every watched guard over the step's dense output for sign changes
+//!    and turning points;
+//! 2. **locate** — refine the brackets to the time tolerance; the earliest crossing wins and
+//!    the guards crossing within the tolerance of it form a group;
+//! 3. **resolve** — run every member's action (lowest id first), follow resets that land on
+//!    further surfaces, drop null events (see the `resolve` rules below);
+//! 4. **record** — grid samples, dense segments, the event log and the user's
+//!    [`Observer`], with the Zeno and chattering monitor ([`ZenoGuard`]).
+//!
+//! A record-only event leaves the integrator alone: the scan resumes inside the same step, so
+//! watching a guard never changes the trajectory. A mode switch restarts the integrator
+//! ([`Restart::Switch`]), a state reset restarts it with a fresh step size
+//! ([`Restart::Reset`]), as DifferentialEquations.jl re-initialises its controller only when the
+//! state was modified.
+//!
+//! Resolution rules (composition of simultaneous crossings, chains, null events):
+//! - every member of a simultaneous group gets its
+//!   [`on_event`](crate::model::HybridSystem::on_event), lowest guard id first, each on the mode
+//!   and state the previous members left; a member whose guard is no longer watched in the mode
+//!   an earlier member switched to is skipped;
+//! - a reset that lands exactly on another switching surface, with the new flow crossing it in
+//!   its direction, fires that guard at once as a chained event with its own reset (at most
+//!   [`MAX_CHAIN`] links);
+//! - switches that change neither mode nor state, and chains that return to the mode and
+//!   state they started from (grazes, near-tangent crossings), are not events;
+//! - a guard that touches zero and turns back within rounding of zero is a graze, not a pair of
+//!   crossings.
+//!
+//! [`Restart::Switch`]: crate::integrators::Restart::Switch
+//! [`Restart::Reset`]: crate::integrators::Restart::Reset
 //!
 //! On every accepted step the driver evaluates each guard watched in the current mode on the
 //! step's dense output: at both ends, at optional interior samples, and — when the system gives
@@ -9,9 +41,22 @@
 //!
 //! [`Direction`]: crate::model::Direction
 
+mod detect;
+mod locate;
+mod record;
+mod resolve;
 mod root;
+mod zeno;
 
+pub use detect::AUTO_INTERIOR_SAMPLES;
+pub(crate) use detect::Tracks;
+pub(crate) use locate::{Crossing, locate};
+pub use record::Observer;
+pub(crate) use record::Recorder;
+pub use resolve::MAX_CHAIN;
+pub(crate) use resolve::{Resolution, resolve};
 pub use root::{Bracket, find_root};
+pub(crate) use zeno::ZenoMonitor;
 
 use crate::error::{Error, Result, nonzero_count, positive_option};
 
@@ -24,21 +69,44 @@ pub struct Terminal {
     pub count: usize,
 }
 
-/// Chattering / Zeno protection: more than `max_events` events within `window` seconds stop
-/// the run with [`StopReason::Zeno`](crate::StopReason::Zeno).
+/// Zeno and chattering protection, independent of the run's length.
+///
+/// The driver keeps the intervals between successive event instants. A *resolution* `r` is
+/// `resolution` plus 1000 ulps of the current time (the spacing below which event instants
+/// cannot be told apart meaningfully).
+/// - **Zeno** (an accumulation of events): the last `min_shrinking` intervals each shrank, and
+///   the latest is at most `r`. The run stops with [`StopReason::Zeno`](crate::StopReason::Zeno)
+///   and the accumulation time estimated from the geometric series of the last two intervals.
+/// - **Chattering** (events piling up without a limit point, for example a sliding mode): more
+///   than `max_events` consecutive intervals of at most `r` stop the run with
+///   [`StopReason::Chattering`](crate::StopReason::Chattering).
+///
+/// Periodic switching at any rate slower than `r`, for any run length, triggers neither.
+/// With `enabled = false` the run goes on; events that stop advancing time at all then end
+/// it with [`Error::Stalled`] after [`STALL_EVENTS`] of them.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ZenoGuard {
-    /// Largest number of events allowed inside one window.
+    /// Whether the guard is on (default: yes).
+    pub enabled: bool,
+    /// Consecutive shrinking intervals that make an accumulation (default 8).
+    pub min_shrinking: usize,
+    /// Shortest resolvable interval between events \[s\] (default 1e-9).
+    pub resolution: f64,
+    /// Consecutive unresolvable intervals that make chattering (default 50).
     pub max_events: usize,
-    /// Window length \[s\]. `None`: 1e-6 of the run's time span.
-    pub window: Option<f64>,
 }
+
+/// Events in a row without time advancing (by more than 4 ulps) after which a run whose Zeno
+/// guard is off fails with [`Error::Stalled`].
+pub const STALL_EVENTS: usize = 10_000;
 
 impl Default for ZenoGuard {
     fn default() -> Self {
         ZenoGuard {
-            max_events: 20,
-            window: None,
+            enabled: true,
+            min_shrinking: 8,
+            resolution: 1e-9,
+            max_events: 50,
         }
     }
 }
@@ -48,7 +116,9 @@ impl Default for ZenoGuard {
 pub struct EventOptions {
     /// Extra equally spaced samples of each guard inside every step (0 = ends only). Needed to
     /// catch two crossings inside one step when the system gives no guard derivative.
-    pub interior_samples: usize,
+    /// `None` (the default): [`AUTO_INTERIOR_SAMPLES`] when a watched guard has no analytic
+    /// rate ([`guard_rate`](crate::model::HybridSystem::guard_rate) is `None`), else 0.
+    pub interior_samples: Option<usize>,
     /// Use the guard's time derivative (when the system provides it) to find a turning point
     /// inside a step and catch a pair of crossings there. Default: on.
     pub turning_points: bool,
@@ -67,7 +137,7 @@ pub struct EventOptions {
 impl Default for EventOptions {
     fn default() -> Self {
         EventOptions {
-            interior_samples: 0,
+            interior_samples: None,
             turning_points: true,
             time_tol: None,
             terminal: Vec::new(),
@@ -83,9 +153,8 @@ impl EventOptions {
             positive_option("time_tol", tol)?;
         }
         nonzero_count("zeno.max_events", self.zeno.max_events)?;
-        if let Some(w) = self.zeno.window {
-            positive_option("zeno.window", w)?;
-        }
+        nonzero_count("zeno.min_shrinking", self.zeno.min_shrinking)?;
+        positive_option("zeno.resolution", self.zeno.resolution)?;
         for t in &self.terminal {
             if t.count == 0 {
                 return Err(Error::InvalidOption {
@@ -95,10 +164,12 @@ impl EventOptions {
                 });
             }
         }
-        if self.interior_samples > 10_000 {
+        if let Some(n) = self.interior_samples
+            && n > 10_000
+        {
             return Err(Error::InvalidOption {
                 name: "interior_samples",
-                value: format!("{}", self.interior_samples),
+                value: format!("{n}"),
                 why: "must be at most 10000",
             });
         }

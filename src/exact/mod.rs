@@ -32,7 +32,7 @@ pub use modal::{
 use std::sync::{Arc, OnceLock};
 
 use crate::error::{Error, Result};
-use crate::integrators::{DenseOutput, Integrator, Work, check_finite};
+use crate::integrators::{Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite};
 use crate::model::{PiecewiseLinear, State};
 
 /// How the nominal scan step is chosen.
@@ -70,6 +70,7 @@ impl Default for ScanStep {
 #[derive(Debug, Clone)]
 pub struct Exact<M, const N: usize> {
     scan: ScanStep,
+    budget: Budget,
     choice: FormulationChoice,
     check_model: bool,
     modes: Vec<(M, Arc<ModeSolution<N>>)>,
@@ -83,6 +84,10 @@ pub struct Exact<M, const N: usize> {
     phase: Vec<nalgebra::Complex<f64>>,
     phase_age: usize,
 }
+
+/// Default step budget of one run: 10^9 scan steps (about 20 million periods of the fastest
+/// dynamics at the paper's scan step; some minutes of work).
+pub const DEFAULT_MAX_STEPS: usize = 1_000_000_000;
 
 /// Nominal steps between fresh evaluations of the forcing phases. The rotation adds about
 /// 2 ulps of relative error per step, below the rounding of `omega t` itself for t > 1 s.
@@ -99,6 +104,7 @@ impl<M, const N: usize> Exact<M, N> {
     pub fn new() -> Self {
         Exact {
             scan: ScanStep::default(),
+            budget: Budget::new(DEFAULT_MAX_STEPS),
             choice: FormulationChoice::Auto,
             check_model: true,
             modes: Vec::new(),
@@ -116,6 +122,13 @@ impl<M, const N: usize> Exact<M, N> {
     pub fn scan_step(mut self, scan: ScanStep) -> Self {
         self.scan = scan;
         self.modes.clear();
+        self
+    }
+
+    /// Most scan steps in one run (default [`DEFAULT_MAX_STEPS`]). A run whose scan step is
+    /// too short to reach its end time within the budget fails at once, before any work.
+    pub fn max_steps(mut self, n: usize) -> Self {
+        self.budget = Budget::new(n);
         self
     }
 
@@ -226,6 +239,7 @@ where
     }
 
     fn validate(&self) -> Result<()> {
+        crate::error::nonzero_count("max_steps", self.budget.max_steps)?;
         match self.scan {
             ScanStep::Auto { fraction } if !(fraction.is_finite() && fraction > 0.0) => {
                 Err(Error::InvalidOption {
@@ -243,8 +257,16 @@ where
         }
     }
 
-    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()> {
+    fn restart(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: State<N>,
+        why: Restart,
+    ) -> Result<()> {
         check_finite(t, &x)?;
+        self.budget.restart(why == Restart::Initial);
         let ms = self.mode_solution(sys, mode)?;
         self.t = t;
         self.x = x;
@@ -271,6 +293,8 @@ where
             why: "restart the integrator before stepping",
         })?;
         let span = t_stop - self.t;
+        self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
+        self.budget.take(self.t)?;
         let nominal = self.t + 1.000001 * ms.h_nominal < t_stop;
         let (h, (x1, f0, f1)) = if nominal {
             if self.phase_age >= PHASE_REFRESH {
@@ -344,6 +368,21 @@ pub struct ExactDense<const N: usize> {
 }
 
 impl<const N: usize> ExactDense<N> {
+    /// A copy without the per-step evaluation cache (which holds a heap vector): storing a
+    /// step costs no allocation, and the cache is rebuilt on first use.
+    fn without_cache(&self) -> Self {
+        ExactDense {
+            mode: self.mode.clone(),
+            t0: self.t0,
+            h: self.h,
+            x0: self.x0,
+            x1: self.x1,
+            f0: self.f0,
+            f1: self.f1,
+            cache: OnceLock::new(),
+        }
+    }
+
     fn empty() -> Self {
         let z = State::<N>::zeros();
         ExactDense {
@@ -394,6 +433,9 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
-        Box::new(self.clone())
+        Box::new(self.without_cache())
+    }
+    fn store(&self) -> StoredDense<N> {
+        StoredDense::Exact(self.without_cache())
     }
 }

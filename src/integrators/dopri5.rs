@@ -3,7 +3,7 @@
 //! Coefficients, the dense-output formula and the step-size controller follow Hairer, Nørsett &
 //! Wanner, *Solving Ordinary Differential Equations I*, §II.4–II.6 (the `DOPRI5` code).
 
-use super::{DenseOutput, Integrator, Tolerances, Work, check_finite};
+use super::{Budget, ulp, DenseOutput, Integrator, Restart, StoredDense, Tolerances, Work, check_finite};
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::model::{HybridSystem, State};
 
@@ -55,6 +55,10 @@ const LN_1E_4: f64 = -9.210_340_371_976_182;
 /// (1e-4)^BETA, facold^BETA at a (re)start.
 const FACOLD0_BETA: f64 = 0.691_830_970_918_936_5;
 
+/// Rejections in a row caused by non-finite flow values before the run fails with
+/// [`Error::NonFiniteState`] (the step shrinks by 5x each time).
+const NON_FINITE_RETRIES: usize = 12;
+
 /// The adaptive Dormand–Prince 5(4) integrator.
 ///
 /// ```
@@ -66,7 +70,7 @@ const FACOLD0_BETA: f64 = 0.691_830_970_918_936_5;
 pub struct Dopri5<const N: usize> {
     tol: Tolerances<N>,
     max_step: f64,
-    max_steps: usize,
+    budget: Budget,
     initial_step: Option<f64>,
     // run state
     t: f64,
@@ -93,7 +97,7 @@ impl<const N: usize> Dopri5<N> {
         Dopri5 {
             tol: Tolerances::scalar(1e-6, 1e-9),
             max_step: f64::INFINITY,
-            max_steps: 1_000_000,
+            budget: Budget::new(1_000_000),
             initial_step: None,
             t: 0.0,
             x: State::<N>::zeros(),
@@ -124,9 +128,9 @@ impl<const N: usize> Dopri5<N> {
         self
     }
 
-    /// Most steps (accepted plus rejected) in one run.
+    /// Most steps (accepted plus rejected) in one run (default 1,000,000).
     pub fn max_steps(mut self, n: usize) -> Self {
-        self.max_steps = n;
+        self.budget = Budget::new(n);
         self
     }
 
@@ -155,8 +159,9 @@ impl<const N: usize> Dopri5<N> {
     /// Hairer's automatic initial step (`hinit`).
     fn initial_step_guess<S: HybridSystem<N>>(&mut self, sys: &S, mode: S::Mode, span: f64) -> f64 {
         let (mut dnf, mut dny) = (0.0, 0.0);
+        let xmax = self.x.amax();
         for i in 0..N {
-            let sk = self.tol.atol[i] + self.tol.rtol[i] * self.x[i].abs();
+            let sk = self.tol.weight(i, self.x[i].abs(), xmax);
             dnf += (self.k1[i] / sk).powi(2);
             dny += (self.x[i] / sk).powi(2);
         }
@@ -171,7 +176,7 @@ impl<const N: usize> Dopri5<N> {
         let f1 = self.rhs(sys, mode, t + h, &x1);
         let mut der2: f64 = 0.0;
         for i in 0..N {
-            let sk = self.tol.atol[i] + self.tol.rtol[i] * self.x[i].abs();
+            let sk = self.tol.weight(i, self.x[i].abs(), xmax);
             der2 += ((f1[i] - self.k1[i]) / sk).powi(2);
         }
         let der2 = der2.sqrt() / h;
@@ -201,21 +206,31 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
                 why: "must be > 0",
             });
         }
-        nonzero_count("max_steps", self.max_steps)?;
+        nonzero_count("max_steps", self.budget.max_steps)?;
         if let Some(h) = self.initial_step {
             positive_option("initial_step", h)?;
         }
         Ok(())
     }
 
-    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()> {
+    fn restart(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: State<N>,
+        why: Restart,
+    ) -> Result<()> {
         check_finite(t, &x)?;
+        self.budget.restart(why == Restart::Initial);
         self.t = t;
         self.x = x;
         self.k1 = self.rhs(sys, mode, t, &x);
         check_finite(t, &self.k1)?;
         self.facold_beta = FACOLD0_BETA;
-        if self.h == 0.0 {
+        // A new run or a reset state: the old step size says nothing about the new trajectory,
+        // so it is chosen afresh (hinit). A mode switch keeps it.
+        if self.h == 0.0 || why != Restart::Switch {
             self.fresh = true;
         }
         self.dense = Dopri5Dense::constant(t, x);
@@ -232,20 +247,25 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             self.fresh = false;
         }
         let mut rejected_last = false;
+        // Consecutive rejections caused by a non-finite flow value (first one kept).
+        let mut non_finite: Option<(usize, Error)> = None;
         loop {
-            if self.work.accepted_steps + self.work.rejected_steps >= self.max_steps {
-                return Err(Error::MaxStepsReached {
-                    t: self.t,
-                    max_steps: self.max_steps,
-                });
-            }
+            self.budget.take(self.t)?;
             let mut h = self.h.min(self.max_step);
             // Land exactly on t_stop, and avoid a sliver of a last step.
             if h >= span || self.t + 1.01 * h >= t_stop {
                 h = span;
             }
             if (h <= 10.0 * f64::EPSILON * self.t.abs() || h <= f64::MIN_POSITIVE) && h < span {
-                return Err(Error::StepSizeUnderflow { t: self.t, h });
+                if let Some((_, e)) = non_finite {
+                    return Err(e);
+                }
+                let ulp = ulp(self.t);
+                return Err(if h < 10.0 * ulp && ulp > 1e-300 {
+                    Error::StepBelowTimeResolution { t: self.t, h, ulp }
+                } else {
+                    Error::StepSizeUnderflow { t: self.t, h }
+                });
             }
             let (t, x, k1) = (self.t, self.x, self.k1);
             let k2 = self.rhs(sys, mode, t + C2 * h, &(x + k1 * (h * A21)));
@@ -274,6 +294,35 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let mut en = self.tol.error_norm(&err, &x, &x1);
             if !en.is_finite() {
+                // A non-finite value in a stage: shrink the step (an overshoot may have left
+                // the flow's domain), but after a few tries report the model's value.
+                let stages = [(C2, k2), (C3, k3), (C4, k4), (C5, k5), (1.0, k6), (1.0, k7)];
+                let bad = stages.iter().find_map(|(c, k)| {
+                    k.iter()
+                        .position(|v| !v.is_finite())
+                        .map(|i| (t + c * h, i, k[i]))
+                });
+                let bad = bad.or_else(|| {
+                    x1.iter()
+                        .position(|v| !v.is_finite())
+                        .map(|i| (t1, i, x1[i]))
+                });
+                if let Some((tb, index, value)) = bad {
+                    let count = non_finite.as_ref().map_or(0, |(c, _)| *c) + 1;
+                    if count >= NON_FINITE_RETRIES {
+                        return Err(Error::NonFiniteState {
+                            t: tb,
+                            index,
+                            value,
+                        });
+                    }
+                    let first = non_finite.map(|(_, e)| e).unwrap_or(Error::NonFiniteState {
+                        t: tb,
+                        index,
+                        value,
+                    });
+                    non_finite = Some((count, first));
+                }
                 en = 1e10; // treat as a large error: shrink the step
             }
             // en^EXPO1 and facold^BETA through one logarithm and exponentials (cheaper than
@@ -400,5 +449,8 @@ impl<const N: usize> DenseOutput<N> for Dopri5Dense<N> {
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(*self)
+    }
+    fn store(&self) -> StoredDense<N> {
+        StoredDense::Dopri5(*self)
     }
 }

@@ -32,6 +32,69 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn eval_derivative(&self, s: f64) -> State<N>;
     /// A boxed copy, for storing in a [`Solution`](crate::Solution).
     fn clone_box(&self) -> Box<dyn DenseOutput<N>>;
+    /// A copy for storing in a [`Solution`](crate::Solution). The built-in integrators store
+    /// their dense output inline (no heap allocation per step); the default boxes it.
+    fn store(&self) -> StoredDense<N> {
+        StoredDense::Boxed(self.clone_box())
+    }
+}
+
+/// The dense output of one stored step: inline for the built-in integrators, boxed for others.
+#[derive(Debug)]
+pub enum StoredDense<const N: usize> {
+    /// A Dormand–Prince step.
+    Dopri5(Dopri5Dense<N>),
+    /// An RK4 step (cubic Hermite interpolant).
+    Hermite(HermiteDense<N>),
+    /// A scan step of the exact integrator (the closed form).
+    Exact(crate::exact::ExactDense<N>),
+    /// Any other integrator's dense output.
+    Boxed(Box<dyn DenseOutput<N>>),
+}
+
+impl<const N: usize> StoredDense<N> {
+    fn inner(&self) -> &dyn DenseOutput<N> {
+        match self {
+            StoredDense::Dopri5(d) => d,
+            StoredDense::Hermite(d) => d,
+            StoredDense::Exact(d) => d,
+            StoredDense::Boxed(d) => d.as_ref(),
+        }
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for StoredDense<N> {
+    fn t_start(&self) -> f64 {
+        self.inner().t_start()
+    }
+    fn span(&self) -> f64 {
+        self.inner().span()
+    }
+    fn eval(&self, s: f64) -> State<N> {
+        self.inner().eval(s)
+    }
+    fn eval_derivative(&self, s: f64) -> State<N> {
+        self.inner().eval_derivative(s)
+    }
+    fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
+        self.inner().clone_box()
+    }
+    fn store(&self) -> StoredDense<N> {
+        self.inner().store()
+    }
+}
+
+/// Why an integrator is (re)started: the driver tells it, so that it can keep what stays valid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Restart {
+    /// The start of a run: per-run counters and budgets start afresh.
+    Initial,
+    /// After an event that changed the mode but not the state: the step-size history may be
+    /// kept.
+    Switch,
+    /// After a reset of the state: the step size is chosen afresh (Hairer's initial-step rule
+    /// for Dopri5), as the old one says nothing about the new trajectory.
+    Reset,
 }
 
 /// Work done by an integrator since it was created.
@@ -57,8 +120,9 @@ pub trait Integrator<S: HybridSystem<N>, const N: usize> {
     /// Check the integrator's options; errors name the offending option.
     fn validate(&self) -> Result<()>;
 
-    /// Start (or restart after an event) at `(t, x)` in `mode`.
-    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()>;
+    /// Start (or restart after an event) at `(t, x)` in `mode`; `why` says which.
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart)
+    -> Result<()>;
 
     /// Take one accepted step in `mode`, ending no later than `t_stop`.
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()>;
@@ -83,6 +147,9 @@ pub trait Integrator<S: HybridSystem<N>, const N: usize> {
     }
 }
 
+/// Smallest relative tolerance accepted: 100 machine epsilons.
+pub const MIN_RTOL: f64 = 100.0 * f64::EPSILON;
+
 /// Relative and absolute error tolerances, scalar or per component.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Tolerances<const N: usize> {
@@ -104,11 +171,12 @@ impl<const N: usize> Tolerances<N> {
     pub(crate) fn validate(&self) -> Result<()> {
         for i in 0..N {
             let r = self.rtol[i];
-            if !(r.is_finite() && r > 0.0) {
+            if !(r.is_finite() && (MIN_RTOL..1.0).contains(&r)) {
                 return Err(crate::Error::InvalidOption {
                     name: "rtol",
                     value: format!("{r} (component {i})"),
-                    why: "must be finite and > 0",
+                    why: "must lie in [2.2e-14, 1): below 100 machine epsilons the error \
+                          estimate is rounding noise, at 1 or more it controls nothing",
                 });
             }
             let a = self.atol[i];
@@ -123,12 +191,37 @@ impl<const N: usize> Tolerances<N> {
         Ok(())
     }
 
+    /// The error weight of component `i` given the magnitudes of the state before and after:
+    /// `atol + rtol max(|y0|, |y1|)`. With `atol = 0` (pure relative control) a component that
+    /// is zero at both ends is weighed relative to the state's largest component instead, so
+    /// that a vanishing component never divides by zero.
+    #[inline]
+    pub(crate) fn weight(&self, i: usize, yi: f64, ymax: f64) -> f64 {
+        let sk = self.atol[i] + self.rtol[i] * yi;
+        if sk > 0.0 {
+            sk
+        } else {
+            (self.rtol[i] * ymax).max(f64::MIN_POSITIVE)
+        }
+    }
+
     /// The weighted RMS norm of an error vector, Hairer's convention.
     #[inline]
     pub(crate) fn error_norm(&self, err: &State<N>, y0: &State<N>, y1: &State<N>) -> f64 {
         let mut sum = 0.0;
+        let mut ymax = f64::NAN; // computed only when a weight needs it
         for i in 0..N {
-            let sk = self.atol[i] + self.rtol[i] * y0[i].abs().max(y1[i].abs());
+            let yi = y0[i].abs().max(y1[i].abs());
+            let mut sk = self.atol[i] + self.rtol[i] * yi;
+            if sk <= 0.0 {
+                if err[i] == 0.0 {
+                    continue;
+                }
+                if ymax.is_nan() {
+                    ymax = y0.amax().max(y1.amax());
+                }
+                sk = self.weight(i, yi, ymax);
+            }
             let e = err[i] / sk;
             sum += e * e;
         }
@@ -144,4 +237,79 @@ pub(crate) fn check_finite<const N: usize>(t: f64, x: &State<N>) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A per-run step budget shared by the integrators: every step (accepted or rejected) takes
+/// one unit, and a run that would need more than `max_steps` ends in a clear error naming the
+/// budget instead of running on without bound.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) struct Budget {
+    pub(crate) max_steps: usize,
+    used: usize,
+    /// Whether [`check_reach`](Self::check_reach) ran since the last (re)start.
+    checked: bool,
+}
+
+impl Budget {
+    pub(crate) fn new(max_steps: usize) -> Self {
+        Budget {
+            max_steps,
+            used: 0,
+            checked: false,
+        }
+    }
+
+    /// A (re)start: a new run (`initial`) starts the count afresh; any restart arms the reach
+    /// check again.
+    pub(crate) fn restart(&mut self, initial: bool) {
+        if initial {
+            self.used = 0;
+        }
+        self.checked = false;
+    }
+
+    /// Take one step at `t`.
+    #[inline]
+    pub(crate) fn take(&mut self, t: f64) -> Result<()> {
+        if self.used >= self.max_steps {
+            return Err(crate::Error::MaxStepsReached {
+                t,
+                max_steps: self.max_steps,
+            });
+        }
+        self.used += 1;
+        Ok(())
+    }
+
+    /// Fail at once when reaching `t_stop` from `t` with steps no longer than `h` cannot fit in
+    /// what is left of the budget (a fixed-step integrator knows this before it starts).
+    /// Checked once after each (re)start.
+    #[inline]
+    pub(crate) fn check_reach(&mut self, t: f64, t_stop: f64, h: f64) -> Result<()> {
+        if self.checked {
+            return Ok(());
+        }
+        self.checked = true;
+        let needed = ((t_stop - t) / h).ceil();
+        let left = (self.max_steps - self.used.min(self.max_steps)) as f64;
+        if needed > left {
+            return Err(crate::Error::StepBudget {
+                t,
+                t_stop,
+                h,
+                needed,
+                max_steps: self.max_steps,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The spacing of `f64` values at `t` (0 at `t = 0`).
+pub(crate) fn ulp(t: f64) -> f64 {
+    let a = t.abs();
+    if a == 0.0 || !a.is_finite() {
+        return 0.0;
+    }
+    f64::from_bits(a.to_bits() + 1) - a
 }

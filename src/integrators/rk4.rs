@@ -1,6 +1,6 @@
 //! Fixed-step classical Runge–Kutta (order 4), for comparisons.
 
-use super::{DenseOutput, Integrator, Work, check_finite};
+use super::{Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite};
 use crate::error::{Error, Result};
 use crate::model::{HybridSystem, State};
 
@@ -11,6 +11,7 @@ use crate::model::{HybridSystem, State};
 #[derive(Debug, Clone)]
 pub struct Rk4<const N: usize> {
     h: f64,
+    budget: Budget,
     t: f64,
     x: State<N>,
     k1: State<N>,
@@ -20,15 +21,23 @@ pub struct Rk4<const N: usize> {
 
 impl<const N: usize> Rk4<N> {
     /// A fixed-step RK4 with step `h`.
+    /// At most 100,000,000 steps per run (see [`max_steps`](Self::max_steps)).
     pub fn new(h: f64) -> Self {
         Rk4 {
             h,
+            budget: Budget::new(100_000_000),
             t: 0.0,
             x: State::<N>::zeros(),
             k1: State::<N>::zeros(),
             dense: HermiteDense::default(),
             work: Work::default(),
         }
+    }
+
+    /// Most steps in one run; a run that needs more fails before it starts.
+    pub fn max_steps(mut self, n: usize) -> Self {
+        self.budget = Budget::new(n);
+        self
     }
 
     /// The step size.
@@ -46,6 +55,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
 
     fn validate(&self) -> Result<()> {
         if self.h.is_finite() && self.h > 0.0 {
+            crate::error::nonzero_count("max_steps", self.budget.max_steps)?;
             Ok(())
         } else {
             Err(Error::InvalidOption {
@@ -56,8 +66,16 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
         }
     }
 
-    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>) -> Result<()> {
+    fn restart(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: State<N>,
+        why: Restart,
+    ) -> Result<()> {
         check_finite(t, &x)?;
+        self.budget.restart(why == Restart::Initial);
         self.t = t;
         self.x = x;
         self.k1 = sys.flow(mode, t, &x);
@@ -75,6 +93,8 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
 
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
         let span = t_stop - self.t;
+        self.budget.check_reach(self.t, t_stop, self.h)?;
+        self.budget.take(self.t)?;
         let h = if self.t + 1.000001 * self.h >= t_stop {
             span
         } else {
@@ -174,5 +194,8 @@ impl<const N: usize> DenseOutput<N> for HermiteDense<N> {
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(*self)
+    }
+    fn store(&self) -> StoredDense<N> {
+        StoredDense::Hermite(*self)
     }
 }

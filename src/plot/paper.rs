@@ -185,7 +185,7 @@ fn time_histories(out: &Path, opts: &ReproduceOptions) -> Result<Vec<PathBuf>> {
         opts.steady.method,
         &ivp,
         &SolveOptions {
-            save_at: Some(grid),
+            save_at: Some(grid.into()),
             ..SolveOptions::default()
         },
     )?;

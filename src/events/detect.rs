@@ -1,0 +1,294 @@
+//! Stage 1, *detect*: the per-step scan of every watched guard for sign changes and turning
+//! points, and the per-guard memory (value, sign, rate) it carries from step to step.
+
+use super::EventOptions;
+use super::root::find_root;
+use crate::integrators::DenseOutput;
+use crate::model::{Direction, HybridSystem, State};
+use crate::solution::Stats;
+
+/// Interior samples per step used when a watched guard has no analytic rate and the user did
+/// not choose ([`EventOptions::interior_samples`] = `None`), as DifferentialEquations.jl does
+/// with its `interp_points`.
+pub const AUTO_INTERIOR_SAMPLES: usize = 8;
+
+/// Sign of `v`: -1, 0 or +1.
+#[inline]
+pub(crate) fn sign(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// What the driver remembers of one guard between scans.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Track {
+    /// Crossing direction in the current mode (`None`: not watched).
+    pub dir: Option<Direction>,
+    /// Guard value at the current point.
+    pub value: f64,
+    /// Last non-zero sign seen (0: unknown). A guard exactly at zero takes this sign, so that
+    /// a crossing just handled does not fire again.
+    pub sign: f64,
+    /// Time derivative at the current point, when known.
+    pub rate: Option<f64>,
+    /// Whether the system gives this guard's analytic rate.
+    pub has_rate: bool,
+}
+
+/// A crossing found in a step, before refinement: the guard changes sign from `pre` somewhere
+/// in the offsets `(lo, hi]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Candidate {
+    pub guard: usize,
+    pub lo: f64,
+    pub hi: f64,
+    pub pre: f64,
+}
+
+/// The memory of every guard, and the scratch buffers of the scan (allocated once per run).
+#[derive(Debug)]
+pub(crate) struct Tracks<const N: usize> {
+    pub g: Vec<Track>,
+    s_pts: Vec<f64>,
+    x_pts: Vec<State<N>>,
+    dx_pts: Vec<Option<State<N>>>,
+    /// Guard value, rate and sign at the end of the scanned part of the step.
+    end: Vec<(f64, Option<f64>, f64)>,
+    pub candidates: Vec<Candidate>,
+}
+
+impl<const N: usize> Tracks<N> {
+    pub fn new(n_guards: usize) -> Self {
+        Tracks {
+            g: vec![Track::default(); n_guards],
+            s_pts: Vec::new(),
+            x_pts: Vec::new(),
+            dx_pts: Vec::new(),
+            end: vec![(0.0, None, 0.0); n_guards],
+            candidates: Vec::new(),
+        }
+    }
+
+    /// Set every guard's memory at a (re)start point `(t, x)` in `mode`. A guard exactly at zero
+    /// takes the sign given by `keep` (the post-crossing sign of a guard just handled whose
+    /// state was not reset), else the sign of its rate along the flow: the side it is about to
+    /// move to (a crossing in its direction there has already been fired as a chained event).
+    pub fn init<S: HybridSystem<N>>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: &State<N>,
+        keep: &[(usize, f64)],
+        stats: &mut Stats,
+    ) {
+        let dx = sys.flow(mode, t, x);
+        for (g, tr) in self.g.iter_mut().enumerate() {
+            tr.dir = sys.guard_direction(mode, g);
+            tr.rate = None;
+            if tr.dir.is_none() {
+                continue;
+            }
+            tr.value = sys.guard(mode, g, t, x);
+            stats.guard_evals += 1;
+            let rate = sys.guard_rate(mode, g, t, x, &dx);
+            tr.has_rate = rate.is_some();
+            tr.rate = rate;
+            tr.sign = if tr.value != 0.0 {
+                sign(tr.value)
+            } else if let Some(&(_, post)) = keep.iter().find(|k| k.0 == g) {
+                post
+            } else {
+                sign(rate.unwrap_or_else(|| {
+                    crate::model::guard_rate_along_flow(sys, mode, g, t, x)
+                }))
+            };
+        }
+    }
+
+    /// Set every guard's memory at offset `s` of the current step, where a crossing that changed
+    /// nothing (a record-only event, or a graze) was just handled: the scan goes on from there
+    /// without restarting the integrator. `handled` lists that crossing's guards with their
+    /// post-crossing signs.
+    pub fn resume_at<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        dense: &D,
+        s: f64,
+        handled: &[(usize, f64)],
+        stats: &mut Stats,
+    ) {
+        let t = dense.t_start() + s;
+        let x = dense.eval(s);
+        let dx = dense.eval_derivative(s);
+        for (g, tr) in self.g.iter_mut().enumerate() {
+            if tr.dir.is_none() {
+                continue;
+            }
+            tr.value = sys.guard(mode, g, t, &x);
+            stats.guard_evals += 1;
+            tr.rate = if tr.has_rate {
+                sys.guard_rate(mode, g, t, &x, &dx)
+            } else {
+                None
+            };
+            if let Some(&(_, post)) = handled.iter().find(|h| h.0 == g) {
+                // The located point lies on the post-crossing side (or exactly on zero).
+                tr.sign = post;
+            } else if tr.value != 0.0 {
+                tr.sign = sign(tr.value);
+            }
+        }
+    }
+
+    /// How many interior samples a step gets.
+    fn interior(&self, opts: &EventOptions) -> usize {
+        opts.interior_samples.unwrap_or_else(|| {
+            if self.g.iter().any(|t| t.dir.is_some() && !t.has_rate) {
+                AUTO_INTERIOR_SAMPLES
+            } else {
+                0
+            }
+        })
+    }
+
+    /// Scan the step `dense` from offset `s_from` to its end for the first crossing of every
+    /// watched guard in its direction: sign changes between samples, and pairs of crossings
+    /// around a turning point of the guard (found from its analytic rate). Candidates go to
+    /// `self.candidates`; when there is none, every guard's memory moves to the step's end.
+    ///
+    /// A turning point whose extreme value is within rounding of zero (below 64 ulps of the
+    /// guard's size on the step) is a graze, not a pair of crossings.
+    #[allow(clippy::too_many_arguments)]
+    pub fn detect<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        dense: &D,
+        s_from: f64,
+        x_end: &State<N>,
+        opts: &EventOptions,
+        tol: f64,
+        stats: &mut Stats,
+    ) {
+        self.candidates.clear();
+        if !self.g.iter().any(|t| t.dir.is_some()) {
+            return;
+        }
+        let t_a = dense.t_start();
+        let h = dense.span();
+        let m = self.interior(opts) + 2;
+        let turning = opts.turning_points;
+        self.s_pts.resize(m, 0.0);
+        self.x_pts.resize(m, State::<N>::zeros());
+        self.dx_pts.resize(m, None);
+        self.s_pts[0] = s_from;
+        self.s_pts[m - 1] = h;
+        for j in 1..m - 1 {
+            self.s_pts[j] = s_from + (h - s_from) * j as f64 / (m - 1) as f64;
+        }
+        let need_left = turning && self.g.iter().any(|t| t.dir.is_some() && t.rate.is_none());
+        let any_rate = turning && self.g.iter().any(|t| t.dir.is_some() && t.has_rate);
+        for j in 0..m {
+            self.x_pts[j] = if j == m - 1 {
+                *x_end
+            } else {
+                dense.eval(self.s_pts[j])
+            };
+            self.dx_pts[j] = if any_rate && (j > 0 || need_left) {
+                Some(dense.eval_derivative(self.s_pts[j]))
+            } else {
+                None
+            };
+        }
+
+        for g in 0..self.g.len() {
+            let tr = self.g[g];
+            let Some(dir) = tr.dir else { continue };
+            let rate_at = |j: usize| -> Option<f64> {
+                if !tr.has_rate {
+                    return None;
+                }
+                self.dx_pts[j].and_then(|dx| {
+                    sys.guard_rate(mode, g, t_a + self.s_pts[j], &self.x_pts[j], &dx)
+                })
+            };
+            let mut vl = tr.value;
+            let mut cur = if vl != 0.0 { sign(vl) } else { tr.sign };
+            let mut rl = tr.rate.or_else(|| rate_at(0));
+            let mut found = None;
+            for j in 1..m {
+                let (sl, sr) = (self.s_pts[j - 1], self.s_pts[j]);
+                let vr = sys.guard(mode, g, t_a + sr, &self.x_pts[j]);
+                stats.guard_evals += 1;
+                let rr = rate_at(j);
+                let ls = if vl != 0.0 { sign(vl) } else { cur };
+                if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
+                    if dir.accepts(ls, vr) {
+                        found = Some((sl, sr, ls));
+                    }
+                } else if let (Some(a), Some(b)) = (rl, rr)
+                    && ls != 0.0
+                    && (vr == 0.0 || sign(vr) == ls)
+                    && sign(a) == -ls
+                    && sign(b) == ls
+                {
+                    // The guard turns back inside [sl, sr]: check its extremum.
+                    let rate = |s: f64| {
+                        let x = dense.eval(s);
+                        let dx = dense.eval_derivative(s);
+                        sys.guard_rate(mode, g, t_a + s, &x, &dx).unwrap_or(0.0)
+                    };
+                    let br = find_root(rate, sl, a, sr, b, tol);
+                    stats.root_evals += br.evals;
+                    stats.guard_evals += br.evals;
+                    let sm = br.hi;
+                    let vm = sys.guard(mode, g, t_a + sm, &dense.eval(sm));
+                    stats.guard_evals += 1;
+                    let graze = 64.0 * f64::EPSILON * vl.abs().max(vr.abs());
+                    if vm.abs() > graze && sign(vm) != ls {
+                        if dir.accepts(ls, vm) {
+                            found = Some((sl, sm, ls));
+                        } else if dir.accepts(vm, ls) {
+                            found = Some((sm, sr, sign(vm)));
+                        }
+                    }
+                }
+                if found.is_some() {
+                    break;
+                }
+                if vr != 0.0 {
+                    cur = sign(vr);
+                }
+                vl = vr;
+                rl = rr;
+                if j == m - 1 {
+                    self.end[g] = (vr, rr, cur);
+                }
+            }
+            if let Some((lo, hi, pre)) = found {
+                self.candidates.push(Candidate {
+                    guard: g,
+                    lo,
+                    hi,
+                    pre,
+                });
+            }
+        }
+        if self.candidates.is_empty() {
+            for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
+                if tr.dir.is_some() {
+                    tr.value = value;
+                    tr.rate = rate;
+                    tr.sign = sign;
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! Stage 2, *locate*: refine each candidate bracket to the time tolerance and keep the earliest
+//! crossing, together with every guard that crosses within the tolerance of it.
+
+use super::detect::{Candidate, sign};
+use super::root::find_root;
+use crate::integrators::DenseOutput;
+use crate::model::HybridSystem;
+use crate::solution::Stats;
+
+/// The earliest crossing of a step.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Crossing {
+    /// Offset of the crossing in its step (the post-crossing end of the final bracket).
+    pub s: f64,
+    /// Widest final bracket of the group.
+    pub width: f64,
+    /// The guards that cross there, lowest id first, with their post-crossing signs.
+    pub guards: Vec<(usize, f64)>,
+}
+
+/// Refine `candidates` (scanned on `dense` in `mode`) and return the earliest crossing group.
+pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    dense: &D,
+    candidates: &mut [Candidate],
+    tol: f64,
+    stats: &mut Stats,
+) -> Option<Crossing> {
+    if candidates.is_empty() {
+        return None;
+    }
+    let t_a = dense.t_start();
+    candidates.sort_by(|a, b| a.lo.total_cmp(&b.lo));
+    let mut roots: Vec<(usize, f64, f64, f64)> = Vec::with_capacity(candidates.len());
+    let mut best = f64::INFINITY;
+    for c in candidates.iter() {
+        if c.lo > best + tol {
+            break;
+        }
+        let g = c.guard;
+        let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
+        let (flo, fhi) = (f(c.lo), f(c.hi));
+        stats.guard_evals += 2;
+        // The bracket's left end stands for the pre-crossing side. A value there that is zero
+        // or already has the other sign (the point just handled, a sample on the surface) is
+        // replaced by the remembered sign, so the root lands strictly after it.
+        let flo = if sign(flo) == c.pre {
+            flo
+        } else {
+            c.pre * f64::MIN_POSITIVE
+        };
+        let (s_ev, width) = if fhi == 0.0 {
+            (c.hi, 0.0)
+        } else {
+            let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
+            stats.root_evals += br.evals;
+            stats.guard_evals += br.evals;
+            (br.hi, br.width())
+        };
+        best = best.min(s_ev);
+        roots.push((g, s_ev, width, -c.pre));
+    }
+    roots.retain(|r| r.1 <= best + tol);
+    roots.sort_by_key(|r| r.0);
+    Some(Crossing {
+        s: best,
+        width: roots.iter().map(|r| r.2).fold(0.0, f64::max),
+        guards: roots.iter().map(|r| (r.0, r.3)).collect(),
+    })
+}

@@ -1,0 +1,198 @@
+//! Stage 3, *resolve*: what a located crossing does.
+//!
+//! Composition rule for a group of guards that cross at one instant: every member's
+//! [`on_event`](crate::model::HybridSystem::on_event) runs, lowest guard id first, each on the
+//! mode and state the previous members left (so independent elements compose: each changes its
+//! own part of the mode and state). A member whose guard is no longer watched in the mode an
+//! earlier member switched to is skipped. The group's kind is [`EventKind::Stop`] if any member
+//! stopped, else [`EventKind::Switch`] if the mode or state changed, else
+//! [`EventKind::Record`].
+//!
+//! Chains: when a group changed the mode or the state, the new point may lie exactly on another
+//! switching surface. Every guard watched in the new mode that is exactly zero there and whose
+//! rate along the new flow crosses in its direction fires at once, as the next link of the
+//! chain, with its own reset; each link is logged as an event of its own at the same instant.
+//! A chain is cut after [`MAX_CHAIN`] links with [`Error::EventChain`].
+//!
+//! Null events: switches that change neither mode nor state, and a group (or chain) of switches that ends in the mode and state it started
+//! from — a near-tangent crossing whose new mode sends the flow straight back, a graze — is no
+//! event at all: nothing is logged and the integrator is not restarted. If the flow of the kept
+//! mode still pushes across the surface (both sides push into it: a sliding mode), the run stops
+//! with [`StopReason::Chattering`](crate::StopReason::Chattering).
+
+use crate::error::{Error, Result};
+use crate::model::{EventAction, HybridSystem, State, guard_rate_along_flow};
+use crate::solution::EventKind;
+
+/// Longest chain of resets landing on further surfaces at one instant.
+pub const MAX_CHAIN: usize = 16;
+
+/// One logged event of a resolution: a group or a chained link.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Link<M, const N: usize> {
+    pub guards: Vec<usize>,
+    pub mode_before: M,
+    pub mode_after: M,
+    pub state_before: State<N>,
+    pub state_after: State<N>,
+    pub kind: EventKind,
+}
+
+/// The outcome of a located crossing.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Resolution<M, const N: usize> {
+    /// Events to log (empty for a null event).
+    pub links: Vec<Link<M, N>>,
+    /// Mode and state to continue from.
+    pub mode: M,
+    pub state: State<N>,
+    /// A member returned [`EventAction::Stop`]: the lowest such guard.
+    pub stopped: Option<usize>,
+    /// Both modes push the state into the surface: a sliding mode.
+    pub sliding: bool,
+}
+
+impl<M: PartialEq + Copy, const N: usize> Resolution<M, N> {
+    /// Whether the state was reset (not only the mode switched) anywhere in the chain.
+    pub fn state_reset(&self) -> bool {
+        self.links.iter().any(|l| l.state_after != l.state_before)
+    }
+    /// Whether the integrator must restart (mode or state changed).
+    pub fn changed(&self, mode: M, x: &State<N>) -> bool {
+        self.mode != mode || self.state != *x
+    }
+}
+
+/// Apply the actions of `guards` (ascending ids) at `(t, x)` in `mode`.
+fn apply_group<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    t: f64,
+    x: &State<N>,
+    guards: &[usize],
+    stopped: &mut Option<usize>,
+) -> Option<Link<S::Mode, N>> {
+    let (mut m, mut s) = (mode, *x);
+    let (mut stop, mut record) = (false, false);
+    for &g in guards {
+        if m != mode && sys.guard_direction(m, g).is_none() {
+            continue;
+        }
+        match sys.on_event(m, g, t, &s) {
+            EventAction::Switch { mode: m2, state } => {
+                m = m2;
+                s = state;
+            }
+            EventAction::Record => record = true,
+            EventAction::Stop => {
+                stop = true;
+                stopped.get_or_insert(g);
+            }
+        }
+    }
+    let kind = if stop {
+        EventKind::Stop
+    } else if m != mode || s != *x {
+        EventKind::Switch
+    } else if record {
+        EventKind::Record
+    } else {
+        return None; // switches that change nothing: not an event
+    };
+    Some(Link {
+        guards: guards.to_vec(),
+        mode_before: mode,
+        mode_after: m,
+        state_before: *x,
+        state_after: s,
+        kind,
+    })
+}
+
+/// Guards watched in `mode` that are exactly zero at `(t, x)` and about to cross in their
+/// direction.
+fn landed_on<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    t: f64,
+    x: &State<N>,
+) -> Vec<usize> {
+    (0..sys.guard_count())
+        .filter(|&g| {
+            sys.guard_direction(mode, g).is_some_and(|dir| {
+                sys.guard(mode, g, t, x) == 0.0 && {
+                    let r = guard_rate_along_flow(sys, mode, g, t, x);
+                    r != 0.0 && dir.accepts_rate(r)
+                }
+            })
+        })
+        .collect()
+}
+
+/// Resolve a crossing of `guards` located at `(t, x)` in `mode` (see the module docs).
+pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    t: f64,
+    x: &State<N>,
+    guards: &[usize],
+) -> Result<Resolution<S::Mode, N>> {
+    let mut stopped = None;
+    let Some(first) = apply_group(sys, mode, t, x, guards, &mut stopped) else {
+        return Ok(Resolution {
+            links: Vec::new(),
+            mode,
+            state: *x,
+            stopped: None,
+            sliding: false,
+        });
+    };
+    let mut links = vec![first];
+    loop {
+        let last = &links[links.len() - 1];
+        if last.kind != EventKind::Switch || stopped.is_some() {
+            break;
+        }
+        let (m, s) = (last.mode_after, last.state_after);
+        if m == mode && s == *x {
+            // Back where it started: a graze (no event), or a sliding mode.
+            let sliding = guards.iter().any(|&g| {
+                sys.guard_direction(mode, g).is_some_and(|dir| {
+                    sys.guard(mode, g, t, x) == 0.0 && {
+                        let r = guard_rate_along_flow(sys, mode, g, t, x);
+                        r != 0.0 && dir.accepts_rate(r)
+                    }
+                })
+            });
+            return Ok(Resolution {
+                links: Vec::new(),
+                mode,
+                state: *x,
+                stopped: None,
+                sliding,
+            });
+        }
+        let next = landed_on(sys, m, t, &s);
+        if next.is_empty() {
+            break;
+        }
+        if links.len() >= MAX_CHAIN {
+            return Err(Error::EventChain {
+                t,
+                links: links.len(),
+            });
+        }
+        match apply_group(sys, m, t, &s, &next, &mut stopped) {
+            Some(link) => links.push(link),
+            None => break,
+        }
+    }
+    let last = &links[links.len() - 1];
+    Ok(Resolution {
+        mode: last.mode_after,
+        state: last.state_after,
+        links,
+        stopped,
+        sliding: false,
+    })
+}
