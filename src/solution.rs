@@ -79,7 +79,9 @@ impl std::fmt::Display for StopReason {
             StopReason::Terminal { guard, count } => {
                 write!(f, "terminal event: occurrence {count} of guard {guard}")
             }
-            StopReason::Stopped { guard } => write!(f, "the model stopped the run at guard {guard}"),
+            StopReason::Stopped { guard } => {
+                write!(f, "the model stopped the run at guard {guard}")
+            }
             StopReason::Zeno {
                 t,
                 accumulation,

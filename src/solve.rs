@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 use crate::events::{
-    Crossing, EventOptions, Observer, Recorder, Resolution, Terminal, Tracks, ZenoMonitor,
-    locate, resolve,
+    Crossing, EventOptions, Observer, Recorder, Resolution, Terminal, Tracks, ZenoMonitor, locate,
+    resolve,
 };
 use crate::integrators::{DenseOutput, Integrator, Restart, check_finite};
 use crate::model::{HybridSystem, State};
@@ -150,8 +150,7 @@ where
         let mut s_from = 0.0;
         loop {
             tracks.detect(sys, mode, dense, s_from, &x_end, ev_opts, tol, &mut stats);
-            let Some(cx) = locate(sys, mode, dense, &mut tracks.candidates, tol, &mut stats)
-            else {
+            let Some(cx) = locate(sys, mode, dense, &mut tracks.candidates, tol, &mut stats) else {
                 break;
             };
             let at_end = cx.s == h;
@@ -343,4 +342,3 @@ fn validate<M, const N: usize>(ivp: &Ivp<M, N>, opts: &SolveOptions) -> Result<(
     }
     Ok(())
 }
-

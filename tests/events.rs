@@ -142,7 +142,10 @@ fn bouncing_ball_impacts_and_zeno() {
                 assert!(events > ZenoGuard::default().min_shrinking);
                 // The last interval is below the resolution (1e-9 s), so the stop is within
                 // about that of the limit point ...
-                assert!(t <= t_acc + 1e-12 && t_acc - t < 1e-8, "stopped at {t}, accumulation at {t_acc}");
+                assert!(
+                    t <= t_acc + 1e-12 && t_acc - t < 1e-8,
+                    "stopped at {t}, accumulation at {t_acc}"
+                );
                 // ... and the geometric-series estimate carries the impact times' accumulated
                 // error (1e-12, as above) plus the rounding of two intervals of ~1e-9 s.
                 assert!(

@@ -104,9 +104,9 @@ impl<const N: usize> Tracks<N> {
             } else if let Some(&(_, post)) = keep.iter().find(|k| k.0 == g) {
                 post
             } else {
-                sign(rate.unwrap_or_else(|| {
-                    crate::model::guard_rate_along_flow(sys, mode, g, t, x)
-                }))
+                sign(
+                    rate.unwrap_or_else(|| crate::model::guard_rate_along_flow(sys, mode, g, t, x)),
+                )
             };
         }
     }

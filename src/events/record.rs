@@ -29,8 +29,17 @@ impl<M, const N: usize> Observer<M, N> for () {}
 #[derive(Debug)]
 enum GridCursor<'a> {
     None,
-    Times { t: &'a [f64], next: usize },
-    Every { t0: f64, dt: f64, k: u64, t_end: f64, end_done: bool },
+    Times {
+        t: &'a [f64],
+        next: usize,
+    },
+    Every {
+        t0: f64,
+        dt: f64,
+        k: u64,
+        t_end: f64,
+        end_done: bool,
+    },
 }
 
 impl GridCursor<'_> {

@@ -110,14 +110,22 @@ fn apply_group<S: HybridSystem<N>, const N: usize>(
 }
 
 /// Guards watched in `mode` that are exactly zero at `(t, x)` and about to cross in their
-/// direction.
+/// direction. A guard of the link just applied whose crossing the link did not undo (same
+/// direction watched, same value) is the crossing already handled, not a new one.
 fn landed_on<S: HybridSystem<N>, const N: usize>(
     sys: &S,
     mode: S::Mode,
     t: f64,
     x: &State<N>,
+    prev: &Link<S::Mode, N>,
 ) -> Vec<usize> {
+    let handled = |g: usize| {
+        prev.guards.contains(&g)
+            && sys.guard_direction(prev.mode_before, g) == sys.guard_direction(mode, g)
+            && sys.guard(prev.mode_before, g, t, &prev.state_before) == sys.guard(mode, g, t, x)
+    };
     (0..sys.guard_count())
+        .filter(|&g| !handled(g))
         .filter(|&g| {
             sys.guard_direction(mode, g).is_some_and(|dir| {
                 sys.guard(mode, g, t, x) == 0.0 && {
@@ -172,7 +180,7 @@ pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
                 sliding,
             });
         }
-        let next = landed_on(sys, m, t, &s);
+        let next = landed_on(sys, m, t, &s, last);
         if next.is_empty() {
             break;
         }

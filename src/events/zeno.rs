@@ -82,3 +82,76 @@ impl ZenoMonitor {
         Ok(None)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn periodic_switching_never_stops_whatever_the_run_length() {
+        // 1e7 switches 0.1 s apart, out to t = 1e6 s; then 1e6 switches 1e-6 s apart.
+        let mut m = ZenoMonitor::new(ZenoGuard::default());
+        for k in 0..10_000_000u64 {
+            assert_eq!(m.push(k as f64 * 0.1).unwrap(), None);
+        }
+        let mut m = ZenoMonitor::new(ZenoGuard::default());
+        for k in 0..1_000_000u64 {
+            assert_eq!(m.push(k as f64 * 1e-6).unwrap(), None);
+        }
+    }
+
+    #[test]
+    fn geometric_accumulation_stops_with_the_limit_point() {
+        // t_k = 2 - 2^-k: intervals halve, accumulating at t = 2.
+        let mut m = ZenoMonitor::new(ZenoGuard::default());
+        let mut stop = None;
+        for k in 0..200 {
+            if let Some(s) = m.push(2.0 - 0.5f64.powi(k)).unwrap() {
+                stop = Some((k, s));
+                break;
+            }
+        }
+        let (k, s) = stop.expect("no Zeno stop");
+        // The first interval at or below 1e-9 s + 1000 ulps (2.2e-13) is 2^-30 = 9.3e-10.
+        assert_eq!(k, 30);
+        match s {
+            StopReason::Zeno { accumulation, .. } => {
+                assert!((accumulation - 2.0).abs() < 1e-15, "{accumulation}")
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn chattering_stops_and_disabled_guard_stalls_only_without_progress() {
+        let mut m = ZenoMonitor::new(ZenoGuard::default());
+        let mut stop = None;
+        for k in 0..1000 {
+            if let Some(s) = m.push(1.0 + k as f64 * 1e-12).unwrap() {
+                stop = Some((k, s));
+                break;
+            }
+        }
+        let (k, s) = stop.expect("no chattering stop");
+        assert_eq!(k, 51);
+        assert!(
+            matches!(s, StopReason::Chattering { events: 51, .. }),
+            "{s:?}"
+        );
+        let mut m = ZenoMonitor::new(ZenoGuard {
+            enabled: false,
+            ..ZenoGuard::default()
+        });
+        for k in 0..1000 {
+            assert_eq!(m.push(1.0 + k as f64 * 1e-12).unwrap(), None);
+        }
+        let mut stalled = None;
+        for k in 0..2 * STALL_EVENTS {
+            if let Err(e) = m.push(2.0) {
+                stalled = Some((k, e));
+                break;
+            }
+        }
+        assert!(matches!(stalled, Some((_, Error::Stalled { .. }))));
+    }
+}

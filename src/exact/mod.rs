@@ -32,7 +32,9 @@ pub use modal::{
 use std::sync::{Arc, OnceLock};
 
 use crate::error::{Error, Result};
-use crate::integrators::{Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite};
+use crate::integrators::{
+    Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite,
+};
 use crate::model::{PiecewiseLinear, State};
 
 /// How the nominal scan step is chosen.
@@ -257,14 +259,7 @@ where
         }
     }
 
-    fn restart(
-        &mut self,
-        sys: &S,
-        mode: S::Mode,
-        t: f64,
-        x: State<N>,
-        why: Restart,
-    ) -> Result<()> {
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart) -> Result<()> {
         check_finite(t, &x)?;
         self.budget.restart(why == Restart::Initial);
         let ms = self.mode_solution(sys, mode)?;

@@ -3,7 +3,9 @@
 //! Coefficients, the dense-output formula and the step-size controller follow Hairer, Nørsett &
 //! Wanner, *Solving Ordinary Differential Equations I*, §II.4–II.6 (the `DOPRI5` code).
 
-use super::{Budget, ulp, DenseOutput, Integrator, Restart, StoredDense, Tolerances, Work, check_finite};
+use super::{
+    Budget, DenseOutput, Integrator, Restart, StoredDense, Tolerances, Work, check_finite, ulp,
+};
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::model::{HybridSystem, State};
 
@@ -213,14 +215,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
         Ok(())
     }
 
-    fn restart(
-        &mut self,
-        sys: &S,
-        mode: S::Mode,
-        t: f64,
-        x: State<N>,
-        why: Restart,
-    ) -> Result<()> {
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart) -> Result<()> {
         check_finite(t, &x)?;
         self.budget.restart(why == Restart::Initial);
         self.t = t;

@@ -121,8 +121,7 @@ pub trait Integrator<S: HybridSystem<N>, const N: usize> {
     fn validate(&self) -> Result<()>;
 
     /// Start (or restart after an event) at `(t, x)` in `mode`; `why` says which.
-    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart)
-    -> Result<()>;
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart) -> Result<()>;
 
     /// Take one accepted step in `mode`, ending no later than `t_stop`.
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()>;

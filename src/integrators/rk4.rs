@@ -66,14 +66,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
         }
     }
 
-    fn restart(
-        &mut self,
-        sys: &S,
-        mode: S::Mode,
-        t: f64,
-        x: State<N>,
-        why: Restart,
-    ) -> Result<()> {
+    fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart) -> Result<()> {
         check_finite(t, &x)?;
         self.budget.restart(why == Restart::Initial);
         self.t = t;

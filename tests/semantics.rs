@@ -1,0 +1,569 @@
+//! Event semantics, each pinned by a regression test: record-only events leave the step
+//! sequence alone, resets restart the step size, every member of a simultaneous group acts,
+//! resets that land on another surface fire it, grazes and self-transitions are not events,
+//! Zeno detection does not depend on the run's length, diagnostics name the cause, and every
+//! integrator has a step budget.
+
+use jounce::events::{EventOptions, ZenoGuard};
+use jounce::exact::{Exact, ScanStep};
+use jounce::integrators::{Dopri5, Rk4};
+use jounce::model::testbed::BouncingBall;
+use jounce::model::{
+    DamperMode, Direction, EventAction, HybridSystem, Ode, QuarterCar, QuarterCarParams, State,
+};
+use jounce::{Error, EventKind, Ivp, SolveOptions, StopReason, solve};
+use std::f64::consts::PI;
+
+/// A harmonic oscillator `x'' = -x` from `x = 1`, optionally watching `x = 0` (either way) with
+/// a record-only guard.
+struct Watched {
+    watch: bool,
+}
+
+impl HybridSystem<2> for Watched {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -x[0])
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        self.watch.then_some(Direction::Either)
+    }
+    fn guard(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> f64 {
+        x[0]
+    }
+    fn guard_rate(&self, _m: (), _g: usize, _t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0])
+    }
+}
+
+#[test]
+fn record_events_leave_the_step_sequence_untouched() {
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 20.0,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    let opts = SolveOptions::default();
+    let plain = solve(
+        &Watched { watch: false },
+        &mut Dopri5::new().tolerances(1e-8, 1e-10),
+        &ivp,
+        &opts,
+    )
+    .unwrap();
+    let watched = solve(
+        &Watched { watch: true },
+        &mut Dopri5::new().tolerances(1e-8, 1e-10),
+        &ivp,
+        &opts,
+    )
+    .unwrap();
+    // Bit-identical: the same steps, the same final state.
+    assert_eq!(plain.x_final, watched.x_final);
+    assert_eq!(plain.stats.accepted_steps, watched.stats.accepted_steps);
+    assert_eq!(plain.stats.rhs_evals, watched.stats.rhs_evals);
+    // The zeros of cos t in [0, 20]: pi/2 + k pi, k = 0..=5 (closed form, not the run's count).
+    let reference: Vec<f64> = (0..6).map(|k| PI / 2.0 + k as f64 * PI).collect();
+    assert_eq!(watched.events.len(), reference.len());
+    for (e, r) in watched.events.iter().zip(&reference) {
+        assert_eq!(e.kind, EventKind::Record);
+        // Dopri5 at rtol 1e-8 carries ~1e-8 of global error in x; |x'| = 1 at a zero.
+        assert!((e.t - r).abs() < 1e-7, "{} vs {r}", e.t);
+    }
+    // Every segment of the dense output is a whole step (no cut at a record event).
+    assert_eq!(watched.segments().len(), plain.segments().len());
+}
+
+/// The bouncing ball without its analytic guard rate.
+struct BallNoRate(BouncingBall);
+
+impl HybridSystem<2> for BallNoRate {
+    type Mode = ();
+    fn flow(&self, m: (), t: f64, x: &State<2>) -> State<2> {
+        self.0.flow(m, t, x)
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, m: (), g: usize) -> Option<Direction> {
+        self.0.guard_direction(m, g)
+    }
+    fn guard(&self, m: (), g: usize, t: f64, x: &State<2>) -> f64 {
+        self.0.guard(m, g, t, x)
+    }
+    fn on_event(&self, m: (), g: usize, t: f64, x: &State<2>) -> EventAction<(), 2> {
+        self.0.on_event(m, g, t, x)
+    }
+}
+
+#[test]
+fn bouncing_ball_without_rate_finds_every_impact_with_default_options() {
+    let ball = BouncingBall { g: 9.81, e: 0.5 };
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 10.0,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    let sol = solve(
+        &BallNoRate(ball),
+        &mut Dopri5::new(),
+        &ivp,
+        &SolveOptions::default(),
+    )
+    .unwrap();
+    // The first 25 closed-form impacts (flights down to 5e-8 s) are all found, in order. The
+    // parabola is integrated exactly; the impact times carry the root finder's tolerance.
+    let reference = ball.impact_times(1.0, 25);
+    assert!(
+        sol.events.len() >= reference.len(),
+        "{} impacts",
+        sol.events.len()
+    );
+    for (e, r) in sol.events.iter().zip(&reference) {
+        assert!((e.t - r).abs() < 1e-9, "{} vs {r}", e.t);
+    }
+    match sol.stop {
+        StopReason::Zeno { accumulation, .. } => {
+            let t_acc = ball.accumulation_time(1.0);
+            assert!(
+                (accumulation - t_acc).abs() < 1e-9,
+                "{accumulation} vs {t_acc}"
+            );
+        }
+        other => panic!("expected a Zeno stop, got {other:?}"),
+    }
+}
+
+/// One mode, `x' = (1, 0, 0)`; guards 0 (`x0 - 1`) and 1 (`2 x0 - 2`) cross together; each
+/// one's reset adds to its own component.
+struct Pair;
+
+impl HybridSystem<3> for Pair {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, _x: &State<3>) -> State<3> {
+        State::<3>::new(1.0, 0.0, 0.0)
+    }
+    fn guard_count(&self) -> usize {
+        2
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Rising)
+    }
+    fn guard(&self, _m: (), g: usize, _t: f64, x: &State<3>) -> f64 {
+        if g == 0 { x[0] - 1.0 } else { 2.0 * x[0] - 2.0 }
+    }
+    fn on_event(&self, _m: (), g: usize, _t: f64, x: &State<3>) -> EventAction<(), 3> {
+        let mut s = *x;
+        s[g + 1] += 10.0 * (g + 1) as f64;
+        EventAction::Switch { mode: (), state: s }
+    }
+}
+
+#[test]
+fn every_member_of_a_simultaneous_group_acts() {
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 2.0,
+        x0: State::<3>::zeros(),
+        mode: (),
+    };
+    for sol in [
+        solve(&Pair, &mut Dopri5::new(), &ivp, &SolveOptions::default()).unwrap(),
+        solve(&Pair, &mut Rk4::new(0.3), &ivp, &SolveOptions::default()).unwrap(),
+    ] {
+        assert_eq!(sol.events.len(), 1);
+        let e = &sol.events[0];
+        assert_eq!(e.guards, vec![0, 1]);
+        assert!((e.t - 1.0).abs() < 1e-14);
+        assert_eq!((e.state_after[1], e.state_after[2]), (10.0, 20.0));
+        assert_eq!((sol.x_final[1], sol.x_final[2]), (10.0, 20.0));
+    }
+}
+
+/// Two modes on a line, `x' = 1`. In `A`, guard 0 (`x - 1`, rising) resets `x` to 2 and
+/// switches to `B`; in `B`, guard 1 (`x - 2`, rising) resets `x` to 0 and switches to `A`.
+/// The first reset lands exactly on guard 1's surface, moving up through it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Ab {
+    A,
+    B,
+}
+
+struct Chain;
+
+impl HybridSystem<1> for Chain {
+    type Mode = Ab;
+    fn flow(&self, _m: Ab, _t: f64, _x: &State<1>) -> State<1> {
+        State::<1>::new(1.0)
+    }
+    fn guard_count(&self) -> usize {
+        2
+    }
+    fn guard_direction(&self, m: Ab, g: usize) -> Option<Direction> {
+        ((m == Ab::A) == (g == 0)).then_some(Direction::Rising)
+    }
+    fn guard(&self, _m: Ab, g: usize, _t: f64, x: &State<1>) -> f64 {
+        x[0] - (g + 1) as f64
+    }
+    fn on_event(&self, m: Ab, _g: usize, _t: f64, _x: &State<1>) -> EventAction<Ab, 1> {
+        match m {
+            Ab::A => EventAction::Switch {
+                mode: Ab::B,
+                state: State::<1>::new(2.0),
+            },
+            Ab::B => EventAction::Switch {
+                mode: Ab::A,
+                state: State::<1>::new(0.0),
+            },
+        }
+    }
+}
+
+#[test]
+fn a_reset_landing_on_another_surface_fires_it() {
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 2.5,
+        x0: State::<1>::new(0.0),
+        mode: Ab::A,
+    };
+    let sol = solve(&Chain, &mut Dopri5::new(), &ivp, &SolveOptions::default()).unwrap();
+    // Closed form: x reaches 1 at t = 1 and t = 2; each time A -> B (x = 2) -> A (x = 0).
+    let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+    assert_eq!(sol.events.len(), 4, "{t:?}");
+    for (k, e) in sol.events.iter().enumerate() {
+        let t_ref = if k < 2 { 1.0 } else { 2.0 };
+        assert!((e.t - t_ref).abs() < 1e-12, "{}", e.t);
+        if k % 2 == 0 {
+            assert_eq!(
+                (e.mode_before, e.mode_after, e.guards.clone()),
+                (Ab::A, Ab::B, vec![0])
+            );
+            assert_eq!(e.state_after[0], 2.0);
+        } else {
+            assert_eq!(
+                (e.mode_before, e.mode_after, e.guards.clone()),
+                (Ab::B, Ab::A, vec![1])
+            );
+            assert_eq!(e.state_after[0], 0.0);
+        }
+    }
+    assert_eq!(sol.mode_final, Ab::A);
+    assert!((sol.x_final[0] - 0.5).abs() < 1e-12);
+}
+
+/// `x' = 1 - t` from 0: `x = t - t^2/2` touches 1/2 at t = 1 and turns back. Guard `x - 1/2`.
+struct Touch {
+    dir: Direction,
+    record: bool,
+}
+
+impl HybridSystem<1> for Touch {
+    type Mode = DamperMode;
+    fn flow(&self, _m: DamperMode, t: f64, _x: &State<1>) -> State<1> {
+        State::<1>::new(1.0 - t)
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: DamperMode, _g: usize) -> Option<Direction> {
+        Some(self.dir)
+    }
+    fn guard(&self, _m: DamperMode, _g: usize, _t: f64, x: &State<1>) -> f64 {
+        x[0] - 0.5
+    }
+    fn guard_rate(
+        &self,
+        _m: DamperMode,
+        _g: usize,
+        _t: f64,
+        _x: &State<1>,
+        dx: &State<1>,
+    ) -> Option<f64> {
+        Some(dx[0])
+    }
+    fn on_event(
+        &self,
+        m: DamperMode,
+        _g: usize,
+        _t: f64,
+        x: &State<1>,
+    ) -> EventAction<DamperMode, 1> {
+        if self.record {
+            EventAction::Record
+        } else {
+            EventAction::Switch {
+                mode: m.other(),
+                state: *x,
+            }
+        }
+    }
+}
+
+#[test]
+fn a_grazing_touch_fires_at_most_one_event_and_no_self_transition() {
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.0,
+        x0: State::<1>::new(0.0),
+        mode: DamperMode::Compression,
+    };
+    for record in [true, false] {
+        for dir in [Direction::Either, Direction::Rising] {
+            for h in [0.1, 0.3, 0.5, 1.0] {
+                let sys = Touch { dir, record };
+                let sols = [
+                    solve(&sys, &mut Rk4::new(h), &ivp, &SolveOptions::default()).unwrap(),
+                    solve(
+                        &sys,
+                        &mut Dopri5::new().max_step(h),
+                        &ivp,
+                        &SolveOptions::default(),
+                    )
+                    .unwrap(),
+                ];
+                for sol in sols {
+                    assert!(sol.events.len() <= 1, "{:?}", sol.events);
+                    assert_eq!(sol.stop, StopReason::Finished);
+                    for e in &sol.events {
+                        assert!(e.kind == EventKind::Record || e.mode_before != e.mode_after);
+                        assert!((e.t - 1.0).abs() < 1e-6, "{}", e.t);
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn quarter_car_logs_no_self_transitions() {
+    for f in [0.5, 1.0, 2.0, 5.0, 10.0, 15.0, 20.0] {
+        let car = QuarterCar::new(QuarterCarParams::paper(), f).unwrap();
+        for sol in [
+            solve(
+                &car,
+                &mut Exact::new(),
+                &car.ivp_from_rest(5.0),
+                &SolveOptions::default(),
+            ),
+            solve(
+                &car,
+                &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                &car.ivp_from_rest(5.0),
+                &SolveOptions::default(),
+            ),
+        ] {
+            let sol = sol.unwrap();
+            assert!(sol.events.iter().all(|e| e.mode_before != e.mode_after));
+            assert!(
+                sol.events
+                    .windows(2)
+                    .all(|w| w[0].mode_after == w[1].mode_before)
+            );
+        }
+    }
+}
+
+#[test]
+fn periodic_switching_is_not_zeno_on_long_runs() {
+    // 20 Hz, 2e4 s: 8e5 switches. The Zeno decision looks at event intervals only (the unit
+    // tests of the monitor run 1e7 periodic intervals out to t = 1e6 s).
+    let car = QuarterCar::new(QuarterCarParams::paper(), 20.0).unwrap();
+    let opts = SolveOptions {
+        dense: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(2e4), &opts).unwrap();
+    assert_eq!(sol.stop, StopReason::Finished);
+    assert_eq!(sol.t_final, 2e4);
+    // Two switches per period in steady state (40 per second).
+    assert!(
+        (sol.stats.events as f64 - 8e5).abs() < 10.0,
+        "{}",
+        sol.stats.events
+    );
+}
+
+#[test]
+fn non_finite_flow_is_named_with_time_and_component() {
+    let sys = Ode::new(|t: f64, x: &State<2>| {
+        State::<2>::new(x[1], if t > 0.5 { f64::NAN } else { -x[0] })
+    });
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 1.0,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    match solve(&sys, &mut Dopri5::new(), &ivp, &SolveOptions::default()) {
+        Err(Error::NonFiniteState { t, index, value }) => {
+            assert_eq!(index, 1);
+            assert!(value.is_nan());
+            assert!(t > 0.5 && t < 0.51, "{t}");
+        }
+        other => panic!("expected NonFiniteState, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_step_below_the_resolution_of_t_says_so() {
+    // At t = 1e9 the spacing of f64 is 1.2e-7 s; x' = -1e6 x at rtol 1e-10 needs steps of
+    // about 4e-8 s.
+    let sys = Ode::new(|_t: f64, x: &State<1>| x * -1e6);
+    let ivp = Ivp {
+        t0: 1e9,
+        t_end: 1e9 + 1.0,
+        x0: State::<1>::new(1.0),
+        mode: (),
+    };
+    match solve(
+        &sys,
+        &mut Dopri5::new().tolerances(1e-10, 1e-12),
+        &ivp,
+        &SolveOptions::default(),
+    ) {
+        Err(e @ Error::StepBelowTimeResolution { .. }) => {
+            assert!(e.to_string().contains("resolution of t"), "{e}");
+        }
+        Err(e) => panic!("expected StepBelowTimeResolution, got {e}"),
+        Ok(sol) => panic!("expected StepBelowTimeResolution, got {:?}", sol.stop),
+    }
+}
+
+#[test]
+fn atol_zero_is_pure_relative_control() {
+    // x' = -x from 1 and a harmonic pair starting with a zero component.
+    let sys = Ode::new(|_t: f64, x: &State<3>| State::<3>::new(-x[0], x[2], -x[1]));
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.0,
+        x0: State::<3>::new(1.0, 0.0, 1.0),
+        mode: (),
+    };
+    let sol = solve(
+        &sys,
+        &mut Dopri5::new().tolerances(1e-9, 0.0),
+        &ivp,
+        &SolveOptions::default(),
+    )
+    .unwrap();
+    let t: f64 = 3.0;
+    // Relative error of the decaying component, at the level of rtol over the run.
+    assert!((sol.x_final[0] / (-t).exp() - 1.0).abs() < 1e-8);
+    assert!((sol.x_final[1] - t.sin()).abs() < 1e-8);
+    assert!((sol.x_final[2] - t.cos()).abs() < 1e-8);
+}
+
+#[test]
+fn rtol_out_of_range_is_refused() {
+    let sys = Ode::new(|_t: f64, x: &State<1>| -x);
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 1.0,
+        x0: State::<1>::new(1.0),
+        mode: (),
+    };
+    for rtol in [1.0, 1e308, 1e-15, 0.0, -1.0] {
+        match solve(
+            &sys,
+            &mut Dopri5::new().tolerances(rtol, 1e-12),
+            &ivp,
+            &SolveOptions::default(),
+        ) {
+            Err(Error::InvalidOption { name: "rtol", .. }) => {}
+            other => panic!("rtol {rtol}: {other:?}"),
+        }
+    }
+}
+
+#[test]
+fn every_integrator_has_a_step_budget() {
+    let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
+    let ivp = car.ivp_from_rest(10.0);
+    let start = std::time::Instant::now();
+    // A scan step of 1e-300 s fails at once, naming the budget.
+    let e = solve(
+        &car,
+        &mut Exact::new().scan_step(ScanStep::Fixed(1e-300)),
+        &ivp,
+        &SolveOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::StepBudget { .. }), "{e}");
+    assert!(e.to_string().contains("max_steps"), "{e}");
+    // Masses of 1e-9 kg: natural frequencies of ~1e6 rad/s.
+    let tiny = QuarterCarParams {
+        m1: 1e-9,
+        m2: 1e-9,
+        ..QuarterCarParams::paper()
+    };
+    let car_t = QuarterCar::new(tiny, 2.0).unwrap();
+    let e = solve(
+        &car_t,
+        &mut Exact::new().max_steps(1_000_000),
+        &car_t.ivp_from_rest(1e3),
+        &SolveOptions::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, Error::StepBudget { .. }), "{e}");
+    // RK4 at h = 1e-300.
+    let e = solve(&car, &mut Rk4::new(1e-300), &ivp, &SolveOptions::default()).unwrap_err();
+    assert!(matches!(e, Error::StepBudget { .. }), "{e}");
+    // Dopri5 with a small budget.
+    let e = solve(
+        &car,
+        &mut Dopri5::new().max_steps(100),
+        &ivp,
+        &SolveOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, Error::MaxStepsReached { max_steps: 100, .. }),
+        "{e}"
+    );
+    assert!(start.elapsed().as_secs_f64() < 30.0);
+}
+
+#[test]
+fn exact_bouncing_ball_with_the_zeno_guard_off_ends() {
+    let ball = BouncingBall { g: 9.81, e: 0.5 };
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.0,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    let opts = SolveOptions {
+        events: EventOptions {
+            zeno: ZenoGuard {
+                enabled: false,
+                ..ZenoGuard::default()
+            },
+            ..EventOptions::default()
+        },
+        dense: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    let r = solve(
+        &ball,
+        &mut Exact::new().scan_step(ScanStep::Fixed(0.05)),
+        &ivp,
+        &opts,
+    );
+    // Either the impacts stop advancing time (Stalled) or the run gets past the accumulation
+    // point with the ball at rest; it never hangs.
+    match r {
+        Err(Error::Stalled { t, .. }) => {
+            assert!((t - ball.accumulation_time(1.0)).abs() < 1e-6, "{t}");
+        }
+        Ok(sol) => assert!(sol.x_final[0].abs() < 1e-9, "{:?}", sol.x_final),
+        Err(e) => panic!("{e}"),
+    }
+}
