@@ -99,10 +99,20 @@ pub struct Outcome {
     pub steps: usize,
 }
 
+/// Most repeats per method.
+pub const MAX_REPEATS: usize = 1000;
+
 fn validate(opts: &CompareOptions) -> Result<QuarterCar> {
     let car = QuarterCar::new(opts.params, opts.freq_hz)?;
     positive_option("t_end", opts.t_end)?;
     nonzero_count("repeats", opts.repeats)?;
+    if opts.repeats > MAX_REPEATS {
+        return Err(crate::Error::InvalidOption {
+            name: "repeats",
+            value: format!("{}", opts.repeats),
+            why: "must be at most 1000",
+        });
+    }
     for &r in &opts.rtols {
         positive_option("rtols", r)?;
     }

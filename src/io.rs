@@ -2,13 +2,14 @@
 //! documentation ([`COLUMNS`]).
 
 use std::fs::File;
-use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::io::{BufWriter, Read, Write};
+use std::path::{Path, PathBuf};
 
 use crate::analysis::{Quantity, SweepPoint};
 use crate::error::{Error, Result};
-use crate::model::{DamperMode, QuarterCar};
-use crate::solution::Solution;
+use crate::events::Observer;
+use crate::model::{DamperMode, QuarterCar, QuarterCarParams, State};
+use crate::solution::{Event, Solution};
 
 /// What the columns of the files mean, with units (written into `summary.md` and shown by the
 /// CLI's help).
@@ -25,6 +26,78 @@ bracket_s, the width of the final root bracket [s].
 for Q in x1, x2, y1, y2 [delta0], non-linear model; lin_ the same for the linearised model \
 (c_eq of Eq. 13); eq15_mean_y2, Eq. (15)'s estimate of mean(y2) from lin_amp_y2 [delta0]; \
 switches_per_period; periods (integrated until periodic).";
+
+/// Read a parameter file: a regular file of at most 1 MiB (never a device or a FIFO), parsed
+/// as TOML, or JSON by a `.json` extension. Errors name the field and the line, and echo at
+/// most about 200 characters of the file.
+pub fn load_params(path: &Path) -> Result<QuarterCarParams> {
+    let err = |why: String| Error::Config {
+        path: PathBuf::from(clip(&path.display().to_string())),
+        why,
+    };
+    let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(err("not a regular file".into()));
+    }
+    if meta.len() > MAX_CONFIG_BYTES {
+        return Err(err(format!(
+            "{} bytes; a parameter file may have at most 1 MiB",
+            meta.len()
+        )));
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(|e| err(e.to_string()))?;
+    if bytes.len() as u64 > MAX_CONFIG_BYTES {
+        return Err(err("grew past 1 MiB while being read".into()));
+    }
+    let text = String::from_utf8(bytes).map_err(|_| err("not UTF-8 text".into()))?;
+    let json = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
+    parse_params(&text, json).map_err(err)
+}
+
+/// Parse quarter-car parameters from TOML (or JSON) text. The message names the field and, for
+/// TOML, the line; it quotes at most about 200 characters of the text. The values are not
+/// validated here ([`QuarterCarParams::validate`] does that).
+pub fn parse_params(text: &str, json: bool) -> std::result::Result<QuarterCarParams, String> {
+    let parsed = if json {
+        serde_json::from_str::<QuarterCarParams>(text).map_err(|e| e.to_string())
+    } else {
+        toml::from_str::<QuarterCarParams>(text).map_err(|e| {
+            // Point at the offending line, which names the field.
+            match e.span() {
+                Some(span) => {
+                    let line_no = text[..span.start.min(text.len())].matches('\n').count();
+                    let line = text.lines().nth(line_no).unwrap_or("").trim();
+                    format!(
+                        "{} (line {}: `{}`)",
+                        e.message().trim(),
+                        line_no + 1,
+                        clip(line)
+                    )
+                }
+                None => e.message().to_string(),
+            }
+        })
+    };
+    parsed.map_err(|why| clip(why.lines().next().unwrap_or("")))
+}
+
+/// Largest parameter file read.
+pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// At most about 200 characters of user input, for messages.
+pub fn clip(s: &str) -> String {
+    const MAX: usize = 200;
+    if s.chars().count() <= MAX {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(MAX).collect();
+    format!("{head}... ({} characters)", s.chars().count())
+}
 
 fn create(path: &Path) -> Result<BufWriter<File>> {
     File::create(path)
@@ -60,61 +133,193 @@ pub fn num(x: f64) -> String {
     format!("{x:e}")
 }
 
+/// A CSV file written row by row as the run produces it: fields go into one reused line
+/// buffer (floats in the shortest form that reads back to the same `f64`, by `ryu`), lines into
+/// a buffered file; [`finish`](Self::finish) flushes and syncs it. Memory does not grow with the
+/// number of rows.
+pub struct CsvStream {
+    path: PathBuf,
+    w: BufWriter<File>,
+    line: String,
+    fmt: ryu::Buffer,
+    rows: u64,
+}
+
+impl std::fmt::Debug for CsvStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("CsvStream")
+            .field("path", &self.path)
+            .field("rows", &self.rows)
+            .finish()
+    }
+}
+
+impl CsvStream {
+    /// Create `path` and write the header.
+    pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
+        let mut s = CsvStream {
+            path: path.to_path_buf(),
+            w: create(path)?,
+            line: String::with_capacity(256),
+            fmt: ryu::Buffer::new(),
+            rows: 0,
+        };
+        for h in header {
+            s.text(h);
+        }
+        s.end_row()?;
+        s.rows = 0;
+        Ok(s)
+    }
+
+    fn sep(&mut self) {
+        if !self.line.is_empty() {
+            self.line.push(',');
+        }
+    }
+
+    /// Append a number.
+    #[inline]
+    pub fn num(&mut self, x: f64) {
+        self.sep();
+        let s = self.fmt.format(x);
+        self.line.push_str(s);
+    }
+
+    /// Append a text field (written as is: it must not contain commas, quotes or newlines).
+    pub fn text(&mut self, s: &str) {
+        self.sep();
+        self.line.push_str(s);
+    }
+
+    /// End the row and write it.
+    pub fn end_row(&mut self) -> Result<()> {
+        self.line.push('\n');
+        let r = self.w.write_all(self.line.as_bytes());
+        self.line.clear();
+        self.rows += 1;
+        r.map_err(|source| Error::Io {
+            path: self.path.clone(),
+            source,
+        })
+    }
+
+    /// Rows written (the header not counted).
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flush and sync the file to disk.
+    pub fn finish(mut self) -> Result<()> {
+        let path = self.path.clone();
+        let io = |source| Error::Io {
+            path: path.clone(),
+            source,
+        };
+        self.w.flush().map_err(io)?;
+        self.w.get_ref().sync_all().map_err(io)
+    }
+}
+
+/// Columns of `trajectory.csv`.
+pub const TRAJECTORY_HEADER: [&str; 9] = ["t", "y1", "y2", "y3", "y4", "x0", "x1", "x2", "mode"];
+/// Columns of `events.csv`.
+pub const EVENTS_HEADER: [&str; 8] = ["t", "from", "to", "y1", "y2", "y3", "y4", "bracket_s"];
+
+/// Streams a quarter-car run into `trajectory.csv` and `events.csv` as it is integrated (an
+/// [`Observer`] for [`solve_observed`](crate::solve_observed)), so that memory stays flat
+/// whatever the run's length.
+#[derive(Debug)]
+pub struct QuarterCarCsv<'a> {
+    car: &'a QuarterCar,
+    trajectory: CsvStream,
+    events: CsvStream,
+    /// Largest output time written so far \[s\].
+    pub t_written: f64,
+}
+
+impl<'a> QuarterCarCsv<'a> {
+    /// Create both files (headers written).
+    pub fn create(car: &'a QuarterCar, trajectory: &Path, events: &Path) -> Result<Self> {
+        Ok(QuarterCarCsv {
+            car,
+            trajectory: CsvStream::create(trajectory, &TRAJECTORY_HEADER)?,
+            events: CsvStream::create(events, &EVENTS_HEADER)?,
+            t_written: f64::NEG_INFINITY,
+        })
+    }
+
+    /// Rows written to (trajectory.csv, events.csv).
+    pub fn rows(&self) -> (u64, u64) {
+        (self.trajectory.rows(), self.events.rows())
+    }
+
+    /// Flush and sync both files.
+    pub fn finish(self) -> Result<()> {
+        self.trajectory.finish()?;
+        self.events.finish()
+    }
+}
+
+impl Observer<DamperMode, 4> for QuarterCarCsv<'_> {
+    fn sample(&mut self, t: f64, y: &State<4>, mode: DamperMode) -> Result<()> {
+        let x0 = self.car.ground(t);
+        let w = &mut self.trajectory;
+        for v in [t, y[0], y[1], y[2], y[3], x0, y[0] + x0, y[1] + y[0] + x0] {
+            w.num(v);
+        }
+        w.text(mode.name());
+        self.t_written = t;
+        w.end_row()
+    }
+
+    fn event(&mut self, e: &Event<DamperMode, 4>) -> Result<()> {
+        let y = e.state_before;
+        let w = &mut self.events;
+        w.num(e.t);
+        w.text(e.mode_before.name());
+        w.text(e.mode_after.name());
+        for v in [y[0], y[1], y[2], y[3], e.bracket_width] {
+            w.num(v);
+        }
+        w.end_row()
+    }
+}
+
 /// `trajectory.csv` from the samples of a quarter-car run.
 pub fn write_trajectory(
     path: &Path,
     car: &QuarterCar,
     sol: &Solution<DamperMode, 4>,
 ) -> Result<()> {
+    let mut w = CsvStream::create(path, &TRAJECTORY_HEADER)?;
     let s = &sol.samples;
-    let rows: Vec<Vec<String>> = (0..s.len())
-        .map(|i| {
-            let (t, y) = (s.t[i], s.x[i]);
-            let x0 = car.ground(t);
-            vec![
-                num(t),
-                num(y[0]),
-                num(y[1]),
-                num(y[2]),
-                num(y[3]),
-                num(x0),
-                num(y[0] + x0),
-                num(y[1] + y[0] + x0),
-                s.mode[i].name().to_string(),
-            ]
-        })
-        .collect();
-    write_table(
-        path,
-        &["t", "y1", "y2", "y3", "y4", "x0", "x1", "x2", "mode"],
-        &rows,
-    )
+    for i in 0..s.len() {
+        let (t, y) = (s.t[i], s.x[i]);
+        let x0 = car.ground(t);
+        for v in [t, y[0], y[1], y[2], y[3], x0, y[0] + x0, y[1] + y[0] + x0] {
+            w.num(v);
+        }
+        w.text(s.mode[i].name());
+        w.end_row()?;
+    }
+    w.finish()
 }
 
 /// `events.csv`: one row per switch.
 pub fn write_events(path: &Path, sol: &Solution<DamperMode, 4>) -> Result<()> {
-    let rows: Vec<Vec<String>> = sol
-        .events
-        .iter()
-        .map(|e| {
-            let y = e.state_before;
-            vec![
-                num(e.t),
-                e.mode_before.name().into(),
-                e.mode_after.name().into(),
-                num(y[0]),
-                num(y[1]),
-                num(y[2]),
-                num(y[3]),
-                num(e.bracket_width),
-            ]
-        })
-        .collect();
-    write_table(
-        path,
-        &["t", "from", "to", "y1", "y2", "y3", "y4", "bracket_s"],
-        &rows,
-    )
+    let mut w = CsvStream::create(path, &EVENTS_HEADER)?;
+    for e in &sol.events {
+        let y = e.state_before;
+        w.num(e.t);
+        w.text(e.mode_before.name());
+        w.text(e.mode_after.name());
+        for v in [y[0], y[1], y[2], y[3], e.bracket_width] {
+            w.num(v);
+        }
+        w.end_row()?;
+    }
+    w.finish()
 }
 
 /// `sweep.csv`.

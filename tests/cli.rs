@@ -233,14 +233,14 @@ fn bad_input_is_a_one_line_error_and_leaves_no_files() {
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "freq_hz",
+            "--freq-hz",
         ),
         (
             vec!["simulate", "--freq-hz", "NaN", "--t-end", "1", "--out", o_]
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "freq_hz",
+            "--freq-hz",
         ),
         (
             vec!["simulate", "--freq-hz", "2", "--t-end", "-1", "--out", o_]
@@ -264,14 +264,14 @@ fn bad_input_is_a_one_line_error_and_leaves_no_files() {
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "f_max",
+            "--f-max",
         ),
         (
             vec!["sweep", "--f-min", "1", "--f-max", "1", "--out", o_]
                 .into_iter()
                 .map(String::from)
                 .collect(),
-            "f_max",
+            "--f-max",
         ),
         (
             vec![

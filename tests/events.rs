@@ -27,8 +27,10 @@ fn osc_ivp(t_end: f64) -> Ivp<VelocitySign, 2> {
 /// Max |switch time error| and |switch position error| of a run against the closed form.
 fn oscillator_errors(sol: &jounce::Solution<VelocitySign, 2>) -> (f64, f64) {
     let osc = oscillator();
-    let reference = osc.switches(1.0, sol.events.len());
+    // The closed form's own switches up to the run's end time: a missing trailing switch fails.
+    let reference = osc.switches_until(1.0, sol.t_final);
     assert!(!reference.is_empty());
+    assert_eq!(sol.events.len(), reference.len());
     let mut et: f64 = 0.0;
     let mut ex: f64 = 0.0;
     for (e, (t, x)) in sol.events.iter().zip(&reference) {
@@ -113,7 +115,13 @@ fn bouncing_ball_impacts_and_zeno() {
             ),
         }
         .unwrap();
-        let reference = ball.impact_times(h0, sol.events.len());
+        // 25 closed-form impacts have flights longer than 1e-7 s: every run must log them.
+        assert!(
+            sol.events.len() >= 25,
+            "{integrator}: {} impacts",
+            sol.events.len()
+        );
+        let reference = ball.impact_times(h0, 25);
         // The flight is a parabola: Dopri5 integrates it exactly, so impact times carry only
         // the root finder's and the accumulated rounding error. Compare the first 15, whose
         // flights are still long compared with the rounding of t.

@@ -82,7 +82,8 @@ proptest! {
             prop_assert!(e <= e_prev * (1.0 + 1e-12), "energy grew at t = {t}: {e_prev} -> {e}");
             e_prev = e;
         }
-        let reference = osc.switches(1.0, sol.events.len());
+        let reference = osc.switches_until(1.0, ivp.t_end);
+        prop_assert_eq!(sol.events.len(), reference.len());
         for (e, (t, x)) in sol.events.iter().zip(&reference) {
             prop_assert!((e.t - t).abs() < 1e-12 * (1.0 + t), "{} vs {t}", e.t);
             prop_assert!((e.state_before[0] - x).abs() < 1e-12);

@@ -12,7 +12,9 @@ mod sweep;
 
 pub use linear::{LinearResponse, linear_response};
 pub use stats::{PeriodStats, Quantity};
-pub use sweep::{Fig13, LineFit, SweepOptions, SweepPoint, fig13, frequency_grid, sweep};
+pub use sweep::{
+    Fig13, LineFit, MAX_SWEEP_POINTS, SweepOptions, SweepPoint, fig13, frequency_grid, sweep,
+};
 
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::exact::Exact;

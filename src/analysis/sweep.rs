@@ -44,7 +44,11 @@ impl SweepPoint {
     }
 }
 
-/// `n` linearly spaced frequencies from `f_min` to `f_max`, both included.
+/// Most points of one sweep (some minutes of work at the paper's scan step).
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
+/// `n` linearly spaced frequencies from `f_min` to `f_max`, both included
+/// (`2 <= n <=` [`MAX_SWEEP_POINTS`]).
 pub fn frequency_grid(f_min: f64, f_max: f64, n: usize) -> Result<Vec<f64>> {
     if !(f_min.is_finite() && f_min > 0.0) {
         return Err(Error::InvalidOption {
@@ -60,11 +64,11 @@ pub fn frequency_grid(f_min: f64, f_max: f64, n: usize) -> Result<Vec<f64>> {
             why: "must be finite and greater than f_min (the range is empty or inverted)",
         });
     }
-    if n < 2 {
+    if !(2..=MAX_SWEEP_POINTS).contains(&n) {
         return Err(Error::InvalidOption {
             name: "points",
             value: format!("{n}"),
-            why: "a sweep needs at least 2 points",
+            why: "a sweep needs at least 2 points and at most 100000",
         });
     }
     Ok((0..n)

@@ -1,12 +1,13 @@
 //! `jounce compare`: the work-precision study.
 
-use std::path::PathBuf;
-
 use clap::Args;
 
 use jounce::Error;
-use jounce::compare::{CompareOptions, compare};
+use jounce::compare::{CompareOptions, MAX_REPEATS, compare};
 use jounce::model::QuarterCarParams;
+
+use super::out::OutDir;
+use super::{OutArgs, flag, freq_flag};
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
@@ -17,14 +18,44 @@ pub struct CompareArgs {
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     t_end: f64,
     /// Repeats per method (median wall time).
-    #[arg(long, value_name = "N", default_value_t = 5)]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "N",
+        default_value_t = 5
+    )]
     repeats: usize,
-    /// Output folder (created).
-    #[arg(long, value_name = "DIR")]
-    out: PathBuf,
+    #[command(flatten)]
+    out: OutArgs,
 }
 
 pub fn run(args: CompareArgs) -> Result<(), Error> {
+    if args.freq_hz.len() > 16 {
+        return Err(Error::InvalidOption {
+            name: "--freq-hz",
+            value: format!("{} frequencies", args.freq_hz.len()),
+            why: "at most 16",
+        });
+    }
+    for &f in &args.freq_hz {
+        freq_flag("--freq-hz", f)?;
+    }
+    flag(
+        "--t-end",
+        args.t_end,
+        0.0,
+        false,
+        1e4,
+        "must be finite, > 0 and at most 1e4 s",
+    )?;
+    if !(1..=MAX_REPEATS).contains(&args.repeats) {
+        return Err(Error::InvalidOption {
+            name: "--repeats",
+            value: format!("{}", args.repeats),
+            why: "must be at least 1 and at most 1000",
+        });
+    }
+    let dir = OutDir::create(&args.out.out, args.out.force)?;
     let mut all = Vec::new();
     for &f in &args.freq_hz {
         let opts = CompareOptions {
@@ -37,13 +68,12 @@ pub fn run(args: CompareArgs) -> Result<(), Error> {
         let rows = compare(&opts)?;
         all.push((f, rows));
     }
-    std::fs::create_dir_all(&args.out).map_err(|source| Error::Io {
-        path: args.out.clone(),
-        source,
-    })?;
-    let files = jounce::plot::compare::write(&args.out, &all)?;
+    let files = jounce::plot::compare::write(dir.path(), &all)?;
+    let target = dir.commit()?;
     for f in files {
-        println!("wrote {}", f.display());
+        if let Some(name) = f.file_name() {
+            println!("wrote {}", target.join(name).display());
+        }
     }
     Ok(())
 }

@@ -1,19 +1,42 @@
 //! Command-line parsing and the commands.
 
 mod compare;
+mod out;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use jounce::analysis::{Method, SteadyStateOptions, SweepOptions, frequency_grid, sweep};
-use jounce::io::{COLUMNS, write_events, write_sweep, write_trajectory};
+use jounce::analysis::{
+    MAX_SWEEP_POINTS, Method, SteadyStateOptions, SweepOptions, frequency_grid, sweep,
+};
+use jounce::events::Observer;
+use jounce::exact::Exact;
+use jounce::integrators::{Dopri5, MIN_RTOL};
+use jounce::io::{COLUMNS, QuarterCarCsv, clip, load_params, write_sweep};
 use jounce::model::quarter_car::{PRESETS, characteristic_roots};
-use jounce::model::{DamperMode, QuarterCar, QuarterCarParams};
+use jounce::model::{DamperMode, QuarterCar, QuarterCarParams, State};
 use jounce::plot::paper::{ReproduceOptions, reproduce};
-use jounce::{Error, SolveOptions};
+use jounce::{Error, Event, SaveAt, Solution, SolveOptions, solve_observed};
+
+use out::OutDir;
+
+/// Exit status: bad input or an I/O failure (nothing written).
+const EXIT_ERROR: u8 = 1;
+/// Exit status: the command line itself could not be parsed.
+const EXIT_USAGE: u8 = 2;
+/// Exit status: the run ended early (Zeno, chattering, a budget, a numerical failure); the
+/// files written hold the run up to that point and are complete.
+const EXIT_EARLY: u8 = 3;
+
+/// Most rows `simulate` writes (trajectory.csv and events.csv together) unless `--max-rows`.
+const DEFAULT_MAX_ROWS: u64 = 50_000_000;
+/// Highest excitation frequency accepted \[Hz\].
+const MAX_FREQ_HZ: f64 = 1e5;
+/// Longest simulated time accepted \[s\].
+const MAX_T_END: f64 = 1e9;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -43,50 +66,58 @@ enum Command {
         #[command(flatten)]
         car: CarArgs,
         /// Excitation frequency \[Hz\].
-        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
+        #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         freq_hz: f64,
         /// End time \[s\].
-        #[arg(long, allow_negative_numbers = true, value_name = "S")]
+        #[arg(long, allow_hyphen_values = true, value_name = "S")]
         t_end: f64,
         #[command(flatten)]
         method: MethodArgs,
         /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
-        #[arg(long, allow_negative_numbers = true, value_name = "S")]
+        #[arg(long, allow_hyphen_values = true, value_name = "S")]
         dt: Option<f64>,
-        /// Output folder (created).
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
+        #[arg(long, allow_hyphen_values = true, value_name = "N")]
+        max_steps: Option<usize>,
+        /// Most rows written, trajectory.csv and events.csv together.
+        #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
+        max_rows: u64,
+        #[command(flatten)]
+        out: OutArgs,
     },
     /// Steady-state frequency sweep; writes DIR/sweep.csv.
     Sweep {
         #[command(flatten)]
         car: CarArgs,
         /// Lowest frequency \[Hz\].
-        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
+        #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         f_min: f64,
         /// Highest frequency \[Hz\].
-        #[arg(long, allow_negative_numbers = true, value_name = "HZ")]
+        #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         f_max: f64,
         /// Number of frequencies, both ends included.
-        #[arg(long, value_name = "N", default_value_t = 100)]
+        #[arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "N",
+            default_value_t = 100
+        )]
         points: usize,
         #[command(flatten)]
         method: MethodArgs,
-        /// Output folder (created).
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
     },
     /// Reproduce the paper: Table 1, Figures 3-13 (PNG, SVG, CSV), sweep.csv, summary.md.
     Reproduce {
         #[command(flatten)]
         car: CarArgs,
-        /// Output folder (created).
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        #[command(flatten)]
+        out: OutArgs,
         /// Lowest sweep frequency \[Hz\].
         #[arg(
             long,
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             value_name = "HZ",
             default_value_t = 0.5
         )]
@@ -94,13 +125,18 @@ enum Command {
         /// Highest sweep frequency \[Hz\].
         #[arg(
             long,
-            allow_negative_numbers = true,
+            allow_hyphen_values = true,
             value_name = "HZ",
             default_value_t = 20.0
         )]
         f_max: f64,
         /// Sweep points.
-        #[arg(long, value_name = "N", default_value_t = 100)]
+        #[arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "N",
+            default_value_t = 100
+        )]
         points: usize,
         #[command(flatten)]
         method: MethodArgs,
@@ -112,6 +148,18 @@ enum Command {
     },
     /// Work-precision comparison of the integrators on the quarter car; writes CSV and figures.
     Compare(compare::CompareArgs),
+}
+
+/// Where a command writes.
+#[derive(Args, Debug, Clone)]
+pub struct OutArgs {
+    /// Output folder. Written whole or not at all (through a temporary folder beside it); an
+    /// existing non-empty folder is refused unless --force.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Replace an existing output folder.
+    #[arg(long)]
+    pub force: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -146,7 +194,7 @@ struct MethodArgs {
     /// Relative tolerance (rk45).
     #[arg(
         long,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_name = "R",
         default_value_t = 1e-10
     )]
@@ -154,11 +202,43 @@ struct MethodArgs {
     /// Absolute tolerance (rk45).
     #[arg(
         long,
-        allow_negative_numbers = true,
+        allow_hyphen_values = true,
         value_name = "A",
         default_value_t = 1e-12
     )]
     atol: f64,
+}
+
+/// Check a numeric flag: finite and inside `(lo, hi]` (or `[lo, hi]` when `lo_inclusive`).
+fn flag(
+    name: &'static str,
+    v: f64,
+    lo: f64,
+    lo_inclusive: bool,
+    hi: f64,
+    why: &'static str,
+) -> Result<f64, Error> {
+    let above = if lo_inclusive { v >= lo } else { v > lo };
+    if v.is_finite() && above && v <= hi {
+        Ok(v)
+    } else {
+        Err(Error::InvalidOption {
+            name,
+            value: clip(&format!("{v}")),
+            why,
+        })
+    }
+}
+
+fn freq_flag(name: &'static str, v: f64) -> Result<f64, Error> {
+    flag(
+        name,
+        v,
+        0.0,
+        false,
+        MAX_FREQ_HZ,
+        "must be finite, > 0 and at most 1e5 Hz",
+    )
 }
 
 impl MethodArgs {
@@ -166,20 +246,22 @@ impl MethodArgs {
         match self.method {
             MethodName::Exact => Ok(Method::Exact),
             MethodName::Rk45 => {
-                if !(self.rtol.is_finite() && self.rtol > 0.0) {
-                    return Err(Error::InvalidOption {
-                        name: "rtol",
-                        value: format!("{}", self.rtol),
-                        why: "must be finite and > 0",
-                    });
-                }
-                if !(self.atol.is_finite() && self.atol >= 0.0) {
-                    return Err(Error::InvalidOption {
-                        name: "atol",
-                        value: format!("{}", self.atol),
-                        why: "must be finite and >= 0",
-                    });
-                }
+                flag(
+                    "--rtol",
+                    self.rtol,
+                    MIN_RTOL,
+                    true,
+                    1.0 - f64::EPSILON,
+                    "must lie in [2.2e-14, 1)",
+                )?;
+                flag(
+                    "--atol",
+                    self.atol,
+                    0.0,
+                    true,
+                    1e300,
+                    "must be finite and >= 0",
+                )?;
                 Ok(Method::Rk45 {
                     rtol: self.rtol,
                     atol: self.atol,
@@ -192,49 +274,16 @@ impl MethodArgs {
 impl CarArgs {
     fn params(&self) -> Result<QuarterCarParams, Error> {
         let p = match &self.config {
-            Some(path) => load_config(path)?,
-            None => QuarterCarParams::preset(&self.preset)?,
+            Some(path) => load_params(path)?,
+            None => QuarterCarParams::preset(&self.preset).map_err(|_| Error::InvalidOption {
+                name: "--preset",
+                value: clip(&self.preset),
+                why: "unknown preset (known: paper, paper-as-printed)",
+            })?,
         };
         p.validate()?;
         Ok(p)
     }
-}
-
-fn load_config(path: &Path) -> Result<QuarterCarParams, Error> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Config {
-        path: path.to_path_buf(),
-        why: e.to_string(),
-    })?;
-    let json = path
-        .extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let parsed = if json {
-        serde_json::from_str::<QuarterCarParams>(&text).map_err(|e| e.to_string())
-    } else {
-        toml::from_str::<QuarterCarParams>(&text).map_err(|e| {
-            // Point at the offending line, which names the field.
-            match e.span() {
-                Some(span) => {
-                    let line_no = text[..span.start.min(text.len())].matches('\n').count();
-                    let line = text.lines().nth(line_no).unwrap_or("").trim();
-                    format!("{} (line {}: `{line}`)", e.message(), line_no + 1)
-                }
-                None => e.message().to_string(),
-            }
-        })
-    };
-    parsed.map_err(|why| Error::Config {
-        path: path.to_path_buf(),
-        why: why.lines().next().unwrap_or("").to_string(),
-    })
-}
-
-/// Create the output folder (only after every input has been validated).
-fn create_out(out: &Path) -> Result<(), Error> {
-    std::fs::create_dir_all(out).map_err(|source| Error::Io {
-        path: out.to_path_buf(),
-        source,
-    })
 }
 
 fn progress_bar(n: usize, what: &str) -> ProgressBar {
@@ -246,6 +295,12 @@ fn progress_bar(n: usize, what: &str) -> ProgressBar {
     );
     pb.set_message(what.to_string());
     pb
+}
+
+/// The outcome of a command that may end early with its files kept.
+enum Outcome {
+    Done,
+    Early(String),
 }
 
 pub fn main() -> ExitCode {
@@ -261,39 +316,111 @@ pub fn main() -> ExitCode {
             ) {
                 let _ = e.print();
                 return if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
-                    ExitCode::from(2)
+                    ExitCode::from(EXIT_USAGE)
                 } else {
                     ExitCode::SUCCESS
                 };
             }
             let msg = e.render().to_string();
-            eprintln!(
-                "{}",
-                msg.lines().next().unwrap_or("error: invalid arguments")
-            );
-            return ExitCode::from(2);
+            let mut line = msg
+                .lines()
+                .next()
+                .unwrap_or("error: invalid arguments")
+                .to_string();
+            // Quote at most ~200 characters of what the user typed, keeping the flag's name.
+            if let Some(clap::error::ContextValue::String(v)) =
+                e.get(clap::error::ContextKind::InvalidValue)
+            {
+                line = line.replace(v.as_str(), &clip(v));
+            }
+            if e.kind() == ErrorKind::MissingRequiredArgument
+                && let Some(clap::error::ContextValue::Strings(args)) =
+                    e.get(clap::error::ContextKind::InvalidArg)
+            {
+                line = format!("{} {}", line.trim_end_matches(':'), args.join(", "));
+            }
+            if line.len() > 1000 {
+                line = clip(&line);
+            }
+            eprintln!("{line}");
+            return ExitCode::from(EXIT_USAGE);
         }
     };
     match run(cli) {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::Early(msg)) => {
+            eprintln!("{msg}");
+            ExitCode::from(EXIT_EARLY)
+        }
         Err(e) => {
             eprintln!("error: {e}");
-            ExitCode::from(1)
+            ExitCode::from(EXIT_ERROR)
         }
     }
 }
 
-fn run(cli: Cli) -> Result<(), Error> {
+fn steady_options(method: Method) -> SweepOptions {
+    SweepOptions {
+        steady: SteadyStateOptions {
+            method,
+            ..Default::default()
+        },
+    }
+}
+
+fn points_flag(points: usize) -> Result<usize, Error> {
+    if (2..=MAX_SWEEP_POINTS).contains(&points) {
+        Ok(points)
+    } else {
+        Err(Error::InvalidOption {
+            name: "--points",
+            value: format!("{points}"),
+            why: "must be at least 2 and at most 100000",
+        })
+    }
+}
+
+fn sweep_range(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>, Error> {
+    freq_flag("--f-min", f_min)?;
+    freq_flag("--f-max", f_max)?;
+    if f_max <= f_min {
+        return Err(Error::InvalidOption {
+            name: "--f-max",
+            value: format!("{f_max}"),
+            why: "must be greater than --f-min",
+        });
+    }
+    frequency_grid(f_min, f_max, points_flag(points)?)
+}
+
+fn run(cli: Cli) -> Result<Outcome, Error> {
     match cli.command {
-        Command::Roots { car, json } => roots(&car.params()?, json),
+        Command::Roots { car, json } => roots(&car.params()?, json).map(|_| Outcome::Done),
         Command::Simulate {
             car,
             freq_hz,
             t_end,
             method,
             dt,
+            max_steps,
+            max_rows,
             out,
-        } => simulate(&car.params()?, freq_hz, t_end, method.method()?, dt, &out),
+        } => {
+            let params = car.params()?;
+            let method = method.method()?;
+            simulate(
+                &params,
+                SimulateArgs {
+                    freq_hz,
+                    t_end,
+                    method,
+                    dt,
+                    max_steps,
+                    max_rows,
+                },
+                &out,
+            )
+        }
         Command::Sweep {
             car,
             f_min,
@@ -304,21 +431,16 @@ fn run(cli: Cli) -> Result<(), Error> {
         } => {
             let params = car.params()?;
             let method = method.method()?;
-            let freqs = frequency_grid(f_min, f_max, points)?;
+            let freqs = sweep_range(f_min, f_max, points)?;
+            let dir = OutDir::create(&out.out, out.force)?;
             let pb = progress_bar(freqs.len(), "sweep");
-            let opts = SweepOptions {
-                steady: SteadyStateOptions {
-                    method,
-                    ..Default::default()
-                },
-            };
-            let pts = sweep(&params, &freqs, &opts, &|| pb.inc(1))?;
+            let pts = sweep(&params, &freqs, &steady_options(method), &|| pb.inc(1))?;
             pb.finish_and_clear();
-            create_out(&out)?;
-            let path = out.join("sweep.csv");
-            write_sweep(&path, &pts)?;
+            write_sweep(&dir.path().join("sweep.csv"), &pts)?;
+            let path = dir.final_path("sweep.csv");
+            dir.commit()?;
             println!("wrote {}", path.display());
-            Ok(())
+            Ok(Outcome::Done)
         }
         Command::Reproduce {
             car,
@@ -339,10 +461,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 },
                 ..Default::default()
             };
-            frequency_grid(f_min, f_max, points)?;
+            sweep_range(f_min, f_max, points)?;
+            let dir = OutDir::create(&out.out, out.force)?;
             let pb = ProgressBar::hidden();
             let report = reproduce(
-                &out,
+                dir.path(),
                 &opts,
                 &|n| {
                     pb.set_length(n as u64);
@@ -359,10 +482,11 @@ fn run(cli: Cli) -> Result<(), Error> {
                 &|| pb.inc(1),
             )?;
             pb.finish_and_clear();
+            let target = dir.commit()?;
             println!(
                 "wrote {} files to {} in {:.2} s (sweep {:.2} s)",
                 report.files.len(),
-                out.display(),
+                target.display(),
                 report.total_seconds,
                 report.sweep_seconds
             );
@@ -370,13 +494,17 @@ fn run(cli: Cli) -> Result<(), Error> {
                 "Fig. 13 slope: {:.6} 1/Hz with sqrt(2) rms (paper -0.27953), {:.6} 1/Hz with half peak-to-peak (Eq. 15: {:.6})",
                 report.fig13.fit_rms.slope, report.fig13.fit_amp.slope, report.fig13.slope_eq15
             );
-            println!("see {}", out.join("summary.md").display());
-            Ok(())
+            println!("see {}", target.join("summary.md").display());
+            Ok(Outcome::Done)
         }
         Command::Preset { name } => {
-            let p = QuarterCarParams::preset(&name)?;
+            let p = QuarterCarParams::preset(&name).map_err(|_| Error::InvalidOption {
+                name: "NAME",
+                value: clip(&name),
+                why: "unknown preset (known: paper, paper-as-printed)",
+            })?;
             let body = toml::to_string(&p).map_err(|e| Error::Config {
-                path: PathBuf::from(&name),
+                path: PathBuf::from(clip(&name)),
                 why: e.to_string(),
             })?;
             println!(
@@ -384,9 +512,9 @@ fn run(cli: Cli) -> Result<(), Error> {
                  # m1, m2 [kg]; c1, c2_compression (c-), c2_rebound (c+) [N s/m]; k1, k2 [N/m].\n{body}",
                 PRESETS.join(", ")
             );
-            Ok(())
+            Ok(Outcome::Done)
         }
-        Command::Compare(args) => compare::run(args),
+        Command::Compare(args) => compare::run(args).map(|_| Outcome::Done),
     }
 }
 
@@ -424,60 +552,186 @@ fn roots(params: &QuarterCarParams, json: bool) -> Result<(), Error> {
     Ok(())
 }
 
-fn simulate(
-    params: &QuarterCarParams,
+struct SimulateArgs {
     freq_hz: f64,
     t_end: f64,
     method: Method,
     dt: Option<f64>,
-    out: &Path,
-) -> Result<(), Error> {
-    let car = QuarterCar::new(*params, freq_hz)?;
-    if !(t_end.is_finite() && t_end > 0.0) {
-        return Err(Error::InvalidOption {
-            name: "t-end",
-            value: format!("{t_end}"),
-            why: "must be finite and > 0",
-        });
+    max_steps: Option<usize>,
+    max_rows: u64,
+}
+
+/// Streams rows to the files, counts them against the cap and shows progress.
+struct Streamer<'a> {
+    csv: QuarterCarCsv<'a>,
+    rows: u64,
+    max_rows: u64,
+    t_end: f64,
+    pb: ProgressBar,
+}
+
+impl Streamer<'_> {
+    fn count(&mut self) -> Result<(), Error> {
+        self.rows += 1;
+        if self.rows > self.max_rows {
+            return Err(Error::InvalidOption {
+                name: "--max-rows",
+                value: format!("{}", self.max_rows),
+                why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
+            });
+        }
+        Ok(())
     }
-    let dt = dt.unwrap_or(car.period() / 50.0);
-    if !(dt.is_finite() && dt > 0.0) || t_end / dt > 5e7 {
+}
+
+impl Observer<DamperMode, 4> for Streamer<'_> {
+    fn sample(&mut self, t: f64, x: &State<4>, mode: DamperMode) -> Result<(), Error> {
+        self.count()?;
+        self.csv.sample(t, x, mode)?;
+        self.pb.set_position((1000.0 * t / self.t_end) as u64);
+        Ok(())
+    }
+    fn event(&mut self, e: &Event<DamperMode, 4>) -> Result<(), Error> {
+        self.count()?;
+        self.csv.event(e)
+    }
+}
+
+fn simulate(params: &QuarterCarParams, a: SimulateArgs, out: &OutArgs) -> Result<Outcome, Error> {
+    freq_flag("--freq-hz", a.freq_hz)?;
+    flag(
+        "--t-end",
+        a.t_end,
+        0.0,
+        false,
+        MAX_T_END,
+        "must be finite, > 0 and at most 1e9 s",
+    )?;
+    let car = QuarterCar::new(*params, a.freq_hz)?;
+    let dt = match a.dt {
+        Some(dt) => flag(
+            "--dt",
+            dt,
+            0.0,
+            false,
+            a.t_end,
+            "must be finite, > 0 and at most --t-end",
+        )?,
+        None => car.period() / 50.0,
+    };
+    if a.t_end / dt + 2.0 > a.max_rows as f64 {
         return Err(Error::InvalidOption {
-            name: "dt",
+            name: "--dt",
             value: format!("{dt}"),
-            why: "must be finite, > 0, and give at most 5e7 output rows",
+            why: "gives more trajectory rows than --max-rows; choose a coarser --dt, a shorter --t-end, or raise --max-rows",
         });
     }
-    let n = (t_end / dt).floor() as usize;
-    let mut grid: Vec<f64> = (0..=n).map(|k| k as f64 * dt).collect();
-    if grid.last().is_some_and(|&t| t < t_end) {
-        grid.push(t_end);
+    if a.max_steps == Some(0) {
+        return Err(Error::InvalidOption {
+            name: "--max-steps",
+            value: "0".into(),
+            why: "must be >= 1",
+        });
     }
+    let dir = OutDir::create(&out.out, out.force)?;
+    let traj = dir.path().join("trajectory.csv");
+    let events = dir.path().join("events.csv");
+    let pb = ProgressBar::new(1000);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "simulate [{bar:40}] {percent}% of t_end ({elapsed}, eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    let mut obs = Streamer {
+        csv: QuarterCarCsv::create(&car, &traj, &events)?,
+        rows: 0,
+        max_rows: a.max_rows,
+        t_end: a.t_end,
+        pb,
+    };
     let opts = SolveOptions {
         dense: false,
-        save_at: Some(grid.into()),
+        save_at: Some(SaveAt::Every(dt)),
+        keep_samples: false,
+        keep_events: false,
         ..SolveOptions::default()
     };
+    let ivp = car.ivp_from_rest(a.t_end);
     let start = std::time::Instant::now();
-    let sol = jounce::analysis::run(&car, method, &car.ivp_from_rest(t_end), &opts)?;
+    let result: Result<Solution<DamperMode, 4>, Error> = match a.method {
+        Method::Exact => {
+            let mut ex = Exact::new();
+            if let Some(n) = a.max_steps {
+                ex = ex.max_steps(n);
+            }
+            solve_observed(&car, &mut ex, &ivp, &opts, &mut obs)
+        }
+        Method::Rk45 { rtol, atol } => {
+            let mut d = Dopri5::new().tolerances(rtol, atol);
+            if let Some(n) = a.max_steps {
+                d = d.max_steps(n);
+            }
+            solve_observed(&car, &mut d, &ivp, &opts, &mut obs)
+        }
+    };
     let seconds = start.elapsed().as_secs_f64();
-    create_out(out)?;
-    let traj = out.join("trajectory.csv");
-    let events = out.join("events.csv");
-    write_trajectory(&traj, &car, &sol)?;
-    write_events(&events, &sol)?;
-    let summary = serde_json::json!({
-        "method": method.name(),
-        "freq_hz": freq_hz,
-        "t_end_s": t_end,
-        "stop": sol.stop,
-        "stats": sol.stats,
-        "switches": sol.events.len(),
-        "final_state": sol.x_final.as_slice(),
-        "final_mode": sol.mode_final.name(),
-        "wall_time_s": seconds,
-        "files": [traj.display().to_string(), events.display().to_string()],
-    });
-    println!("{summary}");
-    Ok(())
+    obs.pb.finish_and_clear();
+    let (rows_traj, rows_events) = obs.csv.rows();
+    let t_written = obs.csv.t_written;
+    match result {
+        // A failed write leaves nothing behind (the temporary folder is removed).
+        Err(e @ Error::Io { .. }) => Err(e),
+        Err(e) => {
+            // The run failed part-way (a budget, the row cap, a numerical failure): keep the
+            // complete rows written so far, and say so.
+            obs.csv.finish()?;
+            let target = dir.commit()?;
+            let held = if rows_traj == 0 {
+                "no rows (headers only)".to_string()
+            } else {
+                format!(
+                    "the run up to t = {t_written} s ({rows_traj} trajectory rows, {rows_events} events); every row is complete"
+                )
+            };
+            Ok(Outcome::Early(format!(
+                "error: the run stopped early: {e}\nthe files in {} hold {held}",
+                target.display()
+            )))
+        }
+        Ok(sol) => {
+            obs.csv.finish()?;
+            let files = [
+                dir.final_path("trajectory.csv"),
+                dir.final_path("events.csv"),
+            ];
+            let target = dir.commit()?;
+            let summary = serde_json::json!({
+                "method": a.method.name(),
+                "freq_hz": a.freq_hz,
+                "t_end_s": a.t_end,
+                "t_final_s": sol.t_final,
+                "stop": sol.stop,
+                "stats": sol.stats,
+                "switches": sol.stats.events,
+                "final_state": sol.x_final.as_slice(),
+                "final_mode": sol.mode_final.name(),
+                "wall_time_s": seconds,
+                "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+            });
+            println!("{summary}");
+            if sol.stop.is_requested() {
+                Ok(Outcome::Done)
+            } else {
+                Ok(Outcome::Early(format!(
+                    "warning: the run stopped early at t = {} s of {} s: {}\nthe files in {} hold the run up to that instant ({rows_traj} trajectory rows, {rows_events} events); every row is complete",
+                    sol.t_final,
+                    a.t_end,
+                    sol.stop,
+                    target.display()
+                )))
+            }
+        }
+    }
 }

@@ -184,6 +184,9 @@ impl<const N: usize> Tracks<N> {
         let t_a = dense.t_start();
         let h = dense.span();
         let m = self.interior(opts) + 2;
+        if m == 2 && s_from == 0.0 {
+            return self.detect_ends(sys, mode, dense, x_end, opts, tol, stats);
+        }
         let turning = opts.turning_points;
         self.s_pts.resize(m, 0.0);
         self.x_pts.resize(m, State::<N>::zeros());
@@ -229,37 +232,16 @@ impl<const N: usize> Tracks<N> {
                 stats.guard_evals += 1;
                 let rr = rate_at(j);
                 let ls = if vl != 0.0 { sign(vl) } else { cur };
-                if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
-                    if dir.accepts(ls, vr) {
-                        found = Some((sl, sr, ls));
-                    }
-                } else if let (Some(a), Some(b)) = (rl, rr)
-                    && ls != 0.0
-                    && (vr == 0.0 || sign(vr) == ls)
-                    && sign(a) == -ls
-                    && sign(b) == ls
-                {
-                    // The guard turns back inside [sl, sr]: check its extremum.
-                    let rate = |s: f64| {
-                        let x = dense.eval(s);
-                        let dx = dense.eval_derivative(s);
-                        sys.guard_rate(mode, g, t_a + s, &x, &dx).unwrap_or(0.0)
-                    };
-                    let br = find_root(rate, sl, a, sr, b, tol);
-                    stats.root_evals += br.evals;
-                    stats.guard_evals += br.evals;
-                    let sm = br.hi;
-                    let vm = sys.guard(mode, g, t_a + sm, &dense.eval(sm));
-                    stats.guard_evals += 1;
-                    let graze = 64.0 * f64::EPSILON * vl.abs().max(vr.abs());
-                    if vm.abs() > graze && sign(vm) != ls {
-                        if dir.accepts(ls, vm) {
-                            found = Some((sl, sm, ls));
-                        } else if dir.accepts(vm, ls) {
-                            found = Some((sm, sr, sign(vm)));
-                        }
-                    }
-                }
+                found = interval_crossing(
+                    sys,
+                    mode,
+                    dense,
+                    (g, dir),
+                    (sl, vl, rl, ls),
+                    (sr, vr, rr),
+                    tol,
+                    stats,
+                );
                 if found.is_some() {
                     break;
                 }
@@ -291,4 +273,122 @@ impl<const N: usize> Tracks<N> {
             }
         }
     }
+}
+
+impl<const N: usize> Tracks<N> {
+    /// [`detect`](Self::detect) for the common case of a whole step scanned at its two ends
+    /// only: no sample vectors, one derivative at the end shared by every guard.
+    #[allow(clippy::too_many_arguments)]
+    fn detect_ends<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        dense: &D,
+        x_end: &State<N>,
+        opts: &EventOptions,
+        tol: f64,
+        stats: &mut Stats,
+    ) {
+        let t_a = dense.t_start();
+        let h = dense.span();
+        let t_b = t_a + h;
+        let turning = opts.turning_points;
+        let dx_end = (turning && self.g.iter().any(|t| t.dir.is_some() && t.has_rate))
+            .then(|| dense.eval_derivative(h));
+        for g in 0..self.g.len() {
+            let tr = self.g[g];
+            let Some(dir) = tr.dir else { continue };
+            let vl = tr.value;
+            let ls = if vl != 0.0 { sign(vl) } else { tr.sign };
+            let rl = if turning && tr.has_rate {
+                tr.rate.or_else(|| {
+                    let dx = dense.eval_derivative(0.0);
+                    sys.guard_rate(mode, g, t_a, &dense.eval(0.0), &dx)
+                })
+            } else {
+                None
+            };
+            let vr = sys.guard(mode, g, t_b, x_end);
+            stats.guard_evals += 1;
+            let rr = match (&dx_end, tr.has_rate) {
+                (Some(dx), true) => sys.guard_rate(mode, g, t_b, x_end, dx),
+                _ => None,
+            };
+            if let Some((lo, hi, pre)) = interval_crossing(
+                sys,
+                mode,
+                dense,
+                (g, dir),
+                (0.0, vl, rl, ls),
+                (h, vr, rr),
+                tol,
+                stats,
+            ) {
+                self.candidates.push(Candidate {
+                    guard: g,
+                    lo,
+                    hi,
+                    pre,
+                });
+            }
+            self.end[g] = (vr, rr, if vr != 0.0 { sign(vr) } else { ls });
+        }
+        if self.candidates.is_empty() {
+            for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
+                if tr.dir.is_some() {
+                    tr.value = value;
+                    tr.rate = rate;
+                    tr.sign = sign;
+                }
+            }
+        }
+    }
+}
+
+/// Whether guard `g` crosses in its direction between two samples `(s, value, rate, sign)` on
+/// the left (the sign is the remembered one where the value is zero) and `(s, value, rate)`
+/// on the right: a change of sign, or a dip through zero and back around a turning point
+/// located from the guard's rate. Returns the bracket and the pre-crossing sign.
+#[allow(clippy::too_many_arguments)]
+fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    dense: &D,
+    (g, dir): (usize, Direction),
+    (sl, vl, rl, ls): (f64, f64, Option<f64>, f64),
+    (sr, vr, rr): (f64, f64, Option<f64>),
+    tol: f64,
+    stats: &mut Stats,
+) -> Option<(f64, f64, f64)> {
+    let t_a = dense.t_start();
+    if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
+        return dir.accepts(ls, vr).then_some((sl, sr, ls));
+    }
+    let (Some(a), Some(b)) = (rl, rr) else {
+        return None;
+    };
+    if !(ls != 0.0 && (vr == 0.0 || sign(vr) == ls) && sign(a) == -ls && sign(b) == ls) {
+        return None;
+    }
+    // The guard turns back inside [sl, sr]: check its extremum.
+    let rate = |s: f64| {
+        let x = dense.eval(s);
+        let dx = dense.eval_derivative(s);
+        sys.guard_rate(mode, g, t_a + s, &x, &dx).unwrap_or(0.0)
+    };
+    let br = find_root(rate, sl, a, sr, b, tol);
+    stats.root_evals += br.evals;
+    stats.guard_evals += br.evals;
+    let sm = br.hi;
+    let vm = sys.guard(mode, g, t_a + sm, &dense.eval(sm));
+    stats.guard_evals += 1;
+    let graze = 64.0 * f64::EPSILON * vl.abs().max(vr.abs());
+    if vm.abs() > graze && sign(vm) != ls {
+        if dir.accepts(ls, vm) {
+            return Some((sl, sm, ls));
+        } else if dir.accepts(vm, ls) {
+            return Some((sm, sr, sign(vm)));
+        }
+    }
+    None
 }

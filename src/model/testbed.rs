@@ -219,3 +219,118 @@ impl PiecewiseLinear<2> for BouncingBall {
         LinearGuard::component(0)
     }
 }
+
+/// The closed-form reference of a test model, for a run from its [`ClosedForm::start`] at
+/// `t = 0` to `t_end`. Its length and values come from the closed form alone, never from a run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference<const N: usize> {
+    /// Event instants in `(0, t_end]` \[s\].
+    pub event_times: Vec<f64>,
+    /// `true`: a run must log exactly these events. `false`: these are the first ones of an
+    /// accumulation (flights longer than 1e-6 s), and a run logs them and possibly more before
+    /// its Zeno stop.
+    pub complete: bool,
+    /// States on a grid inside the span (away from events).
+    pub states: Vec<(f64, State<N>)>,
+    /// Where the events accumulate \[s\], if they do before `t_end`.
+    pub accumulation: Option<f64>,
+}
+
+/// A test model paired with its closed-form solution (diffsol's pattern): one generic harness
+/// runs every integrator against every such model.
+pub trait ClosedForm<const N: usize>: PiecewiseLinear<N> {
+    /// A short name for reports.
+    fn name(&self) -> &'static str;
+    /// Start state and (proposed) mode at `t = 0`.
+    fn start(&self) -> (State<N>, Self::Mode);
+    /// The reference solution up to `t_end`.
+    fn reference(&self, t_end: f64) -> Reference<N>;
+}
+
+impl AsymmetricOscillator {
+    /// Closed form: every switching instant and position in `(0, t_end]` after release from
+    /// rest at `x0 > 0`.
+    pub fn switches_until(&self, x0: f64, t_end: f64) -> Vec<(f64, f64)> {
+        let zmax = self.zeta_neg.max(self.zeta_pos);
+        let half = std::f64::consts::PI / (self.omega0 * (1.0 - zmax * zmax).sqrt());
+        let n = (t_end / half).ceil() as usize + 2;
+        self.switches(x0, n)
+            .into_iter()
+            .filter(|&(t, _)| t <= t_end)
+            .collect()
+    }
+}
+
+impl ClosedForm<2> for AsymmetricOscillator {
+    fn name(&self) -> &'static str {
+        "asymmetric oscillator"
+    }
+    fn start(&self) -> (State<2>, VelocitySign) {
+        (State::<2>::new(1.0, 0.0), VelocitySign::Negative)
+    }
+    fn reference(&self, t_end: f64) -> Reference<2> {
+        let sw = self.switches_until(1.0, t_end);
+        let states = (1..40)
+            .map(|k| t_end * (k as f64 + 0.37) / 40.0)
+            .filter(|t| sw.iter().all(|s| (s.0 - t).abs() > 1e-3))
+            .map(|t| (t, self.state_at(1.0, t)))
+            .collect();
+        Reference {
+            event_times: sw.iter().map(|s| s.0).collect(),
+            complete: true,
+            states,
+            accumulation: None,
+        }
+    }
+}
+
+impl BouncingBall {
+    /// Closed form: the state at `t` after release from rest at height `h0 > 0` (before the
+    /// accumulation time; at rest on the ground after it).
+    pub fn state_at(&self, h0: f64, t: f64) -> State<2> {
+        let t1 = (2.0 * h0 / self.g).sqrt();
+        if t < t1 {
+            return State::<2>::new(h0 - 0.5 * self.g * t * t, -self.g * t);
+        }
+        let (mut t_imp, mut v) = (t1, self.e * self.g * t1);
+        for _ in 0..10_000 {
+            let flight = 2.0 * v / self.g;
+            if t < t_imp + flight || flight == 0.0 {
+                let s = t - t_imp;
+                return State::<2>::new(v * s - 0.5 * self.g * s * s, v - self.g * s);
+            }
+            t_imp += flight;
+            v *= self.e;
+        }
+        State::<2>::zeros()
+    }
+}
+
+impl ClosedForm<2> for BouncingBall {
+    fn name(&self) -> &'static str {
+        "bouncing ball"
+    }
+    fn start(&self) -> (State<2>, ()) {
+        (State::<2>::new(1.0, 0.0), ())
+    }
+    fn reference(&self, t_end: f64) -> Reference<2> {
+        let t_acc = self.accumulation_time(1.0);
+        let all = self.impact_times(1.0, 200);
+        let event_times: Vec<f64> = all
+            .windows(2)
+            .take_while(|w| w[1] - w[0] > 1e-6 && w[0] <= t_end)
+            .map(|w| w[0])
+            .collect();
+        let states = (1..40)
+            .map(|k| t_end.min(t_acc) * (k as f64 + 0.37) / 40.0)
+            .filter(|&t| t < t_acc - 1e-3 && all.iter().all(|&s| (s - t).abs() > 1e-3))
+            .map(|t| (t, self.state_at(1.0, t)))
+            .collect();
+        Reference {
+            event_times,
+            complete: t_end < t_acc - 1e-3,
+            states,
+            accumulation: (t_acc < t_end).then_some(t_acc),
+        }
+    }
+}

@@ -1,0 +1,119 @@
+//! Output folders that appear whole or not at all: every command writes into a temporary
+//! folder beside the target and renames it into place when everything was written; on any
+//! failure the temporary folder is removed, so nothing half-written is left behind.
+
+use std::path::{Path, PathBuf};
+
+use jounce::Error;
+use jounce::io::clip;
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// A temporary output folder, renamed onto its target by [`commit`](Self::commit) and removed
+/// if dropped uncommitted.
+#[derive(Debug)]
+pub struct OutDir {
+    target: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl OutDir {
+    /// Check the target and create the temporary folder beside it. An existing target that is
+    /// not an empty folder is refused unless `force` (then it is replaced on commit).
+    pub fn create(target: &Path, force: bool) -> Result<OutDir, Error> {
+        if target.as_os_str().is_empty() {
+            return Err(Error::InvalidOption {
+                name: "--out",
+                value: "\"\"".into(),
+                why: "name an output folder",
+            });
+        }
+        match std::fs::symlink_metadata(target) {
+            Ok(m) if !m.is_dir() => {
+                return Err(Error::InvalidOption {
+                    name: "--out",
+                    value: clip(&target.display().to_string()),
+                    why: "exists and is not a folder",
+                });
+            }
+            Ok(_) => {
+                let non_empty = std::fs::read_dir(target)
+                    .map_err(io(target))?
+                    .next()
+                    .is_some();
+                if non_empty && !force {
+                    return Err(Error::InvalidOption {
+                        name: "--out",
+                        value: clip(&target.display().to_string()),
+                        why: "the folder exists and is not empty; pass --force to replace it",
+                    });
+                }
+            }
+            Err(_) => {}
+        }
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent).map_err(io(&parent))?;
+        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        if tmp.exists() {
+            std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
+        }
+        std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+        Ok(OutDir {
+            target: target.to_path_buf(),
+            tmp,
+            done: false,
+        })
+    }
+
+    /// Where to write.
+    pub fn path(&self) -> &Path {
+        &self.tmp
+    }
+
+    /// The final location of a file written as `self.path().join(name)`.
+    pub fn final_path(&self, name: &str) -> PathBuf {
+        self.target.join(name)
+    }
+
+    /// Move the folder into place (replacing an existing target).
+    pub fn commit(mut self) -> Result<PathBuf, Error> {
+        if self.target.exists() {
+            let old = self.tmp.with_extension("old");
+            std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
+            if let Err(source) = std::fs::rename(&self.tmp, &self.target) {
+                // Put the old folder back.
+                let _ = std::fs::rename(&old, &self.target);
+                return Err(Error::Io {
+                    path: self.target.clone(),
+                    source,
+                });
+            }
+            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+        } else {
+            std::fs::rename(&self.tmp, &self.target).map_err(io(&self.target))?;
+        }
+        self.done = true;
+        Ok(self.target.clone())
+    }
+}
+
+impl Drop for OutDir {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}

@@ -1,0 +1,97 @@
+//! Generated parameter files, valid and hostile: 10,000 cases through the same parser and
+//! validation the CLI uses, each valid one run under both integrators with a step budget.
+//! No case may panic or take longer than 2 s.
+
+use std::time::Instant;
+
+use jounce::exact::Exact;
+use jounce::integrators::Dopri5;
+use jounce::io::parse_params;
+use jounce::model::QuarterCar;
+use jounce::{SolveOptions, solve};
+use proptest::prelude::*;
+
+const FIELDS: [&str; 9] = [
+    "m1",
+    "m2",
+    "c1",
+    "k1",
+    "k2",
+    "c2_compression",
+    "c2_rebound",
+    "m3",
+    "\"quoted key\"",
+];
+
+/// A value as it could appear in a file: sensible, extreme, non-finite, of the wrong type, or
+/// garbage.
+fn value() -> impl Strategy<Value = String> {
+    prop_oneof![
+        4 => (1.0f64..1e6).prop_map(|v| format!("{v}")),
+        1 => prop::sample::select(vec![
+            "0.0", "-1.0", "1e-300", "1e300", "1e309", "nan", "inf", "-inf", "5e-324",
+            "\"heavy\"", "true", "[1.0, 2.0]", "{ a = 1 }", "9223372036854775807", "0x10",
+            "1_000.5", "", "= =", "1e-9", "1e12",
+        ])
+        .prop_map(String::from),
+        1 => "[ -~]{0,40}",
+    ]
+}
+
+fn config() -> impl Strategy<Value = (String, bool)> {
+    let line =
+        (prop::sample::select(FIELDS.to_vec()), value()).prop_map(|(k, v)| format!("{k} = {v}"));
+    (
+        prop::collection::vec(line, 0..10),
+        prop::collection::vec(0usize..7, 7),
+        any::<bool>(),
+        prop::option::of("[ -~]{0,300}"),
+    )
+        .prop_map(|(mut lines, good, json, garbage)| {
+            // Often include all seven fields with plausible values, so that valid files occur.
+            let plausible = [
+                "36.0", "240.0", "50.0", "160000.0", "16000.0", "515.0", "2750.0",
+            ];
+            for (i, &g) in good.iter().enumerate() {
+                if g != 0 {
+                    lines.push(format!("{} = {}", FIELDS[i], plausible[i]));
+                }
+            }
+            if let Some(g) = garbage {
+                lines.push(g);
+            }
+            if json {
+                let body: Vec<String> = lines
+                    .iter()
+                    .filter_map(|l| l.split_once(" = "))
+                    .map(|(k, v)| format!("\"{}\": {v}", k.trim_matches('"')))
+                    .collect();
+                (format!("{{{}}}", body.join(", ")), true)
+            } else {
+                (lines.join("\n"), false)
+            }
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 10_000, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn generated_configs_never_panic_or_hang((text, json) in config(), f in prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5])) {
+        let start = Instant::now();
+        match parse_params(&text, json) {
+            Err(msg) => prop_assert!(msg.chars().count() < 400, "{msg}"),
+            Ok(p) => {
+                if p.validate().is_ok() && let Ok(car) = QuarterCar::new(p, f) {
+                    let ivp = car.ivp_from_rest(0.5);
+                    let opts = SolveOptions { dense: false, ..SolveOptions::default() };
+                    // Either result is fine; a panic or a hang is not.
+                    let _ = solve(&car, &mut Exact::new().max_steps(200_000), &ivp, &opts);
+                    let _ = solve(&car, &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000), &ivp, &opts);
+                }
+            }
+        }
+        let secs = start.elapsed().as_secs_f64();
+        prop_assert!(secs < 2.0, "case took {secs} s: {text}");
+    }
+}

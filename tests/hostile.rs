@@ -1,0 +1,500 @@
+//! Hostile input through the binary, as a careless or malicious user would type it: every case
+//! must end with a one-line message naming the flag or field, the documented exit status, no
+//! panic, no hang, no half-written output, bounded memory.
+//!
+//! Exit statuses: 1 bad input or I/O failure (nothing written), 2 unparsable command line,
+//! 3 the run ended early (the files hold the run up to then, every row complete).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_jounce"))
+}
+
+/// Run with a watchdog: a case that runs longer than `limit` is killed and fails the test.
+fn run_limited(mut cmd: Command, limit: Duration) -> Output {
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary runs");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().expect("wait").is_some() {
+            return child.wait_with_output().expect("output");
+        }
+        if start.elapsed() > limit {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{cmd:?} ran longer than {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn jounce(args: &[String]) -> Output {
+    let mut c = bin();
+    c.args(args);
+    run_limited(c, Duration::from_secs(60))
+}
+
+fn scratch(name: &str) -> PathBuf {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    let dir = std::env::temp_dir().join(format!(
+        "jounce-hostile-{}-{}-{name}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(v: &[&str]) -> Vec<String> {
+    v.iter().map(|x| x.to_string()).collect()
+}
+
+/// Nothing but the folder's own entries that were there before: no output folder, no
+/// temporary folder left beside it.
+fn entries(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn input_errors_name_the_flag_and_leave_nothing() {
+    let dir = scratch("input");
+    let w = |name: &str, body: &[u8]| {
+        let p = dir.join(name);
+        std::fs::write(&p, body).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let good = "m1 = 36.0\nm2 = 240.0\nc1 = 50.0\nk1 = 160000.0\nk2 = 16000.0\nc2_compression = 515.0\nc2_rebound = 2750.0\n";
+    let big = w("big.toml", &vec![b'#'; 2 << 20]);
+    let long_line = w(
+        "long.toml",
+        format!("m1 = {}\n", "9".repeat(200_000)).as_bytes(),
+    );
+    let garbage_line = w(
+        "garbage.toml",
+        format!("{}\n", "x".repeat(100_000)).as_bytes(),
+    );
+    let binary = w("binary.toml", &[0xff, 0xfe, 0x00, 0x81, b'\n']);
+    let inf_cfg = w(
+        "inf.toml",
+        good.replace("k1 = 160000.0", "k1 = inf").as_bytes(),
+    );
+    let huge_k = w(
+        "hugek.toml",
+        good.replace("k1 = 160000.0", "k1 = 1e309").as_bytes(),
+    );
+    let dup = w("dup.toml", format!("{good}m1 = 40.0\n").as_bytes());
+    let neg_c = w(
+        "negc.toml",
+        good.replace("c1 = 50.0", "c1 = -50.0").as_bytes(),
+    );
+    let empty = w("empty.toml", b"");
+    let array = w(
+        "array.toml",
+        good.replace("m1 = 36.0", "m1 = [36.0]").as_bytes(),
+    );
+    let json_trunc = w("trunc.json", br#"{"m1": 36, "m2": "#);
+    let fifo = dir.join("fifo.toml");
+    let _ = Command::new("mkfifo").arg(&fifo).status();
+    let fifo = fifo.to_str().unwrap().to_string();
+    let a_file = w("a_file", b"not a folder");
+    let dir_str = dir.to_str().unwrap().to_string();
+    let out = dir.join("out");
+    let o = out.to_str().unwrap().to_string();
+    let sim = |extra: &[&str]| {
+        let mut a = s(&["simulate", "--freq-hz", "2", "--t-end", "1", "--out", &o]);
+        a.extend(s(extra));
+        a
+    };
+    let simf = |f: &str, t: &str| s(&["simulate", "--freq-hz", f, "--t-end", t, "--out", &o]);
+    let sweep = |extra: &[&str]| {
+        let mut a = s(&["sweep", "--out", &o]);
+        a.extend(s(extra));
+        a
+    };
+    let huge = "1".repeat(100_000);
+    let cases: Vec<(Vec<String>, u8, &str)> = vec![
+        // Frequencies and times.
+        (simf("1e308", "1"), 1, "--freq-hz"),
+        (simf("-inf", "1"), 1, "--freq-hz"),
+        (simf("inf", "1"), 1, "--freq-hz"),
+        (simf("nan", "1"), 1, "--freq-hz"),
+        (simf("0", "1"), 1, "--freq-hz"),
+        (simf("-2", "1"), 1, "--freq-hz"),
+        (simf("2", "1e308"), 1, "--t-end"),
+        (simf("2", "0"), 1, "--t-end"),
+        (simf("2", "-inf"), 1, "--t-end"),
+        (simf("2", "nan"), 1, "--t-end"),
+        (simf("2", "abc"), 2, "--t-end"),
+        (simf(&huge, "1"), 1, "--freq-hz"),
+        (simf(&format!("x{huge}"), "1"), 2, "--freq-hz"),
+        // Output grid and budgets.
+        (sim(&["--dt", "0"]), 1, "--dt"),
+        (sim(&["--dt", "-1"]), 1, "--dt"),
+        (sim(&["--dt", "nan"]), 1, "--dt"),
+        (sim(&["--dt", "1e-300"]), 1, "--dt"),
+        (sim(&["--dt", "5"]), 1, "--dt"),
+        (sim(&["--max-rows", "0"]), 1, "--max-rows"),
+        (sim(&["--max-steps", "0"]), 1, "--max-steps"),
+        (sim(&["--max-steps", "-1"]), 2, "--max-steps"),
+        (sim(&["--max-steps", "1e3"]), 2, "--max-steps"),
+        // Tolerances.
+        (sim(&["--method", "rk45", "--rtol", "1e308"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--rtol", "1"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--rtol", "0"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--rtol", "1e-20"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--rtol", "nan"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--rtol", "-inf"]), 1, "--rtol"),
+        (sim(&["--method", "rk45", "--atol", "-1"]), 1, "--atol"),
+        (sim(&["--method", "rk45", "--atol", "inf"]), 1, "--atol"),
+        (sim(&["--method", "rk45", "--atol", "nan"]), 1, "--atol"),
+        (sim(&["--method", "euler"]), 2, "method"),
+        // Sweeps.
+        (
+            sweep(&[
+                "--f-min",
+                "1",
+                "--f-max",
+                "5",
+                "--points",
+                "18446744073709551615",
+            ]),
+            1,
+            "--points",
+        ),
+        (
+            sweep(&["--f-min", "1", "--f-max", "5", "--points", "1000000000"]),
+            1,
+            "--points",
+        ),
+        (
+            sweep(&["--f-min", "1", "--f-max", "5", "--points", "1"]),
+            1,
+            "--points",
+        ),
+        (
+            sweep(&["--f-min", "1", "--f-max", "5", "--points", "-1"]),
+            2,
+            "--points",
+        ),
+        (sweep(&["--f-min", "1", "--f-max", "1e308"]), 1, "--f-max"),
+        (sweep(&["--f-min", "0", "--f-max", "5"]), 1, "--f-min"),
+        (sweep(&["--f-min", "nan", "--f-max", "5"]), 1, "--f-min"),
+        (sweep(&["--f-min", "1", "--f-max", "-inf"]), 1, "--f-max"),
+        (sweep(&["--f-min", "5", "--f-max", "1"]), 1, "--f-max"),
+        (
+            s(&["reproduce", "--points", "0", "--out", &o]),
+            1,
+            "--points",
+        ),
+        (
+            s(&["reproduce", "--f-max", "1e308", "--out", &o]),
+            1,
+            "--f-max",
+        ),
+        // Comparison.
+        (
+            s(&["compare", "--repeats", "18446744073709551615", "--out", &o]),
+            1,
+            "--repeats",
+        ),
+        (
+            s(&["compare", "--repeats", "0", "--out", &o]),
+            1,
+            "--repeats",
+        ),
+        (
+            s(&["compare", "--freq-hz", "1e308", "--out", &o]),
+            1,
+            "--freq-hz",
+        ),
+        (
+            s(&["compare", "--t-end", "1e308", "--out", &o]),
+            1,
+            "--t-end",
+        ),
+        // Parameter files.
+        (sim(&["--config", "/dev/zero"]), 1, "not a regular file"),
+        (sim(&["--config", &fifo]), 1, "not a regular file"),
+        (sim(&["--config", &dir_str]), 1, "not a regular file"),
+        (sim(&["--config", &big]), 1, "1 MiB"),
+        (sim(&["--config", &long_line]), 1, "m1"),
+        (sim(&["--config", &garbage_line]), 1, "line 1"),
+        (sim(&["--config", &binary]), 1, "UTF-8"),
+        (sim(&["--config", &inf_cfg]), 1, "k1"),
+        (sim(&["--config", &huge_k]), 1, "k1"),
+        (sim(&["--config", &dup]), 1, "m1"),
+        (sim(&["--config", &neg_c]), 1, "c1"),
+        (sim(&["--config", &empty]), 1, "m1"),
+        (sim(&["--config", &array]), 1, "m1"),
+        (sim(&["--config", &json_trunc]), 1, "trunc.json"),
+        (
+            sim(&["--config", "/nonexistent/params.toml"]),
+            1,
+            "params.toml",
+        ),
+        (
+            s(&["roots", "--config", "/dev/zero"]),
+            1,
+            "not a regular file",
+        ),
+        (s(&["roots", "--preset", "nosuch"]), 1, "--preset"),
+        (s(&["preset", "nosuch"]), 1, "preset"),
+        // Output folders and the command line itself.
+        (
+            s(&[
+                "simulate",
+                "--freq-hz",
+                "2",
+                "--t-end",
+                "1",
+                "--out",
+                &a_file,
+            ]),
+            1,
+            "--out",
+        ),
+        (
+            s(&["simulate", "--freq-hz", "2", "--t-end", "1", "--out", ""]),
+            2,
+            "--out",
+        ),
+        (
+            s(&["simulate", "--freq-hz", "2", "--t-end", "1"]),
+            2,
+            "--out",
+        ),
+        (s(&["nosuchcommand"]), 2, "nosuchcommand"),
+    ];
+    assert!(cases.len() >= 50, "{} cases", cases.len());
+    let before = entries(&dir);
+    for (args, code, needle) in &cases {
+        let o = jounce(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        let shown: Vec<String> = args.iter().map(|a| io_clip(a)).collect();
+        assert_eq!(o.status.code(), Some(*code as i32), "{shown:?}: {err}");
+        assert!(!err.contains("panicked"), "{shown:?} panicked: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{shown:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{shown:?}: expected '{needle}' in: {err}"
+        );
+        // No more than about 200 characters of any input are echoed.
+        assert!(
+            err.len() < 600,
+            "{shown:?}: {} characters of message",
+            err.len()
+        );
+        assert_eq!(entries(&dir), before, "{shown:?} left files behind");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn io_clip(a: &str) -> String {
+    jounce::io::clip(a)
+}
+
+/// Lines of a CSV file, each with the header's number of fields, numbers parsing as f64.
+fn check_csv(path: &Path, text_cols: &[usize]) -> usize {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().expect("header");
+    let n = header.split(',').count();
+    let mut rows = 0;
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), n, "{}: {line}", path.display());
+        for (i, v) in f.iter().enumerate() {
+            if !text_cols.contains(&i) {
+                assert!(v.parse::<f64>().is_ok(), "{}: {line}", path.display());
+            }
+        }
+        rows += 1;
+    }
+    assert!(text.ends_with('\n'));
+    rows
+}
+
+#[test]
+fn an_early_stop_keeps_complete_files_and_exits_3() {
+    let dir = scratch("early");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    // A step budget too small for the run.
+    let r = jounce(&s(&[
+        "simulate",
+        "--freq-hz",
+        "2",
+        "--t-end",
+        "10",
+        "--method",
+        "rk45",
+        "--max-steps",
+        "500",
+        "--out",
+        o,
+    ]));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("--max-steps") && err.contains("complete"),
+        "{err}"
+    );
+    let rows = check_csv(&out.join("trajectory.csv"), &[8]);
+    assert!(rows > 10, "{rows}");
+    check_csv(&out.join("events.csv"), &[1, 2]);
+    // The row cap reached mid-run (the grid fits, the events do not).
+    let out2 = dir.join("out2");
+    let r = jounce(&s(&[
+        "simulate",
+        "--freq-hz",
+        "2",
+        "--t-end",
+        "100",
+        "--dt",
+        "10",
+        "--max-rows",
+        "50",
+        "--out",
+        out2.to_str().unwrap(),
+    ]));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(3), "{err}");
+    assert!(err.contains("--max-rows"), "{err}");
+    let total = check_csv(&out2.join("trajectory.csv"), &[8])
+        + check_csv(&out2.join("events.csv"), &[1, 2]);
+    assert_eq!(total, 50);
+    // The exact integrator knows at once that its budget cannot reach t_end.
+    let out3 = dir.join("out3");
+    let r = jounce(&s(&[
+        "simulate",
+        "--freq-hz",
+        "2",
+        "--t-end",
+        "10",
+        "--max-steps",
+        "500",
+        "--out",
+        out3.to_str().unwrap(),
+    ]));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(3), "{err}");
+    assert!(
+        err.contains("--max-steps") && err.contains("headers only"),
+        "{err}"
+    );
+    assert_eq!(check_csv(&out3.join("trajectory.csv"), &[8]), 0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn existing_output_is_refused_unless_forced() {
+    let dir = scratch("force");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "mine").unwrap();
+    let o = out.to_str().unwrap();
+    let args = s(&["simulate", "--freq-hz", "2", "--t-end", "1", "--out", o]);
+    let r = jounce(&args);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(out.join("keep.txt")).unwrap(),
+        "mine"
+    );
+    let mut forced = args.clone();
+    forced.push("--force".into());
+    let r = jounce(&forced);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert!(!out.join("keep.txt").exists());
+    check_csv(&out.join("trajectory.csv"), &[8]);
+    assert_eq!(entries(&dir), vec!["out".to_string()]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_failed_write_leaves_nothing_behind() {
+    // A file-size limit of 64 KiB (with SIGXFSZ ignored, writes past it fail with EFBIG) stands
+    // in for a full disk.
+    let dir = scratch("full");
+    let out = dir.join("out");
+    let script = format!(
+        "ulimit -f 64; trap '' XFSZ; exec '{}' simulate --freq-hz 2 --t-end 100 --dt 0.001 --out '{}'",
+        env!("CARGO_BIN_EXE_jounce"),
+        out.display()
+    );
+    let mut c = Command::new("sh");
+    c.args(["-c", &script]);
+    let r = run_limited(c, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot write"), "{err}");
+    assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Peak resident memory of a child process, read from /proc while it runs \[kB\].
+fn peak_rss_kb(args: &[&str]) -> u64 {
+    let mut child = bin()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let status = format!("/proc/{}/status", child.id());
+    let mut peak = 0;
+    loop {
+        if let Ok(text) = std::fs::read_to_string(&status)
+            && let Some(l) = text.lines().find(|l| l.starts_with("VmHWM:"))
+        {
+            let kb: u64 = l.split_whitespace().nth(1).unwrap().parse().unwrap();
+            peak = peak.max(kb);
+        }
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    peak
+}
+
+#[test]
+fn memory_does_not_grow_with_t_end() {
+    let dir = scratch("mem");
+    let mut peaks = Vec::new();
+    for t_end in ["2e3", "2e4"] {
+        let out = dir.join(t_end);
+        peaks.push(peak_rss_kb(&[
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            "2",
+            "--t-end",
+            t_end,
+            "--dt",
+            "1000",
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert!(out.join("events.csv").exists());
+    }
+    println!("peak RSS: {peaks:?} kB");
+    // Well under 64 MB, and flat: ten times the run length adds less than 4 MB.
+    assert!(peaks.iter().all(|&p| p < 64 * 1024), "{peaks:?}");
+    assert!(peaks[1] < peaks[0] + 4 * 1024, "{peaks:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
