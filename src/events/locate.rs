@@ -69,3 +69,47 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         guards: roots.iter().map(|r| (r.0, r.3)).collect(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::events::EventOptions;
+    use crate::events::detect::Tracks;
+    use crate::events::detect::tests::{Levels, SinStep};
+    use crate::model::Direction;
+
+    #[test]
+    fn the_earliest_crossing_wins_and_simultaneous_guards_group() {
+        // Guards 0 and 2 cross together at asin(0.5); guard 1 later, at asin(0.8).
+        let sys = Levels {
+            levels: vec![
+                (0.5, Direction::Rising),
+                (0.8, Direction::Rising),
+                (0.5, Direction::Either),
+            ],
+            rate: true,
+        };
+        let step = SinStep { t0: 0.0, h: 1.2 };
+        let mut tr = Tracks::<1>::new(3);
+        let mut stats = Stats::default();
+        tr.init(&sys, (), 0.0, &step.eval(0.0), &[], &mut stats);
+        let opts = EventOptions::default();
+        tr.detect(
+            &sys,
+            (),
+            &step,
+            0.0,
+            &step.eval(1.2),
+            &opts,
+            1e-15,
+            &mut stats,
+        );
+        assert_eq!(tr.candidates.len(), 3);
+        let cx = locate(&sys, (), &step, &mut tr.candidates, 1e-15, &mut stats).unwrap();
+        assert_eq!(cx.guards, vec![(0, 1.0), (2, 1.0)]);
+        assert!((cx.s - 0.5f64.asin()).abs() < 2e-15, "{}", cx.s);
+        assert!(cx.width <= 1e-15);
+        // The reported point lies on the post-crossing side.
+        assert!(step.eval(cx.s)[0] >= 0.5);
+    }
+}

@@ -197,3 +197,61 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::events::detect::tests::SinStep;
+    use crate::solution::EventKind;
+
+    #[derive(Default)]
+    struct Log {
+        t: Vec<f64>,
+        events: usize,
+    }
+
+    impl Observer<(), 1> for Log {
+        fn sample(&mut self, t: f64, _x: &State<1>, _m: ()) -> Result<()> {
+            self.t.push(t);
+            Ok(())
+        }
+        fn event(&mut self, _e: &Event<(), 1>) -> Result<()> {
+            self.events += 1;
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_uniform_grid_streams_with_event_rows_and_the_end_time() {
+        let grid = SaveAt::Every(0.3);
+        let mut log = Log::default();
+        let mut rec = Recorder::new(Some(&grid), 0.0, 1.0, false, false, false, &mut log);
+        let step = SinStep { t0: 0.0, h: 1.0 };
+        rec.grid(&step, 0.5, ()).unwrap();
+        let x = step.eval(0.5);
+        rec.event(Event {
+            t: 0.5,
+            guards: vec![0],
+            mode_before: (),
+            mode_after: (),
+            state_before: x,
+            state_after: x,
+            kind: EventKind::Record,
+            bracket_width: 0.0,
+            step_start: 0.0,
+            offset: 0.5,
+        })
+        .unwrap();
+        rec.grid(&step, 1.0, ()).unwrap();
+        rec.finish(step.eval(1.0), ()).unwrap();
+        // Nothing kept in memory: it all went to the observer.
+        assert!(rec.samples.is_empty() && rec.events.is_empty() && rec.segments.is_empty());
+        let t = &log.t;
+        let want = [0.0, 0.3, 0.5, 0.5, 0.6, 0.8999999999999999, 1.0];
+        assert_eq!(t.len(), want.len(), "{t:?}");
+        for (a, b) in t.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{t:?}");
+        }
+        assert_eq!(log.events, 1);
+    }
+}

@@ -204,3 +204,125 @@ pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
         sliding: false,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Direction;
+
+    /// Two guards on `x`, mode = how many switches happened (mod 3); guard 0's action is
+    /// chosen by the test.
+    struct Sys {
+        action0: fn(u8, &State<1>) -> EventAction<u8, 1>,
+    }
+
+    impl HybridSystem<1> for Sys {
+        type Mode = u8;
+        fn flow(&self, _m: u8, _t: f64, _x: &State<1>) -> State<1> {
+            State::<1>::new(1.0)
+        }
+        fn guard_count(&self) -> usize {
+            2
+        }
+        fn guard_direction(&self, _m: u8, _g: usize) -> Option<Direction> {
+            Some(Direction::Rising)
+        }
+        fn guard(&self, _m: u8, g: usize, _t: f64, x: &State<1>) -> f64 {
+            x[0] - g as f64
+        }
+        fn on_event(&self, m: u8, g: usize, _t: f64, x: &State<1>) -> EventAction<u8, 1> {
+            if g == 0 {
+                (self.action0)(m, x)
+            } else {
+                EventAction::Switch {
+                    mode: m + 10,
+                    state: State::<1>::new(x[0] + 5.0),
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn members_compose_in_guard_order() {
+        let sys = Sys {
+            action0: |m, x| EventAction::Switch {
+                mode: m + 1,
+                state: State::<1>::new(x[0] * 2.0),
+            },
+        };
+        let r = resolve(&sys, 0, 0.0, &State::<1>::new(0.5), &[0, 1]).unwrap();
+        // Guard 0 first (mode 1, x = 1), then guard 1 on that (mode 11, x = 6).
+        assert_eq!((r.mode, r.state[0]), (11, 6.0));
+        assert_eq!(r.links.len(), 1);
+        assert_eq!(r.links[0].guards, vec![0, 1]);
+    }
+
+    #[test]
+    fn a_reset_onto_another_surface_chains() {
+        // Guard 0 resets x to 1: exactly on guard 1's surface, moving up through it.
+        let sys = Sys {
+            action0: |m, _| EventAction::Switch {
+                mode: m + 1,
+                state: State::<1>::new(1.0),
+            },
+        };
+        let r = resolve(&sys, 0, 0.0, &State::<1>::new(0.0), &[0]).unwrap();
+        assert_eq!(r.links.len(), 2);
+        assert_eq!(r.links[1].guards, vec![1]);
+        assert_eq!((r.mode, r.state[0]), (11, 6.0));
+    }
+
+    #[test]
+    fn identity_switches_are_null_and_records_are_kept() {
+        let sys = Sys {
+            action0: |m, x| EventAction::Switch { mode: m, state: *x },
+        };
+        let r = resolve(&sys, 0, 0.0, &State::<1>::new(0.3), &[0]).unwrap();
+        assert!(r.links.is_empty() && !r.sliding);
+        let sys = Sys {
+            action0: |_, _| EventAction::Record,
+        };
+        let r = resolve(&sys, 0, 0.0, &State::<1>::new(0.3), &[0]).unwrap();
+        assert_eq!(r.links[0].kind, EventKind::Record);
+        assert!(!r.changed(0, &State::<1>::new(0.3)));
+    }
+
+    #[test]
+    fn an_endless_chain_is_an_error() {
+        // Guard 0 keeps resetting x onto its own surface from elsewhere (0.5 -> 0 -> ...)
+        // while the mode grows: each landing is a new crossing.
+        struct Loop;
+        impl HybridSystem<1> for Loop {
+            type Mode = u32;
+            fn flow(&self, _m: u32, _t: f64, _x: &State<1>) -> State<1> {
+                State::<1>::new(1.0)
+            }
+            fn guard_count(&self) -> usize {
+                2
+            }
+            fn guard_direction(&self, m: u32, g: usize) -> Option<Direction> {
+                (m as usize % 2 == g).then_some(Direction::Rising)
+            }
+            fn guard(&self, _m: u32, _g: usize, _t: f64, x: &State<1>) -> f64 {
+                x[0]
+            }
+            fn on_event(&self, m: u32, _g: usize, _t: f64, _x: &State<1>) -> EventAction<u32, 1> {
+                EventAction::Switch {
+                    mode: m + 1,
+                    state: State::<1>::new(0.0),
+                }
+            }
+        }
+        let e = resolve(&Loop, 0, 0.0, &State::<1>::new(1e-300), &[0]).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::EventChain {
+                    links: MAX_CHAIN,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+    }
+}
