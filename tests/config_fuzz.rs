@@ -10,6 +10,8 @@ use jounce::io::parse_params;
 use jounce::model::QuarterCar;
 use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
+use proptest::test_runner::{TestCaseError, TestRunner};
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 const FIELDS: [&str; 9] = [
     "m1",
@@ -42,13 +44,14 @@ fn config() -> impl Strategy<Value = (String, bool)> {
     let line =
         (prop::sample::select(FIELDS.to_vec()), value()).prop_map(|(k, v)| format!("{k} = {v}"));
     (
-        prop::collection::vec(line, 0..10),
-        prop::collection::vec(0usize..7, 7),
+        prop::collection::vec(line, 0..3),
+        prop::collection::vec(0usize..20, 7),
         any::<bool>(),
-        prop::option::of("[ -~]{0,300}"),
+        prop::option::weighted(0.25, "[ -~]{0,300}"),
     )
         .prop_map(|(mut lines, good, json, garbage)| {
-            // Often include all seven fields with plausible values, so that valid files occur.
+            // Usually include each of the seven fields with a plausible value, so that valid files
+            // occur (the test checks that at least 500 of them ran).
             let plausible = [
                 "36.0", "240.0", "50.0", "160000.0", "16000.0", "515.0", "2750.0",
             ];
@@ -73,25 +76,58 @@ fn config() -> impl Strategy<Value = (String, bool)> {
         })
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig { cases: 10_000, failure_persistence: None, ..ProptestConfig::default() })]
-
-    #[test]
-    fn generated_configs_never_panic_or_hang((text, json) in config(), f in prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5])) {
-        let start = Instant::now();
-        match parse_params(&text, json) {
-            Err(msg) => prop_assert!(msg.chars().count() < 400, "{msg}"),
-            Ok(p) => {
-                if p.validate().is_ok() && let Ok(car) = QuarterCar::new(p, f) {
-                    let ivp = car.ivp_from_rest(0.5);
-                    let opts = SolveOptions { dense: false, ..SolveOptions::default() };
-                    // Either result is fine; a panic or a hang is not.
-                    let _ = solve(&car, &mut Exact::new().max_steps(200_000), &ivp, &opts);
-                    let _ = solve(&car, &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000), &ivp, &opts);
-                }
+/// One case: parse, validate, and run a valid one under both integrators. Returns whether
+/// the file was valid (so that the test can check it ran enough valid ones).
+fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
+    let start = Instant::now();
+    let mut ran = false;
+    match parse_params(text, json) {
+        Err(msg) => prop_assert!(msg.chars().count() < 400, "{msg}"),
+        Ok(p) => {
+            if p.validate().is_ok()
+                && let Ok(car) = QuarterCar::new(p, f)
+            {
+                let ivp = car.ivp_from_rest(0.5);
+                let opts = SolveOptions {
+                    dense: false,
+                    ..SolveOptions::default()
+                };
+                // Either result is fine; a panic or a hang is not.
+                let _ = solve(&car, &mut Exact::new().max_steps(200_000), &ivp, &opts);
+                let _ = solve(
+                    &car,
+                    &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),
+                    &ivp,
+                    &opts,
+                );
+                ran = true;
             }
         }
-        let secs = start.elapsed().as_secs_f64();
-        prop_assert!(secs < 2.0, "case took {secs} s: {text}");
     }
+    let secs = start.elapsed().as_secs_f64();
+    prop_assert!(secs < 2.0, "case took {secs} s: {text}");
+    Ok(ran)
+}
+
+#[test]
+fn generated_configs_never_panic_or_hang() {
+    let mut runner = TestRunner::new(ProptestConfig {
+        cases: 10_000,
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    });
+    let valid = AtomicUsize::new(0);
+    let freq = prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5]);
+    runner
+        .run(&(config(), freq), |((text, json), f)| {
+            if case(&text, json, f)? {
+                valid.fetch_add(1, Ordering::Relaxed);
+            }
+            Ok(())
+        })
+        .unwrap();
+    let valid = valid.into_inner();
+    println!("{valid} of 10000 generated files were valid and ran");
+    // The generator must keep producing runnable files, or the run half of the test is empty.
+    assert!(valid >= 500, "{valid}");
 }

@@ -55,10 +55,34 @@ pub fn run(
     ivp: &Ivp<DamperMode, 4>,
     opts: &SolveOptions,
 ) -> Result<Solution<DamperMode, 4>> {
-    match method {
-        Method::Exact => solve(car, &mut Exact::new(), ivp, opts),
-        Method::Rk45 { rtol, atol } => {
-            solve(car, &mut Dopri5::new().tolerances(rtol, atol), ivp, opts)
+    Runner::new(method).run(car, ivp, opts)
+}
+
+/// One integrator kept across the runs of a computation, so that the exact integrator's
+/// per-mode closed forms (eigendecompositions, propagators) are built once, not once a period.
+#[derive(Debug)]
+pub(crate) enum Runner {
+    Exact(Box<Exact<DamperMode, 4>>),
+    Rk45(Dopri5<4>),
+}
+
+impl Runner {
+    pub(crate) fn new(method: Method) -> Self {
+        match method {
+            Method::Exact => Runner::Exact(Box::new(Exact::new())),
+            Method::Rk45 { rtol, atol } => Runner::Rk45(Dopri5::new().tolerances(rtol, atol)),
+        }
+    }
+
+    pub(crate) fn run(
+        &mut self,
+        car: &QuarterCar,
+        ivp: &Ivp<DamperMode, 4>,
+        opts: &SolveOptions,
+    ) -> Result<Solution<DamperMode, 4>> {
+        match self {
+            Runner::Exact(e) => solve(car, e.as_mut(), ivp, opts),
+            Runner::Rk45(d) => solve(car, d, ivp, opts),
         }
     }
 }
@@ -152,6 +176,7 @@ pub fn steady_state(
     // propagators exp(A_m dt) between the switches. Plain iteration x <- P(x) is the fallback
     // whenever a Newton step does not reduce the residual.
     let mut newton = true;
+    let mut runner = Runner::new(opts.method);
     while periods < opts.max_periods {
         let ivp = Ivp {
             t0: 0.0,
@@ -159,7 +184,7 @@ pub fn steady_state(
             x0: x,
             mode,
         };
-        let sol = run(&car, opts.method, &ivp, &fast)?;
+        let sol = runner.run(&car, &ivp, &fast)?;
         periods += 1;
         let r = sol.x_final - x;
         let new_residual = r.amax() / sol.x_final.amax().max(f64::MIN_POSITIVE);
@@ -201,7 +226,7 @@ pub fn steady_state(
         x0: x,
         mode,
     };
-    let sol = run(&car, opts.method, &ivp, &SolveOptions::default())?;
+    let sol = runner.run(&car, &ivp, &SolveOptions::default())?;
     let stats = Quantity::ALL
         .iter()
         .map(|&q| (q, stats::period_stats(&car, &sol, q, opts.harmonics)))
@@ -274,4 +299,47 @@ pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 
 /// `-2 (c+ - c-) / k2` \[1/Hz\].
 pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
     -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
+}
+
+#[cfg(test)]
+mod runner_tests {
+    use super::*;
+
+    #[test]
+    fn one_integrator_across_periods_gives_bit_identical_periods_and_builds_each_mode_once() {
+        let car = QuarterCar::new(QuarterCarParams::paper(), 5.0).unwrap();
+        for method in [
+            Method::Exact,
+            Method::Rk45 {
+                rtol: 1e-10,
+                atol: 1e-12,
+            },
+        ] {
+            let mut runner = Runner::new(method);
+            let mut x = car.rest_state();
+            let mut mode = car_start_mode(&car, &x);
+            let opts = SolveOptions {
+                dense: false,
+                ..SolveOptions::default()
+            };
+            for _ in 0..6 {
+                let ivp = Ivp {
+                    t0: 0.0,
+                    t_end: car.period(),
+                    x0: x,
+                    mode,
+                };
+                let kept = runner.run(&car, &ivp, &opts).unwrap();
+                let fresh = run(&car, method, &ivp, &opts).unwrap();
+                assert_eq!(kept.x_final, fresh.x_final);
+                assert_eq!(kept.event_times(), fresh.event_times());
+                assert_eq!(kept.stats, fresh.stats);
+                x = kept.x_final;
+                mode = kept.mode_final;
+            }
+            if let Runner::Exact(e) = &runner {
+                assert_eq!(e.prepared_modes().count(), 2);
+            }
+        }
+    }
 }

@@ -147,6 +147,20 @@ impl<const N: usize> Tracks<N> {
         }
     }
 
+    /// With no candidate in the scanned part of the step, every guard's memory moves to the
+    /// step's end.
+    fn commit_end(&mut self) {
+        if self.candidates.is_empty() {
+            for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
+                if tr.dir.is_some() {
+                    tr.value = value;
+                    tr.rate = rate;
+                    tr.sign = sign;
+                }
+            }
+        }
+    }
+
     /// How many interior samples a step gets.
     fn interior(&self, opts: &EventOptions) -> usize {
         opts.interior_samples.unwrap_or_else(|| {
@@ -263,15 +277,7 @@ impl<const N: usize> Tracks<N> {
                 });
             }
         }
-        if self.candidates.is_empty() {
-            for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
-                if tr.dir.is_some() {
-                    tr.value = value;
-                    tr.rate = rate;
-                    tr.sign = sign;
-                }
-            }
-        }
+        self.commit_end();
     }
 }
 
@@ -333,15 +339,7 @@ impl<const N: usize> Tracks<N> {
             }
             self.end[g] = (vr, rr, if vr != 0.0 { sign(vr) } else { ls });
         }
-        if self.candidates.is_empty() {
-            for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
-                if tr.dir.is_some() {
-                    tr.value = value;
-                    tr.rate = rate;
-                    tr.sign = sign;
-                }
-            }
-        }
+        self.commit_end();
     }
 }
 
