@@ -194,11 +194,10 @@ where
                 (t_now, x_now) = (t_ev, x_minus);
                 break 'steps;
             }
+            tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
             if at_end {
-                tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
                 break;
             }
-            tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
             s_from = cx.s;
         }
         rec.grid(dense, t_a + h, mode)?;

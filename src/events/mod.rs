@@ -29,6 +29,15 @@
 //! - a guard that touches zero and turns back within rounding of zero is a graze, not a pair of
 //!   crossings.
 //!
+//! Left and right limits: an event is located at the post-crossing end of its final bracket;
+//! the event log keeps the left limit (`state_before`) and the post-event state
+//! (`state_after`), and dense output is right-continuous at events. Where
+//! DifferentialEquations.jl ignores roots within a small "repeat nudge" after an event and
+//! SUNDIALS masks a root until its guard moves away from zero, jounce remembers each guard's
+//! post-crossing sign: a guard sitting exactly on zero after its event takes that sign, so it
+//! cannot fire again at the same instant, while a genuine second crossing an instant later
+//! (with no minimum time gap) is still found.
+//!
 //! [`Restart::Switch`]: crate::integrators::Restart::Switch
 //! [`Restart::Reset`]: crate::integrators::Restart::Reset
 //!
