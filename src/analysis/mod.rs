@@ -63,14 +63,16 @@ pub fn run(
 #[derive(Debug)]
 pub(crate) enum Runner {
     Exact(Box<Exact<DamperMode, 4>>),
-    Rk45(Dopri5<4>),
+    Rk45(Box<Dopri5<4>>),
 }
 
 impl Runner {
     pub(crate) fn new(method: Method) -> Self {
         match method {
-            Method::Exact => Runner::Exact(Box::new(Exact::new())),
-            Method::Rk45 { rtol, atol } => Runner::Rk45(Dopri5::new().tolerances(rtol, atol)),
+            Method::Exact => Runner::Exact(Box::default()),
+            Method::Rk45 { rtol, atol } => {
+                Runner::Rk45(Box::new(Dopri5::new().tolerances(rtol, atol)))
+            }
         }
     }
 
@@ -82,7 +84,7 @@ impl Runner {
     ) -> Result<Solution<DamperMode, 4>> {
         match self {
             Runner::Exact(e) => solve(car, e.as_mut(), ivp, opts),
-            Runner::Rk45(d) => solve(car, d, ivp, opts),
+            Runner::Rk45(d) => solve(car, d.as_mut(), ivp, opts),
         }
     }
 }
