@@ -567,3 +567,78 @@ fn exact_bouncing_ball_with_the_zeno_guard_off_ends() {
         Err(e) => panic!("{e}"),
     }
 }
+
+/// A fast harmonic oscillator `x'' = -w^2 x` (w = 1e4 rad/s, from x = 1 at rest) watched at a
+/// level just below its peak, so that each peak crosses it twice, 1e-9 s apart, inside one
+/// exact scan step (3e-5 s long).
+struct Peak {
+    w: f64,
+    level: f64,
+}
+
+impl HybridSystem<2> for Peak {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -self.w * self.w * x[0])
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Either)
+    }
+    fn guard(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> f64 {
+        x[0] - self.level
+    }
+    fn guard_rate(&self, _m: (), _g: usize, _t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0])
+    }
+}
+
+impl jounce::model::PiecewiseLinear<2> for Peak {
+    fn matrix(&self, _m: ()) -> nalgebra::SMatrix<f64, 2, 2> {
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -self.w * self.w, 0.0)
+    }
+    fn forcing(&self, _m: ()) -> jounce::model::Forcing<2> {
+        jounce::model::Forcing::none()
+    }
+    fn linear_guard(&self, _m: (), _g: usize) -> jounce::model::LinearGuard<2> {
+        jounce::model::LinearGuard {
+            c: State::<2>::new(1.0, 0.0),
+            d: -self.level,
+            e: 0.0,
+        }
+    }
+}
+
+#[test]
+fn near_double_crossings_inside_one_step_are_both_found() {
+    // cos(w t) = level at w t = 2 pi k +- a, a = acos(level); the pair around each peak is
+    // 2 a / w = 1e-9 s apart.
+    let w: f64 = 1e4;
+    let half_gap: f64 = 0.5e-9 * w;
+    let level = half_gap.cos();
+    let sys = Peak { w, level };
+    let period = 2.0 * PI / w;
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.5 * period,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    // The first crossing (down through the level just after t = 0) and a pair at each of the
+    // peaks k = 1, 2, 3: 7 events in all.
+    let mut reference = vec![half_gap / w];
+    for k in 1..=3 {
+        let tk = k as f64 * period;
+        reference.extend([tk - half_gap / w, tk + half_gap / w]);
+    }
+    let sol = solve(&sys, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
+    let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+    assert_eq!(t.len(), reference.len(), "{t:?}");
+    for (a, b) in t.iter().zip(&reference) {
+        // The guard's slope at a crossing is only w sin(a) = 5e-5 per s of x, so rounding of
+        // x (1e-16) moves a root by up to ~2e-12 s.
+        assert!((a - b).abs() < 1e-11, "{a} vs {b}");
+    }
+}
