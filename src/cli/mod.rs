@@ -65,23 +65,10 @@ enum Command {
     Simulate {
         #[command(flatten)]
         car: CarArgs,
-        /// Excitation frequency \[Hz\].
-        #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
-        freq_hz: f64,
-        /// End time \[s\].
-        #[arg(long, allow_hyphen_values = true, value_name = "S")]
-        t_end: f64,
+        #[command(flatten)]
+        sim: SimulateArgs,
         #[command(flatten)]
         method: MethodArgs,
-        /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
-        #[arg(long, allow_hyphen_values = true, value_name = "S")]
-        dt: Option<f64>,
-        /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
-        #[arg(long, allow_hyphen_values = true, value_name = "N")]
-        max_steps: Option<usize>,
-        /// Most rows written, trajectory.csv and events.csv together.
-        #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
-        max_rows: u64,
         #[command(flatten)]
         out: OutArgs,
     },
@@ -398,28 +385,12 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
         Command::Roots { car, json } => roots(&car.params()?, json).map(|_| Outcome::Done),
         Command::Simulate {
             car,
-            freq_hz,
-            t_end,
+            sim,
             method,
-            dt,
-            max_steps,
-            max_rows,
             out,
         } => {
             let params = car.params()?;
-            let method = method.method()?;
-            simulate(
-                &params,
-                SimulateArgs {
-                    freq_hz,
-                    t_end,
-                    method,
-                    dt,
-                    max_steps,
-                    max_rows,
-                },
-                &out,
-            )
+            simulate(&params, &sim, method.method()?, &out)
         }
         Command::Sweep {
             car,
@@ -552,12 +523,23 @@ fn roots(params: &QuarterCarParams, json: bool) -> Result<(), Error> {
     Ok(())
 }
 
+/// What `simulate` runs and how much it may write.
+#[derive(Args, Debug, Clone)]
 struct SimulateArgs {
+    /// Excitation frequency \[Hz\].
+    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
     freq_hz: f64,
+    /// End time \[s\].
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
     t_end: f64,
-    method: Method,
+    /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
     dt: Option<f64>,
+    /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
     max_steps: Option<usize>,
+    /// Most rows written, trajectory.csv and events.csv together.
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
     max_rows: u64,
 }
 
@@ -597,7 +579,12 @@ impl Observer<DamperMode, 4> for Streamer<'_> {
     }
 }
 
-fn simulate(params: &QuarterCarParams, a: SimulateArgs, out: &OutArgs) -> Result<Outcome, Error> {
+fn simulate(
+    params: &QuarterCarParams,
+    a: &SimulateArgs,
+    method: Method,
+    out: &OutArgs,
+) -> Result<Outcome, Error> {
     freq_flag("--freq-hz", a.freq_hz)?;
     flag(
         "--t-end",
@@ -660,7 +647,7 @@ fn simulate(params: &QuarterCarParams, a: SimulateArgs, out: &OutArgs) -> Result
     };
     let ivp = car.ivp_from_rest(a.t_end);
     let start = std::time::Instant::now();
-    let result: Result<Solution<DamperMode, 4>, Error> = match a.method {
+    let result: Result<Solution<DamperMode, 4>, Error> = match method {
         Method::Exact => {
             let mut ex = Exact::new();
             if let Some(n) = a.max_steps {
@@ -708,7 +695,7 @@ fn simulate(params: &QuarterCarParams, a: SimulateArgs, out: &OutArgs) -> Result
             ];
             let target = dir.commit()?;
             let summary = serde_json::json!({
-                "method": a.method.name(),
+                "method": method.name(),
                 "freq_hz": a.freq_hz,
                 "t_end_s": a.t_end,
                 "t_final_s": sol.t_final,

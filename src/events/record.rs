@@ -42,6 +42,12 @@ enum GridCursor<'a> {
     },
 }
 
+/// The `k`-th point of a uniform grid.
+#[inline]
+fn every(t0: f64, dt: f64, k: u64) -> f64 {
+    t0 + k as f64 * dt
+}
+
 impl GridCursor<'_> {
     fn peek(&self) -> Option<f64> {
         match *self {
@@ -54,7 +60,7 @@ impl GridCursor<'_> {
                 t_end,
                 end_done,
             } => {
-                let t = t0 + k as f64 * dt;
+                let t = every(t0, dt, k);
                 if t <= t_end {
                     Some(t)
                 } else if !end_done {
@@ -76,8 +82,9 @@ impl GridCursor<'_> {
                 t_end,
                 end_done,
             } => {
-                if *t0 + *k as f64 * *dt <= *t_end {
-                    if *t0 + *k as f64 * *dt == *t_end {
+                let t = every(*t0, *dt, *k);
+                if t <= *t_end {
+                    if t == *t_end {
                         *end_done = true;
                     }
                     *k += 1;
