@@ -1,8 +1,13 @@
 //! Generated parameter files, valid and hostile: 10,000 cases through the same parser and
 //! validation the CLI uses, each valid one run under both integrators with a step budget.
-//! No case may panic or take longer than 2 s.
+//! No case may panic or take longer than 2 s; a watchdog turns a case that hangs into a
+//! failure that prints the file, instead of a test that never ends.
+//!
+//! The seed is fixed so that a run is reproducible; `JOUNCE_FUZZ_SEED=<u64>` picks another
+//! and `JOUNCE_FUZZ_SEED=random` draws one (printed either way).
 
-use std::time::Instant;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
@@ -10,7 +15,7 @@ use jounce::io::parse_params;
 use jounce::model::QuarterCar;
 use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
-use proptest::test_runner::{TestCaseError, TestRunner};
+use proptest::test_runner::{RngAlgorithm, TestCaseError, TestRng, TestRunner};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 const FIELDS: [&str; 9] = [
@@ -80,6 +85,7 @@ fn config() -> impl Strategy<Value = (String, bool)> {
 /// the file was valid (so that the test can check it ran enough valid ones).
 fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
     let start = Instant::now();
+    *CURRENT.lock().unwrap() = Some((start, format!("{text} (f = {f} Hz, json = {json})")));
     let mut ran = false;
     match parse_params(text, json) {
         Err(msg) => prop_assert!(msg.chars().count() < 400, "{msg}"),
@@ -104,18 +110,65 @@ fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
             }
         }
     }
+    *CURRENT.lock().unwrap() = None;
     let secs = start.elapsed().as_secs_f64();
     prop_assert!(secs < 2.0, "case took {secs} s: {text}");
     Ok(ran)
 }
 
+/// The case being run and when it started, for the watchdog.
+static CURRENT: Mutex<Option<(Instant, String)>> = Mutex::new(None);
+
+/// A case still running after this long is a hang: print it and fail the whole test binary
+/// (a hung case cannot be interrupted in-process).
+const HANG: Duration = Duration::from_secs(30);
+
+fn start_watchdog() {
+    std::thread::spawn(|| {
+        loop {
+            std::thread::sleep(Duration::from_millis(200));
+            if let Some((t0, text)) = &*CURRENT.lock().unwrap()
+                && t0.elapsed() > HANG
+            {
+                eprintln!("a generated case hung for over {HANG:?}: {text}");
+                std::process::exit(101);
+            }
+        }
+    });
+}
+
+const DEFAULT_SEED: u64 = 0x6a6f_756e_6365;
+
+fn seed() -> u64 {
+    match std::env::var("JOUNCE_FUZZ_SEED").as_deref() {
+        Err(_) => DEFAULT_SEED,
+        Ok("random") => {
+            let t = std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map(|d| d.as_nanos() as u64)
+                .unwrap_or(DEFAULT_SEED);
+            t ^ u64::from(std::process::id()).rotate_left(32)
+        }
+        Ok(s) => s
+            .parse()
+            .unwrap_or_else(|_| panic!("JOUNCE_FUZZ_SEED must be a u64 or `random`, not {s:?}")),
+    }
+}
+
 #[test]
 fn generated_configs_never_panic_or_hang() {
-    let mut runner = TestRunner::new(ProptestConfig {
+    let seed = seed();
+    println!("seed {seed} (JOUNCE_FUZZ_SEED={seed} repeats this run)");
+    let mut bytes = [0u8; 32];
+    bytes[..8].copy_from_slice(&seed.to_le_bytes());
+    let settings = ProptestConfig {
         cases: 10_000,
         failure_persistence: None,
         ..ProptestConfig::default()
-    });
+    };
+    let mut runner =
+        TestRunner::new_with_rng(settings, TestRng::from_seed(RngAlgorithm::ChaCha, &bytes));
+    start_watchdog();
     let valid = AtomicUsize::new(0);
     let freq = prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5]);
     runner

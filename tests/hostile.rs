@@ -96,6 +96,12 @@ fn input_errors_name_the_flag_and_leave_nothing() {
         "hugek.toml",
         good.replace("k1 = 160000.0", "k1 = 1e309").as_bytes(),
     );
+    // Every field finite and positive, but k1 / m1 overflows: once hung nalgebra's Schur
+    // iteration inside the exact integrator.
+    let tiny_m = w(
+        "tinym.toml",
+        good.replace("m1 = 36.0", "m1 = 5e-324").as_bytes(),
+    );
     let dup = w("dup.toml", format!("{good}m1 = 40.0\n").as_bytes());
     let neg_c = w(
         "negc.toml",
@@ -236,6 +242,7 @@ fn input_errors_name_the_flag_and_leave_nothing() {
         (sim(&["--config", &binary]), 1, "UTF-8"),
         (sim(&["--config", &inf_cfg]), 1, "k1"),
         (sim(&["--config", &huge_k]), 1, "k1"),
+        (sim(&["--config", &tiny_m]), 1, "k1 / m1"),
         (sim(&["--config", &dup]), 1, "m1"),
         (sim(&["--config", &neg_c]), 1, "c1"),
         (sim(&["--config", &empty]), 1, "m1"),

@@ -141,6 +141,14 @@ fn fact(q: u32) -> f64 {
     (1..=q).map(|i| i as f64).product()
 }
 
+/// Iteration cap of the Schur fallback (a few dozen sweeps per eigenvalue suffice when it
+/// converges at all).
+const SCHUR_MAX_ITERATIONS: usize = 10_000;
+
+/// Largest power of t a forcing term may carry (t^p e^{mu t}); the particular solution
+/// holds p + 1 coefficient vectors, and beyond this the polynomial is ill-conditioned anyway.
+pub const MAX_FORCING_POWER: u32 = 32;
+
 impl<const N: usize> ModeSolution<N> {
     /// Prepare mode `(a, forcing)`. `scan` maps the largest natural frequency of the mode and
     /// of the forcing \[rad/s\] to the nominal step. `label` names the mode in errors.
@@ -151,6 +159,23 @@ impl<const N: usize> ModeSolution<N> {
         scan: impl Fn(f64) -> f64,
         label: &str,
     ) -> Result<Self> {
+        let forcing_finite = forcing.terms.iter().all(|t| {
+            t.rate.re.is_finite()
+                && t.rate.im.is_finite()
+                && t.coeff.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+        });
+        if forcing.terms.iter().any(|t| t.power > MAX_FORCING_POWER) {
+            return Err(Error::LinearAlgebra {
+                mode: label.into(),
+                what: "a forcing term's power of t exceeds 32 (MAX_FORCING_POWER)",
+            });
+        }
+        if a.iter().any(|v| !v.is_finite()) || !forcing_finite {
+            return Err(Error::LinearAlgebra {
+                mode: label.into(),
+                what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
+            });
+        }
         let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
@@ -168,9 +193,16 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         if eigenvalues.is_empty() {
-            // Fall back to the characteristic roots from nalgebra's Schur form.
+            // Fall back to the characteristic roots from nalgebra's Schur form, with an
+            // iteration cap: its unbounded variant (`complex_eigenvalues`) can loop for ever.
             let ad = DMatrix::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
-            eigenvalues = ad.complex_eigenvalues().iter().copied().collect();
+            let schur = ad
+                .try_schur(f64::EPSILON, SCHUR_MAX_ITERATIONS)
+                .ok_or_else(|| Error::LinearAlgebra {
+                    mode: label.into(),
+                    what: "no eigenvalues: both the eigendecomposition and the Schur iteration failed",
+                })?;
+            eigenvalues = schur.complex_eigenvalues().iter().copied().collect();
         }
         let a_norm = a.norm();
         let resonant = forcing.terms.iter().any(|term| {
@@ -514,5 +546,35 @@ impl Augmented {
             off += 2 * (p as usize + 1);
         }
         w
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn prepare(a: SMatrix<f64, 2, 2>, forcing: Forcing<2>) -> Result<ModeSolution<2>> {
+        ModeSolution::new(a, forcing, FormulationChoice::Auto, |w| 1.0 / w, "m")
+    }
+
+    /// Non-finite input is refused up front: it once sent nalgebra's unbounded Schur
+    /// iteration (the fallback when faer fails) into an endless loop.
+    #[test]
+    fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
+        for bad in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY] {
+            let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, bad, -1.0);
+            let e = prepare(a, Forcing::none()).err().expect("refused");
+            assert!(e.to_string().contains("non-finite"), "{e}");
+        }
+        let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, -1.0);
+        let mut f = Forcing::none().with(crate::model::ExpPolyTerm::sin(
+            2.0,
+            State::<2>::new(0.0, 1.0),
+        ));
+        f.terms[0].power = MAX_FORCING_POWER + 1;
+        let e = prepare(a, f).err().expect("refused");
+        assert!(e.to_string().contains("MAX_FORCING_POWER"), "{e}");
+        // The good matrix itself is accepted.
+        assert!(prepare(a, Forcing::none()).is_ok());
     }
 }

@@ -123,6 +123,28 @@ impl QuarterCarParams {
         positive("k2", self.k2)?;
         non_negative("c2_compression", self.c2_compression)?;
         non_negative("c2_rebound", self.c2_rebound)?;
+        // Each field may be finite on its own while a ratio in the flow matrix overflows
+        // (k1 = 1e300 with m1 = 1e-10): name the ratio rather than fail later in the solver.
+        let q = 1.0 / self.m1 + 1.0 / self.m2;
+        let ratios = [
+            ("k1 / m1", self.k1 / self.m1),
+            ("k2 / m1", self.k2 / self.m1),
+            ("c1 / m1", self.c1 / self.m1),
+            ("c2_compression / m1", self.c2_compression / self.m1),
+            ("c2_rebound / m1", self.c2_rebound / self.m1),
+            ("k2 (1/m1 + 1/m2)", q * self.k2),
+            ("c2_compression (1/m1 + 1/m2)", q * self.c2_compression),
+            ("c2_rebound (1/m1 + 1/m2)", q * self.c2_rebound),
+        ];
+        for (name, value) in ratios {
+            if !value.is_finite() {
+                return Err(Error::InvalidParameter {
+                    name,
+                    value,
+                    why: "this ratio of the parameters overflows; their magnitudes are out of range",
+                });
+            }
+        }
         Ok(())
     }
 
