@@ -563,7 +563,7 @@ mod tests {
     fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
         for bad in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY] {
             let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, bad, -1.0);
-            let e = prepare(a, Forcing::none()).err().expect("refused");
+            let e = prepare(a, Forcing::none()).expect_err("refused");
             assert!(e.to_string().contains("non-finite"), "{e}");
         }
         let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, -1.0);
@@ -572,7 +572,7 @@ mod tests {
             State::<2>::new(0.0, 1.0),
         ));
         f.terms[0].power = MAX_FORCING_POWER + 1;
-        let e = prepare(a, f).err().expect("refused");
+        let e = prepare(a, f).expect_err("refused");
         assert!(e.to_string().contains("MAX_FORCING_POWER"), "{e}");
         // The good matrix itself is accepted.
         assert!(prepare(a, Forcing::none()).is_ok());
