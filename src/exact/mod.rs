@@ -23,6 +23,7 @@
 
 pub mod laplace;
 mod modal;
+mod scan;
 
 pub use modal::{
     Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModalCache,
