@@ -99,7 +99,7 @@ fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
                     ..SolveOptions::default()
                 };
                 // Either result is fine; a panic or a hang is not.
-                let _ = solve(&car, &mut Exact::new().max_steps(200_000), &ivp, &opts);
+                let _ = solve(&car, &mut Exact::new().max_steps(50_000), &ivp, &opts);
                 let _ = solve(
                     &car,
                     &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),

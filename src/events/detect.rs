@@ -197,11 +197,16 @@ impl<const N: usize> Tracks<N> {
         }
         let t_a = dense.t_start();
         let h = dense.span();
-        let m = self.interior(opts) + 2;
+        // A certified step needs no interior samples: the end signs decide.
+        let m = if dense.certified_guards() {
+            2
+        } else {
+            self.interior(opts) + 2
+        };
         if m == 2 && s_from == 0.0 {
             return self.detect_ends(sys, mode, dense, x_end, opts, tol, stats);
         }
-        let turning = opts.turning_points;
+        let turning = opts.turning_points && !dense.certified_guards();
         self.s_pts.resize(m, 0.0);
         self.x_pts.resize(m, State::<N>::zeros());
         self.dx_pts.resize(m, None);
@@ -298,7 +303,7 @@ impl<const N: usize> Tracks<N> {
         let t_a = dense.t_start();
         let h = dense.span();
         let t_b = t_a + h;
-        let turning = opts.turning_points;
+        let turning = opts.turning_points && !dense.certified_guards();
         let dx_end = (turning && self.g.iter().any(|t| t.dir.is_some() && t.has_rate))
             .then(|| dense.eval_derivative(h));
         for g in 0..self.g.len() {

@@ -52,6 +52,8 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         };
         let (s_ev, width) = if fhi == 0.0 {
             (c.hi, 0.0)
+        } else if let Some((vlo, dlo, _)) = dense.guard_closed_form(g, c.lo) {
+            newton(sys, mode, dense, c, (vlo, dlo), tol, stats)
         } else {
             let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
             stats.root_evals += br.evals;
@@ -68,6 +70,96 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         width: roots.iter().map(|r| r.2).fold(0.0, f64::max),
         guards: roots.iter().map(|r| (r.0, r.3)).collect(),
     })
+}
+
+/// Refine candidate `c` by safeguarded Newton on the dense output's closed form of the guard,
+/// started from the secant through the bracket's ends improved by one Newton step from the
+/// nearer end; the final bracket is checked, and if need be widened and closed again, on the
+/// system's own guard, so that the reported point reads the post sign exactly as with the
+/// bracketing root finder.
+#[allow(clippy::too_many_arguments)]
+fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    dense: &D,
+    c: &Candidate,
+    (vlo, dlo): (f64, f64),
+    tol: f64,
+    stats: &mut Stats,
+) -> (f64, f64) {
+    let t_a = dense.t_start();
+    let g = c.guard;
+    let closed = |s: f64| {
+        dense
+            .guard_closed_form(g, s)
+            .unwrap_or((f64::NAN, f64::NAN, 0.0))
+    };
+    let (vhi, dhi, _) = closed(c.hi);
+    let start = if vlo != vhi {
+        let sec = c.lo + (c.hi - c.lo) * vlo / (vlo - vhi);
+        let (near, vn, dn) = if (sec - c.lo) < (c.hi - sec) {
+            (c.lo, vlo, dlo)
+        } else {
+            (c.hi, vhi, dhi)
+        };
+        let nt = near - vn / dn;
+        if nt > c.lo && nt < c.hi { nt } else { sec }
+    } else {
+        0.5 * (c.lo + c.hi)
+    };
+    let (lo, hi, evals) = crate::exact::newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
+    stats.root_evals += evals + 1;
+    stats.guard_evals += evals + 1;
+    // The system's guard decides the sides: starting from the closed form's bracket, step out
+    // by doubling nudges until it reads the pre sign at one end and the post sign at the
+    // other (the two agree but for a band of a few ulps of the guard over its slope), then
+    // close that bracket on the system's guard.
+    let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
+    let side = |v: f64| if v == 0.0 { 0.0 } else { sign(v) };
+    let (mut a, mut b) = (lo, hi);
+    let (mut fa, mut fb) = (f(a), if b == a { f64::NAN } else { f(b) });
+    stats.guard_evals += 2;
+    if b == a {
+        fb = fa;
+    }
+    let mut nudge = 0.5 * tol;
+    for _ in 0..80 {
+        let a_ok = side(fa) == c.pre;
+        let b_ok = side(fb) == -c.pre || fb == 0.0;
+        if a_ok && b_ok {
+            break;
+        }
+        if !a_ok {
+            b = a;
+            fb = fa;
+            a = (a - nudge).max(c.lo);
+            fa = if a == c.lo {
+                c.pre * f64::MIN_POSITIVE
+            } else {
+                f(a)
+            };
+        } else {
+            a = b;
+            fa = fb;
+            b = (b + nudge).min(c.hi);
+            fb = f(b);
+        }
+        stats.guard_evals += 1;
+        nudge *= 2.0;
+        if fb == 0.0 {
+            return (b, 0.0); // the system's guard is exactly zero there
+        }
+    }
+    if fb == 0.0 {
+        return (b, 0.0);
+    }
+    if b - a > tol && side(fa) == c.pre && side(fb) == -c.pre {
+        let br = find_root(f, a, fa, b, fb, tol);
+        stats.root_evals += br.evals;
+        stats.guard_evals += br.evals;
+        return (br.hi, br.width());
+    }
+    (b, b - a)
 }
 
 #[cfg(test)]

@@ -64,7 +64,11 @@ pub fn find_root<F: FnMut(f64) -> f64>(
         }
         x = x.clamp(lo + d, hi - d);
         if x <= lo || x >= hi {
-            break; // no representable point strictly inside
+            // The nudge is below an ulp: the midpoint, if it is a new point.
+            x = lo + 0.5 * w;
+            if x <= lo || x >= hi {
+                break; // no representable point strictly inside
+            }
         }
         let fx = f(x);
         evals += 1;

@@ -25,6 +25,11 @@ pub mod laplace;
 mod modal;
 mod scan;
 
+pub(crate) use scan::newton_bracket;
+pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
+
+use scan::{FastMode, FastPoint};
+
 pub use modal::{
     Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModalCache,
     ModeSolution,
@@ -76,8 +81,17 @@ pub struct Exact<M, const N: usize> {
     budget: Budget,
     choice: FormulationChoice,
     check_model: bool,
-    modes: Vec<(M, Arc<ModeSolution<N>>)>,
+    certified: bool,
+    modes: Vec<Prepared<M, N>>,
     current: Option<Arc<ModeSolution<N>>>,
+    /// The current mode's certified-scan data, when it has one.
+    fast: Option<Arc<FastMode<N>>>,
+    /// Modal coordinates and phases at `t` (certified scan).
+    point: FastPoint<N>,
+    /// The point of the last restart: the modal coordinates are refreshed from it.
+    anchor: (f64, FastPoint<N>),
+    age: usize,
+    uncertified: usize,
     t: f64,
     x: State<N>,
     dense: ExactDense<N>,
@@ -110,8 +124,14 @@ impl<M, const N: usize> Exact<M, N> {
             budget: Budget::new(DEFAULT_MAX_STEPS),
             choice: FormulationChoice::Auto,
             check_model: true,
+            certified: true,
             modes: Vec::new(),
             current: None,
+            fast: None,
+            point: FastPoint::zero(),
+            anchor: (0.0, FastPoint::zero()),
+            age: 0,
+            uncertified: 0,
             t: 0.0,
             x: State::<N>::zeros(),
             dense: ExactDense::empty(),
@@ -142,6 +162,23 @@ impl<M, const N: usize> Exact<M, N> {
         self
     }
 
+    /// Use the certified linear-guard scan (the default) or, with `false`, the paper's fixed
+    /// scan with the driver's generic guard detection. The certified scan applies to modes in
+    /// modal form whose forcing has at most [`MAX_FAST_TERMS`] harmonic or exponential terms;
+    /// other modes always use the fixed scan.
+    pub fn certified(mut self, on: bool) -> Self {
+        self.certified = on;
+        self.modes.clear();
+        self
+    }
+
+    /// Steps of the certified scan on which no certificate could be proved (a guard, its rate
+    /// and its curvature all within rounding of zero at once) and the driver's generic scan
+    /// was used instead. Counted since creation.
+    pub fn uncertified_steps(&self) -> usize {
+        self.uncertified
+    }
+
     /// Skip the check that the model's flow and guards match its matrices.
     pub fn skip_model_check(mut self) -> Self {
         self.check_model = false;
@@ -150,8 +187,16 @@ impl<M, const N: usize> Exact<M, N> {
 
     /// The prepared modes so far, with their closed forms.
     pub fn prepared_modes(&self) -> impl Iterator<Item = (&M, &ModeSolution<N>)> {
-        self.modes.iter().map(|(m, s)| (m, s.as_ref()))
+        self.modes.iter().map(|p| (&p.mode, p.sol.as_ref()))
     }
+}
+
+/// A prepared mode: its closed form and, where it applies, the certified scan's data.
+#[derive(Debug, Clone)]
+struct Prepared<M, const N: usize> {
+    mode: M,
+    sol: Arc<ModeSolution<N>>,
+    fast: Option<Arc<FastMode<N>>>,
 }
 
 impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
@@ -160,8 +205,15 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
     where
         S: PiecewiseLinear<N, Mode = M>,
     {
-        if let Some((_, ms)) = self.modes.iter().find(|(m, _)| *m == mode) {
-            return Ok(ms.clone());
+        Ok(self.prepare(sys, mode)?.sol.clone())
+    }
+
+    fn prepare<S>(&mut self, sys: &S, mode: M) -> Result<&Prepared<M, N>>
+    where
+        S: PiecewiseLinear<N, Mode = M>,
+    {
+        if let Some(i) = self.modes.iter().position(|p| p.mode == mode) {
+            return Ok(&self.modes[i]);
         }
         let label = format!("{mode:?}");
         let a = sys.matrix(mode);
@@ -180,9 +232,21 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             },
             &label,
         )?;
-        let ms = Arc::new(ms);
-        self.modes.push((mode, ms.clone()));
-        Ok(ms)
+        let fast = if self.certified {
+            let guards: Vec<_> = (0..sys.guard_count())
+                .filter(|&g| sys.guard_direction(mode, g).is_some())
+                .map(|g| (g, sys.linear_guard(mode, g)))
+                .collect();
+            ms.fast_mode(&guards).map(Arc::new)
+        } else {
+            None
+        };
+        self.modes.push(Prepared {
+            mode,
+            sol: Arc::new(ms),
+            fast,
+        });
+        Ok(self.modes.last().expect("just pushed"))
     }
 }
 
@@ -263,9 +327,20 @@ where
     fn restart(&mut self, sys: &S, mode: S::Mode, t: f64, x: State<N>, why: Restart) -> Result<()> {
         check_finite(t, &x)?;
         self.budget.restart(why == Restart::Initial);
-        let ms = self.mode_solution(sys, mode)?;
+        let prepared = self.prepare(sys, mode)?;
+        let (ms, fast) = (prepared.sol.clone(), prepared.fast.clone());
         self.t = t;
         self.x = x;
+        if let Some(fm) = fast {
+            self.point = fm.point(t, &x);
+            self.anchor = (t, self.point);
+            self.age = 0;
+            self.dense = ExactDense::fast(fm.clone(), t, 0.0, x, x, self.point, true);
+            self.fast = Some(fm);
+            self.current = Some(ms);
+            return Ok(());
+        }
+        self.fast = None;
         let f = ms.forcing_at(t);
         self.dense = ExactDense {
             mode: Some(ms.clone()),
@@ -276,6 +351,7 @@ where
             f0: f,
             f1: f,
             cache: OnceLock::new(),
+            fast: None,
         };
         self.current = Some(ms);
         self.phase_age = usize::MAX;
@@ -288,6 +364,9 @@ where
             value: "not called".into(),
             why: "restart the integrator before stepping",
         })?;
+        if let Some(fm) = self.fast.clone() {
+            return self.step_certified(fm, t_stop);
+        }
         let span = t_stop - self.t;
         self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
         self.budget.take(self.t)?;
@@ -325,6 +404,7 @@ where
             f0,
             f1,
             cache: OnceLock::new(),
+            fast: None,
         };
         self.t = t1;
         self.x = x1;
@@ -348,6 +428,48 @@ where
     }
 }
 
+impl<M, const N: usize> Exact<M, N> {
+    /// One step of the certified scan: the longest rung (or, below the lowest rung, the exact
+    /// length) over which every watched guard provably has at most one root.
+    fn step_certified(&mut self, fm: Arc<FastMode<N>>, t_stop: f64) -> Result<()> {
+        self.budget.check_reach(self.t, t_stop, fm.h_max)?;
+        self.budget.take(self.t)?;
+        let (len, certified) = fm.certified_length(self.t, &self.point);
+        if !certified {
+            self.uncertified += 1;
+        }
+        let span = t_stop - self.t;
+        let rung = if span > len {
+            (0..LADDER).rev().find(|&k| fm.ladder[k].0 <= len)
+        } else {
+            None
+        };
+        let (h, mut p1) = match rung {
+            Some(k) => (fm.ladder[k].0, fm.advance_rung(&self.point, k)),
+            None => {
+                let h = span.min(len);
+                (h, fm.advance(&self.point, h))
+            }
+        };
+        let t1 = if h == span { t_stop } else { self.t + h };
+        self.age += 1;
+        if self.age >= REFRESH || t1 == t_stop {
+            let (t_r, p_r) = &self.anchor;
+            p1 = fm.refreshed(p_r, t1 - t_r, t1);
+            self.age = 0;
+        }
+        let x1 = fm.state(&p1);
+        check_finite(t1, &x1)?;
+        self.work.rhs_evals += 1;
+        self.work.accepted_steps += 1;
+        self.dense = ExactDense::fast(fm, self.t, h, self.x, x1, self.point, certified);
+        self.t = t1;
+        self.x = x1;
+        self.point = p1;
+        Ok(())
+    }
+}
+
 /// The exact solution over one scan step.
 #[derive(Debug, Clone)]
 pub struct ExactDense<const N: usize> {
@@ -361,6 +483,9 @@ pub struct ExactDense<const N: usize> {
     f1: State<N>,
     /// The modal form's per-step data, computed on the first interior evaluation.
     cache: OnceLock<Option<ModalCache<N>>>,
+    /// A certified-scan step: its mode's data, the point at its start, and whether it is
+    /// certified.
+    fast: Option<(Arc<FastMode<N>>, FastPoint<N>, bool)>,
 }
 
 impl<const N: usize> ExactDense<N> {
@@ -376,6 +501,31 @@ impl<const N: usize> ExactDense<N> {
             f0: self.f0,
             f1: self.f1,
             cache: OnceLock::new(),
+            fast: self.fast.clone(),
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn fast(
+        fm: Arc<FastMode<N>>,
+        t0: f64,
+        h: f64,
+        x0: State<N>,
+        x1: State<N>,
+        p0: FastPoint<N>,
+        certified: bool,
+    ) -> Self {
+        let z = State::<N>::zeros();
+        ExactDense {
+            mode: None,
+            t0,
+            h,
+            x0,
+            x1,
+            f0: z,
+            f1: z,
+            cache: OnceLock::new(),
+            fast: Some((fm, p0, certified)),
         }
     }
 
@@ -390,6 +540,7 @@ impl<const N: usize> ExactDense<N> {
             f0: z,
             f1: z,
             cache: OnceLock::new(),
+            fast: None,
         }
     }
 }
@@ -408,6 +559,9 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         if s == self.h {
             return self.x1;
         }
+        if let Some((fm, p0, _)) = &self.fast {
+            return fm.state(&fm.advance(p0, s));
+        }
         let Some(m) = &self.mode else {
             return self.x0;
         };
@@ -417,6 +571,9 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_derivative(&self, s: f64) -> State<N> {
+        if let Some((fm, p0, _)) = &self.fast {
+            return fm.derivative(&fm.advance(p0, s));
+        }
         let Some(m) = &self.mode else {
             return State::<N>::zeros();
         };
@@ -433,5 +590,12 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
     }
     fn store(&self) -> StoredDense<N> {
         StoredDense::Exact(self.without_cache())
+    }
+    fn certified_guards(&self) -> bool {
+        self.fast.as_ref().is_some_and(|f| f.2)
+    }
+    fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
+        let (fm, p0, _) = self.fast.as_ref()?;
+        fm.guard_at(guard, self.t0, p0, s)
     }
 }

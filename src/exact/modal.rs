@@ -4,8 +4,9 @@
 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 
+use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, weights};
 use crate::error::{Error, Result};
-use crate::model::{Forcing, State};
+use crate::model::{Forcing, LinearGuard, State};
 
 type C = Complex<f64>;
 
@@ -482,6 +483,97 @@ impl<const N: usize> ModeSolution<N> {
                 State::<N>::from_fn(|i, _| w[i])
             }
         }
+    }
+}
+
+impl<const N: usize> ModeSolution<N> {
+    /// The certified scan's data for this mode and its watched `guards` (id, guard), or `None`
+    /// when the mode is not in modal form or its forcing has powers of t or more than
+    /// [`MAX_FAST_TERMS`] terms (the generic scan is used then).
+    pub(crate) fn fast_mode(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<FastMode<N>> {
+        let Form::Modal(m) = &self.form else {
+            return None;
+        };
+        if m.terms.len() > MAX_FAST_TERMS || m.terms.iter().any(|t| t.power != 0) {
+            return None;
+        }
+        let zero = C::new(0.0, 0.0);
+        let mut lambda = [zero; N];
+        let mut mult = [1.0; N];
+        for k in 0..N {
+            lambda[k] = m.lambda[k];
+            if m.conj_of[k] != usize::MAX {
+                mult[k] = 0.0;
+                mult[m.conj_of[k]] = 2.0;
+            }
+        }
+        let n_terms = m.terms.len();
+        let mut mu = [zero; MAX_FAST_TERMS];
+        let mut c_re = [State::<N>::zeros(); MAX_FAST_TERMS];
+        let mut c_im = [State::<N>::zeros(); MAX_FAST_TERMS];
+        for (j, t) in m.terms.iter().enumerate() {
+            mu[j] = t.mu;
+            c_re[j] = t.c_re[0];
+            c_im[j] = t.c_im[0];
+        }
+        let h_nominal = self.h_nominal;
+        let h_max = FastMode::<N>::rung(h_nominal, LADDER - 1);
+        let mut w_hom = [[0.0; 4]; N];
+        for k in 0..N {
+            w_hom[k] = weights(lambda[k], h_max);
+        }
+        let mut w_forced = [[0.0; 4]; MAX_FAST_TERMS];
+        for j in 0..n_terms {
+            w_forced[j] = weights(mu[j], h_max);
+        }
+        let fast_guards = guards
+            .iter()
+            .map(|&(id, g)| {
+                let mut cv = [zero; N];
+                for k in 0..N {
+                    let col_re = m.v_re.column(k).dot(&g.c);
+                    let col_im = m.v_im.column(k).dot(&g.c);
+                    cv[k] = C::new(col_re, col_im) * mult[k];
+                }
+                let mut cc = [zero; MAX_FAST_TERMS];
+                for j in 0..n_terms {
+                    cc[j] = C::new(c_re[j].dot(&g.c), c_im[j].dot(&g.c));
+                }
+                FastGuard {
+                    id,
+                    cv,
+                    cc,
+                    d: g.d,
+                    e: g.e,
+                }
+            })
+            .collect();
+        let ladder = std::array::from_fn(|r| {
+            let h = FastMode::<N>::rung(h_nominal, r);
+            let rl = std::array::from_fn(|k| cexp(lambda[k] * h));
+            let mut rm = [zero; MAX_FAST_TERMS];
+            for j in 0..n_terms {
+                rm[j] = cexp(mu[j] * h);
+            }
+            (h, rl, rm)
+        });
+        Some(FastMode {
+            lambda,
+            mult,
+            v_re: m.v_re,
+            v_im: m.v_im,
+            vinv: m.vinv,
+            n_terms,
+            mu,
+            c_re,
+            c_im,
+            w_hom,
+            w_forced,
+            guards: fast_guards,
+            ladder,
+            h_max,
+            floor: FastMode::<N>::rung(h_nominal, 0) / 8.0,
+        })
     }
 }
 

@@ -150,16 +150,18 @@ impl<const N: usize> ExpSum<N> {
         Certificate::None
     }
 
-    /// `g` and `g'` at offset `s`.
+    /// `g` and `g'` at offset `s`, and the rounding level of `g` there (`4 eps Σ |terms|`).
     #[inline]
-    pub fn eval(&self, s: f64) -> (f64, f64) {
+    pub fn eval(&self, s: f64) -> (f64, f64, f64) {
         let (mut v, mut d) = (self.b0 + self.b1 * s, self.b1);
+        let mut mag = (self.b0 + self.b1 * s).abs();
         for t in self.terms() {
             let ae = t.a * cexp(t.rho * s);
             v += ae.re;
             d += (ae * t.rho).re;
+            mag += abs(ae);
         }
-        (v, d)
+        (v, d, 4.0 * f64::EPSILON * mag)
     }
 
     /// `g'` and `g''` at offset `s`.
@@ -229,8 +231,14 @@ pub(crate) fn cexp(z: C) -> C {
 /// A safeguarded Newton iteration for a root of `f` in `[lo, hi]` with `f(lo)` of sign `pre`
 /// (non-zero) and `f(hi)` of the other sign; `f` returns the value and the derivative.
 /// Returns `(lo, hi, evals)` with `hi - lo <= tol` (or no `f64` strictly inside), `lo` on the
-/// pre side and `hi` on the post side (or both on an exact zero).
-pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64)>(
+/// pre side and `hi` on the post side, or both at a point where `f` is zero or within its
+/// rounding allowance (the third value `f` returns): below that, signs are noise.
+///
+/// Each iterate keeps the bracket; a Newton point outside it, or an iteration that fails to
+/// halve `|f|`, gives a bisection instead. Once the Newton correction is below half a tolerance
+/// (or an ulp), the next point is put just across the root, so that the bracket closes from
+/// both sides with one more evaluation.
+pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
     mut f: F,
     mut lo: f64,
     mut hi: f64,
@@ -239,50 +247,286 @@ pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64)>(
     start: f64,
 ) -> (f64, f64, usize) {
     let mut evals = 0;
-    let mut x = start.clamp(lo, hi);
-    if !(x > lo && x < hi) {
-        x = 0.5 * (lo + hi);
-    }
+    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
+    let mut x = if inside(start, lo, hi) {
+        start
+    } else {
+        0.5 * (lo + hi)
+    };
+    let mut v_prev = f64::INFINITY;
     for _ in 0..200 {
-        if hi - lo <= tol {
+        if hi - lo <= tol || !inside(x, lo, hi) {
             break;
         }
-        let (v, d) = f(x);
+        let (v, d, noise) = f(x);
         evals += 1;
-        if v == 0.0 {
+        if v.abs() <= noise {
             return (x, x, evals);
         }
-        if v.signum() == pre {
+        let on_pre = v.signum() == pre;
+        if on_pre {
             lo = x;
         } else {
             hi = x;
         }
-        if hi - lo <= tol {
+        let w = hi - lo;
+        if w <= tol || lo.next_up() >= hi {
             break;
         }
+        let mid = lo + 0.5 * w;
         let step = -v / d;
         let newton = x + step;
-        let mut next = if d != 0.0 && newton > lo && newton < hi {
+        // Newton while it stays inside the bracket and at least halves |f|.
+        let progress = v.abs() <= 0.5 * v_prev;
+        v_prev = v.abs();
+        let mut next = if d != 0.0 && step.is_finite() && inside(newton, lo, hi) && progress {
             newton
         } else {
-            0.5 * (lo + hi)
+            mid
         };
-        // Converged to within half a tolerance: straddle the root to close the bracket.
-        if step.abs() <= 0.25 * tol {
-            next = if v.signum() == pre {
-                (x + 0.5 * tol).min(hi)
-            } else {
-                (x - 0.5 * tol).max(lo)
-            };
+        let close = (0.5 * tol).max(2.0 * x.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+        if (next - x).abs() <= close {
+            // Converged: step just across the root to close the bracket.
+            next = if on_pre { x + close } else { x - close };
+            if !inside(next, lo, hi) {
+                next = mid;
+            }
         }
-        let d_min = (0.25 * tol).min(0.25 * (hi - lo));
-        next = next.clamp(lo + d_min, hi - d_min);
-        if next <= lo || next >= hi {
-            break; // no representable point strictly inside
+        if !inside(next, lo, hi) {
+            break;
         }
         x = next;
     }
     (lo, hi, evals)
+}
+
+/// Ladder of step lengths of the certified scan: `h_nominal * 2^(k - 3)`, from an eighth of
+/// the paper's scan step to eight times it. A certified stretch is cut to the longest rung
+/// that fits (so that every step reuses precomputed rotations); a stretch shorter than the
+/// lowest rung is taken as it is.
+pub const LADDER: usize = 7;
+const LADDER_BELOW: i32 = 3;
+
+/// Certified lengths below this fraction of the floor count as no certificate.
+const MIN_CERTIFIED: f64 = 1e-6;
+
+/// Steps between fresh evaluations of the modal coordinates and forcing phases from their
+/// closed form (`exp(lambda (t - t_restart))`, `exp(mu t)`); in between they are advanced by
+/// the rungs' precomputed rotations.
+pub const REFRESH: usize = 8;
+
+/// A guard of a mode, projected on the modal basis: `g = Re Σ cv_k z_k e^{lambda_k s} +
+/// Re Σ cc_j p_j e^{mu_j s} + d + e t` (conjugate eigenvalues folded into their partner).
+#[derive(Debug, Clone)]
+pub(crate) struct FastGuard<const N: usize> {
+    pub id: usize,
+    pub cv: [C; N],
+    pub cc: [C; MAX_FAST_TERMS],
+    pub d: f64,
+    pub e: f64,
+}
+
+/// Everything the certified scan needs of one mode in modal form with at most
+/// [`MAX_FAST_TERMS`] harmonic or exponential forcing terms (no powers of t).
+#[derive(Debug, Clone)]
+pub(crate) struct FastMode<const N: usize> {
+    pub(crate) lambda: [C; N],
+    /// 2 for the first of a conjugate pair, 0 for its partner, 1 for a real eigenvalue.
+    pub(crate) mult: [f64; N],
+    pub(crate) v_re: nalgebra::SMatrix<f64, N, N>,
+    pub(crate) v_im: nalgebra::SMatrix<f64, N, N>,
+    pub(crate) vinv: nalgebra::SMatrix<C, N, N>,
+    pub(crate) n_terms: usize,
+    pub(crate) mu: [C; MAX_FAST_TERMS],
+    /// Particular solution `Re(c_j e^{mu_j t})`, split.
+    pub(crate) c_re: [crate::model::State<N>; MAX_FAST_TERMS],
+    pub(crate) c_im: [crate::model::State<N>; MAX_FAST_TERMS],
+    pub(crate) w_hom: [[f64; 4]; N],
+    pub(crate) w_forced: [[f64; 4]; MAX_FAST_TERMS],
+    pub(crate) guards: Vec<FastGuard<N>>,
+    /// Rungs: (length, exp(lambda h), exp(mu h)).
+    pub(crate) ladder: [(f64, [C; N], [C; MAX_FAST_TERMS]); LADDER],
+    /// Top rung (the `H` of the derivative bounds).
+    pub(crate) h_max: f64,
+    /// Stretches certified shorter than this try level 2.
+    pub(crate) floor: f64,
+}
+
+/// Bound weights `|rho|^k max(1, exp(Re rho H))`, `k = 0..4`.
+pub(crate) fn weights(rho: C, h: f64) -> [f64; 4] {
+    let r = abs(rho);
+    let g = (rho.re * h).exp().max(1.0);
+    [g, r * g, r * r * g, r * r * r * g]
+}
+
+/// Modal coordinates and forcing phases at a point of a fast step.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FastPoint<const N: usize> {
+    /// `V^-1 (x - x_p(t))`.
+    pub(crate) z: nalgebra::SVector<C, N>,
+    /// `exp(mu_j t)`.
+    pub(crate) ph: [C; MAX_FAST_TERMS],
+}
+
+impl<const N: usize> FastPoint<N> {
+    pub(crate) fn zero() -> Self {
+        FastPoint {
+            z: nalgebra::SVector::<C, N>::zeros(),
+            ph: [C::new(0.0, 0.0); MAX_FAST_TERMS],
+        }
+    }
+}
+
+impl<const N: usize> FastMode<N> {
+    /// Rung lengths start at `h_nominal / 8`.
+    pub(crate) fn rung(h_nominal: f64, k: usize) -> f64 {
+        h_nominal * 2f64.powi(k as i32 - LADDER_BELOW)
+    }
+
+    /// The point `dt` after the restart point `p_r`, at absolute time `t`, from the closed
+    /// form: `z = z_r exp(lambda dt)`, `ph = exp(mu t)`.
+    pub(crate) fn refreshed(&self, p_r: &FastPoint<N>, dt: f64, t: f64) -> FastPoint<N> {
+        let mut q = *p_r;
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                q.z[k] = p_r.z[k] * cexp(self.lambda[k] * dt);
+            }
+        }
+        for j in 0..self.n_terms {
+            q.ph[j] = cexp(self.mu[j] * t);
+        }
+        q
+    }
+
+    /// The scalar guard sum of `guard` over a step starting at `(t, p)`.
+    #[inline]
+    pub(crate) fn guard_sum(&self, guard: &FastGuard<N>, t: f64, p: &FastPoint<N>) -> ExpSum<N> {
+        let mut s = ExpSum {
+            hom: [Term::default(); N],
+            n_hom: 0,
+            forced: [Term::default(); MAX_FAST_TERMS],
+            n_forced: self.n_terms,
+            b0: guard.d + guard.e * t,
+            b1: guard.e,
+        };
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                s.hom[s.n_hom] = Term {
+                    a: guard.cv[k] * p.z[k],
+                    rho: self.lambda[k],
+                    w: self.w_hom[k],
+                };
+                s.n_hom += 1;
+            }
+        }
+        for j in 0..self.n_terms {
+            s.forced[j] = Term {
+                a: guard.cc[j] * p.ph[j],
+                rho: self.mu[j],
+                w: self.w_forced[j],
+            };
+        }
+        s
+    }
+
+    /// The point at `(t, x)`.
+    pub(crate) fn point(&self, t: f64, x: &crate::model::State<N>) -> FastPoint<N> {
+        let mut ph = [C::new(0.0, 0.0); MAX_FAST_TERMS];
+        let mut xp = crate::model::State::<N>::zeros();
+        for (j, e) in ph.iter_mut().enumerate().take(self.n_terms) {
+            *e = cexp(self.mu[j] * t);
+            xp += self.c_re[j] * e.re - self.c_im[j] * e.im;
+        }
+        let z = self.vinv * (x - xp).map(|v| C::new(v, 0.0));
+        FastPoint { z, ph }
+    }
+
+    /// The state at a point.
+    #[inline]
+    pub(crate) fn state(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+        let mut x = crate::model::State::<N>::zeros();
+        for j in 0..self.n_terms {
+            x += self.c_re[j] * p.ph[j].re - self.c_im[j] * p.ph[j].im;
+        }
+        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * self.mult[k]);
+        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+    }
+
+    /// The time derivative of the state at a point.
+    pub(crate) fn derivative(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+        let mut x = crate::model::State::<N>::zeros();
+        for j in 0..self.n_terms {
+            let e = p.ph[j] * self.mu[j];
+            x += self.c_re[j] * e.re - self.c_im[j] * e.im;
+        }
+        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * self.lambda[k] * self.mult[k]);
+        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+    }
+
+    /// The point `s` after `p`, from the closed form.
+    #[inline]
+    pub(crate) fn advance(&self, p: &FastPoint<N>, s: f64) -> FastPoint<N> {
+        let mut q = *p;
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                q.z[k] *= cexp(self.lambda[k] * s);
+            }
+        }
+        for j in 0..self.n_terms {
+            q.ph[j] *= cexp(self.mu[j] * s);
+        }
+        q
+    }
+
+    /// The point one rung `k` after `p` (precomputed rotations).
+    #[inline]
+    pub(crate) fn advance_rung(&self, p: &FastPoint<N>, k: usize) -> FastPoint<N> {
+        let (_, rl, rm) = &self.ladder[k];
+        let mut q = *p;
+        for (z, r) in q.z.iter_mut().zip(rl) {
+            *z *= r;
+        }
+        for (e, r) in q.ph.iter_mut().zip(rm).take(self.n_terms) {
+            *e *= r;
+        }
+        q
+    }
+
+    /// The guard `id`'s value and rate at offset `s` of a step starting at `(t, p)`, if it is
+    /// one of this mode's watched guards.
+    pub(crate) fn guard_at(
+        &self,
+        id: usize,
+        t: f64,
+        p: &FastPoint<N>,
+        s: f64,
+    ) -> Option<(f64, f64, f64)> {
+        let g = self.guards.iter().find(|g| g.id == id)?;
+        Some(self.guard_sum(g, t, p).eval(s))
+    }
+
+    /// The certified length of the next step from `(t, p)` over all watched guards, at most
+    /// `h_max`: `(length, certified)`.
+    pub(crate) fn certified_length(&self, t: f64, p: &FastPoint<N>) -> (f64, bool) {
+        let mut len = self.h_max;
+        let mut certified = true;
+        for g in &self.guards {
+            let sum = self.guard_sum(g, t, p);
+            let mut u = match sum.certify(len, self.floor) {
+                Certificate::AtMostOne(u) => u,
+                Certificate::Turning(u) => sum.turning_point(u),
+                Certificate::None => 0.0,
+            };
+            if u < MIN_CERTIFIED * self.floor {
+                // A near-triple root (g, g' and g'' all within rounding of zero): nothing
+                // useful is provable; the step gets the driver's generic scan instead.
+                certified = false;
+                u = self.floor;
+            }
+            len = len.min(u);
+        }
+        (len, certified)
+    }
 }
 
 #[cfg(test)]
@@ -376,7 +620,14 @@ mod tests {
         let (span, h) = (4e-4, 1e-4);
         // Re(a e^{i w s}) with a = -e^{-i w s0} is -cos(w (s - s0)).
         let a = -C::new(0.0, -w * s0).exp();
-        let at = |t: f64| sum(&[(a * C::new(0.0, w * t).exp(), C::new(0.0, w))], 1.0 - eps, 0.0, h);
+        let at = |t: f64| {
+            sum(
+                &[(a * C::new(0.0, w * t).exp(), C::new(0.0, w))],
+                1.0 - eps,
+                0.0,
+                h,
+            )
+        };
         let mut t = 0.0;
         let mut pieces = Vec::new();
         while t < span && pieces.len() < 10_000 {
@@ -402,7 +653,7 @@ mod tests {
 
     #[test]
     fn newton_closes_a_tight_bracket_in_few_evaluations() {
-        let f = |x: f64| (x.sin() - 0.5, x.cos());
+        let f = |x: f64| (x.sin() - 0.5, x.cos(), 0.0);
         let (lo, hi, evals) = newton_bracket(f, 0.0, 1.0, -1.0, 1e-15, 0.6);
         let root = 0.5f64.asin();
         assert!(hi - lo <= 1e-15 && lo <= root + 1e-16 && hi >= root - 1e-16);

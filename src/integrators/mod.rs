@@ -37,6 +37,19 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn store(&self) -> StoredDense<N> {
         StoredDense::Boxed(self.clone_box())
     }
+    /// Whether every guard watched over this step is proved to have at most one root in it
+    /// (the exact integrator's certified scan). The driver then trusts the signs at the two
+    /// ends and skips its turning-point search and interior samples.
+    fn certified_guards(&self) -> bool {
+        false
+    }
+    /// Guard `guard`'s value, time derivative and rounding allowance at offset `s`, from a
+    /// closed form the dense output knows itself (the exact integrator's scalar guard sums),
+    /// or `None`. With it the driver refines crossings by safeguarded Newton instead of its
+    /// bracketing root finder, and a value within the allowance of zero is taken as the root.
+    fn guard_closed_form(&self, _guard: usize, _s: f64) -> Option<(f64, f64, f64)> {
+        None
+    }
 }
 
 /// The dense output of one stored step: inline for the built-in integrators, boxed for others.
@@ -81,6 +94,12 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     }
     fn store(&self) -> StoredDense<N> {
         self.inner().store()
+    }
+    fn certified_guards(&self) -> bool {
+        self.inner().certified_guards()
+    }
+    fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
+        self.inner().guard_closed_form(guard, s)
     }
 }
 
