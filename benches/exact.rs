@@ -70,5 +70,70 @@ fn whole_run(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, interval, whole_run);
+/// Workload W in one process (the paper's car from rest, 30 s at 1, 2, 5, 10, 20 Hz, every
+/// switch located): the certified scan, the paper's fixed scan, and Dopri5 at rtol 1e-10.
+fn workload_w(c: &mut Criterion) {
+    let cars: Vec<QuarterCar> = [1.0, 2.0, 5.0, 10.0, 20.0]
+        .iter()
+        .map(|&f| QuarterCar::new(QuarterCarParams::paper(), f).unwrap())
+        .collect();
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let run = |make: &dyn Fn() -> Exact<DamperMode, 4>| -> (usize, usize) {
+        let (mut steps, mut events) = (0, 0);
+        for car in &cars {
+            let sol = solve(car, &mut make(), &car.ivp_from_rest(30.0), &opts).unwrap();
+            steps += sol.stats.accepted_steps;
+            events += sol.events.len();
+        }
+        (steps, events)
+    };
+    let (s_cert, e_cert) = run(&|| Exact::new());
+    let (s_paper, e_paper) = run(&|| Exact::new().certified(false));
+    eprintln!(
+        "workload W: certified scan {s_cert} steps / {e_cert} switches; paper scan {s_paper} steps / {e_paper} switches"
+    );
+    let mut g = c.benchmark_group("workload W");
+    g.sample_size(20);
+    g.bench_function("exact, certified scan", |b| b.iter(|| run(&|| Exact::new())));
+    g.bench_function("exact, paper's fixed scan", |b| {
+        b.iter(|| run(&|| Exact::new().certified(false)))
+    });
+    g.bench_function("dopri5 rtol 1e-10", |b| {
+        b.iter(|| {
+            for car in &cars {
+                solve(
+                    car,
+                    &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                    &car.ivp_from_rest(30.0),
+                    &opts,
+                )
+                .unwrap();
+            }
+        })
+    });
+    g.finish();
+}
+
+/// Cost against t_end: the certified scan at 2 Hz for 30, 300 and 3000 s.
+fn t_end_scaling(c: &mut Criterion) {
+    let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
+    let opts = SolveOptions {
+        dense: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    let mut g = c.benchmark_group("exact 2 Hz by t_end");
+    g.sample_size(10);
+    for t_end in [30.0, 300.0, 3000.0] {
+        g.bench_function(format!("{t_end} s"), |b| {
+            b.iter(|| solve(&car, &mut Exact::new(), &car.ivp_from_rest(t_end), &opts).unwrap())
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, interval, whole_run, workload_w, t_end_scaling);
 criterion_main!(benches);

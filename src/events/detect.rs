@@ -48,6 +48,9 @@ pub(crate) struct Candidate {
     pub lo: f64,
     pub hi: f64,
     pub pre: f64,
+    /// The guard's values at `lo` and `hi` when the scan knows them (a plain sign change
+    /// between two samples), so that locating need not evaluate them again.
+    pub ends: Option<(f64, f64)>,
 }
 
 /// The memory of every guard, and the scratch buffers of the scan (allocated once per run).
@@ -260,7 +263,8 @@ impl<const N: usize> Tracks<N> {
                     (sr, vr, rr),
                     tol,
                     stats,
-                );
+                )
+                .map(|(lo, hi, pre)| (lo, hi, pre, (lo == sl && hi == sr).then_some((vl, vr))));
                 if found.is_some() {
                     break;
                 }
@@ -273,12 +277,13 @@ impl<const N: usize> Tracks<N> {
                     self.end[g] = (vr, rr, cur);
                 }
             }
-            if let Some((lo, hi, pre)) = found {
+            if let Some((lo, hi, pre, ends)) = found {
                 self.candidates.push(Candidate {
                     guard: g,
                     lo,
                     hi,
                     pre,
+                    ends,
                 });
             }
         }
@@ -340,6 +345,7 @@ impl<const N: usize> Tracks<N> {
                     lo,
                     hi,
                     pre,
+                    ends: (lo == 0.0 && hi == h).then_some((vl, vr)),
                 });
             }
             self.end[g] = (vr, rr, if vr != 0.0 { sign(vr) } else { ls });

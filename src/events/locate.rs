@@ -40,25 +40,26 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         }
         let g = c.guard;
         let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
-        let (flo, fhi) = (f(c.lo), f(c.hi));
-        stats.guard_evals += 2;
-        // The bracket's left end stands for the pre-crossing side. A value there that is zero
-        // or already has the other sign (the point just handled, a sample on the surface) is
-        // replaced by the remembered sign, so the root lands strictly after it.
-        let flo = if sign(flo) == c.pre {
-            flo
+        let (s_ev, width) = if dense.guard_closed_form(g, c.lo).is_some() {
+            newton(sys, mode, dense, c, tol, stats)
         } else {
-            c.pre * f64::MIN_POSITIVE
-        };
-        let (s_ev, width) = if fhi == 0.0 {
-            (c.hi, 0.0)
-        } else if let Some((vlo, dlo, _)) = dense.guard_closed_form(g, c.lo) {
-            newton(sys, mode, dense, c, (vlo, dlo), tol, stats)
-        } else {
-            let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
-            stats.root_evals += br.evals;
-            stats.guard_evals += br.evals;
-            (br.hi, br.width())
+            let (flo, fhi) = c.ends.unwrap_or_else(|| {
+                stats.guard_evals += 2;
+                (f(c.lo), f(c.hi))
+            });
+            let flo = if sign(flo) == c.pre {
+                flo
+            } else {
+                c.pre * f64::MIN_POSITIVE
+            };
+            if fhi == 0.0 {
+                (c.hi, 0.0)
+            } else {
+                let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
+                stats.root_evals += br.evals;
+                stats.guard_evals += br.evals;
+                (br.hi, br.width())
+            }
         };
         best = best.min(s_ev);
         roots.push((g, s_ev, width, -c.pre));
@@ -73,8 +74,7 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
 }
 
 /// Refine candidate `c` by safeguarded Newton on the dense output's closed form of the guard,
-/// started from the secant through the bracket's ends improved by one Newton step from the
-/// nearer end; the final bracket is checked, and if need be widened and closed again, on the
+/// started from the secant through the bracket's ends; the final bracket is checked, and if need be widened and closed again, on the
 /// system's own guard, so that the reported point reads the post sign exactly as with the
 /// bracketing root finder.
 #[allow(clippy::too_many_arguments)]
@@ -83,7 +83,6 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     mode: S::Mode,
     dense: &D,
     c: &Candidate,
-    (vlo, dlo): (f64, f64),
     tol: f64,
     stats: &mut Stats,
 ) -> (f64, f64) {
@@ -94,22 +93,20 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
             .guard_closed_form(g, s)
             .unwrap_or((f64::NAN, f64::NAN, 0.0))
     };
-    let (vhi, dhi, _) = closed(c.hi);
-    let start = if vlo != vhi {
-        let sec = c.lo + (c.hi - c.lo) * vlo / (vlo - vhi);
-        let (near, vn, dn) = if (sec - c.lo) < (c.hi - sec) {
-            (c.lo, vlo, dlo)
-        } else {
-            (c.hi, vhi, dhi)
-        };
-        let nt = near - vn / dn;
-        if nt > c.lo && nt < c.hi { nt } else { sec }
+    // Start from the secant through the ends (their values are known from the scan when it
+    // saw a plain sign change).
+    let (vlo, vhi) = c.ends.unwrap_or_else(|| {
+        stats.guard_evals += 2;
+        (closed(c.lo).0, closed(c.hi).0)
+    });
+    let start = if vlo != vhi && vlo.is_finite() && vhi.is_finite() {
+        c.lo + (c.hi - c.lo) * vlo / (vlo - vhi)
     } else {
         0.5 * (c.lo + c.hi)
     };
     let (lo, hi, evals) = crate::exact::newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
-    stats.root_evals += evals + 1;
-    stats.guard_evals += evals + 1;
+    stats.root_evals += evals;
+    stats.guard_evals += evals;
     // The system's guard decides the sides: starting from the closed form's bracket, step out
     // by doubling nudges until it reads the pre sign at one end and the post sign at the
     // other (the two agree but for a band of a few ulps of the guard over its slope), then

@@ -37,12 +37,26 @@ const ROUND: f64 = 16.0 * f64::EPSILON;
 /// Inflation of the derivative bounds for their own rounding.
 const BOUND_SLACK: f64 = 1.0 + 1e-12;
 
-/// One term `Re(a exp(rho s))`, with `w[k] = |rho|^k max(1, exp(Re rho H))` for the bounds.
+/// One term `Re(a exp(rho s))`, with `m = |a|` and `w[k] = |rho|^k max(1, exp(Re rho H))`
+/// for the bounds.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Term {
     pub a: C,
+    pub m: f64,
     pub rho: C,
     pub w: [f64; 4],
+}
+
+impl Term {
+    #[inline]
+    fn new(a: C, rho: C, w: [f64; 4]) -> Self {
+        Term {
+            a,
+            m: abs(a),
+            rho,
+            w,
+        }
+    }
 }
 
 /// `Re Σ a_i exp(rho_i s) + b0 + b1 s` over a step; terms stored inline (`N` homogeneous plus
@@ -106,18 +120,22 @@ impl<const N: usize> ExpSum<N> {
             g[0] += t.a.re;
             g[1] += a1.re;
             g[2] += a2.re;
-            let aa = abs(t.a);
-            m[0] += aa;
-            m[1] += aa * t.w[1];
-            m[2] += aa * t.w[2];
+            m[0] += t.m;
+            m[1] += t.m * t.w[1];
+            m[2] += t.m * t.w[2];
         }
         (g, m)
     }
 
-    /// Bound on `|g^(k)|` over `[0, H]` (`k = 2, 3`).
+    /// Bounds on `|g''|` and `|g'''|` over `[0, H]`.
     #[inline]
-    fn bound(&self, k: usize) -> f64 {
-        self.terms().map(|t| abs(t.a) * t.w[k]).sum::<f64>() * BOUND_SLACK
+    fn bounds(&self) -> (f64, f64) {
+        let (mut m2, mut m3) = (0.0, 0.0);
+        for t in self.terms() {
+            m2 += t.m * t.w[2];
+            m3 += t.m * t.w[3];
+        }
+        (m2 * BOUND_SLACK, m3 * BOUND_SLACK)
     }
 
     /// The longest stretch from `s = 0` (at most `h_max`, the `H` of the bounds) over which
@@ -125,8 +143,7 @@ impl<const N: usize> ExpSum<N> {
     pub fn certify(&self, h_max: f64, floor: f64) -> Certificate {
         let (g, m) = self.at_start();
         let e = [ROUND * m[0], ROUND * m[1], ROUND * m[2]];
-        let m2 = self.bound(2);
-        let m3 = self.bound(3);
+        let (m2, m3) = self.bounds();
         let mut best: f64 = 0.0;
         if g[0].abs() > e[0] {
             let s = g[0].signum();
@@ -411,20 +428,12 @@ impl<const N: usize> FastMode<N> {
         };
         for k in 0..N {
             if self.mult[k] != 0.0 {
-                s.hom[s.n_hom] = Term {
-                    a: guard.cv[k] * p.z[k],
-                    rho: self.lambda[k],
-                    w: self.w_hom[k],
-                };
+                s.hom[s.n_hom] = Term::new(guard.cv[k] * p.z[k], self.lambda[k], self.w_hom[k]);
                 s.n_hom += 1;
             }
         }
         for j in 0..self.n_terms {
-            s.forced[j] = Term {
-                a: guard.cc[j] * p.ph[j],
-                rho: self.mu[j],
-                w: self.w_forced[j],
-            };
+            s.forced[j] = Term::new(guard.cc[j] * p.ph[j], self.mu[j], self.w_forced[j]);
         }
         s
     }
@@ -545,11 +554,7 @@ mod tests {
         for (i, &(a, rho)) in hom.iter().enumerate() {
             let r = abs(rho);
             let grow = (rho.re * h).exp().max(1.0);
-            s.hom[i] = Term {
-                a,
-                rho,
-                w: [grow, r * grow, r * r * grow, r * r * r * grow],
-            };
+            s.hom[i] = Term::new(a, rho, [grow, r * grow, r * r * grow, r * r * r * grow]);
         }
         s
     }
