@@ -97,7 +97,9 @@ fn workload_w(c: &mut Criterion) {
     );
     let mut g = c.benchmark_group("workload W");
     g.sample_size(20);
-    g.bench_function("exact, certified scan", |b| b.iter(|| run(&|| Exact::new())));
+    g.bench_function("exact, certified scan", |b| {
+        b.iter(|| run(&|| Exact::new()))
+    });
     g.bench_function("exact, paper's fixed scan", |b| {
         b.iter(|| run(&|| Exact::new().certified(false)))
     });

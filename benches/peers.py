@@ -1,8 +1,10 @@
-"""Peers measured side by side in one run, whole processes timed (median of repeats).
+"""Peers measured side by side in one run: W timed inside each process (each harness reports
+its own median) and whole processes timed from outside (median of repeats).
 
 Workload W: the paper's car from rest for 30 s at 1, 2, 5, 10 and 20 Hz, every switch located.
 jounce's exact integrator, jounce's Dopri5 (rtol 1e-10), ode_solvers' Dopri5 driven segment by
-segment (rtol 1e-10), SciPy solve_ivp RK45 and DOP853 (rtol 1e-10, terminal events, restarts).
+segment (rtol 1e-10), SUNDIALS CVODE Adams (rtol 1e-10, root finding with direction, re-init
+after each switch), SciPy solve_ivp RK45 and DOP853 (rtol 1e-10, terminal events, restarts).
 Switching instants are scored against the exact integrator. Run through benches/peers.sh.
 """
 import json
@@ -16,6 +18,7 @@ import time
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 W = os.path.join(ROOT, "target", "release", "examples", "workload_w")
 SCIPY = os.path.join(ROOT, "benches", "scipy_w.py")
+CVODE = os.path.join(ROOT, "target", "cvode_w")
 
 
 def timed(cmd, repeats):
@@ -31,9 +34,10 @@ def main():
     repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     tmp = tempfile.mkdtemp()
     methods = [
-        ("jounce exact", lambda o: [W, "exact", o], repeats),
-        ("jounce dopri5 (rtol 1e-10)", lambda o: [W, "rk45", o], repeats),
-        ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o: [W, "ode_solvers-dopri5", o], repeats),
+        ("jounce exact", lambda o: [W, "exact", o, "20"], repeats),
+        ("jounce dopri5 (rtol 1e-10)", lambda o: [W, "rk45", o, "5"], repeats),
+        ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o: [W, "ode_solvers-dopri5", o, "5"], repeats),
+        ("sundials cvode adams (rtol 1e-10)", lambda o: [CVODE, o, "5"], repeats),
         ("scipy RK45 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "RK45", o], max(1, repeats // 2)),
         ("scipy DOP853 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "DOP853", o], max(1, repeats // 2)),
     ]
@@ -45,8 +49,10 @@ def main():
             results.append((name, wall, json.load(fh)))
     ref = results[0][2]
     base = results[0][1]
-    print(f"Workload W: paper car from rest, 30 s at 1, 2, 5, 10, 20 Hz; whole processes, median of repeats")
-    print(f"{'method':<48} {'wall [s]':>10} {'x exact':>10} {'switches':>9} {'max |dt| vs exact [s]':>24}")
+    inproc = ref["seconds"]
+    print(f"Workload W: paper car from rest, 30 s at 1, 2, 5, 10, 20 Hz")
+    print(f"in-process: W timed inside each harness (median); process: whole process, median of {repeats}")
+    print(f"{'method':<48} {'in-process [s]':>14} {'x exact':>9} {'process [s]':>12} {'x exact':>9} {'switches':>9} {'max |dt| vs exact [s]':>24}")
     for name, wall, doc in results:
         n = 0
         worst = 0.0
@@ -59,7 +65,8 @@ def main():
             for x, y in zip(a, b):
                 worst = max(worst, abs(x - y))
         err = f"{worst:.2e}" + (" (count differs)" if mismatch else "")
-        print(f"{name:<48} {wall:>10.4f} {wall / base:>10.1f} {n:>9} {err:>24}")
+        sec = doc.get("seconds", float("nan"))
+        print(f"{name:<48} {sec:>14.5f} {sec / inproc:>9.1f} {wall:>12.4f} {wall / base:>9.1f} {n:>9} {err:>24}")
 
 
 if __name__ == "__main__":

@@ -1,10 +1,12 @@
 """Workload W with SciPy's solve_ivp: the paper's quarter car from rest for 30 s at 1, 2, 5, 10
 and 20 Hz, every damper switch located by a terminal event on dy2/dt with the right direction,
 then a restart in the other mode. Usage: python scipy_w.py METHOD OUT.json (METHOD: RK45, DOP853).
+Writes the switching instants and `seconds`, W timed inside this process (one run).
 """
 import json
 import math
 import sys
+import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -62,8 +64,10 @@ def run(f_hz, method):
 def main():
     method = sys.argv[1] if len(sys.argv) > 1 else "DOP853"
     out = sys.argv[2] if len(sys.argv) > 2 else None
+    start = time.perf_counter()
     runs = [{"f_hz": f, "switches": run(f, method)} for f in (1.0, 2.0, 5.0, 10.0, 20.0)]
-    doc = json.dumps({"method": "scipy-" + method, "runs": runs})
+    seconds = time.perf_counter() - start
+    doc = json.dumps({"method": "scipy-" + method, "seconds": seconds, "runs": runs})
     if out:
         with open(out, "w") as fh:
             fh.write(doc)

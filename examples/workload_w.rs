@@ -7,11 +7,13 @@
 //!
 //! Demonstrates: the same workload under several integrators, switching instants as JSON.
 //!
-//! Writes JSON `{"method": ..., "runs": [{"f_hz": f, "switches": [t, ...]}, ...]}` to the file
-//! given as the second argument (default: standard output).
+//! Writes JSON `{"method": ..., "seconds": s, "runs": [{"f_hz": f, "switches": [t, ...]}, ...]}`
+//! to the file given as the second argument (default: standard output), where `seconds` is
+//! the median over the repeats (third argument, default 1, at most 1000) of W timed inside
+//! this process.
 //!
 //! ```sh
-//! cargo run --release --example workload_w -- exact w.json
+//! cargo run --release --example workload_w -- exact w.json 5
 //! ```
 
 use jounce::compare::{Peer, segmentwise};
@@ -23,32 +25,48 @@ use jounce::{SolveOptions, solve};
 fn main() -> Result<(), jounce::Error> {
     let method = std::env::args().nth(1).unwrap_or_else(|| "exact".into());
     let out = std::env::args().nth(2);
+    let repeats: usize = match std::env::args().nth(3).map(|r| r.parse()) {
+        None => 1,
+        Some(Ok(n)) if (1..=1000).contains(&n) => n,
+        Some(_) => {
+            eprintln!("error: repeats (the third argument) must be an integer in 1..=1000");
+            std::process::exit(2);
+        }
+    };
     let opts = SolveOptions {
         dense: false,
         ..SolveOptions::default()
     };
     let mut runs = Vec::new();
-    for f in [1.0, 2.0, 5.0, 10.0, 20.0] {
-        let car = QuarterCar::new(QuarterCarParams::paper(), f)?;
-        let ivp = car.ivp_from_rest(30.0);
-        let switches = match method.as_str() {
-            "exact" => solve(&car, &mut Exact::new(), &ivp, &opts)?.event_times(),
-            "rk45" => solve(
-                &car,
-                &mut Dopri5::new().tolerances(1e-10, 1e-12),
-                &ivp,
-                &opts,
-            )?
-            .event_times(),
-            "ode_solvers-dopri5" => segmentwise(&car, Peer::Dopri5, 30.0, 1e-10)?.switches,
-            other => {
-                eprintln!("error: unknown method `{other}` (exact, rk45, ode_solvers-dopri5)");
-                std::process::exit(2);
-            }
-        };
-        runs.push(serde_json::json!({ "f_hz": f, "switches": switches }));
+    let mut times = Vec::new();
+    for _ in 0..repeats {
+        runs.clear();
+        let start = std::time::Instant::now();
+        for f in [1.0, 2.0, 5.0, 10.0, 20.0] {
+            let car = QuarterCar::new(QuarterCarParams::paper(), f)?;
+            let ivp = car.ivp_from_rest(30.0);
+            let switches = match method.as_str() {
+                "exact" => solve(&car, &mut Exact::new(), &ivp, &opts)?.event_times(),
+                "rk45" => solve(
+                    &car,
+                    &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                    &ivp,
+                    &opts,
+                )?
+                .event_times(),
+                "ode_solvers-dopri5" => segmentwise(&car, Peer::Dopri5, 30.0, 1e-10)?.switches,
+                other => {
+                    eprintln!("error: unknown method `{other}` (exact, rk45, ode_solvers-dopri5)");
+                    std::process::exit(2);
+                }
+            };
+            runs.push(serde_json::json!({ "f_hz": f, "switches": switches }));
+        }
+        times.push(start.elapsed().as_secs_f64());
     }
-    let doc = serde_json::json!({ "method": method, "runs": runs }).to_string();
+    times.sort_by(f64::total_cmp);
+    let seconds = times[times.len() / 2];
+    let doc = serde_json::json!({ "method": method, "seconds": seconds, "runs": runs }).to_string();
     match out {
         Some(path) => std::fs::write(&path, doc).map_err(|source| jounce::Error::Io {
             path: path.into(),

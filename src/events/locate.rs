@@ -40,7 +40,8 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         }
         let g = c.guard;
         let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
-        let (s_ev, width) = if dense.guard_closed_form(g, c.lo).is_some() {
+        // (At offset 0 the closed form costs no exponential: a cheap test of whether it exists.)
+        let (s_ev, width) = if dense.guard_closed_form(g, 0.0).is_some() {
             newton(sys, mode, dense, c, tol, stats)
         } else {
             let (flo, fhi) = c.ends.unwrap_or_else(|| {

@@ -128,7 +128,7 @@ impl<const N: usize> ExpSum<N> {
     }
 
     /// Bounds on `|g''|` and `|g'''|` over `[0, H]`.
-    #[inline]
+    #[cfg(test)]
     fn bounds(&self) -> (f64, f64) {
         let (mut m2, mut m3) = (0.0, 0.0);
         for t in self.terms() {
@@ -140,35 +140,16 @@ impl<const N: usize> ExpSum<N> {
 
     /// The longest stretch from `s = 0` (at most `h_max`, the `H` of the bounds) over which
     /// `g` provably has at most one root; `floor` is the length below which level 2 is tried.
+    /// (The scan itself goes through [`FastMode::certified_length`], term by term.)
+    #[cfg(test)]
     pub fn certify(&self, h_max: f64, floor: f64) -> Certificate {
         let (g, m) = self.at_start();
-        let e = [ROUND * m[0], ROUND * m[1], ROUND * m[2]];
         let (m2, m3) = self.bounds();
-        let mut best: f64 = 0.0;
-        if g[0].abs() > e[0] {
-            let s = g[0].signum();
-            best = concave_root(s * g[0] - e[0], s * g[1] - e[1], m2);
-        }
-        if g[1].abs() > e[1] {
-            let s = g[1].signum();
-            best = best.max(concave_root(s * g[1] - e[1], s * g[2] - e[2], m3));
-        }
-        if best >= floor.min(h_max) {
-            return Certificate::AtMostOne(best.min(h_max));
-        }
-        if g[2].abs() > e[2] && m3 > 0.0 {
-            let u2 = (g[2].abs() - e[2]) / m3;
-            return Certificate::Turning(u2.min(h_max));
-        }
-        if m3 == 0.0 {
-            // An affine guard: at most one root on any interval.
-            return Certificate::AtMostOne(h_max);
-        }
-        Certificate::None
+        certify_from(g, m, m2, m3, h_max, floor)
     }
 
     /// `g` and `g'` at offset `s`, and the rounding level of `g` there (`4 eps Σ |terms|`).
-    #[inline]
+    #[cfg(test)]
     pub fn eval(&self, s: f64) -> (f64, f64, f64) {
         let (mut v, mut d) = (self.b0 + self.b1 * s, self.b1);
         let mut mag = (self.b0 + self.b1 * s).abs();
@@ -232,6 +213,34 @@ impl<const N: usize> ExpSum<N> {
         // [0, lo] and at most one root of g lies in [lo, hi], so either end is safe.
         hi
     }
+}
+
+/// The certificate from the derivatives `g` at `s = 0`, the magnitude sums `m` of their terms
+/// (rounding scale) and the bounds `m2`, `m3` on `|g''|`, `|g'''|` over `[0, h_max]`.
+#[inline]
+fn certify_from(g: [f64; 3], m: [f64; 3], m2: f64, m3: f64, h_max: f64, floor: f64) -> Certificate {
+    let e = [ROUND * m[0], ROUND * m[1], ROUND * m[2]];
+    let mut best: f64 = 0.0;
+    if g[0].abs() > e[0] {
+        let s = g[0].signum();
+        best = concave_root(s * g[0] - e[0], s * g[1] - e[1], m2);
+    }
+    if g[1].abs() > e[1] {
+        let s = g[1].signum();
+        best = best.max(concave_root(s * g[1] - e[1], s * g[2] - e[2], m3));
+    }
+    if best >= floor.min(h_max) {
+        return Certificate::AtMostOne(best.min(h_max));
+    }
+    if g[2].abs() > e[2] && m3 > 0.0 {
+        let u2 = (g[2].abs() - e[2]) / m3;
+        return Certificate::Turning(u2.min(h_max));
+    }
+    if m3 == 0.0 {
+        // An affine guard: at most one root on any interval.
+        return Certificate::AtMostOne(h_max);
+    }
+    Certificate::None
 }
 
 /// `exp(z)`, without the real exponential when `z` is purely imaginary.
@@ -511,7 +520,77 @@ impl<const N: usize> FastMode<N> {
         s: f64,
     ) -> Option<(f64, f64, f64)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
-        Some(self.guard_sum(g, t, p).eval(s))
+        let b0 = g.d + g.e * (t + s);
+        if s == 0.0 {
+            let (mut v, mut d, mut mag) = (b0, g.e, b0.abs());
+            for k in 0..N {
+                if self.mult[k] != 0.0 {
+                    let a = g.cv[k] * p.z[k];
+                    v += a.re;
+                    d += (a * self.lambda[k]).re;
+                    mag += abs(a);
+                }
+            }
+            for j in 0..self.n_terms {
+                let a = g.cc[j] * p.ph[j];
+                v += a.re;
+                d += (a * self.mu[j]).re;
+                mag += abs(a);
+            }
+            return Some((v, d, 4.0 * f64::EPSILON * mag));
+        }
+        let (mut v, mut d, mut mag) = (b0, g.e, b0.abs());
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                let ae = g.cv[k] * p.z[k] * cexp(self.lambda[k] * s);
+                v += ae.re;
+                d += (ae * self.lambda[k]).re;
+                mag += abs(ae);
+            }
+        }
+        for j in 0..self.n_terms {
+            let ae = g.cc[j] * p.ph[j] * cexp(self.mu[j] * s);
+            v += ae.re;
+            d += (ae * self.mu[j]).re;
+            mag += abs(ae);
+        }
+        Some((v, d, 4.0 * f64::EPSILON * mag))
+    }
+
+    /// The certificate of guard `g` from `(t, p)`, computed term by term without building the
+    /// exponential sum (which is built only for the rare turning-point cut).
+    #[inline]
+    fn certify_guard(&self, g: &FastGuard<N>, t: f64, p: &FastPoint<N>, h_max: f64) -> f64 {
+        let b0 = g.d + g.e * t;
+        let mut d = [b0, g.e, 0.0];
+        let mut m = [b0.abs(), g.e.abs(), 0.0];
+        let (mut m2, mut m3) = (0.0, 0.0);
+        let mut add = |a: C, rho: C, w: &[f64; 4]| {
+            let a1 = a * rho;
+            let a2 = a1 * rho;
+            d[0] += a.re;
+            d[1] += a1.re;
+            d[2] += a2.re;
+            let am = abs(a);
+            m[0] += am;
+            m[1] += am * w[1];
+            m[2] += am * w[2];
+            m2 += am * w[2];
+            m3 += am * w[3];
+        };
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                add(g.cv[k] * p.z[k], self.lambda[k], &self.w_hom[k]);
+            }
+        }
+        for j in 0..self.n_terms {
+            add(g.cc[j] * p.ph[j], self.mu[j], &self.w_forced[j]);
+        }
+        match certify_from(d, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK, h_max, self.floor) {
+            Certificate::AtMostOne(u) => u,
+            Certificate::Turning(u) => self.guard_sum(g, t, p).turning_point(u),
+            Certificate::None => 0.0,
+        }
     }
 
     /// The certified length of the next step from `(t, p)` over all watched guards, at most
@@ -520,12 +599,7 @@ impl<const N: usize> FastMode<N> {
         let mut len = self.h_max;
         let mut certified = true;
         for g in &self.guards {
-            let sum = self.guard_sum(g, t, p);
-            let mut u = match sum.certify(len, self.floor) {
-                Certificate::AtMostOne(u) => u,
-                Certificate::Turning(u) => sum.turning_point(u),
-                Certificate::None => 0.0,
-            };
+            let mut u = self.certify_guard(g, t, p, len);
             if u < MIN_CERTIFIED * self.floor {
                 // A near-triple root (g, g' and g'' all within rounding of zero): nothing
                 // useful is provable; the step gets the driver's generic scan instead.
