@@ -34,17 +34,23 @@ def main():
     repeats = int(sys.argv[1]) if len(sys.argv) > 1 else 5
     tmp = tempfile.mkdtemp()
     methods = [
-        ("jounce exact", lambda o: [W, "exact", o, "20"], repeats),
-        ("jounce dopri5 (rtol 1e-10)", lambda o: [W, "rk45", o, "5"], repeats),
-        ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o: [W, "ode_solvers-dopri5", o, "5"], repeats),
-        ("sundials cvode adams (rtol 1e-10)", lambda o: [CVODE, o, "5"], repeats),
-        ("scipy RK45 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "RK45", o], max(1, repeats // 2)),
-        ("scipy DOP853 (rtol 1e-10)", lambda o: [sys.executable, SCIPY, "DOP853", o], max(1, repeats // 2)),
+        # (name, command given an output file and the in-process repeats, process repeats,
+        # in-process repeats)
+        ("jounce exact", lambda o, r: [W, "exact", o, r], repeats, 20),
+        ("jounce dopri5 (rtol 1e-10)", lambda o, r: [W, "rk45", o, r], repeats, 5),
+        ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o, r: [W, "ode_solvers-dopri5", o, r], repeats, 5),
+        ("sundials cvode adams (rtol 1e-10)", lambda o, r: [CVODE, o, r], repeats, 5),
+        ("scipy RK45 (rtol 1e-10)", lambda o, r: [sys.executable, SCIPY, "RK45", o], max(1, repeats // 2), 0),
+        ("scipy DOP853 (rtol 1e-10)", lambda o, r: [sys.executable, SCIPY, "DOP853", o], max(1, repeats // 2), 0),
     ]
     results = []
-    for name, cmd, n in methods:
+    for name, cmd, n, inner in methods:
         out = os.path.join(tmp, name.split()[0] + str(len(results)) + ".json")
-        wall = timed(cmd(out), n)
+        # Whole processes, each doing W once; then (for the compiled harnesses) one process
+        # that times W inside itself over `inner` repeats.
+        wall = timed(cmd(out, "1"), n)
+        if inner:
+            subprocess.run(cmd(out, str(inner)), check=True)
         with open(out) as fh:
             results.append((name, wall, json.load(fh)))
     ref = results[0][2]

@@ -457,3 +457,41 @@ fn inconsistent_model_is_refused() {
     .unwrap_err();
     assert!(err.to_string().contains("scan_step"), "{err}");
 }
+
+/// The certified scan against the paper's fixed scan with the driver's generic detection (its
+/// turning-point search from the analytic rate): the same switches over the 3 s of the
+/// accuracy claim, where each is within 1e-14 s of Dopri5 at rtol 1e-12
+/// (`quarter_car_switches_agree_with_dopri5`), so within 2e-14 s of each other (over 10 s the
+/// two differ by up to 4e-14 s, about 20 ulps of t, less than either differs from Dopri5 at
+/// rtol 1e-13); no step left uncertified, and fewer steps.
+#[test]
+fn certified_scan_agrees_with_the_paper_scan_in_fewer_steps() {
+    for f in [1.0, 5.0, 20.0] {
+        let car = QuarterCar::new(QuarterCarParams::paper(), f).unwrap();
+        let ivp = car.ivp_from_rest(3.0);
+        let mut cert = Exact::new();
+        let a = solve(&car, &mut cert, &ivp, &SolveOptions::default()).unwrap();
+        let b = solve(
+            &car,
+            &mut Exact::new().certified(false),
+            &ivp,
+            &SolveOptions::default(),
+        )
+        .unwrap();
+        assert_eq!(a.events.len(), b.events.len(), "{f} Hz");
+        let dt = a
+            .events
+            .iter()
+            .zip(&b.events)
+            .map(|(x, y)| (x.t - y.t).abs())
+            .fold(0.0, f64::max);
+        assert!(dt < 2e-14, "{f} Hz: {dt:e}");
+        assert_eq!(cert.uncertified_steps(), 0, "{f} Hz");
+        assert!(
+            a.stats.accepted_steps * 2 < b.stats.accepted_steps,
+            "{f} Hz: {} vs {}",
+            a.stats.accepted_steps,
+            b.stats.accepted_steps
+        );
+    }
+}

@@ -633,7 +633,11 @@ fn near_double_crossings_inside_one_step_are_both_found() {
         let tk = k as f64 * period;
         reference.extend([tk - half_gap / w, tk + half_gap / w]);
     }
-    let sol = solve(&sys, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
+    // The certified scan (the default) proves every step holds at most one root of the guard:
+    // the pair around each peak is split at the peak, with no uncertified step.
+    let mut exact = Exact::new();
+    let sol = solve(&sys, &mut exact, &ivp, &SolveOptions::default()).unwrap();
+    assert_eq!(exact.uncertified_steps(), 0);
     let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
     assert_eq!(t.len(), reference.len(), "{t:?}");
     for (a, b) in t.iter().zip(&reference) {

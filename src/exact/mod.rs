@@ -2,15 +2,33 @@
 //!
 //! Inside an interval where the mode is fixed the system `dx/dt = A_m x + f_m(t)` is linear, so
 //! its solution is known in closed form ([`ModeSolution`]): the only numerical work is finding
-//! the next switching instant. As in the paper, the analytic solution is *scanned* with a
-//! nominal step `t_n = 0.1 pi / max(highest natural frequency, forcing frequency)`; each scan
-//! step is an accepted step of the [`Integrator`] interface whose dense output is the exact
-//! solution, so the driver's event location (sign changes, turning points from the analytic
-//! guard derivative, the bracketing root finder) works on exact values. The suggested time
-//! tolerance is `1e-15 t_n`, the paper's criterion.
+//! the next switching instant.
 //!
-//! Every scan step restarts the closed form from the state at its start, so growing
-//! exponentials never exceed `exp(|lambda| t_n)` and long runs lose no precision.
+//! **The certified scan** (the default, [`Exact::certified`]). For a mode in modal form with
+//! at most [`MAX_FAST_TERMS`] harmonic or exponential forcing terms, each watched linear guard
+//! is, over a step, a scalar exponential sum in the offset. From its value, rate and curvature
+//! at the step's start and bounds on its higher derivatives (from the modal magnitudes), a
+//! Taylor certificate proves how far the guard keeps its sign, or stays monotone; near a
+//! tangency the step is cut at the guard's turning point. Every step handed to the driver
+//! therefore holds at most one root of each watched guard (`DenseOutput::certified_guards`),
+//! so the signs at its ends decide, and two crossings however close are never stepped over.
+//! The step is the longest certified rung of a ladder from `t_n / 8` to `8 t_n` (see below
+//! for `t_n`), so that the modal coordinates and forcing phases are advanced by precomputed
+//! rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
+//! the closed form at the last restart. Crossings are refined by safeguarded Newton on the
+//! scalar closed form and checked on the system's own guard. A step with no certificate
+//! (guard, rate and curvature all within rounding of zero) falls back to the driver's
+//! generic scan and is counted ([`Exact::uncertified_steps`]).
+//!
+//! **The paper's scan** (`certified(false)`, and modes the certified scan does not cover):
+//! the analytic solution is scanned with a nominal step
+//! `t_n = 0.1 pi / max(highest natural frequency, forcing frequency)`; the driver's event
+//! location (sign changes, turning points from the analytic guard derivative, the bracketing
+//! root finder) works on exact values, and every scan step restarts the closed form from the
+//! state at its start.
+//!
+//! The suggested time tolerance is `1e-15 t_n`, the paper's criterion; where that is below the
+//! spacing of `f64` at an event's offset in its step, the bracket is two adjacent doubles.
 //!
 //! Robustness: a mode whose eigenvector matrix is ill-conditioned (repeated, nearly repeated or
 //! defective eigenvalues) or whose forcing is (nearly) resonant with an eigenvalue uses the
@@ -19,7 +37,7 @@
 //!
 //! Grazing — a guard that touches zero with zero time derivative and turns back — is not a
 //! crossing and fires no event (the mode is kept); a turning point that dips through zero and
-//! back inside one scan step is two crossings, and the first one in the guard's direction fires.
+//! back is two crossings, and the first one in the guard's direction fires.
 
 pub mod laplace;
 mod modal;
