@@ -521,35 +521,25 @@ impl<const N: usize> FastMode<N> {
     ) -> Option<(f64, f64, f64)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
         let b0 = g.d + g.e * (t + s);
-        if s == 0.0 {
-            let (mut v, mut d, mut mag) = (b0, g.e, b0.abs());
-            for k in 0..N {
-                if self.mult[k] != 0.0 {
-                    let a = g.cv[k] * p.z[k];
-                    v += a.re;
-                    d += (a * self.lambda[k]).re;
-                    mag += abs(a);
-                }
-            }
-            for j in 0..self.n_terms {
-                let a = g.cc[j] * p.ph[j];
-                v += a.re;
-                d += (a * self.mu[j]).re;
-                mag += abs(a);
-            }
-            return Some((v, d, 4.0 * f64::EPSILON * mag));
-        }
         let (mut v, mut d, mut mag) = (b0, g.e, b0.abs());
+        // At s = 0 (the driver's cheap probe of whether a closed form exists) no exponential.
+        let grow = |rho: C| {
+            if s == 0.0 {
+                C::new(1.0, 0.0)
+            } else {
+                cexp(rho * s)
+            }
+        };
         for k in 0..N {
             if self.mult[k] != 0.0 {
-                let ae = g.cv[k] * p.z[k] * cexp(self.lambda[k] * s);
+                let ae = g.cv[k] * p.z[k] * grow(self.lambda[k]);
                 v += ae.re;
                 d += (ae * self.lambda[k]).re;
                 mag += abs(ae);
             }
         }
         for j in 0..self.n_terms {
-            let ae = g.cc[j] * p.ph[j] * cexp(self.mu[j] * s);
+            let ae = g.cc[j] * p.ph[j] * grow(self.mu[j]);
             v += ae.re;
             d += (ae * self.mu[j]).re;
             mag += abs(ae);
