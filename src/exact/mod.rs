@@ -49,8 +49,8 @@ pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
 use scan::{FastMode, FastPoint};
 
 pub use modal::{
-    Formulation, FormulationChoice, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE, ModalCache,
-    ModeSolution,
+    Formulation, FormulationChoice, MAX_FORCING_POWER, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE,
+    ModalCache, ModeSolution,
 };
 
 use std::sync::{Arc, OnceLock};
@@ -382,8 +382,8 @@ where
             value: "not called".into(),
             why: "restart the integrator before stepping",
         })?;
-        if let Some(fm) = self.fast.clone() {
-            return self.step_certified(fm, t_stop);
+        if self.fast.is_some() {
+            return self.step_certified(t_stop);
         }
         let span = t_stop - self.t;
         self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
@@ -449,7 +449,10 @@ where
 impl<M, const N: usize> Exact<M, N> {
     /// One step of the certified scan: the longest rung (or, below the lowest rung, the exact
     /// length) over which every watched guard provably has at most one root.
-    fn step_certified(&mut self, fm: Arc<FastMode<N>>, t_stop: f64) -> Result<()> {
+    fn step_certified(&mut self, t_stop: f64) -> Result<()> {
+        let Some(fm) = self.fast.as_deref() else {
+            return Ok(());
+        };
         self.budget.check_reach(self.t, t_stop, fm.h_max)?;
         self.budget.take(self.t)?;
         let (len, certified) = fm.certified_length(self.t, &self.point);
@@ -480,7 +483,20 @@ impl<M, const N: usize> Exact<M, N> {
         check_finite(t1, &x1)?;
         self.work.rhs_evals += 1;
         self.work.accepted_steps += 1;
-        self.dense = ExactDense::fast(fm, self.t, h, self.x, x1, self.point, certified);
+        // Reuse the dense output in place when it already holds this mode (no reference-count
+        // traffic per step).
+        let d = &mut self.dense;
+        match &mut d.fast {
+            Some((held, p0, cert)) if std::ptr::eq(held.as_ref(), fm) => {
+                *p0 = self.point;
+                *cert = certified;
+                (d.t0, d.h, d.x0, d.x1) = (self.t, h, self.x, x1);
+            }
+            _ => {
+                let arc = self.fast.clone().expect("checked above");
+                self.dense = ExactDense::fast(arc, self.t, h, self.x, x1, self.point, certified);
+            }
+        }
         self.t = t1;
         self.x = x1;
         self.point = p1;
