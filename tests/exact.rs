@@ -372,7 +372,7 @@ fn quarter_car_switches_agree_with_dopri5() {
             0.1 * std::f64::consts::PI / w
         };
         // The paper's criterion, 1e-15 t_n, or the spacing of f64 at the event's offset in
-        // its step where that is wider (the certified scan's steps are up to 8 t_n long, and
+        // its step where that is wider (the certified scan's steps are up to 16 t_n long, and
         // 1e-15 t_n is below an ulp of offsets beyond about 0.6 t_n): the bracket is then two
         // adjacent doubles, the arithmetic floor.
         let floor = |e: &jounce::Event<DamperMode, 4>| {

@@ -385,7 +385,7 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
         + check_csv(&out2.join("events.csv"), &[1, 2]);
     assert_eq!(total, 50);
     // The exact integrator knows at once that its budget cannot reach t_end (10 s needs at
-    // least 10 s / its longest certified step, 0.036 s here: 278 steps).
+    // least 10 s / its longest certified step, 0.072 s here: 139 steps).
     let out3 = dir.join("out3");
     let r = jounce(&s(&[
         "simulate",

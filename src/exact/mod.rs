@@ -12,8 +12,8 @@
 //! tangency the step is cut at the guard's turning point. Every step handed to the driver
 //! therefore holds at most one root of each watched guard (`DenseOutput::certified_guards`),
 //! so the signs at its ends decide, and two crossings however close are never stepped over.
-//! The step is the longest certified rung of a ladder from `t_n / 8` to `8 t_n` (see below
-//! for `t_n`), so that the modal coordinates and forcing phases are advanced by precomputed
+//! The step is the longest certified rung of a ladder from `t_n / 8` to `16 t_n` in factors
+//! of `sqrt(2)` (see below for `t_n`), so that the modal coordinates and forcing phases are advanced by precomputed
 //! rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
 //! the closed form at the last restart. Crossings are refined by safeguarded Newton on the
 //! scalar closed form and checked on the system's own guard. A step with no certificate

@@ -326,12 +326,12 @@ pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
     (lo, hi, evals)
 }
 
-/// Ladder of step lengths of the certified scan: `h_nominal * 2^(k - 3)`, from an eighth of
-/// the paper's scan step to eight times it. A certified stretch is cut to the longest rung
+/// Ladder of step lengths of the certified scan: `h_nominal * sqrt(2)^(k - 6)`, from an eighth
+/// of the paper's scan step to sixteen times it. A certified stretch is cut to the longest rung
 /// that fits (so that every step reuses precomputed rotations); a stretch shorter than the
 /// lowest rung is taken as it is.
-pub const LADDER: usize = 7;
-const LADDER_BELOW: i32 = 3;
+pub const LADDER: usize = 15;
+const LADDER_BELOW: i32 = 6;
 
 /// Certified lengths below this fraction of the floor count as no certificate.
 const MIN_CERTIFIED: f64 = 1e-6;
@@ -404,9 +404,9 @@ impl<const N: usize> FastPoint<N> {
 }
 
 impl<const N: usize> FastMode<N> {
-    /// Rung lengths start at `h_nominal / 8`.
+    /// Rung `k`'s length: `h_nominal * sqrt(2)^(k - 6)`, from `h_nominal / 8`.
     pub(crate) fn rung(h_nominal: f64, k: usize) -> f64 {
-        h_nominal * 2f64.powi(k as i32 - LADDER_BELOW)
+        h_nominal * std::f64::consts::SQRT_2.powi(k as i32 - LADDER_BELOW)
     }
 
     /// The point `dt` after the restart point `p_r`, at absolute time `t`, from the closed
