@@ -2,7 +2,7 @@
 //! crossing, together with every guard that crosses within the tolerance of it.
 
 use super::detect::{Candidate, sign};
-use super::root::find_root;
+use super::root::{find_root, newton_bracket};
 use crate::integrators::DenseOutput;
 use crate::model::HybridSystem;
 use crate::solution::Stats;
@@ -105,7 +105,7 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     } else {
         0.5 * (c.lo + c.hi)
     };
-    let (lo, hi, evals) = crate::exact::newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
+    let (lo, hi, evals) = newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
     stats.root_evals += evals;
     stats.guard_evals += evals;
     // The system's guard decides the sides: starting from the closed form's bracket, step out
@@ -115,11 +115,9 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
     let side = |v: f64| if v == 0.0 { 0.0 } else { sign(v) };
     let (mut a, mut b) = (lo, hi);
-    let (mut fa, mut fb) = (f(a), if b == a { f64::NAN } else { f(b) });
-    stats.guard_evals += 2;
-    if b == a {
-        fb = fa;
-    }
+    let mut fa = f(a);
+    let mut fb = if b == a { fa } else { f(b) };
+    stats.guard_evals += if b == a { 1 } else { 2 };
     let mut nudge = 0.5 * tol;
     for _ in 0..80 {
         let a_ok = side(fa) == c.pre;

@@ -64,6 +64,7 @@ pub use record::Observer;
 pub(crate) use record::Recorder;
 pub use resolve::MAX_CHAIN;
 pub(crate) use resolve::{Resolution, resolve};
+pub(crate) use root::newton_bracket;
 pub use root::{Bracket, find_root};
 pub(crate) use zeno::ZenoMonitor;
 

@@ -111,6 +111,78 @@ fn interpolate(lo: f64, flo: f64, hi: f64, fhi: f64, third: Option<(f64, f64)>) 
     lo - flo * (hi - lo) / (fhi - flo)
 }
 
+/// A safeguarded Newton iteration for a root of `f` in `[lo, hi]` with `f(lo)` of sign `pre`
+/// (non-zero) and `f(hi)` of the other sign; `f` returns the value and the derivative.
+/// Returns `(lo, hi, evals)` with `hi - lo <= tol` (or no `f64` strictly inside), `lo` on the
+/// pre side and `hi` on the post side, or both at a point where `f` is zero or within its
+/// rounding allowance (the third value `f` returns): below that, signs are noise.
+///
+/// Each iterate keeps the bracket; a Newton point outside it, or an iteration that fails to
+/// halve `|f|`, gives a bisection instead. Once the Newton correction is below half a tolerance
+/// (or an ulp), the next point is put just across the root, so that the bracket closes from
+/// both sides with one more evaluation.
+pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
+    mut f: F,
+    mut lo: f64,
+    mut hi: f64,
+    pre: f64,
+    tol: f64,
+    start: f64,
+) -> (f64, f64, usize) {
+    let mut evals = 0;
+    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
+    let mut x = if inside(start, lo, hi) {
+        start
+    } else {
+        0.5 * (lo + hi)
+    };
+    let mut v_prev = f64::INFINITY;
+    for _ in 0..200 {
+        if hi - lo <= tol || !inside(x, lo, hi) {
+            break;
+        }
+        let (v, d, noise) = f(x);
+        evals += 1;
+        if v.abs() <= noise {
+            return (x, x, evals);
+        }
+        let on_pre = v.signum() == pre;
+        if on_pre {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let w = hi - lo;
+        if w <= tol || lo.next_up() >= hi {
+            break;
+        }
+        let mid = lo + 0.5 * w;
+        let step = -v / d;
+        let newton = x + step;
+        // Newton while it stays inside the bracket and at least halves |f|.
+        let progress = v.abs() <= 0.5 * v_prev;
+        v_prev = v.abs();
+        let mut next = if d != 0.0 && step.is_finite() && inside(newton, lo, hi) && progress {
+            newton
+        } else {
+            mid
+        };
+        let close = (0.5 * tol).max(2.0 * x.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+        if (next - x).abs() <= close {
+            // Converged: step just across the root to close the bracket.
+            next = if on_pre { x + close } else { x - close };
+            if !inside(next, lo, hi) {
+                next = mid;
+            }
+        }
+        if !inside(next, lo, hi) {
+            break;
+        }
+        x = next;
+    }
+    (lo, hi, evals)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,5 +205,15 @@ mod tests {
         assert!(f(br.lo) <= 0.0 && f(br.hi) >= 0.0);
         assert!(br.width() <= 1e-14);
         assert!((br.hi - 0.3).abs() <= 1e-14);
+    }
+
+    #[test]
+    fn newton_closes_a_tight_bracket_in_few_evaluations() {
+        let f = |x: f64| (x.sin() - 0.5, x.cos(), 0.0);
+        let (lo, hi, evals) = newton_bracket(f, 0.0, 1.0, -1.0, 1e-15, 0.6);
+        let root = 0.5f64.asin();
+        assert!(hi - lo <= 1e-15 && lo <= root + 1e-16 && hi >= root - 1e-16);
+        assert!(f(lo).0 <= 0.0 && f(hi).0 >= 0.0);
+        assert!(evals <= 6, "{evals}");
     }
 }

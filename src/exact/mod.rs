@@ -43,7 +43,6 @@ pub mod laplace;
 mod modal;
 mod scan;
 
-pub(crate) use scan::newton_bracket;
 pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
 
 use scan::{FastMode, FastPoint};

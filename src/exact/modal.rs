@@ -4,7 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 
-use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, weights};
+use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, cexp, weights};
 use crate::error::{Error, Result};
 use crate::model::{Forcing, LinearGuard, State};
 
@@ -125,17 +125,6 @@ pub struct ModeSolution<const N: usize> {
     /// Propagator over `h_nominal`: `exp(A h)` (modal) or `exp(M h)` (augmented).
     phi_h: SMatrix<f64, N, N>,
     aug_h: Option<DMatrix<f64>>,
-}
-
-/// `exp(z)`, without the real exponential when `z` is purely imaginary.
-#[inline]
-fn cexp(z: C) -> C {
-    if z.re == 0.0 {
-        let (s, c) = z.im.sin_cos();
-        C::new(c, s)
-    } else {
-        z.exp()
-    }
 }
 
 fn fact(q: u32) -> f64 {

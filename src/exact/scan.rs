@@ -25,6 +25,8 @@
 
 use nalgebra::Complex;
 
+use crate::events::newton_bracket;
+
 type C = Complex<f64>;
 
 /// At most this many forcing terms for the certified scan (more: the generic scan).
@@ -37,12 +39,10 @@ const ROUND: f64 = 16.0 * f64::EPSILON;
 /// Inflation of the derivative bounds for their own rounding.
 const BOUND_SLACK: f64 = 1.0 + 1e-12;
 
-/// One term `Re(a exp(rho s))`, with `m = |a|` and `w[k] = |rho|^k max(1, exp(Re rho H))`
-/// for the bounds.
+/// One term `Re(a exp(rho s))`, with `w[k] = |rho|^k max(1, exp(Re rho H))` for the bounds.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct Term {
     pub a: C,
-    pub m: f64,
     pub rho: C,
     pub w: [f64; 4],
 }
@@ -50,13 +50,51 @@ pub(crate) struct Term {
 impl Term {
     #[inline]
     fn new(a: C, rho: C, w: [f64; 4]) -> Self {
-        Term {
-            a,
-            m: abs(a),
-            rho,
-            w,
-        }
+        Term { a, rho, w }
     }
+}
+
+/// From the terms `(a, rho, w)` of `g = b0 + b1 s + Re Σ a e^{rho s}`: `g, g', g''` at
+/// `s = 0`, the sums of magnitudes of their terms (rounding scale), and the bounds on `|g''|`
+/// and `|g'''|` over `[0, H]`.
+#[inline]
+fn start_data(
+    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    b0: f64,
+    b1: f64,
+) -> ([f64; 3], [f64; 3], f64, f64) {
+    let mut g = [b0, b1, 0.0];
+    let mut m = [b0.abs(), b1.abs(), 0.0];
+    let (mut m2, mut m3) = (0.0, 0.0);
+    for (a, rho, w) in terms {
+        let a1 = a * rho;
+        let a2 = a1 * rho;
+        g[0] += a.re;
+        g[1] += a1.re;
+        g[2] += a2.re;
+        let am = abs(a);
+        m[0] += am;
+        m[1] += am * w[1];
+        m[2] += am * w[2];
+        m2 += am * w[2];
+        m3 += am * w[3];
+    }
+    (g, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
+}
+
+/// `g`, `g'` and the rounding level of `g` (`4 eps Σ |terms|`) at offset `s`, from the terms
+/// `(a, rho)` of `g = b0 + b1 s + Re Σ a e^{rho s}`. At `s = 0` no exponential is evaluated.
+#[inline]
+fn value_at(terms: impl Iterator<Item = (C, C)>, b0: f64, b1: f64, s: f64) -> (f64, f64, f64) {
+    let lin = b0 + b1 * s;
+    let (mut v, mut d, mut mag) = (lin, b1, lin.abs());
+    for (a, rho) in terms {
+        let ae = if s == 0.0 { a } else { a * cexp(rho * s) };
+        v += ae.re;
+        d += (ae * rho).re;
+        mag += abs(ae);
+    }
+    (v, d, 4.0 * f64::EPSILON * mag)
 }
 
 /// `Re Σ a_i exp(rho_i s) + b0 + b1 s` over a step; terms stored inline (`N` homogeneous plus
@@ -109,57 +147,23 @@ impl<const N: usize> ExpSum<N> {
             .chain(&self.forced[..self.n_forced])
     }
 
-    /// `g, g', g''` at `s = 0`, and the sums of magnitudes of their terms (rounding scale).
-    #[inline]
-    pub fn at_start(&self) -> ([f64; 3], [f64; 3]) {
-        let mut g = [self.b0, self.b1, 0.0];
-        let mut m = [self.b0.abs(), self.b1.abs(), 0.0];
-        for t in self.terms() {
-            let a1 = t.a * t.rho;
-            let a2 = a1 * t.rho;
-            g[0] += t.a.re;
-            g[1] += a1.re;
-            g[2] += a2.re;
-            m[0] += t.m;
-            m[1] += t.m * t.w[1];
-            m[2] += t.m * t.w[2];
-        }
-        (g, m)
-    }
-
-    /// Bounds on `|g''|` and `|g'''|` over `[0, H]`.
-    #[cfg(test)]
-    fn bounds(&self) -> (f64, f64) {
-        let (mut m2, mut m3) = (0.0, 0.0);
-        for t in self.terms() {
-            m2 += t.m * t.w[2];
-            m3 += t.m * t.w[3];
-        }
-        (m2 * BOUND_SLACK, m3 * BOUND_SLACK)
+    fn start(&self) -> ([f64; 3], [f64; 3], f64, f64) {
+        start_data(self.terms().map(|t| (t.a, t.rho, t.w)), self.b0, self.b1)
     }
 
     /// The longest stretch from `s = 0` (at most `h_max`, the `H` of the bounds) over which
     /// `g` provably has at most one root; `floor` is the length below which level 2 is tried.
-    /// (The scan itself goes through [`FastMode::certified_length`], term by term.)
+    /// (The scan itself goes through [`FastMode::certified_length`], on the same functions.)
     #[cfg(test)]
     pub fn certify(&self, h_max: f64, floor: f64) -> Certificate {
-        let (g, m) = self.at_start();
-        let (m2, m3) = self.bounds();
+        let (g, m, m2, m3) = self.start();
         certify_from(g, m, m2, m3, h_max, floor)
     }
 
-    /// `g` and `g'` at offset `s`, and the rounding level of `g` there (`4 eps Σ |terms|`).
+    /// `g` and `g'` at offset `s`, and the rounding level of `g` there.
     #[cfg(test)]
     pub fn eval(&self, s: f64) -> (f64, f64, f64) {
-        let (mut v, mut d) = (self.b0 + self.b1 * s, self.b1);
-        let mut mag = (self.b0 + self.b1 * s).abs();
-        for t in self.terms() {
-            let ae = t.a * cexp(t.rho * s);
-            v += ae.re;
-            d += (ae * t.rho).re;
-            mag += abs(ae);
-        }
-        (v, d, 4.0 * f64::EPSILON * mag)
+        value_at(self.terms().map(|t| (t.a, t.rho)), self.b0, self.b1, s)
     }
 
     /// `g'` and `g''` at offset `s`.
@@ -182,35 +186,17 @@ impl<const N: usize> ExpSum<N> {
     pub fn turning_point(&self, u: f64) -> f64 {
         let (d0, _) = self.eval_rate(0.0);
         let (du, _) = self.eval_rate(u);
-        let (_, m) = self.at_start();
+        let (_, m, _, _) = self.start();
         if d0.abs() <= ROUND * m[1] || du == 0.0 || d0.signum() == du.signum() {
             return u;
         }
-        let (mut lo, mut hi) = (0.0, u);
-        let mut x = 0.5 * u;
-        for _ in 0..200 {
+        let rate = |x: f64| {
             let (d, dd) = self.eval_rate(x);
-            if d == 0.0 {
-                return x.max(f64::MIN_POSITIVE);
-            }
-            if d.signum() == d0.signum() {
-                lo = x;
-            } else {
-                hi = x;
-            }
-            let newton = x - d / dd;
-            let next = if newton > lo && newton < hi && dd != 0.0 {
-                newton
-            } else {
-                0.5 * (lo + hi)
-            };
-            if hi - lo <= 4.0 * f64::EPSILON * hi || next == x {
-                break;
-            }
-            x = next;
-        }
+            (d, dd, 0.0)
+        };
         // The piece ends on the far side of the turning point's bracket; g is monotone on
         // [0, lo] and at most one root of g lies in [lo, hi], so either end is safe.
+        let (_, hi, _) = newton_bracket(rate, 0.0, u, d0.signum(), 4.0 * f64::EPSILON * u, 0.5 * u);
         hi
     }
 }
@@ -252,78 +238,6 @@ pub(crate) fn cexp(z: C) -> C {
     } else {
         z.exp()
     }
-}
-
-/// A safeguarded Newton iteration for a root of `f` in `[lo, hi]` with `f(lo)` of sign `pre`
-/// (non-zero) and `f(hi)` of the other sign; `f` returns the value and the derivative.
-/// Returns `(lo, hi, evals)` with `hi - lo <= tol` (or no `f64` strictly inside), `lo` on the
-/// pre side and `hi` on the post side, or both at a point where `f` is zero or within its
-/// rounding allowance (the third value `f` returns): below that, signs are noise.
-///
-/// Each iterate keeps the bracket; a Newton point outside it, or an iteration that fails to
-/// halve `|f|`, gives a bisection instead. Once the Newton correction is below half a tolerance
-/// (or an ulp), the next point is put just across the root, so that the bracket closes from
-/// both sides with one more evaluation.
-pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
-    mut f: F,
-    mut lo: f64,
-    mut hi: f64,
-    pre: f64,
-    tol: f64,
-    start: f64,
-) -> (f64, f64, usize) {
-    let mut evals = 0;
-    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
-    let mut x = if inside(start, lo, hi) {
-        start
-    } else {
-        0.5 * (lo + hi)
-    };
-    let mut v_prev = f64::INFINITY;
-    for _ in 0..200 {
-        if hi - lo <= tol || !inside(x, lo, hi) {
-            break;
-        }
-        let (v, d, noise) = f(x);
-        evals += 1;
-        if v.abs() <= noise {
-            return (x, x, evals);
-        }
-        let on_pre = v.signum() == pre;
-        if on_pre {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        let w = hi - lo;
-        if w <= tol || lo.next_up() >= hi {
-            break;
-        }
-        let mid = lo + 0.5 * w;
-        let step = -v / d;
-        let newton = x + step;
-        // Newton while it stays inside the bracket and at least halves |f|.
-        let progress = v.abs() <= 0.5 * v_prev;
-        v_prev = v.abs();
-        let mut next = if d != 0.0 && step.is_finite() && inside(newton, lo, hi) && progress {
-            newton
-        } else {
-            mid
-        };
-        let close = (0.5 * tol).max(2.0 * x.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
-        if (next - x).abs() <= close {
-            // Converged: step just across the root to close the bracket.
-            next = if on_pre { x + close } else { x - close };
-            if !inside(next, lo, hi) {
-                next = mid;
-            }
-        }
-        if !inside(next, lo, hi) {
-            break;
-        }
-        x = next;
-    }
-    (lo, hi, evals)
 }
 
 /// Ladder of step lengths of the certified scan: `h_nominal * sqrt(2)^(k - 6)`, from an eighth
@@ -424,25 +338,39 @@ impl<const N: usize> FastMode<N> {
         q
     }
 
-    /// The scalar guard sum of `guard` over a step starting at `(t, p)`.
+    /// The terms `(a, rho, w)` of guard `g`'s scalar sum over a step from point `p`:
+    /// one per eigenvalue (conjugate partners folded) and one per forcing term.
     #[inline]
+    fn terms_of<'a>(
+        &'a self,
+        g: &'a FastGuard<N>,
+        p: &'a FastPoint<N>,
+    ) -> impl Iterator<Item = (C, C, [f64; 4])> + 'a {
+        (0..N)
+            .filter(|&k| self.mult[k] != 0.0)
+            .map(move |k| (g.cv[k] * p.z[k], self.lambda[k], self.w_hom[k]))
+            .chain(
+                (0..self.n_terms).map(move |j| (g.cc[j] * p.ph[j], self.mu[j], self.w_forced[j])),
+            )
+    }
+
+    /// The scalar guard sum of `guard` over a step starting at `(t, p)`.
     pub(crate) fn guard_sum(&self, guard: &FastGuard<N>, t: f64, p: &FastPoint<N>) -> ExpSum<N> {
+        let n_hom = self.mult.iter().filter(|&&m| m != 0.0).count();
         let mut s = ExpSum {
             hom: [Term::default(); N],
-            n_hom: 0,
+            n_hom,
             forced: [Term::default(); MAX_FAST_TERMS],
             n_forced: self.n_terms,
             b0: guard.d + guard.e * t,
             b1: guard.e,
         };
-        for k in 0..N {
-            if self.mult[k] != 0.0 {
-                s.hom[s.n_hom] = Term::new(guard.cv[k] * p.z[k], self.lambda[k], self.w_hom[k]);
-                s.n_hom += 1;
+        for (i, (a, rho, w)) in self.terms_of(guard, p).enumerate() {
+            if i < n_hom {
+                s.hom[i] = Term::new(a, rho, w);
+            } else {
+                s.forced[i - n_hom] = Term::new(a, rho, w);
             }
-        }
-        for j in 0..self.n_terms {
-            s.forced[j] = Term::new(guard.cc[j] * p.ph[j], self.mu[j], self.w_forced[j]);
         }
         s
     }
@@ -520,63 +448,16 @@ impl<const N: usize> FastMode<N> {
         s: f64,
     ) -> Option<(f64, f64, f64)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
-        let b0 = g.d + g.e * (t + s);
-        let (mut v, mut d, mut mag) = (b0, g.e, b0.abs());
-        // At s = 0 (the driver's cheap probe of whether a closed form exists) no exponential.
-        let grow = |rho: C| {
-            if s == 0.0 {
-                C::new(1.0, 0.0)
-            } else {
-                cexp(rho * s)
-            }
-        };
-        for k in 0..N {
-            if self.mult[k] != 0.0 {
-                let ae = g.cv[k] * p.z[k] * grow(self.lambda[k]);
-                v += ae.re;
-                d += (ae * self.lambda[k]).re;
-                mag += abs(ae);
-            }
-        }
-        for j in 0..self.n_terms {
-            let ae = g.cc[j] * p.ph[j] * grow(self.mu[j]);
-            v += ae.re;
-            d += (ae * self.mu[j]).re;
-            mag += abs(ae);
-        }
-        Some((v, d, 4.0 * f64::EPSILON * mag))
+        let terms = self.terms_of(g, p).map(|(a, rho, _)| (a, rho));
+        Some(value_at(terms, g.d + g.e * t, g.e, s))
     }
 
-    /// The certificate of guard `g` from `(t, p)`, computed term by term without building the
-    /// exponential sum (which is built only for the rare turning-point cut).
+    /// The certified stretch of guard `g` from `(t, p)`, at most `h_max` (0: none); the
+    /// exponential sum itself is built only for the rare turning-point cut.
     #[inline]
     fn certify_guard(&self, g: &FastGuard<N>, t: f64, p: &FastPoint<N>, h_max: f64) -> f64 {
-        let b0 = g.d + g.e * t;
-        let mut d = [b0, g.e, 0.0];
-        let mut m = [b0.abs(), g.e.abs(), 0.0];
-        let (mut m2, mut m3) = (0.0, 0.0);
-        let mut add = |a: C, rho: C, w: &[f64; 4]| {
-            let a1 = a * rho;
-            let a2 = a1 * rho;
-            d[0] += a.re;
-            d[1] += a1.re;
-            d[2] += a2.re;
-            let am = abs(a);
-            m[0] += am;
-            m[1] += am * w[1];
-            m[2] += am * w[2];
-            m2 += am * w[2];
-            m3 += am * w[3];
-        };
-        for k in 0..N {
-            if self.mult[k] != 0.0 {
-                add(g.cv[k] * p.z[k], self.lambda[k], &self.w_hom[k]);
-            }
-        }
-        for j in 0..self.n_terms {
-            add(g.cc[j] * p.ph[j], self.mu[j], &self.w_forced[j]);
-        }
-        match certify_from(d, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK, h_max, self.floor) {
+        let (d, m, m2, m3) = start_data(self.terms_of(g, p), g.d + g.e * t, g.e);
+        match certify_from(d, m, m2, m3, h_max, self.floor) {
             Certificate::AtMostOne(u) => u,
             Certificate::Turning(u) => self.guard_sum(g, t, p).turning_point(u),
             Certificate::None => 0.0,
@@ -718,15 +599,5 @@ mod tests {
         assert_eq!(with_root.len(), 2, "{with_root:?}");
         assert!(with_root[0].1 <= s0 + 1e-12 && with_root[1].0 >= s0 - 1e-12);
         assert!(pieces.len() < 200, "{}", pieces.len());
-    }
-
-    #[test]
-    fn newton_closes_a_tight_bracket_in_few_evaluations() {
-        let f = |x: f64| (x.sin() - 0.5, x.cos(), 0.0);
-        let (lo, hi, evals) = newton_bracket(f, 0.0, 1.0, -1.0, 1e-15, 0.6);
-        let root = 0.5f64.asin();
-        assert!(hi - lo <= 1e-15 && lo <= root + 1e-16 && hi >= root - 1e-16);
-        assert!(f(lo).0 <= 0.0 && f(hi).0 >= 0.0);
-        assert!(evals <= 6, "{evals}");
     }
 }
