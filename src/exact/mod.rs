@@ -39,6 +39,7 @@
 //! crossing and fires no event (the mode is kept); a turning point that dips through zero and
 //! back is two crossings, and the first one in the guard's direction fires.
 
+mod input;
 mod modal;
 mod scan;
 
@@ -398,7 +399,7 @@ where
         Ok(())
     }
 
-    fn step(&mut self, _sys: &S, _mode: S::Mode, t_stop: f64) -> Result<()> {
+    fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
         let ms = self.current.clone().ok_or_else(|| Error::InvalidOption {
             name: "restart",
             value: "not called".into(),
@@ -406,6 +407,10 @@ where
         })?;
         if self.fast.is_some() {
             return self.step_certified(t_stop);
+        }
+        if ms.has_input() {
+            let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
+            return self.step_input(ms, t_stop, knot);
         }
         let span = t_stop - self.t;
         self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
@@ -469,6 +474,52 @@ where
 }
 
 impl<M, const N: usize> Exact<M, N> {
+    /// One scan step of a mode with a piecewise-polynomial forcing: at most the nominal step,
+    /// ending on the next knot (evaluated there from the left). Steps of a precomputed length
+    /// cost a few matrix-vector products; others use the closed form.
+    fn step_input(
+        &mut self,
+        ms: Arc<ModeSolution<N>>,
+        t_stop: f64,
+        knot: Option<f64>,
+    ) -> Result<()> {
+        let t_end = knot.unwrap_or(t_stop);
+        self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
+        self.budget.take(self.t)?;
+        let nominal = self.t + 1.000001 * ms.h_nominal < t_end;
+        let (h, t1) = if nominal {
+            (ms.h_nominal, self.t + ms.h_nominal)
+        } else {
+            (t_end - self.t, t_end)
+        };
+        let x1 = ms
+            .step_precomputed(self.t, &self.x, h)
+            .unwrap_or_else(|| ms.eval(self.t, &self.x, h));
+        check_finite(t1, &x1)?;
+        let f0 = ms.forcing_at(self.t);
+        let f1 = if !nominal && knot.is_some() {
+            ms.forcing_at(t1.next_down())
+        } else {
+            ms.forcing_at(t1)
+        };
+        self.work.rhs_evals += 1;
+        self.work.accepted_steps += 1;
+        self.dense = ExactDense {
+            mode: Some(ms),
+            t0: self.t,
+            h,
+            x0: self.x,
+            x1,
+            f0,
+            f1,
+            cache: OnceLock::new(),
+            fast: None,
+        };
+        self.t = t1;
+        self.x = x1;
+        Ok(())
+    }
+
     /// One step of the certified scan: the longest rung (or, below the lowest rung, the exact
     /// length) over which every watched guard provably has at most one root.
     fn step_certified(&mut self, t_stop: f64) -> Result<()> {

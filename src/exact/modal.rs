@@ -4,6 +4,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 
+use super::input::InputForm;
 use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, cexp, weights};
 use crate::error::{Error, Result};
 use crate::model::{Forcing, LinearGuard, State};
@@ -92,6 +93,8 @@ struct Modal<const N: usize> {
 pub struct ModalCache<const N: usize> {
     z: SVector<C, N>,
     e0: Vec<C>,
+    /// Modal coordinates of the piecewise-polynomial forcing's coefficients `G_j` about `t0`.
+    g: Option<[SVector<C, N>; 4]>,
 }
 
 #[derive(Debug, Clone)]
@@ -125,6 +128,8 @@ pub struct ModeSolution<const N: usize> {
     /// Propagator over `h_nominal`: `exp(A h)` (modal) or `exp(M h)` (augmented).
     phi_h: SMatrix<f64, N, N>,
     aug_h: Option<DMatrix<f64>>,
+    /// The piecewise-polynomial part of the forcing, when it has one.
+    input: Option<InputForm<N>>,
 }
 
 fn fact(q: u32) -> f64 {
@@ -166,6 +171,14 @@ impl<const N: usize> ModeSolution<N> {
                 what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
             });
         }
+        // A piecewise-polynomial forcing takes the mode's polynomial terms with it; the
+        // other terms stay with the modal or augmented formulation (superposition).
+        let (input, rest) = if forcing.input.is_empty() {
+            (None, forcing.clone())
+        } else {
+            let (f, r) = InputForm::split(&forcing);
+            (Some(f), r)
+        };
         let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
@@ -195,7 +208,7 @@ impl<const N: usize> ModeSolution<N> {
             eigenvalues = schur.complex_eigenvalues().iter().copied().collect();
         }
         let a_norm = a.norm();
-        let resonant = forcing.terms.iter().any(|term| {
+        let resonant = rest.terms.iter().any(|term| {
             eigenvalues.iter().any(|&l| {
                 (term.rate - l).norm()
                     <= MIN_RESONANCE_DISTANCE * (term.rate.norm() + l.norm()) + 1e-12 * a_norm
@@ -228,7 +241,7 @@ impl<const N: usize> ModeSolution<N> {
                 });
             };
             let mut terms = Vec::new();
-            for term in &forcing.terms {
+            for term in &rest.terms {
                 let mu = term.rate;
                 // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally.
                 let solve = |rhs: &SVector<C, N>| -> Option<SVector<C, N>> {
@@ -291,7 +304,7 @@ impl<const N: usize> ModeSolution<N> {
                 terms,
             })
         } else {
-            Form::Augmented(Augmented::new(&a, &forcing))
+            Form::Augmented(Augmented::new(&a, &rest))
         };
         let mut ms = ModeSolution {
             a,
@@ -307,7 +320,14 @@ impl<const N: usize> ModeSolution<N> {
             form,
             phi_h: SMatrix::<f64, N, N>::identity(),
             aug_h: None,
+            input,
         };
+        if let Some(inp) = &mut ms.input {
+            inp.precompute(&a, h_nominal);
+            for i in &ms.forcing.input {
+                inp.precompute(&a, i.signal.typical_spacing());
+            }
+        }
         match &ms.form {
             Form::Modal(m) => {
                 let e = m.lambda.map(|l| (l * h_nominal).exp());
@@ -358,7 +378,11 @@ impl<const N: usize> ModeSolution<N> {
             xp0 += term.particular(e, t0);
         }
         let z = m.vinv * (x0 - xp0).map(|v| C::new(v, 0.0));
-        Some(ModalCache { z, e0 })
+        let g = self.input.as_ref().map(|inp| {
+            inp.taylor(&self.forcing, t0)
+                .map(|gj| m.vinv * gj.map(|v| C::new(v, 0.0)))
+        });
+        Some(ModalCache { z, e0, g })
     }
 
     /// The state at offset `s` after `t0`, from a [`cache`](Self::cache) of the step (modal
@@ -381,7 +405,44 @@ impl<const N: usize> ModeSolution<N> {
             };
         }
         let w = cache.z.component_mul(&e);
+        if let Some(g) = &cache.g {
+            x += InputForm::modal_response(&m.lambda, &m.conj_of, &m.v_re, &m.v_im, g, s);
+        }
         x + m.v_re * w.map(|c| c.re) - m.v_im * w.map(|c| c.im)
+    }
+
+    /// Whether the forcing has a piecewise-polynomial part (a road profile).
+    pub fn has_input(&self) -> bool {
+        self.input.is_some()
+    }
+
+    /// The response to the piecewise-polynomial part over `[t0, t0 + s]` from a zero state
+    /// (zero when there is none). `s` must not reach past the next knot.
+    fn input_response(&self, t0: f64, s: f64) -> State<N> {
+        let Some(inp) = &self.input else {
+            return State::<N>::zeros();
+        };
+        let g = inp.taylor(&self.forcing, t0);
+        if let Some(p) = inp.matched(s, t0 + s) {
+            return p.psi[0] * g[0] + p.psi[1] * g[1] + p.psi[2] * g[2] + p.psi[3] * g[3];
+        }
+        match &self.form {
+            Form::Modal(m) => {
+                let gm = g.map(|gj| m.vinv * gj.map(|v| C::new(v, 0.0)));
+                InputForm::modal_response(&m.lambda, &m.conj_of, &m.v_re, &m.v_im, &gm, s)
+            }
+            Form::Augmented(_) => InputForm::augmented_response(&self.a, &g, s),
+        }
+    }
+
+    /// A step of length `h` from `(t0, x0)` by precomputed propagators alone, when the
+    /// forcing is piecewise polynomial throughout and `h` is one of the precomputed lengths
+    /// (the nominal step or the profile's knot spacing).
+    pub fn step_precomputed(&self, t0: f64, x0: &State<N>, h: f64) -> Option<State<N>> {
+        let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
+        let p = inp.matched(h, t0 + h)?;
+        let g = inp.taylor(&self.forcing, t0);
+        Some(p.phi * x0 + p.psi[0] * g[0] + p.psi[1] * g[1] + p.psi[2] * g[2] + p.psi[3] * g[3])
     }
 
     /// The state at offset `s` after `(t0, x0)`.
@@ -394,7 +455,7 @@ impl<const N: usize> ModeSolution<N> {
             Form::Augmented(g) => {
                 let w0 = g.initial(t0, x0);
                 let w = (&g.m * s).exp() * w0;
-                State::<N>::from_fn(|i, _| w[i])
+                State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, s)
             }
         }
     }
@@ -452,7 +513,11 @@ impl<const N: usize> ModeSolution<N> {
                     }
                     *e = e1;
                 }
-                (xp1 + self.phi_h * (x0 - xp0), f0, f1)
+                (
+                    xp1 + self.phi_h * (x0 - xp0) + self.input_response(t0, h),
+                    f0,
+                    f1,
+                )
             }
             Form::Augmented(_) => (
                 self.step_nominal(t0, x0),
@@ -469,7 +534,7 @@ impl<const N: usize> ModeSolution<N> {
             Form::Augmented(g) => {
                 let w0 = g.initial(t0, x0);
                 let w = self.aug_h.as_ref().expect("augmented propagator") * w0;
-                State::<N>::from_fn(|i, _| w[i])
+                State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, self.h_nominal)
             }
         }
     }
@@ -483,6 +548,9 @@ impl<const N: usize> ModeSolution<N> {
         let Form::Modal(m) = &self.form else {
             return None;
         };
+        if self.input.is_some() || guards.iter().any(|(_, g)| !g.time.input.is_empty()) {
+            return None;
+        }
         if m.terms.len() > MAX_FAST_TERMS || m.terms.iter().any(|t| t.power != 0) {
             return None;
         }

@@ -233,6 +233,9 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
     }
 
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
+        // A breakpoint of the input ends the step; its last stage is taken from the left.
+        let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
+        let t_stop = knot.unwrap_or(t_stop);
         let span = t_stop - self.t;
         if self.fresh {
             self.h = match self.initial_step {
@@ -248,6 +251,7 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             self.budget.take(self.t)?;
             let mut h = self.h.min(self.max_step);
             // Land exactly on t_stop, and avoid a sliver of a last step.
+            let unclipped = h;
             if h >= span || self.t + 1.01 * h >= t_stop {
                 h = span;
             }
@@ -285,7 +289,8 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             );
             let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
             let t1 = if h == span { t_stop } else { t + h };
-            let k7 = self.rhs(sys, mode, t1, &x1);
+            let at_knot = knot.is_some() && h == span;
+            let k7 = self.rhs(sys, mode, if at_knot { t1.next_down() } else { t1 }, &x1);
             let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let mut en = self.tol.error_norm(&err, &x, &x1);
             if !en.is_finite() {
@@ -330,6 +335,12 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
                 if rejected_last {
                     hnew = hnew.min(h);
                 }
+                // A step cut short to land on t_stop (a knot of the input, an output time)
+                // says nothing against the step size it was cut from: a sliver between two
+                // knots an ulp apart must not collapse the next step.
+                if h < unclipped && hnew >= h {
+                    hnew = unclipped;
+                }
                 self.facold_beta = (BETA * ln_en.max(LN_1E_4)).exp();
                 check_finite(t1, &x1)?;
                 let ydiff = x1 - x;
@@ -349,7 +360,14 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
                 self.work.accepted_steps += 1;
                 self.t = t1;
                 self.x = x1;
-                self.k1 = k7;
+                self.k1 = if at_knot {
+                    // The next step starts on the knot's right.
+                    let k = self.rhs(sys, mode, t1, &x1);
+                    check_finite(t1, &k)?;
+                    k
+                } else {
+                    k7
+                };
                 self.h = hnew;
                 return Ok(());
             }

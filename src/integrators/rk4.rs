@@ -85,6 +85,9 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
     }
 
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
+        // A breakpoint of the input ends the step; its last stage is taken from the left.
+        let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
+        let t_stop = knot.unwrap_or(t_stop);
         let span = t_stop - self.t;
         self.budget.check_reach(self.t, t_stop, self.h)?;
         self.budget.take(self.t)?;
@@ -96,11 +99,13 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
         let (t, x, k1) = (self.t, self.x, self.k1);
         let k2 = sys.flow(mode, t + 0.5 * h, &(x + k1 * (0.5 * h)));
         let k3 = sys.flow(mode, t + 0.5 * h, &(x + k2 * (0.5 * h)));
-        let k4 = sys.flow(mode, t + h, &(x + k3 * h));
-        let x1 = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         let t1 = if h == span { t_stop } else { t + h };
+        let at_knot = knot.is_some() && h == span;
+        let t_end = if at_knot { t1.next_down() } else { t + h };
+        let k4 = sys.flow(mode, t_end, &(x + k3 * h));
+        let x1 = x + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
         check_finite(t1, &x1)?;
-        let f1 = sys.flow(mode, t1, &x1);
+        let f1 = sys.flow(mode, if at_knot { t_end } else { t1 }, &x1);
         self.work.rhs_evals += 4;
         self.work.accepted_steps += 1;
         self.dense = HermiteDense {
@@ -113,7 +118,12 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Rk4<N> {
         };
         self.t = t1;
         self.x = x1;
-        self.k1 = f1;
+        self.k1 = if at_knot {
+            self.work.rhs_evals += 1;
+            sys.flow(mode, t1, &x1)
+        } else {
+            f1
+        };
         Ok(())
     }
 

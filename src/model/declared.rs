@@ -168,6 +168,8 @@ struct Built<M, const N: usize> {
     matrix: SMatrix<f64, N, N>,
     forcing: Forcing<N>,
     guards: Vec<Option<GuardSpec<M, N>>>,
+    /// The piecewise-polynomial signals of the forcing and the guards (each once).
+    signals: Vec<Arc<super::profile::Profile>>,
 }
 
 /// A [`Declare`] description as a [`HybridSystem`] and [`PiecewiseLinear`] system.
@@ -250,10 +252,23 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
                     *slot = Some(g);
                 }
             }
+            let forcing = spec.forcing.merged();
+            let mut signals: Vec<Arc<super::profile::Profile>> = Vec::new();
+            for s in forcing
+                .input
+                .iter()
+                .map(|i| &i.signal)
+                .chain(guards.iter().flatten().flat_map(|g| g.guard.time.input.iter().map(|i| &i.signal)))
+            {
+                if !signals.iter().any(|o| Arc::ptr_eq(o, s)) {
+                    signals.push(s.clone());
+                }
+            }
             Arc::new(Built {
                 matrix: spec.matrix,
-                forcing: spec.forcing.merged(),
+                forcing,
                 guards,
+                signals,
             })
         })
     }
@@ -304,6 +319,25 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
 
     fn guard_count(&self) -> usize {
         self.names.len()
+    }
+
+    /// The first knot after `t` of the mode's signals. Knots of different signals within
+    /// 8 ulps of each other (a rear wheel's delayed copy of the front's, rounded) count as
+    /// one, the last of them: a sliver step between them would change nothing but the cost.
+    fn next_breakpoint(&self, mode: D::Mode, t: f64) -> Option<f64> {
+        let signals = &self.built(mode).signals;
+        let first = signals
+            .iter()
+            .filter_map(|s| s.next_knot(t))
+            .reduce(f64::min)?;
+        let tol = 8.0 * f64::EPSILON * first.abs();
+        Some(
+            signals
+                .iter()
+                .filter_map(|s| s.next_knot(t))
+                .filter(|&k| k - first <= tol)
+                .fold(first, f64::max),
+        )
     }
 
     fn guard_direction(&self, mode: D::Mode, guard: usize) -> Option<Direction> {

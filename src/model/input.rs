@@ -13,6 +13,7 @@
 //! `integral Gd(n) dn = Gd(n0) n0^2 (1/n_min - 1/n_max)` to the midpoint rule's accuracy.
 
 use crate::error::{Error, Result};
+use crate::model::profile::{MAX_KNOTS, Profile};
 
 /// Reference spatial frequency of ISO 8608 \[cycles/m\].
 pub const N0: f64 = 0.1;
@@ -172,6 +173,41 @@ impl HarmonicProfile {
             .zip(&self.phase)
             .map(|((&n, &a), &p)| a * (tau * n * x + p).cos())
             .sum()
+    }
+
+    /// The heights at `x_i = i dx`, `i = 0..=length/dx` (rounded to the nearest count),
+    /// interpolated linearly (`cubic = false`) or by a natural cubic spline: a sampled
+    /// profile for the exact integrator, whose knots are forcing breakpoints.
+    pub fn sampled(&self, length: f64, dx: f64, cubic: bool) -> Result<Profile> {
+        if !(dx.is_finite() && dx > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "dx",
+                value: dx,
+                why: "the sample spacing must be finite and > 0 [m]",
+            });
+        }
+        if !(length.is_finite() && length > 0.0) {
+            return Err(Error::InvalidParameter {
+                name: "length",
+                value: length,
+                why: "the road length must be finite and > 0 [m]",
+            });
+        }
+        let segments = (length / dx).round();
+        if !(segments >= 2.0 && segments < MAX_KNOTS as f64) {
+            return Err(Error::InvalidParameter {
+                name: "length",
+                value: length,
+                why: "length / dx must give 2 to 999,999 segments",
+            });
+        }
+        let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();
+        let z: Vec<f64> = x.iter().map(|&x| self.height(x)).collect();
+        if cubic {
+            Profile::cubic(&x, &z)
+        } else {
+            Profile::linear(&x, &z)
+        }
     }
 
     /// The variance of the height over an infinitely long road, `sum a_i^2 / 2` \[m^2\].

@@ -14,13 +14,17 @@
 
 pub mod declared;
 pub mod input;
+pub mod profile;
 pub mod pwl;
 pub mod quarter_car;
 pub mod testbed;
 pub mod vehicle;
 
 pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition};
-pub use pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear, TimeFunction};
+pub use profile::Profile;
+pub use pwl::{
+    ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction, pwl_next_breakpoint,
+};
 pub use quarter_car::{DamperMode, QuarterCar, QuarterCarParams};
 
 use nalgebra::SVector;
@@ -126,6 +130,14 @@ pub trait HybridSystem<const N: usize> {
         _x: &State<N>,
     ) -> EventAction<Self::Mode, N> {
         EventAction::Record
+    }
+
+    /// The first time after `t` at which `mode`'s flow or a watched guard stops being smooth
+    /// in time (a knot of a road profile), if any. Every integrator ends a step there and
+    /// evaluates the step's end from the left, so a kink or jump of the input is never
+    /// stepped over. Default: none.
+    fn next_breakpoint(&self, _mode: Self::Mode, _t: f64) -> Option<f64> {
+        None
     }
 
     /// A short name of the guard for event logs and files. Default: `g<id>`.

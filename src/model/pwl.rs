@@ -3,6 +3,9 @@
 
 use nalgebra::{Complex, SMatrix, SVector};
 
+use std::sync::Arc;
+
+use super::profile::Profile;
 use super::{HybridSystem, State};
 
 /// A complex vector of dimension `N`.
@@ -95,17 +98,72 @@ impl<const N: usize> ExpPolyTerm<N> {
     }
 }
 
-/// A forcing `f(t)`: a sum of [`ExpPolyTerm`]s (empty: unforced).
+/// One piecewise-polynomial forcing term `coeff · u^(order)(t)`: a constant vector times the
+/// `order`-th time derivative of a [`Profile`] in time (a road height under a wheel, or its
+/// rate). The profile's knots are breakpoints of the forcing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InputTerm<const N: usize> {
+    /// The signal, in time.
+    pub signal: Arc<Profile>,
+    /// Which derivative of the signal.
+    pub order: u32,
+    /// The vector it multiplies.
+    pub coeff: State<N>,
+}
+
+/// A forcing `f(t)`: a sum of [`ExpPolyTerm`]s and piecewise-polynomial [`InputTerm`]s
+/// (both empty: unforced).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Forcing<const N: usize> {
-    /// The terms.
+    /// The exponential-polynomial terms.
     pub terms: Vec<ExpPolyTerm<N>>,
+    /// The piecewise-polynomial terms.
+    pub input: Vec<InputTerm<N>>,
 }
 
 impl<const N: usize> Forcing<N> {
     /// No forcing.
     pub fn none() -> Self {
-        Forcing { terms: Vec::new() }
+        Forcing {
+            terms: Vec::new(),
+            input: Vec::new(),
+        }
+    }
+    /// Add a piecewise-polynomial term `coeff · signal^(order)(t)`.
+    pub fn with_input(mut self, signal: Arc<Profile>, order: u32, coeff: State<N>) -> Self {
+        self.input.push(InputTerm {
+            signal,
+            order,
+            coeff,
+        });
+        self
+    }
+    /// The first knot of a piecewise-polynomial term after `t`: the forcing is smooth on
+    /// `(t, knot)`.
+    pub fn next_knot(&self, t: f64) -> Option<f64> {
+        self.input
+            .iter()
+            .filter_map(|i| i.signal.next_knot(t))
+            .reduce(f64::min)
+    }
+    /// The piecewise-polynomial part about `t`: `G_j`, j = 0..=3, with
+    /// `sum_i coeff_i u_i^(order_i)(t + s) = sum_j G_j s^j` until the next knot.
+    pub fn input_taylor(&self, t: f64) -> [State<N>; 4] {
+        let mut g = [State::<N>::zeros(); 4];
+        for i in &self.input {
+            let c = super::profile::differentiate(&i.signal.taylor(t), i.order);
+            for j in 0..4 {
+                if c[j] != 0.0 {
+                    g[j] += i.coeff * c[j];
+                }
+            }
+        }
+        g
+    }
+    fn input_value(&self, order: u32, t: f64) -> State<N> {
+        self.input.iter().fold(State::<N>::zeros(), |acc, i| {
+            acc + i.coeff * i.signal.derivative(i.order + order, t)
+        })
     }
     /// Add a term.
     pub fn with(mut self, term: ExpPolyTerm<N>) -> Self {
@@ -114,9 +172,15 @@ impl<const N: usize> Forcing<N> {
     }
     /// Value at `t`.
     pub fn eval(&self, t: f64) -> State<N> {
-        self.terms
+        let f = self
+            .terms
             .iter()
-            .fold(State::<N>::zeros(), |acc, term| acc + term.eval(t))
+            .fold(State::<N>::zeros(), |acc, term| acc + term.eval(t));
+        if self.input.is_empty() {
+            f
+        } else {
+            f + self.input_value(0, t)
+        }
     }
     /// The time derivative `df/dt`, as a forcing (each term gives at most two).
     pub fn derivative(&self) -> Self {
@@ -136,6 +200,14 @@ impl<const N: usize> Forcing<N> {
                 });
             }
         }
+        out.input = self
+            .input
+            .iter()
+            .map(|i| InputTerm {
+                order: i.order + 1,
+                ..i.clone()
+            })
+            .collect();
         out
     }
     /// The value of `df/dt` at `t`, without building [`derivative`](Self::derivative).
@@ -149,7 +221,11 @@ impl<const N: usize> Forcing<N> {
                 s += Complex::new(p as f64 * t.powi(p - 1), 0.0);
             }
             acc + (term.coeff * (s * e)).map(|c| c.re)
-        })
+        }) + if self.input.is_empty() {
+            State::<N>::zeros()
+        } else {
+            self.input_value(1, t)
+        }
     }
     /// The same forcing with terms of equal rate and power merged into one (their
     /// coefficients added) and zero terms dropped.
@@ -165,7 +241,18 @@ impl<const N: usize> Forcing<N> {
             }
         }
         out.retain(|t| t.coeff.iter().any(|c| c.re != 0.0 || c.im != 0.0));
-        Forcing { terms: out }
+        let mut input: Vec<InputTerm<N>> = Vec::new();
+        for i in &self.input {
+            match input
+                .iter_mut()
+                .find(|o| Arc::ptr_eq(&o.signal, &i.signal) && o.order == i.order)
+            {
+                Some(o) => o.coeff += i.coeff,
+                None => input.push(i.clone()),
+            }
+        }
+        input.retain(|i| i.coeff.iter().any(|&c| c != 0.0));
+        Forcing { terms: out, input }
     }
     /// The largest angular frequency among the terms \[rad/s\].
     pub fn max_frequency(&self) -> f64 {
@@ -239,11 +326,12 @@ impl<const N: usize> LinearGuard<N> {
     /// This guard with `h(t)` added to its time term.
     pub fn plus_time(mut self, h: TimeFunction) -> Self {
         self.time.terms.extend(h.terms);
+        self.time.input.extend(h.input);
         self
     }
     /// Value at `(t, x)`.
     pub fn eval(&self, t: f64, x: &State<N>) -> f64 {
-        let h = if self.time.terms.is_empty() {
+        let h = if self.time.terms.is_empty() && self.time.input.is_empty() {
             0.0
         } else {
             self.time.value(t)
@@ -252,7 +340,7 @@ impl<const N: usize> LinearGuard<N> {
     }
     /// Time derivative at `t` along a trajectory with state derivative `dx`.
     pub fn rate_at(&self, t: f64, dx: &State<N>) -> f64 {
-        let h = if self.time.terms.is_empty() {
+        let h = if self.time.terms.is_empty() && self.time.input.is_empty() {
             0.0
         } else {
             self.time.derivative_value(t)[0]
@@ -280,6 +368,25 @@ pub trait PiecewiseLinear<const N: usize>: HybridSystem<N> {
     fn forcing(&self, mode: Self::Mode) -> Forcing<N>;
     /// Guard `guard` of `mode` as a linear function.
     fn linear_guard(&self, mode: Self::Mode, guard: usize) -> LinearGuard<N>;
+}
+
+/// The first knot after `t` of the piecewise-polynomial terms of `mode`'s forcing and of its
+/// watched guards' time terms: the default [`HybridSystem::next_breakpoint`] of a
+/// piecewise-linear system.
+pub fn pwl_next_breakpoint<S: PiecewiseLinear<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    t: f64,
+) -> Option<f64> {
+    let mut next = sys.forcing(mode).next_knot(t);
+    for g in 0..sys.guard_count() {
+        if sys.guard_direction(mode, g).is_some()
+            && let Some(k) = sys.linear_guard(mode, g).time.next_knot(t)
+        {
+            next = Some(next.map_or(k, |n: f64| n.min(k)));
+        }
+    }
+    next
 }
 
 /// `A_m x + f_m(t)`: the flow of a piecewise-linear system, for implementing
@@ -313,5 +420,29 @@ mod tests {
             assert!((a - b).amax() < 1e-14 * b.amax().max(1.0), "{a} vs {b}");
             assert!((a - c).amax() < 1e-7 * c.amax().max(1.0), "{a} vs {c}");
         }
+    }
+
+    #[test]
+    fn input_terms_evaluate_differentiate_and_merge() {
+        let p = Arc::new(Profile::cubic(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1.0, 0.5, 2.0]).unwrap());
+        let v = State::<2>::new(2.0, -1.0);
+        let f = Forcing::none()
+            .with(ExpPolyTerm::constant(v))
+            .with_input(p.clone(), 0, v)
+            .with_input(p.clone(), 1, v * 0.5);
+        let t = 1.4;
+        let want = v + v * p.value(t) + v * (0.5 * p.derivative(1, t));
+        assert!((f.eval(t) - want).amax() < 1e-15);
+        let d = v * p.derivative(1, t) + v * (0.5 * p.derivative(2, t));
+        assert!((f.derivative_value(t) - d).amax() < 1e-14);
+        assert!((f.derivative().eval(t) - d).amax() < 1e-14);
+        let g = f.input_taylor(t);
+        let s = 0.3;
+        let poly = g[0] + g[1] * s + g[2] * (s * s) + g[3] * (s * s * s);
+        assert!((poly + v - f.eval(t + s)).amax() < 1e-14);
+        assert_eq!(f.next_knot(t), Some(2.0));
+        let twice = Forcing::none().with_input(p.clone(), 0, v).with_input(p, 0, v);
+        assert_eq!(twice.merged().input.len(), 1);
+        assert_eq!(twice.merged().input[0].coeff, v * 2.0);
     }
 }

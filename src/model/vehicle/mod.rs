@@ -43,7 +43,11 @@
 
 pub mod file;
 pub mod presets;
+pub mod road;
 pub mod spec;
+
+pub use road::{HarmonicRoad, MAX_ROAD_HARMONICS, Road, Surface};
+use road::TrackInput;
 
 pub use spec::{BodySpec, ElementKind, ElementSpec, STANDARD_GRAVITY, TrackSpec, VehicleSpec};
 
@@ -60,15 +64,6 @@ pub const MAX_DOF: usize = 8;
 
 /// Most slopes of a piecewise-linear damper.
 pub const MAX_SLOPES: usize = 16;
-
-/// The road input of a run: every track is `amplitude sin(2 pi freq_hz (t - delay) + phase)`.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct HarmonicRoad {
-    /// Amplitude \[m\] (0: a flat road).
-    pub amplitude: f64,
-    /// Frequency \[Hz\] (> 0).
-    pub freq_hz: f64,
-}
 
 /// The vehicle's mode: its elements' regimes in one number (mixed radix, see
 /// [`Vehicle::regimes`] and [`Vehicle::mode_label`]).
@@ -119,7 +114,7 @@ struct Element {
 #[derive(Debug, Clone)]
 pub struct Vehicle<const N: usize> {
     spec: VehicleSpec,
-    road: HarmonicRoad,
+    road: Road,
     dof_names: Vec<String>,
     state_names: Vec<String>,
     state_units: Vec<&'static str>,
@@ -127,8 +122,9 @@ pub struct Vehicle<const N: usize> {
     elements: Vec<Element>,
     /// Global guard id -> (element, local guard).
     guards: Vec<(usize, usize)>,
-    /// Per track: complex amplitude `A e^{i (phase - omega delay)}` and delay \[s\].
-    tracks: Vec<(Complex<f64>, f64)>,
+    /// Per track: the road under it, in time.
+    tracks: Vec<TrackInput>,
+    /// The angular frequency of a harmonic road (0 otherwise).
     omega: f64,
     modes: usize,
     q_static: Vec<f64>,
@@ -178,7 +174,8 @@ impl VehicleSpec {
 impl<const N: usize> Vehicle<N> {
     /// Assemble `spec` for the road input `road`. Every field is checked; an error names the
     /// first bad one by its path (`elements[2].stiffness`).
-    pub fn new(spec: &VehicleSpec, road: HarmonicRoad) -> Result<Self> {
+    pub fn new(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Self> {
+        let road: Road = road.into();
         let n = spec.dof();
         if spec.bodies.is_empty() {
             return Err(bad("bodies".into(), "a vehicle needs at least one body"));
@@ -204,19 +201,36 @@ impl<const N: usize> Vehicle<N> {
                 format!("= {}: must be finite and >= 0 [m/s^2]", spec.gravity),
             ));
         }
-        if !(road.amplitude.is_finite() && road.amplitude >= 0.0 && road.amplitude <= 1e6) {
-            return Err(Error::InvalidParameter {
-                name: "amplitude",
-                value: road.amplitude,
-                why: "the road amplitude must be finite, >= 0 and at most 1e6",
-            });
-        }
-        if !(road.freq_hz.is_finite() && road.freq_hz > 0.0 && road.freq_hz <= 1e5) {
-            return Err(Error::InvalidParameter {
-                name: "freq_hz",
-                value: road.freq_hz,
-                why: "the excitation frequency must be finite, > 0 and at most 1e5 Hz",
-            });
+        let mut omega = 0.0;
+        match &road {
+            Road::Harmonic(h) => {
+                if !(h.amplitude.is_finite() && h.amplitude >= 0.0 && h.amplitude <= 1e6) {
+                    return Err(Error::InvalidParameter {
+                        name: "amplitude",
+                        value: h.amplitude,
+                        why: "the road amplitude must be finite, >= 0 and at most 1e6",
+                    });
+                }
+                if !(h.freq_hz.is_finite() && h.freq_hz > 0.0 && h.freq_hz <= 1e5) {
+                    return Err(Error::InvalidParameter {
+                        name: "freq_hz",
+                        value: h.freq_hz,
+                        why: "the excitation frequency must be finite, > 0 and at most 1e5 Hz",
+                    });
+                }
+                omega = 2.0 * std::f64::consts::PI * h.freq_hz;
+            }
+            Road::Surfaces { tracks, .. } => {
+                if let Some((name, _)) = tracks
+                    .iter()
+                    .find(|(name, _)| !spec.tracks.iter().any(|t| &t.name == name))
+                {
+                    return Err(bad(
+                        "tracks".into(),
+                        format!("the road names a track `{name}` the model does not have"),
+                    ));
+                }
+            }
         }
         // Degrees of freedom.
         let mut dof_names = Vec::new();
@@ -296,7 +310,6 @@ impl<const N: usize> Vehicle<N> {
             ));
         }
         // Tracks and their delays.
-        let omega = 2.0 * std::f64::consts::PI * road.freq_hz;
         let x_front = spec
             .tracks
             .iter()
@@ -328,8 +341,7 @@ impl<const N: usize> Vehicle<N> {
                     }
                 }
             };
-            let p = Complex::from_polar(road.amplitude, t.phase - omega * delay);
-            tracks.push((p, delay));
+            tracks.push(TrackInput::new(&road, &t.name, t.phase, delay, spec.speed)?);
         }
         // Elements.
         let point = |field: String, r: &str| -> Result<DVector<f64>> {
@@ -551,7 +563,7 @@ impl<const N: usize> Vehicle<N> {
     }
 
     /// Assemble and wrap as a runnable system.
-    pub fn system(spec: &VehicleSpec, road: HarmonicRoad) -> Result<Declared<Self, N>> {
+    pub fn system(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Declared<Self, N>> {
         Declared::new(Self::new(spec, road)?)
     }
 
@@ -561,8 +573,8 @@ impl<const N: usize> Vehicle<N> {
     }
 
     /// The road input.
-    pub fn road(&self) -> HarmonicRoad {
-        self.road
+    pub fn road(&self) -> &Road {
+        &self.road
     }
 
     /// Names of the state components: the degrees of freedom (`body.z`, `body.pitch`,
@@ -647,15 +659,12 @@ impl<const N: usize> Vehicle<N> {
 
     /// The road height of track `track` at `t` \[m\] and its rate \[m/s\].
     pub fn track(&self, track: usize, t: f64) -> (f64, f64) {
-        let (p, _) = self.tracks[track];
-        // z = Re(-i P e^{i w t}) = |P| sin(w t + arg P)
-        let ph = self.omega * t + p.arg();
-        (p.norm() * ph.sin(), p.norm() * self.omega * ph.cos())
+        self.tracks[track].at(t)
     }
 
     /// Delay of each track \[s\].
     pub fn track_delays(&self) -> Vec<f64> {
-        self.tracks.iter().map(|&(_, d)| d).collect()
+        self.tracks.iter().map(|t| t.delay).collect()
     }
 
     fn deflection(&self, e: &Element, t: f64, x: &State<N>) -> (f64, f64) {
@@ -730,31 +739,37 @@ impl<const N: usize> Vehicle<N> {
         }
     }
 
-    /// The excitation angular frequency \[rad/s\].
+    /// The excitation angular frequency of a harmonic road \[rad/s\] (0 for other roads).
     pub fn omega(&self) -> f64 {
         self.omega
     }
 
     fn time_terms(&self, e: &Element, rate: bool, scale: f64) -> TimeFunction {
         let mut h = Forcing::none();
-        if self.road.amplitude == 0.0 {
-            return h;
-        }
         for &(tr, s) in &e.road {
-            let (p, _) = self.tracks[tr];
-            // z = Re(-i P e^{iwt}), dz/dt = Re(w P e^{iwt})
-            let c = if rate {
-                p * self.omega
-            } else {
-                Complex::new(0.0, -1.0) * p
-            };
-            h.terms.push(ExpPolyTerm {
-                coeff: CVector::<1>::new(c * (s * scale)),
-                rate: Complex::new(0.0, self.omega),
-                power: 0,
-            });
+            let ti = &self.tracks[tr];
+            for &(p, w) in &ti.harmonics {
+                // z = Re(-i P e^{iwt}), dz/dt = Re(w P e^{iwt})
+                let c = if rate {
+                    p * w
+                } else {
+                    Complex::new(0.0, -1.0) * p
+                };
+                h.terms.push(ExpPolyTerm {
+                    coeff: CVector::<1>::new(c * (s * scale)),
+                    rate: Complex::new(0.0, w),
+                    power: 0,
+                });
+            }
+            if let Some(pr) = &ti.profile {
+                h = h.with_input(
+                    pr.clone(),
+                    u32::from(rate),
+                    State::<1>::new(s * scale),
+                );
+            }
         }
-        h
+        h.merged()
     }
 }
 
@@ -1057,7 +1072,11 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
         let mut k = DMatrix::<f64>::zeros(n, n);
         let mut c = DMatrix::<f64>::zeros(n, n);
         let mut b = DVector::<f64>::zeros(n);
-        let mut road = nalgebra::DVector::<Complex<f64>>::zeros(n);
+        // Road terms: per angular frequency, the generalised force's complex amplitude; per
+        // profile and derivative order, its coefficient vector.
+        let mut road: Vec<(f64, DVector<Complex<f64>>)> = Vec::new();
+        let mut profile: Vec<(std::sync::Arc<super::profile::Profile>, u32, DVector<f64>)> =
+            Vec::new();
         let mut guards = Vec::new();
         for e in &self.elements {
             let r = regime_of(e, mode);
@@ -1068,12 +1087,39 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
             // Generalised force -j F; the static loads cancel gravity, so only the
             // difference from the element's static force remains.
             b -= (law.f - e.f0) * &e.j;
-            if self.road.amplitude != 0.0 {
-                for &(tr, s) in &e.road {
-                    let (p, _) = self.tracks[tr];
-                    let amp = Complex::new(0.0, -1.0) * p * law.k + p * (self.omega * law.c);
+            for &(tr, s) in &e.road {
+                let ti = &self.tracks[tr];
+                for &(p, w) in &ti.harmonics {
+                    let amp = Complex::new(0.0, -1.0) * p * law.k + p * (w * law.c);
+                    let slot = match road.iter().position(|(rw, _)| *rw == w) {
+                        Some(i) => i,
+                        None => {
+                            road.push((w, DVector::zeros(n)));
+                            road.len() - 1
+                        }
+                    };
                     for i in 0..n {
-                        road[i] -= amp * (s * e.j[i]);
+                        road[slot].1[i] -= amp * (s * e.j[i]);
+                    }
+                }
+                if let Some(pr) = &ti.profile {
+                    for (order, coef) in [(0u32, law.k), (1, law.c)] {
+                        if coef == 0.0 {
+                            continue;
+                        }
+                        let slot = match profile
+                            .iter()
+                            .position(|(q, o, _)| std::sync::Arc::ptr_eq(q, pr) && *o == order)
+                        {
+                            Some(i) => i,
+                            None => {
+                                profile.push((pr.clone(), order, DVector::zeros(n)));
+                                profile.len() - 1
+                            }
+                        };
+                        for i in 0..n {
+                            profile[slot].2[i] -= coef * s * e.j[i];
+                        }
                     }
                 }
             }
@@ -1098,7 +1144,6 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
         }
         let mut a = SMatrix::<f64, N, N>::zeros();
         let mut fconst = State::<N>::zeros();
-        let mut froad = CVector::<N>::zeros();
         for i in 0..n {
             a[(i, n + i)] = 1.0;
             let m = self.mass[i];
@@ -1107,18 +1152,32 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
                 a[(n + i, n + j)] = -c[(i, j)] / m;
             }
             fconst[n + i] = b[i] / m;
-            froad[n + i] = road[i] / m;
         }
         let mut forcing = Forcing::none();
         if fconst.iter().any(|&v| v != 0.0) {
             forcing = forcing.with(ExpPolyTerm::constant(fconst));
         }
-        if froad.iter().any(|v| v.re != 0.0 || v.im != 0.0) {
-            forcing = forcing.with(ExpPolyTerm {
-                coeff: froad,
-                rate: Complex::new(0.0, self.omega),
-                power: 0,
-            });
+        for (w, amp) in &road {
+            let mut froad = CVector::<N>::zeros();
+            for i in 0..n {
+                froad[n + i] = amp[i] / self.mass[i];
+            }
+            if froad.iter().any(|v| v.re != 0.0 || v.im != 0.0) {
+                forcing = forcing.with(ExpPolyTerm {
+                    coeff: froad,
+                    rate: Complex::new(0.0, *w),
+                    power: 0,
+                });
+            }
+        }
+        for (pr, order, coef) in profile {
+            let mut v = State::<N>::zeros();
+            for i in 0..n {
+                v[n + i] = coef[i] / self.mass[i];
+            }
+            if v.iter().any(|&c| c != 0.0) {
+                forcing = forcing.with_input(pr, order, v);
+            }
         }
         ModeSpec {
             matrix: a,
@@ -1145,7 +1204,7 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
 macro_rules! with_vehicle {
     ($spec:expr, $road:expr, |$v:ident, $n:ident| $body:expr) => {{
         let spec: &$crate::model::vehicle::VehicleSpec = $spec;
-        let road: $crate::model::vehicle::HarmonicRoad = $road;
+        let road: $crate::model::vehicle::Road = ($road).into();
         match spec.dof() {
             1 => $crate::with_vehicle!(@run spec, road, $v, $n, 2, $body),
             2 => $crate::with_vehicle!(@run spec, road, $v, $n, 4, $body),
@@ -1164,7 +1223,7 @@ macro_rules! with_vehicle {
     (@run $spec:ident, $road:ident, $v:ident, $n:ident, $dim:literal, $body:expr) => {{
         #[allow(non_upper_case_globals, dead_code)]
         const $n: usize = $dim;
-        let $v = $crate::model::vehicle::Vehicle::<$dim>::system($spec, $road)?;
+        let $v = $crate::model::vehicle::Vehicle::<$dim>::system($spec, $road.clone())?;
         $body
     }};
 }

@@ -1,0 +1,271 @@
+//! The closed-form response to a piecewise-polynomial forcing (road profiles).
+//!
+//! Between two knots the piecewise part of the forcing is a cubic in the offset `s` from the
+//! step's start, `f(t0 + s) = sum_j G_j s^j` (the [`Forcing::input_taylor`] of the signals,
+//! plus the mode's constant and polynomial terms, which are folded in). Its response from a
+//! zero state is
+//!
+//! ```text
+//! x_in(s) = sum_j Psi_j(s) G_j,   Psi_j(s) = integral_0^s exp(A (s - r)) r^j dr
+//!         = V [ j! s^(j+1) phi_(j+1)(Lambda s) ] V^-1          (modal form)
+//! ```
+//!
+//! with `phi_k(z) = sum_i z^i / (i + k)!`, evaluated by its series for `|z| < 2` and by the
+//! recurrence `phi_(k+1) = (phi_k - 1/k!) / z` beyond, so that zero and small eigenvalues (a
+//! wheel in the air) need no special case. For a defective matrix the response comes from the
+//! exponential of `[[A, H], [0, J]]` (J the shift of `1, s, s^2/2, s^3/6`). For the step
+//! lengths met most (the nominal scan step and the profile's knot spacing) `exp(A h)` and the
+//! four `Psi_j(h)` are computed once per mode from one block exponential (Van Loan), so such
+//! a step costs a few real matrix-vector products.
+
+use nalgebra::{Complex, DMatrix, SMatrix, SVector};
+
+use crate::model::{Forcing, State};
+
+type C = Complex<f64>;
+
+/// Precomputed propagators of one step length `h`.
+#[derive(Debug, Clone)]
+pub(crate) struct Propagator<const N: usize> {
+    pub h: f64,
+    /// `exp(A h)`.
+    pub phi: SMatrix<f64, N, N>,
+    /// `Psi_j(h)`, j = 0..=3.
+    pub psi: [SMatrix<f64, N, N>; 4],
+}
+
+/// The piecewise-polynomial part of a mode's forcing.
+#[derive(Debug, Clone)]
+pub(crate) struct InputForm<const N: usize> {
+    /// The forcing's own polynomial terms `Re(c) t^p` (p <= 3), folded into `G`.
+    poly: Vec<(u32, State<N>)>,
+    /// Whether every exponential-polynomial term was folded (the forcing is then piecewise
+    /// polynomial throughout and a matched step is `phi x0 + sum psi_j G_j`).
+    pub all_polynomial: bool,
+    pub props: Vec<Propagator<N>>,
+}
+
+/// `1 / k!`.
+#[cfg(test)]
+fn inv_fact(k: usize) -> f64 {
+    (1..=k).fold(1.0, |acc, i| acc / i as f64)
+}
+
+/// `1 / (4 + i)!` for i = 0..SERIES: the series of `phi_4`.
+const SERIES: usize = 20;
+const PHI4_SERIES: [f64; SERIES] = {
+    let mut c = [0.0; SERIES];
+    let mut f = 24.0;
+    let mut i = 0;
+    while i < SERIES {
+        c[i] = 1.0 / f;
+        f *= (i + 5) as f64;
+        i += 1;
+    }
+    c
+};
+
+/// `phi_1(z) .. phi_4(z)`, given `e = exp(z)`. For `|z| < 1`, `phi_4` by its series (20
+/// terms: 1/24! < 1e-23) and the others by the stable backward recurrence
+/// `phi_k = z phi_(k+1) + 1/k!`; beyond, forward from `phi_1 = (e - 1)/z`.
+pub(crate) fn phis(z: C, e: C) -> [C; 4] {
+    let r2 = z.norm_sqr();
+    if r2 < 1.0 {
+        // Terms enough for |z|^n / (n + 4)! below 1e-18 / 24.
+        let n = if r2 < 1.0 / 256.0 {
+            7
+        } else if r2 < 1.0 / 16.0 {
+            10
+        } else {
+            SERIES
+        };
+        let mut p4 = C::new(0.0, 0.0);
+        for &c in PHI4_SERIES[..n].iter().rev() {
+            p4 = p4 * z + c;
+        }
+        let p3 = z * p4 + 1.0 / 6.0;
+        let p2 = z * p3 + 0.5;
+        let p1 = z * p2 + 1.0;
+        [p1, p2, p3, p4]
+    } else {
+        let p1 = (e - 1.0) / z;
+        let p2 = (p1 - 1.0) / z;
+        let p3 = (p2 - 0.5) / z;
+        let p4 = (p3 - 1.0 / 6.0) / z;
+        [p1, p2, p3, p4]
+    }
+}
+
+impl<const N: usize> InputForm<N> {
+    /// Split `forcing`: returns the form and the exponential-polynomial terms that stay with
+    /// the modal or augmented formulation.
+    pub fn split(forcing: &Forcing<N>) -> (Self, Forcing<N>) {
+        let mut rest = Forcing::none();
+        let mut poly = Vec::new();
+        for t in &forcing.terms {
+            if t.rate == C::new(0.0, 0.0) && t.power <= 3 {
+                poly.push((t.power, t.coeff.map(|c| c.re)));
+            } else {
+                rest.terms.push(*t);
+            }
+        }
+        let all_polynomial = rest.terms.is_empty();
+        (
+            InputForm {
+                poly,
+                all_polynomial,
+                props: Vec::new(),
+            },
+            rest,
+        )
+    }
+
+    /// Precompute the propagators of step length `h` (ignored if not finite and > 0).
+    pub fn precompute(&mut self, a: &SMatrix<f64, N, N>, h: f64) {
+        if !(h.is_finite() && h > 0.0) || self.props.iter().any(|p| p.h == h) {
+            return;
+        }
+        let n = 5 * N;
+        let mut k = DMatrix::<f64>::zeros(n, n);
+        for i in 0..N {
+            for j in 0..N {
+                k[(i, j)] = a[(i, j)] * h;
+            }
+            for b in 0..4 {
+                k[(b * N + i, (b + 1) * N + i)] = h;
+            }
+        }
+        let e = k.exp();
+        let phi = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
+        let mut psi = [SMatrix::<f64, N, N>::zeros(); 4];
+        for (jj, p) in psi.iter_mut().enumerate() {
+            let f = (1..=jj).map(|i| i as f64).product::<f64>();
+            *p = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, (jj + 1) * N + j)] * f);
+        }
+        if phi.iter().chain(psi.iter().flatten()).all(|v| v.is_finite()) {
+            self.props.push(Propagator { h, phi, psi });
+        }
+    }
+
+    /// `G_0..G_3` of the piecewise-polynomial part about `t0`.
+    pub fn taylor(&self, forcing: &Forcing<N>, t0: f64) -> [State<N>; 4] {
+        let mut g = forcing.input_taylor(t0);
+        for &(p, c) in &self.poly {
+            // t^p = (t0 + s)^p = sum_j binom(p, j) t0^(p-j) s^j
+            let mut binom = 1.0;
+            for j in 0..=p as usize {
+                g[j] += c * (binom * t0.powi(p as i32 - j as i32));
+                binom = binom * (p as usize - j) as f64 / (j + 1) as f64;
+            }
+        }
+        g
+    }
+
+    /// The propagator precomputed for a step of length `h` (equal within 8 ulps of the
+    /// step's end time: a shift below the resolution of `t`).
+    pub fn matched(&self, h: f64, t_end: f64) -> Option<&Propagator<N>> {
+        let tol = 8.0 * f64::EPSILON * t_end.abs().max(h);
+        self.props.iter().find(|p| (p.h - h).abs() <= tol)
+    }
+
+    /// The response at offset `s` from a zero state, in modal form: `g` are the modal
+    /// coordinates `V^-1 G_j`.
+    /// `conj_of[k]` names an earlier eigenvalue whose conjugate `lambda_k` is (its response
+    /// is then that one's conjugate, as `G` is real), or is `usize::MAX`.
+    pub fn modal_response(
+        lambda: &SVector<C, N>,
+        conj_of: &[usize; N],
+        v_re: &SMatrix<f64, N, N>,
+        v_im: &SMatrix<f64, N, N>,
+        g: &[SVector<C, N>; 4],
+        s: f64,
+    ) -> State<N> {
+        let mut w = SVector::<C, N>::zeros();
+        for k in 0..N {
+            if conj_of[k] != usize::MAX {
+                w[k] = w[conj_of[k]].conj();
+                continue;
+            }
+            let z = lambda[k] * s;
+            let p = phis(z, z.exp());
+            // j! s^(j+1) phi_(j+1)
+            let mut sj = s;
+            let mut jf = 1.0;
+            let mut acc = C::new(0.0, 0.0);
+            for j in 0..4 {
+                if j > 0 {
+                    jf *= j as f64;
+                }
+                acc += g[j][k] * p[j] * (jf * sj);
+                sj *= s;
+            }
+            w[k] = acc;
+        }
+        v_re * w.map(|c| c.re) - v_im * w.map(|c| c.im)
+    }
+
+    /// The response at offset `s` from a zero state, for any matrix: the exponential of
+    /// `[[A, H], [0, J]] s`.
+    pub fn augmented_response(a: &SMatrix<f64, N, N>, g: &[State<N>; 4], s: f64) -> State<N> {
+        let n = N + 4;
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        let mut jf = 1.0;
+        for j in 0..4 {
+            if j > 0 {
+                jf *= j as f64;
+            }
+            for i in 0..N {
+                m[(i, N + j)] = g[j][i] * jf * s;
+            }
+        }
+        for i in 0..N {
+            for j in 0..N {
+                m[(i, j)] = a[(i, j)] * s;
+            }
+        }
+        for j in 1..4 {
+            m[(N + j, N + j - 1)] = s;
+        }
+        let e = m.exp();
+        State::<N>::from_fn(|i, _| e[(i, N)])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn phi_functions_match_their_definitions_on_both_branches() {
+        for z in [
+            C::new(1e-9, 0.0),
+            C::new(-0.3, 1.1),
+            C::new(0.99, 0.0),
+            C::new(1.01, 0.0),
+            C::new(0.0, -0.999),
+            C::new(1.9, 0.0),
+            C::new(-40.0, 70.0),
+            C::new(0.0, 0.0),
+        ] {
+            let p = phis(z, z.exp());
+            // phi_1 by its integral definition int_0^1 e^{z(1-r)} dr, 2000-point Gauss-free
+            // Simpson (independent of both branches)
+            let m = 20000;
+            for (k, pk) in p.iter().enumerate() {
+                // phi_k(z) = int_0^1 e^{(1-r) z} r^{k-1} / (k-1)! dr
+                let f = |r: f64| (z * (1.0 - r)).exp() * r.powi(k as i32) * inv_fact(k);
+                let mut acc = f(0.0) + f(1.0);
+                for i in 1..m {
+                    let r = i as f64 / m as f64;
+                    acc += f(r) * if i % 2 == 1 { 4.0 } else { 2.0 };
+                }
+                let simpson = acc / (3.0 * m as f64);
+                assert!(
+                    (pk - simpson).norm() <= 1e-10 * simpson.norm().max(1e-3),
+                    "phi_{} at {z}: {pk} vs {simpson}",
+                    k + 1
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,299 @@
+//! Road inputs into vehicles: profiles (bump, pothole, sampled ISO 8608 roads) whose knots are
+//! forcing breakpoints of the exact integrator, and sums of harmonics; each against an
+//! independent reference (a closed form derived by hand for a linear oscillator, Dopri5 at
+//! rtol 1e-12, the road itself under each track).
+
+use jounce::exact::Exact;
+use jounce::integrators::{Dopri5, Rk4};
+use jounce::model::input::{HarmonicProfile, Iso8608Class};
+use jounce::model::profile::Profile;
+use jounce::model::vehicle::{
+    BodySpec, ElementKind, ElementSpec, Road, Surface, TrackSpec, Vehicle, VehicleSpec, presets,
+};
+use jounce::model::{HybridSystem, State};
+use jounce::{SolveOptions, solve};
+
+fn dense() -> SolveOptions {
+    SolveOptions {
+        dense: true,
+        ..SolveOptions::default()
+    }
+}
+
+/// One body on a spring (and optionally a damper) standing on the road.
+fn oscillator(m: f64, k: f64, c: f64, speed: f64) -> VehicleSpec {
+    let mut spring = ElementSpec::new("spring", ElementKind::Spring)
+        .between("body", None)
+        .stiffness(k);
+    spring.road = Some("road".into());
+    let mut elements = vec![spring];
+    if c > 0.0 {
+        let mut d = ElementSpec::new("damper", ElementKind::Damper).between("body", None);
+        d.damping = Some(c);
+        d.road = Some("road".into());
+        elements.push(d);
+    }
+    VehicleSpec {
+        name: "oscillator".into(),
+        description: String::new(),
+        gravity: 9.81,
+        speed: Some(speed),
+        bodies: vec![BodySpec {
+            name: "body".into(),
+            mass: m,
+            pitch_inertia: None,
+            roll_inertia: None,
+            points: Default::default(),
+        }],
+        tracks: vec![TrackSpec {
+            name: "road".into(),
+            x: 0.0,
+            phase: 0.0,
+        }],
+        elements,
+    }
+}
+
+/// The undamped oscillator `x'' + w^2 x = w^2 z(t)` over a smoothstep bump, in closed form:
+/// on each cubic piece of `z` the particular solution is `z - z''/w^2` (z'''' = 0), and the
+/// free solution is matched to position and velocity at every knot.
+fn bump_closed_form(w: f64, t0: f64, tau: f64, h: f64, t: f64) -> (f64, f64) {
+    // piece k on [t0 + k tau, t0 + (k+1) tau): sign s, z = h (b + s (3u^2 - 2u^3)), u = (t - start)/tau
+    let piece = |k: usize, t: f64| -> (f64, f64, f64, f64) {
+        let (base, s) = if k == 0 { (0.0, 1.0) } else { (1.0, -1.0) };
+        let u = (t - t0 - k as f64 * tau) / tau;
+        let z = h * (base + s * (3.0 * u * u - 2.0 * u * u * u));
+        let z1 = h * s * (6.0 * u - 6.0 * u * u) / tau;
+        let z2 = h * s * (6.0 - 12.0 * u) / (tau * tau);
+        let z3 = h * s * (-12.0) / (tau * tau * tau);
+        (z, z1, z2, z3)
+    };
+    if t <= t0 {
+        return (0.0, 0.0);
+    }
+    let (mut x, mut v) = (0.0, 0.0);
+    let mut start = t0;
+    for k in 0..3 {
+        let end = if k < 2 { start + tau } else { f64::INFINITY };
+        // particular solution and its rate at time tt on this piece
+        let xp = |tt: f64| -> (f64, f64) {
+            if k == 2 {
+                (0.0, 0.0)
+            } else {
+                let (z, z1, z2, z3) = piece(k, tt);
+                (z - z2 / (w * w), z1 - z3 / (w * w))
+            }
+        };
+        let (p0, q0) = xp(start);
+        let (a, b) = (x - p0, (v - q0) / w);
+        let tt = t.min(end);
+        let s = tt - start;
+        let (p, q) = xp(tt);
+        x = p + a * (w * s).cos() + b * (w * s).sin();
+        v = q - a * w * (w * s).sin() + b * w * (w * s).cos();
+        if t <= end {
+            return (x, v);
+        }
+        start = end;
+    }
+    (x, v)
+}
+
+/// A bump under an undamped oscillator: the exact integrator's trajectory and its peak
+/// against the closed form, and Dopri5 and RK4 (which end their steps on the knots too)
+/// within their own accuracy.
+#[test]
+fn bump_response_matches_the_closed_form() {
+    let (m, k, v): (f64, f64, f64) = (300.0, 30e3, 5.0);
+    let w = (k / m).sqrt(); // 10 rad/s
+    let (x0, len, h) = (1.0, 0.6, 0.03);
+    let spec = oscillator(m, k, 0.0, v);
+    let road = Road::surface(Surface::Profile(Profile::bump(x0, len, h).unwrap()));
+    let car = Vehicle::<2>::system(&spec, road).unwrap();
+    let ivp = car.description().ivp_at_rest(2.0);
+    let (t0, tau) = (x0 / v, 0.5 * len / v);
+    let ex = solve(&car, &mut Exact::new(), &ivp, &dense()).unwrap();
+    let dp = solve(
+        &car,
+        &mut Dopri5::new().tolerances(1e-12, 1e-14),
+        &ivp,
+        &dense(),
+    )
+    .unwrap();
+    let rk = solve(&car, &mut Rk4::new(1e-4), &ivp, &dense()).unwrap();
+    let (mut worst_ex, mut worst_dp, mut worst_rk) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut peak_ref, mut peak_ex) = (0.0f64, 0.0f64);
+    for i in 0..=4000 {
+        let t = 2.0 * i as f64 / 4000.0;
+        let (x, xd) = bump_closed_form(w, t0, tau, h, t);
+        let want = State::<2>::new(x, xd);
+        let scale = h * w;
+        worst_ex = worst_ex.max((ex.eval(t).unwrap() - want).amax() / scale);
+        worst_dp = worst_dp.max((dp.eval(t).unwrap() - want).amax() / scale);
+        worst_rk = worst_rk.max((rk.eval(t).unwrap() - want).amax() / scale);
+        peak_ref = peak_ref.max(x);
+        peak_ex = peak_ex.max(ex.eval(t).unwrap()[0]);
+    }
+    println!("bump: exact {worst_ex:.2e}, dopri5 {worst_dp:.2e}, rk4 {worst_rk:.2e} (relative to h w)");
+    assert!(worst_ex < 1e-13, "exact {worst_ex}");
+    assert!(worst_dp < 1e-10, "dopri5 {worst_dp}");
+    assert!(worst_rk < 1e-9, "rk4 {worst_rk}");
+    // The peak on a 0.5 ms grid: the same samples of both, so equal to the trajectory's accuracy.
+    assert!((peak_ex - peak_ref).abs() < 1e-14, "{peak_ex} vs {peak_ref}");
+    assert!(peak_ref > 0.5 * h, "the bump excites the oscillator: peak {peak_ref}");
+}
+
+/// A damped oscillator over a sampled cubic-spline road and a linear one: exact against
+/// Dopri5 at rtol 1e-12 (both step onto every knot).
+#[test]
+fn sampled_profiles_exact_against_dopri5() {
+    let spec = oscillator(300.0, 30e3, 1500.0, 10.0);
+    let iso = HarmonicProfile::iso8608(Iso8608Class::D, 0.05, 3.0, 200, 7).unwrap();
+    for cubic in [false, true] {
+        let p = iso.sampled(40.0, 0.1, cubic).unwrap();
+        let car = Vehicle::<2>::system(&spec, Road::surface(Surface::Profile(p))).unwrap();
+        let ivp = car.description().ivp_at_rest(4.0);
+        let ex = solve(&car, &mut Exact::new(), &ivp, &dense()).unwrap();
+        let dp = solve(
+            &car,
+            &mut Dopri5::new().tolerances(1e-12, 1e-14),
+            &ivp,
+            &dense(),
+        )
+        .unwrap();
+        let mut worst = 0.0f64;
+        let mut scale = 0.0f64;
+        for i in 0..=2000 {
+            let t = 4.0 * i as f64 / 2000.0;
+            let (a, b) = (ex.eval(t).unwrap(), dp.eval(t).unwrap());
+            worst = worst.max((a - b).amax());
+            scale = scale.max(b.amax());
+        }
+        println!(
+            "sampled (cubic {cubic}): |exact - dopri5| {:.2e} of {scale:.3e}",
+            worst
+        );
+        assert!(worst < 1e-9 * scale, "cubic {cubic}: {worst} of {scale}");
+        assert!(ex.stats.accepted_steps >= 400, "a step per knot at least");
+    }
+}
+
+/// A sum of harmonics as a surface equals the same road sampled finely; every track of the
+/// half car sees the road delayed by its distance behind the front axle.
+#[test]
+fn half_car_tracks_see_the_road_with_their_wheelbase_delay() {
+    let spec = presets::preset("half-car").unwrap();
+    let v = spec.speed.unwrap();
+    let iso = HarmonicProfile::iso8608(Iso8608Class::C, 0.05, 3.0, 64, 3).unwrap();
+    let harm = Vehicle::<8>::system(&spec, Road::surface(Surface::Harmonics(iso.clone()))).unwrap();
+    let prof = Vehicle::<8>::system(
+        &spec,
+        Road::surface(Surface::Profile(iso.sampled(200.0, 0.01, true).unwrap())),
+    )
+    .unwrap();
+    let wheelbase = presets::A_FRONT + presets::B_REAR;
+    for t in [0.0, 0.7, 1.3, 4.0] {
+        for (tr, behind) in [(0, 0.0), (1, wheelbase)] {
+            let want = if v * t >= behind {
+                iso.height(v * t - behind)
+            } else {
+                iso.height(0.0)
+            };
+            let (zh, _) = harm.description().track(tr, t);
+            let (zp, _) = prof.description().track(tr, t);
+            if v * t >= behind {
+                assert!((zh - want).abs() < 1e-13, "harmonics, track {tr} at {t}");
+            }
+            assert!((zp - want).abs() < 2e-7, "profile, track {tr} at {t}: {zp} vs {want}");
+        }
+    }
+    // And the runs agree (one track, so that no wheel meets the road before its start, where
+    // harmonics continue and a profile holds its first value): exact on the harmonics
+    // (forcing terms) vs exact on the fine spline of the same road.
+    let mut qc = presets::preset("paper").unwrap();
+    qc.speed = Some(v);
+    let harm = Vehicle::<4>::system(&qc, Road::surface(Surface::Harmonics(iso.clone()))).unwrap();
+    let prof = Vehicle::<4>::system(
+        &qc,
+        Road::surface(Surface::Profile(iso.sampled(200.0, 0.01, true).unwrap())),
+    )
+    .unwrap();
+    let ivp = harm.description().ivp_at_rest(3.0);
+    let a = solve(&harm, &mut Exact::new(), &ivp, &dense()).unwrap();
+    let b = solve(&prof, &mut Exact::new(), &ivp, &dense()).unwrap();
+    let (xa, xb) = (a.eval(3.0).unwrap(), b.eval(3.0).unwrap());
+    println!("harmonics vs spline sampled every 0.01 m: {:.2e} of {:.2e}", (xa - xb).amax(), xa.amax());
+    assert!((xa - xb).amax() < 1e-6 * xa.amax(), "{xa} vs {xb}");
+}
+
+/// A pothole deep enough to throw the wheel of quarter-car-stops off the road: lift-off and
+/// landing found by exact and by Dopri5 at the same instants.
+#[test]
+fn pothole_lifts_the_wheel_and_both_integrators_agree() {
+    let mut spec = presets::preset("quarter-car-stops").unwrap();
+    spec.speed = Some(15.0);
+    let road = Road::surface(Surface::Profile(Profile::pothole(3.0, 0.4, 0.08).unwrap()));
+    let car = Vehicle::<4>::system(&spec, road).unwrap();
+    let ivp = car.description().ivp_at_rest(1.0);
+    let ex = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
+    let dp = solve(
+        &car,
+        &mut Dopri5::new().tolerances(1e-12, 1e-14),
+        &ivp,
+        &SolveOptions::default(),
+    )
+    .unwrap();
+    let tyre = car.guard_id("tyre").expect("a tyre guard");
+    let lifts = ex.events.iter().filter(|e| e.guards.contains(&tyre)).count();
+    assert!(lifts >= 2, "the wheel leaves the road and lands: {lifts} tyre events");
+    assert_eq!(ex.events.len(), dp.events.len());
+    let worst = ex
+        .events
+        .iter()
+        .zip(&dp.events)
+        .map(|(a, b)| {
+            assert_eq!(a.guards, b.guards);
+            (a.t - b.t).abs()
+        })
+        .fold(0.0, f64::max);
+    println!("pothole: {} events, worst instant gap {worst:.2e} s", ex.events.len());
+    assert!(worst < 1e-9, "{worst}");
+}
+
+/// Left and right wheel paths: the full car's right tracks get their own surface, the left
+/// ones the default; a track the model lacks is refused by name.
+#[test]
+fn per_track_surfaces_and_bad_track_names() {
+    let spec = presets::preset("full-car").unwrap();
+    let left = Profile::bump(2.0, 0.5, 0.05).unwrap();
+    let right = Profile::ramp(4.0, 1.0, 0.02).unwrap();
+    let mut road = Road::surface(Surface::Profile(left.clone()));
+    for t in spec.tracks.iter().filter(|t| t.name.ends_with("right")) {
+        road = road.with_track(&t.name, Surface::Profile(right.clone()));
+    }
+    let car = Vehicle::<14>::system(&spec, road).unwrap();
+    let v = spec.speed.unwrap();
+    let x_front = spec.tracks.iter().map(|t| t.x).fold(f64::MIN, f64::max);
+    for (i, t) in spec.tracks.iter().enumerate() {
+        for time in [0.05, 0.12, 0.2, 0.3, 0.5] {
+            let dist = v * time - (x_front - t.x);
+            let p = if t.name.ends_with("right") { &right } else { &left };
+            let want = p.value(dist);
+            let (z, _) = car.description().track(i, time);
+            assert!((z - want).abs() < 1e-15, "{} at {time}: {z} vs {want}", t.name);
+        }
+    }
+    let ivp = car.description().ivp_at_rest(1.0);
+    let sol = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
+    assert_eq!(sol.t_final, 1.0);
+    let bad = Road::surface(Surface::Flat).with_track("nowhere", Surface::Flat);
+    let e = Vehicle::<14>::new(&spec, bad).unwrap_err().to_string();
+    assert!(e.contains("nowhere"), "{e}");
+    let mut no_speed = presets::preset("paper").unwrap();
+    no_speed.speed = None;
+    let e = Vehicle::<4>::new(&no_speed, Road::surface(Surface::Profile(left)))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("speed"), "{e}");
+    let _ = car.next_breakpoint(jounce::model::vehicle::VehicleMode(0), 0.0);
+}
