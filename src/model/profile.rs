@@ -21,7 +21,7 @@
 //! let b = Profile::bump(2.0, 0.5, 0.05)?;
 //! assert_eq!(b.value(1.0), 0.0);
 //! assert!((b.value(2.25) - 0.05).abs() < 1e-15); // the crest
-//! assert!(b.value(3.0).abs() < 1e-17);
+//! assert_eq!(b.value(3.0), 0.0);
 //! // at 10 m/s the crest passes at 0.225 s
 //! let t = b.to_time(10.0, 0.0)?;
 //! assert!((t.value(0.225) - 0.05).abs() < 1e-15);
@@ -44,6 +44,9 @@ pub struct Profile {
     knots: Vec<f64>,
     /// Per segment: coefficients of `1, u, u^2, u^3` in the local coordinate `u = x - x_k`.
     coeffs: Vec<[f64; 4]>,
+    /// The level after the last knot (the last segment's end value, or the exact level a
+    /// shape returns to).
+    end: f64,
     /// The last segment looked up: runs move forward through a profile, so the next lookup
     /// is usually there or one on (a hint only; any value is safe).
     hint: AtomicUsize,
@@ -54,6 +57,7 @@ impl Clone for Profile {
         Profile {
             knots: self.knots.clone(),
             coeffs: self.coeffs.clone(),
+            end: self.end,
             hint: AtomicUsize::new(0),
         }
     }
@@ -61,7 +65,7 @@ impl Clone for Profile {
 
 impl PartialEq for Profile {
     fn eq(&self, other: &Self) -> bool {
-        self.knots == other.knots && self.coeffs == other.coeffs
+        self.knots == other.knots && self.coeffs == other.coeffs && self.end == other.end
     }
 }
 
@@ -96,9 +100,12 @@ impl Profile {
         if let Some(&c) = coeffs.iter().flatten().find(|c| !c.is_finite()) {
             return Err(bad("coeffs", c, "every coefficient must be finite"));
         }
+        let k = coeffs.len() - 1;
+        let end = horner(&coeffs[k], knots[k + 1] - knots[k]);
         Ok(Profile {
             knots,
             coeffs,
+            end,
             hint: AtomicUsize::new(0),
         })
     }
@@ -156,10 +163,12 @@ impl Profile {
     /// then level.
     pub fn ramp(x0: f64, length: f64, height: f64) -> Result<Self> {
         check_shape(x0, length, height)?;
-        Profile::new(
+        let mut p = Profile::new(
             vec![x0, x0 + length],
             vec![[0.0, height / length, 0.0, 0.0]],
-        )
+        )?;
+        p.end = height;
+        Ok(p)
     }
 
     /// A step of `height` \[m\] at `x0`: the height jumps there. Its rate has no impulse (a
@@ -183,7 +192,9 @@ impl Profile {
         let l = 0.5 * length;
         let up = [0.0, 0.0, 3.0 * height / (l * l), -2.0 * height / (l * l * l)];
         let down = [height, 0.0, -up[2], -up[3]];
-        Profile::new(vec![x0, x0 + l, x0 + length], vec![up, down])
+        let mut p = Profile::new(vec![x0, x0 + l, x0 + length], vec![up, down])?;
+        p.end = 0.0;
+        Ok(p)
     }
 
     /// A pothole of `depth` \[m\] (> 0 goes down) and `length` \[m\]: a [`bump`](Self::bump)
@@ -235,8 +246,7 @@ impl Profile {
         if x < self.knots[0] {
             self.coeffs[0][0]
         } else {
-            let k = self.coeffs.len() - 1;
-            horner(&self.coeffs[k], self.knots[k + 1] - self.knots[k])
+            self.end
         }
     }
 
@@ -281,7 +291,9 @@ impl Profile {
             .iter()
             .map(|c| [c[0], c[1] * speed, c[2] * speed * speed, c[3] * speed.powi(3)])
             .collect();
-        Profile::new(knots, coeffs)
+        let mut p = Profile::new(knots, coeffs)?;
+        p.end = self.end;
+        Ok(p)
     }
 
     /// The most common knot spacing, as the median of the first (up to) 65 segments.
