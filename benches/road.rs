@@ -20,12 +20,20 @@ fn half_car_iso_c(c: &mut Criterion) {
     let car = Vehicle::<8>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap();
     let t_end = 1000.0 / v;
     let ivp = car.description().ivp_at_rest(t_end);
-    let grid: Vec<f64> = (0..=(t_end * 100.0) as usize).map(|i| i as f64 * 0.01).collect();
+    let grid: Vec<f64> = (0..=(t_end * 100.0) as usize)
+        .map(|i| i as f64 * 0.01)
+        .collect();
     let sampled = SolveOptions {
         dense: true,
         ..SolveOptions::default()
     };
-    let reference = solve(&car, &mut Dopri5::new().tolerances(1e-13, 1e-15), &ivp, &sampled).unwrap();
+    let reference = solve(
+        &car,
+        &mut Dopri5::new().tolerances(1e-13, 1e-15),
+        &ivp,
+        &sampled,
+    )
+    .unwrap();
     let score = |name: &str, sol: &jounce::Solution<_, 8>| {
         let (mut worst, mut scale) = (0.0f64, 0.0f64);
         for &t in &grid {
@@ -39,10 +47,19 @@ fn half_car_iso_c(c: &mut Criterion) {
             sol.events.len()
         );
     };
-    score("exact", &solve(&car, &mut Exact::new(), &ivp, &sampled).unwrap());
+    score(
+        "exact",
+        &solve(&car, &mut Exact::new(), &ivp, &sampled).unwrap(),
+    );
     score(
         "dopri5 1e-10",
-        &solve(&car, &mut Dopri5::new().tolerances(1e-10, 1e-12), &ivp, &sampled).unwrap(),
+        &solve(
+            &car,
+            &mut Dopri5::new().tolerances(1e-10, 1e-12),
+            &ivp,
+            &sampled,
+        )
+        .unwrap(),
     );
     let opts = SolveOptions {
         dense: false,
@@ -55,7 +72,13 @@ fn half_car_iso_c(c: &mut Criterion) {
     });
     g.bench_function("dopri5 1e-10", |b| {
         b.iter(|| {
-            solve(&car, &mut Dopri5::new().tolerances(1e-10, 1e-12), &ivp, &opts).unwrap()
+            solve(
+                &car,
+                &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                &ivp,
+                &opts,
+            )
+            .unwrap()
         })
     });
     g.finish();

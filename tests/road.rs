@@ -134,13 +134,21 @@ fn bump_response_matches_the_closed_form() {
         peak_ref = peak_ref.max(x);
         peak_ex = peak_ex.max(ex.eval(t).unwrap()[0]);
     }
-    println!("bump: exact {worst_ex:.2e}, dopri5 {worst_dp:.2e}, rk4 {worst_rk:.2e} (relative to h w)");
+    println!(
+        "bump: exact {worst_ex:.2e}, dopri5 {worst_dp:.2e}, rk4 {worst_rk:.2e} (relative to h w)"
+    );
     assert!(worst_ex < 1e-13, "exact {worst_ex}");
     assert!(worst_dp < 1e-10, "dopri5 {worst_dp}");
     assert!(worst_rk < 1e-9, "rk4 {worst_rk}");
     // The peak on a 0.5 ms grid: the same samples of both, so equal to the trajectory's accuracy.
-    assert!((peak_ex - peak_ref).abs() < 1e-14, "{peak_ex} vs {peak_ref}");
-    assert!(peak_ref > 0.5 * h, "the bump excites the oscillator: peak {peak_ref}");
+    assert!(
+        (peak_ex - peak_ref).abs() < 1e-14,
+        "{peak_ex} vs {peak_ref}"
+    );
+    assert!(
+        peak_ref > 0.5 * h,
+        "the bump excites the oscillator: peak {peak_ref}"
+    );
 }
 
 /// A damped oscillator over a sampled cubic-spline road and a linear one: exact against
@@ -204,7 +212,10 @@ fn half_car_tracks_see_the_road_with_their_wheelbase_delay() {
             if v * t >= behind {
                 assert!((zh - want).abs() < 1e-13, "harmonics, track {tr} at {t}");
             }
-            assert!((zp - want).abs() < 2e-7, "profile, track {tr} at {t}: {zp} vs {want}");
+            assert!(
+                (zp - want).abs() < 2e-7,
+                "profile, track {tr} at {t}: {zp} vs {want}"
+            );
         }
     }
     // And the runs agree (one track, so that no wheel meets the road before its start, where
@@ -222,7 +233,11 @@ fn half_car_tracks_see_the_road_with_their_wheelbase_delay() {
     let a = solve(&harm, &mut Exact::new(), &ivp, &dense()).unwrap();
     let b = solve(&prof, &mut Exact::new(), &ivp, &dense()).unwrap();
     let (xa, xb) = (a.eval(3.0).unwrap(), b.eval(3.0).unwrap());
-    println!("harmonics vs spline sampled every 0.01 m: {:.2e} of {:.2e}", (xa - xb).amax(), xa.amax());
+    println!(
+        "harmonics vs spline sampled every 0.01 m: {:.2e} of {:.2e}",
+        (xa - xb).amax(),
+        xa.amax()
+    );
     assert!((xa - xb).amax() < 1e-6 * xa.amax(), "{xa} vs {xb}");
 }
 
@@ -244,8 +259,15 @@ fn pothole_lifts_the_wheel_and_both_integrators_agree() {
     )
     .unwrap();
     let tyre = car.guard_id("tyre").expect("a tyre guard");
-    let lifts = ex.events.iter().filter(|e| e.guards.contains(&tyre)).count();
-    assert!(lifts >= 2, "the wheel leaves the road and lands: {lifts} tyre events");
+    let lifts = ex
+        .events
+        .iter()
+        .filter(|e| e.guards.contains(&tyre))
+        .count();
+    assert!(
+        lifts >= 2,
+        "the wheel leaves the road and lands: {lifts} tyre events"
+    );
     assert_eq!(ex.events.len(), dp.events.len());
     let worst = ex
         .events
@@ -256,7 +278,10 @@ fn pothole_lifts_the_wheel_and_both_integrators_agree() {
             (a.t - b.t).abs()
         })
         .fold(0.0, f64::max);
-    println!("pothole: {} events, worst instant gap {worst:.2e} s", ex.events.len());
+    println!(
+        "pothole: {} events, worst instant gap {worst:.2e} s",
+        ex.events.len()
+    );
     assert!(worst < 1e-9, "{worst}");
 }
 
@@ -277,10 +302,18 @@ fn per_track_surfaces_and_bad_track_names() {
     for (i, t) in spec.tracks.iter().enumerate() {
         for time in [0.05, 0.12, 0.2, 0.3, 0.5] {
             let dist = v * time - (x_front - t.x);
-            let p = if t.name.ends_with("right") { &right } else { &left };
+            let p = if t.name.ends_with("right") {
+                &right
+            } else {
+                &left
+            };
             let want = p.value(dist);
             let (z, _) = car.description().track(i, time);
-            assert!((z - want).abs() < 1e-15, "{} at {time}: {z} vs {want}", t.name);
+            assert!(
+                (z - want).abs() < 1e-15,
+                "{} at {time}: {z} vs {want}",
+                t.name
+            );
         }
     }
     let ivp = car.description().ivp_at_rest(1.0);

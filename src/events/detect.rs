@@ -381,14 +381,33 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     }
     // The guard turns back inside [sl, sr]: check its extremum.
     let rate = |s: f64| {
-        let x = dense.eval(s);
-        let dx = dense.eval_derivative(s);
+        let (x, dx) = dense.eval_with_derivative(s);
         sys.guard_rate(mode, g, t_a + s, &x, &dx).unwrap_or(0.0)
     };
-    let br = find_root(rate, sl, a, sr, b, tol);
-    stats.root_evals += br.evals;
-    stats.guard_evals += br.evals;
-    let sm = br.hi;
+    let sm = if dense.guard_rate_closed_form(g, sl).is_some() {
+        // Newton on the rate, with its derivative from the closed form.
+        let closed = |s: f64| {
+            let (r, dr) = dense
+                .guard_rate_closed_form(g, s)
+                .unwrap_or((f64::NAN, f64::NAN));
+            (r, dr, 0.0)
+        };
+        let start = if a != b {
+            sl + (sr - sl) * a / (a - b)
+        } else {
+            0.5 * (sl + sr)
+        };
+        let (_, hi, evals) =
+            crate::events::root::newton_bracket(closed, sl, sr, sign(a), tol, start);
+        stats.root_evals += evals;
+        stats.guard_evals += evals;
+        hi
+    } else {
+        let br = find_root(rate, sl, a, sr, b, tol);
+        stats.root_evals += br.evals;
+        stats.guard_evals += br.evals;
+        br.hi
+    };
     let vm = sys.guard(mode, g, t_a + sm, &dense.eval(sm));
     stats.guard_evals += 1;
     let graze = 64.0 * f64::EPSILON * vl.abs().max(vr.abs());

@@ -142,7 +142,11 @@ impl<const N: usize> InputForm<N> {
             let f = (1..=jj).map(|i| i as f64).product::<f64>();
             *p = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, (jj + 1) * N + j)] * f);
         }
-        if phi.iter().chain(psi.iter().flatten()).all(|v| v.is_finite()) {
+        if phi
+            .iter()
+            .chain(psi.iter().flatten())
+            .all(|v| v.is_finite())
+        {
             self.props.push(Propagator { h, phi, psi });
         }
     }
@@ -153,8 +157,8 @@ impl<const N: usize> InputForm<N> {
         for &(p, c) in &self.poly {
             // t^p = (t0 + s)^p = sum_j binom(p, j) t0^(p-j) s^j
             let mut binom = 1.0;
-            for j in 0..=p as usize {
-                g[j] += c * (binom * t0.powi(p as i32 - j as i32));
+            for (j, gj) in g.iter_mut().enumerate().take(p as usize + 1) {
+                *gj += c * (binom * t0.powi(p as i32 - j as i32));
                 binom = binom * (p as usize - j) as f64 / (j + 1) as f64;
             }
         }

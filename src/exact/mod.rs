@@ -117,6 +117,8 @@ pub struct Exact<M, const N: usize> {
     /// nominal steps and recomputed every [`PHASE_REFRESH`] steps and at every restart.
     phase: Vec<nalgebra::Complex<f64>>,
     phase_age: usize,
+    /// The current mode's guard table (modes with a piecewise-polynomial forcing).
+    guards: Option<Arc<GuardTable<N>>>,
 }
 
 /// Default step budget of one run: 10^9 scan steps (about 20 million periods of the fastest
@@ -155,6 +157,7 @@ impl<M, const N: usize> Exact<M, N> {
             work: Work::default(),
             phase: Vec::new(),
             phase_age: usize::MAX,
+            guards: None,
         }
     }
 
@@ -214,7 +217,13 @@ struct Prepared<M, const N: usize> {
     mode: M,
     sol: Arc<ModeSolution<N>>,
     fast: Option<Arc<FastMode<N>>>,
+    /// The watched guards by id, for modes with a piecewise-polynomial forcing (their
+    /// crossings are refined by Newton on the closed form).
+    guards: Option<Arc<GuardTable<N>>>,
 }
+
+/// Linear guards by id (`None`: not watched).
+type GuardTable<const N: usize> = Vec<Option<crate::model::LinearGuard<N>>>;
 
 impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
     /// The closed form of `mode`, prepared on first use.
@@ -277,10 +286,21 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
         } else {
             None
         };
+        let guards = ms.has_input().then(|| {
+            Arc::new(
+                (0..sys.guard_count())
+                    .map(|g| {
+                        sys.guard_direction(mode, g)
+                            .map(|_| sys.linear_guard(mode, g))
+                    })
+                    .collect(),
+            )
+        });
         self.modes.push(Prepared {
             mode,
             sol: Arc::new(ms),
             fast,
+            guards,
         });
         Ok(self.modes.last().expect("just pushed"))
     }
@@ -370,6 +390,7 @@ where
         self.budget.restart(why == Restart::Initial);
         let prepared = self.prepare(sys, mode)?;
         let (ms, fast) = (prepared.sol.clone(), prepared.fast.clone());
+        self.guards = prepared.guards.clone();
         self.t = t;
         self.x = x;
         if let Some(fm) = fast {
@@ -393,6 +414,7 @@ where
             f1: f,
             cache: OnceLock::new(),
             fast: None,
+            guards: None,
         };
         self.current = Some(ms);
         self.phase_age = usize::MAX;
@@ -450,6 +472,7 @@ where
             f1,
             cache: OnceLock::new(),
             fast: None,
+            guards: None,
         };
         self.t = t1;
         self.x = x1;
@@ -514,6 +537,7 @@ impl<M, const N: usize> Exact<M, N> {
             f1,
             cache: OnceLock::new(),
             fast: None,
+            guards: self.guards.clone(),
         };
         self.t = t1;
         self.x = x1;
@@ -589,10 +613,12 @@ pub struct ExactDense<const N: usize> {
     f0: State<N>,
     f1: State<N>,
     /// The modal form's per-step data, computed on the first interior evaluation.
-    cache: OnceLock<Option<ModalCache<N>>>,
+    cache: OnceLock<Option<Box<ModalCache<N>>>>,
     /// A certified-scan step: its mode's data, the point at its start, and whether it is
     /// certified.
     fast: Option<(Arc<FastMode<N>>, FastPoint<N>, bool)>,
+    /// The mode's linear guards (steps of modes with a piecewise-polynomial forcing).
+    guards: Option<Arc<GuardTable<N>>>,
 }
 
 impl<const N: usize> ExactDense<N> {
@@ -609,6 +635,7 @@ impl<const N: usize> ExactDense<N> {
             f1: self.f1,
             cache: OnceLock::new(),
             fast: self.fast.clone(),
+            guards: self.guards.clone(),
         }
     }
 
@@ -633,6 +660,7 @@ impl<const N: usize> ExactDense<N> {
             f1: z,
             cache: OnceLock::new(),
             fast: Some((fm, p0, certified)),
+            guards: None,
         }
     }
 
@@ -648,6 +676,7 @@ impl<const N: usize> ExactDense<N> {
             f1: z,
             cache: OnceLock::new(),
             fast: None,
+            guards: None,
         }
     }
 }
@@ -672,7 +701,10 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         let Some(m) = &self.mode else {
             return self.x0;
         };
-        match self.cache.get_or_init(|| m.cache(self.t0, &self.x0)) {
+        match self
+            .cache
+            .get_or_init(|| m.cache(self.t0, &self.x0).map(Box::new))
+        {
             Some(c) => m.eval_cached(c, self.t0, s),
             None => m.eval(self.t0, &self.x0, s),
         }
@@ -692,6 +724,16 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
             m.derivative(self.t0 + s, &self.eval(s))
         }
     }
+    fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
+        if self.fast.is_some() || s == 0.0 || s == self.h {
+            return (self.eval(s), self.eval_derivative(s));
+        }
+        let x = self.eval(s);
+        match &self.mode {
+            Some(m) => (x, m.derivative(self.t0 + s, &x)),
+            None => (x, State::<N>::zeros()),
+        }
+    }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(self.without_cache())
     }
@@ -701,8 +743,39 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
     fn certified_guards(&self) -> bool {
         self.fast.as_ref().is_some_and(|f| f.2)
     }
+    fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
+        let lg = self.guards.as_ref()?.get(guard)?.as_ref()?;
+        let m = self.mode.as_ref()?;
+        let t = self.t0 + s;
+        let (_, dx) = self.eval_with_derivative(s);
+        let ddx = m.matrix() * dx + m.forcing().derivative_value(t);
+        let h2 = if lg.time.terms.is_empty() && lg.time.input.is_empty() {
+            0.0
+        } else {
+            lg.time.nth_derivative_value(2, t)[0]
+        };
+        Some((lg.rate_at(t, &dx), lg.c.dot(&ddx) + h2))
+    }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
-        let (fm, p0, _) = self.fast.as_ref()?;
-        fm.guard_at(guard, self.t0, p0, s)
+        if let Some((fm, p0, _)) = self.fast.as_ref() {
+            return fm.guard_at(guard, self.t0, p0, s);
+        }
+        // A mode with a piecewise-polynomial forcing: the guard on the closed-form state, its
+        // rate from the flow, and an allowance of 64 ulps of the guard's terms.
+        let lg = self.guards.as_ref()?.get(guard)?.as_ref()?;
+        let m = self.mode.as_ref()?;
+        let t = self.t0 + s;
+        let x = self.eval(s);
+        let dx = if s == 0.0 {
+            m.matrix() * self.x0 + self.f0
+        } else if s == self.h {
+            m.matrix() * self.x1 + self.f1
+        } else {
+            m.derivative(t, &x)
+        };
+        let h = lg.time.value(t);
+        let value = lg.c.dot(&x) + lg.d + lg.e * t + h;
+        let scale = lg.c.abs().dot(&x.abs()) + lg.d.abs() + (lg.e * t).abs() + h.abs();
+        Some((value, lg.rate_at(t, &dx), 64.0 * f64::EPSILON * scale))
     }
 }

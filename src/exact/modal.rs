@@ -93,9 +93,18 @@ struct Modal<const N: usize> {
 pub struct ModalCache<const N: usize> {
     z: SVector<C, N>,
     e0: Vec<C>,
-    /// Modal coordinates of the piecewise-polynomial forcing's coefficients `G_j` about `t0`.
+    /// Modal coordinates of the piecewise-polynomial forcing's coefficients `G_j` about `t0`,
+    /// for the eigenvalues whose response uses the phi functions (the others' are zero).
     g: Option<[SVector<C, N>; 4]>,
+    /// Per eigenvalue, the polynomial particular solution `sum_j c_j s^j` of the piecewise
+    /// part (its value at 0 already taken from `z`); zero where the phi functions are used.
+    poly: Option<[SVector<C, N>; 4]>,
 }
+
+/// An eigenvalue with `|lambda| h_nominal` at least this takes the piecewise-polynomial
+/// forcing's response from its polynomial particular solution (a few multiplications);
+/// smaller ones (near-rigid motion) from the phi functions, which need no division by lambda.
+pub const POLY_PARTICULAR_MIN: f64 = 1e-3;
 
 #[derive(Debug, Clone)]
 struct Augmented {
@@ -377,12 +386,40 @@ impl<const N: usize> ModeSolution<N> {
         for (term, &e) in m.terms.iter().zip(&e0) {
             xp0 += term.particular(e, t0);
         }
-        let z = m.vinv * (x0 - xp0).map(|v| C::new(v, 0.0));
-        let g = self.input.as_ref().map(|inp| {
-            inp.taylor(&self.forcing, t0)
-                .map(|gj| m.vinv * gj.map(|v| C::new(v, 0.0)))
-        });
-        Some(ModalCache { z, e0, g })
+        let mut z = m.vinv * (x0 - xp0).map(|v| C::new(v, 0.0));
+        let (mut g, mut poly) = (None, None);
+        if let Some(inp) = &self.input {
+            let mut gm = inp.taylor(&self.forcing, t0).map(|gj| {
+                if gj.iter().all(|&v| v == 0.0) {
+                    SVector::<C, N>::zeros()
+                } else {
+                    m.vinv * gj.map(|v| C::new(v, 0.0))
+                }
+            });
+            let mut c = [SVector::<C, N>::zeros(); 4];
+            let mut any_phi = false;
+            for k in 0..N {
+                let l = m.lambda[k];
+                if l.norm() * self.h_nominal < POLY_PARTICULAR_MIN {
+                    any_phi = true;
+                    continue;
+                }
+                // lambda c_j = (j + 1) c_(j+1) - g_j, from the top.
+                let mut next = C::new(0.0, 0.0);
+                for j in (0..4).rev() {
+                    let cj = (next * (j + 1) as f64 - gm[j][k]) / l;
+                    c[j][k] = cj;
+                    next = cj;
+                    gm[j][k] = C::new(0.0, 0.0);
+                }
+                z[k] -= c[0][k];
+            }
+            poly = Some(c);
+            if any_phi {
+                g = Some(gm);
+            }
+        }
+        Some(ModalCache { z, e0, g, poly })
     }
 
     /// The state at offset `s` after `t0`, from a [`cache`](Self::cache) of the step (modal
@@ -404,7 +441,13 @@ impl<const N: usize> ModeSolution<N> {
                 j => e[j].conj(),
             };
         }
-        let w = cache.z.component_mul(&e);
+        let mut w = cache.z.component_mul(&e);
+        if let Some(c) = &cache.poly {
+            let sc = C::new(s, 0.0);
+            for k in 0..N {
+                w[k] += ((c[3][k] * sc + c[2][k]) * sc + c[1][k]) * sc + c[0][k];
+            }
+        }
         if let Some(g) = &cache.g {
             x += InputForm::modal_response(&m.lambda, &m.conj_of, &m.v_re, &m.v_im, g, s);
         }
@@ -442,7 +485,13 @@ impl<const N: usize> ModeSolution<N> {
         let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
         let p = inp.matched(h, t0 + h)?;
         let g = inp.taylor(&self.forcing, t0);
-        Some(p.phi * x0 + p.psi[0] * g[0] + p.psi[1] * g[1] + p.psi[2] * g[2] + p.psi[3] * g[3])
+        let mut x = p.phi * x0;
+        for (psi, gj) in p.psi.iter().zip(&g) {
+            if gj.iter().any(|&v| v != 0.0) {
+                x += psi * gj;
+            }
+        }
+        Some(x)
     }
 
     /// The state at offset `s` after `(t0, x0)`.

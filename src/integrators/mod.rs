@@ -32,6 +32,11 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn eval_derivative(&self, s: f64) -> State<N>;
     /// A boxed copy, for storing in a [`Solution`](crate::Solution).
     fn clone_box(&self) -> Box<dyn DenseOutput<N>>;
+    /// The state and its time derivative at offset `s` (one evaluation where the dense
+    /// output can share the work).
+    fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
+        (self.eval(s), self.eval_derivative(s))
+    }
     /// A copy for storing in a [`Solution`](crate::Solution). The built-in integrators store
     /// their dense output inline (no heap allocation per step); the default boxes it.
     fn store(&self) -> StoredDense<N> {
@@ -42,6 +47,12 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     /// ends and skips its turning-point search and interior samples.
     fn certified_guards(&self) -> bool {
         false
+    }
+    /// Guard `guard`'s time derivative and second derivative at offset `s`, from a closed
+    /// form the dense output knows, or `None`. With it the driver finds a guard's turning
+    /// point inside a step by safeguarded Newton.
+    fn guard_rate_closed_form(&self, _guard: usize, _s: f64) -> Option<(f64, f64)> {
+        None
     }
     /// Guard `guard`'s value, time derivative and rounding allowance at offset `s`, from a
     /// closed form the dense output knows itself (the exact integrator's scalar guard sums),
@@ -89,6 +100,9 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     fn eval_derivative(&self, s: f64) -> State<N> {
         self.inner().eval_derivative(s)
     }
+    fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
+        self.inner().eval_with_derivative(s)
+    }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         self.inner().clone_box()
     }
@@ -97,6 +111,9 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     }
     fn certified_guards(&self) -> bool {
         self.inner().certified_guards()
+    }
+    fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
+        self.inner().guard_rate_closed_form(guard, s)
     }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
         self.inner().guard_closed_form(guard, s)

@@ -254,12 +254,12 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
             }
             let forcing = spec.forcing.merged();
             let mut signals: Vec<Arc<super::profile::Profile>> = Vec::new();
-            for s in forcing
-                .input
-                .iter()
-                .map(|i| &i.signal)
-                .chain(guards.iter().flatten().flat_map(|g| g.guard.time.input.iter().map(|i| &i.signal)))
-            {
+            for s in forcing.input.iter().map(|i| &i.signal).chain(
+                guards
+                    .iter()
+                    .flatten()
+                    .flat_map(|g| g.guard.time.input.iter().map(|i| &i.signal)),
+            ) {
                 if !signals.iter().any(|o| Arc::ptr_eq(o, s)) {
                     signals.push(s.clone());
                 }

@@ -190,7 +190,12 @@ impl Profile {
     pub fn bump(x0: f64, length: f64, height: f64) -> Result<Self> {
         check_shape(x0, length, height)?;
         let l = 0.5 * length;
-        let up = [0.0, 0.0, 3.0 * height / (l * l), -2.0 * height / (l * l * l)];
+        let up = [
+            0.0,
+            0.0,
+            3.0 * height / (l * l),
+            -2.0 * height / (l * l * l),
+        ];
         let down = [height, 0.0, -up[2], -up[3]];
         let mut p = Profile::new(vec![x0, x0 + l, x0 + length], vec![up, down])?;
         p.end = 0.0;
@@ -289,7 +294,14 @@ impl Profile {
         let coeffs = self
             .coeffs
             .iter()
-            .map(|c| [c[0], c[1] * speed, c[2] * speed * speed, c[3] * speed.powi(3)])
+            .map(|c| {
+                [
+                    c[0],
+                    c[1] * speed,
+                    c[2] * speed * speed,
+                    c[3] * speed.powi(3),
+                ]
+            })
             .collect();
         let mut p = Profile::new(knots, coeffs)?;
         p.end = self.end;
@@ -298,7 +310,12 @@ impl Profile {
 
     /// The most common knot spacing, as the median of the first (up to) 65 segments.
     pub fn typical_spacing(&self) -> f64 {
-        let mut h: Vec<f64> = self.knots.windows(2).take(65).map(|w| w[1] - w[0]).collect();
+        let mut h: Vec<f64> = self
+            .knots
+            .windows(2)
+            .take(65)
+            .map(|w| w[1] - w[0])
+            .collect();
         h.sort_by(f64::total_cmp);
         h[h.len() / 2]
     }
@@ -357,7 +374,11 @@ fn check_shape(x0: f64, length: f64, height: f64) -> Result<()> {
         return Err(bad("x0", x0, "must be finite and within 1e9 m"));
     }
     if !(length.is_finite() && length > 0.0 && length <= 1e9) {
-        return Err(bad("length", length, "must be finite, > 0 and at most 1e9 m"));
+        return Err(bad(
+            "length",
+            length,
+            "must be finite, > 0 and at most 1e9 m",
+        ));
     }
     if !(height.is_finite() && height.abs() <= 1e3) {
         return Err(bad("height", height, "must be finite and within 1000 m"));
@@ -478,6 +499,11 @@ mod tests {
             assert!(e.contains(field), "{e}");
         }
         let p = Profile::ramp(0.0, 1.0, 1.0).unwrap();
-        assert!(p.to_time(0.0, 0.0).unwrap_err().to_string().contains("speed"));
+        assert!(
+            p.to_time(0.0, 0.0)
+                .unwrap_err()
+                .to_string()
+                .contains("speed")
+        );
     }
 }

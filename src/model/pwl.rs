@@ -210,6 +210,34 @@ impl<const N: usize> Forcing<N> {
             .collect();
         out
     }
+    /// The value of `d^k f/dt^k` at `t` (k = 0, 1, 2, ...), without building derivatives.
+    pub fn nth_derivative_value(&self, k: u32, t: f64) -> State<N> {
+        if k == 0 {
+            return self.eval(t);
+        }
+        if k == 1 {
+            return self.derivative_value(t);
+        }
+        let mut acc = State::<N>::zeros();
+        for term in &self.terms {
+            // d^k (t^p e^{mu t}) = sum_i binom(k, i) mu^(k-i) p!/(p-i)! t^(p-i) e^{mu t}
+            let e = (term.rate * t).exp();
+            let p = term.power;
+            let mut s = Complex::new(0.0, 0.0);
+            let mut binom = 1.0;
+            let mut falling = 1.0;
+            for i in 0..=k.min(p) {
+                s += term.rate.powu(k - i) * (binom * falling * t.powi((p - i) as i32));
+                binom = binom * (k - i) as f64 / (i + 1) as f64;
+                falling *= (p - i) as f64;
+            }
+            acc += (term.coeff * (s * e)).map(|c| c.re);
+        }
+        if !self.input.is_empty() {
+            acc += self.input_value(k, t);
+        }
+        acc
+    }
     /// The value of `df/dt` at `t`, without building [`derivative`](Self::derivative).
     pub fn derivative_value(&self, t: f64) -> State<N> {
         self.terms.iter().fold(State::<N>::zeros(), |acc, term| {
@@ -419,6 +447,18 @@ mod tests {
             let c = (f.eval(t + h) - f.eval(t - h)) / (2.0 * h);
             assert!((a - b).amax() < 1e-14 * b.amax().max(1.0), "{a} vs {b}");
             assert!((a - c).amax() < 1e-7 * c.amax().max(1.0), "{a} vs {c}");
+            let d2 = f.derivative().derivative().eval(t);
+            let n2 = f.nth_derivative_value(2, t);
+            assert!(
+                (d2 - n2).amax() < 1e-13 * d2.amax().max(1.0),
+                "{d2} vs {n2}"
+            );
+            let d3 = f.derivative().derivative().derivative().eval(t);
+            let n3 = f.nth_derivative_value(3, t);
+            assert!(
+                (d3 - n3).amax() < 1e-13 * d3.amax().max(1.0),
+                "{d3} vs {n3}"
+            );
         }
     }
 
@@ -436,12 +476,16 @@ mod tests {
         let d = v * p.derivative(1, t) + v * (0.5 * p.derivative(2, t));
         assert!((f.derivative_value(t) - d).amax() < 1e-14);
         assert!((f.derivative().eval(t) - d).amax() < 1e-14);
+        let d2 = f.derivative().derivative().eval(t);
+        assert!((f.nth_derivative_value(2, t) - d2).amax() < 1e-13);
         let g = f.input_taylor(t);
         let s = 0.3;
         let poly = g[0] + g[1] * s + g[2] * (s * s) + g[3] * (s * s * s);
         assert!((poly + v - f.eval(t + s)).amax() < 1e-14);
         assert_eq!(f.next_knot(t), Some(2.0));
-        let twice = Forcing::none().with_input(p.clone(), 0, v).with_input(p, 0, v);
+        let twice = Forcing::none()
+            .with_input(p.clone(), 0, v)
+            .with_input(p, 0, v);
         assert_eq!(twice.merged().input.len(), 1);
         assert_eq!(twice.merged().input[0].coeff, v * 2.0);
     }

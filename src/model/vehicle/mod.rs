@@ -46,8 +46,8 @@ pub mod presets;
 pub mod road;
 pub mod spec;
 
-pub use road::{HarmonicRoad, MAX_ROAD_HARMONICS, Road, Surface};
 use road::TrackInput;
+pub use road::{HarmonicRoad, MAX_ROAD_HARMONICS, Road, Surface};
 
 pub use spec::{BodySpec, ElementKind, ElementSpec, STANDARD_GRAVITY, TrackSpec, VehicleSpec};
 
@@ -762,11 +762,7 @@ impl<const N: usize> Vehicle<N> {
                 });
             }
             if let Some(pr) = &ti.profile {
-                h = h.with_input(
-                    pr.clone(),
-                    u32::from(rate),
-                    State::<1>::new(s * scale),
-                );
+                h = h.with_input(pr.clone(), u32::from(rate), State::<1>::new(s * scale));
             }
         }
         h.merged()

@@ -179,10 +179,7 @@ impl TrackInput {
                             let w = 2.0 * std::f64::consts::PI * n * v;
                             // a cos(w (t - delay) + p) = Re(-i P e^{iwt}), P = a e^{i(p - w delay + pi/2)}
                             ti.harmonics.push((
-                                Complex::from_polar(
-                                    a,
-                                    p - w * delay + std::f64::consts::FRAC_PI_2,
-                                ),
+                                Complex::from_polar(a, p - w * delay + std::f64::consts::FRAC_PI_2),
                                 w,
                             ));
                         }
