@@ -768,3 +768,206 @@ fn sweep_runs_on_any_model_and_any_parameter() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn ride_writes_metrics_spectra_and_histories() {
+    let dir = scratch("ride");
+    let d = dir.to_str().unwrap();
+    let o = jounce(&[
+        "ride",
+        "--preset",
+        "half-car",
+        "--road",
+        "iso8608:C",
+        "--speed",
+        "20",
+        "--length",
+        "200",
+        "--seed",
+        "3",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["duration_s"], 10.0);
+    let wk = v["metrics"]["body.acc.wk.rms"].as_f64().unwrap();
+    // Class C at 20 m/s: ISO 2631-1 Annex C puts 0.5-1 m/s^2 at "fairly uncomfortable".
+    assert!(wk > 0.2 && wk < 3.0, "{wk}");
+    for f in [
+        "metrics.csv",
+        "metrics.md",
+        "psd.csv",
+        "psd.png",
+        "psd.svg",
+        "history.csv",
+        "history.png",
+        "history.svg",
+        "columns.csv",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let metrics = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    assert!(metrics.starts_with("name,value,unit,description\n"));
+    assert!(metrics.contains("front_tyre.dynamic_load.ratio,"));
+    assert!(metrics.contains("rear_spring.travel.rms,"));
+    let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+    assert!(hist.starts_with("t [s],body.acc [m/s^2],body.acc.wk [m/s^2],"));
+    assert_eq!(hist.lines().count(), 1 + 10_001);
+    // The same seed gives the same road and the same numbers; another seed does not.
+    let dir2 = scratch("ride2");
+    let o2 = jounce(&[
+        "ride",
+        "--preset",
+        "half-car",
+        "--road",
+        "iso8608:C",
+        "--speed",
+        "20",
+        "--length",
+        "200",
+        "--seed",
+        "3",
+        "--out",
+        dir2.to_str().unwrap(),
+    ]);
+    assert_eq!(stdout(&o), stdout(&o2));
+    let dir3 = scratch("ride3");
+    let o3 = jounce(&[
+        "ride",
+        "--preset",
+        "half-car",
+        "--road",
+        "iso8608:C",
+        "--speed",
+        "20",
+        "--length",
+        "200",
+        "--seed",
+        "4",
+        "--out",
+        dir3.to_str().unwrap(),
+    ]);
+    assert_ne!(stdout(&o), stdout(&o3));
+    // A measured profile from a file, and the shapes.
+    let csv = dir3.join("profile.csv");
+    std::fs::write(&csv, "distance_m,height_m\n0,0\n5,0\n5.5,0.03\n6,0\n40,0\n").unwrap();
+    for road in [
+        format!("profile:{}", csv.display()),
+        "bump:0.05:0.5".into(),
+        "step:0.02:3".into(),
+        "ramp:0.05:1".into(),
+    ] {
+        let dir4 = scratch("ride4");
+        let o = jounce(&[
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            &road,
+            "--speed",
+            "10",
+            "--length",
+            "30",
+            "--out",
+            dir4.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{road}: {}", stderr(&o));
+    }
+    for d in [&dir, &dir2, &dir3] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
+    let missing = scratch("nope").join("missing.csv");
+    let missing = format!("profile:{}", missing.display());
+    for (args, needle) in [
+        (
+            vec!["--road", "iso8608:Z", "--speed", "20", "--length", "100"],
+            "--road",
+        ),
+        (
+            vec!["--road", "nonsense", "--speed", "20", "--length", "100"],
+            "--road",
+        ),
+        (
+            vec!["--road", "bump:0.05", "--speed", "20", "--length", "100"],
+            "--road",
+        ),
+        (
+            vec!["--road", "bump:x:1", "--speed", "20", "--length", "100"],
+            "--road",
+        ),
+        (
+            vec!["--road", "iso8608:C", "--speed", "-20", "--length", "100"],
+            "--speed",
+        ),
+        (
+            vec!["--road", "iso8608:C", "--speed", "20", "--length", "0"],
+            "--length",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "1e6",
+                "--dt",
+                "1e-6",
+            ],
+            "--length",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "100",
+                "--dx",
+                "nan",
+            ],
+            "--dx",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "100",
+                "--point",
+                "body.nowhere",
+            ],
+            "nowhere",
+        ),
+        (
+            vec![
+                "--road",
+                missing.as_str(),
+                "--speed",
+                "20",
+                "--length",
+                "100",
+            ],
+            "missing.csv",
+        ),
+    ] {
+        let dir = scratch("ride-bad");
+        let mut full = vec!["ride", "--preset", "half-car"];
+        full.extend(args.iter().copied());
+        full.extend(["--out", dir.to_str().unwrap()]);
+        let o = jounce(&full);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(e.contains(needle), "{args:?}: {e}");
+        assert_eq!(e.trim().lines().count(), 1, "{e}");
+        assert!(!dir.exists(), "{args:?} left {dir:?}");
+    }
+}

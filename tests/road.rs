@@ -330,3 +330,264 @@ fn per_track_surfaces_and_bad_track_names() {
     assert!(e.contains("speed"), "{e}");
     let _ = car.next_breakpoint(jounce::model::vehicle::VehicleMode(0), 0.0);
 }
+
+// ---------------------------------------------------------------------------------------
+// Ride metrics (ISO 2631-1 weighting in the state, r.m.s. against the analytic spectrum).
+
+use jounce::analysis::ride::{RideOptions, ride, road_frf};
+use jounce::analysis::weighting::Weighting;
+use jounce::model::QuarterCarParams;
+use jounce::model::vehicle::HarmonicRoad;
+use jounce::nalgebra::Complex;
+
+/// Amplitude and phase of the `w` component of samples `(t, y)` spanning whole periods.
+fn phasor(rows: &[(f64, f64)], w: f64) -> Complex<f64> {
+    let n = rows.len() as f64;
+    let (mut c, mut s) = (0.0, 0.0);
+    for &(t, y) in rows {
+        c += y * (w * t).cos();
+        s += y * (w * t).sin();
+    }
+    Complex::new(2.0 * c / n, -2.0 * s / n)
+}
+
+/// The Wk filter appended to the state, solved by the exact integrator with the car: in
+/// steady state under a harmonic road its output is the body acceleration times W(i w), the
+/// weighting's own transfer function (magnitude and phase).
+#[test]
+fn weighted_acceleration_is_the_acceleration_times_the_weighting() {
+    let spec = oscillator(300.0, 30e3, 1500.0, 10.0);
+    for f in [0.5, 2.0, 5.0, 12.5, 40.0] {
+        let road = HarmonicRoad {
+            amplitude: 0.01,
+            freq_hz: f,
+        };
+        let car = Vehicle::<2>::system(&spec, road).unwrap();
+        // 1024 samples per period; keep the last 20 periods after 30 s.
+        let opts = RideOptions {
+            dt: 1.0 / (1024.0 * f),
+            ..RideOptions::default()
+        };
+        let periods = 20.0;
+        let t_end = 30.0 + periods / f;
+        let mut rows = Vec::new();
+        let mut keep = |r: &[f64]| {
+            if r[0] >= 30.0 - 1e-9 && r[0] < t_end - 0.5 * opts.dt {
+                rows.push((r[0], r[1], r[2]));
+            }
+            Ok(())
+        };
+        ride::<2, 10>(&car, t_end, &opts, Some(&mut keep)).unwrap();
+        let w = 2.0 * std::f64::consts::PI * f;
+        let a: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.1)).collect();
+        let aw: Vec<(f64, f64)> = rows.iter().map(|r| (r.0, r.2)).collect();
+        let ratio = phasor(&aw, w) / phasor(&a, w);
+        let want = Weighting::Wk.transfer(Complex::new(0.0, w));
+        println!(
+            "Wk at {f} Hz: in-state {:.9} / {:.6} rad, transfer {:.9} / {:.6} rad",
+            ratio.norm(),
+            ratio.arg(),
+            want.norm(),
+            want.arg()
+        );
+        assert!(
+            (ratio - want).norm() < 1e-7 * want.norm(),
+            "{f} Hz: {ratio} vs {want}"
+        );
+    }
+}
+
+/// The r.m.s. body acceleration of a linear quarter car (the paper's car with a symmetric
+/// damper) over an ISO 8608 class C road, three ways: (1) the exact time-domain run,
+/// trapezoidal mean on a 1 ms grid after the start transient has decayed; (2) the same
+/// record's mean square in closed form, `sum_ij` of the harmonics' responses through an
+/// independently written `H(i w)` (Cramer's rule on the 2-d.o.f. equations); (3) the
+/// analytic `integral |H|^2 Gd(n) dn`. (1) = (2) to 1e-6; (2) differs from the infinite
+/// record's `sum |Y_i|^2 / 2` by the record-length (statistical) error, bounded by the cross
+/// terms `sum_{i != j} |Y_i Y_j| / (L |w_i - w_j|)`; that differs from (3) by the midpoint
+/// rule over the bands.
+#[test]
+fn rms_over_an_iso_road_matches_the_integral_of_h_squared_gd() {
+    let mut p = QuarterCarParams::paper();
+    p.c2_compression = 1500.0;
+    p.c2_rebound = 1500.0;
+    let mut spec = presets::paper(&p);
+    let v = 20.0;
+    spec.speed = Some(v);
+    let (n_min, n_max, count) = (0.05, 2.0, 256);
+    let iso = HarmonicProfile::iso8608(Iso8608Class::C, n_min, n_max, count, 11).unwrap();
+    let car = Vehicle::<4>::system(&spec, Road::surface(Surface::Harmonics(iso.clone()))).unwrap();
+    let (t_s, t_end) = (10.0, 70.0);
+    let opts = RideOptions {
+        point: Some("body".into()),
+        dt: 1e-3,
+        ..RideOptions::default()
+    };
+    let mut rows = Vec::new();
+    let mut keep = |r: &[f64]| {
+        if r[0] >= t_s - 1e-9 {
+            rows.push((r[0], r[1]));
+        }
+        Ok(())
+    };
+    let report = ride::<4, 12>(&car, t_end, &opts, Some(&mut keep)).unwrap();
+    // (1) trapezoid over [t_s, t_end]
+    let dt = opts.dt;
+    let l = (rows.len() - 1) as f64 * dt;
+    let mut s2: f64 = rows.iter().map(|r| r.1 * r.1).sum();
+    s2 -= 0.5 * (rows[0].1.powi(2) + rows[rows.len() - 1].1.powi(2));
+    let ms_time = s2 * dt / l;
+    let (ta, tb) = (rows[0].0, rows[rows.len() - 1].0);
+    // Independent H: body acceleration per metre of road.
+    let h = |w: f64| -> Complex<f64> {
+        let i = Complex::new(0.0, 1.0);
+        let kt = p.k1 + i * w * p.c1;
+        let ks = p.k2 + i * w * 1500.0;
+        let d11 = -p.m1 * w * w + kt + ks;
+        let d22 = -p.m2 * w * w + ks;
+        let det = d11 * d22 - ks * ks;
+        let z2 = ks * kt / det;
+        -w * w * z2
+    };
+    let ys: Vec<(f64, Complex<f64>)> = (0..count)
+        .map(|k| {
+            let w = 2.0 * std::f64::consts::PI * iso.n[k] * v;
+            (
+                w,
+                h(w) * Complex::from_polar(iso.amplitude[k], iso.phase[k]),
+            )
+        })
+        .collect();
+    // (2) exact mean square of sum Re(Y e^{iwt}) over [ta, tb]
+    let int_exp = |w: f64| -> Complex<f64> {
+        // integral_ta^tb e^{i w t} dt
+        if w == 0.0 {
+            Complex::new(tb - ta, 0.0)
+        } else {
+            (Complex::new(0.0, w * tb).exp() - Complex::new(0.0, w * ta).exp())
+                / Complex::new(0.0, w)
+        }
+    };
+    let (mut ms_closed, mut bound) = (0.0, 0.0);
+    for (i, &(wi, yi)) in ys.iter().enumerate() {
+        for (j, &(wj, yj)) in ys.iter().enumerate() {
+            // Re(A) Re(B) = (Re(A B) + Re(A conj B)) / 2
+            let v =
+                0.5 * ((yi * yj * int_exp(wi + wj)).re + (yi * yj.conj() * int_exp(wi - wj)).re);
+            ms_closed += v;
+            if i != j {
+                bound += yi.norm() * yj.norm() / ((tb - ta) * (wi - wj).abs());
+            }
+        }
+    }
+    ms_closed /= tb - ta;
+    let ms_infinite: f64 = ys.iter().map(|(_, y)| y.norm_sqr() / 2.0).sum();
+    // (3) integral of |H|^2 Gd over the band, Simpson with 20,000 panels
+    let m = 20_000;
+    let dn = (n_max - n_min) / m as f64;
+    let g = |n: f64| h(2.0 * std::f64::consts::PI * n * v).norm_sqr() * Iso8608Class::C.gd(n);
+    let mut acc = g(n_min) + g(n_max);
+    for k in 1..m {
+        acc += g(n_min + k as f64 * dn) * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    let ms_analytic = acc * dn / 3.0;
+    println!(
+        "rms body acc: time domain {:.6e}, record closed form {:.6e}, infinite record {:.6e}, integral |H|^2 Gd {:.6e}",
+        ms_time.sqrt(),
+        ms_closed.sqrt(),
+        ms_infinite.sqrt(),
+        ms_analytic.sqrt()
+    );
+    println!(
+        "record-length (statistical) error of the mean square: {:.2e} relative (bound {:.2e}); midpoint rule {:.2e}",
+        (ms_closed - ms_infinite).abs() / ms_infinite,
+        bound / ms_infinite,
+        (ms_infinite - ms_analytic).abs() / ms_analytic
+    );
+    assert!(
+        (ms_time - ms_closed).abs() < 1e-6 * ms_closed,
+        "{ms_time} vs {ms_closed}"
+    );
+    assert!(
+        (ms_closed - ms_infinite).abs() <= bound,
+        "record error beyond its bound"
+    );
+    assert!((ms_infinite - ms_analytic).abs() < 0.02 * ms_analytic);
+    assert!(
+        (ms_time - ms_analytic).abs() <= bound + 0.02 * ms_analytic,
+        "time domain {ms_time} vs analytic {ms_analytic}"
+    );
+    // The report's own r.m.s. (whole record from rest) is a trapezoidal mean of the same grid.
+    let r = report
+        .metrics
+        .iter()
+        .find(|m| m.name == "body.acc.rms")
+        .unwrap();
+    assert!(r.value > 0.5 * ms_time.sqrt() && r.value < 2.0 * ms_time.sqrt());
+    // The library's frequency response of the mode equals the hand-written H.
+    let mode = car.description().ivp_at_rest(1.0).mode;
+    let freqs = [0.7, 1.3, 9.0, 25.0];
+    let frf = road_frf(&car, mode, 0, &freqs).unwrap();
+    for (f, x) in freqs.iter().zip(&frf) {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let acc = x[3] * Complex::new(0.0, w); // body.vz phasor times i w
+        assert!((acc - h(w)).norm() < 1e-10 * h(w).norm(), "{f} Hz");
+    }
+}
+
+/// Time in the air and on the stops from the ride report against the event log of a plain
+/// run over the same pothole; tyre loads against the static load.
+#[test]
+fn ride_fractions_follow_the_event_log() {
+    let mut spec = presets::preset("quarter-car-stops").unwrap();
+    spec.speed = Some(15.0);
+    let road = Road::surface(Surface::Profile(Profile::pothole(3.0, 0.4, 0.08).unwrap()));
+    let car = Vehicle::<4>::system(&spec, road).unwrap();
+    let t_end = 1.0;
+    let report = ride::<4, 12>(&car, t_end, &RideOptions::default(), None).unwrap();
+    let sol = solve(
+        &car,
+        &mut Exact::new(),
+        &car.description().ivp_at_rest(t_end),
+        &SolveOptions::default(),
+    )
+    .unwrap();
+    let v = car.description();
+    let tyre = v.element_names().iter().position(|n| *n == "tyre").unwrap();
+    let mut airborne = 0.0;
+    let mut since = None;
+    for e in &sol.events {
+        let before = v.regime_name(tyre, e.mode_before) != "contact";
+        let after = v.regime_name(tyre, e.mode_after) != "contact";
+        if !before && after {
+            since = Some(e.t);
+        }
+        if before && !after {
+            airborne += e.t - since.take().unwrap();
+        }
+    }
+    if let Some(s) = since {
+        airborne += t_end - s;
+    }
+    let got = report
+        .metrics
+        .iter()
+        .find(|m| m.name == "tyre.airborne_fraction")
+        .unwrap()
+        .value;
+    println!("airborne: report {got}, events {}", airborne / t_end);
+    assert!(airborne > 0.0);
+    assert!(
+        (got - airborne / t_end).abs() < 1e-9,
+        "{got} vs {}",
+        airborne / t_end
+    );
+    assert_eq!(report.events, sol.events.len());
+    let ratio = report
+        .metrics
+        .iter()
+        .find(|m| m.name == "tyre.dynamic_load.ratio")
+        .unwrap()
+        .value;
+    assert!(ratio > 0.0 && ratio < 1.5, "{ratio}");
+}

@@ -11,6 +11,7 @@
 
 mod linear;
 pub mod periodic;
+pub mod ride;
 mod stats;
 mod sweep;
 pub mod weighting;

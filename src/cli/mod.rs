@@ -2,6 +2,7 @@
 
 mod compare;
 mod out;
+mod ride;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -181,6 +182,11 @@ enum Command {
         #[command(flatten)]
         out: OutArgs,
     },
+    /// A vehicle over a road at a speed: ISO 2631-1 weighted acceleration (r.m.s., VDV,
+    /// crest factor), suspension travel, dynamic tyre load, time on the stops and in the air;
+    /// writes DIR/metrics.csv and metrics.md (name, value, unit), psd.csv and psd.png/svg
+    /// (Welch), history.csv and history.png/svg, columns.csv; prints a JSON summary.
+    Ride(ride::RideArgs),
     /// ISO 2631-1 frequency weighting magnitudes (Wk vertical, Wd horizontal).
     Weighting {
         /// The weighting: wk or wd.
@@ -209,7 +215,7 @@ pub struct OutArgs {
 }
 
 #[derive(Args, Debug, Clone)]
-struct CarArgs {
+pub(crate) struct CarArgs {
     /// Built-in model: paper (reproduces the paper's results), paper-as-printed,
     /// quarter-car-stops, half-car or full-car (see `jounce preset --list`).
     #[arg(
@@ -231,7 +237,7 @@ struct CarArgs {
 
 /// What a command runs on: the paper's quarter car (its own code, columns and analyses) or
 /// a vehicle model.
-enum Car {
+pub(crate) enum Car {
     QuarterCar(QuarterCarParams),
     Vehicle(VehicleSpec),
 }
@@ -268,7 +274,7 @@ struct MethodArgs {
 }
 
 /// Check a numeric flag: finite and inside `(lo, hi]` (or `[lo, hi]` when `lo_inclusive`).
-fn flag(
+pub(crate) fn flag(
     name: &'static str,
     v: f64,
     lo: f64,
@@ -330,7 +336,7 @@ impl MethodArgs {
 }
 
 impl CarArgs {
-    fn car(&self) -> Result<Car, Error> {
+    pub(crate) fn car(&self) -> Result<Car, Error> {
         if let Some(path) = &self.model {
             return Ok(Car::Vehicle(load_model(path)?));
         }
@@ -700,6 +706,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             };
             steady(&spec, HarmonicRoad { amplitude, freq_hz }, &out).map(|_| Outcome::Done)
         }
+        Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
             filter,
             freq_hz,

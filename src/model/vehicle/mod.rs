@@ -128,6 +128,8 @@ pub struct Vehicle<const N: usize> {
     omega: f64,
     modes: usize,
     q_static: Vec<f64>,
+    /// Per body: its (heave, pitch, roll) degree-of-freedom indices.
+    body_dofs: Vec<(usize, Option<usize>, Option<usize>)>,
 }
 
 fn bad(field: String, why: impl Into<String>) -> Error {
@@ -135,6 +137,42 @@ fn bad(field: String, why: impl Into<String>) -> Error {
         field,
         why: why.into(),
     }
+}
+
+/// The row `j` with `z_point = j . q` of the body point `r` (`<body>` or `<body>.<point>`).
+fn point_row(
+    spec: &VehicleSpec,
+    body_dofs: &[(usize, Option<usize>, Option<usize>)],
+    field: String,
+    r: &str,
+) -> Result<DVector<f64>> {
+    let n = spec.dof();
+    let (body, pt) = match r.split_once('.') {
+        Some((b, p)) => (b, Some(p)),
+        None => (r, None),
+    };
+    let Some(bi) = spec.bodies.iter().position(|b| b.name == body) else {
+        return Err(bad(field, format!("no body named `{body}`")));
+    };
+    let xy = match pt {
+        None => [0.0, 0.0],
+        Some(p) => *spec.bodies[bi].points.get(p).ok_or_else(|| {
+            bad(
+                field.clone(),
+                format!("body `{body}` has no point named `{p}`"),
+            )
+        })?,
+    };
+    let (h, pitch, roll) = body_dofs[bi];
+    let mut j = DVector::zeros(n);
+    j[h] = 1.0;
+    if let Some(p) = pitch {
+        j[p] = xy[0];
+    }
+    if let Some(r) = roll {
+        j[r] = xy[1];
+    }
+    Ok(j)
 }
 
 fn finite_positive(field: String, v: Option<f64>, what: &str) -> Result<f64> {
@@ -344,34 +382,7 @@ impl<const N: usize> Vehicle<N> {
             tracks.push(TrackInput::new(&road, &t.name, t.phase, delay, spec.speed)?);
         }
         // Elements.
-        let point = |field: String, r: &str| -> Result<DVector<f64>> {
-            let (body, pt) = match r.split_once('.') {
-                Some((b, p)) => (b, Some(p)),
-                None => (r, None),
-            };
-            let Some(bi) = spec.bodies.iter().position(|b| b.name == body) else {
-                return Err(bad(field, format!("no body named `{body}`")));
-            };
-            let xy = match pt {
-                None => [0.0, 0.0],
-                Some(p) => *spec.bodies[bi].points.get(p).ok_or_else(|| {
-                    bad(
-                        field.clone(),
-                        format!("body `{body}` has no point named `{p}`"),
-                    )
-                })?,
-            };
-            let (h, pitch, roll) = body_dofs[bi];
-            let mut j = DVector::zeros(n);
-            j[h] = 1.0;
-            if let Some(p) = pitch {
-                j[p] = xy[0];
-            }
-            if let Some(r) = roll {
-                j[r] = xy[1];
-            }
-            Ok(j)
-        };
+        let point = |field: String, r: &str| point_row(spec, &body_dofs, field, r);
         let mut elements: Vec<Element> = Vec::new();
         for (i, e) in spec.elements.iter().enumerate() {
             let f = |name: &str| format!("elements[{i}].{name}");
@@ -559,12 +570,20 @@ impl<const N: usize> Vehicle<N> {
             omega,
             modes,
             q_static: q_static.iter().copied().collect(),
+            body_dofs,
         })
     }
 
     /// Assemble and wrap as a runnable system.
     pub fn system(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Declared<Self, N>> {
         Declared::new(Self::new(spec, road)?)
+    }
+
+    /// The vertical displacement of body point `name` (`<body>` or `<body>.<point>`) as a
+    /// row over the degrees of freedom: `z = j . q`.
+    pub fn point(&self, name: &str) -> Result<Vec<f64>> {
+        point_row(&self.spec, &self.body_dofs, "point".into(), name)
+            .map(|j| j.iter().copied().collect())
     }
 
     /// The description it was assembled from.
@@ -702,6 +721,38 @@ impl<const N: usize> Vehicle<N> {
                 law.k * d + law.c * v + law.f
             })
             .collect()
+    }
+
+    /// How the road under track `track` enters the flow in `mode`: `(b_z, b_zd)` with
+    /// `dx/dt = A x + b_z z + b_zd dz/dt + ...`, the columns of a frequency response to that
+    /// track's height.
+    pub fn road_input(&self, mode: VehicleMode, track: usize) -> (State<N>, State<N>) {
+        let n = N / 2;
+        let (mut bz, mut bzd) = (State::<N>::zeros(), State::<N>::zeros());
+        for e in &self.elements {
+            let law = e.laws[regime_of(e, mode)];
+            for &(tr, s) in &e.road {
+                if tr != track {
+                    continue;
+                }
+                for i in 0..n {
+                    bz[n + i] -= law.k * s * e.j[i] / self.mass[i];
+                    bzd[n + i] -= law.c * s * e.j[i] / self.mass[i];
+                }
+            }
+        }
+        (bz, bzd)
+    }
+
+    /// The kind of element `element`.
+    pub fn element_kind(&self, element: usize) -> ElementKind {
+        self.elements[element].kind
+    }
+
+    /// Whether element `element` connects two bodies (a suspension element) rather than a
+    /// body and the road.
+    pub fn between_bodies(&self, element: usize) -> bool {
+        self.elements[element].road.is_empty()
     }
 
     /// The mode whose regimes hold at `(t, x)`: every damper in the regime of its velocity

@@ -1,0 +1,864 @@
+//! Ride analysis of vehicles on roads: ISO 2631-1 weighted acceleration (the weighting filter
+//! appended to the state, so the exact integrator solves it in closed form with the car),
+//! weighted r.m.s., VDV and crest factor, suspension travel, dynamic tyre load, time on the
+//! stops and in the air, Welch power spectral densities, and the frequency response of each
+//! mode's linear system.
+//!
+//! **The weighted acceleration.** For an output row `c` (a body point's vertical position),
+//! the acceleration `a = c . (A_m x + f_m(t))` is linear in the state in every mode, so the
+//! weighting's second-order sections (see [`weighting`](super::weighting)) in series, driven
+//! by `a`, extend the system to `[x; w]` with
+//!
+//! ```text
+//! d/dt [x; w] = [[A_m, 0], [b c^T A_m, F]] [x; w] + [f_m(t); b c . f_m(t)],   a_w = p . w
+//! ```
+//!
+//! ([`Weighted`]); the guards and resets act on `x` alone. The r.m.s. values are trapezoidal
+//! means over a uniform grid of the exact solution (`dt`, 1 ms by default); the fractions of
+//! time in a regime come from the event log (exact).
+
+use std::sync::Arc;
+
+use nalgebra::{Complex, DMatrix, DVector, SMatrix};
+use rustfft::FftPlanner;
+
+use super::weighting::Weighting;
+use crate::error::{Error, Result};
+use crate::events::Observer;
+use crate::exact::{Exact, ScanStep};
+use crate::model::declared::Declared;
+use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
+use crate::model::{
+    Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm, LinearGuard,
+    PiecewiseLinear, State,
+};
+use crate::solve::{Ivp, SaveAt, SolveOptions, solve_observed};
+
+type C = Complex<f64>;
+
+/// A piecewise-linear system with a frequency weighting of one linear output's time
+/// derivative appended to its state: `N` the system's dimension, `M = N + 2 x sections` the
+/// extended one (checked at construction).
+#[derive(Debug, Clone)]
+pub struct Weighted<'a, S, const N: usize, const M: usize> {
+    sys: &'a S,
+    /// The output is `row . dx/dt`.
+    row: State<N>,
+    /// Filter matrix, input column, output row.
+    fa: DMatrix<f64>,
+    fb: DVector<f64>,
+    out: DVector<f64>,
+}
+
+impl<'a, S: PiecewiseLinear<N>, const N: usize, const M: usize> Weighted<'a, S, N, M> {
+    /// `sys` with `weighting` applied to `row . dx/dt` (for a vehicle: `row` selects the
+    /// velocity of a body point, so the filter sees its acceleration).
+    pub fn new(sys: &'a S, row: State<N>, weighting: Weighting) -> Result<Self> {
+        let sections = weighting.sections();
+        let k = 2 * sections.len();
+        if M != N + k {
+            return Err(Error::InvalidOption {
+                name: "M",
+                value: format!("{M}"),
+                why: "the weighted system's dimension must be the model's plus two per section",
+            });
+        }
+        let mut fa = DMatrix::<f64>::zeros(k, k);
+        let mut fb = DVector::<f64>::zeros(k);
+        // The input of section i as p . w + d a.
+        let mut p = DVector::<f64>::zeros(k);
+        let mut d = 1.0;
+        for (i, sec) in sections.iter().enumerate() {
+            let (a2, b2, c2, d2) = sec.state_space();
+            let o = 2 * i;
+            for r in 0..2 {
+                for c in 0..2 {
+                    fa[(o + r, o + c)] += a2[r][c];
+                }
+                // w_i' = A w_i + B (p . w + d a)
+                for c in 0..k {
+                    fa[(o + r, c)] += b2[r] * p[c];
+                }
+                fb[o + r] += b2[r] * d;
+            }
+            // y_i = C w_i + D (p . w + d a)
+            let mut np = &p * d2;
+            np[o] += c2[0];
+            np[o + 1] += c2[1];
+            p = np;
+            d *= d2;
+        }
+        if d != 0.0 {
+            return Err(Error::InvalidOption {
+                name: "weighting",
+                value: weighting.name().into(),
+                why: "a weighting with a direct feedthrough is not supported",
+            });
+        }
+        Ok(Weighted {
+            sys,
+            row,
+            fa,
+            fb,
+            out: p,
+        })
+    }
+
+    /// The weighted output at the extended state `x`.
+    pub fn weighted(&self, x: &State<M>) -> f64 {
+        (0..M - N).map(|i| self.out[i] * x[N + i]).sum()
+    }
+
+    /// The unweighted output `row . dx/dt` at `(t, x)` in `mode`.
+    pub fn output(&self, mode: S::Mode, t: f64, x: &State<M>) -> f64 {
+        self.row.dot(&self.sys.flow(mode, t, &head(x)))
+    }
+
+    /// The model.
+    pub fn inner(&self) -> &S {
+        self.sys
+    }
+
+    fn lift(&self, v: &State<N>, scale: f64) -> State<M> {
+        let mut o = State::<M>::zeros();
+        o.fixed_rows_mut::<N>(0).copy_from(v);
+        let a = self.row.dot(v) * scale;
+        for i in 0..M - N {
+            o[N + i] = self.fb[i] * a;
+        }
+        o
+    }
+}
+
+/// The model's part of an extended state.
+pub fn head<const N: usize, const M: usize>(x: &State<M>) -> State<N> {
+    x.fixed_rows::<N>(0).into_owned()
+}
+
+impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> HybridSystem<M>
+    for Weighted<'_, S, N, M>
+{
+    type Mode = S::Mode;
+
+    fn flow(&self, mode: S::Mode, t: f64, x: &State<M>) -> State<M> {
+        let dx = self.sys.flow(mode, t, &head(x));
+        let a = self.row.dot(&dx);
+        let mut o = State::<M>::zeros();
+        o.fixed_rows_mut::<N>(0).copy_from(&dx);
+        for i in 0..M - N {
+            let mut v = self.fb[i] * a;
+            for j in 0..M - N {
+                v += self.fa[(i, j)] * x[N + j];
+            }
+            o[N + i] = v;
+        }
+        o
+    }
+    fn guard_count(&self) -> usize {
+        self.sys.guard_count()
+    }
+    fn guard_direction(&self, mode: S::Mode, guard: usize) -> Option<Direction> {
+        self.sys.guard_direction(mode, guard)
+    }
+    fn guard(&self, mode: S::Mode, guard: usize, t: f64, x: &State<M>) -> f64 {
+        self.sys.guard(mode, guard, t, &head(x))
+    }
+    fn guard_rate(
+        &self,
+        mode: S::Mode,
+        guard: usize,
+        t: f64,
+        x: &State<M>,
+        dx: &State<M>,
+    ) -> Option<f64> {
+        self.sys.guard_rate(mode, guard, t, &head(x), &head(dx))
+    }
+    fn on_event(
+        &self,
+        mode: S::Mode,
+        guard: usize,
+        t: f64,
+        x: &State<M>,
+    ) -> EventAction<S::Mode, M> {
+        match self.sys.on_event(mode, guard, t, &head(x)) {
+            EventAction::Switch { mode, state } => {
+                let mut y = *x;
+                y.fixed_rows_mut::<N>(0).copy_from(&state);
+                EventAction::Switch { mode, state: y }
+            }
+            EventAction::Record => EventAction::Record,
+            EventAction::Stop => EventAction::Stop,
+        }
+    }
+    fn guard_name(&self, guard: usize) -> String {
+        self.sys.guard_name(guard)
+    }
+    fn resolve_start_mode(&self, mode: S::Mode, t: f64, x: &State<M>) -> S::Mode {
+        self.sys.resolve_start_mode(mode, t, &head(x))
+    }
+    fn next_breakpoint(&self, mode: S::Mode, t: f64) -> Option<f64> {
+        self.sys.next_breakpoint(mode, t)
+    }
+}
+
+impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>
+    for Weighted<'_, S, N, M>
+{
+    fn matrix(&self, mode: S::Mode) -> SMatrix<f64, M, M> {
+        let a = self.sys.matrix(mode);
+        let ra = self.row.transpose() * a; // 1 x N
+        let mut m = SMatrix::<f64, M, M>::zeros();
+        m.fixed_view_mut::<N, N>(0, 0).copy_from(&a);
+        for i in 0..M - N {
+            for j in 0..N {
+                m[(N + i, j)] = self.fb[i] * ra[j];
+            }
+            for j in 0..M - N {
+                m[(N + i, N + j)] = self.fa[(i, j)];
+            }
+        }
+        m
+    }
+    fn forcing(&self, mode: S::Mode) -> Forcing<M> {
+        let f = self.sys.forcing(mode);
+        let mut out = Forcing::none();
+        for t in &f.terms {
+            let re = self.lift(&t.coeff.map(|c| c.re), 1.0);
+            let im = self.lift(&t.coeff.map(|c| c.im), 1.0);
+            out.terms.push(ExpPolyTerm {
+                coeff: re.zip_map(&im, C::new),
+                rate: t.rate,
+                power: t.power,
+            });
+        }
+        out.input = f
+            .input
+            .iter()
+            .map(|i| InputTerm {
+                signal: Arc::clone(&i.signal),
+                order: i.order,
+                coeff: self.lift(&i.coeff, 1.0),
+            })
+            .collect();
+        out
+    }
+    fn linear_guard(&self, mode: S::Mode, guard: usize) -> LinearGuard<M> {
+        let g = self.sys.linear_guard(mode, guard);
+        let mut c = State::<M>::zeros();
+        c.fixed_rows_mut::<N>(0).copy_from(&g.c);
+        LinearGuard {
+            c,
+            d: g.d,
+            e: g.e,
+            time: g.time,
+        }
+    }
+}
+
+/// Receives every grid row of a ride run (see [`ride_history_names`]).
+pub type HistorySink<'a> = dyn FnMut(&[f64]) -> Result<()> + 'a;
+
+/// One line of a ride report.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Metric {
+    /// Name (`<point>.acc.wk.rms`, `<element>.travel.rms`, ...).
+    pub name: String,
+    /// Value.
+    pub value: f64,
+    /// Unit.
+    pub unit: &'static str,
+    /// What it is.
+    pub description: String,
+}
+
+/// Options of [`ride`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RideOptions {
+    /// The body point whose vertical acceleration is weighted (`<body>` or
+    /// `<body>.<point>`; default: the first body).
+    pub point: Option<String>,
+    /// The weighting (default `Wk`, vertical).
+    pub weighting: Weighting,
+    /// Spacing of the grid the r.m.s. values, the VDV and the spectra use \[s\].
+    pub dt: f64,
+    /// Welch segment length in samples (a power of two, at least 64).
+    pub segment: usize,
+}
+
+impl Default for RideOptions {
+    fn default() -> Self {
+        RideOptions {
+            point: None,
+            weighting: Weighting::Wk,
+            dt: 1e-3,
+            segment: 8192,
+        }
+    }
+}
+
+/// Most grid samples of one ride run (a 1 ms grid over 10,000 s).
+pub const MAX_RIDE_SAMPLES: f64 = 1e7;
+
+/// Welch's estimate of one-sided power spectral densities, fed one sample at a time: Hann
+/// window, segments of `len` samples, half overlapping.
+#[derive(Debug, Clone)]
+pub struct Welch {
+    len: usize,
+    dt: f64,
+    /// Per signal: the last `len` samples (a ring).
+    buf: Vec<Vec<f64>>,
+    count: usize,
+    sums: Vec<Vec<f64>>,
+    segments: usize,
+    window: Vec<f64>,
+}
+
+impl Welch {
+    /// `signals` signals sampled every `dt`, segments of `len` (a power of two, >= 64).
+    pub fn new(signals: usize, len: usize, dt: f64) -> Result<Self> {
+        if !(len.is_power_of_two() && (64..=1 << 20).contains(&len)) {
+            return Err(Error::InvalidOption {
+                name: "segment",
+                value: format!("{len}"),
+                why: "the Welch segment must be a power of two from 64 to 2^20 samples",
+            });
+        }
+        let window = (0..len)
+            .map(|i| {
+                let x = std::f64::consts::PI * i as f64 / len as f64;
+                x.sin().powi(2)
+            })
+            .collect();
+        Ok(Welch {
+            len,
+            dt,
+            buf: vec![vec![0.0; len]; signals],
+            count: 0,
+            sums: vec![vec![0.0; len / 2 + 1]; signals],
+            segments: 0,
+            window,
+        })
+    }
+
+    /// Add one sample of every signal.
+    pub fn push(&mut self, values: &[f64], planner: &mut FftPlanner<f64>) {
+        let i = self.count % self.len;
+        for (b, &v) in self.buf.iter_mut().zip(values) {
+            b[i] = v;
+        }
+        self.count += 1;
+        if self.count >= self.len && (self.count - self.len).is_multiple_of(self.len / 2) {
+            self.segment(planner);
+        }
+    }
+
+    fn segment(&mut self, planner: &mut FftPlanner<f64>) {
+        let fft = planner.plan_fft_forward(self.len);
+        let start = self.count % self.len; // oldest sample
+        let wsum: f64 = self.window.iter().map(|w| w * w).sum();
+        for (b, sum) in self.buf.iter().zip(&mut self.sums) {
+            let mean = b.iter().sum::<f64>() / self.len as f64;
+            let mut x: Vec<C> = (0..self.len)
+                .map(|k| C::new((b[(start + k) % self.len] - mean) * self.window[k], 0.0))
+                .collect();
+            fft.process(&mut x);
+            for (k, s) in sum.iter_mut().enumerate() {
+                let one_sided = if k == 0 || k == self.len / 2 {
+                    1.0
+                } else {
+                    2.0
+                };
+                *s += one_sided * x[k].norm_sqr() * self.dt / wsum;
+            }
+        }
+        self.segments += 1;
+    }
+
+    /// The frequencies \[Hz\] and, per signal, the averaged PSD (units squared per Hz), or
+    /// `None` when the record is shorter than one segment.
+    pub fn finish(&self) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
+        if self.segments == 0 {
+            return None;
+        }
+        let df = 1.0 / (self.len as f64 * self.dt);
+        let f = (0..=self.len / 2).map(|k| k as f64 * df).collect();
+        let p = self
+            .sums
+            .iter()
+            .map(|s| s.iter().map(|v| v / self.segments as f64).collect())
+            .collect();
+        Some((f, p))
+    }
+
+    /// Segments averaged so far.
+    pub fn segments(&self) -> usize {
+        self.segments
+    }
+}
+
+/// The result of [`ride`].
+#[derive(Debug, Clone)]
+pub struct RideReport {
+    /// The metrics, in a fixed order.
+    pub metrics: Vec<Metric>,
+    /// Names and units of the signals of `psd`.
+    pub psd_signals: Vec<(String, &'static str)>,
+    /// Frequencies \[Hz\] and the Welch PSD of each signal (empty when the run is shorter
+    /// than one segment).
+    pub psd: Option<(Vec<f64>, Vec<Vec<f64>>)>,
+    /// Welch segments averaged.
+    pub psd_segments: usize,
+    /// Events of the run.
+    pub events: usize,
+}
+
+/// Running sums of a signal on a uniform grid (trapezoidal weights).
+#[derive(Debug, Clone, Default)]
+struct Accum {
+    sum2: f64,
+    sum4: f64,
+    peak: f64,
+    first: Option<f64>,
+    last: f64,
+    n: usize,
+}
+
+impl Accum {
+    fn push(&mut self, v: f64) {
+        if self.first.is_none() {
+            self.first = Some(v);
+        }
+        self.sum2 += v * v;
+        self.sum4 += v.powi(4);
+        self.peak = self.peak.max(v.abs());
+        self.last = v;
+        self.n += 1;
+    }
+    /// Trapezoidal `integral v^2 dt` and `integral v^4 dt`.
+    fn integrals(&self, dt: f64) -> (f64, f64) {
+        let f = self.first.unwrap_or(0.0);
+        let l = self.last;
+        (
+            (self.sum2 - 0.5 * (f * f + l * l)) * dt,
+            (self.sum4 - 0.5 * (f.powi(4) + l.powi(4))) * dt,
+        )
+    }
+    /// `sqrt(integral v^2 dt / T)` over the grid's span `T = (n - 1) dt`.
+    fn rms(&self, dt: f64) -> f64 {
+        if self.n < 2 {
+            return 0.0;
+        }
+        (self.integrals(dt).0 / ((self.n - 1) as f64 * dt))
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+/// The weighted vertical acceleration at a body point of `car` over `[0, t_end]` from rest,
+/// and the ride metrics listed in the module docs. `history`, when given, receives every grid
+/// row: time, then the values named by [`ride_history_names`].
+pub fn ride<'h, const N: usize, const M: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    t_end: f64,
+    opts: &RideOptions,
+    mut history: Option<&'h mut HistorySink<'h>>,
+) -> Result<RideReport> {
+    if !(opts.dt.is_finite() && opts.dt > 0.0) {
+        return Err(Error::InvalidOption {
+            name: "dt",
+            value: format!("{}", opts.dt),
+            why: "the sample spacing must be finite and > 0 [s]",
+        });
+    }
+    if !(t_end.is_finite() && t_end > 0.0) || t_end / opts.dt > MAX_RIDE_SAMPLES {
+        return Err(Error::InvalidOption {
+            name: "duration",
+            value: format!("{t_end}"),
+            why: "the run must be finite, > 0 s and at most 1e7 samples of dt long",
+        });
+    }
+    let v = car.description();
+    let point = opts
+        .point
+        .clone()
+        .unwrap_or_else(|| v.spec().bodies[0].name.clone());
+    let j = v.point(&point)?;
+    let n = N / 2;
+    let mut row = State::<N>::zeros();
+    for (i, ji) in j.iter().enumerate() {
+        row[n + i] = *ji;
+    }
+    let w = Weighted::<_, N, M>::new(car, row, opts.weighting)?;
+    // The filter's poles do not touch a guard: scan at the model's own nominal step.
+    let mut probe = Exact::<VehicleMode, N>::new();
+    let ivp_n = v.ivp_at_rest(t_end);
+    let h = probe.mode_solution(car, ivp_n.mode)?.h_nominal;
+    let mut ex = Exact::<VehicleMode, M>::new().scan_step(ScanStep::Fixed(h));
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end,
+        x0: State::<M>::zeros(),
+        mode: ivp_n.mode,
+    };
+    let solve_opts = SolveOptions {
+        dense: false,
+        save_at: Some(SaveAt::Every(opts.dt)),
+        keep_samples: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    let kinds: Vec<ElementKind> = (0..v.element_names().len())
+        .map(|e| v.element_kind(e))
+        .collect();
+    let static_f = v.static_forces();
+    let mut obs = RideObserver {
+        w: &w,
+        dt: opts.dt,
+        next_k: 0,
+        acc: Accum::default(),
+        accw: Accum::default(),
+        travel: vec![Accum::default(); kinds.len()],
+        load: vec![Accum::default(); kinds.len()],
+        road: vec![Accum::default(); v.spec().tracks.len()],
+        regime_time: (0..kinds.len())
+            .map(|e| vec![0.0; v.regime_names(e).len()])
+            .collect(),
+        last_t: 0.0,
+        last_mode: None,
+        static_f: static_f.clone(),
+        welch: Welch::new(2, opts.segment, opts.dt)?,
+        planner: FftPlanner::new(),
+        history: history.take(),
+        row_buf: Vec::new(),
+        events: 0,
+    };
+    let sol = solve_observed(&w, &mut ex, &ivp, &solve_opts, &mut obs)?;
+    if !matches!(sol.stop, crate::StopReason::Finished) {
+        return Err(Error::InvalidOption {
+            name: "ride",
+            value: format!("{}", sol.stop),
+            why: "the run stopped before its end time",
+        });
+    }
+    let t_final = sol.t_final;
+    if let Some(m) = obs.last_mode {
+        obs.add_regime_time(m, t_final);
+    }
+    let dt = opts.dt;
+    let dur = t_final;
+    let wk = opts.weighting.name();
+    let mut metrics = vec![
+        metric("duration", dur, "s", "length of the run"),
+        metric(
+            &format!("{point}.acc.rms"),
+            obs.acc.rms(dt),
+            "m/s^2",
+            "r.m.s. vertical acceleration of the point, unweighted",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.rms"),
+            obs.accw.rms(dt),
+            "m/s^2",
+            "r.m.s. frequency-weighted vertical acceleration (ISO 2631-1)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.vdv"),
+            obs.accw.integrals(dt).1.max(0.0).powf(0.25),
+            "m/s^1.75",
+            "vibration dose value of the weighted acceleration, (integral a_w^4 dt)^(1/4)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.peak"),
+            obs.accw.peak,
+            "m/s^2",
+            "largest absolute weighted acceleration on the grid",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.crest"),
+            obs.accw.peak / obs.accw.rms(dt),
+            "-",
+            "crest factor: peak over r.m.s. of the weighted acceleration",
+        ),
+    ];
+    for (e, name) in v.element_names().iter().enumerate() {
+        let time = &obs.regime_time[e];
+        let frac = |r: usize| time.get(r).copied().unwrap_or(0.0) / dur;
+        match kinds[e] {
+            ElementKind::Spring if v.between_bodies(e) => {
+                metrics.push(metric(
+                    &format!("{name}.travel.rms"),
+                    obs.travel[e].rms(dt),
+                    "m",
+                    "r.m.s. suspension travel (deflection from static)",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.travel.peak"),
+                    obs.travel[e].peak,
+                    "m",
+                    "largest absolute suspension travel on the grid",
+                ));
+            }
+            ElementKind::BumpStop | ElementKind::ReboundStop => {
+                metrics.push(metric(
+                    &format!("{name}.engaged_fraction"),
+                    frac(1),
+                    "-",
+                    "fraction of the time the stop is engaged (from the events)",
+                ));
+            }
+            ElementKind::Tyre => {
+                let s = static_f[e].abs();
+                let rms = obs.load[e].rms(dt);
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.rms"),
+                    rms,
+                    "N",
+                    "r.m.s. dynamic tyre load (contact force minus static load)",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.ratio"),
+                    rms / s,
+                    "-",
+                    "r.m.s. dynamic tyre load over the static load",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.peak"),
+                    obs.load[e].peak,
+                    "N",
+                    "largest absolute dynamic tyre load on the grid",
+                ));
+                if v.regime_names(e).len() > 1 {
+                    metrics.push(metric(
+                        &format!("{name}.airborne_fraction"),
+                        frac(1),
+                        "-",
+                        "fraction of the time the tyre is off the road (from the events)",
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    for (t, track) in v.spec().tracks.iter().enumerate() {
+        metrics.push(metric(
+            &format!("road.{}.rms", track.name),
+            obs.road[t].rms(dt),
+            "m",
+            "r.m.s. road height under the track",
+        ));
+    }
+    Ok(RideReport {
+        metrics,
+        psd_signals: vec![
+            (format!("{point}.acc"), "(m/s^2)^2/Hz"),
+            (format!("{point}.acc.{wk}"), "(m/s^2)^2/Hz"),
+        ],
+        psd: obs.welch.finish(),
+        psd_segments: obs.welch.segments(),
+        events: obs.events,
+    })
+}
+
+/// The columns `history` receives from [`ride`] after the time: the point's acceleration,
+/// its weighted acceleration, then every element's force \[N\] and every track's road height
+/// \[m\], with units.
+pub fn ride_history_names<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    opts: &RideOptions,
+) -> Vec<(String, &'static str)> {
+    let v = car.description();
+    let point = opts
+        .point
+        .clone()
+        .unwrap_or_else(|| v.spec().bodies[0].name.clone());
+    let mut names = vec![
+        ("t".to_string(), "s"),
+        (format!("{point}.acc"), "m/s^2"),
+        (format!("{point}.acc.{}", opts.weighting.name()), "m/s^2"),
+    ];
+    names.extend(
+        v.element_names()
+            .iter()
+            .map(|e| (format!("{e}.force"), "N")),
+    );
+    names.extend(
+        v.spec()
+            .tracks
+            .iter()
+            .map(|t| (format!("road.{}", t.name), "m")),
+    );
+    names
+}
+
+fn metric(name: &str, value: f64, unit: &'static str, description: &str) -> Metric {
+    Metric {
+        name: name.into(),
+        value,
+        unit,
+        description: description.into(),
+    }
+}
+
+struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
+    w: &'b Weighted<'a, Declared<Vehicle<N>, N>, N, M>,
+    dt: f64,
+    next_k: u64,
+    acc: Accum,
+    accw: Accum,
+    travel: Vec<Accum>,
+    load: Vec<Accum>,
+    road: Vec<Accum>,
+    regime_time: Vec<Vec<f64>>,
+    last_t: f64,
+    last_mode: Option<VehicleMode>,
+    static_f: Vec<f64>,
+    welch: Welch,
+    planner: FftPlanner<f64>,
+    history: Option<&'c mut HistorySink<'c>>,
+    row_buf: Vec<f64>,
+    events: usize,
+}
+
+impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
+    fn add_regime_time(&mut self, mode: VehicleMode, t: f64) {
+        let v = self.w.inner().description();
+        for (e, r) in v.regimes(mode).into_iter().enumerate() {
+            self.regime_time[e][r] += t - self.last_t;
+        }
+        self.last_t = t;
+    }
+}
+
+impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'_, '_, '_, N, M> {
+    fn sample(&mut self, t: f64, x: &State<M>, mode: VehicleMode) -> Result<()> {
+        if self.last_mode.is_none() {
+            self.last_mode = Some(mode);
+        }
+        // Grid rows only (an event instant on the grid comes twice: keep the first).
+        // Rows in time order: the grid row k is the first at or after k dt; event rows in
+        // between come earlier and are skipped.
+        if t < self.next_k as f64 * self.dt - 1e-9 * self.dt {
+            return Ok(());
+        }
+        self.next_k += 1;
+        let v = self.w.inner().description();
+        let xh = head::<N, M>(x);
+        let a = self.w.output(mode, t, x);
+        let aw = self.w.weighted(x);
+        self.acc.push(a);
+        self.accw.push(aw);
+        let defl = v.deflections(t, &xh);
+        let forces = v.forces(mode, t, &xh);
+        for (e, (d, _)) in defl.iter().enumerate() {
+            self.travel[e].push(*d);
+            self.load[e].push(forces[e] - self.static_f[e]);
+        }
+        for (i, acc) in self.road.iter_mut().enumerate() {
+            acc.push(v.track(i, t).0);
+        }
+        self.welch.push(&[a, aw], &mut self.planner);
+        if let Some(h) = self.history.as_mut() {
+            self.row_buf.clear();
+            self.row_buf.extend([t, a, aw]);
+            self.row_buf.extend(&forces);
+            self.row_buf
+                .extend((0..v.spec().tracks.len()).map(|i| v.track(i, t).0));
+            h(&self.row_buf)?;
+        }
+        Ok(())
+    }
+    fn event(&mut self, event: &crate::Event<VehicleMode, M>) -> Result<()> {
+        self.add_regime_time(event.mode_before, event.t);
+        self.last_mode = Some(event.mode_after);
+        self.events += 1;
+        Ok(())
+    }
+}
+
+/// The frequency response of `car`'s linear system in `mode` to the road height under
+/// `track`: per frequency \[Hz\], the complex amplitude of every state (per metre of road),
+/// `(i w I - A)^-1 (b_z + i w b_zd)`. Refused for a singular `i w I - A` (a rigid-body mode
+/// at `f = 0`).
+pub fn road_frf<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    mode: VehicleMode,
+    track: usize,
+    freqs: &[f64],
+) -> Result<Vec<nalgebra::SVector<C, N>>> {
+    let v = car.description();
+    if track >= v.spec().tracks.len() {
+        return Err(Error::InvalidOption {
+            name: "track",
+            value: format!("{track}"),
+            why: "no such track",
+        });
+    }
+    let a = car.matrix(mode).map(|x| C::new(x, 0.0));
+    let (bz, bzd) = v.road_input(mode, track);
+    freqs
+        .iter()
+        .map(|&f| {
+            let w = 2.0 * std::f64::consts::PI * f;
+            let iw = C::new(0.0, w);
+            let m = DMatrix::<C>::from_fn(
+                N,
+                N,
+                |i, j| {
+                    if i == j { iw - a[(i, j)] } else { -a[(i, j)] }
+                },
+            );
+            let b = DVector::<C>::from_fn(N, |i, _| C::new(bz[i], 0.0) + iw * bzd[i]);
+            m.lu()
+                .solve(&b)
+                .map(|x| nalgebra::SVector::<C, N>::from_fn(|i, _| x[i]))
+                .ok_or_else(|| Error::InvalidOption {
+                    name: "freq_hz",
+                    value: format!("{f}"),
+                    why: "i w I - A is singular at this frequency (a rigid-body mode)",
+                })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sine of amplitude A: the PSD integrates to A^2 / 2 (Parseval) and peaks at its
+    /// frequency; white noise of variance s^2 sampled at dt has the flat density 2 s^2 dt.
+    #[test]
+    fn welch_integrates_to_the_variance_and_finds_the_tone() {
+        let dt = 1e-3;
+        let (a, f) = (2.0, 12.5);
+        let mut w = Welch::new(2, 1024, dt).unwrap();
+        let mut planner = FftPlanner::new();
+        let mut rng = crate::model::input::SplitMix64::new(5);
+        let mut noise_var = 0.0;
+        let n = 200_000;
+        for k in 0..n {
+            let t = k as f64 * dt;
+            // uniform on [-1, 1): variance 1/3
+            let u = 2.0 * rng.next_f64() - 1.0;
+            noise_var += u * u;
+            w.push(
+                &[a * (2.0 * std::f64::consts::PI * f * t).sin(), u],
+                &mut planner,
+            );
+        }
+        noise_var /= n as f64;
+        let (freqs, p) = w.finish().unwrap();
+        let df = freqs[1];
+        let power: f64 = p[0].iter().sum::<f64>() * df;
+        assert!((power - a * a / 2.0).abs() < 1e-3 * a * a, "{power}");
+        let peak = (0..freqs.len())
+            .max_by(|&i, &j| p[0][i].total_cmp(&p[0][j]))
+            .unwrap();
+        assert!((freqs[peak] - f).abs() <= df, "{}", freqs[peak]);
+        let flat: f64 = p[1][10..500].iter().sum::<f64>() / 490.0;
+        assert!(
+            (flat - 2.0 * noise_var * dt).abs() < 0.05 * 2.0 * noise_var * dt,
+            "{flat}"
+        );
+        assert!(Welch::new(1, 1000, dt).is_err());
+    }
+}
