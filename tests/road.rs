@@ -524,8 +524,38 @@ fn rms_over_an_iso_road_matches_the_integral_of_h_squared_gd() {
         .find(|m| m.name == "body.acc.rms")
         .unwrap();
     assert!(r.value > 0.5 * ms_time.sqrt() && r.value < 2.0 * ms_time.sqrt());
-    // The library's frequency response of the mode equals the hand-written H.
+    // The library's response PSD |H|^2 Gd(f/v)/v, integrated over the same band in time
+    // frequency, equals the hand-written integral.
     let mode = car.description().ivp_at_rest(1.0).mode;
+    let mut row = jounce::nalgebra::SVector::<f64, 4>::zeros();
+    row[3] = 1.0; // body.vz; with acceleration = true the PSD is of d(body.vz)/dt
+    let (f_lo, f_hi) = (n_min * v, n_max * v);
+    let fm = 20_000;
+    let dfm = (f_hi - f_lo) / fm as f64;
+    let fs: Vec<f64> = (0..=fm).map(|k| f_lo + k as f64 * dfm).collect();
+    let psd = jounce::analysis::ride::road_response_psd(
+        &car,
+        mode,
+        0,
+        &row,
+        true,
+        jounce::analysis::ride::IsoRoad {
+            class: Iso8608Class::C,
+            speed: v,
+        },
+        &fs,
+    )
+    .unwrap();
+    let mut acc = psd[0] + psd[fm];
+    for (k, p) in psd.iter().enumerate().take(fm).skip(1) {
+        acc += p * if k % 2 == 1 { 4.0 } else { 2.0 };
+    }
+    let ms_psd = acc * dfm / 3.0;
+    assert!(
+        (ms_psd - ms_analytic).abs() < 1e-9 * ms_analytic,
+        "{ms_psd} vs {ms_analytic}"
+    );
+    // The library's frequency response of the mode equals the hand-written H.
     let freqs = [0.7, 1.3, 9.0, 25.0];
     let frf = road_frf(&car, mode, 0, &freqs).unwrap();
     for (f, x) in freqs.iter().zip(&frf) {

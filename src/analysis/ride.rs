@@ -862,3 +862,176 @@ mod tests {
         assert!(Welch::new(1, 1000, dt).is_err());
     }
 }
+
+/// The damping \[N s/m\] of the linear damper that dissipates the same energy per cycle as a
+/// piecewise-linear damper under a harmonic stroke `v = V sin(w t)`: Eq. (13) of the paper
+/// generalised to any number of slopes. `slopes` are `c_0 .. c_{n-1}` and `breakpoints`
+/// `v_1 < .. < v_{n-1}` \[m/s\] as in a model file (the force continuous, `F(0) = 0`), and
+/// `amplitude` is `V` \[m/s\]. In closed form:
+/// `c_eq = (2 / (pi V^2)) integral_{-V}^{V} F(u) u / sqrt(V^2 - u^2) du`, piece by piece. For
+/// two slopes meeting at 0 it is `(c_0 + c_1) / 2`.
+pub fn equivalent_damping(slopes: &[f64], breakpoints: &[f64], amplitude: f64) -> Result<f64> {
+    let bad = |name: &'static str, value: f64, why: &'static str| Error::InvalidParameter {
+        name,
+        value,
+        why,
+    };
+    if slopes.is_empty() || breakpoints.len() + 1 != slopes.len() {
+        return Err(bad(
+            "breakpoints",
+            breakpoints.len() as f64,
+            "a damper with n slopes has n - 1 breakpoints",
+        ));
+    }
+    if let Some(&c) = slopes.iter().find(|c| !c.is_finite()) {
+        return Err(bad("slopes", c, "every slope must be finite"));
+    }
+    if breakpoints.iter().any(|b| !b.is_finite()) || breakpoints.windows(2).any(|w| w[1] <= w[0]) {
+        return Err(bad(
+            "breakpoints",
+            f64::NAN,
+            "breakpoints must be finite and strictly increasing",
+        ));
+    }
+    if !(amplitude.is_finite() && amplitude > 0.0) {
+        return Err(bad(
+            "amplitude",
+            amplitude,
+            "the velocity amplitude must be finite and > 0 [m/s]",
+        ));
+    }
+    // Offsets f_r of F = c_r v + f_r, continuous, zero at v = 0.
+    let n = slopes.len();
+    let r0 = breakpoints.iter().filter(|&&b| b <= 0.0).count();
+    let mut f = vec![0.0; n];
+    for r in r0..n - 1 {
+        f[r + 1] = f[r] + (slopes[r] - slopes[r + 1]) * breakpoints[r];
+    }
+    for r in (1..=r0).rev() {
+        f[r - 1] = f[r] + (slopes[r] - slopes[r - 1]) * breakpoints[r - 1];
+    }
+    let v = amplitude;
+    let root = |u: f64| (v * v - u * u).max(0.0).sqrt();
+    // Antiderivatives of u^2 / sqrt(V^2 - u^2) and u / sqrt(V^2 - u^2).
+    let i2 = |u: f64| 0.5 * v * v * (u / v).clamp(-1.0, 1.0).asin() - 0.5 * u * root(u);
+    let i1 = |u: f64| -root(u);
+    let mut total = 0.0;
+    for r in 0..n {
+        let lo = if r == 0 {
+            -v
+        } else {
+            breakpoints[r - 1].clamp(-v, v)
+        };
+        let hi = if r == n - 1 {
+            v
+        } else {
+            breakpoints[r].clamp(-v, v)
+        };
+        if hi > lo {
+            total += slopes[r] * (i2(hi) - i2(lo)) + f[r] * (i1(hi) - i1(lo));
+        }
+    }
+    Ok(2.0 * total / (std::f64::consts::PI * v * v))
+}
+
+/// An ISO 8608 road class driven at a speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IsoRoad {
+    /// The class.
+    pub class: crate::model::input::Iso8608Class,
+    /// The speed \[m/s\].
+    pub speed: f64,
+}
+
+/// The one-sided PSD of a linear output of `car` in `mode` driven through track `track` by an
+/// ISO 8608 road of `road.class` at `road.speed`: `|H(f)|^2 Gd(f / v) / v` per frequency \[Hz\], where
+/// `H` is the response of `row . x` (over the state) per metre of road height (see
+/// [`road_frf`]); for an acceleration give the rates' row and multiply by `(2 pi f)^2`
+/// (`acceleration = true` does that). Units: the output's squared per Hz.
+pub fn road_response_psd<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    mode: VehicleMode,
+    track: usize,
+    row: &State<N>,
+    acceleration: bool,
+    road: IsoRoad,
+    freqs: &[f64],
+) -> Result<Vec<f64>> {
+    let IsoRoad { class, speed } = road;
+    if !(speed.is_finite() && speed > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "speed",
+            value: speed,
+            why: "must be finite and > 0 [m/s]",
+        });
+    }
+    if let Some(&f) = freqs.iter().find(|f| !(f.is_finite() && **f > 0.0)) {
+        return Err(Error::InvalidParameter {
+            name: "freqs",
+            value: f,
+            why: "every frequency must be finite and > 0 [Hz]",
+        });
+    }
+    let h = road_frf(car, mode, track, freqs)?;
+    Ok(freqs
+        .iter()
+        .zip(&h)
+        .map(|(&f, x)| {
+            let mut y: C = (0..N).map(|i| x[i] * row[i]).sum();
+            if acceleration {
+                // d/dt of a velocity phasor: times i w
+                y *= C::new(0.0, 2.0 * std::f64::consts::PI * f);
+            }
+            y.norm_sqr() * class.gd(f / speed) / speed
+        })
+        .collect())
+}
+
+#[cfg(test)]
+mod linearisation_tests {
+    use super::*;
+
+    /// Two slopes meeting at 0 give Eq. (13); three slopes with offset breakpoints against a
+    /// direct midpoint quadrature of the energy per cycle in the phase angle.
+    #[test]
+    fn equivalent_damping_is_eq13_and_the_energy_balance() {
+        let c = equivalent_damping(&[515.0, 2750.0], &[0.0], 0.3).unwrap();
+        assert!((c - 0.5 * (515.0 + 2750.0)).abs() < 1e-12 * c);
+        let (slopes, bps) = ([800.0, 1500.0, 3000.0, 1200.0], [-0.2, 0.05, 0.4]);
+        for v in [0.03, 0.1, 0.3, 1.0, 5.0] {
+            let c = equivalent_damping(&slopes, &bps, v).unwrap();
+            // F(u) = integral_0^u c(v) dv, regime by regime (independent of the offsets above)
+            let force = |u: f64| -> f64 {
+                let (a, b, sign) = if u >= 0.0 {
+                    (0.0, u, 1.0)
+                } else {
+                    (u, 0.0, -1.0)
+                };
+                let mut edges = vec![f64::NEG_INFINITY];
+                edges.extend(bps);
+                edges.push(f64::INFINITY);
+                let mut f = 0.0;
+                for r in 0..slopes.len() {
+                    let lo = edges[r].max(a);
+                    let hi = edges[r + 1].min(b);
+                    if hi > lo {
+                        f += slopes[r] * (hi - lo);
+                    }
+                }
+                sign * f
+            };
+            let m = 200_000;
+            let mut e = 0.0;
+            for k in 0..m {
+                let th = 2.0 * std::f64::consts::PI * (k as f64 + 0.5) / m as f64;
+                let u = v * th.sin();
+                e += force(u) * u;
+            }
+            e *= 2.0 * std::f64::consts::PI / m as f64;
+            let want = e / (std::f64::consts::PI * v * v);
+            assert!((c - want).abs() < 1e-5 * want, "V = {v}: {c} vs {want}");
+        }
+        assert!(equivalent_damping(&[1.0, 2.0], &[], 1.0).is_err());
+        assert!(equivalent_damping(&[1.0], &[], 0.0).is_err());
+    }
+}

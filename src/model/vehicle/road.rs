@@ -34,9 +34,11 @@ pub enum Surface {
     /// Level.
     Flat,
     /// `z(x) = sum a_i cos(2 pi n_i x + phi_i)` (see [`HarmonicProfile`]; an ISO 8608
-    /// realisation is one).
+    /// realisation is one). It continues to negative distance: a rear wheel sees it before
+    /// reaching the start.
     Harmonics(HarmonicProfile),
-    /// A piecewise-polynomial profile (bump, pothole, ramp, step, sampled).
+    /// A piecewise-polynomial profile (bump, pothole, ramp, step, sampled). It holds its
+    /// first value before its first knot and its last after its last.
     Profile(Profile),
 }
 
