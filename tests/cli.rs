@@ -771,23 +771,27 @@ fn sweep_runs_on_any_model_and_any_parameter() {
 
 #[test]
 fn ride_writes_metrics_spectra_and_histories() {
+    let half_car_c = |seed: u64, out: &str| {
+        let seed = seed.to_string();
+        jounce(&[
+            "ride",
+            "--preset",
+            "half-car",
+            "--road",
+            "iso8608:C",
+            "--speed",
+            "20",
+            "--length",
+            "200",
+            "--seed",
+            &seed,
+            "--out",
+            out,
+        ])
+    };
     let dir = scratch("ride");
     let d = dir.to_str().unwrap();
-    let o = jounce(&[
-        "ride",
-        "--preset",
-        "half-car",
-        "--road",
-        "iso8608:C",
-        "--speed",
-        "20",
-        "--length",
-        "200",
-        "--seed",
-        "3",
-        "--out",
-        d,
-    ]);
+    let o = half_car_c(3, d);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["duration_s"], 10.0);
@@ -816,38 +820,10 @@ fn ride_writes_metrics_spectra_and_histories() {
     assert_eq!(hist.lines().count(), 1 + 10_001);
     // The same seed gives the same road and the same numbers; another seed does not.
     let dir2 = scratch("ride2");
-    let o2 = jounce(&[
-        "ride",
-        "--preset",
-        "half-car",
-        "--road",
-        "iso8608:C",
-        "--speed",
-        "20",
-        "--length",
-        "200",
-        "--seed",
-        "3",
-        "--out",
-        dir2.to_str().unwrap(),
-    ]);
+    let o2 = half_car_c(3, dir2.to_str().unwrap());
     assert_eq!(stdout(&o), stdout(&o2));
     let dir3 = scratch("ride3");
-    let o3 = jounce(&[
-        "ride",
-        "--preset",
-        "half-car",
-        "--road",
-        "iso8608:C",
-        "--speed",
-        "20",
-        "--length",
-        "200",
-        "--seed",
-        "4",
-        "--out",
-        dir3.to_str().unwrap(),
-    ]);
+    let o3 = half_car_c(4, dir3.to_str().unwrap());
     assert_ne!(stdout(&o), stdout(&o3));
     // A measured profile from a file, and the shapes.
     let csv = dir3.join("profile.csv");

@@ -296,6 +296,10 @@ impl Default for RideOptions {
     }
 }
 
+/// Up to this many modes, [`ride`] takes its scan step as the shortest nominal step over all
+/// of the model's modes.
+pub const MAX_SCAN_MODES: usize = 1024;
+
 /// Most grid samples of one ride run (a 1 ms grid over 10,000 s).
 pub const MAX_RIDE_SAMPLES: f64 = 1e7;
 
@@ -489,10 +493,20 @@ pub fn ride<'h, const N: usize, const M: usize>(
         row[n + i] = *ji;
     }
     let w = Weighted::<_, N, M>::new(car, row, opts.weighting)?;
-    // The filter's poles do not touch a guard: scan at the model's own nominal step.
+    // The filter's poles touch no guard: scan at the model's own nominal step, the shortest
+    // over its modes (all of them up to MAX_SCAN_MODES; beyond, a quarter of the start mode's).
     let mut probe = Exact::<VehicleMode, N>::new();
     let ivp_n = v.ivp_at_rest(t_end);
-    let h = probe.mode_solution(car, ivp_n.mode)?.h_nominal;
+    let modes = crate::model::Declare::mode_count(v);
+    let h = if modes <= MAX_SCAN_MODES {
+        let mut h = f64::INFINITY;
+        for m in 0..modes {
+            h = h.min(probe.mode_solution(car, VehicleMode(m as u32))?.h_nominal);
+        }
+        h
+    } else {
+        0.25 * probe.mode_solution(car, ivp_n.mode)?.h_nominal
+    };
     let mut ex = Exact::<VehicleMode, M>::new().scan_step(ScanStep::Fixed(h));
     let ivp = Ivp {
         t0: 0.0,

@@ -460,22 +460,7 @@ where
         };
         let t1 = if nominal { self.t + h } else { t_stop };
         check_finite(t1, &x1)?;
-        self.work.rhs_evals += 1;
-        self.work.accepted_steps += 1;
-        self.dense = ExactDense {
-            mode: Some(ms),
-            t0: self.t,
-            h,
-            x0: self.x,
-            x1,
-            f0,
-            f1,
-            cache: OnceLock::new(),
-            fast: None,
-            guards: None,
-        };
-        self.t = t1;
-        self.x = x1;
+        self.record_step(ms, h, t1, x1, (f0, f1));
         Ok(())
     }
 
@@ -525,6 +510,20 @@ impl<M, const N: usize> Exact<M, N> {
         } else {
             ms.forcing_at(t1)
         };
+        self.record_step(ms, h, t1, x1, (f0, f1));
+        Ok(())
+    }
+
+    /// Count a closed-form step of length `h` ending at `(t1, x1)`, keep it as the dense
+    /// output (with the forcing at its ends) and move on to its end.
+    fn record_step(
+        &mut self,
+        ms: Arc<ModeSolution<N>>,
+        h: f64,
+        t1: f64,
+        x1: State<N>,
+        (f0, f1): (State<N>, State<N>),
+    ) {
         self.work.rhs_evals += 1;
         self.work.accepted_steps += 1;
         self.dense = ExactDense {
@@ -541,7 +540,6 @@ impl<M, const N: usize> Exact<M, N> {
         };
         self.t = t1;
         self.x = x1;
-        Ok(())
     }
 
     /// One step of the certified scan: the longest rung (or, below the lowest rung, the exact
