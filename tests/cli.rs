@@ -934,6 +934,19 @@ fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
             ],
             "missing.csv",
         ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "40000",
+                "--harmonics",
+                "100000",
+            ],
+            "harmonics x samples",
+        ),
     ] {
         let dir = scratch("ride-bad");
         let mut full = vec!["ride", "--preset", "half-car"];

@@ -13,6 +13,11 @@ use jounce::model::vehicle::{
 use jounce::model::{HybridSystem, State};
 use jounce::{SolveOptions, solve};
 
+/// Dopri5 at rtol 1e-12, atol 1e-14: the reference integrator of these tests.
+fn tight<const N: usize>() -> Dopri5<N> {
+    Dopri5::new().tolerances(1e-12, 1e-14)
+}
+
 fn dense() -> SolveOptions {
     SolveOptions {
         dense: true,
@@ -113,13 +118,7 @@ fn bump_response_matches_the_closed_form() {
     let ivp = car.description().ivp_at_rest(2.0);
     let (t0, tau) = (x0 / v, 0.5 * len / v);
     let ex = solve(&car, &mut Exact::new(), &ivp, &dense()).unwrap();
-    let dp = solve(
-        &car,
-        &mut Dopri5::new().tolerances(1e-12, 1e-14),
-        &ivp,
-        &dense(),
-    )
-    .unwrap();
+    let dp = solve(&car, &mut tight(), &ivp, &dense()).unwrap();
     let rk = solve(&car, &mut Rk4::new(1e-4), &ivp, &dense()).unwrap();
     let (mut worst_ex, mut worst_dp, mut worst_rk) = (0.0f64, 0.0f64, 0.0f64);
     let (mut peak_ref, mut peak_ex) = (0.0f64, 0.0f64);
@@ -162,13 +161,7 @@ fn sampled_profiles_exact_against_dopri5() {
         let car = Vehicle::<2>::system(&spec, Road::surface(Surface::Profile(p))).unwrap();
         let ivp = car.description().ivp_at_rest(4.0);
         let ex = solve(&car, &mut Exact::new(), &ivp, &dense()).unwrap();
-        let dp = solve(
-            &car,
-            &mut Dopri5::new().tolerances(1e-12, 1e-14),
-            &ivp,
-            &dense(),
-        )
-        .unwrap();
+        let dp = solve(&car, &mut tight(), &ivp, &dense()).unwrap();
         let mut worst = 0.0f64;
         let mut scale = 0.0f64;
         for i in 0..=2000 {
@@ -251,13 +244,7 @@ fn pothole_lifts_the_wheel_and_both_integrators_agree() {
     let car = Vehicle::<4>::system(&spec, road).unwrap();
     let ivp = car.description().ivp_at_rest(1.0);
     let ex = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
-    let dp = solve(
-        &car,
-        &mut Dopri5::new().tolerances(1e-12, 1e-14),
-        &ivp,
-        &SolveOptions::default(),
-    )
-    .unwrap();
+    let dp = solve(&car, &mut tight(), &ivp, &SolveOptions::default()).unwrap();
     let tyre = car.guard_id("tyre").expect("a tyre guard");
     let lifts = ex
         .events

@@ -119,10 +119,10 @@ impl<'a, S: PiecewiseLinear<N>, const N: usize, const M: usize> Weighted<'a, S, 
         self.sys
     }
 
-    fn lift(&self, v: &State<N>, scale: f64) -> State<M> {
+    fn lift(&self, v: &State<N>) -> State<M> {
         let mut o = State::<M>::zeros();
         o.fixed_rows_mut::<N>(0).copy_from(v);
-        let a = self.row.dot(v) * scale;
+        let a = self.row.dot(v);
         for i in 0..M - N {
             o[N + i] = self.fb[i] * a;
         }
@@ -223,8 +223,8 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>
         let f = self.sys.forcing(mode);
         let mut out = Forcing::none();
         for t in &f.terms {
-            let re = self.lift(&t.coeff.map(|c| c.re), 1.0);
-            let im = self.lift(&t.coeff.map(|c| c.im), 1.0);
+            let re = self.lift(&t.coeff.map(|c| c.re));
+            let im = self.lift(&t.coeff.map(|c| c.im));
             out.terms.push(ExpPolyTerm {
                 coeff: re.zip_map(&im, C::new),
                 rate: t.rate,
@@ -237,7 +237,7 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>
             .map(|i| InputTerm {
                 signal: Arc::clone(&i.signal),
                 order: i.order,
-                coeff: self.lift(&i.coeff, 1.0),
+                coeff: self.lift(&i.coeff),
             })
             .collect();
         out
@@ -482,10 +482,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
         });
     }
     let v = car.description();
-    let point = opts
-        .point
-        .clone()
-        .unwrap_or_else(|| v.spec().bodies[0].name.clone());
+    let point = point_name(v, opts);
     let j = v.point(&point)?;
     let n = N / 2;
     let mut row = State::<N>::zeros();
@@ -681,10 +678,7 @@ pub fn ride_history_names<const N: usize>(
     opts: &RideOptions,
 ) -> Vec<(String, &'static str)> {
     let v = car.description();
-    let point = opts
-        .point
-        .clone()
-        .unwrap_or_else(|| v.spec().bodies[0].name.clone());
+    let point = point_name(v, opts);
     let mut names = vec![
         ("t".to_string(), "s"),
         (format!("{point}.acc"), "m/s^2"),
@@ -702,6 +696,13 @@ pub fn ride_history_names<const N: usize>(
             .map(|t| (format!("road.{}", t.name), "m")),
     );
     names
+}
+
+/// The weighted point: the option's, or the first body.
+fn point_name<const N: usize>(v: &Vehicle<N>, opts: &RideOptions) -> String {
+    opts.point
+        .clone()
+        .unwrap_or_else(|| v.spec().bodies[0].name.clone())
 }
 
 fn metric(name: &str, value: f64, unit: &'static str, description: &str) -> Metric {
@@ -767,16 +768,16 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
             self.travel[e].push(*d);
             self.load[e].push(forces[e] - self.static_f[e]);
         }
-        for (i, acc) in self.road.iter_mut().enumerate() {
-            acc.push(v.track(i, t).0);
+        let heights: Vec<f64> = (0..self.road.len()).map(|i| v.track(i, t).0).collect();
+        for (acc, &z) in self.road.iter_mut().zip(&heights) {
+            acc.push(z);
         }
         self.welch.push(&[a, aw], &mut self.planner);
         if let Some(h) = self.history.as_mut() {
             self.row_buf.clear();
             self.row_buf.extend([t, a, aw]);
             self.row_buf.extend(&forces);
-            self.row_buf
-                .extend((0..v.spec().tracks.len()).map(|i| v.track(i, t).0));
+            self.row_buf.extend(&heights);
             h(&self.row_buf)?;
         }
         Ok(())

@@ -1,7 +1,7 @@
 //! `jounce ride`: a vehicle over a road at a speed; ISO 2631-1 ride metrics, spectra and time
 //! histories.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -376,7 +376,7 @@ fn write_outputs(
     } else {
         "\nNo spectra: the record is shorter than one Welch segment (64 samples).\n".to_string()
     });
-    write_text(&dir.join("metrics.md"), &md)?;
+    jounce::io::write_text(&dir.join("metrics.md"), &md)?;
     let mut cols = CsvStream::create(&dir.join("columns.csv"), &["file", "column", "unit"])?;
     for (n, u) in names {
         cols.text("history.csv");
@@ -471,11 +471,4 @@ fn readable(v: f64) -> String {
     } else {
         format!("{v:.5e}")
     }
-}
-
-fn write_text(path: &PathBuf, text: &str) -> Result<(), Error> {
-    std::fs::write(path, text).map_err(|e| Error::Io {
-        path: path.clone(),
-        source: e,
-    })
 }

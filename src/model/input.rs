@@ -18,6 +18,9 @@ use crate::model::profile::{MAX_KNOTS, Profile};
 /// Reference spatial frequency of ISO 8608 \[cycles/m\].
 pub const N0: f64 = 0.1;
 
+/// Most harmonic evaluations [`HarmonicProfile::sampled`] may do (harmonics times samples).
+pub const MAX_SAMPLED_TERMS: f64 = 2e9;
+
 /// Most harmonics a generated road may have.
 pub const MAX_HARMONICS: usize = 100_000;
 
@@ -199,6 +202,13 @@ impl HarmonicProfile {
                 name: "length",
                 value: length,
                 why: "length / dx must give 2 to 999,999 segments",
+            });
+        }
+        if segments * self.n.len() as f64 > MAX_SAMPLED_TERMS {
+            return Err(Error::InvalidParameter {
+                name: "dx",
+                value: dx,
+                why: "harmonics x samples exceeds 2e9 (about 20 s of work): fewer harmonics, a shorter road or a coarser dx",
             });
         }
         let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();
