@@ -167,8 +167,18 @@ pub enum Error {
         tol: f64,
     },
 
-    /// A parameter file could not be understood.
-    #[error("cannot read parameters from {path}: {why}")]
+    /// Parts of a sharded study do not make one whole (missing, repeated or foreign parts,
+    /// an altered file).
+    #[error("cannot merge {path}: {why}")]
+    Shard {
+        /// The part (or output) concerned.
+        path: PathBuf,
+        /// What is wrong.
+        why: String,
+    },
+
+    /// A parameter or model file could not be read or understood.
+    #[error("cannot read {path}: {why}")]
     Config {
         /// The file.
         path: PathBuf,

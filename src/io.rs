@@ -535,3 +535,34 @@ pub fn write_columns<S: Described<N>, const N: usize>(sys: &S, path: &Path) -> R
     }
     w.finish()
 }
+
+/// The paper's car in the generic writers' terms (the Python package's `simulate` uses it):
+/// its states in units of the road amplitude `a`, the ground and the two masses' positions
+/// as outputs (the columns of [`TRAJECTORY_HEADER`]).
+impl Described<4> for QuarterCar {
+    fn state_names(&self) -> Vec<String> {
+        ["y1", "y2", "y3", "y4"].map(String::from).to_vec()
+    }
+    fn state_units(&self) -> Vec<String> {
+        ["a", "a", "a/s", "a/s"].map(String::from).to_vec()
+    }
+    fn output_names(&self) -> Vec<String> {
+        ["x0", "x1", "x2"].map(String::from).to_vec()
+    }
+    fn output_docs(&self) -> Vec<(String, String)> {
+        [
+            "ground position (units of the road amplitude a)",
+            "wheel position x1 = y1 + x0",
+            "body position x2 = y2 + y1 + x0",
+        ]
+        .map(|m| ("a".to_string(), m.to_string()))
+        .to_vec()
+    }
+    fn outputs(&self, _mode: DamperMode, t: f64, y: &State<4>, out: &mut Vec<f64>) {
+        let x0 = self.ground(t);
+        out.extend([x0, y[0] + x0, y[1] + y[0] + x0]);
+    }
+    fn mode_name(&self, mode: DamperMode) -> String {
+        mode.name().to_string()
+    }
+}

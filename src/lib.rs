@@ -14,6 +14,7 @@ pub mod paper;
 pub mod plot;
 pub mod solution;
 pub(crate) mod solve;
+pub mod study;
 
 /// The linear-algebra crate of the state vectors and matrices, re-exported so that a model
 /// can be written without naming its version.

@@ -960,3 +960,83 @@ fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
         assert!(!dir.exists(), "{args:?} left {dir:?}");
     }
 }
+
+/// `sweep --shard K/N` parts, merged in any order, give the unsharded sweep.csv byte for byte
+/// (the paper's own sweep and a generic one); bad part sets are refused and leave nothing.
+#[test]
+fn sharded_sweeps_merge_into_the_unsharded_file() {
+    let dir = scratch("shards");
+    let d = |s: &str| dir.join(s).to_string_lossy().into_owned();
+    let studies: [&[&str]; 2] = [
+        &["sweep", "--f-min", "1", "--f-max", "9", "--points", "9"],
+        &[
+            "sweep",
+            "--preset",
+            "half-car",
+            "--amplitude",
+            "0.02",
+            "--param",
+            "bodies[0].mass",
+            "--from",
+            "900",
+            "--to",
+            "1300",
+            "--freq-hz",
+            "1.5",
+            "--points",
+            "5",
+        ],
+    ];
+    for (s, args) in studies.iter().enumerate() {
+        let whole = d(&format!("whole{s}"));
+        let o = jounce(&[args, &["--out", whole.as_str()][..]].concat());
+        assert!(o.status.success(), "{}", stderr(&o));
+        let n = 4;
+        let mut parts = Vec::new();
+        for k in [2, 4, 1, 3] {
+            let p = d(&format!("s{s}-part{k}"));
+            let shard = format!("{k}/{n}");
+            let o = jounce(&[args, &["--shard", shard.as_str(), "--out", p.as_str()][..]].concat());
+            assert!(o.status.success(), "{}", stderr(&o));
+            parts.push(p);
+        }
+        let merged = d(&format!("merged{s}"));
+        let mut m = vec!["merge", "--out", merged.as_str()];
+        m.extend(parts.iter().map(String::as_str));
+        let o = jounce(&m);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let a = std::fs::read(PathBuf::from(&whole).join("sweep.csv")).unwrap();
+        let b = std::fs::read(PathBuf::from(&merged).join("sweep.csv")).unwrap();
+        assert_eq!(a, b, "merged parts differ from the unsharded sweep");
+        // three of four parts: refused, naming the missing one; nothing written
+        let bad = d(&format!("bad{s}"));
+        let mut m = vec!["merge", "--out", bad.as_str()];
+        m.extend(parts[..3].iter().map(String::as_str));
+        let o = jounce(&m);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(stderr(&o).contains("missing: 3"), "{}", stderr(&o));
+        assert!(!PathBuf::from(&bad).exists());
+    }
+    // parts of the two studies do not mix
+    let mixed = d("mixed");
+    let (p0, p1, p2, p3) = (d("s0-part1"), d("s1-part2"), d("s0-part3"), d("s0-part4"));
+    let o = jounce(&["merge", "--out", &mixed, &p0, &p1, &p2, &p3]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("another study"), "{}", stderr(&o));
+    let o = jounce(&[
+        "sweep",
+        "--f-min",
+        "1",
+        "--f-max",
+        "2",
+        "--points",
+        "3",
+        "--shard",
+        "0/3",
+        "--out",
+        &d("x"),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--shard"), "{}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

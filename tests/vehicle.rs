@@ -885,3 +885,55 @@ fn paper_preset_reaches_the_steady_state_of_the_sweep() {
         );
     }
 }
+
+/// A car thrown off the ground part of every period: the Newton search of the periodic orbit
+/// used to take a huge step along the near-free direction of the airborne phase and "converge"
+/// to a car 2e14 m up (relative residual small, absolute residual metres). The orbit found now
+/// is bounded, periodic under an independent integrator (Dopri5, rtol 1e-12), and it is where
+/// the run from rest ends up.
+#[test]
+fn a_hopping_car_has_a_bounded_periodic_orbit() {
+    let road = HarmonicRoad {
+        amplitude: 0.04,
+        freq_hz: 1.5,
+    };
+    let car = Vehicle::<4>::system(&presets::quarter_car_stops(), road).unwrap();
+    let period = 1.0 / road.freq_hz;
+    let orbit = jounce::study::steady::orbit_from_rest(&car, period).unwrap();
+    let x0 = orbit.x0;
+    assert!(x0.amax() < 30.0, "orbit state {x0:?}");
+    assert!(
+        orbit
+            .solution
+            .events
+            .iter()
+            .any(|e| car.guard_name(e.guards[0]).contains("tyre")),
+        "the wheel should leave the ground on this orbit"
+    );
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: period,
+        x0,
+        mode: orbit.mode0,
+    };
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let rk = solve(&car, &mut dopri(), &ivp, &opts).unwrap();
+    let d = (rk.x_final - x0).amax() / x0.amax();
+    assert!(d < 1e-8, "not periodic under Dopri5: {d:e}");
+    let from_rest = solve(
+        &car,
+        &mut Exact::new(),
+        &car.description().ivp_at_rest(300.0 * period),
+        &opts,
+    )
+    .unwrap();
+    let d = (from_rest.x_final - x0).amax() / x0.amax();
+    assert!(
+        d < 1e-8,
+        "the run from rest does not reach the orbit: {d:e}"
+    );
+    assert!(orbit.spectral_radius() < 1.0);
+}

@@ -31,9 +31,11 @@ use crate::solve::{Ivp, SolveOptions, solve};
 use nalgebra::SMatrix;
 
 /// Which integrator runs the non-linear model.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "name", rename_all = "snake_case")]
 pub enum Method {
     /// The exact Laplace-interval integrator.
+    #[default]
     Exact,
     /// Dormand–Prince 5(4) with event location.
     Rk45 {

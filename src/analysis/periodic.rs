@@ -164,6 +164,9 @@ fn reset_jacobian<S: HybridSystem<N>, const N: usize>(
     r
 }
 
+/// Largest Newton step accepted, relative to the size of the state it corrects.
+const MAX_NEWTON_GROWTH: f64 = 10.0;
+
 /// The periodic orbit of `sys` under input of period `period`, searched from `x_guess` in
 /// `mode_guess` at phase 0.
 pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
@@ -235,8 +238,17 @@ pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
         } else {
             None
         };
+        // A Newton step far larger than the states it corrects is not trusted: where the
+        // monodromy has a multiplier near 1 (a free rigid-body motion, a wheel in the air the
+        // whole period) I - M is near singular and the step would throw the state to a
+        // spurious "orbit" thousands of km away whose relative residual looks small.
+        let scale = x.amax().max(sol.x_final.amax()).max(f64::MIN_POSITIVE);
         match step {
-            Some(dx) if dx.iter().all(|v| v.is_finite()) => x += dx,
+            Some(dx)
+                if dx.iter().all(|v| v.is_finite()) && dx.amax() <= MAX_NEWTON_GROWTH * scale =>
+            {
+                x += dx
+            }
             _ => {
                 x = sol.x_final;
                 plain += 1;

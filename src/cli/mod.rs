@@ -10,19 +10,22 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use jounce::analysis::{
-    MAX_SWEEP_POINTS, Method, SteadyStateOptions, SweepOptions, frequency_grid, sweep,
-};
+use jounce::analysis::{Method, SteadyStateOptions};
 use jounce::events::Observer;
 use jounce::exact::Exact;
-use jounce::integrators::{Dopri5, MIN_RTOL};
-use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv, clip, load_params, write_sweep};
+use jounce::integrators::Dopri5;
+use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv, clip};
 use jounce::model::quarter_car::{PRESETS, characteristic_roots};
-use jounce::model::vehicle::file::{load_model, to_toml};
+use jounce::model::vehicle::file::to_toml;
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
 use jounce::model::{DamperMode, QuarterCar, QuarterCarParams, State};
 use jounce::model::{HybridSystem, PiecewiseLinear};
 use jounce::paper::reproduce::{ReproduceOptions, reproduce};
+use jounce::study::simulate::{SimulateRequest, check_times};
+use jounce::study::sweep::{
+    SWEEP_FILE, Shard, SweepPlan, SweepRequest, frequency_range, merge, write_part,
+};
+use jounce::study::{Model, road_amplitude, vehicle_and_amplitude};
 use jounce::{Error, Event, SaveAt, Solution, SolveOptions, solve_observed};
 
 use out::OutDir;
@@ -37,10 +40,6 @@ const EXIT_EARLY: u8 = 3;
 
 /// Most rows `simulate` writes (trajectory.csv and events.csv together) unless `--max-rows`.
 const DEFAULT_MAX_ROWS: u64 = 50_000_000;
-/// Highest excitation frequency accepted \[Hz\].
-const MAX_FREQ_HZ: f64 = 1e5;
-/// Longest simulated time accepted \[s\].
-const MAX_T_END: f64 = 1e9;
 
 #[derive(Parser, Debug)]
 #[command(
@@ -112,8 +111,23 @@ enum Command {
             default_value_t = 100
         )]
         points: usize,
+        /// Compute only part K of N disjoint parts of the sweep (K counted from 1) and write
+        /// it with a manifest (DIR/sweep.csv, DIR/shard.json) for `jounce merge`; for batch
+        /// systems (a Slurm array job runs one part per task).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
         #[command(flatten)]
         method: MethodArgs,
+        #[command(flatten)]
+        out: OutArgs,
+    },
+    /// Join the parts of a sharded sweep (`jounce sweep ... --shard K/N`) into DIR/sweep.csv,
+    /// byte for byte the file the unsharded sweep writes; checks that every part is there
+    /// once, from the same study, unaltered.
+    Merge {
+        /// The part folders, in any order.
+        #[arg(value_name = "PART", required = true)]
+        parts: Vec<PathBuf>,
         #[command(flatten)]
         out: OutArgs,
     },
@@ -235,13 +249,6 @@ pub(crate) struct CarArgs {
     model: Option<PathBuf>,
 }
 
-/// What a command runs on: the paper's quarter car (its own code, columns and analyses) or
-/// a vehicle model.
-pub(crate) enum Car {
-    QuarterCar(QuarterCarParams),
-    Vehicle(VehicleSpec),
-}
-
 #[derive(ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
 enum MethodName {
     /// The exact Laplace-interval integrator.
@@ -273,106 +280,42 @@ struct MethodArgs {
     atol: f64,
 }
 
-/// Check a numeric flag: finite and inside `(lo, hi]` (or `[lo, hi]` when `lo_inclusive`).
-pub(crate) fn flag(
-    name: &'static str,
-    v: f64,
-    lo: f64,
-    lo_inclusive: bool,
-    hi: f64,
-    why: &'static str,
-) -> Result<f64, Error> {
-    let above = if lo_inclusive { v >= lo } else { v > lo };
-    if v.is_finite() && above && v <= hi {
-        Ok(v)
-    } else {
-        Err(Error::InvalidOption {
-            name,
-            value: clip(&format!("{v}")),
-            why,
-        })
-    }
-}
-
-fn freq_flag(name: &'static str, v: f64) -> Result<f64, Error> {
-    flag(
-        name,
-        v,
-        0.0,
-        false,
-        MAX_FREQ_HZ,
-        "must be finite, > 0 and at most 1e5 Hz",
-    )
-}
+pub(crate) use jounce::study::check as flag;
+pub(crate) use jounce::study::check_freq as freq_flag;
 
 impl MethodArgs {
     fn method(&self) -> Result<Method, Error> {
-        match self.method {
-            MethodName::Exact => Ok(Method::Exact),
-            MethodName::Rk45 => {
-                flag(
-                    "--rtol",
-                    self.rtol,
-                    MIN_RTOL,
-                    true,
-                    1.0 - f64::EPSILON,
-                    "must lie in [2.2e-14, 1)",
-                )?;
-                flag(
-                    "--atol",
-                    self.atol,
-                    0.0,
-                    true,
-                    1e300,
-                    "must be finite and >= 0",
-                )?;
-                Ok(Method::Rk45 {
-                    rtol: self.rtol,
-                    atol: self.atol,
-                })
-            }
-        }
+        let name = match self.method {
+            MethodName::Exact => "exact",
+            MethodName::Rk45 => "rk45",
+        };
+        jounce::study::method(name, self.rtol, self.atol)
     }
 }
 
 impl CarArgs {
-    pub(crate) fn car(&self) -> Result<Car, Error> {
+    pub(crate) fn car(&self) -> Result<Model, Error> {
         if let Some(path) = &self.model {
-            return Ok(Car::Vehicle(load_model(path)?));
+            return Model::load(path);
         }
         if let Some(path) = &self.config {
-            let p = load_params(path)?;
-            p.validate()?;
-            return Ok(Car::QuarterCar(p));
+            return Model::load_params(path);
         }
-        match self.preset.as_str() {
-            "paper" | "paper-as-printed" => {
-                let p = QuarterCarParams::preset(&self.preset)?;
-                p.validate()?;
-                Ok(Car::QuarterCar(p))
-            }
-            name => presets::preset(name)
-                .map(Car::Vehicle)
-                .map_err(|_| Error::InvalidOption {
-                    name: "--preset",
-                    value: clip(name),
-                    why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
-                }),
-        }
+        Model::preset(&self.preset)
     }
 
     /// The quarter car's parameters, for the commands that only the paper's car has so far.
     fn params(&self) -> Result<QuarterCarParams, Error> {
         match self.car()? {
-            Car::QuarterCar(p) => Ok(p),
-            Car::Vehicle(spec) => Err(Error::InvalidModel {
+            Model::QuarterCar { params } => Ok(params),
+            Model::Vehicle { spec } => Err(Error::InvalidModel {
                 field: if self.model.is_some() {
                     "--model".into()
                 } else {
                     "--preset".into()
                 },
                 why: format!(
-                    "`{}`: `reproduce` runs on the paper's quarter car only (--preset paper|paper-as-printed or --config); `simulate`, `roots`, `steady` and `sweep` take any model",
+                    "`{}`: `reproduce` runs on the paper's quarter car only (--preset paper|paper-as-printed or --config); `simulate`, `roots`, `steady`, `sweep` and `ride` take any model",
                     clip(&spec.name)
                 ),
             }),
@@ -453,45 +396,11 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn steady_options(method: Method) -> SweepOptions {
-    SweepOptions {
-        steady: SteadyStateOptions {
-            method,
-            ..Default::default()
-        },
-    }
-}
-
-fn points_flag(points: usize) -> Result<usize, Error> {
-    if (2..=MAX_SWEEP_POINTS).contains(&points) {
-        Ok(points)
-    } else {
-        Err(Error::InvalidOption {
-            name: "--points",
-            value: format!("{points}"),
-            why: "must be at least 2 and at most 100000",
-        })
-    }
-}
-
-fn sweep_range(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>, Error> {
-    freq_flag("--f-min", f_min)?;
-    freq_flag("--f-max", f_max)?;
-    if f_max <= f_min {
-        return Err(Error::InvalidOption {
-            name: "--f-max",
-            value: format!("{f_max}"),
-            why: "must be greater than --f-min",
-        });
-    }
-    frequency_grid(f_min, f_max, points_flag(points)?)
-}
-
 fn run(cli: Cli) -> Result<Outcome, Error> {
     match cli.command {
         Command::Roots { car, json } => match car.car()? {
-            Car::QuarterCar(p) => roots(&p, json).map(|_| Outcome::Done),
-            Car::Vehicle(spec) => model_roots(&spec, json).map(|_| Outcome::Done),
+            Model::QuarterCar { params } => roots(&params, json).map(|_| Outcome::Done),
+            Model::Vehicle { spec } => model_roots(&spec, json).map(|_| Outcome::Done),
         },
         Command::Simulate {
             car,
@@ -501,19 +410,11 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
         } => {
             let method = method.method()?;
             match car.car()? {
-                Car::QuarterCar(params) => {
-                    if let Some(a) = sim.amplitude
-                        && a != 1.0
-                    {
-                        return Err(Error::InvalidOption {
-                            name: "--amplitude",
-                            value: clip(&format!("{a}")),
-                            why: "the paper's car (--preset paper, --config) works in units of the road amplitude; for a physical amplitude run its model file: `jounce preset paper > paper.toml`, then --model paper.toml",
-                        });
-                    }
+                Model::QuarterCar { params } => {
+                    jounce::study::paper_amplitude(sim.amplitude)?;
                     simulate(&params, &sim, method, &out)
                 }
-                Car::Vehicle(spec) => simulate_model(&spec, &sim, method, &out),
+                Model::Vehicle { spec } => simulate_model(&spec, &sim, method, &out),
             }
         }
         Command::Sweep {
@@ -526,66 +427,66 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             freq_hz,
             amplitude,
             points,
+            shard,
             method,
             out,
         } => {
-            let need = |name: &'static str, v: Option<f64>| {
-                v.ok_or(Error::InvalidOption {
-                    name,
-                    value: "(missing)".into(),
-                    why: "required for a frequency sweep (or sweep a model parameter with --param)",
-                })
+            let model = car.car()?;
+            let request = SweepRequest {
+                f_min,
+                f_max,
+                param,
+                from,
+                to,
+                freq_hz,
+                amplitude,
+                points,
+                method: method.method()?,
             };
-            let (spec, amplitude) = match car.car()? {
-                Car::QuarterCar(params) if param.is_none() && amplitude.is_none() => {
-                    let method = method.method()?;
-                    let freqs =
-                        sweep_range(need("--f-min", f_min)?, need("--f-max", f_max)?, points)?;
-                    let dir = OutDir::create(&out.out, out.force)?;
-                    let pb = progress_bar(freqs.len(), "sweep");
-                    let pts = sweep(&params, &freqs, &steady_options(method), &|| pb.inc(1))?;
-                    pb.finish_and_clear();
-                    write_sweep(&dir.path().join("sweep.csv"), &pts)?;
-                    let path = dir.final_path("sweep.csv");
-                    dir.commit()?;
-                    println!("wrote {}", path.display());
-                    return Ok(Outcome::Done);
+            let plan = SweepPlan::new(&model, &request)?;
+            let shard = shard.as_deref().map(Shard::parse).transpose()?;
+            if let Some(sh) = shard {
+                sh.check(plan.len())?;
+            }
+            let dir = OutDir::create(&out.out, out.force)?;
+            let n = shard.map_or(plan.len(), |sh| sh.range(plan.len()).len());
+            let pb = progress_bar(n, "sweep");
+            match shard {
+                Some(sh) => {
+                    write_part(&plan, sh, dir.path(), &|| pb.inc(1))?;
                 }
-                Car::QuarterCar(params) => (
-                    presets::paper(&params),
-                    road_amplitude(Some(amplitude.unwrap_or(1.0)))?,
-                ),
-                Car::Vehicle(spec) => (spec, road_amplitude(amplitude)?),
-            };
-            let (name, values, f) = match &param {
-                None => (
-                    "f_hz".to_string(),
-                    sweep_range(need("--f-min", f_min)?, need("--f-max", f_max)?, points)?,
-                    None,
-                ),
-                Some(p) => {
-                    let (a, b) = (need("--from", from)?, need("--to", to)?);
-                    for (n, v) in [("--from", a), ("--to", b)] {
-                        flag(n, v, -1e300, true, 1e300, "must be finite")?;
-                    }
-                    let n = points_flag(points)?;
-                    let values = (0..n)
-                        .map(|i| {
-                            if n == 1 {
-                                a
-                            } else {
-                                a + (b - a) * i as f64 / (n - 1) as f64
-                            }
-                        })
-                        .collect();
-                    (
-                        p.clone(),
-                        values,
-                        Some(freq_flag("--freq-hz", need("--freq-hz", freq_hz)?)?),
-                    )
+                None => {
+                    let rows = plan.rows(0..plan.len(), &|| pb.inc(1))?;
+                    plan.write_csv(&dir.path().join(SWEEP_FILE), &rows)?;
                 }
-            };
-            model_sweep(&spec, amplitude, &name, &values, f, &out).map(|_| Outcome::Done)
+            }
+            pb.finish_and_clear();
+            let path = dir.final_path(SWEEP_FILE);
+            dir.commit()?;
+            match shard {
+                Some(sh) => println!(
+                    "wrote part {}/{} ({} of {} points) to {}",
+                    sh.index,
+                    sh.count,
+                    n,
+                    plan.len(),
+                    path.display()
+                ),
+                None => println!("wrote {}", path.display()),
+            }
+            Ok(Outcome::Done)
+        }
+        Command::Merge { parts, out } => {
+            let dir = OutDir::create(&out.out, out.force)?;
+            let rows = merge(&parts, &dir.path().join(SWEEP_FILE))?;
+            let path = dir.final_path(SWEEP_FILE);
+            dir.commit()?;
+            println!(
+                "merged {} parts ({rows} rows) into {}",
+                parts.len(),
+                path.display()
+            );
+            Ok(Outcome::Done)
         }
         Command::Reproduce {
             car,
@@ -606,7 +507,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 },
                 ..Default::default()
             };
-            sweep_range(f_min, f_max, points)?;
+            frequency_range(f_min, f_max, points)?;
             let dir = OutDir::create(&out.out, out.force)?;
             let pb = ProgressBar::hidden();
             let report = reproduce(
@@ -689,21 +590,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             out,
         } => {
             freq_flag("--freq-hz", freq_hz)?;
-            let (spec, amplitude) = match car.car()? {
-                Car::QuarterCar(p) => {
-                    if let Some(a) = amplitude
-                        && a != 1.0
-                    {
-                        return Err(Error::InvalidOption {
-                            name: "--amplitude",
-                            value: clip(&format!("{a}")),
-                            why: "the paper's car (--preset paper, --config) works in units of the road amplitude; use --model with `jounce preset paper` output for a physical amplitude",
-                        });
-                    }
-                    (presets::paper(&p), 1.0)
-                }
-                Car::Vehicle(spec) => (spec, road_amplitude(amplitude)?),
-            };
+            let (spec, amplitude) = vehicle_and_amplitude(&car.car()?, amplitude)?;
             steady(&spec, HarmonicRoad { amplitude, freq_hz }, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
@@ -840,42 +727,16 @@ impl<M, const N: usize, C: Observer<M, N>> Observer<M, N> for Streamer<C> {
 }
 
 /// The checked time flags of `simulate`: (t_end, dt).
-fn time_flags(a: &SimulateArgs, period: f64) -> Result<(f64, f64), Error> {
-    freq_flag("--freq-hz", a.freq_hz)?;
-    flag(
-        "--t-end",
-        a.t_end,
-        0.0,
-        false,
-        MAX_T_END,
-        "must be finite, > 0 and at most 1e9 s",
-    )?;
-    let dt = match a.dt {
-        Some(dt) => flag(
-            "--dt",
-            dt,
-            0.0,
-            false,
-            a.t_end,
-            "must be finite, > 0 and at most --t-end",
-        )?,
-        None => period / 50.0,
-    };
-    if a.t_end / dt + 2.0 > a.max_rows as f64 {
-        return Err(Error::InvalidOption {
-            name: "--dt",
-            value: format!("{dt}"),
-            why: "gives more trajectory rows than --max-rows; choose a coarser --dt, a shorter --t-end, or raise --max-rows",
-        });
-    }
-    if a.max_steps == Some(0) {
-        return Err(Error::InvalidOption {
-            name: "--max-steps",
-            value: "0".into(),
-            why: "must be >= 1",
-        });
-    }
-    Ok((a.t_end, dt))
+fn time_flags(a: &SimulateArgs, method: Method) -> Result<(f64, f64), Error> {
+    check_times(&SimulateRequest {
+        freq_hz: a.freq_hz,
+        t_end: a.t_end,
+        dt: a.dt,
+        max_steps: a.max_steps,
+        max_rows: a.max_rows,
+        amplitude: a.amplitude,
+        method,
+    })
 }
 
 fn simulate(
@@ -884,9 +745,8 @@ fn simulate(
     method: Method,
     out: &OutArgs,
 ) -> Result<Outcome, Error> {
-    freq_flag("--freq-hz", a.freq_hz)?;
+    let (_, dt) = time_flags(a, method)?;
     let car = QuarterCar::new(*params, a.freq_hz)?;
-    let (_, dt) = time_flags(a, car.period())?;
     let ivp = car.ivp_from_rest(a.t_end);
     run_streamed(
         &car,
@@ -907,13 +767,11 @@ fn simulate_model(
     method: Method,
     out: &OutArgs,
 ) -> Result<Outcome, Error> {
-    freq_flag("--freq-hz", a.freq_hz)?;
-    let amplitude = road_amplitude(a.amplitude)?;
+    let (t_end, dt) = time_flags(a, method)?;
     let road = HarmonicRoad {
-        amplitude,
+        amplitude: road_amplitude(a.amplitude)?,
         freq_hz: a.freq_hz,
     };
-    let (t_end, dt) = time_flags(a, 1.0 / a.freq_hz)?;
     jounce::with_vehicle!(spec, road, |car, N| {
         let ivp = car.description().ivp_at_rest(t_end);
         run_streamed(
@@ -1172,297 +1030,48 @@ fn weighting(filter: &str, freqs: Option<&str>, json: bool) -> Result<(), Error>
     Ok(())
 }
 
-/// Samples per period for the steady-state statistics.
-const STEADY_SAMPLES: usize = 4096;
-
 fn steady(spec: &VehicleSpec, road: HarmonicRoad, out: &OutArgs) -> Result<(), Error> {
     use jounce::io::CsvStream;
+    use jounce::study::steady::STAT_NAMES;
     let dir = OutDir::create(&out.out, out.force)?;
-    let period = 1.0 / road.freq_hz;
-    let summary = jounce::with_vehicle!(spec, road, |car, N| {
-        let v = car.description();
-        let orbit = orbit_from_rest(&car, period)?;
-        let sol = &orbit.solution;
-        let (names, units) = columns(&car);
-        let stats = orbit_statistics(&car, sol, period)?;
-        let mut w = CsvStream::create(
-            &dir.path().join("statistics.csv"),
-            &[
-                "name",
-                "unit",
-                "mean",
-                "rms_alternating",
-                "half_peak_to_peak",
-                "min",
-                "max",
-            ],
-        )?;
-        for ((name, unit), st) in names.iter().zip(&units).zip(&stats) {
-            w.text(name);
-            w.text(unit);
-            for v in st {
-                w.num(*v);
-            }
-            w.end_row()?;
+    let r = jounce::study::steady::steady(spec, road)?;
+    let mut header = vec!["name", "unit"];
+    header.extend(STAT_NAMES);
+    let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
+    for ((name, unit), st) in r.names.iter().zip(&r.units).zip(&r.stats) {
+        w.text(name);
+        w.text(unit);
+        for v in st {
+            w.num(*v);
         }
-        w.finish()?;
-        let mut f = CsvStream::create(
-            &dir.path().join("floquet.csv"),
-            &["index", "re", "im", "magnitude"],
-        )?;
-        for (i, z) in orbit.multipliers.iter().enumerate() {
-            f.num(i as f64);
-            f.num(z.re);
-            f.num(z.im);
-            f.num(z.norm());
-            f.end_row()?;
-        }
-        f.finish()?;
-        serde_json::json!({
-            "model": spec.name,
-            "freq_hz": road.freq_hz,
-            "amplitude": road.amplitude,
-            "periods_searched": orbit.periods,
-            "residual": orbit.residual,
-            "events_per_period": sol.events.len(),
-            "spectral_radius": orbit.spectral_radius(),
-            "stable": orbit.spectral_radius() < 1.0,
-            "mode_at_phase_0": v.mode_label(orbit.mode0),
-        })
+        w.end_row()?;
+    }
+    w.finish()?;
+    let mut f = CsvStream::create(
+        &dir.path().join("floquet.csv"),
+        &["index", "re", "im", "magnitude"],
+    )?;
+    for (i, &(re, im)) in r.multipliers.iter().enumerate() {
+        f.num(i as f64);
+        f.num(re);
+        f.num(im);
+        f.num(re.hypot(im));
+        f.end_row()?;
+    }
+    f.finish()?;
+    let summary = serde_json::json!({
+        "model": r.model,
+        "freq_hz": r.freq_hz,
+        "amplitude": r.amplitude,
+        "periods_searched": r.periods,
+        "residual": r.residual,
+        "events_per_period": r.events_per_period,
+        "spectral_radius": r.spectral_radius,
+        "stable": r.spectral_radius < 1.0,
+        "mode_at_phase_0": r.mode_at_phase_0,
     });
     let target = dir.commit()?;
     println!("{summary}");
     eprintln!("wrote {}", target.display());
     Ok(())
-}
-
-/// Set the number at `path` (`elements[1].stiffness`) in a model description.
-fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSpec, Error> {
-    let bad = |why: &'static str| Error::InvalidOption {
-        name: "--param",
-        value: clip(path),
-        why,
-    };
-    let mut root = serde_json::to_value(spec).map_err(|_| bad("the model cannot be edited"))?;
-    let mut node = &mut root;
-    let parts: Vec<&str> = path.split('.').collect();
-    for (k, part) in parts.iter().enumerate() {
-        let (key, index) = match part.split_once('[') {
-            Some((key, rest)) => (
-                key,
-                Some(
-                    rest.trim_end_matches(']')
-                        .parse::<usize>()
-                        .map_err(|_| bad("an index must be a number: name[3]"))?,
-                ),
-            ),
-            None => (*part, None),
-        };
-        let last = k + 1 == parts.len() && index.is_none();
-        let obj = node
-            .as_object_mut()
-            .ok_or_else(|| bad("no such field in the model"))?;
-        if last {
-            // a missing optional field (a damping left out) may be given
-            obj.insert(key.to_string(), serde_json::json!(value));
-            break;
-        }
-        node = obj
-            .get_mut(key)
-            .ok_or_else(|| bad("no such field in the model"))?;
-        if let Some(i) = index {
-            node = node.get_mut(i).ok_or_else(|| bad("index out of range"))?;
-            if k + 1 == parts.len() {
-                if !node.is_number() {
-                    return Err(bad("not a number"));
-                }
-                *node = serde_json::json!(value);
-            }
-        }
-    }
-    let edited: VehicleSpec = serde_json::from_value(root).map_err(|_| {
-        bad("no such numeric field in the model (see `jounce preset NAME` for the names)")
-    })?;
-    jounce::model::vehicle::file::check(&edited).map_err(|e| Error::InvalidModel {
-        field: format!("--param {} = {value}", clip(path)),
-        why: e.to_string(),
-    })?;
-    Ok(edited)
-}
-
-/// Periodic orbit statistics of `names` (states then outputs): (mean, r.m.s. of the
-/// alternating part, half peak-to-peak) over `STEADY_SAMPLES` points of one period.
-fn orbit_statistics<S, const N: usize>(
-    car: &S,
-    sol: &Solution<S::Mode, N>,
-    period: f64,
-) -> Result<Vec<[f64; 5]>, Error>
-where
-    S: jounce::io::Described<N>,
-    S::Mode: Copy,
-{
-    let mut samples: Vec<Vec<f64>> = Vec::with_capacity(STEADY_SAMPLES);
-    for i in 0..STEADY_SAMPLES {
-        let t = period * i as f64 / STEADY_SAMPLES as f64;
-        let x = sol.eval(t)?;
-        let mode = sol.mode_at(t)?;
-        let mut buf: Vec<f64> = x.iter().copied().collect();
-        car.outputs(mode, t, &x, &mut buf);
-        samples.push(buf);
-    }
-    let k = samples[0].len();
-    Ok((0..k)
-        .map(|j| {
-            let n = STEADY_SAMPLES as f64;
-            let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
-            let var = samples.iter().map(|s| (s[j] - mean).powi(2)).sum::<f64>() / n;
-            let min = samples.iter().map(|s| s[j]).fold(f64::INFINITY, f64::min);
-            let max = samples
-                .iter()
-                .map(|s| s[j])
-                .fold(f64::NEG_INFINITY, f64::max);
-            [mean, var.sqrt(), 0.5 * (max - min), min, max]
-        })
-        .collect())
-}
-
-fn model_sweep(
-    spec: &VehicleSpec,
-    amplitude: f64,
-    param: &str,
-    values: &[f64],
-    freq_hz: Option<f64>,
-    out: &OutArgs,
-) -> Result<(), Error> {
-    use jounce::io::CsvStream;
-    use rayon::prelude::*;
-    // Check every point's model before any work (errors name --param and the value).
-    let points: Vec<(VehicleSpec, HarmonicRoad)> = values
-        .iter()
-        .map(|&v| -> Result<_, Error> {
-            Ok(match freq_hz {
-                None => (
-                    spec.clone(),
-                    HarmonicRoad {
-                        amplitude,
-                        freq_hz: v,
-                    },
-                ),
-                Some(f) if param == "amplitude" => {
-                    flag(
-                        "--from/--to (amplitude)",
-                        v,
-                        0.0,
-                        true,
-                        1e6,
-                        "the amplitude must be finite, >= 0 and at most 1e6 m",
-                    )?;
-                    (
-                        spec.clone(),
-                        HarmonicRoad {
-                            amplitude: v,
-                            freq_hz: f,
-                        },
-                    )
-                }
-                Some(f) => (
-                    set_param(spec, param, v)?,
-                    HarmonicRoad {
-                        amplitude,
-                        freq_hz: f,
-                    },
-                ),
-            })
-        })
-        .collect::<Result<_, _>>()?;
-    let dir = OutDir::create(&out.out, out.force)?;
-    let pb = progress_bar(points.len(), "sweep");
-    type Row = (Vec<String>, Vec<[f64; 5]>, f64, usize, usize);
-    let rows: Vec<Row> = points
-        .par_iter()
-        .map(|(spec, road)| -> Result<Row, Error> {
-            let period = 1.0 / road.freq_hz;
-            let r = jounce::with_vehicle!(spec, *road, |car, N| {
-                let orbit = orbit_from_rest(&car, period)?;
-                let stats = orbit_statistics(&car, &orbit.solution, period)?;
-                (
-                    columns(&car).0,
-                    stats,
-                    orbit.spectral_radius(),
-                    orbit.solution.events.len(),
-                    orbit.periods,
-                )
-            });
-            pb.inc(1);
-            Ok(r)
-        })
-        .collect::<Result<_, _>>()?;
-    pb.finish_and_clear();
-    let names = &rows[0].0;
-    let mut header = vec![param.to_string()];
-    for n in names {
-        for stat in ["mean", "rms", "amp"] {
-            header.push(format!("{stat}_{n}"));
-        }
-    }
-    header.extend(["spectral_radius", "events_per_period", "periods"].map(String::from));
-    let h: Vec<&str> = header.iter().map(String::as_str).collect();
-    let mut w = CsvStream::create(&dir.path().join("sweep.csv"), &h)?;
-    for (v, (_, stats, rho, events, periods)) in values.iter().zip(&rows) {
-        w.num(*v);
-        for s in stats {
-            w.num(s[0]);
-            w.num(s[1]);
-            w.num(s[2]);
-        }
-        w.num(*rho);
-        w.num(*events as f64);
-        w.num(*periods as f64);
-        w.end_row()?;
-    }
-    w.finish()?;
-    let path = dir.final_path("sweep.csv");
-    dir.commit()?;
-    println!("wrote {}", path.display());
-    Ok(())
-}
-
-/// The checked `--amplitude` of a vehicle model (required: its road amplitude \[m\]).
-fn road_amplitude(amplitude: Option<f64>) -> Result<f64, Error> {
-    let Some(a) = amplitude else {
-        return Err(Error::InvalidOption {
-            name: "--amplitude",
-            value: "(missing)".into(),
-            why: "required for this model: the road amplitude [m] (0 for a flat road)",
-        });
-    };
-    flag(
-        "--amplitude",
-        a,
-        0.0,
-        true,
-        1e6,
-        "must be finite, >= 0 and at most 1e6 m",
-    )
-}
-
-/// The periodic orbit of a vehicle under its road input, searched from rest at phase 0.
-fn orbit_from_rest<const N: usize>(
-    car: &jounce::model::Declared<jounce::model::vehicle::Vehicle<N>, N>,
-    period: f64,
-) -> Result<jounce::analysis::periodic::PeriodicOrbit<jounce::model::vehicle::VehicleMode, N>, Error>
-{
-    use jounce::analysis::periodic::{PeriodicOptions, periodic_orbit};
-    let x0 = State::<N>::zeros();
-    let mode = car.description().mode_at(0.0, &x0);
-    periodic_orbit(car, period, x0, mode, &PeriodicOptions::default())
-}
-
-/// Names and units of a model's states, then its outputs (the rows of `orbit_statistics`).
-fn columns<S: jounce::io::Described<N>, const N: usize>(car: &S) -> (Vec<String>, Vec<String>) {
-    let mut names = car.state_names();
-    names.extend(car.output_names());
-    let mut units = car.state_units();
-    units.extend(car.output_docs().into_iter().map(|d| d.0));
-    (names, units)
 }

@@ -7,18 +7,13 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use jounce::Error;
-use jounce::analysis::ride::{RideOptions, ride, ride_history_names};
-use jounce::io::{CsvStream, clip};
-use jounce::model::input::{HarmonicProfile, Iso8608Class};
-use jounce::model::profile::{MAX_KNOTS, Profile};
-use jounce::model::vehicle::{Road, Surface, VehicleSpec};
+use jounce::io::CsvStream;
+use jounce::model::vehicle::VehicleSpec;
 use jounce::plot::{Chart, Series, colors, render};
+use jounce::study::ride::{RideRequest, prepare};
 
 use super::out::OutDir;
-use super::{Car, CarArgs, OutArgs, flag};
-
-/// Longest CSV profile read \[bytes\].
-const MAX_PROFILE_BYTES: u64 = 64 << 20;
+use super::{CarArgs, OutArgs};
 
 /// The `ride` command's flags.
 #[derive(Args, Debug, Clone)]
@@ -98,235 +93,77 @@ enum Interp {
     Cubic,
 }
 
-fn num(field: &'static str, s: &str) -> Result<f64, Error> {
-    s.parse::<f64>().map_err(|_| Error::InvalidOption {
-        name: field,
-        value: clip(s),
-        why: "expected a number",
-    })
-}
-
-/// The surface named by `--road` (and the seed for an ISO road).
-fn surface(a: &RideArgs, seed: u64) -> Result<Surface, Error> {
-    let bad = |why: &'static str| Error::InvalidOption {
-        name: "--road",
-        value: clip(&a.road),
-        why,
-    };
-    let (kind, rest) = a.road.split_once(':').ok_or_else(|| {
-        bad("expected iso8608:CLASS, bump:H:L[:AT], pothole:D:L[:AT], ramp:H:L[:AT], step:H[:AT] or profile:FILE")
-    })?;
-    let parts: Vec<&str> = rest.split(':').collect();
-    let shape = |n: usize| -> Result<(f64, f64, f64), Error> {
-        if parts.len() < n || parts.len() > n + 1 {
-            return Err(bad(
-                "wrong number of fields for this shape (heights and lengths in metres, then an optional start)",
-            ));
+impl RideArgs {
+    fn request(&self) -> RideRequest {
+        RideRequest {
+            road: self.road.clone(),
+            speed: self.speed,
+            length: self.length,
+            seed: self.seed,
+            right_seed: self.right_seed,
+            dx: self.dx,
+            cubic: self.interp == Interp::Cubic,
+            n_min: self.n_min,
+            n_max: self.n_max,
+            harmonics: self.harmonics,
+            point: self.point.clone(),
+            dt: self.dt,
         }
-        let h = num("--road", parts[0])?;
-        let l = if n > 1 { num("--road", parts[1])? } else { 1.0 };
-        let at = parts
-            .get(n)
-            .map(|s| num("--road", s))
-            .transpose()?
-            .unwrap_or(5.0);
-        Ok((h, l, at))
-    };
-    let p = match kind {
-        "iso8608" => {
-            let class = Iso8608Class::from_name(rest)
-                .map_err(|_| bad("the ISO 8608 class is one of A..H"))?;
-            let h = HarmonicProfile::iso8608(class, a.n_min, a.n_max, a.harmonics, seed)?;
-            h.sampled(a.length, a.dx, a.interp == Interp::Cubic)?
-        }
-        "bump" => {
-            let (h, l, at) = shape(2)?;
-            Profile::bump(at, l, h)?
-        }
-        "pothole" => {
-            let (d, l, at) = shape(2)?;
-            Profile::pothole(at, l, d)?
-        }
-        "ramp" => {
-            let (h, l, at) = shape(2)?;
-            Profile::ramp(at, l, h)?
-        }
-        "step" => {
-            let (h, _, at) = shape(1)?;
-            Profile::step(at, h)?
-        }
-        "profile" => read_profile(Path::new(rest), a.interp)?,
-        _ => {
-            return Err(bad(
-                "unknown road kind (iso8608, bump, pothole, ramp, step, profile)",
-            ));
-        }
-    };
-    Ok(Surface::Profile(p))
-}
-
-/// A measured profile: CSV with a header and columns distance_m, height_m.
-fn read_profile(path: &Path, interp: Interp) -> Result<Profile, Error> {
-    let io = |e: std::io::Error| Error::Io {
-        path: path.to_path_buf(),
-        source: e,
-    };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if meta.len() > MAX_PROFILE_BYTES {
-        return Err(Error::InvalidOption {
-            name: "--road",
-            value: clip(&path.display().to_string()),
-            why: "the profile file is larger than 64 MiB",
-        });
-    }
-    let mut r = csv::Reader::from_path(path).map_err(|e| Error::InvalidOption {
-        name: "--road",
-        value: clip(&format!("{}: {e}", path.display())),
-        why: "cannot read the profile CSV",
-    })?;
-    let (mut x, mut z) = (Vec::new(), Vec::new());
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| Error::InvalidOption {
-            name: "--road",
-            value: clip(&format!("{}: {e}", path.display())),
-            why: "malformed CSV (expected a header, then distance_m,height_m per row)",
-        })?;
-        if x.len() >= MAX_KNOTS {
-            return Err(Error::InvalidOption {
-                name: "--road",
-                value: clip(&path.display().to_string()),
-                why: "the profile has more than 1,000,000 rows",
-            });
-        }
-        let field = |k: usize| -> Result<f64, Error> {
-            rec.get(k)
-                .and_then(|s| s.trim().parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| Error::InvalidOption {
-                    name: "--road",
-                    value: clip(&format!("{}: row {}", path.display(), i + 2)),
-                    why: "each row needs two finite numbers: distance_m, height_m",
-                })
-        };
-        x.push(field(0)?);
-        z.push(field(1)?);
-    }
-    match interp {
-        Interp::Linear => Profile::linear(&x, &z),
-        Interp::Cubic => Profile::cubic(&x, &z),
     }
 }
 
 pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
-    let speed = flag(
-        "--speed",
-        a.speed,
-        0.0,
-        false,
-        1e3,
-        "must be finite, > 0 and at most 1000 m/s",
-    )?;
-    let length = flag(
-        "--length",
-        a.length,
-        0.0,
-        false,
-        1e6,
-        "must be finite, > 0 and at most 1e6 m",
-    )?;
-    flag(
-        "--dx",
-        a.dx,
-        0.0,
-        false,
-        1e3,
-        "must be finite, > 0 and at most 1000 m",
-    )?;
-    flag(
-        "--dt",
-        a.dt,
-        1e-6,
-        true,
-        1.0,
-        "must be finite and in [1e-6, 1] s",
-    )?;
-    let t_end = length / speed;
-    if t_end / a.dt > jounce::analysis::ride::MAX_RIDE_SAMPLES {
-        return Err(Error::InvalidOption {
-            name: "--length",
-            value: clip(&format!("{length}")),
-            why: "length / speed / dt exceeds 1e7 grid rows; shorten the road or raise --dt",
-        });
-    }
-    let mut spec: VehicleSpec = match a.car.car()? {
-        Car::QuarterCar(p) => jounce::model::vehicle::presets::paper(&p),
-        Car::Vehicle(s) => s,
-    };
-    spec.speed = Some(speed);
-    let mut road = Road::surface(surface(a, a.seed)?);
-    if let Some(seed) = a.right_seed {
-        let right = surface(a, seed)?;
-        for t in spec.tracks.iter().filter(|t| t.name.contains("right")) {
-            road = road.with_track(&t.name, right.clone());
-        }
-    }
-    // Welch segments: 8192 samples, fewer for short records (at least 4 half-overlapping
-    // segments where the record allows, never under 64 samples).
-    let samples = (t_end / a.dt) as usize;
-    let segment = if samples >= 64 {
-        let quarter = (samples * 2 / 5).max(64);
-        (1usize << (usize::BITS - 1 - quarter.leading_zeros())).min(8192)
-    } else {
-        64
-    };
-    let opts = RideOptions {
-        point: a.point.clone(),
-        dt: a.dt,
-        segment,
-        ..RideOptions::default()
-    };
+    let setup = prepare(&a.car.car()?, &a.request())?;
+    let (spec, t_end) = (&setup.spec, setup.t_end);
+    let speed = spec.speed.unwrap_or(a.speed);
+    let names = setup.history_names()?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
-    let summary = jounce::with_vehicle!(&spec, road, |car, N| {
-        let names = ride_history_names(&car, &opts);
-        let header: Vec<String> = names.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
-        let header_refs: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-        let mut hist = CsvStream::create(&dir.path().join("history.csv"), &header_refs)?;
-        let pb = ProgressBar::new(1000);
-        pb.set_style(
-            ProgressStyle::with_template("ride [{bar:40}] {percent}% ({elapsed}, eta {eta})")
-                .unwrap_or_else(|_| ProgressStyle::default_bar())
-                .progress_chars("=> "),
-        );
-        // Time histories for the figure: at most 5000 points.
-        let stride = ((t_end / a.dt) / 5000.0).ceil().max(1.0) as usize;
-        let mut fig_rows: Vec<(f64, f64, f64)> = Vec::new();
-        let mut k = 0usize;
-        let mut sink = |row: &[f64]| -> jounce::Result<()> {
-            for &v in row {
-                hist.num(v);
-            }
-            hist.end_row()?;
-            if k.is_multiple_of(stride) {
-                fig_rows.push((row[0], row[1], row[2]));
-                pb.set_position((1000.0 * row[0] / t_end) as u64);
-            }
-            k += 1;
-            Ok(())
-        };
-        let report = ride::<N, { N + 8 }>(&car, t_end, &opts, Some(&mut sink))?;
-        pb.finish_and_clear();
-        hist.finish()?;
-        write_outputs(dir.path(), &spec, speed, length, &report, &names, &fig_rows)?;
-        serde_json::json!({
-            "model": spec.name,
-            "road": a.road,
-            "speed_m_s": speed,
-            "length_m": length,
-            "duration_s": t_end,
-            "events": report.events,
-            "psd_segments": report.psd_segments,
-            "metrics": report.metrics.iter().map(|m| (m.name.clone(), m.value)).collect::<std::collections::BTreeMap<_, _>>(),
-        })
+    let header: Vec<String> = names.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
+    let header_refs: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let mut hist = CsvStream::create(&dir.path().join("history.csv"), &header_refs)?;
+    let pb = ProgressBar::new(1000);
+    pb.set_style(
+        ProgressStyle::with_template("ride [{bar:40}] {percent}% ({elapsed}, eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    // Time histories for the figure: at most 5000 points.
+    let stride = ((t_end / a.dt) / 5000.0).ceil().max(1.0) as usize;
+    let mut fig_rows: Vec<(f64, f64, f64)> = Vec::new();
+    let mut k = 0usize;
+    let mut sink = |row: &[f64]| -> jounce::Result<()> {
+        for &v in row {
+            hist.num(v);
+        }
+        hist.end_row()?;
+        if k.is_multiple_of(stride) {
+            fig_rows.push((row[0], row[1], row[2]));
+            pb.set_position((1000.0 * row[0] / t_end) as u64);
+        }
+        k += 1;
+        Ok(())
+    };
+    let report = setup.run(Some(&mut sink))?;
+    pb.finish_and_clear();
+    hist.finish()?;
+    write_outputs(
+        dir.path(),
+        spec,
+        speed,
+        a.length,
+        &report,
+        &names,
+        &fig_rows,
+    )?;
+    let summary = serde_json::json!({
+        "model": spec.name,
+        "road": a.road,
+        "speed_m_s": speed,
+        "length_m": a.length,
+        "duration_s": t_end,
+        "events": report.events,
+        "psd_segments": report.psd_segments,
+        "metrics": report.metrics.iter().map(|m| (m.name.clone(), m.value)).collect::<std::collections::BTreeMap<_, _>>(),
     });
     let target = dir.commit()?;
     println!("{summary}");

@@ -1,0 +1,678 @@
+"""jounce: hybrid-system simulation of piecewise-linear vehicles.
+
+The paper's asymmetric-damper quarter car, quarter, half and full cars with multi-slope
+dampers, bump stops and tyres that lift off, or any model file: simulated by the exact
+Laplace-interval integrator or by Dormand-Prince RK45, with events located the same way.
+
+The functions mirror the ``jounce`` command line (the same checks, numbers and messages; a
+flag ``--freq-hz`` is the keyword ``freq_hz``, ``--from`` is ``from_``):
+
+- :func:`simulate`: a run from rest under a harmonic road (``.t``, ``.states``, ``.events``).
+- :func:`steady_state`: the periodic steady state (statistics, Floquet multipliers).
+- :func:`sweep`: steady states over frequency or any model parameter; ``client=`` runs it on
+  a Dask cluster, with results identical bit for bit to the local run.
+- :func:`ride`: a vehicle over a road at a speed: ISO 2631-1 metrics, spectra, histories.
+- :func:`ride_study`: a Monte-Carlo study of rides over random roads (seeds), local or Dask.
+
+Every function takes the model as ``preset=NAME`` (default ``"paper"``), ``model=PATH`` (a
+model file, or a :class:`Model`) or ``config=PATH`` (a quarter-car parameter file).
+
+Tables are pandas DataFrames when pandas is installed, else :class:`Table` (a dict of NumPy
+columns). Errors are :class:`JounceError` (bad input: its subclass :class:`InvalidInputError`).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
+
+import numpy as np
+
+from . import _jounce
+from ._jounce import InvalidInputError, JounceError
+
+__version__: str = _jounce.__version__
+
+__all__ = [
+    "InvalidInputError",
+    "JounceError",
+    "JounceWarning",
+    "Model",
+    "Ride",
+    "Simulation",
+    "SteadyState",
+    "Table",
+    "load_model",
+    "load_params",
+    "preset",
+    "preset_names",
+    "ride",
+    "ride_study",
+    "simulate",
+    "steady_state",
+    "sweep",
+    "sweep_plan",
+    "SweepPlan",
+    "write_sweep_csv",
+]
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class JounceWarning(UserWarning):
+    """A run that ended before its end time for a reason that is not an error (a terminal
+    event, detected Zeno behaviour); the result holds the run up to that instant."""
+
+
+class Table(dict):
+    """Columns by name (NumPy arrays), in order: what a table is when pandas is absent."""
+
+    @property
+    def columns(self) -> List[str]:
+        """The column names, in order."""
+        return list(self.keys())
+
+    def __len__(self) -> int:  # rows, like a DataFrame
+        for v in self.values():
+            return len(v)
+        return 0
+
+    def __repr__(self) -> str:
+        return f"Table({len(self)} rows: {', '.join(self.columns)})"
+
+
+def _frame(columns: Sequence[str], data: Sequence[Any]):
+    """A pandas DataFrame of ``columns`` if pandas is importable, else a :class:`Table`."""
+    try:
+        import pandas as pd
+    except ImportError:
+        return Table(zip(columns, data))
+    return pd.DataFrame({c: d for c, d in zip(columns, data)}, columns=list(columns))
+
+
+class Model:
+    """A model: a preset, a model file or a quarter-car parameter file, checked.
+
+    Build one with :func:`preset`, :func:`load_model` or :func:`load_params`; pass it as
+    ``model=`` to any function.
+    """
+
+    def __init__(self, json_text: str):
+        self._json = _jounce.check_model(json_text)
+        self._data = json.loads(self._json)
+
+    @property
+    def kind(self) -> str:
+        """``"quarter_car"`` (the paper's car, in units of the road amplitude) or ``"vehicle"``."""
+        return self._data["kind"]
+
+    @property
+    def name(self) -> str:
+        """The model's name."""
+        if self.kind == "quarter_car":
+            return "paper"
+        return self._data["spec"]["name"]
+
+    def to_json(self) -> str:
+        """The model as JSON (what ``Model(text)`` reads back)."""
+        return self._json
+
+    def to_dict(self) -> Dict[str, Any]:
+        """The model as a dictionary (a copy)."""
+        return json.loads(self._json)
+
+    def to_toml(self) -> str:
+        """The model as a TOML model file (``jounce preset NAME`` prints the same)."""
+        return _jounce.model_toml(self._json)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Model) and other._json == self._json
+
+    def __hash__(self) -> int:
+        return hash(self._json)
+
+    def __repr__(self) -> str:
+        return f"Model({self.name!r}, kind={self.kind!r})"
+
+    def __reduce__(self):
+        return (Model, (self._json,))
+
+
+def preset_names() -> List[str]:
+    """The names of the built-in models."""
+    return list(_jounce.preset_names())
+
+
+def preset(name: str) -> Model:
+    """A built-in model: ``paper``, ``paper-as-printed``, ``quarter-car-stops``,
+    ``half-car``, ``full-car``."""
+    return Model(_jounce.preset(name))
+
+
+def load_model(path: PathLike) -> Model:
+    """A model file (TOML, or JSON by a ``.json`` extension); errors name the field and line."""
+    return Model(_jounce.load_model(os.fspath(path)))
+
+
+def load_params(path: PathLike) -> Model:
+    """A quarter-car parameter file (``m1, m2, c1, k1, k2, c2_compression, c2_rebound``)."""
+    return Model(_jounce.load_params(os.fspath(path)))
+
+
+def _num(name: str, v: Any) -> float:
+    """``v`` as a float, or an error naming the keyword."""
+    if isinstance(v, (bool, str, bytes)):
+        raise InvalidInputError(f"invalid option `{name}` = {v!r}: expected a number")
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"invalid option `{name}` = {v!r}: expected a number") from None
+
+
+def _opt_num(name: str, v: Any) -> Optional[float]:
+    return None if v is None else _num(name, v)
+
+
+def _count(name: str, v: Any, lo: int = 0) -> int:
+    """``v`` as a whole number >= ``lo`` (and < 2^64), or an error naming the keyword."""
+    import numbers
+
+    if isinstance(v, bool) or not isinstance(v, numbers.Integral) or not (lo <= int(v) < 2**64):
+        raise InvalidInputError(
+            f"invalid option `{name}` = {v!r}: expected a whole number >= {lo}"
+        )
+    return int(v)
+
+
+def _opt_count(name: str, v: Any, lo: int = 0) -> Optional[int]:
+    return None if v is None else _count(name, v, lo)
+
+
+def _model_json(preset: Optional[str], model: Union[None, PathLike, Model], config: Optional[PathLike]) -> str:
+    given = [n for n, v in (("preset", preset), ("model", model), ("config", config)) if v is not None]
+    if len(given) > 1:
+        raise InvalidInputError(f"give one of preset=, model=, config= (got {', '.join(given)})")
+    if isinstance(model, Model):
+        return model._json
+    if model is not None:
+        return _jounce.load_model(os.fspath(model))
+    if config is not None:
+        return _jounce.load_params(os.fspath(config))
+    return _jounce.preset("paper" if preset is None else preset)
+
+
+class Simulation:
+    """A run from rest, held in memory.
+
+    Attributes:
+        t: times of the output rows [s], shape ``(n,)``; at an event two rows share a time
+            (before and after).
+        states: the states, shape ``(n, len(state_names))``.
+        outputs: the outputs (element forces, road heights; the paper's car: ground and
+            mass positions), shape ``(n, len(output_names))``.
+        state_names, output_names: column names; ``units`` maps every name to its unit.
+        modes: the mode of each row (strings).
+        events: the event table: ``t`` [s], ``element`` (what switched), ``from``, ``to``,
+            the states just before the event, ``bracket_s`` (root bracket width).
+        stop: why the run ended (a dict with ``reason``); ``complete`` is True when it
+            reached its end time (or a requested terminal event).
+        stats: work counters; t_final, final_mode, model, method.
+    """
+
+    def __init__(self, d: Dict[str, Any]):
+        n = d["n_states"]
+        cols: List[str] = list(d["columns"])
+        values: np.ndarray = d["values"]
+        self.model: str = d["model"]
+        self.method: str = d["method"]
+        self.t: np.ndarray = d["t"]
+        self.state_names: List[str] = cols[:n]
+        self.output_names: List[str] = cols[n:]
+        self.units: Dict[str, str] = dict(zip(cols, d["units"]))
+        self.units["t"] = "s"
+        self.states: np.ndarray = values[:, :n]
+        self.outputs: np.ndarray = values[:, n:]
+        self.modes: List[str] = list(d["modes"])
+        self.stop: Dict[str, Any] = json.loads(d["stop"])
+        self.stats: Dict[str, int] = json.loads(d["stats"])
+        self.t_final: float = d["t_final"]
+        self.final_mode: str = d["final_mode"]
+        es: np.ndarray = d["event_states"]
+        ecols = ["t", "element", "from", "to"] + self.state_names + ["bracket_s"]
+        edata = [d["event_t"], d["event_element"], d["event_from"], d["event_to"]]
+        edata += [es[:, k] for k in range(n)] + [d["event_bracket"]]
+        self.events = _frame(ecols, edata)
+
+    @property
+    def complete(self) -> bool:
+        """Whether the run ended where it was asked to (its end time or a terminal event)."""
+        return self.stop.get("reason") in ("finished", "terminal")
+
+    def trajectory(self):
+        """The rows as one table: ``t``, every state, every output, ``mode``."""
+        cols = ["t"] + self.state_names + self.output_names + ["mode"]
+        data = [self.t] + [self.states[:, k] for k in range(self.states.shape[1])]
+        data += [self.outputs[:, k] for k in range(self.outputs.shape[1])] + [self.modes]
+        return _frame(cols, data)
+
+    def __repr__(self) -> str:
+        return (
+            f"Simulation({self.model!r}, {self.method}, {len(self.t)} rows, "
+            f"{len(self.events)} events, stop={self.stop.get('reason')!r})"
+        )
+
+
+def simulate(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    freq_hz: float,
+    t_end: float,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    dt: Optional[float] = None,
+    max_steps: Optional[int] = None,
+    max_rows: int = 5_000_000,
+    amplitude: Optional[float] = None,
+) -> Simulation:
+    """Simulate a model from rest under a harmonic road (``jounce simulate``).
+
+    Args:
+        preset, model, config: the model (default the paper's car).
+        freq_hz: excitation frequency [Hz].
+        t_end: end time [s].
+        method: ``"exact"`` (Laplace-interval) or ``"rk45"`` (Dormand-Prince).
+        rtol, atol: tolerances of rk45.
+        dt: output interval [s] (default 1/50 of the excitation period).
+        max_steps: step budget (default the integrator's).
+        max_rows: most rows kept, output rows and events together (memory is also capped at
+            1e8 numbers).
+        amplitude: road amplitude [m] (vehicle models; the paper's car is in its units).
+
+    Raises:
+        InvalidInputError: an option out of range (the message names the keyword) or a bad
+            model; JounceError: the run failed (a budget, a numerical failure).
+    """
+    d = _jounce.simulate(
+        _model_json(preset, model, config),
+        _num("freq_hz", freq_hz),
+        _num("t_end", t_end),
+        method=str(method),
+        rtol=_num("rtol", rtol),
+        atol=_num("atol", atol),
+        dt=_opt_num("dt", dt),
+        max_steps=_opt_count("max_steps", max_steps, 1),
+        max_rows=_count("max_rows", max_rows, 1),
+        amplitude=_opt_num("amplitude", amplitude),
+    )
+    sim = Simulation(d)
+    if not sim.complete:
+        warnings.warn(
+            f"the run stopped early at t = {sim.t_final} s of {t_end} s: {sim.stop}",
+            JounceWarning,
+            stacklevel=2,
+        )
+    return sim
+
+
+class SteadyState:
+    """The periodic steady state under a harmonic road.
+
+    Attributes:
+        statistics: a table with one row per state and output: ``name``, ``unit``, ``mean``,
+            ``rms_alternating``, ``half_peak_to_peak``, ``min``, ``max`` (over 4096 points of
+            one period).
+        multipliers: the Floquet multipliers (complex), by decreasing magnitude.
+        spectral_radius, stable, periods (searched), residual, events_per_period,
+        mode_at_phase_0, model, freq_hz, amplitude.
+    """
+
+    def __init__(self, d: Dict[str, Any]):
+        stats: np.ndarray = d["stats"]
+        cols = ["name", "unit"] + list(d["stat_names"])
+        data: List[Any] = [list(d["names"]), list(d["units"])]
+        data += [stats[:, k] for k in range(stats.shape[1])]
+        self.statistics = _frame(cols, data)
+        self.multipliers: np.ndarray = d["multipliers_re"] + 1j * d["multipliers_im"]
+        self.spectral_radius: float = d["spectral_radius"]
+        self.stable: bool = self.spectral_radius < 1.0
+        self.periods: int = d["periods"]
+        self.residual: float = d["residual"]
+        self.events_per_period: int = d["events_per_period"]
+        self.mode_at_phase_0: str = d["mode_at_phase_0"]
+        self.model: str = d["model"]
+        self.freq_hz: float = d["freq_hz"]
+        self.amplitude: float = d["amplitude"]
+
+    def __repr__(self) -> str:
+        return (
+            f"SteadyState({self.model!r} at {self.freq_hz} Hz, spectral radius "
+            f"{self.spectral_radius:.6g}, {self.events_per_period} events per period)"
+        )
+
+
+def steady_state(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    freq_hz: float,
+    amplitude: Optional[float] = None,
+) -> SteadyState:
+    """The periodic steady state of a model under a harmonic road (``jounce steady``)."""
+    return SteadyState(
+        _jounce.steady_state(
+            _model_json(preset, model, config),
+            _num("freq_hz", freq_hz),
+            amplitude=_opt_num("amplitude", amplitude),
+        )
+    )
+
+
+class SweepPlan:
+    """A checked sweep: its points and columns; rows computed by :meth:`rows` anywhere.
+
+    The plan travels as JSON (to Dask workers, batch jobs); each row depends only on the plan
+    and its point, so any split gives the same numbers.
+    """
+
+    def __init__(self, plan_json: str, columns: Sequence[str], points: int):
+        self.json: str = plan_json
+        self.columns: List[str] = list(columns)
+        self.points: int = points
+
+    def rows(self, start: int = 0, end: Optional[int] = None) -> np.ndarray:
+        """Rows ``start..end`` (all by default), shape ``(end - start, len(columns))``."""
+        return _jounce.sweep_rows(self.json, int(start), self.points if end is None else int(end))
+
+    def __len__(self) -> int:
+        return self.points
+
+    def __repr__(self) -> str:
+        return f"SweepPlan({self.points} points, {len(self.columns)} columns)"
+
+    def __reduce__(self):
+        return (SweepPlan, (self.json, self.columns, self.points))
+
+
+def sweep_plan(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    f_min: Optional[float] = None,
+    f_max: Optional[float] = None,
+    param: Optional[str] = None,
+    from_: Optional[float] = None,
+    to: Optional[float] = None,
+    freq_hz: Optional[float] = None,
+    amplitude: Optional[float] = None,
+    points: int = 100,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> SweepPlan:
+    """Plan a sweep (every point checked, nothing computed); see :func:`sweep`."""
+    plan, cols, n = _jounce.sweep_plan(
+        _model_json(preset, model, config),
+        f_min=_opt_num("f_min", f_min),
+        f_max=_opt_num("f_max", f_max),
+        param=None if param is None else str(param),
+        from_=_opt_num("from_", from_),
+        to=_opt_num("to", to),
+        freq_hz=_opt_num("freq_hz", freq_hz),
+        amplitude=_opt_num("amplitude", amplitude),
+        points=_count("points", points),
+        method=str(method),
+        rtol=_num("rtol", rtol),
+        atol=_num("atol", atol),
+    )
+    return SweepPlan(plan, cols, n)
+
+
+def _sweep_task(plan_json: str, start: int, end: int) -> np.ndarray:
+    """One Dask task: rows ``start..end`` of a plan (a module-level function, so that workers
+    import it by name)."""
+    return _jounce.sweep_rows(plan_json, start, end)
+
+
+def _split(n: int, tasks: int) -> List[Tuple[int, int]]:
+    return [(k * n // tasks, (k + 1) * n // tasks) for k in range(tasks)]
+
+
+def _tasks(client: Any, n: int, tasks: Optional[int]) -> int:
+    if tasks is None:
+        try:
+            workers = len(client.scheduler_info().get("workers", {})) or 1
+        except Exception:  # a client without scheduler_info: one task per point
+            workers = n
+        tasks = 4 * workers
+    return min(_count("tasks", tasks, 1), n)
+
+
+def sweep(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    f_min: Optional[float] = None,
+    f_max: Optional[float] = None,
+    param: Optional[str] = None,
+    from_: Optional[float] = None,
+    to: Optional[float] = None,
+    freq_hz: Optional[float] = None,
+    amplitude: Optional[float] = None,
+    points: int = 100,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    client: Any = None,
+    tasks: Optional[int] = None,
+):
+    """Steady states over frequency (``f_min``, ``f_max``) or over a model parameter
+    (``param``, ``from_``, ``to`` at ``freq_hz``); ``jounce sweep``.
+
+    Returns a table with the columns of the command's ``sweep.csv`` (the first is the swept
+    value: ``f_hz`` or the parameter's path).
+
+    Args:
+        client: a ``dask.distributed.Client``: the points are split into ``tasks``
+            contiguous blocks (default four per worker) run on its workers, and gathered in
+            order; the numbers are identical, bit for bit, to the local run.
+        tasks: how many Dask tasks.
+    """
+    plan = sweep_plan(
+        preset,
+        model=model,
+        config=config,
+        f_min=f_min,
+        f_max=f_max,
+        param=param,
+        from_=from_,
+        to=to,
+        freq_hz=freq_hz,
+        amplitude=amplitude,
+        points=points,
+        method=method,
+        rtol=rtol,
+        atol=atol,
+    )
+    if client is None:
+        rows = plan.rows()
+    else:
+        parts = _split(plan.points, _tasks(client, plan.points, tasks))
+        futures = client.map(
+            _sweep_task,
+            [plan.json] * len(parts),
+            [a for a, _ in parts],
+            [b for _, b in parts],
+            pure=True,
+        )
+        rows = np.vstack(client.gather(futures))
+    return _frame(plan.columns, [rows[:, k] for k in range(rows.shape[1])])
+
+
+def write_sweep_csv(plan: SweepPlan, rows: np.ndarray, path: PathLike) -> None:
+    """Write ``sweep.csv`` of ``plan`` from its rows: the very bytes ``jounce sweep`` writes."""
+    rows = np.asarray(rows, dtype=np.float64)
+    if rows.ndim != 2:
+        raise InvalidInputError("rows must be a 2-d array (points x columns)")
+    _jounce.write_sweep_csv(plan.json, rows.tolist(), os.fspath(path))
+
+
+class Ride:
+    """A vehicle over a road at a speed.
+
+    Attributes:
+        metrics: a table ``name``, ``value``, ``unit``, ``description`` (ISO 2631-1 weighted
+            r.m.s., VDV, crest factor; suspension travel, dynamic tyre load, time on the
+            stops and in the air).
+        psd: the Welch PSD table (``freq_hz`` then one column per signal) or None when the
+            run is shorter than one segment; psd_units maps its columns to units.
+        history: the time history table (``t`` [s], the point's acceleration and weighted
+            acceleration, element forces, road heights) or None with ``history=False``;
+            history_units maps its columns to units.
+        events, psd_segments.
+    """
+
+    def __init__(self, d: Dict[str, Any]):
+        m = d["metrics"]
+        self.metrics = _frame(
+            ["name", "value", "unit", "description"],
+            [[x[0] for x in m], np.array([x[1] for x in m]), [x[2] for x in m], [x[3] for x in m]],
+        )
+        self._values: Dict[str, float] = {x[0]: x[1] for x in m}
+        self.events: int = d["events"]
+        self.psd_segments: int = d["psd_segments"]
+        signals = d["psd_signals"]
+        self.psd_units: Dict[str, str] = {"freq_hz": "Hz"}
+        self.psd_units.update({n: f"({u})^2/Hz" for n, u in signals})
+        if "psd" in d:
+            p: np.ndarray = d["psd"]
+            self.psd = _frame(["freq_hz"] + [n for n, _ in signals], [d["psd_freqs"]] + [p[:, k] for k in range(p.shape[1])])
+        else:
+            self.psd = None
+        names = d["history_names"]
+        self.history_units: Dict[str, str] = {n: u for n, u in names}
+        if "history" in d:
+            h: np.ndarray = d["history"]
+            self.history = _frame([n for n, _ in names], [h[:, k] for k in range(h.shape[1])])
+        else:
+            self.history = None
+
+    def __getitem__(self, name: str) -> float:
+        """A metric's value by name (``ride["awz_rms"]``)."""
+        return self._values[name]
+
+    def __repr__(self) -> str:
+        return f"Ride({len(self._values)} metrics, {self.events} events)"
+
+
+def ride(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    road: str,
+    speed: float,
+    length: float,
+    seed: int = 1,
+    right_seed: Optional[int] = None,
+    dx: float = 0.05,
+    interp: str = "linear",
+    n_min: float = 0.011,
+    n_max: float = 2.83,
+    harmonics: int = 1000,
+    point: Optional[str] = None,
+    dt: float = 1e-3,
+    history: bool = True,
+) -> Ride:
+    """A vehicle over a road at a speed (``jounce ride``).
+
+    Args:
+        road: ``iso8608:CLASS`` (A..H, a random road), ``bump:H:L[:AT]``,
+            ``pothole:D:L[:AT]``, ``ramp:H:L[:AT]``, ``step:H[:AT]`` (metres) or
+            ``profile:FILE`` (a CSV of distance_m,height_m).
+        speed: forward speed [m/s]; length: road length [m] (the run lasts length / speed).
+        seed, right_seed: seeds of the random road (right_seed: tracks named ``right``).
+        dx, interp, n_min, n_max, harmonics: how the random road is built and sampled.
+        point: the body point whose vertical acceleration is weighted.
+        dt: output grid [s]; history: keep the time history (memory: rows x columns).
+    """
+    return Ride(
+        _jounce.ride(
+            _model_json(preset, model, config),
+            str(road),
+            _num("speed", speed),
+            _num("length", length),
+            seed=_count("seed", seed),
+            right_seed=_opt_count("right_seed", right_seed),
+            dx=_num("dx", dx),
+            interp=str(interp),
+            n_min=_num("n_min", n_min),
+            n_max=_num("n_max", n_max),
+            harmonics=_count("harmonics", harmonics),
+            point=None if point is None else str(point),
+            dt=_num("dt", dt),
+            history=bool(history),
+        )
+    )
+
+
+def _ride_task(model_json: str, kwargs: Dict[str, Any], seed: int) -> Tuple[int, List[Tuple[str, float]]]:
+    d = _jounce.ride(model_json, seed=seed, history=False, **kwargs)
+    return seed, [(x[0], x[1]) for x in d["metrics"]]
+
+
+def ride_study(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    seeds: Iterable[int],
+    client: Any = None,
+    **kwargs: Any,
+):
+    """A Monte-Carlo study: :func:`ride` once per road seed (``road="iso8608:C"`` and the
+    other keywords of :func:`ride`, ``history`` excepted), on a Dask ``client`` if given.
+
+    Returns a table with a ``seed`` column and one column per metric, one row per seed, in
+    the order given; identical with and without Dask.
+    """
+    if "history" in kwargs or "seed" in kwargs:
+        raise InvalidInputError("ride_study takes seeds=, and keeps no history")
+    mj = _model_json(preset, model, config)
+    seeds = [_count("seeds", s) for s in seeds]
+    if not seeds:
+        raise InvalidInputError("invalid option `seeds`: give at least one seed")
+    if len(seeds) > 1_000_000:
+        raise InvalidInputError(f"invalid option `seeds`: {len(seeds)} seeds; at most 1e6 per study")
+    allowed = {"road", "speed", "length", "right_seed", "dx", "interp", "n_min", "n_max",
+               "harmonics", "point", "dt"}
+    unknown = sorted(set(kwargs) - allowed)
+    if unknown:
+        raise InvalidInputError(f"ride_study: unknown keyword {', '.join(unknown)}")
+    missing = [k for k in ("road", "speed", "length") if k not in kwargs]
+    if missing:
+        raise InvalidInputError(f"ride_study: give {', '.join(missing)} (as for ride)")
+    rk = dict(kwargs)
+    for k in ("speed", "length", "dx", "n_min", "n_max", "dt"):
+        if k in rk:
+            rk[k] = _num(k, rk[k])
+    for k in ("harmonics", "right_seed"):
+        if rk.get(k) is not None:
+            rk[k] = _count(k, rk[k])
+    if client is None:
+        results = [_ride_task(mj, rk, s) for s in seeds]
+    else:
+        futures = client.map(_ride_task, [mj] * len(seeds), [rk] * len(seeds), seeds, pure=True)
+        results = client.gather(futures)
+    names = [n for n, _ in results[0][1]]
+    cols = ["seed"] + names
+    data: List[Any] = [np.array([s for s, _ in results], dtype=np.int64)]
+    data += [np.array([dict(r)[n] for _, r in results]) for n in names]
+    return _frame(cols, data)

@@ -1,0 +1,424 @@
+//! `jounce._jounce`: the compiled core of the Python package. Every function here is a thin
+//! call into `jounce::study` (the code the command line runs), with the GIL released while
+//! it computes; the Python module `jounce` wraps the results in NumPy arrays and tables.
+
+use std::path::PathBuf;
+
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods};
+use pyo3::create_exception;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use jounce::Error;
+use jounce::model::vehicle::file::to_toml;
+use jounce::study::ride::{RideRequest, prepare};
+use jounce::study::simulate::{DEFAULT_MAX_MEMORY_ROWS, MAX_MEMORY_VALUES, SimulateRequest};
+use jounce::study::sweep::{SweepPlan, SweepRequest};
+use jounce::study::{Model, vehicle_and_amplitude};
+
+create_exception!(
+    _jounce,
+    JounceError,
+    pyo3::exceptions::PyException,
+    "An error of jounce: a failed run, a budget reached, an I/O failure."
+);
+create_exception!(
+    _jounce,
+    InvalidInputError,
+    JounceError,
+    "Bad input: an option out of range, an invalid model or file; the message names the keyword argument or the model field."
+);
+
+/// Respell command-line flags (`--freq-hz`) as the keyword arguments of the Python API
+/// (`freq_hz`; `--from` becomes `from_`).
+fn respell(msg: &str) -> String {
+    let b = msg.as_bytes();
+    let mut out = String::with_capacity(msg.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'-'
+            && b.get(i + 1) == Some(&b'-')
+            && b.get(i + 2).is_some_and(|c| c.is_ascii_lowercase())
+            && (i == 0 || !b[i - 1].is_ascii_alphanumeric())
+        {
+            let start = i + 2;
+            let mut end = start;
+            while end < b.len() && (b[end].is_ascii_alphanumeric() || b[end] == b'-') {
+                end += 1;
+            }
+            let word = msg[start..end].replace('-', "_");
+            out.push_str(&word);
+            if word == "from" {
+                out.push('_');
+            }
+            i = end;
+        } else {
+            let ch = msg[i..].chars().next().unwrap_or(' ');
+            out.push(ch);
+            i += ch.len_utf8();
+        }
+    }
+    out
+}
+
+fn err(e: Error) -> PyErr {
+    let msg = respell(&e.to_string());
+    match e {
+        Error::InvalidOption { .. }
+        | Error::InvalidParameter { .. }
+        | Error::InvalidModel { .. }
+        | Error::Config { .. }
+        | Error::Shard { .. } => InvalidInputError::new_err(msg),
+        _ => JounceError::new_err(msg),
+    }
+}
+
+fn model(json: &str) -> PyResult<Model> {
+    Model::from_json(json).map_err(err)
+}
+
+fn json_value<T: serde::Serialize>(v: &T) -> PyResult<String> {
+    serde_json::to_string(v).map_err(|e| JounceError::new_err(e.to_string()))
+}
+
+fn matrix(py: Python<'_>, values: Vec<f64>, cols: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
+    let rows = values.len().checked_div(cols).unwrap_or(0);
+    values.into_pyarray(py).reshape([rows, cols])
+}
+
+/// The names of the built-in models.
+#[pyfunction]
+fn preset_names() -> Vec<&'static str> {
+    jounce::study::PRESET_NAMES.to_vec()
+}
+
+/// A built-in model, as JSON.
+#[pyfunction]
+fn preset(name: &str) -> PyResult<String> {
+    Model::preset(name).and_then(|m| m.to_json()).map_err(err)
+}
+
+/// A model file (TOML, or JSON by a .json extension), checked, as JSON.
+#[pyfunction]
+fn load_model(path: PathBuf) -> PyResult<String> {
+    Model::load(&path).and_then(|m| m.to_json()).map_err(err)
+}
+
+/// A quarter-car parameter file, checked, as model JSON.
+#[pyfunction]
+fn load_params(path: PathBuf) -> PyResult<String> {
+    Model::load_params(&path)
+        .and_then(|m| m.to_json())
+        .map_err(err)
+}
+
+/// Check a model's JSON; returns it in canonical form.
+#[pyfunction]
+fn check_model(json: &str) -> PyResult<String> {
+    model(json)?.to_json().map_err(err)
+}
+
+/// The model as a TOML model file (the paper's car in its model-file form).
+#[pyfunction]
+fn model_toml(json: &str) -> PyResult<String> {
+    to_toml(&model(json)?.spec()).map_err(err)
+}
+
+/// Simulate from rest under a harmonic road; a dict of arrays (see `jounce.simulate`).
+#[pyfunction]
+#[pyo3(signature = (model_json, freq_hz, t_end, method="exact", rtol=1e-10, atol=1e-12, dt=None, max_steps=None, max_rows=DEFAULT_MAX_MEMORY_ROWS, amplitude=None))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    model_json: &str,
+    freq_hz: f64,
+    t_end: f64,
+    method: &str,
+    rtol: f64,
+    atol: f64,
+    dt: Option<f64>,
+    max_steps: Option<usize>,
+    max_rows: u64,
+    amplitude: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(model_json)?;
+    let req = SimulateRequest {
+        freq_hz,
+        t_end,
+        dt,
+        max_steps,
+        max_rows,
+        amplitude,
+        method: jounce::study::method(method, rtol, atol).map_err(err)?,
+    };
+    let run = py
+        .detach(|| jounce::study::simulate::simulate(&m, &req))
+        .map_err(err)?;
+    let d = PyDict::new(py);
+    let width = run.columns.len();
+    let n = run.n_states;
+    d.set_item("model", &run.model)?;
+    d.set_item("method", run.method)?;
+    d.set_item("columns", &run.columns)?;
+    d.set_item("units", &run.units)?;
+    d.set_item("n_states", n)?;
+    d.set_item("t_final", run.t_final)?;
+    d.set_item("stop", json_value(&run.stop)?)?;
+    d.set_item("stats", json_value(&run.stats)?)?;
+    d.set_item("final_mode", &run.final_mode)?;
+    d.set_item("modes", run.modes)?;
+    d.set_item("event_element", run.event_element)?;
+    d.set_item("event_from", run.event_from)?;
+    d.set_item("event_to", run.event_to)?;
+    d.set_item("t", run.t.into_pyarray(py))?;
+    d.set_item("values", matrix(py, run.values, width)?)?;
+    d.set_item("event_t", run.event_t.into_pyarray(py))?;
+    d.set_item("event_states", matrix(py, run.event_states, n)?)?;
+    d.set_item("event_bracket", run.event_bracket.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// The periodic steady state under a harmonic road (see `jounce.steady_state`).
+#[pyfunction]
+#[pyo3(signature = (model_json, freq_hz, amplitude=None))]
+fn steady_state<'py>(
+    py: Python<'py>,
+    model_json: &str,
+    freq_hz: f64,
+    amplitude: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(model_json)?;
+    jounce::study::check_freq("--freq-hz", freq_hz).map_err(err)?;
+    let r = py
+        .detach(|| {
+            let (spec, amplitude) = vehicle_and_amplitude(&m, amplitude)?;
+            jounce::study::steady::steady(
+                &spec,
+                jounce::model::vehicle::HarmonicRoad { amplitude, freq_hz },
+            )
+        })
+        .map_err(err)?;
+    let d = PyDict::new(py);
+    let stats: Vec<f64> = r.stats.iter().flatten().copied().collect();
+    d.set_item("model", &r.model)?;
+    d.set_item("freq_hz", r.freq_hz)?;
+    d.set_item("amplitude", r.amplitude)?;
+    d.set_item("names", &r.names)?;
+    d.set_item("units", &r.units)?;
+    d.set_item("stat_names", jounce::study::steady::STAT_NAMES.to_vec())?;
+    d.set_item("stats", matrix(py, stats, 5)?)?;
+    d.set_item(
+        "multipliers_re",
+        r.multipliers
+            .iter()
+            .map(|z| z.0)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item(
+        "multipliers_im",
+        r.multipliers
+            .iter()
+            .map(|z| z.1)
+            .collect::<Vec<_>>()
+            .into_pyarray(py),
+    )?;
+    d.set_item("periods", r.periods)?;
+    d.set_item("residual", r.residual)?;
+    d.set_item("events_per_period", r.events_per_period)?;
+    d.set_item("spectral_radius", r.spectral_radius)?;
+    d.set_item("mode_at_phase_0", &r.mode_at_phase_0)?;
+    Ok(d)
+}
+
+/// Plan a sweep, every point checked: `(plan JSON, column names, points)`.
+#[pyfunction]
+#[pyo3(signature = (model_json, f_min=None, f_max=None, param=None, from_=None, to=None, freq_hz=None, amplitude=None, points=100, method="exact", rtol=1e-10, atol=1e-12))]
+#[allow(clippy::too_many_arguments)]
+fn sweep_plan(
+    py: Python<'_>,
+    model_json: &str,
+    f_min: Option<f64>,
+    f_max: Option<f64>,
+    param: Option<String>,
+    from_: Option<f64>,
+    to: Option<f64>,
+    freq_hz: Option<f64>,
+    amplitude: Option<f64>,
+    points: usize,
+    method: &str,
+    rtol: f64,
+    atol: f64,
+) -> PyResult<(String, Vec<String>, usize)> {
+    let m = model(model_json)?;
+    let req = SweepRequest {
+        f_min,
+        f_max,
+        param,
+        from: from_,
+        to,
+        freq_hz,
+        amplitude,
+        points,
+        method: jounce::study::method(method, rtol, atol).map_err(err)?,
+    };
+    py.detach(|| {
+        let plan = SweepPlan::new(&m, &req)?;
+        Ok((plan.to_json()?, plan.columns()?, plan.len()))
+    })
+    .map_err(err)
+}
+
+/// Rows `start..end` of a planned sweep, as a 2-d array (in parallel, GIL released).
+#[pyfunction]
+fn sweep_rows<'py>(
+    py: Python<'py>,
+    plan_json: &str,
+    start: usize,
+    end: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let (rows, width) = py
+        .detach(|| -> jounce::Result<_> {
+            let plan = SweepPlan::from_json(plan_json)?;
+            let width = plan.columns()?.len();
+            Ok((plan.rows(start..end, &|| {})?, width))
+        })
+        .map_err(err)?;
+    let flat: Vec<f64> = rows.into_iter().flatten().collect();
+    matrix(py, flat, width)
+}
+
+/// Write `sweep.csv` of a planned sweep from its rows: the bytes `jounce sweep` writes.
+#[pyfunction]
+fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyResult<()> {
+    let plan = SweepPlan::from_json(plan_json).map_err(err)?;
+    let width = plan.columns().map_err(err)?.len();
+    if let Some(r) = rows.iter().find(|r| r.len() != width) {
+        return Err(InvalidInputError::new_err(format!(
+            "a row has {} values where the sweep has {width} columns",
+            r.len()
+        )));
+    }
+    plan.write_csv(&path, &rows).map_err(err)
+}
+
+/// A vehicle over a road (see `jounce.ride`).
+#[pyfunction]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true))]
+#[allow(clippy::too_many_arguments)]
+fn ride<'py>(
+    py: Python<'py>,
+    model_json: &str,
+    road: String,
+    speed: f64,
+    length: f64,
+    seed: u64,
+    right_seed: Option<u64>,
+    dx: f64,
+    interp: &str,
+    n_min: f64,
+    n_max: f64,
+    harmonics: usize,
+    point: Option<String>,
+    dt: f64,
+    history: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(model_json)?;
+    let cubic = match interp {
+        "linear" => false,
+        "cubic" => true,
+        _ => {
+            return Err(InvalidInputError::new_err(format!(
+                "invalid option `interp` = {}: linear or cubic",
+                jounce::io::clip(interp)
+            )));
+        }
+    };
+    let req = RideRequest {
+        road,
+        speed,
+        length,
+        seed,
+        right_seed,
+        dx,
+        cubic,
+        n_min,
+        n_max,
+        harmonics,
+        point,
+        dt,
+    };
+    let (report, names, rows) = py
+        .detach(|| -> jounce::Result<_> {
+            let setup = prepare(&m, &req)?;
+            let names = setup.history_names()?;
+            let width = names.len() as u64;
+            if history && (setup.t_end / req.dt + 2.0) * width as f64 > MAX_MEMORY_VALUES as f64 {
+                return Err(Error::InvalidOption {
+                    name: "--length",
+                    value: format!("{}", req.length),
+                    why: "the time history would exceed 1e8 numbers in memory; pass history=False, a coarser dt or a shorter road",
+                });
+            }
+            let mut rows: Vec<f64> = Vec::new();
+            let report = if history {
+                let mut sink = |row: &[f64]| -> jounce::Result<()> {
+                    rows.extend_from_slice(row);
+                    Ok(())
+                };
+                setup.run(Some(&mut sink))?
+            } else {
+                setup.run(None)?
+            };
+            Ok((report, names, rows))
+        })
+        .map_err(err)?;
+    let d = PyDict::new(py);
+    let metrics: Vec<(String, f64, &str, String)> = report
+        .metrics
+        .iter()
+        .map(|x| (x.name.clone(), x.value, x.unit, x.description.clone()))
+        .collect();
+    d.set_item("metrics", metrics)?;
+    d.set_item("events", report.events)?;
+    d.set_item("psd_segments", report.psd_segments)?;
+    d.set_item("psd_signals", report.psd_signals.clone())?;
+    if let Some((f, p)) = report.psd {
+        let width = p.len();
+        let k = f.len();
+        let mut flat = Vec::with_capacity(k * width);
+        for i in 0..k {
+            for s in &p {
+                flat.push(s[i]);
+            }
+        }
+        d.set_item("psd_freqs", f.into_pyarray(py))?;
+        d.set_item("psd", matrix(py, flat, width)?)?;
+    }
+    d.set_item("history_names", names.clone())?;
+    if history {
+        d.set_item("history", matrix(py, rows, names.len())?)?;
+    }
+    Ok(d)
+}
+
+/// The compiled core of the `jounce` Python package.
+#[pymodule]
+fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("JounceError", m.py().get_type::<JounceError>())?;
+    m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;
+    m.add_function(wrap_pyfunction!(preset_names, m)?)?;
+    m.add_function(wrap_pyfunction!(preset, m)?)?;
+    m.add_function(wrap_pyfunction!(load_model, m)?)?;
+    m.add_function(wrap_pyfunction!(load_params, m)?)?;
+    m.add_function(wrap_pyfunction!(check_model, m)?)?;
+    m.add_function(wrap_pyfunction!(model_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(write_sweep_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(ride, m)?)?;
+    Ok(())
+}

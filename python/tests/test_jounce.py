@@ -1,0 +1,390 @@
+"""Tests of the Python package: every binding against an independent reference (a closed
+form, the other integrator, the command line's files), the Dask path bit for bit against the
+local run, and the command line's shard/merge round trip byte for byte.
+
+The command-line binary is taken from $JOUNCE_BIN, else target/release/jounce of this
+repository (`.ci/run` builds it first).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import jounce
+
+REPO = Path(__file__).resolve().parents[2]
+BIN = Path(os.environ.get("JOUNCE_BIN", REPO / "target" / "release" / "jounce"))
+
+
+def cli(*args: str, ok: bool = True) -> subprocess.CompletedProcess:
+    assert BIN.exists(), f"the jounce binary is missing at {BIN}: cargo build --release first"
+    p = subprocess.run([str(BIN), *args], capture_output=True, text=True, timeout=600)
+    if ok:
+        assert p.returncode == 0, f"jounce {' '.join(args)} failed: {p.stderr}"
+    return p
+
+
+def bits(a) -> np.ndarray:
+    """The IEEE bits of a float array (equal bits: the same numbers, -0.0 and NaN included)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64)).view(np.uint64)
+
+
+def read_csv(path: Path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    return rows[0], rows[1:]
+
+
+# ---------------------------------------------------------------- models
+
+
+def test_presets_load_and_round_trip_through_toml(tmp_path):
+    names = jounce.preset_names()
+    assert names == ["paper", "paper-as-printed", "quarter-car-stops", "half-car", "full-car"]
+    for name in names:
+        m = jounce.preset(name)
+        assert isinstance(m, jounce.Model)
+        if m.kind == "vehicle":
+            assert m.name == name
+            f = tmp_path / f"{name}.toml"
+            f.write_text(m.to_toml())
+            assert jounce.load_model(f) == m
+            # the command line prints the same model file
+            assert cli("preset", name).stdout == m.to_toml()
+    p = jounce.preset("paper")
+    assert p.kind == "quarter_car"
+    assert p.to_dict()["params"]["k1"] > 0
+
+
+def test_parameter_files_and_model_errors(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(cli("preset", "paper", "--params").stdout)
+    assert jounce.load_params(f) == jounce.preset("paper")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(jounce.preset("half-car").to_toml().replace("stiffness = ", "stiffness = -", 1))
+    with pytest.raises(jounce.InvalidInputError, match=r"stiffness.*line \d+"):
+        jounce.load_model(bad)
+    with pytest.raises(jounce.InvalidInputError, match="unknown preset"):
+        jounce.preset("tractor")
+    with pytest.raises(jounce.InvalidInputError, match="one of preset=, model=, config="):
+        jounce.simulate("paper", model=bad, freq_hz=1.0, t_end=1.0)
+    with pytest.raises(jounce.InvalidInputError):
+        jounce.Model('{"kind": "vehicle", "spec": {"name": "x"}}')
+    with pytest.raises(jounce.JounceError):
+        jounce.load_model(tmp_path / "missing.toml")
+
+
+# ---------------------------------------------------------------- simulate
+
+
+def test_simulate_returns_arrays_and_an_event_table():
+    s = jounce.simulate(preset="paper", freq_hz=2.0, t_end=3.0, method="exact")
+    assert isinstance(s.t, np.ndarray) and isinstance(s.states, np.ndarray)
+    assert s.states.shape == (len(s.t), 4)
+    assert s.state_names == ["y1", "y2", "y3", "y4"]
+    assert isinstance(s.events, pd.DataFrame)
+    assert list(s.events.columns[:4]) == ["t", "element", "from", "to"]
+    assert len(s.events) == s.stats["events"] > 0
+    assert s.complete and s.stop["reason"] == "finished" and s.t_final == 3.0
+    # closed form: the ground output is sin(omega t), in units of the road amplitude
+    x0 = s.outputs[:, s.output_names.index("x0")]
+    np.testing.assert_allclose(x0, np.sin(2 * math.pi * 2.0 * s.t), rtol=0, atol=1e-14)
+    # a switch is where the damper velocity y4 crosses zero
+    assert np.all(np.abs(s.events["y4"].to_numpy()) < 1e-12)
+    traj = s.trajectory()
+    assert list(traj.columns) == ["t", "y1", "y2", "y3", "y4", "x0", "x1", "x2", "mode"]
+
+
+def test_simulate_exact_agrees_with_rk45_on_a_vehicle():
+    kw = dict(preset="half-car", freq_hz=1.5, t_end=3.0, amplitude=0.02)
+    a = jounce.simulate(method="exact", **kw)
+    b = jounce.simulate(method="rk45", rtol=1e-12, atol=1e-14, **kw)
+    assert len(a.events) == len(b.events) > 0
+    assert np.max(np.abs(a.events["t"].to_numpy() - b.events["t"].to_numpy())) < 1e-9
+    assert list(a.events["element"]) == list(b.events["element"])
+    assert a.units["body.z"] == "m" and a.units["t"] == "s"
+
+
+def test_simulate_matches_the_command_line(tmp_path):
+    s = jounce.simulate(preset="quarter-car-stops", freq_hz=1.5, t_end=2.0, amplitude=0.04, dt=0.01)
+    out = tmp_path / "sim"
+    cli("simulate", "--preset", "quarter-car-stops", "--freq-hz", "1.5", "--t-end", "2",
+        "--amplitude", "0.04", "--dt", "0.01", "--out", str(out))
+    header, rows = read_csv(out / "trajectory.csv")
+    assert header == ["t"] + s.state_names + s.output_names + ["mode"]
+    got = np.column_stack([s.t, s.states, s.outputs])
+    want = np.array([[float(v) for v in r[:-1]] for r in rows])
+    assert np.array_equal(bits(got), bits(want))
+    assert [r[-1] for r in rows] == s.modes
+    eh, erows = read_csv(out / "events.csv")
+    assert [float(r[0]) for r in erows] == list(s.events["t"])
+    assert [r[1] for r in erows] == list(s.events["element"])
+
+
+def test_simulate_errors_name_the_keyword():
+    with pytest.raises(jounce.InvalidInputError, match="`freq_hz` = 0"):
+        jounce.simulate(freq_hz=0.0, t_end=1.0)
+    with pytest.raises(jounce.InvalidInputError, match="`t_end`"):
+        jounce.simulate(freq_hz=1.0, t_end=float("nan"))
+    with pytest.raises(jounce.InvalidInputError, match="`amplitude`.*required"):
+        jounce.simulate(preset="half-car", freq_hz=1.0, t_end=1.0)
+    with pytest.raises(jounce.InvalidInputError, match="`rtol`"):
+        jounce.simulate(freq_hz=1.0, t_end=1.0, method="rk45", rtol=0.0)
+    with pytest.raises(jounce.InvalidInputError, match="`method`"):
+        jounce.simulate(freq_hz=1.0, t_end=1.0, method="euler")
+    with pytest.raises(jounce.InvalidInputError, match="`dt`.*raise max_rows"):
+        jounce.simulate(freq_hz=1.0, t_end=100.0, dt=1e-3, max_rows=1000)
+    with pytest.raises(jounce.JounceError, match="budget|steps"):
+        jounce.simulate(freq_hz=2.0, t_end=100.0, max_steps=10)
+
+
+# ---------------------------------------------------------------- steady state
+
+
+def test_a_long_run_obeys_the_mean_force_balance_of_eq15():
+    # Eq. (15) of the paper: on the periodic orbit mean(y2) / half-peak-to-peak(y2)
+    # = -2 (c+ - c-) f / k2 exactly (the mean force balance of the body).
+    p = jounce.preset("paper").to_dict()["params"]
+    f = 5.0
+    dt = 1.0 / (f * 4096)
+    s = jounce.simulate(preset="paper", freq_hz=f, t_end=60.0, dt=dt)
+    # one period of the grid: the rows at event instants and the closing end point left out,
+    # so every sample has the same weight
+    k = s.t / dt
+    grid = np.abs(k - np.round(k)) < 1e-6
+    t = s.t[grid]
+    y2 = s.states[grid, 1][(t >= 60.0 - 1.0 / f - 0.5 * dt) & (t < 60.0 - 0.5 * dt)]
+    assert len(y2) == 4096
+    slope = -2 * (p["c2_rebound"] - p["c2_compression"]) * f / p["k2"]
+    ratio = np.mean(y2) / (0.5 * (y2.max() - y2.min()))
+    assert abs(ratio - slope) < 1e-6 * abs(slope)
+
+
+def test_steady_state_of_a_hopping_car_is_bounded_and_matches_the_cli(tmp_path):
+    st = jounce.steady_state(preset="quarter-car-stops", freq_hz=1.5, amplitude=0.04)
+    stats = st.statistics.set_index("name")
+    assert abs(stats.loc["body.z", "max"]) < 1.0 and abs(stats.loc["body.z", "min"]) < 1.0
+    assert st.stable
+    assert st.spectral_radius == pytest.approx(np.max(np.abs(st.multipliers)), rel=1e-15)
+    # independent: the run from rest, 300 periods on, sweeps the same range over a period
+    T = 1.0 / 1.5
+    s = jounce.simulate(preset="quarter-car-stops", freq_hz=1.5, t_end=300 * T, amplitude=0.04,
+                        dt=T / 4096)
+    last = s.t >= 299 * T
+    for name in ("body.z", "wheel.z", "body.vz"):
+        col = s.states[last, s.state_names.index(name)]
+        assert abs(col.max() - stats.loc[name, "max"]) < 1e-6 * (1 + abs(col.max()))
+        assert abs(col.min() - stats.loc[name, "min"]) < 1e-6 * (1 + abs(col.min()))
+    out = tmp_path / "steady"
+    cli("steady", "--preset", "quarter-car-stops", "--freq-hz", "1.5", "--amplitude", "0.04",
+        "--out", str(out))
+    header, rows = read_csv(out / "statistics.csv")
+    assert header == list(st.statistics.columns)
+    want = np.array([[float(v) for v in r[2:]] for r in rows])
+    got = st.statistics.iloc[:, 2:].to_numpy(dtype=float)
+    assert np.array_equal(bits(got), bits(want))
+    _, frows = read_csv(out / "floquet.csv")
+    assert np.array_equal(bits([float(r[1]) for r in frows]), bits(st.multipliers.real))
+
+
+# ---------------------------------------------------------------- sweeps
+
+
+def test_sweep_matches_the_command_line_file(tmp_path):
+    for args, kw in [
+        (["--preset", "paper", "--f-min", "1", "--f-max", "6", "--points", "6"],
+         dict(preset="paper", f_min=1, f_max=6, points=6)),
+        (["--preset", "half-car", "--param", "elements[1].slopes[0]", "--from", "1000",
+          "--to", "3000", "--freq-hz", "1.5", "--amplitude", "0.02", "--points", "3"],
+         dict(preset="half-car", param="elements[1].slopes[0]", from_=1000, to=3000,
+              freq_hz=1.5, amplitude=0.02, points=3)),
+    ]:
+        out = tmp_path / f"sweep{len(args)}"
+        cli("sweep", *args, "--out", str(out))
+        df = jounce.sweep(**kw)
+        header, rows = read_csv(out / "sweep.csv")
+        assert list(df.columns) == header
+        want = np.array([[float(v) for v in r] for r in rows])
+        assert np.array_equal(bits(df.to_numpy(dtype=float)), bits(want))
+        # and Python writes the very bytes
+        plan = jounce.sweep_plan(**kw)
+        mine = tmp_path / "mine.csv"
+        jounce.write_sweep_csv(plan, df.to_numpy(dtype=float), mine)
+        assert mine.read_bytes() == (out / "sweep.csv").read_bytes()
+
+
+def test_sweep_errors_name_the_keyword():
+    with pytest.raises(jounce.InvalidInputError, match="`f_max`.*greater than f_min"):
+        jounce.sweep(f_min=5, f_max=1)
+    with pytest.raises(jounce.InvalidInputError, match="`f_min`.*missing"):
+        jounce.sweep(f_max=1)
+    with pytest.raises(jounce.InvalidInputError, match="`points`"):
+        jounce.sweep(f_min=1, f_max=2, points=1)
+    with pytest.raises(jounce.InvalidInputError, match="`param`"):
+        jounce.sweep(preset="half-car", param="elements[99].stiffness", from_=1, to=2,
+                     freq_hz=1, amplitude=0.01, points=2)
+    with pytest.raises(jounce.InvalidInputError, match="`from_`"):
+        jounce.sweep(preset="half-car", param="gravity", to=2, freq_hz=1, amplitude=0.01)
+
+
+@pytest.fixture(scope="module")
+def client():
+    from dask.distributed import Client, LocalCluster
+
+    cluster = LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                           dashboard_address=None)
+    c = Client(cluster)
+    yield c
+    c.close()
+    cluster.close()
+
+
+def test_dask_sweep_is_bit_identical_to_the_local_sweep(client):
+    kw = dict(preset="quarter-car-stops", f_min=0.8, f_max=3.0, points=12, amplitude=0.03)
+    local = jounce.sweep(**kw)
+    for tasks in (None, 5, 12):
+        remote = jounce.sweep(client=client, tasks=tasks, **kw)
+        assert list(remote.columns) == list(local.columns)
+        assert np.array_equal(bits(remote.to_numpy(dtype=float)), bits(local.to_numpy(dtype=float)))
+    # both workers took part
+    assert len(client.scheduler_info()["workers"]) == 2
+    paper = jounce.sweep(preset="paper", f_min=1, f_max=10, points=7)
+    remote = jounce.sweep(preset="paper", f_min=1, f_max=10, points=7, client=client, tasks=3)
+    assert np.array_equal(bits(remote.to_numpy(dtype=float)), bits(paper.to_numpy(dtype=float)))
+
+
+def test_dask_ride_study_is_identical_to_the_local_study(client):
+    kw = dict(preset="half-car", road="iso8608:C", speed=20.0, length=100.0, harmonics=200)
+    local = jounce.ride_study(seeds=[1, 2, 3, 4], **kw)
+    remote = jounce.ride_study(seeds=[1, 2, 3, 4], client=client, **kw)
+    assert list(local["seed"]) == [1, 2, 3, 4]
+    assert np.array_equal(bits(local.iloc[:, 1:].to_numpy(dtype=float)),
+                          bits(remote.iloc[:, 1:].to_numpy(dtype=float)))
+    # different seeds, different roads: the r.m.s. values differ
+    assert local["body.acc.wk.rms"].nunique() == 4
+    one = jounce.ride(road="iso8608:C", speed=20.0, length=100.0, harmonics=200, seed=3,
+                      preset="half-car", history=False)
+    assert one["body.acc.wk.rms"] == local.loc[2, "body.acc.wk.rms"]
+
+
+def test_shards_merge_into_the_unsharded_file(tmp_path):
+    args = ["sweep", "--preset", "quarter-car-stops", "--f-min", "1", "--f-max", "3",
+            "--points", "7", "--amplitude", "0.02"]
+    cli(*args, "--out", str(tmp_path / "whole"))
+    parts = []
+    for k in (3, 1, 2):  # any order
+        d = tmp_path / f"part{k}"
+        cli(*args, "--shard", f"{k}/3", "--out", str(d))
+        parts.append(str(d))
+    cli("merge", "--out", str(tmp_path / "merged"), *parts)
+    whole = (tmp_path / "whole" / "sweep.csv").read_bytes()
+    assert (tmp_path / "merged" / "sweep.csv").read_bytes() == whole
+    # missing, repeated and foreign parts are refused, and nothing is written
+    p = cli("merge", "--out", str(tmp_path / "m2"), parts[0], parts[1], ok=False)
+    assert p.returncode == 1 and "missing: " in p.stderr and not (tmp_path / "m2").exists()
+    p = cli("merge", "--out", str(tmp_path / "m3"), parts[0], parts[0], parts[1], ok=False)
+    assert p.returncode == 1 and "given twice" in p.stderr
+    other = tmp_path / "other"
+    cli(*args[:-1], "0.03", "--shard", "1/3", "--out", str(other))
+    p = cli("merge", "--out", str(tmp_path / "m4"), str(other), parts[1], parts[2], ok=False)
+    assert p.returncode == 1 and "another study" in p.stderr
+    # an altered part (a row dropped) is caught by its manifest
+    f = Path(parts[2]) / "sweep.csv"
+    f.write_text("".join(f.read_text().splitlines(keepends=True)[:-1]))
+    p = cli("merge", "--out", str(tmp_path / "m5"), *parts, ok=False)
+    assert p.returncode == 1 and "rows where its manifest says" in p.stderr
+    p = cli(*args, "--shard", "4/3", "--out", str(tmp_path / "bad"), ok=False)
+    assert p.returncode == 1 and "--shard" in p.stderr
+
+
+# ---------------------------------------------------------------- ride
+
+
+def test_ride_over_a_bump_follows_the_bump_and_matches_the_cli(tmp_path):
+    h, l, at, v = 0.05, 0.5, 5.0, 10.0
+    r = jounce.ride(preset="half-car", road=f"bump:{h}:{l}", speed=v, length=30.0)
+    assert r["duration"] == pytest.approx(3.0, rel=1e-15)
+    hist = r.history
+    assert list(hist.columns)[0] == "t" and r.history_units["t"] == "s"
+    # the road height under the front wheel: the smooth-step bump, closed form
+    road_cols = [c for c in hist.columns if c.startswith("road.")]
+    assert road_cols
+    x = hist["t"].to_numpy() * v
+    s = np.clip((x - at) / (l / 2), 0, 2)
+    z = np.where(s <= 1, h * (3 * s**2 - 2 * s**3), h * (1 - 3 * (s - 1) ** 2 + 2 * (s - 1) ** 3))
+    z = np.where(s >= 2, 0.0, z)
+    front = hist[road_cols[0]].to_numpy()
+    assert np.max(np.abs(front - z)) < 1e-12
+    assert r.psd is not None and r.psd_units["freq_hz"] == "Hz"
+    out = tmp_path / "ride"
+    cli("ride", "--preset", "half-car", "--road", f"bump:{h}:{l}", "--speed", str(v),
+        "--length", "30", "--out", str(out))
+    _, mrows = read_csv(out / "metrics.csv")
+    assert [m[0] for m in mrows] == list(r.metrics["name"])
+    assert np.array_equal(bits([float(m[1]) for m in mrows]), bits(r.metrics["value"]))
+    with pytest.raises(jounce.InvalidInputError, match="`speed`"):
+        jounce.ride(road="bump:0.05:0.5", speed=-1.0, length=10.0)
+    with pytest.raises(jounce.InvalidInputError, match="`road`"):
+        jounce.ride(road="cobbles", speed=10.0, length=10.0)
+    with pytest.raises(jounce.InvalidInputError, match="`interp`"):
+        jounce.ride(road="iso8608:C", speed=10.0, length=10.0, interp="spline")
+
+
+@pytest.mark.parametrize(
+    "call, keyword",
+    [
+        (lambda: jounce.simulate(freq_hz=1, t_end=1, max_steps=-1), "max_steps"),
+        (lambda: jounce.simulate(freq_hz="x", t_end=1), "freq_hz"),
+        (lambda: jounce.simulate(freq_hz=1, t_end=None), "t_end"),
+        (lambda: jounce.simulate(freq_hz=1, t_end=1, max_rows=2.5), "max_rows"),
+        (lambda: jounce.sweep(f_min=1, f_max=2, points=10**12), "points"),
+        (lambda: jounce.sweep(f_min=1, f_max=2, points=-3), "points"),
+        (lambda: jounce.sweep(f_min=1, f_max=2, points=3, client=object(), tasks=0), "tasks"),
+        (lambda: jounce.ride(road="iso8608:C", speed=10, length=1e6, dt=1e-6), "length"),
+        (lambda: jounce.ride(road="iso8608:Z", speed=10, length=10), "road"),
+        (lambda: jounce.ride(road="profile:/nonexistent/p.csv", speed=10, length=10), "road"),
+        (lambda: jounce.ride(road="iso8608:C", speed=10, length=10, seed=-1), "seed"),
+        (lambda: jounce.ride(road="iso8608:C", speed=10, length=10, harmonics=10**9), "harmonics"),
+        (lambda: jounce.ride_study(seeds=[], road="iso8608:C", speed=10, length=10), "seeds"),
+        (lambda: jounce.ride_study(seeds=[1], road="iso8608:C", speed=10), "length"),
+        (lambda: jounce.steady_state(freq_hz=float("inf")), "freq_hz"),
+    ],
+)
+def test_hostile_keywords_raise_errors_that_name_them(call, keyword):
+    with pytest.raises(jounce.InvalidInputError) as e:
+        call()
+    assert keyword in str(e.value), str(e.value)
+
+
+def test_hostile_models_and_plans_are_refused(tmp_path):
+    with pytest.raises(jounce.InvalidInputError, match="model"):
+        jounce.Model("garbage")
+    with pytest.raises(jounce.InvalidInputError, match="1 MiB"):
+        jounce.Model("x" * (2 << 20))
+    with pytest.raises(jounce.InvalidInputError, match="cannot read"):
+        jounce.simulate(model=tmp_path, freq_hz=1, t_end=1)
+    plan = jounce.sweep_plan(f_min=1, f_max=2, points=3)
+    for a, b in [(2, 1), (0, 10)]:
+        with pytest.raises(jounce.InvalidInputError, match="range"):
+            plan.rows(a, b)
+    tampered = plan.json.replace('"freqs":[1.0', '"freqs":[-1.0')
+    assert tampered != plan.json
+    with pytest.raises(jounce.InvalidInputError, match="f_min"):
+        jounce._jounce.sweep_rows(tampered, 0, 1)
+
+
+def test_tables_fall_back_to_numpy_without_pandas(monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now raises ImportError
+    s = jounce.simulate(freq_hz=2.0, t_end=1.0)
+    assert isinstance(s.events, jounce.Table)
+    assert s.events.columns[0] == "t" and isinstance(s.events["t"], np.ndarray)
+    assert len(s.events) == s.stats["events"]

@@ -1,0 +1,253 @@
+//! Studies: the jobs that the `jounce` command line and the Python package both run, from a
+//! model source and plain options to tables in memory.
+//!
+//! Each front end only parses its own input (flags, keyword arguments) and presents the
+//! result (files, NumPy arrays); the checks, the run and the layout of every table live here
+//! once, so the two give the same numbers and the same error messages. Option names in errors
+//! are spelled as command-line flags (`--freq-hz`); the Python package respells them as its
+//! keyword arguments (`freq_hz`).
+//!
+//! - [`Model`]: a preset, a model file or a quarter-car parameter file.
+//! - [`simulate`]: a run from rest kept in memory, with a row cap.
+//! - [`steady`]: the periodic steady state of any model: statistics and Floquet multipliers.
+//! - [`sweep`]: steady-state sweeps over frequency or any model parameter, split into shards
+//!   that run anywhere (batch jobs, Dask) and merge into the unsharded file byte for byte.
+//! - [`ride`]: a vehicle over a road at a speed (ISO 2631-1 metrics).
+
+pub mod ride;
+pub mod simulate;
+pub mod steady;
+pub mod sweep;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::Method;
+use crate::integrators::MIN_RTOL;
+use crate::io::{clip, load_params};
+use crate::model::QuarterCarParams;
+use crate::model::vehicle::{VehicleSpec, file, presets};
+use crate::{Error, Result};
+
+/// The presets, in the order `jounce preset --list` shows them.
+pub const PRESET_NAMES: [&str; 5] = [
+    "paper",
+    "paper-as-printed",
+    "quarter-car-stops",
+    "half-car",
+    "full-car",
+];
+
+/// Highest excitation frequency accepted \[Hz\].
+pub const MAX_FREQ_HZ: f64 = 1e5;
+/// Longest simulated time accepted \[s\].
+pub const MAX_T_END: f64 = 1e9;
+/// Largest road amplitude accepted \[m\].
+pub const MAX_AMPLITUDE: f64 = 1e6;
+
+/// What a study runs on: the paper's quarter car (its own code, columns and analyses) or a
+/// vehicle model.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Model {
+    /// The paper's quarter car, in units of the road amplitude.
+    QuarterCar {
+        /// Its parameters.
+        params: QuarterCarParams,
+    },
+    /// A vehicle model (bodies, elements, tracks).
+    Vehicle {
+        /// Its description.
+        spec: VehicleSpec,
+    },
+}
+
+impl Model {
+    /// A built-in model: `paper`, `paper-as-printed` (the quarter car's parameter presets),
+    /// `quarter-car-stops`, `half-car`, `full-car`.
+    pub fn preset(name: &str) -> Result<Model> {
+        match name {
+            "paper" | "paper-as-printed" => {
+                let params = QuarterCarParams::preset(name)?;
+                params.validate()?;
+                Ok(Model::QuarterCar { params })
+            }
+            _ => presets::preset(name)
+                .map(|spec| Model::Vehicle { spec })
+                .map_err(|_| Error::InvalidOption {
+                    name: "--preset",
+                    value: clip(name),
+                    why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
+                }),
+        }
+    }
+
+    /// A model file (TOML, or JSON by a `.json` extension); errors name the field and line.
+    pub fn load(path: &Path) -> Result<Model> {
+        Ok(Model::Vehicle {
+            spec: file::load_model(path)?,
+        })
+    }
+
+    /// A quarter-car parameter file (`m1`, `m2`, `c1`, `k1`, `k2`, `c2_compression`,
+    /// `c2_rebound`).
+    pub fn load_params(path: &Path) -> Result<Model> {
+        let params = load_params(path)?;
+        params.validate()?;
+        Ok(Model::QuarterCar { params })
+    }
+
+    /// A model given as the JSON of [`Model::to_json`], checked as a file would be.
+    pub fn from_json(text: &str) -> Result<Model> {
+        let bad = |why: String| Error::InvalidModel {
+            field: "model".into(),
+            why,
+        };
+        if text.len() as u64 > file::MAX_MODEL_BYTES {
+            return Err(bad("the model's JSON is larger than 1 MiB".into()));
+        }
+        let m: Model = serde_json::from_str(text).map_err(|e| bad(clip(&e.to_string())))?;
+        match &m {
+            Model::QuarterCar { params } => params.validate()?,
+            Model::Vehicle { spec } => file::check(spec)?,
+        }
+        Ok(m)
+    }
+
+    /// The model as JSON (what [`Model::from_json`] reads back).
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string(self).map_err(|e| Error::InvalidModel {
+            field: "model".into(),
+            why: e.to_string(),
+        })
+    }
+
+    /// The model as a vehicle description: the paper's car becomes its model-file form
+    /// (the same car, with a physical road amplitude).
+    pub fn spec(&self) -> VehicleSpec {
+        match self {
+            Model::QuarterCar { params } => presets::paper(params),
+            Model::Vehicle { spec } => spec.clone(),
+        }
+    }
+
+    /// The model's name.
+    pub fn name(&self) -> String {
+        match self {
+            Model::QuarterCar { .. } => "paper".into(),
+            Model::Vehicle { spec } => spec.name.clone(),
+        }
+    }
+}
+
+/// Check a number: finite and inside `(lo, hi]` (or `[lo, hi]` when `lo_inclusive`); the
+/// error names the option.
+pub fn check(
+    name: &'static str,
+    v: f64,
+    lo: f64,
+    lo_inclusive: bool,
+    hi: f64,
+    why: &'static str,
+) -> Result<f64> {
+    let above = if lo_inclusive { v >= lo } else { v > lo };
+    if v.is_finite() && above && v <= hi {
+        Ok(v)
+    } else {
+        Err(Error::InvalidOption {
+            name,
+            value: clip(&format!("{v}")),
+            why,
+        })
+    }
+}
+
+/// Check an excitation frequency: finite, > 0, at most [`MAX_FREQ_HZ`].
+pub fn check_freq(name: &'static str, v: f64) -> Result<f64> {
+    check(
+        name,
+        v,
+        0.0,
+        false,
+        MAX_FREQ_HZ,
+        "must be finite, > 0 and at most 1e5 Hz",
+    )
+}
+
+/// The road amplitude of a vehicle model \[m\] (required there; 0 for a flat road).
+pub fn road_amplitude(amplitude: Option<f64>) -> Result<f64> {
+    let Some(a) = amplitude else {
+        return Err(Error::InvalidOption {
+            name: "--amplitude",
+            value: "(missing)".into(),
+            why: "required for this model: the road amplitude [m] (0 for a flat road)",
+        });
+    };
+    check(
+        "--amplitude",
+        a,
+        0.0,
+        true,
+        MAX_AMPLITUDE,
+        "must be finite, >= 0 and at most 1e6 m",
+    )
+}
+
+/// The paper's car works in units of the road amplitude: only `None` or 1 is accepted.
+pub fn paper_amplitude(amplitude: Option<f64>) -> Result<()> {
+    match amplitude {
+        Some(a) if a != 1.0 => Err(Error::InvalidOption {
+            name: "--amplitude",
+            value: clip(&format!("{a}")),
+            why: "the paper's car (--preset paper, --config) works in units of the road amplitude; for a physical amplitude run its model file: `jounce preset paper > paper.toml`, then --model paper.toml",
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The vehicle description and road amplitude a study of `model` runs on: the paper's car
+/// at unit amplitude (its own units), any other model at the checked `amplitude`.
+pub fn vehicle_and_amplitude(model: &Model, amplitude: Option<f64>) -> Result<(VehicleSpec, f64)> {
+    match model {
+        Model::QuarterCar { params } => {
+            paper_amplitude(amplitude)?;
+            Ok((presets::paper(params), 1.0))
+        }
+        Model::Vehicle { spec } => Ok((spec.clone(), road_amplitude(amplitude)?)),
+    }
+}
+
+/// Names and units of a model's states, then its outputs.
+pub fn columns<S: crate::io::Described<N>, const N: usize>(car: &S) -> (Vec<String>, Vec<String>) {
+    let mut names = car.state_names();
+    names.extend(car.output_names());
+    let mut units = car.state_units();
+    units.extend(car.output_docs().into_iter().map(|d| d.0));
+    (names, units)
+}
+
+/// The integrator named `name` (`exact` or `rk45`), with the tolerances checked where they
+/// apply (`rtol` in [2.2e-14, 1), `atol` >= 0).
+pub fn method(name: &str, rtol: f64, atol: f64) -> Result<Method> {
+    match name {
+        "exact" => Ok(Method::Exact),
+        "rk45" => {
+            check(
+                "--rtol",
+                rtol,
+                MIN_RTOL,
+                true,
+                1.0 - f64::EPSILON,
+                "must lie in [2.2e-14, 1)",
+            )?;
+            check("--atol", atol, 0.0, true, 1e300, "must be finite and >= 0")?;
+            Ok(Method::Rk45 { rtol, atol })
+        }
+        _ => Err(Error::InvalidOption {
+            name: "--method",
+            value: clip(name),
+            why: "the integrator is exact or rk45",
+        }),
+    }
+}

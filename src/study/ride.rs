@@ -1,0 +1,293 @@
+//! A vehicle over a road at a speed: the road named as the command line names it
+//! (`iso8608:C`, `bump:0.05:0.5`, `profile:FILE`, ...), checked options, and the run.
+
+use std::path::Path;
+
+use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
+use crate::io::clip;
+use crate::model::input::{HarmonicProfile, Iso8608Class};
+use crate::model::profile::{MAX_KNOTS, Profile};
+use crate::model::vehicle::{Road, Surface, VehicleSpec};
+use crate::{Error, Result};
+
+use super::{Model, check};
+
+/// Longest CSV profile read \[bytes\].
+pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
+
+/// What a ride is asked for (the `jounce ride` flags).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RideRequest {
+    /// The road: `iso8608:CLASS`, `bump:HEIGHT:LENGTH[:AT]`, `pothole:DEPTH:LENGTH[:AT]`,
+    /// `ramp:HEIGHT:LENGTH[:AT]`, `step:HEIGHT[:AT]` (metres; `AT` where the shape starts,
+    /// default 5 m) or `profile:FILE` (a CSV of distance_m,height_m).
+    pub road: String,
+    /// Forward speed \[m/s\].
+    pub speed: f64,
+    /// Road length driven \[m\].
+    pub length: f64,
+    /// Seed of the random road.
+    pub seed: u64,
+    /// A second seed for tracks whose name contains `right`.
+    pub right_seed: Option<u64>,
+    /// Sample spacing of the random road's profile \[m\].
+    pub dx: f64,
+    /// Natural cubic spline (else straight lines) between samples of sampled profiles.
+    pub cubic: bool,
+    /// Lowest spatial frequency of the random road \[cycles/m\].
+    pub n_min: f64,
+    /// Highest spatial frequency of the random road \[cycles/m\].
+    pub n_max: f64,
+    /// Harmonics the random road is built from.
+    pub harmonics: usize,
+    /// Body point whose vertical acceleration is weighted (default: the first body).
+    pub point: Option<String>,
+    /// Output grid spacing \[s\].
+    pub dt: f64,
+}
+
+impl Default for RideRequest {
+    fn default() -> Self {
+        RideRequest {
+            road: String::new(),
+            speed: 0.0,
+            length: 0.0,
+            seed: 1,
+            right_seed: None,
+            dx: 0.05,
+            cubic: false,
+            n_min: 0.011,
+            n_max: 2.83,
+            harmonics: 1000,
+            point: None,
+            dt: 1e-3,
+        }
+    }
+}
+
+/// A checked ride, ready to run.
+#[derive(Debug, Clone)]
+pub struct RideSetup {
+    /// The vehicle, at the requested speed.
+    pub spec: VehicleSpec,
+    /// Its road.
+    pub road: Road,
+    /// Metric options (point, grid, Welch segment).
+    pub opts: RideOptions,
+    /// Duration \[s\]: length / speed.
+    pub t_end: f64,
+}
+
+fn num(field: &'static str, s: &str) -> Result<f64> {
+    s.parse::<f64>().map_err(|_| Error::InvalidOption {
+        name: field,
+        value: clip(s),
+        why: "expected a number",
+    })
+}
+
+/// The surface named by `r.road` (and `seed` for an ISO road).
+pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
+    let bad = |why: &'static str| Error::InvalidOption {
+        name: "--road",
+        value: clip(&r.road),
+        why,
+    };
+    let (kind, rest) = r.road.split_once(':').ok_or_else(|| {
+        bad("expected iso8608:CLASS, bump:H:L[:AT], pothole:D:L[:AT], ramp:H:L[:AT], step:H[:AT] or profile:FILE")
+    })?;
+    let parts: Vec<&str> = rest.split(':').collect();
+    let shape = |n: usize| -> Result<(f64, f64, f64)> {
+        if parts.len() < n || parts.len() > n + 1 {
+            return Err(bad(
+                "wrong number of fields for this shape (heights and lengths in metres, then an optional start)",
+            ));
+        }
+        let h = num("--road", parts[0])?;
+        let l = if n > 1 { num("--road", parts[1])? } else { 1.0 };
+        let at = parts
+            .get(n)
+            .map(|s| num("--road", s))
+            .transpose()?
+            .unwrap_or(5.0);
+        Ok((h, l, at))
+    };
+    let p = match kind {
+        "iso8608" => {
+            let class = Iso8608Class::from_name(rest)
+                .map_err(|_| bad("the ISO 8608 class is one of A..H"))?;
+            let h = HarmonicProfile::iso8608(class, r.n_min, r.n_max, r.harmonics, seed)?;
+            h.sampled(r.length, r.dx, r.cubic)?
+        }
+        "bump" => {
+            let (h, l, at) = shape(2)?;
+            Profile::bump(at, l, h)?
+        }
+        "pothole" => {
+            let (d, l, at) = shape(2)?;
+            Profile::pothole(at, l, d)?
+        }
+        "ramp" => {
+            let (h, l, at) = shape(2)?;
+            Profile::ramp(at, l, h)?
+        }
+        "step" => {
+            let (h, _, at) = shape(1)?;
+            Profile::step(at, h)?
+        }
+        "profile" => read_profile(Path::new(rest), r.cubic)?,
+        _ => {
+            return Err(bad(
+                "unknown road kind (iso8608, bump, pothole, ramp, step, profile)",
+            ));
+        }
+    };
+    Ok(Surface::Profile(p))
+}
+
+/// A measured profile: CSV with a header and columns distance_m, height_m.
+pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::InvalidOption {
+        name: "--road",
+        value: clip(&format!("{}: {e}", path.display())),
+        why: "cannot read the profile file",
+    })?;
+    if meta.len() > MAX_PROFILE_BYTES {
+        return Err(Error::InvalidOption {
+            name: "--road",
+            value: clip(&path.display().to_string()),
+            why: "the profile file is larger than 64 MiB",
+        });
+    }
+    let mut rd = csv::Reader::from_path(path).map_err(|e| Error::InvalidOption {
+        name: "--road",
+        value: clip(&format!("{}: {e}", path.display())),
+        why: "cannot read the profile CSV",
+    })?;
+    let (mut x, mut z) = (Vec::new(), Vec::new());
+    for (i, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| Error::InvalidOption {
+            name: "--road",
+            value: clip(&format!("{}: {e}", path.display())),
+            why: "malformed CSV (expected a header, then distance_m,height_m per row)",
+        })?;
+        if x.len() >= MAX_KNOTS {
+            return Err(Error::InvalidOption {
+                name: "--road",
+                value: clip(&path.display().to_string()),
+                why: "the profile has more than 1,000,000 rows",
+            });
+        }
+        let field = |k: usize| -> Result<f64> {
+            rec.get(k)
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| Error::InvalidOption {
+                    name: "--road",
+                    value: clip(&format!("{}: row {}", path.display(), i + 2)),
+                    why: "each row needs two finite numbers: distance_m, height_m",
+                })
+        };
+        x.push(field(0)?);
+        z.push(field(1)?);
+    }
+    if cubic {
+        Profile::cubic(&x, &z)
+    } else {
+        Profile::linear(&x, &z)
+    }
+}
+
+/// Check `r` and build the vehicle's road: everything but the run.
+pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
+    let speed = check(
+        "--speed",
+        r.speed,
+        0.0,
+        false,
+        1e3,
+        "must be finite, > 0 and at most 1000 m/s",
+    )?;
+    let length = check(
+        "--length",
+        r.length,
+        0.0,
+        false,
+        1e6,
+        "must be finite, > 0 and at most 1e6 m",
+    )?;
+    check(
+        "--dx",
+        r.dx,
+        0.0,
+        false,
+        1e3,
+        "must be finite, > 0 and at most 1000 m",
+    )?;
+    check(
+        "--dt",
+        r.dt,
+        1e-6,
+        true,
+        1.0,
+        "must be finite and in [1e-6, 1] s",
+    )?;
+    let t_end = length / speed;
+    if t_end / r.dt > MAX_RIDE_SAMPLES {
+        return Err(Error::InvalidOption {
+            name: "--length",
+            value: clip(&format!("{length}")),
+            why: "length / speed / dt exceeds 1e7 grid rows; shorten the road or raise --dt",
+        });
+    }
+    let mut spec = model.spec();
+    spec.speed = Some(speed);
+    let mut road = Road::surface(surface(r, r.seed)?);
+    if let Some(seed) = r.right_seed {
+        let right = surface(r, seed)?;
+        for t in spec.tracks.iter().filter(|t| t.name.contains("right")) {
+            road = road.with_track(&t.name, right.clone());
+        }
+    }
+    // Welch segments: 8192 samples, fewer for short records (at least 4 half-overlapping
+    // segments where the record allows, never under 64 samples).
+    let samples = (t_end / r.dt) as usize;
+    let segment = if samples >= 64 {
+        let quarter = (samples * 2 / 5).max(64);
+        (1usize << (usize::BITS - 1 - quarter.leading_zeros())).min(8192)
+    } else {
+        64
+    };
+    let opts = RideOptions {
+        point: r.point.clone(),
+        dt: r.dt,
+        segment,
+        ..RideOptions::default()
+    };
+    Ok(RideSetup {
+        spec,
+        road,
+        opts,
+        t_end,
+    })
+}
+
+impl RideSetup {
+    /// Names and units of the columns `history` receives from [`RideSetup::run`]: time, the
+    /// point's acceleration, its weighted acceleration, element forces, road heights.
+    pub fn history_names(&self) -> Result<Vec<(String, &'static str)>> {
+        crate::with_vehicle!(&self.spec, self.road.clone(), |car, N| Ok(
+            ride_history_names(&car, &self.opts)
+        ))
+    }
+
+    /// Run the ride; `history`, when given, receives every grid row.
+    pub fn run<'h>(
+        &self,
+        history: Option<&'h mut crate::analysis::ride::HistorySink<'h>>,
+    ) -> Result<RideReport> {
+        crate::with_vehicle!(&self.spec, self.road.clone(), |car, N| {
+            ride::<N, { N + 8 }>(&car, self.t_end, &self.opts, history)
+        })
+    }
+}

@@ -1,0 +1,272 @@
+//! A run from rest under a harmonic road, kept in memory (the Python package's `simulate`):
+//! the output grid with every state and output, the event table, and how the run ended.
+//! The command line streams the same run to files instead; both check their options here.
+
+use serde::Serialize;
+
+use crate::analysis::Method;
+use crate::events::Observer;
+use crate::exact::Exact;
+use crate::integrators::Dopri5;
+use crate::io::Described;
+use crate::model::vehicle::HarmonicRoad;
+use crate::model::{PiecewiseLinear, QuarterCar, State};
+use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
+
+use super::{MAX_T_END, Model, check, check_freq, paper_amplitude, road_amplitude};
+
+/// Most rows (grid rows and events together) a run keeps in memory unless asked otherwise.
+pub const DEFAULT_MAX_MEMORY_ROWS: u64 = 5_000_000;
+/// Most numbers a run keeps in memory (rows times columns): 800 MB of `f64`.
+pub const MAX_MEMORY_VALUES: u64 = 100_000_000;
+
+/// What a run is asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SimulateRequest {
+    /// Excitation frequency \[Hz\].
+    pub freq_hz: f64,
+    /// End time \[s\].
+    pub t_end: f64,
+    /// Output interval \[s\] (default: 1/50 of the excitation period).
+    pub dt: Option<f64>,
+    /// Step budget (default: the integrator's).
+    pub max_steps: Option<usize>,
+    /// Most rows, grid rows and events together.
+    pub max_rows: u64,
+    /// Road amplitude \[m\] (vehicle models; the paper's car is in units of it).
+    pub amplitude: Option<f64>,
+    /// The integrator.
+    pub method: Method,
+}
+
+/// The checked time options of a run: `(t_end, dt)`.
+pub fn check_times(r: &SimulateRequest) -> Result<(f64, f64)> {
+    let period = 1.0 / check_freq("--freq-hz", r.freq_hz)?;
+    check(
+        "--t-end",
+        r.t_end,
+        0.0,
+        false,
+        MAX_T_END,
+        "must be finite, > 0 and at most 1e9 s",
+    )?;
+    let dt = match r.dt {
+        Some(dt) => check(
+            "--dt",
+            dt,
+            0.0,
+            false,
+            r.t_end,
+            "must be finite, > 0 and at most --t-end",
+        )?,
+        None => period / 50.0,
+    };
+    if r.t_end / dt + 2.0 > r.max_rows as f64 {
+        return Err(Error::InvalidOption {
+            name: "--dt",
+            value: format!("{dt}"),
+            why: "gives more trajectory rows than --max-rows; choose a coarser --dt, a shorter --t-end, or raise --max-rows",
+        });
+    }
+    if r.max_steps == Some(0) {
+        return Err(Error::InvalidOption {
+            name: "--max-steps",
+            value: "0".into(),
+            why: "must be >= 1",
+        });
+    }
+    Ok((r.t_end, dt))
+}
+
+/// A run held in memory.
+#[derive(Debug, Clone, Serialize)]
+pub struct Run {
+    /// The model's name.
+    pub model: String,
+    /// The integrator's name.
+    pub method: &'static str,
+    /// Names of the columns of `values`: the states, then the outputs.
+    pub columns: Vec<String>,
+    /// Their units.
+    pub units: Vec<String>,
+    /// How many of `columns` are states.
+    pub n_states: usize,
+    /// Times of the grid rows \[s\] (at an event two rows share a time: before and after).
+    pub t: Vec<f64>,
+    /// The rows, row-major: `t.len()` rows of `columns.len()` numbers.
+    pub values: Vec<f64>,
+    /// The mode of each row.
+    pub modes: Vec<String>,
+    /// Event instants \[s\].
+    pub event_t: Vec<f64>,
+    /// What switched at each event (`+` joins simultaneous guards).
+    pub event_element: Vec<String>,
+    /// The mode before each event.
+    pub event_from: Vec<String>,
+    /// The mode after each event.
+    pub event_to: Vec<String>,
+    /// The state just before each event, row-major (`n_states` per event).
+    pub event_states: Vec<f64>,
+    /// Width of each event's final root bracket \[s\].
+    pub event_bracket: Vec<f64>,
+    /// Where the run ended \[s\].
+    pub t_final: f64,
+    /// Why it ended.
+    pub stop: StopReason,
+    /// Work counters.
+    pub stats: Stats,
+    /// The mode at the end.
+    pub final_mode: String,
+}
+
+/// Collects the grid rows and events, against the row cap.
+struct Collector<'a, S> {
+    sys: &'a S,
+    run: Run,
+    rows: u64,
+    max_rows: u64,
+    buf: Vec<f64>,
+}
+
+impl<S> Collector<'_, S> {
+    fn count(&mut self) -> Result<()> {
+        self.rows += 1;
+        if self.rows > self.max_rows {
+            return Err(Error::InvalidOption {
+                name: "--max-rows",
+                value: format!("{}", self.max_rows),
+                why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
+            });
+        }
+        Ok(())
+    }
+}
+
+impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> {
+    fn sample(&mut self, t: f64, x: &State<N>, mode: S::Mode) -> Result<()> {
+        self.count()?;
+        self.run.t.push(t);
+        self.run.values.extend(x.iter());
+        self.buf.clear();
+        self.sys.outputs(mode, t, x, &mut self.buf);
+        self.run.values.extend(&self.buf);
+        self.run.modes.push(self.sys.mode_name(mode));
+        Ok(())
+    }
+
+    fn event(&mut self, e: &Event<S::Mode, N>) -> Result<()> {
+        self.count()?;
+        let (what, from, to) = self.sys.event_names(e);
+        let r = &mut self.run;
+        r.event_t.push(e.t);
+        r.event_element.push(what);
+        r.event_from.push(from);
+        r.event_to.push(to);
+        r.event_states.extend(e.state_before.iter());
+        r.event_bracket.push(e.bracket_width);
+        Ok(())
+    }
+}
+
+/// Run `sys` from `ivp` on a grid of spacing `dt`, keeping everything in memory.
+pub fn run_in_memory<S, const N: usize>(
+    sys: &S,
+    name: &str,
+    ivp: &Ivp<S::Mode, N>,
+    r: &SimulateRequest,
+    dt: f64,
+) -> Result<Run>
+where
+    S: Described<N> + PiecewiseLinear<N>,
+{
+    let mut columns = sys.state_names();
+    columns.extend(sys.output_names());
+    let mut units = sys.state_units();
+    units.extend(sys.output_docs().into_iter().map(|d| d.0));
+    let width = columns.len().max(1) as u64;
+    let max_rows = r.max_rows.min(MAX_MEMORY_VALUES / width);
+    if r.t_end / dt + 2.0 > max_rows as f64 {
+        return Err(Error::InvalidOption {
+            name: "--dt",
+            value: format!("{dt}"),
+            why: "gives more rows than fit in memory (1e8 numbers); choose a coarser --dt or a shorter --t-end",
+        });
+    }
+    let mut obs = Collector {
+        sys,
+        run: Run {
+            model: name.to_string(),
+            method: r.method.name(),
+            columns,
+            units,
+            n_states: N,
+            t: Vec::new(),
+            values: Vec::new(),
+            modes: Vec::new(),
+            event_t: Vec::new(),
+            event_element: Vec::new(),
+            event_from: Vec::new(),
+            event_to: Vec::new(),
+            event_states: Vec::new(),
+            event_bracket: Vec::new(),
+            t_final: ivp.t0,
+            stop: StopReason::Finished,
+            stats: Stats::default(),
+            final_mode: String::new(),
+        },
+        rows: 0,
+        max_rows,
+        buf: Vec::new(),
+    };
+    let opts = SolveOptions {
+        dense: false,
+        save_at: Some(SaveAt::Every(dt)),
+        keep_samples: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    let sol = match r.method {
+        Method::Exact => {
+            let mut ex = Exact::new();
+            if let Some(n) = r.max_steps {
+                ex = ex.max_steps(n);
+            }
+            solve_observed(sys, &mut ex, ivp, &opts, &mut obs)?
+        }
+        Method::Rk45 { rtol, atol } => {
+            let mut d = Dopri5::new().tolerances(rtol, atol);
+            if let Some(n) = r.max_steps {
+                d = d.max_steps(n);
+            }
+            solve_observed(sys, &mut d, ivp, &opts, &mut obs)?
+        }
+    };
+    let mut run = obs.run;
+    run.t_final = sol.t_final;
+    run.stop = sol.stop;
+    run.stats = sol.stats;
+    run.final_mode = sys.mode_name(sol.mode_final);
+    Ok(run)
+}
+
+/// Simulate `model` from rest as `r` asks (checked first).
+pub fn simulate(model: &Model, r: &SimulateRequest) -> Result<Run> {
+    let (t_end, dt) = check_times(r)?;
+    match model {
+        Model::QuarterCar { params } => {
+            paper_amplitude(r.amplitude)?;
+            let car = QuarterCar::new(*params, r.freq_hz)?;
+            run_in_memory(&car, "paper", &car.ivp_from_rest(t_end), r, dt)
+        }
+        Model::Vehicle { spec } => {
+            let road = HarmonicRoad {
+                amplitude: road_amplitude(r.amplitude)?,
+                freq_hz: r.freq_hz,
+            };
+            crate::with_vehicle!(spec, road, |car, N| {
+                let ivp = car.description().ivp_at_rest(t_end);
+                run_in_memory(&car, &spec.name, &ivp, r, dt)
+            })
+        }
+    }
+}

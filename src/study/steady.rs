@@ -1,0 +1,133 @@
+//! The periodic steady state of any model under a harmonic road: statistics of every state
+//! and output over one period, and the Floquet multipliers.
+
+use nalgebra::Complex;
+use serde::Serialize;
+
+use crate::analysis::periodic::{PeriodicOptions, PeriodicOrbit, periodic_orbit};
+use crate::model::State;
+use crate::model::vehicle::{HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
+use crate::model::{Declared, HybridSystem};
+use crate::{Result, Solution};
+
+use super::columns;
+
+/// Points of one period the statistics are taken over.
+pub const STEADY_SAMPLES: usize = 4096;
+
+/// Names of the statistics of [`SteadyReport::stats`], in order.
+pub const STAT_NAMES: [&str; 5] = ["mean", "rms_alternating", "half_peak_to_peak", "min", "max"];
+
+/// The periodic steady state of a vehicle under a harmonic road.
+#[derive(Debug, Clone, Serialize)]
+pub struct SteadyReport {
+    /// The model's name.
+    pub model: String,
+    /// Excitation frequency \[Hz\].
+    pub freq_hz: f64,
+    /// Road amplitude \[m\].
+    pub amplitude: f64,
+    /// Names of the states, then the outputs (the rows of `stats`).
+    pub names: Vec<String>,
+    /// Their units.
+    pub units: Vec<String>,
+    /// Per name: mean, r.m.s. of the alternating part, half peak-to-peak, min, max
+    /// ([`STAT_NAMES`]) over [`STEADY_SAMPLES`] points of one period.
+    pub stats: Vec<[f64; 5]>,
+    /// Floquet multipliers (real, imaginary), by decreasing magnitude.
+    pub multipliers: Vec<(f64, f64)>,
+    /// Periods integrated in the search.
+    pub periods: usize,
+    /// Relative change of the state over the last period.
+    pub residual: f64,
+    /// Events in one period of the orbit.
+    pub events_per_period: usize,
+    /// Largest multiplier magnitude (< 1: stable).
+    pub spectral_radius: f64,
+    /// The mode at phase 0.
+    pub mode_at_phase_0: String,
+}
+
+/// The periodic orbit of a vehicle under its road input, searched from rest at phase 0.
+pub fn orbit_from_rest<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    period: f64,
+) -> Result<PeriodicOrbit<VehicleMode, N>> {
+    let x0 = State::<N>::zeros();
+    let mode = car.description().mode_at(0.0, &x0);
+    periodic_orbit(car, period, x0, mode, &PeriodicOptions::default())
+}
+
+/// Statistics of every state and output (mean, r.m.s. of the alternating part, half
+/// peak-to-peak, min, max) over [`STEADY_SAMPLES`] points of one period of `sol`.
+pub fn orbit_statistics<S, const N: usize>(
+    car: &S,
+    sol: &Solution<S::Mode, N>,
+    period: f64,
+) -> Result<Vec<[f64; 5]>>
+where
+    S: crate::io::Described<N> + HybridSystem<N>,
+    S::Mode: Copy,
+{
+    let mut samples: Vec<Vec<f64>> = Vec::with_capacity(STEADY_SAMPLES);
+    for i in 0..STEADY_SAMPLES {
+        let t = period * i as f64 / STEADY_SAMPLES as f64;
+        let x = sol.eval(t)?;
+        let mode = sol.mode_at(t)?;
+        let mut buf: Vec<f64> = x.iter().copied().collect();
+        car.outputs(mode, t, &x, &mut buf);
+        samples.push(buf);
+    }
+    let k = samples[0].len();
+    let n = STEADY_SAMPLES as f64;
+    Ok((0..k)
+        .map(|j| {
+            let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
+            let var = samples.iter().map(|s| (s[j] - mean).powi(2)).sum::<f64>() / n;
+            let min = samples.iter().map(|s| s[j]).fold(f64::INFINITY, f64::min);
+            let max = samples
+                .iter()
+                .map(|s| s[j])
+                .fold(f64::NEG_INFINITY, f64::max);
+            [mean, var.sqrt(), 0.5 * (max - min), min, max]
+        })
+        .collect())
+}
+
+/// The periodic steady state of `spec` under `road` (checked: frequency and amplitude).
+pub fn steady(spec: &VehicleSpec, road: HarmonicRoad) -> Result<SteadyReport> {
+    super::check_freq("--freq-hz", road.freq_hz)?;
+    super::check(
+        "--amplitude",
+        road.amplitude,
+        0.0,
+        true,
+        super::MAX_AMPLITUDE,
+        "must be finite, >= 0 and at most 1e6 m",
+    )?;
+    let period = 1.0 / road.freq_hz;
+    crate::with_vehicle!(spec, road, |car, N| {
+        let v = car.description();
+        let orbit = orbit_from_rest(&car, period)?;
+        let (names, units) = columns(&car);
+        let stats = orbit_statistics(&car, &orbit.solution, period)?;
+        Ok(SteadyReport {
+            model: spec.name.clone(),
+            freq_hz: road.freq_hz,
+            amplitude: road.amplitude,
+            names,
+            units,
+            stats,
+            multipliers: orbit
+                .multipliers
+                .iter()
+                .map(|z: &Complex<f64>| (z.re, z.im))
+                .collect(),
+            periods: orbit.periods,
+            residual: orbit.residual,
+            events_per_period: orbit.solution.events.len(),
+            spectral_radius: orbit.spectral_radius(),
+            mode_at_phase_0: v.mode_label(orbit.mode0),
+        })
+    })
+}

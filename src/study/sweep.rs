@@ -1,0 +1,848 @@
+//! Steady-state sweeps over frequency or over any model parameter, as a [`SweepPlan`]: a
+//! list of independent points whose rows can be computed in any order, on any machine, and
+//! written into `sweep.csv` a part at a time.
+//!
+//! Every row depends only on the plan and its own point (no continuation from a neighbour),
+//! so a plan split into [`Shard`]s gives, once the parts are [`merge`]d, the very bytes of the
+//! unsharded file; the Python package's Dask path computes the same rows through the same
+//! function.
+
+use std::fmt::Write as _;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::{
+    MAX_SWEEP_POINTS, Method, Quantity, SteadyStateOptions, SweepOptions, SweepPoint,
+    frequency_grid,
+};
+use crate::io::clip;
+use crate::model::QuarterCarParams;
+use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
+use crate::{Error, Result};
+
+use super::steady::{orbit_from_rest, orbit_statistics};
+use super::{Model, check, check_freq, columns, road_amplitude};
+
+/// The file a sweep (or each of its parts) writes.
+pub const SWEEP_FILE: &str = "sweep.csv";
+/// The manifest beside a part's `sweep.csv`.
+pub const SHARD_FILE: &str = "shard.json";
+/// Most parts a sweep is split into.
+pub const MAX_SHARDS: usize = 100_000;
+/// Longest line accepted in a part's `sweep.csv` \[bytes\].
+const MAX_LINE: u64 = 1 << 20;
+/// Largest manifest read \[bytes\].
+const MAX_MANIFEST: u64 = 1 << 16;
+/// What a manifest says it is.
+const MANIFEST_FORMAT: &str = "jounce-sweep-shard";
+
+/// A sweep: every point it computes and how.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum SweepPlan {
+    /// The paper's own frequency sweep of its quarter car: the non-linear steady state and
+    /// the linearised model's response side by side (the columns of `reproduce`).
+    Paper {
+        /// The car.
+        params: QuarterCarParams,
+        /// The integrator of the steady states.
+        method: Method,
+        /// The frequencies \[Hz\].
+        freqs: Vec<f64>,
+    },
+    /// Any vehicle model over frequency or over one of its parameters.
+    Model {
+        /// The model.
+        spec: VehicleSpec,
+        /// Road amplitude \[m\] (unless `param` is `amplitude`).
+        amplitude: f64,
+        /// `f_hz` (a frequency sweep), `amplitude`, or a path in the model file
+        /// (`elements[1].stiffness`).
+        param: String,
+        /// Excitation frequency of a parameter sweep \[Hz\] (`None`: a frequency sweep).
+        freq_hz: Option<f64>,
+        /// The swept values.
+        values: Vec<f64>,
+    },
+}
+
+fn need(name: &'static str, v: Option<f64>) -> Result<f64> {
+    v.ok_or(Error::InvalidOption {
+        name,
+        value: "(missing)".into(),
+        why: "required for a frequency sweep (or sweep a model parameter with --param)",
+    })
+}
+
+/// The checked `--points` of a sweep.
+pub fn check_points(points: usize) -> Result<usize> {
+    if (2..=MAX_SWEEP_POINTS).contains(&points) {
+        Ok(points)
+    } else {
+        Err(Error::InvalidOption {
+            name: "--points",
+            value: format!("{points}"),
+            why: "must be at least 2 and at most 100000",
+        })
+    }
+}
+
+/// `points` frequencies from `f_min` to `f_max`, both included, checked.
+pub fn frequency_range(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>> {
+    check_freq("--f-min", f_min)?;
+    check_freq("--f-max", f_max)?;
+    if f_max <= f_min {
+        return Err(Error::InvalidOption {
+            name: "--f-max",
+            value: format!("{f_max}"),
+            why: "must be greater than --f-min",
+        });
+    }
+    frequency_grid(f_min, f_max, check_points(points)?)
+}
+
+/// What a sweep is asked for, as the command line and the Python package take it.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SweepRequest {
+    /// Lowest frequency of a frequency sweep \[Hz\].
+    pub f_min: Option<f64>,
+    /// Highest frequency of a frequency sweep \[Hz\].
+    pub f_max: Option<f64>,
+    /// A model parameter to sweep instead of the frequency (`elements[1].stiffness`,
+    /// `amplitude`, ...).
+    pub param: Option<String>,
+    /// First value of `param`.
+    pub from: Option<f64>,
+    /// Last value of `param`.
+    pub to: Option<f64>,
+    /// Excitation frequency of a parameter sweep \[Hz\].
+    pub freq_hz: Option<f64>,
+    /// Road amplitude \[m\] (models other than the paper's car).
+    pub amplitude: Option<f64>,
+    /// Number of points, both ends included.
+    pub points: usize,
+    /// Integrator of the paper's own sweep.
+    pub method: Method,
+}
+
+impl SweepPlan {
+    /// The plan of `request` on `model`, every point checked before any work: the paper's
+    /// car over frequency (without an amplitude) runs the paper's own sweep, everything else
+    /// the generic one.
+    pub fn new(model: &Model, r: &SweepRequest) -> Result<SweepPlan> {
+        let (spec, amplitude) = match model {
+            Model::QuarterCar { params } if r.param.is_none() && r.amplitude.is_none() => {
+                let freqs = frequency_range(
+                    need("--f-min", r.f_min)?,
+                    need("--f-max", r.f_max)?,
+                    r.points,
+                )?;
+                return Ok(SweepPlan::Paper {
+                    params: *params,
+                    method: r.method,
+                    freqs,
+                });
+            }
+            Model::QuarterCar { params } => (
+                presets::paper(params),
+                road_amplitude(Some(r.amplitude.unwrap_or(1.0)))?,
+            ),
+            Model::Vehicle { spec } => (spec.clone(), road_amplitude(r.amplitude)?),
+        };
+        let plan = match &r.param {
+            None => SweepPlan::Model {
+                spec,
+                amplitude,
+                param: "f_hz".into(),
+                freq_hz: None,
+                values: frequency_range(
+                    need("--f-min", r.f_min)?,
+                    need("--f-max", r.f_max)?,
+                    r.points,
+                )?,
+            },
+            Some(p) => {
+                let (a, b) = (need("--from", r.from)?, need("--to", r.to)?);
+                for (n, v) in [("--from", a), ("--to", b)] {
+                    check(n, v, -1e300, true, 1e300, "must be finite")?;
+                }
+                let n = check_points(r.points)?;
+                let values = (0..n)
+                    .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                    .collect();
+                SweepPlan::Model {
+                    spec,
+                    amplitude,
+                    param: p.clone(),
+                    freq_hz: Some(check_freq("--freq-hz", need("--freq-hz", r.freq_hz)?)?),
+                    values,
+                }
+            }
+        };
+        // Every point's model is checked before any work (errors name --param and the value).
+        for i in 0..plan.len() {
+            plan.point(i)?;
+        }
+        Ok(plan)
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        match self {
+            SweepPlan::Paper { freqs, .. } => freqs.len(),
+            SweepPlan::Model { values, .. } => values.len(),
+        }
+    }
+
+    /// Whether the plan has no point.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The swept values (the first column).
+    pub fn values(&self) -> &[f64] {
+        match self {
+            SweepPlan::Paper { freqs, .. } => freqs,
+            SweepPlan::Model { values, .. } => values,
+        }
+    }
+
+    /// The model and road of point `i` of a generic plan.
+    fn point(&self, i: usize) -> Result<(VehicleSpec, HarmonicRoad)> {
+        let SweepPlan::Model {
+            spec,
+            amplitude,
+            param,
+            freq_hz,
+            values,
+        } = self
+        else {
+            unreachable!("only generic plans have model points")
+        };
+        let v = values[i];
+        Ok(match *freq_hz {
+            None => (
+                spec.clone(),
+                HarmonicRoad {
+                    amplitude: *amplitude,
+                    freq_hz: check_freq("--f-min/--f-max", v)?,
+                },
+            ),
+            Some(f) if param == "amplitude" => {
+                check(
+                    "--from/--to (amplitude)",
+                    v,
+                    0.0,
+                    true,
+                    super::MAX_AMPLITUDE,
+                    "the amplitude must be finite, >= 0 and at most 1e6 m",
+                )?;
+                (
+                    spec.clone(),
+                    HarmonicRoad {
+                        amplitude: v,
+                        freq_hz: f,
+                    },
+                )
+            }
+            Some(f) => (
+                set_param(spec, param, v)?,
+                HarmonicRoad {
+                    amplitude: *amplitude,
+                    freq_hz: f,
+                },
+            ),
+        })
+    }
+
+    /// The column names of `sweep.csv`.
+    pub fn columns(&self) -> Result<Vec<String>> {
+        match self {
+            SweepPlan::Paper { .. } => {
+                let mut header: Vec<String> = vec!["f_hz".into()];
+                for prefix in ["", "lin_"] {
+                    for q in PAPER_QUANTITIES {
+                        for stat in ["mean", "rms", "amp"] {
+                            header.push(format!("{prefix}{stat}_{}", q.name()));
+                        }
+                    }
+                }
+                header.extend(["eq15_mean_y2", "switches_per_period", "periods"].map(String::from));
+                Ok(header)
+            }
+            SweepPlan::Model { spec, param, .. } => {
+                let road = HarmonicRoad {
+                    amplitude: 0.0,
+                    freq_hz: 1.0,
+                };
+                let names = crate::with_vehicle!(spec, road, |car, N| columns(&car).0);
+                let mut header = vec![param.clone()];
+                for n in &names {
+                    for stat in ["mean", "rms", "amp"] {
+                        header.push(format!("{stat}_{n}"));
+                    }
+                }
+                header
+                    .extend(["spectral_radius", "events_per_period", "periods"].map(String::from));
+                Ok(header)
+            }
+        }
+    }
+
+    /// The rows of points `range` (in order), computed in parallel; `progress` is called once
+    /// per point done.
+    pub fn rows(&self, range: Range<usize>, progress: &(dyn Fn() + Sync)) -> Result<Vec<Vec<f64>>> {
+        if range.start > range.end || range.end > self.len() {
+            return Err(Error::InvalidOption {
+                name: "range",
+                value: format!("{}..{}", range.start, range.end),
+                why: "must lie inside the plan's points",
+            });
+        }
+        match self {
+            SweepPlan::Paper {
+                params,
+                method,
+                freqs,
+            } => {
+                let opts = SweepOptions {
+                    steady: SteadyStateOptions {
+                        method: *method,
+                        ..Default::default()
+                    },
+                };
+                let pts = crate::analysis::sweep(params, &freqs[range], &opts, progress)?;
+                Ok(pts.iter().map(paper_row).collect())
+            }
+            SweepPlan::Model { values, .. } => range
+                .into_par_iter()
+                .map(|i| -> Result<Vec<f64>> {
+                    let (spec, road) = self.point(i)?;
+                    let period = 1.0 / road.freq_hz;
+                    let mut row = vec![values[i]];
+                    crate::with_vehicle!(&spec, road, |car, N| {
+                        let orbit = orbit_from_rest(&car, period)?;
+                        let stats = orbit_statistics(&car, &orbit.solution, period)?;
+                        for s in &stats {
+                            row.extend_from_slice(&s[..3]);
+                        }
+                        row.push(orbit.spectral_radius());
+                        row.push(orbit.solution.events.len() as f64);
+                        row.push(orbit.periods as f64);
+                    });
+                    progress();
+                    Ok(row)
+                })
+                .collect(),
+        }
+    }
+
+    /// Append one row of `sweep.csv` (its line, newline included) to `line`. The paper's
+    /// sweep writes `{:e}` floats and integer counts (as `reproduce` does), the generic one
+    /// the shortest round-trip floats.
+    pub fn format_row(&self, row: &[f64], line: &mut String) {
+        let mut fmt = ryu::Buffer::new();
+        let paper = matches!(self, SweepPlan::Paper { .. });
+        let n = row.len();
+        for (k, &v) in row.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            if paper && k + 2 >= n {
+                let _ = write!(line, "{}", v as u64);
+            } else if paper {
+                let _ = write!(line, "{v:e}");
+            } else {
+                line.push_str(fmt.format(v));
+            }
+        }
+        line.push('\n');
+    }
+
+    /// Write `sweep.csv` (header and `rows`) to `path`, synced.
+    pub fn write_csv(&self, path: &Path, rows: &[Vec<f64>]) -> Result<()> {
+        let mut text = self.columns()?.join(",");
+        text.push('\n');
+        let mut f = create(path)?;
+        for r in rows {
+            self.format_row(r, &mut text);
+            if text.len() > 1 << 16 {
+                f.write_all(text.as_bytes()).map_err(io(path))?;
+                text.clear();
+            }
+        }
+        f.write_all(text.as_bytes()).map_err(io(path))?;
+        f.flush().map_err(io(path))?;
+        f.get_ref().sync_all().map_err(io(path))
+    }
+
+    /// A fingerprint of the plan (FNV-1a, 64 bits, of its JSON and the crate version): parts
+    /// of one study carry the same one.
+    pub fn fingerprint(&self) -> Result<String> {
+        let json = serde_json::to_string(self).map_err(|e| Error::InvalidModel {
+            field: "plan".into(),
+            why: e.to_string(),
+        })?;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for b in env!("CARGO_PKG_VERSION").bytes().chain(json.bytes()) {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+        Ok(format!("{h:016x}"))
+    }
+
+    /// The plan as JSON (what [`SweepPlan::from_json`] reads back; what Dask tasks carry).
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string(self).map_err(|e| Error::InvalidModel {
+            field: "plan".into(),
+            why: e.to_string(),
+        })
+    }
+
+    /// A plan from its JSON, every point checked again.
+    pub fn from_json(text: &str) -> Result<SweepPlan> {
+        let plan: SweepPlan = serde_json::from_str(text).map_err(|e| Error::InvalidModel {
+            field: "plan".into(),
+            why: clip(&e.to_string()),
+        })?;
+        match &plan {
+            SweepPlan::Paper { params, freqs, .. } => {
+                params.validate()?;
+                check_points(freqs.len())?;
+                for &f in freqs {
+                    check_freq("--f-min/--f-max", f)?;
+                }
+            }
+            SweepPlan::Model { spec, values, .. } => {
+                crate::model::vehicle::file::check(spec)?;
+                check_points(values.len())?;
+                for i in 0..plan.len() {
+                    plan.point(i)?;
+                }
+            }
+        }
+        Ok(plan)
+    }
+}
+
+/// The quantities of the paper's sweep, in column order.
+const PAPER_QUANTITIES: [Quantity; 4] = [Quantity::X1, Quantity::X2, Quantity::Y1, Quantity::Y2];
+
+fn paper_row(p: &SweepPoint) -> Vec<f64> {
+    let mut r = vec![p.freq_hz];
+    for lin in [false, true] {
+        for q in PAPER_QUANTITIES {
+            let (m, s, a) = if lin { p.linear(q) } else { p.nonlinear(q) };
+            r.extend([m, s, a]);
+        }
+    }
+    r.push(p.eq15_mean_y2);
+    r.push(p.switches_per_period as f64);
+    r.push(p.periods as f64);
+    r
+}
+
+/// Set the number at `path` (`elements[1].stiffness`) in a model description.
+pub fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSpec> {
+    let bad = |why: &'static str| Error::InvalidOption {
+        name: "--param",
+        value: clip(path),
+        why,
+    };
+    let mut root = serde_json::to_value(spec).map_err(|_| bad("the model cannot be edited"))?;
+    let mut node = &mut root;
+    let parts: Vec<&str> = path.split('.').collect();
+    for (k, part) in parts.iter().enumerate() {
+        let (key, index) = match part.split_once('[') {
+            Some((key, rest)) => (
+                key,
+                Some(
+                    rest.trim_end_matches(']')
+                        .parse::<usize>()
+                        .map_err(|_| bad("an index must be a number: name[3]"))?,
+                ),
+            ),
+            None => (*part, None),
+        };
+        let last = k + 1 == parts.len() && index.is_none();
+        let obj = node
+            .as_object_mut()
+            .ok_or_else(|| bad("no such field in the model"))?;
+        if last {
+            // a missing optional field (a damping left out) may be given
+            obj.insert(key.to_string(), serde_json::json!(value));
+            break;
+        }
+        node = obj
+            .get_mut(key)
+            .ok_or_else(|| bad("no such field in the model"))?;
+        if let Some(i) = index {
+            node = node.get_mut(i).ok_or_else(|| bad("index out of range"))?;
+            if k + 1 == parts.len() {
+                if !node.is_number() {
+                    return Err(bad("not a number"));
+                }
+                *node = serde_json::json!(value);
+            }
+        }
+    }
+    let edited: VehicleSpec = serde_json::from_value(root).map_err(|_| {
+        bad("no such numeric field in the model (see `jounce preset NAME` for the names)")
+    })?;
+    crate::model::vehicle::file::check(&edited).map_err(|e| Error::InvalidModel {
+        field: format!("--param {} = {value}", clip(path)),
+        why: e.to_string(),
+    })?;
+    Ok(edited)
+}
+
+/// Part `index` (1-based) of `count` disjoint parts of a sweep.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which part, `1..=count`.
+    pub index: usize,
+    /// How many parts.
+    pub count: usize,
+}
+
+impl Shard {
+    /// Parse `K/N` (1 <= K <= N <= [`MAX_SHARDS`]).
+    pub fn parse(s: &str) -> Result<Shard> {
+        let bad = |why: &'static str| Error::InvalidOption {
+            name: "--shard",
+            value: clip(s),
+            why,
+        };
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad("expected K/N: part K (counted from 1) of N"))?;
+        let k: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| bad("K must be a whole number"))?;
+        let n: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| bad("N must be a whole number"))?;
+        if n == 0 || n > MAX_SHARDS {
+            return Err(bad("N must be at least 1 and at most 100000"));
+        }
+        if k == 0 || k > n {
+            return Err(bad("K must lie in 1..=N (parts are counted from 1)"));
+        }
+        Ok(Shard { index: k, count: n })
+    }
+
+    /// The points of a plan of `len` points this part computes: contiguous, disjoint, together
+    /// all of them, sizes differing by at most one.
+    pub fn range(&self, len: usize) -> Range<usize> {
+        let (k, n) = (self.index - 1, self.count);
+        (k * len / n)..((k + 1) * len / n)
+    }
+
+    /// Check that every part gets at least one point of a plan of `len` points.
+    pub fn check(&self, len: usize) -> Result<()> {
+        if self.count > len {
+            return Err(Error::InvalidOption {
+                name: "--shard",
+                value: format!("{}/{}", self.index, self.count),
+                why: "more parts than sweep points; use at most --points parts",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What a part's `shard.json` says about it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Manifest {
+    /// Always `jounce-sweep-shard`.
+    pub format: String,
+    /// The version of jounce that wrote the part.
+    pub jounce: String,
+    /// The plan's [`SweepPlan::fingerprint`].
+    pub plan: String,
+    /// Which part.
+    pub shard: Shard,
+    /// Points of the whole sweep.
+    pub points: usize,
+    /// The part's first point (0-based).
+    pub first: usize,
+    /// Rows of the part's `sweep.csv`.
+    pub rows: usize,
+}
+
+/// Compute part `shard` of `plan` and write it into `dir` as `sweep.csv` (with the full
+/// header) and `shard.json`.
+pub fn write_part(
+    plan: &SweepPlan,
+    shard: Shard,
+    dir: &Path,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Manifest> {
+    shard.check(plan.len())?;
+    let range = shard.range(plan.len());
+    let rows = plan.rows(range.clone(), progress)?;
+    plan.write_csv(&dir.join(SWEEP_FILE), &rows)?;
+    let m = Manifest {
+        format: MANIFEST_FORMAT.into(),
+        jounce: env!("CARGO_PKG_VERSION").into(),
+        plan: plan.fingerprint()?,
+        shard,
+        points: plan.len(),
+        first: range.start,
+        rows: rows.len(),
+    };
+    let text = serde_json::to_string_pretty(&m).map_err(|e| Error::InvalidModel {
+        field: "shard.json".into(),
+        why: e.to_string(),
+    })?;
+    crate::io::write_text(&dir.join(SHARD_FILE), &(text + "\n"))?;
+    Ok(m)
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
+    std::fs::File::create(path)
+        .map(std::io::BufWriter::new)
+        .map_err(io(path))
+}
+
+fn shard_err(path: &Path, why: impl Into<String>) -> Error {
+    Error::Shard {
+        path: PathBuf::from(clip(&path.display().to_string())),
+        why: why.into(),
+    }
+}
+
+/// Read one line (at most [`MAX_LINE`] bytes) into `buf`; `false` at the end of the file.
+fn read_line(r: &mut impl BufRead, buf: &mut Vec<u8>, path: &Path) -> Result<bool> {
+    buf.clear();
+    let n = r
+        .by_ref()
+        .take(MAX_LINE + 1)
+        .read_until(b'\n', buf)
+        .map_err(io(path))?;
+    if n as u64 > MAX_LINE {
+        return Err(shard_err(path, "a line is longer than 1 MiB"));
+    }
+    if n > 0 && buf.last() != Some(&b'\n') {
+        return Err(shard_err(path, "the file ends inside a line (truncated?)"));
+    }
+    Ok(n > 0)
+}
+
+/// Read a part's manifest.
+pub fn read_manifest(part: &Path) -> Result<Manifest> {
+    let path = part.join(SHARD_FILE);
+    let f = std::fs::File::open(&path).map_err(|_| {
+        shard_err(
+            part,
+            format!("no {SHARD_FILE}: not a part written by `jounce sweep --shard K/N`"),
+        )
+    })?;
+    let mut text = String::new();
+    f.take(MAX_MANIFEST)
+        .read_to_string(&mut text)
+        .map_err(|e| shard_err(&path, format!("unreadable: {e}")))?;
+    let m: Manifest = serde_json::from_str(&text).map_err(|e| {
+        shard_err(
+            &path,
+            format!("not a shard manifest: {}", clip(&e.to_string())),
+        )
+    })?;
+    if m.format != MANIFEST_FORMAT {
+        return Err(shard_err(&path, "not a jounce sweep shard manifest"));
+    }
+    Ok(m)
+}
+
+/// Join parts written by [`write_part`] (given in any order) into `out`: the header once,
+/// then every part's rows in part order — the bytes the unsharded run writes. Every part must
+/// come from the same plan, each exactly once, all of them, unaltered (row counts and header
+/// checked). Streams: memory does not grow with the sweep.
+pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
+    let Some(first) = parts.first() else {
+        return Err(Error::InvalidOption {
+            name: "PART",
+            value: "(none)".into(),
+            why: "name the part folders to merge",
+        });
+    };
+    let mut manifests = Vec::with_capacity(parts.len());
+    for p in parts {
+        manifests.push((read_manifest(p)?, p));
+    }
+    let m0 = manifests[0].0.clone();
+    if m0.shard.count != parts.len() {
+        let mut have: Vec<usize> = manifests.iter().map(|(m, _)| m.shard.index).collect();
+        have.sort_unstable();
+        have.dedup();
+        let missing: Vec<String> = (1..=m0.shard.count)
+            .filter(|k| have.binary_search(k).is_err())
+            .take(20)
+            .map(|k| k.to_string())
+            .collect();
+        return Err(shard_err(
+            first,
+            format!(
+                "the study has {} parts and {} were given{}",
+                m0.shard.count,
+                parts.len(),
+                if missing.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (missing: {})", missing.join(", "))
+                }
+            ),
+        ));
+    }
+    let mut seen = vec![false; m0.shard.count];
+    for (m, p) in &manifests {
+        if m.plan != m0.plan || m.jounce != m0.jounce || m.points != m0.points {
+            return Err(shard_err(
+                p,
+                format!(
+                    "comes from another study (plan {} of jounce {}, {} points) than {} (plan {} of jounce {}, {} points)",
+                    m.plan,
+                    m.jounce,
+                    m.points,
+                    clip(&first.display().to_string()),
+                    m0.plan,
+                    m0.jounce,
+                    m0.points
+                ),
+            ));
+        }
+        if m.shard.count != m0.shard.count || m.shard.index == 0 || m.shard.index > m.shard.count {
+            return Err(shard_err(p, "its part number does not fit the study's"));
+        }
+        if std::mem::replace(&mut seen[m.shard.index - 1], true) {
+            return Err(shard_err(
+                p,
+                format!("part {}/{} is given twice", m.shard.index, m.shard.count),
+            ));
+        }
+        let range = m.shard.range(m.points);
+        if m.first != range.start || m.rows != range.len() {
+            return Err(shard_err(p, "its manifest does not match its part number"));
+        }
+    }
+    manifests.sort_by_key(|(m, _)| m.shard.index);
+    let mut w = create(out)?;
+    let mut header: Option<Vec<u8>> = None;
+    let mut line = Vec::new();
+    let mut total = 0usize;
+    for (m, p) in &manifests {
+        let path = p.join(SWEEP_FILE);
+        let f = std::fs::File::open(&path).map_err(io(&path))?;
+        let mut r = BufReader::new(f);
+        if !read_line(&mut r, &mut line, &path)? {
+            return Err(shard_err(&path, "empty file"));
+        }
+        match &header {
+            None => {
+                w.write_all(&line).map_err(io(out))?;
+                header = Some(line.clone());
+            }
+            Some(h) if *h != line => {
+                return Err(shard_err(&path, "its header differs from the first part's"));
+            }
+            Some(_) => {}
+        }
+        let mut rows = 0usize;
+        while read_line(&mut r, &mut line, &path)? {
+            rows += 1;
+            if rows > m.rows {
+                break;
+            }
+            w.write_all(&line).map_err(io(out))?;
+        }
+        if rows != m.rows {
+            return Err(shard_err(
+                &path,
+                format!(
+                    "holds {rows}{} rows where its manifest says {}",
+                    if rows > m.rows { "+" } else { "" },
+                    m.rows
+                ),
+            ));
+        }
+        total += rows;
+    }
+    w.flush().map_err(io(out))?;
+    w.get_ref().sync_all().map_err(io(out))?;
+    Ok(total)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_cover_every_point_once() {
+        for len in [2usize, 3, 7, 100, 101] {
+            for n in 1..=len.min(13) {
+                let mut next = 0;
+                for k in 1..=n {
+                    let r = Shard { index: k, count: n }.range(len);
+                    assert_eq!(r.start, next);
+                    assert!(!r.is_empty());
+                    next = r.end;
+                }
+                assert_eq!(next, len);
+            }
+        }
+    }
+
+    #[test]
+    fn shard_flags_are_checked() {
+        assert_eq!(Shard::parse("2/4").unwrap(), Shard { index: 2, count: 4 });
+        for bad in ["0/4", "5/4", "1/0", "x/2", "2", "1/100001", "-1/3", ""] {
+            let e = Shard::parse(bad).unwrap_err().to_string();
+            assert!(e.contains("--shard"), "{bad}: {e}");
+        }
+        assert!(Shard { index: 1, count: 5 }.check(4).is_err());
+    }
+
+    #[test]
+    fn the_paper_rows_are_written_as_reproduce_writes_them() {
+        let params = QuarterCarParams::paper();
+        let plan = SweepPlan::Paper {
+            params,
+            method: Method::Exact,
+            freqs: vec![1.0, 3.5, 7.25],
+        };
+        let dir = std::env::temp_dir().join(format!("jounce-sweep-fmt-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let rows = plan.rows(0..3, &|| {}).unwrap();
+        plan.write_csv(&dir.join("a.csv"), &rows).unwrap();
+        let pts = crate::analysis::sweep(
+            &params,
+            plan.values(),
+            &SweepOptions {
+                steady: SteadyStateOptions::default(),
+            },
+            &|| {},
+        )
+        .unwrap();
+        crate::io::write_sweep(&dir.join("b.csv"), &pts).unwrap();
+        let (a, b) = (
+            std::fs::read(dir.join("a.csv")).unwrap(),
+            std::fs::read(dir.join("b.csv")).unwrap(),
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+    }
+}
