@@ -937,3 +937,35 @@ fn a_hopping_car_has_a_bounded_periodic_orbit() {
     );
     assert!(orbit.spectral_radius() < 1.0);
 }
+
+/// One exact integrator kept across periods (as the periodic-orbit search does, so each mode's
+/// closed form is built once) gives the very numbers of a fresh integrator each period, on a
+/// model that visits many modes (stops, lift-off).
+#[test]
+fn a_kept_exact_integrator_repeats_a_fresh_one_bit_for_bit() {
+    let road = HarmonicRoad {
+        amplitude: 0.04,
+        freq_hz: 1.5,
+    };
+    let car = Vehicle::<4>::system(&presets::quarter_car_stops(), road).unwrap();
+    let period = 1.0 / road.freq_hz;
+    let mut kept = Exact::new();
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let mut ivp = car.description().ivp_at_rest(period);
+    let mut modes = std::collections::BTreeSet::new();
+    for _ in 0..8 {
+        let a = solve(&car, &mut kept, &ivp, &opts).unwrap();
+        let b = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();
+        assert_eq!(a.x_final, b.x_final);
+        assert_eq!(a.event_times(), b.event_times());
+        assert_eq!(a.stats, b.stats);
+        modes.extend(a.events.iter().map(|e| e.mode_after.0));
+        ivp.x0 = a.x_final;
+        ivp.mode = a.mode_final;
+    }
+    assert!(modes.len() >= 4, "only {} modes visited", modes.len());
+    assert!(kept.prepared_modes().count() >= 4);
+}

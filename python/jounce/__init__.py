@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import warnings
 from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
 
@@ -440,6 +441,17 @@ def _sweep_task(plan_json: str, start: int, end: int) -> np.ndarray:
     return _jounce.sweep_rows(plan_json, start, end)
 
 
+def _report(what: str, done: int, total: int) -> None:
+    end = "\n" if done == total else ""
+    print(f"\r{what}: {done}/{total} ({100 * done // total} %)", end=end, file=sys.stderr, flush=True)
+
+
+def _dask_progress(futures: Any) -> None:
+    from dask.distributed import progress as dask_progress
+
+    dask_progress(futures)
+
+
 def _split(n: int, tasks: int) -> List[Tuple[int, int]]:
     return [(k * n // tasks, (k + 1) * n // tasks) for k in range(tasks)]
 
@@ -472,6 +484,7 @@ def sweep(
     atol: float = 1e-12,
     client: Any = None,
     tasks: Optional[int] = None,
+    progress: bool = False,
 ):
     """Steady states over frequency (``f_min``, ``f_max``) or over a model parameter
     (``param``, ``from_``, ``to`` at ``freq_hz``); ``jounce sweep``.
@@ -484,6 +497,8 @@ def sweep(
             contiguous blocks (default four per worker) run on its workers, and gathered in
             order; the numbers are identical, bit for bit, to the local run.
         tasks: how many Dask tasks.
+        progress: report progress on standard error (locally: points done, in blocks of
+            about 5 %; on Dask: ``dask.distributed.progress``).
     """
     plan = sweep_plan(
         preset,
@@ -501,8 +516,14 @@ def sweep(
         rtol=rtol,
         atol=atol,
     )
-    if client is None:
+    if client is None and not progress:
         rows = plan.rows()
+    elif client is None:
+        blocks = []
+        for a, b in _split(plan.points, min(plan.points, 20)):
+            blocks.append(plan.rows(a, b))
+            _report("sweep", b, plan.points)
+        rows = np.vstack(blocks)
     else:
         parts = _split(plan.points, _tasks(client, plan.points, tasks))
         futures = client.map(
@@ -512,6 +533,8 @@ def sweep(
             [b for _, b in parts],
             pure=True,
         )
+        if progress:
+            _dask_progress(futures)
         rows = np.vstack(client.gather(futures))
     return _frame(plan.columns, [rows[:, k] for k in range(rows.shape[1])])
 
@@ -635,13 +658,15 @@ def ride_study(
     config: Optional[PathLike] = None,
     seeds: Iterable[int],
     client: Any = None,
+    progress: bool = False,
     **kwargs: Any,
 ):
     """A Monte-Carlo study: :func:`ride` once per road seed (``road="iso8608:C"`` and the
     other keywords of :func:`ride`, ``history`` excepted), on a Dask ``client`` if given.
 
     Returns a table with a ``seed`` column and one column per metric, one row per seed, in
-    the order given; identical with and without Dask.
+    the order given; identical with and without Dask. ``progress`` reports the rides done
+    on standard error.
     """
     if "history" in kwargs or "seed" in kwargs:
         raise InvalidInputError("ride_study takes seeds=, and keeps no history")
@@ -667,9 +692,15 @@ def ride_study(
         if rk.get(k) is not None:
             rk[k] = _count(k, rk[k])
     if client is None:
-        results = [_ride_task(mj, rk, s) for s in seeds]
+        results = []
+        for k, s in enumerate(seeds):
+            results.append(_ride_task(mj, rk, s))
+            if progress:
+                _report("ride_study", k + 1, len(seeds))
     else:
         futures = client.map(_ride_task, [mj] * len(seeds), [rk] * len(seeds), seeds, pure=True)
+        if progress:
+            _dask_progress(futures)
         results = client.gather(futures)
     names = [n for n, _ in results[0][1]]
     cols = ["seed"] + names

@@ -222,6 +222,15 @@ def test_sweep_matches_the_command_line_file(tmp_path):
         assert mine.read_bytes() == (out / "sweep.csv").read_bytes()
 
 
+def test_sweep_progress_reports_and_changes_nothing(capsys):
+    kw = dict(preset="paper", f_min=1, f_max=4, points=25)
+    plain = jounce.sweep(**kw)
+    shown = jounce.sweep(progress=True, **kw)
+    assert np.array_equal(bits(plain.to_numpy(dtype=float)), bits(shown.to_numpy(dtype=float)))
+    err = capsys.readouterr().err
+    assert "sweep: 25/25 (100 %)" in err
+
+
 def test_sweep_errors_name_the_keyword():
     with pytest.raises(jounce.InvalidInputError, match="`f_max`.*greater than f_min"):
         jounce.sweep(f_min=5, f_max=1)

@@ -189,15 +189,20 @@ pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
         dense: false,
         ..SolveOptions::default()
     };
-    let one = |x: State<N>, mode: S::Mode, opts: &SolveOptions| -> Result<Solution<S::Mode, N>> {
-        let ivp = Ivp {
-            t0: 0.0,
-            t_end: period,
-            x0: x,
-            mode,
+    // One integrator for every period: each mode's closed form (eigendecomposition,
+    // propagators) is built once per search, not once per period; the numbers are those of a
+    // fresh integrator (tests/vehicle.rs checks it bit for bit).
+    let mut exact = Exact::new();
+    let mut one =
+        |x: State<N>, mode: S::Mode, opts: &SolveOptions| -> Result<Solution<S::Mode, N>> {
+            let ivp = Ivp {
+                t0: 0.0,
+                t_end: period,
+                x0: x,
+                mode,
+            };
+            solve(sys, &mut exact, &ivp, opts)
         };
-        solve(sys, &mut Exact::new(), &ivp, opts)
-    };
     let (mut x, mut mode) = (x_guess, mode_guess);
     let mut periods = 0;
     for _ in 0..opts.warmup.min(opts.max_periods) {

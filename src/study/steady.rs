@@ -69,26 +69,30 @@ where
     S: crate::io::Described<N> + HybridSystem<N>,
     S::Mode: Copy,
 {
-    let mut samples: Vec<Vec<f64>> = Vec::with_capacity(STEADY_SAMPLES);
+    // One flat table (sample-major) and one reused row buffer: no allocation per sample.
+    let mut buf: Vec<f64> = Vec::new();
+    let mut table: Vec<f64> = Vec::new();
     for i in 0..STEADY_SAMPLES {
         let t = period * i as f64 / STEADY_SAMPLES as f64;
         let x = sol.eval(t)?;
         let mode = sol.mode_at(t)?;
-        let mut buf: Vec<f64> = x.iter().copied().collect();
+        buf.clear();
+        buf.extend(x.iter());
         car.outputs(mode, t, &x, &mut buf);
-        samples.push(buf);
+        if i == 0 {
+            table.reserve_exact(buf.len() * STEADY_SAMPLES);
+        }
+        table.extend_from_slice(&buf);
     }
-    let k = samples[0].len();
+    let k = buf.len();
     let n = STEADY_SAMPLES as f64;
+    let column = |j: usize| table.iter().skip(j).step_by(k.max(1)).copied();
     Ok((0..k)
         .map(|j| {
-            let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
-            let var = samples.iter().map(|s| (s[j] - mean).powi(2)).sum::<f64>() / n;
-            let min = samples.iter().map(|s| s[j]).fold(f64::INFINITY, f64::min);
-            let max = samples
-                .iter()
-                .map(|s| s[j])
-                .fold(f64::NEG_INFINITY, f64::max);
+            let mean = column(j).sum::<f64>() / n;
+            let var = column(j).map(|v| (v - mean).powi(2)).sum::<f64>() / n;
+            let min = column(j).fold(f64::INFINITY, f64::min);
+            let max = column(j).fold(f64::NEG_INFINITY, f64::max);
             [mean, var.sqrt(), 0.5 * (max - min), min, max]
         })
         .collect())
