@@ -12,8 +12,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use jounce::analysis::{Method, SteadyStateOptions};
 use jounce::events::Observer;
-use jounce::exact::Exact;
-use jounce::integrators::Dopri5;
 use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv, clip};
 use jounce::model::quarter_car::{PRESETS, characteristic_roots};
 use jounce::model::vehicle::file::to_toml;
@@ -26,7 +24,7 @@ use jounce::study::sweep::{
     SWEEP_FILE, Shard, SweepPlan, SweepRequest, frequency_range, merge, write_part,
 };
 use jounce::study::{Model, road_amplitude, vehicle_and_amplitude};
-use jounce::{Error, Event, SaveAt, Solution, SolveOptions, solve_observed};
+use jounce::{Error, Event};
 
 use out::OutDir;
 
@@ -701,15 +699,7 @@ struct Streamer<C> {
 
 impl<C> Streamer<C> {
     fn count(&mut self) -> Result<(), Error> {
-        self.rows += 1;
-        if self.rows > self.max_rows {
-            return Err(Error::InvalidOption {
-                name: "--max-rows",
-                value: format!("{}", self.max_rows),
-                why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
-            });
-        }
-        Ok(())
+        jounce::study::simulate::count_row(&mut self.rows, self.max_rows)
     }
 }
 
@@ -825,30 +815,8 @@ where
         t_end: a.t_end,
         pb,
     };
-    let opts = SolveOptions {
-        dense: false,
-        save_at: Some(SaveAt::Every(dt)),
-        keep_samples: false,
-        keep_events: false,
-        ..SolveOptions::default()
-    };
     let start = std::time::Instant::now();
-    let result: Result<Solution<S::Mode, N>, Error> = match method {
-        Method::Exact => {
-            let mut ex = Exact::new();
-            if let Some(n) = a.max_steps {
-                ex = ex.max_steps(n);
-            }
-            solve_observed(sys, &mut ex, ivp, &opts, &mut obs)
-        }
-        Method::Rk45 { rtol, atol } => {
-            let mut d = Dopri5::new().tolerances(rtol, atol);
-            if let Some(n) = a.max_steps {
-                d = d.max_steps(n);
-            }
-            solve_observed(sys, &mut d, ivp, &opts, &mut obs)
-        }
-    };
+    let result = jounce::study::simulate::stream(sys, ivp, method, a.max_steps, dt, &mut obs);
     let seconds = start.elapsed().as_secs_f64();
     obs.pb.finish_and_clear();
     let (rows_traj, rows_events) = obs.csv.rows();

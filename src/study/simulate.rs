@@ -128,17 +128,23 @@ struct Collector<'a, S> {
     buf: Vec<f64>,
 }
 
+/// Count one more output row against the cap `max_rows` (grid rows and events together):
+/// the error once the cap is passed.
+pub fn count_row(rows: &mut u64, max_rows: u64) -> Result<()> {
+    *rows += 1;
+    if *rows > max_rows {
+        return Err(Error::InvalidOption {
+            name: "--max-rows",
+            value: format!("{max_rows}"),
+            why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
+        });
+    }
+    Ok(())
+}
+
 impl<S> Collector<'_, S> {
     fn count(&mut self) -> Result<()> {
-        self.rows += 1;
-        if self.rows > self.max_rows {
-            return Err(Error::InvalidOption {
-                name: "--max-rows",
-                value: format!("{}", self.max_rows),
-                why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
-            });
-        }
-        Ok(())
+        count_row(&mut self.rows, self.max_rows)
     }
 }
 
@@ -165,6 +171,45 @@ impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> 
         r.event_states.extend(e.state_before.iter());
         r.event_bracket.push(e.bracket_width);
         Ok(())
+    }
+}
+
+/// Run `sys` from `ivp` with `method` (and a step budget), handing every row of a grid of
+/// spacing `dt` and every event to `obs` as they are produced; nothing else is kept.
+pub fn stream<S, O, const N: usize>(
+    sys: &S,
+    ivp: &Ivp<S::Mode, N>,
+    method: Method,
+    max_steps: Option<usize>,
+    dt: f64,
+    obs: &mut O,
+) -> Result<crate::Solution<S::Mode, N>>
+where
+    S: PiecewiseLinear<N>,
+    O: Observer<S::Mode, N>,
+{
+    let opts = SolveOptions {
+        dense: false,
+        save_at: Some(SaveAt::Every(dt)),
+        keep_samples: false,
+        keep_events: false,
+        ..SolveOptions::default()
+    };
+    match method {
+        Method::Exact => {
+            let mut ex = Exact::new();
+            if let Some(n) = max_steps {
+                ex = ex.max_steps(n);
+            }
+            solve_observed(sys, &mut ex, ivp, &opts, obs)
+        }
+        Method::Rk45 { rtol, atol } => {
+            let mut d = Dopri5::new().tolerances(rtol, atol);
+            if let Some(n) = max_steps {
+                d = d.max_steps(n);
+            }
+            solve_observed(sys, &mut d, ivp, &opts, obs)
+        }
     }
 }
 
@@ -218,29 +263,7 @@ where
         max_rows,
         buf: Vec::new(),
     };
-    let opts = SolveOptions {
-        dense: false,
-        save_at: Some(SaveAt::Every(dt)),
-        keep_samples: false,
-        keep_events: false,
-        ..SolveOptions::default()
-    };
-    let sol = match r.method {
-        Method::Exact => {
-            let mut ex = Exact::new();
-            if let Some(n) = r.max_steps {
-                ex = ex.max_steps(n);
-            }
-            solve_observed(sys, &mut ex, ivp, &opts, &mut obs)?
-        }
-        Method::Rk45 { rtol, atol } => {
-            let mut d = Dopri5::new().tolerances(rtol, atol);
-            if let Some(n) = r.max_steps {
-                d = d.max_steps(n);
-            }
-            solve_observed(sys, &mut d, ivp, &opts, &mut obs)?
-        }
-    };
+    let sol = stream(sys, ivp, r.method, r.max_steps, dt, &mut obs)?;
     let mut run = obs.run;
     run.t_final = sol.t_final;
     run.stop = sol.stop;
