@@ -101,7 +101,8 @@ pub fn clip(s: &str) -> String {
     format!("{head}... ({} characters)", s.chars().count())
 }
 
-fn create(path: &Path) -> Result<BufWriter<File>> {
+/// Create `path` for buffered writing; the error names the file.
+pub(crate) fn create(path: &Path) -> Result<BufWriter<File>> {
     File::create(path)
         .map(BufWriter::new)
         .map_err(|source| Error::Io {

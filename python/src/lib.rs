@@ -207,22 +207,9 @@ fn steady_state<'py>(
     d.set_item("units", &r.units)?;
     d.set_item("stat_names", jounce::study::steady::STAT_NAMES.to_vec())?;
     d.set_item("stats", matrix(py, stats, 5)?)?;
-    d.set_item(
-        "multipliers_re",
-        r.multipliers
-            .iter()
-            .map(|z| z.0)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
-    d.set_item(
-        "multipliers_im",
-        r.multipliers
-            .iter()
-            .map(|z| z.1)
-            .collect::<Vec<_>>()
-            .into_pyarray(py),
-    )?;
+    let (re, im): (Vec<f64>, Vec<f64>) = r.multipliers.iter().copied().unzip();
+    d.set_item("multipliers_re", re.into_pyarray(py))?;
+    d.set_item("multipliers_im", im.into_pyarray(py))?;
     d.set_item("periods", r.periods)?;
     d.set_item("residual", r.residual)?;
     d.set_item("events_per_period", r.events_per_period)?;
@@ -280,8 +267,13 @@ fn sweep_rows<'py>(
     let (rows, width) = py
         .detach(|| -> jounce::Result<_> {
             let plan = SweepPlan::from_json(plan_json)?;
-            let width = plan.columns()?.len();
-            Ok((plan.rows(start..end, &|| {})?, width))
+            let rows = plan.rows(start..end, &|| {})?;
+            // the column count from a row; from the model only when there is none
+            let width = match rows.first() {
+                Some(r) => r.len(),
+                None => plan.columns()?.len(),
+            };
+            Ok((rows, width))
         })
         .map_err(err)?;
     let flat: Vec<f64> = rows.into_iter().flatten().collect();

@@ -19,7 +19,7 @@ use crate::analysis::{
     MAX_SWEEP_POINTS, Method, Quantity, SteadyStateOptions, SweepOptions, SweepPoint,
     frequency_grid,
 };
-use crate::io::clip;
+use crate::io::{clip, create};
 use crate::model::QuarterCarParams;
 use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
 use crate::{Error, Result};
@@ -403,7 +403,7 @@ impl SweepPlan {
         })
     }
 
-    /// A plan from its JSON, every point checked again.
+    /// A plan from its JSON, checked (its model, its point count; the paper's frequencies).
     pub fn from_json(text: &str) -> Result<SweepPlan> {
         let plan: SweepPlan = serde_json::from_str(text).map_err(|e| Error::InvalidModel {
             field: "plan".into(),
@@ -417,12 +417,11 @@ impl SweepPlan {
                     check_freq("--f-min/--f-max", f)?;
                 }
             }
+            // Each point is checked again when its row is computed (`rows` builds it), so a
+            // task that computes a few rows does not check every point of the plan.
             SweepPlan::Model { spec, values, .. } => {
                 crate::model::vehicle::file::check(spec)?;
                 check_points(values.len())?;
-                for i in 0..plan.len() {
-                    plan.point(i)?;
-                }
             }
         }
         Ok(plan)
@@ -611,12 +610,6 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
         path: path.to_path_buf(),
         source,
     }
-}
-
-fn create(path: &Path) -> Result<std::io::BufWriter<std::fs::File>> {
-    std::fs::File::create(path)
-        .map(std::io::BufWriter::new)
-        .map_err(io(path))
 }
 
 fn shard_err(path: &Path, why: impl Into<String>) -> Error {
