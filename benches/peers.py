@@ -36,7 +36,7 @@ def main():
     methods = [
         # (name, command given an output file and the in-process repeats, process repeats,
         # in-process repeats)
-        ("jounce exact", lambda o, r: [W, "exact", o, r], repeats, 20),
+        ("jounce exact", lambda o, r: [W, "exact", o, r], repeats, 200),
         ("jounce dopri5 (rtol 1e-10)", lambda o, r: [W, "rk45", o, r], repeats, 5),
         ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o, r: [W, "ode_solvers-dopri5", o, r], repeats, 5),
         ("sundials cvode adams (rtol 1e-10)", lambda o, r: [CVODE, o, r], repeats, 5),

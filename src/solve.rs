@@ -155,8 +155,12 @@ where
             };
             let at_end = cx.s == h;
             let t_ev = if at_end { integrator.t() } else { t_a + cx.s };
-            let x_minus = if at_end { x_end } else { dense.eval(cx.s) };
-            let members: Vec<usize> = cx.guards.iter().map(|g| g.0).collect();
+            let x_minus = match cx.x {
+                _ if at_end => x_end,
+                Some(x) => x,
+                None => dense.eval(cx.s),
+            };
+            let members: smallvec::SmallVec<[usize; 4]> = cx.guards.iter().map(|g| g.0).collect();
             let res = resolve(sys, mode, t_ev, &x_minus, &members)?;
             check_finite(t_ev, &res.state)?;
             rec.grid(dense, t_ev, mode)?;
@@ -231,7 +235,7 @@ where
 /// Log the links of a resolution as events.
 fn record_links<M: Copy, O: Observer<M, N>, const N: usize>(
     res: &Resolution<M, N>,
-    cx: &Crossing,
+    cx: &Crossing<N>,
     t_ev: f64,
     t_a: f64,
     rec: &mut Recorder<'_, M, O, N>,
@@ -240,7 +244,7 @@ fn record_links<M: Copy, O: Observer<M, N>, const N: usize>(
     for link in &res.links {
         rec.event(Event {
             t: t_ev,
-            guards: link.guards.clone(),
+            guards: link.guards.to_vec(),
             mode_before: link.mode_before,
             mode_after: link.mode_after,
             state_before: link.state_before,

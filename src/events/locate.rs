@@ -3,19 +3,22 @@
 
 use super::detect::{Candidate, sign};
 use super::root::{find_root, newton_bracket};
-use crate::integrators::DenseOutput;
-use crate::model::HybridSystem;
+use crate::integrators::{DenseOutput, GuardRoot};
+use crate::model::{HybridSystem, State};
 use crate::solution::Stats;
+use smallvec::SmallVec;
 
 /// The earliest crossing of a step.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Crossing {
+pub(crate) struct Crossing<const N: usize> {
     /// Offset of the crossing in its step (the post-crossing end of the final bracket).
     pub s: f64,
     /// Widest final bracket of the group.
     pub width: f64,
     /// The guards that cross there, lowest id first, with their post-crossing signs.
-    pub guards: Vec<(usize, f64)>,
+    pub guards: SmallVec<[(usize, f64); 4]>,
+    /// The state at `s`, when refining the crossing computed it.
+    pub x: Option<State<N>>,
 }
 
 /// Refine `candidates` (scanned on `dense` in `mode`) and return the earliest crossing group.
@@ -26,14 +29,15 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     candidates: &mut [Candidate],
     tol: f64,
     stats: &mut Stats,
-) -> Option<Crossing> {
+) -> Option<Crossing<N>> {
     if candidates.is_empty() {
         return None;
     }
     let t_a = dense.t_start();
     candidates.sort_by(|a, b| a.lo.total_cmp(&b.lo));
-    let mut roots: Vec<(usize, f64, f64, f64)> = Vec::with_capacity(candidates.len());
+    let mut roots: SmallVec<[(usize, f64, f64, f64); 4]> = SmallVec::new();
     let mut best = f64::INFINITY;
+    let mut x_best = None;
     for c in candidates.iter() {
         if c.lo > best + tol {
             break;
@@ -41,7 +45,7 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         let g = c.guard;
         let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
         // (At offset 0 the closed form costs no exponential: a cheap test of whether it exists.)
-        let (s_ev, width) = if dense.guard_closed_form(g, 0.0).is_some() {
+        let (s_ev, width, x_ev) = if dense.guard_closed_form(g, 0.0).is_some() {
             newton(sys, mode, dense, c, tol, stats)
         } else {
             let (flo, fhi) = c.ends.unwrap_or_else(|| {
@@ -54,14 +58,17 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
                 c.pre * f64::MIN_POSITIVE
             };
             if fhi == 0.0 {
-                (c.hi, 0.0)
+                (c.hi, 0.0, None)
             } else {
                 let br = find_root(f, c.lo, flo, c.hi, fhi, tol);
                 stats.root_evals += br.evals;
                 stats.guard_evals += br.evals;
-                (br.hi, br.width())
+                (br.hi, br.width(), None)
             }
         };
+        if s_ev < best || (s_ev == best && x_best.is_none()) {
+            x_best = x_ev;
+        }
         best = best.min(s_ev);
         roots.push((g, s_ev, width, -c.pre));
     }
@@ -71,13 +78,15 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         s: best,
         width: roots.iter().map(|r| r.2).fold(0.0, f64::max),
         guards: roots.iter().map(|r| (r.0, r.3)).collect(),
+        x: x_best,
     })
 }
 
 /// Refine candidate `c` by safeguarded Newton on the dense output's closed form of the guard,
-/// started from the secant through the bracket's ends; the final bracket is checked, and if need be widened and closed again, on the
-/// system's own guard, so that the reported point reads the post sign exactly as with the
-/// bracketing root finder.
+/// started from the secant through the bracket's ends; the final bracket is checked, and if
+/// need be widened and closed again, on the system's own guard, so that the reported point
+/// reads the post sign exactly as with the bracketing root finder. Returns the offset, the
+/// final bracket's width and, when known, the state at the offset.
 #[allow(clippy::too_many_arguments)]
 fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     sys: &S,
@@ -86,7 +95,7 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     c: &Candidate,
     tol: f64,
     stats: &mut Stats,
-) -> (f64, f64) {
+) -> (f64, f64, Option<State<N>>) {
     let t_a = dense.t_start();
     let g = c.guard;
     let closed = |s: f64| {
@@ -105,57 +114,105 @@ fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     } else {
         0.5 * (c.lo + c.hi)
     };
-    let (lo, hi, evals) = newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
-    stats.root_evals += evals;
-    stats.guard_evals += evals;
-    // The system's guard decides the sides: starting from the closed form's bracket, step out
-    // by doubling nudges until it reads the pre sign at one end and the post sign at the
-    // other (the two agree but for a band of a few ulps of the guard over its slope), then
-    // close that bracket on the system's guard.
-    let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
+    // The dense output's own refinement when it has one (it evaluates the states near the
+    // root cheaply), else Newton on its closed-form guard and the states from `eval`.
+    let r = dense
+        .refine_closed_form(g, (c.lo, c.hi, c.pre), tol, start, &mut |s, x| {
+            sys.guard(mode, g, t_a + s, x)
+        })
+        .unwrap_or_else(|| {
+            let (lo, hi, evals) = newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
+            let mut r = settle(
+                |s| {
+                    let x = dense.eval(s);
+                    (sys.guard(mode, g, t_a + s, &x), x)
+                },
+                (lo, hi),
+                (c.lo, c.hi, c.pre),
+                tol,
+            );
+            r.root_evals += evals;
+            r.guard_evals += evals;
+            r
+        });
+    stats.root_evals += r.root_evals;
+    stats.guard_evals += r.guard_evals;
+    (r.s, r.width, r.x)
+}
+
+/// Settle a bracket `(lo, hi)` found on a closed form of a guard on the system's own guard:
+/// `f(s)` gives the system's guard value at offset `s` and the state there. Starting from the
+/// closed form's bracket, step out by doubling nudges until the system's guard reads the pre
+/// sign at one end and the post sign at the other (the two agree but for a band of a few ulps
+/// of the guard over its slope), then close that bracket on the system's guard, so that the
+/// reported point reads the post sign exactly as with the bracketing root finder. The third
+/// argument is the scan's bracket `(lo, hi, pre)`, which the nudges do not leave.
+pub(crate) fn settle<const N: usize>(
+    mut f: impl FnMut(f64) -> (f64, State<N>),
+    (lo, hi): (f64, f64),
+    (c_lo, c_hi, pre): (f64, f64, f64),
+    tol: f64,
+) -> GuardRoot<N> {
     let side = |v: f64| if v == 0.0 { 0.0 } else { sign(v) };
+    let mut evals = 0;
+    let mut eval = |s: f64| {
+        evals += 1;
+        f(s)
+    };
     let (mut a, mut b) = (lo, hi);
-    let mut fa = f(a);
-    let mut fb = if b == a { fa } else { f(b) };
-    stats.guard_evals += if b == a { 1 } else { 2 };
+    let (mut fa, x) = eval(a);
+    let mut xa = Some(x);
+    let (mut fb, mut xb) = if b == a {
+        (fa, xa)
+    } else {
+        let (v, x) = eval(b);
+        (v, Some(x))
+    };
+    let done = |s: f64, width: f64, x: Option<State<N>>, evals: usize| GuardRoot {
+        s,
+        width,
+        x,
+        root_evals: 0,
+        guard_evals: evals,
+    };
     let mut nudge = 0.5 * tol;
     for _ in 0..80 {
-        let a_ok = side(fa) == c.pre;
-        let b_ok = side(fb) == -c.pre || fb == 0.0;
+        let a_ok = side(fa) == pre;
+        let b_ok = side(fb) == -pre || fb == 0.0;
         if a_ok && b_ok {
             break;
         }
         if !a_ok {
-            b = a;
-            fb = fa;
-            a = (a - nudge).max(c.lo);
-            fa = if a == c.lo {
-                c.pre * f64::MIN_POSITIVE
+            (b, fb, xb) = (a, fa, xa);
+            a = (a - nudge).max(c_lo);
+            (fa, xa) = if a == c_lo {
+                (pre * f64::MIN_POSITIVE, None)
             } else {
-                f(a)
+                let (v, x) = eval(a);
+                (v, Some(x))
             };
         } else {
-            a = b;
-            fa = fb;
-            b = (b + nudge).min(c.hi);
-            fb = f(b);
+            (a, fa, xa) = (b, fb, xb);
+            b = (b + nudge).min(c_hi);
+            let (v, x) = eval(b);
+            (fb, xb) = (v, Some(x));
         }
-        stats.guard_evals += 1;
         nudge *= 2.0;
         if fb == 0.0 {
-            return (b, 0.0); // the system's guard is exactly zero there
+            return done(b, 0.0, xb, evals); // the system's guard is exactly zero there
         }
     }
     if fb == 0.0 {
-        return (b, 0.0);
+        return done(b, 0.0, xb, evals);
     }
-    if b - a > tol && side(fa) == c.pre && side(fb) == -c.pre {
-        let br = find_root(f, a, fa, b, fb, tol);
-        stats.root_evals += br.evals;
-        stats.guard_evals += br.evals;
-        return (br.hi, br.width());
+    if b - a > tol && side(fa) == pre && side(fb) == -pre {
+        let br = find_root(|s| eval(s).0, a, fa, b, fb, tol);
+        let mut r = done(br.hi, br.width(), None, evals);
+        r.root_evals = br.evals;
+        return r;
     }
-    (b, b - a)
+    let _ = xa;
+    done(b, b - a, xb, evals)
 }
 
 #[cfg(test)]
@@ -194,7 +251,7 @@ mod tests {
         );
         assert_eq!(tr.candidates.len(), 3);
         let cx = locate(&sys, (), &step, &mut tr.candidates, 1e-15, &mut stats).unwrap();
-        assert_eq!(cx.guards, vec![(0, 1.0), (2, 1.0)]);
+        assert_eq!(cx.guards.as_slice(), &[(0, 1.0), (2, 1.0)]);
         assert!((cx.s - 0.5f64.asin()).abs() < 2e-15, "{}", cx.s);
         assert!(cx.width <= 1e-15);
         // The reported point lies on the post-crossing side.

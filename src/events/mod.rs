@@ -59,7 +59,7 @@ mod zeno;
 
 pub use detect::AUTO_INTERIOR_SAMPLES;
 pub(crate) use detect::Tracks;
-pub(crate) use locate::{Crossing, locate};
+pub(crate) use locate::{Crossing, locate, settle};
 pub use record::Observer;
 pub(crate) use record::Recorder;
 pub use resolve::MAX_CHAIN;

@@ -23,6 +23,7 @@
 use crate::error::{Error, Result};
 use crate::model::{EventAction, HybridSystem, State, guard_rate_along_flow};
 use crate::solution::EventKind;
+use smallvec::{SmallVec, smallvec};
 
 /// Longest chain of resets landing on further surfaces at one instant.
 pub const MAX_CHAIN: usize = 16;
@@ -30,7 +31,7 @@ pub const MAX_CHAIN: usize = 16;
 /// One logged event of a resolution: a group or a chained link.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Link<M, const N: usize> {
-    pub guards: Vec<usize>,
+    pub guards: SmallVec<[usize; 4]>,
     pub mode_before: M,
     pub mode_after: M,
     pub state_before: State<N>,
@@ -42,7 +43,7 @@ pub(crate) struct Link<M, const N: usize> {
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Resolution<M, const N: usize> {
     /// Events to log (empty for a null event).
-    pub links: Vec<Link<M, N>>,
+    pub links: SmallVec<[Link<M, N>; 2]>,
     /// Mode and state to continue from.
     pub mode: M,
     pub state: State<N>,
@@ -100,7 +101,7 @@ fn apply_group<S: HybridSystem<N>, const N: usize>(
         return None; // switches that change nothing: not an event
     };
     Some(Link {
-        guards: guards.to_vec(),
+        guards: SmallVec::from_slice(guards),
         mode_before: mode,
         mode_after: m,
         state_before: *x,
@@ -118,7 +119,7 @@ fn landed_on<S: HybridSystem<N>, const N: usize>(
     t: f64,
     x: &State<N>,
     prev: &Link<S::Mode, N>,
-) -> Vec<usize> {
+) -> SmallVec<[usize; 4]> {
     let handled = |g: usize| {
         prev.guards.contains(&g)
             && sys.guard_direction(prev.mode_before, g) == sys.guard_direction(mode, g)
@@ -148,14 +149,14 @@ pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
     let mut stopped = None;
     let Some(first) = apply_group(sys, mode, t, x, guards, &mut stopped) else {
         return Ok(Resolution {
-            links: Vec::new(),
+            links: SmallVec::new(),
             mode,
             state: *x,
             stopped: None,
             sliding: false,
         });
     };
-    let mut links = vec![first];
+    let mut links: SmallVec<[Link<S::Mode, N>; 2]> = smallvec![first];
     loop {
         let last = &links[links.len() - 1];
         if last.kind != EventKind::Switch || stopped.is_some() {
@@ -173,7 +174,7 @@ pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
                 })
             });
             return Ok(Resolution {
-                links: Vec::new(),
+                links: SmallVec::new(),
                 mode,
                 state: *x,
                 stopped: None,
@@ -254,7 +255,7 @@ mod tests {
         // Guard 0 first (mode 1, x = 1), then guard 1 on that (mode 11, x = 6).
         assert_eq!((r.mode, r.state[0]), (11, 6.0));
         assert_eq!(r.links.len(), 1);
-        assert_eq!(r.links[0].guards, vec![0, 1]);
+        assert_eq!(r.links[0].guards.as_slice(), &[0, 1]);
     }
 
     #[test]
@@ -268,7 +269,7 @@ mod tests {
         };
         let r = resolve(&sys, 0, 0.0, &State::<1>::new(0.0), &[0]).unwrap();
         assert_eq!(r.links.len(), 2);
-        assert_eq!(r.links[1].guards, vec![1]);
+        assert_eq!(r.links[1].guards.as_slice(), &[1]);
         assert_eq!((r.mode, r.state[0]), (11, 6.0));
     }
 

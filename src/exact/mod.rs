@@ -16,7 +16,9 @@
 //! of `sqrt(2)` (see below for `t_n`), so that the modal coordinates and forcing phases are advanced by precomputed
 //! rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
 //! the closed form at the last restart. Crossings are refined by safeguarded Newton on the
-//! scalar closed form and checked on the system's own guard. A step with no certificate
+//! scalar closed form, each probe's exponentials a short Taylor shift of the previous one's,
+//! and settled on the system's own guard with states from the same shifts
+//! (`DenseOutput::refine_closed_form`). A step with no certificate
 //! (guard, rate and curvature all within rounding of zero) falls back to the driver's
 //! generic scan and is counted ([`Exact::uncertified_steps`]).
 //!
@@ -33,7 +35,11 @@
 //! Robustness: a mode whose eigenvector matrix is ill-conditioned (repeated, nearly repeated or
 //! defective eigenvalues) or whose forcing is (nearly) resonant with an eigenvalue uses the
 //! matrix exponential of an augmented system instead ([`Formulation::Augmented`]), which is
-//! exact in those cases too (secular terms included).
+//! exact in those cases too (secular terms included). Inside a step of such a mode (a root
+//! finder's probes), the state comes from a grid of the step's augmented states at spacing
+//! `t_n / 16` (by the precomputed exponential over one spacing) and a short Taylor series from
+//! the grid point below, not from a fresh matrix exponential per probe
+//! ([`ModeSolution::step_cache`]).
 //!
 //! Grazing — a guard that touches zero with zero time derivative and turns back — is not a
 //! crossing and fires no event (the mode is kept); a turning point that dips through zero and
@@ -701,7 +707,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         };
         match self
             .cache
-            .get_or_init(|| m.cache(self.t0, &self.x0).map(Box::new))
+            .get_or_init(|| m.step_cache(self.t0, &self.x0, self.h).map(Box::new))
         {
             Some(c) => m.eval_cached(c, self.t0, s),
             None => m.eval(self.t0, &self.x0, s),
@@ -753,6 +759,38 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
             lg.time.nth_derivative_value(2, t)[0]
         };
         Some((lg.rate_at(t, &dx), lg.c.dot(&ddx) + h2))
+    }
+    fn refine_closed_form(
+        &self,
+        guard: usize,
+        bracket: (f64, f64, f64),
+        tol: f64,
+        start: f64,
+        system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
+    ) -> Option<crate::integrators::GuardRoot<N>> {
+        let (fm, p0, _) = self.fast.as_ref()?;
+        let (lo, hi, evals, mut near) = fm.refine(guard, self.t0, p0, bracket, tol, start)?;
+        // States near the root from the last probe's exponentials; the ends of the step hold
+        // theirs exactly as the scan computed them.
+        let mut r = crate::events::settle(
+            |s| {
+                let x = if s == 0.0 {
+                    self.x0
+                } else if s == self.h {
+                    self.x1
+                } else {
+                    near = fm.shift_near(&near, s);
+                    fm.state(&fm.shifted(p0, &near))
+                };
+                (system_guard(s, &x), x)
+            },
+            (lo, hi),
+            bracket,
+            tol,
+        );
+        r.root_evals += evals;
+        r.guard_evals += evals;
+        Some(r)
     }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
         if let Some((fm, p0, _)) = self.fast.as_ref() {

@@ -99,12 +99,30 @@ pub struct ModalCache<const N: usize> {
     /// Per eigenvalue, the polynomial particular solution `sum_j c_j s^j` of the piecewise
     /// part (its value at 0 already taken from `z`); zero where the phi functions are used.
     poly: Option<[SVector<C, N>; 4]>,
+    /// Augmented form: the augmented state at the points `j delta` of the step (see
+    /// [`ModeSolution::step_cache`]); empty for the modal form.
+    grid: Vec<DVector<f64>>,
 }
 
 /// An eigenvalue with `|lambda| h_nominal` at least this takes the piecewise-polynomial
 /// forcing's response from its polynomial particular solution (a few multiplications);
 /// smaller ones (near-rigid motion) from the phi functions, which need no division by lambda.
 pub const POLY_PARTICULAR_MIN: f64 = 1e-3;
+
+/// Grid points per nominal step for evaluations inside a step of an augmented mode (see
+/// [`ModeSolution::step_cache`]).
+pub(crate) const AUG_GRID: f64 = 16.0;
+
+/// Most grid points of one step of an augmented mode; a longer step takes the matrix
+/// exponential for each evaluation.
+pub(crate) const AUG_GRID_MAX: usize = 1024;
+
+/// Largest `|M|_1 r` of the Taylor series from a grid point: its terms then shrink by at least
+/// half from the first, so that the sum loses no precision to cancellation.
+pub(crate) const AUG_TAYLOR_REACH: f64 = 0.5;
+
+/// Terms of that Taylor series at most: `0.5^30 / 30!` is far below an ulp.
+const AUG_TAYLOR_TERMS: usize = 30;
 
 #[derive(Debug, Clone)]
 struct Augmented {
@@ -137,6 +155,9 @@ pub struct ModeSolution<const N: usize> {
     /// Propagator over `h_nominal`: `exp(A h)` (modal) or `exp(M h)` (augmented).
     phi_h: SMatrix<f64, N, N>,
     aug_h: Option<DMatrix<f64>>,
+    /// Augmented form: `exp(M delta)`, `delta` and `|M|_1`, for evaluations inside a step
+    /// from a grid of spacing `delta` (see [`step_cache`](Self::step_cache)).
+    aug_grid: Option<(DMatrix<f64>, f64, f64)>,
     /// The piecewise-polynomial part of the forcing, when it has one.
     input: Option<InputForm<N>>,
 }
@@ -329,6 +350,7 @@ impl<const N: usize> ModeSolution<N> {
             form,
             phi_h: SMatrix::<f64, N, N>::identity(),
             aug_h: None,
+            aug_grid: None,
             input,
         };
         if let Some(inp) = &mut ms.input {
@@ -345,6 +367,12 @@ impl<const N: usize> ModeSolution<N> {
             }
             Form::Augmented(g) => {
                 ms.aug_h = Some((&g.m * h_nominal).exp());
+                let norm = g.m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
+                let delta =
+                    (h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
+                if delta > 0.0 && delta.is_finite() {
+                    ms.aug_grid = Some(((&g.m * delta).exp(), delta, norm));
+                }
             }
         }
         if ms.phi_h.iter().any(|v| !v.is_finite())
@@ -419,15 +447,91 @@ impl<const N: usize> ModeSolution<N> {
                 g = Some(gm);
             }
         }
-        Some(ModalCache { z, e0, g, poly })
+        Some(ModalCache {
+            z,
+            e0,
+            g,
+            poly,
+            grid: Vec::new(),
+        })
+    }
+
+    /// The per-step cache of a step of length `h` from `(t0, x0)`: [`cache`](Self::cache) for
+    /// the modal form; for the augmented form, the augmented state at the points `j delta`,
+    /// `j = 0..=ceil(h / delta)`, by the precomputed `exp(M delta)`, so that an evaluation
+    /// inside the step is a short Taylor series from the grid point below it instead of a
+    /// fresh matrix exponential. `None` when the step is longer than 1024 grid
+    /// spacings (then every evaluation takes the matrix exponential).
+    pub fn step_cache(&self, t0: f64, x0: &State<N>, h: f64) -> Option<ModalCache<N>> {
+        let Form::Augmented(g) = &self.form else {
+            return self.cache(t0, x0);
+        };
+        let (e, delta, _) = self.aug_grid.as_ref()?;
+        let points = (h / delta).ceil();
+        if points.is_nan() || points > AUG_GRID_MAX as f64 {
+            return None;
+        }
+        let mut grid = Vec::with_capacity(points as usize + 1);
+        grid.push(g.initial(t0, x0));
+        for j in 0..points as usize {
+            grid.push(e * &grid[j]);
+        }
+        Some(ModalCache {
+            z: SVector::<C, N>::zeros(),
+            e0: Vec::new(),
+            g: None,
+            poly: None,
+            grid,
+        })
+    }
+
+    /// Augmented form: the state at offset `s` from the grid point `j delta` below it,
+    /// `exp(M r) w_j` with `r = s - j delta` by its Taylor series (`|M|_1 r <=`
+    /// [`AUG_TAYLOR_REACH`]: each term at most half the one before, summed until the rest is
+    /// below a quarter of an ulp of the result).
+    fn eval_grid(&self, g: &Augmented, cache: &ModalCache<N>, t0: f64, s: f64) -> State<N> {
+        let Some(w0) = cache.grid.first() else {
+            return State::<N>::from_element(f64::NAN); // not a cache of this form
+        };
+        let Some((_, delta, norm)) = &self.aug_grid else {
+            return self.eval_expm(g, t0, w0, s);
+        };
+        let last = cache.grid.len() - 1;
+        let j = ((s / delta).floor().max(0.0) as usize).min(last);
+        let r = s - j as f64 * delta;
+        if !(r >= 0.0 && norm * r <= 1.0001 * AUG_TAYLOR_REACH) {
+            return self.eval_expm(g, t0, w0, s);
+        }
+        let mut sum = cache.grid[j].clone();
+        let mut term = sum.clone();
+        let mut next = sum.clone();
+        for k in 1..=AUG_TAYLOR_TERMS {
+            next.gemv(r / k as f64, &g.m, &term, 0.0);
+            std::mem::swap(&mut term, &mut next);
+            sum += &term;
+            // The terms shrink at least geometrically by half (in the 1-norm), so the rest of
+            // the series is below this term's 1-norm.
+            if term.lp_norm(1) <= 0.25 * f64::EPSILON * sum.amax() {
+                break;
+            }
+        }
+        State::<N>::from_fn(|i, _| sum[i]) + self.input_response(t0, s)
+    }
+
+    /// Augmented form: the state at offset `s` from the augmented state `w0` at `t0`, by a
+    /// fresh matrix exponential.
+    fn eval_expm(&self, g: &Augmented, t0: f64, w0: &DVector<f64>, s: f64) -> State<N> {
+        let w = (&g.m * s).exp() * w0;
+        State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, s)
     }
 
     /// The state at offset `s` after `t0`, from a [`cache`](Self::cache) of the step (modal
     /// form). The exponentials are split as `exp(mu t0) exp(mu s)` so that a small offset keeps
     /// its full precision.
     pub fn eval_cached(&self, cache: &ModalCache<N>, t0: f64, s: f64) -> State<N> {
-        let Form::Modal(m) = &self.form else {
-            return State::<N>::from_element(f64::NAN);
+        let m = match &self.form {
+            Form::Modal(m) => m,
+            Form::Augmented(g) => return self.eval_grid(g, cache, t0, s),
         };
         let t = t0 + s;
         let mut x = State::<N>::zeros();
@@ -501,11 +605,7 @@ impl<const N: usize> ModeSolution<N> {
                 let cache = self.cache(t0, x0).expect("modal form");
                 self.eval_cached(&cache, t0, s)
             }
-            Form::Augmented(g) => {
-                let w0 = g.initial(t0, x0);
-                let w = (&g.m * s).exp() * w0;
-                State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, s)
-            }
+            Form::Augmented(g) => self.eval_expm(g, t0, &g.initial(t0, x0), s),
         }
     }
 
@@ -704,6 +804,11 @@ impl<const N: usize> ModeSolution<N> {
             ladder,
             h_max,
             floor: FastMode::<N>::rung(h_nominal, 0) / 8.0,
+            rho_max: lambda
+                .iter()
+                .chain(&mu[..n_terms])
+                .map(|r| r.norm())
+                .fold(0.0, f64::max),
         })
     }
 }
@@ -778,6 +883,89 @@ mod tests {
 
     fn prepare(a: SMatrix<f64, 2, 2>, forcing: Forcing<2>) -> Result<ModeSolution<2>> {
         ModeSolution::new(a, forcing, FormulationChoice::Auto, |w| 1.0 / w, "m")
+    }
+
+    /// Two masses joined by a spring and a damper in free fall (a wheel in the air under its
+    /// body): a defective double eigenvalue 0 with gravity resonant with it, so the augmented
+    /// form. Evaluations inside steps from the per-step grid (Taylor series from the grid
+    /// point below) against an independent closed form: the centre of mass falls on a
+    /// parabola and the stroke is a damped oscillator.
+    #[test]
+    fn augmented_evaluations_inside_a_step_match_the_free_fall_closed_form() {
+        let (m1, m2, k, c, g) = (400.0, 40.0, 2.0e4, 1.5e3, 9.81);
+        let a = SMatrix::<f64, 4, 4>::new(
+            0.0,
+            0.0,
+            1.0,
+            0.0, //
+            0.0,
+            0.0,
+            0.0,
+            1.0, //
+            -k / m1,
+            k / m1,
+            -c / m1,
+            c / m1, //
+            k / m2,
+            -k / m2,
+            c / m2,
+            -c / m2,
+        );
+        let forcing = Forcing::none().with(crate::model::ExpPolyTerm::constant(State::<4>::new(
+            0.0, 0.0, -g, -g,
+        )));
+        let ms = ModeSolution::new(
+            a,
+            forcing,
+            FormulationChoice::Auto,
+            |w| 0.1 * std::f64::consts::PI / w,
+            "air",
+        )
+        .expect("prepared");
+        assert_eq!(ms.formulation, Formulation::Augmented);
+        let (mt, mu) = (m1 + m2, m1 * m2 / (m1 + m2));
+        let (w0, zeta) = ((k / mu).sqrt(), c / (2.0 * (k * mu).sqrt()));
+        let wd = w0 * (1.0 - zeta * zeta).sqrt();
+        let x0 = State::<4>::new(0.31, 0.02, -0.7, 1.9);
+        let closed = |t: f64| {
+            let (zc0, vc0) = (
+                (m1 * x0[0] + m2 * x0[1]) / mt,
+                (m1 * x0[2] + m2 * x0[3]) / mt,
+            );
+            let (d0, dd0) = (x0[0] - x0[1], x0[2] - x0[3]);
+            let zc = zc0 + vc0 * t - 0.5 * g * t * t;
+            let d = (-zeta * w0 * t).exp()
+                * (d0 * (wd * t).cos() + (dd0 + zeta * w0 * d0) / wd * (wd * t).sin());
+            [zc + m2 / mt * d, zc - m1 / mt * d]
+        };
+        let mut worst: f64 = 0.0;
+        for (t0, h) in [
+            (0.0, ms.h_nominal),
+            (0.0, 0.37 * ms.h_nominal),
+            (0.0, 3.0 * ms.h_nominal),
+        ] {
+            // (The step starts at t0 = 0 so that the closed form's time is the offset.)
+            let cache = ms.step_cache(t0, &x0, h).expect("a grid");
+            for i in 0..=97 {
+                let s = h * i as f64 / 97.0;
+                let x = ms.eval_cached(&cache, t0, s);
+                let [z1, z2] = closed(s);
+                worst = worst.max((x[0] - z1).abs().max((x[1] - z2).abs()));
+                // Against the fresh matrix exponential.
+                let e = ms.eval(t0, &x0, s);
+                assert!(
+                    (x - e).amax() <= 1e-14 * (1.0 + e.amax()),
+                    "{s}: {x} vs {e}"
+                );
+            }
+        }
+        println!("augmented grid against the free-fall closed form: {worst:e} m");
+        assert!(
+            worst <= 1e-14,
+            "worst deviation from the closed form {worst:e} m"
+        );
+        // A step too long for the grid falls back to the matrix exponential.
+        assert!(ms.step_cache(0.0, &x0, 1e9 * ms.h_nominal).is_none());
     }
 
     /// Non-finite input is refused up front: it once sent nalgebra's unbounded Schur

@@ -290,6 +290,53 @@ pub(crate) struct FastMode<const N: usize> {
     pub(crate) h_max: f64,
     /// Stretches certified shorter than this try level 2.
     pub(crate) floor: f64,
+    /// Largest `|lambda_k|`, `|mu_j|`: the scale of a shift's exponent (see [`Shift`]).
+    pub(crate) rho_max: f64,
+}
+
+/// `exp(rho s)` of every term of a mode (eigenvalues, then forcing exponents) at one offset
+/// `s` of a step. A probe at a nearby offset `s + d` (a root finder's next iterate) multiplies
+/// these by `exp(rho d)` from a short Taylor series instead of evaluating fresh exponentials:
+/// for `|rho d| <= 2e-3` the series' remainder is below `2^-60` relative, under the rounding
+/// of the fresh evaluation itself.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Shift<const N: usize> {
+    s: f64,
+    hom: [C; N],
+    forced: [C; MAX_FAST_TERMS],
+}
+
+/// Largest `|rho d|` of a Taylor shift; beyond it a shift is evaluated afresh (where the
+/// series would need more than six terms and cost as much as the exponentials).
+const TAYLOR_RADIUS: f64 = 2e-3;
+
+/// `1 / k` for the Taylor series.
+const INV: [f64; 6] = [1.0, 1.0, 0.5, 1.0 / 3.0, 0.25, 0.2];
+
+/// Terms of the Taylor series of `exp(z)` (degree + 1) that bring its remainder
+/// `|z|^n / n! e^|z|` below `2^-60 exp(-|z|)` for `|z| <= r <= TAYLOR_RADIUS`.
+#[inline]
+fn taylor_terms(r: f64) -> usize {
+    if r <= 1e-9 {
+        2
+    } else if r <= 1e-6 {
+        3
+    } else if r <= 1e-4 {
+        5
+    } else {
+        6
+    }
+}
+
+/// `exp(z)` by Horner's rule on the first `n` (2 to 6) terms of its Taylor series.
+#[inline]
+fn exp_taylor(z: C, n: usize) -> C {
+    let one = C::new(1.0, 0.0);
+    let mut acc = one;
+    for inv in INV[1..n].iter().rev() {
+        acc = one + z * acc * *inv;
+    }
+    acc
 }
 
 /// Bound weights `|rho|^k max(1, exp(Re rho H))`, `k = 0..4`.
@@ -438,6 +485,126 @@ impl<const N: usize> FastMode<N> {
         q
     }
 
+    /// The exponentials of every term at offset `s`, evaluated afresh.
+    pub(crate) fn shift(&self, s: f64) -> Shift<N> {
+        let mut sh = Shift {
+            s,
+            hom: [C::new(1.0, 0.0); N],
+            forced: [C::new(1.0, 0.0); MAX_FAST_TERMS],
+        };
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                sh.hom[k] = cexp(self.lambda[k] * s);
+            }
+        }
+        for j in 0..self.n_terms {
+            sh.forced[j] = cexp(self.mu[j] * s);
+        }
+        sh
+    }
+
+    /// The exponentials at offset `s`, from those at `base` when `s` is near it (see
+    /// [`Shift`]), else afresh.
+    pub(crate) fn shift_near(&self, base: &Shift<N>, s: f64) -> Shift<N> {
+        let d = s - base.s;
+        let r = self.rho_max * d.abs();
+        if r.is_nan() || r > TAYLOR_RADIUS {
+            return self.shift(s);
+        }
+
+        if d == 0.0 {
+            return *base;
+        }
+        let n = taylor_terms(r);
+        let mut sh = *base;
+        sh.s = s;
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                sh.hom[k] *= exp_taylor(self.lambda[k] * d, n);
+            }
+        }
+        for j in 0..self.n_terms {
+            sh.forced[j] *= exp_taylor(self.mu[j] * d, n);
+        }
+        sh
+    }
+
+    /// The point at a shift's offset from `p`.
+    #[inline]
+    pub(crate) fn shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> FastPoint<N> {
+        let mut q = *p;
+        for k in 0..N {
+            q.z[k] *= sh.hom[k];
+        }
+        for j in 0..self.n_terms {
+            q.ph[j] *= sh.forced[j];
+        }
+        q
+    }
+
+    /// Guard `g`'s value, rate and rounding level at a shift's offset of a step from `(t, p)`.
+    #[inline]
+    fn guard_shifted(
+        &self,
+        g: &FastGuard<N>,
+        t: f64,
+        p: &FastPoint<N>,
+        sh: &Shift<N>,
+    ) -> (f64, f64, f64) {
+        let lin = (g.d + g.e * t) + g.e * sh.s;
+        let (mut v, mut d, mut mag) = (lin, g.e, lin.abs());
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                let ae = g.cv[k] * p.z[k] * sh.hom[k];
+                v += ae.re;
+                d += (ae * self.lambda[k]).re;
+                mag += abs(ae);
+            }
+        }
+        for j in 0..self.n_terms {
+            let ae = g.cc[j] * p.ph[j] * sh.forced[j];
+            v += ae.re;
+            d += (ae * self.mu[j]).re;
+            mag += abs(ae);
+        }
+        (v, d, 4.0 * f64::EPSILON * mag)
+    }
+
+    /// Refine a crossing of guard `id` in `(lo, hi]` of a step from `(t, p)` (`pre`: its sign
+    /// at `lo`) by safeguarded Newton on the closed form from `start`, each probe shifted from
+    /// the one before (one set of fresh exponentials per crossing, as a rule). Returns the
+    /// final bracket, the probes spent and the exponentials of the last probe; `None` if `id`
+    /// is not a watched guard of this mode.
+    pub(crate) fn refine(
+        &self,
+        id: usize,
+        t: f64,
+        p: &FastPoint<N>,
+        (lo, hi, pre): (f64, f64, f64),
+        tol: f64,
+        start: f64,
+    ) -> Option<(f64, f64, usize, Shift<N>)> {
+        let g = self.guards.iter().find(|g| g.id == id)?;
+        let mut near: Option<Shift<N>> = None;
+        let (a, b, evals) = newton_bracket(
+            |s| {
+                let sh = match &near {
+                    Some(b) => self.shift_near(b, s),
+                    None => self.shift(s),
+                };
+                near = Some(sh);
+                self.guard_shifted(g, t, p, &sh)
+            },
+            lo,
+            hi,
+            pre,
+            tol,
+            start,
+        );
+        let near = near.unwrap_or_else(|| self.shift(b));
+        Some((a, b, evals, near))
+    }
+
     /// The guard `id`'s value and rate at offset `s` of a step starting at `(t, p)`, if it is
     /// one of this mode's watched guards.
     pub(crate) fn guard_at(
@@ -502,6 +669,22 @@ mod tests {
             s.hom[i] = Term::new(a, rho, [grow, r * grow, r * r * grow, r * r * r * grow]);
         }
         s
+    }
+
+    /// The Taylor shift of the exponentials against `exp` itself, over the whole range of
+    /// `|z|` it is used for and every branch of the term count: within two ulps.
+    #[test]
+    fn taylor_shifts_match_the_exponential() {
+        let mut worst: f64 = 0.0;
+        for i in 0..4000 {
+            let r = TAYLOR_RADIUS * (1e-12f64).powf(i as f64 / 4000.0);
+            let th = 0.37 + 2.3 * i as f64;
+            let z = C::new(r * th.cos(), r * th.sin());
+            let e = z.exp();
+            let t = exp_taylor(z, taylor_terms(z.norm()));
+            worst = worst.max((t - e).norm() / e.norm());
+        }
+        assert!(worst <= 2.0 * f64::EPSILON, "{worst:e}");
     }
 
     /// Dense sampling (an independent count) of the sign changes and of the sign changes of

@@ -61,6 +61,40 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn guard_closed_form(&self, _guard: usize, _s: f64) -> Option<(f64, f64, f64)> {
         None
     }
+    /// Refine a crossing of guard `guard` inside this step on the dense output's own closed
+    /// form and settle it on the system's guard: the guard has sign `pre` at offset `lo` and
+    /// the other sign at `hi` (`bracket = (lo, hi, pre)`); the search starts from `start` and
+    /// ends with a bracket no wider than `tol` (or adjacent doubles) whose ends the system's
+    /// guard `system_guard(s, x)` reads on the pre and the post side. Returns `None` (the
+    /// default) when the dense output has no closed form of the guard; the driver then runs
+    /// safeguarded Newton on [`guard_closed_form`](Self::guard_closed_form) or its bracketing
+    /// root finder, with states from [`eval`](Self::eval). The exact integrator shares the
+    /// exponentials between successive probes.
+    fn refine_closed_form(
+        &self,
+        _guard: usize,
+        _bracket: (f64, f64, f64),
+        _tol: f64,
+        _start: f64,
+        _system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
+    ) -> Option<GuardRoot<N>> {
+        None
+    }
+}
+
+/// A crossing refined by [`DenseOutput::refine_closed_form`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuardRoot<const N: usize> {
+    /// Offset of the crossing: the post-crossing end of the final bracket.
+    pub s: f64,
+    /// Width of the final bracket.
+    pub width: f64,
+    /// The state at `s`, when the refinement computed it.
+    pub x: Option<State<N>>,
+    /// Evaluations spent by root finders (closed form and system's guard).
+    pub root_evals: usize,
+    /// Evaluations of the guard (closed form and system's guard).
+    pub guard_evals: usize,
 }
 
 /// The dense output of one stored step: inline for the built-in integrators, boxed for others.
@@ -117,6 +151,17 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
         self.inner().guard_closed_form(guard, s)
+    }
+    fn refine_closed_form(
+        &self,
+        guard: usize,
+        bracket: (f64, f64, f64),
+        tol: f64,
+        start: f64,
+        system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
+    ) -> Option<GuardRoot<N>> {
+        self.inner()
+            .refine_closed_form(guard, bracket, tol, start, system_guard)
     }
 }
 
