@@ -3,8 +3,9 @@ its own median) and whole processes timed from outside (median of repeats).
 
 Workload W: the paper's car from rest for 30 s at 1, 2, 5, 10 and 20 Hz, every switch located.
 jounce's exact integrator, jounce's Dopri5 (rtol 1e-10), ode_solvers' Dopri5 driven segment by
-segment (rtol 1e-10), SUNDIALS CVODE Adams (rtol 1e-10, root finding with direction, re-init
-after each switch), SciPy solve_ivp RK45 and DOP853 (rtol 1e-10, terminal events, restarts).
+segment (rtol 1e-10), diffsol's TSIT45 with its root finding (rtol 1e-10), SUNDIALS CVODE Adams
+(rtol 1e-10, root finding with direction, re-init after each switch), SciPy solve_ivp RK45 and
+DOP853 (rtol 1e-10, terminal events, restarts).
 Switching instants are scored against the exact integrator. Run through benches/peers.sh.
 """
 import json
@@ -19,6 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 W = os.path.join(ROOT, "target", "release", "examples", "workload_w")
 SCIPY = os.path.join(ROOT, "benches", "scipy_w.py")
 CVODE = os.path.join(ROOT, "target", "cvode_w")
+DIFFSOL = os.path.join(ROOT, "benches", "diffsol_w", "target", "release", "diffsol_w")
 
 
 def timed(cmd, repeats):
@@ -39,6 +41,7 @@ def main():
         ("jounce exact", lambda o, r: [W, "exact", o, r], repeats, 200),
         ("jounce dopri5 (rtol 1e-10)", lambda o, r: [W, "rk45", o, r], repeats, 5),
         ("ode_solvers dopri5 segment-wise (rtol 1e-10)", lambda o, r: [W, "ode_solvers-dopri5", o, r], repeats, 5),
+        ("diffsol tsit45 (rtol 1e-10)", lambda o, r: [DIFFSOL, o, r], repeats, 5),
         ("sundials cvode adams (rtol 1e-10)", lambda o, r: [CVODE, o, r], repeats, 5),
         ("scipy RK45 (rtol 1e-10)", lambda o, r: [sys.executable, SCIPY, "RK45", o], max(1, repeats // 2), 0),
         ("scipy DOP853 (rtol 1e-10)", lambda o, r: [sys.executable, SCIPY, "DOP853", o], max(1, repeats // 2), 0),

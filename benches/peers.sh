@@ -4,6 +4,7 @@
 #  - the SUNDIALS CVODE harness benches/cvode_w.c, linked statically against Debian's
 #    libsundials-dev (installed with apt-get when its headers are absent; if its dependencies
 #    cannot be installed, the package is downloaded and unpacked into benches/.sundials);
+#  - the diffsol harness benches/diffsol_w (a cargo project of its own, not in the workspace);
 #  - jounce's workload example.
 # Then prints the ratios measured side by side in one run.
 # Usage: bash benches/peers.sh [repeats]
@@ -38,5 +39,6 @@ cc -O2 -I"$sundials_inc" benches/cvode_w.c \
   "$sundials_lib/libsundials_cvode.a" "$sundials_lib/libsundials_nvecserial.a" -lm \
   -o target/cvode_w
 
+cargo build --release --quiet --manifest-path benches/diffsol_w/Cargo.toml
 cargo build --release --example workload_w
 "$venv/bin/python" benches/peers.py "${1:-5}"
