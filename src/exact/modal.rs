@@ -893,23 +893,12 @@ mod tests {
     #[test]
     fn augmented_evaluations_inside_a_step_match_the_free_fall_closed_form() {
         let (m1, m2, k, c, g) = (400.0, 40.0, 2.0e4, 1.5e3, 9.81);
+        #[rustfmt::skip]
         let a = SMatrix::<f64, 4, 4>::new(
-            0.0,
-            0.0,
-            1.0,
-            0.0, //
-            0.0,
-            0.0,
-            0.0,
-            1.0, //
-            -k / m1,
-            k / m1,
-            -c / m1,
-            c / m1, //
-            k / m2,
-            -k / m2,
-            c / m2,
-            -c / m2,
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -k / m1, k / m1, -c / m1, c / m1,
+            k / m2, -k / m2, c / m2, -c / m2,
         );
         let forcing = Forcing::none().with(crate::model::ExpPolyTerm::constant(State::<4>::new(
             0.0, 0.0, -g, -g,

@@ -84,16 +84,33 @@ where
         }
         table.extend_from_slice(&buf);
     }
+    // Per column, in row order (so each sum is formed exactly as a column-wise pass would):
+    // the sum, minimum and maximum in one pass over the table, the squared deviations from
+    // the mean in a second.
     let k = buf.len();
     let n = STEADY_SAMPLES as f64;
-    let column = |j: usize| table.iter().skip(j).step_by(k.max(1)).copied();
+    // (Starting from -0.0 as `Iterator::sum` does, so that even the sign of a zero matches.)
+    let mut sum = vec![-0.0; k];
+    let mut min = vec![f64::INFINITY; k];
+    let mut max = vec![f64::NEG_INFINITY; k];
+    for row in table.chunks_exact(k.max(1)) {
+        for (j, &v) in row.iter().enumerate() {
+            sum[j] += v;
+            min[j] = min[j].min(v);
+            max[j] = max[j].max(v);
+        }
+    }
+    let mean: Vec<f64> = sum.iter().map(|s| s / n).collect();
+    let mut sq = vec![-0.0; k];
+    for row in table.chunks_exact(k.max(1)) {
+        for (j, &v) in row.iter().enumerate() {
+            sq[j] += (v - mean[j]).powi(2);
+        }
+    }
     Ok((0..k)
         .map(|j| {
-            let mean = column(j).sum::<f64>() / n;
-            let var = column(j).map(|v| (v - mean).powi(2)).sum::<f64>() / n;
-            let min = column(j).fold(f64::INFINITY, f64::min);
-            let max = column(j).fold(f64::NEG_INFINITY, f64::max);
-            [mean, var.sqrt(), 0.5 * (max - min), min, max]
+            let sd = (sq[j] / n).sqrt();
+            [mean[j], sd, 0.5 * (max[j] - min[j]), min[j], max[j]]
         })
         .collect())
 }
