@@ -211,7 +211,6 @@ pub(crate) fn settle<const N: usize>(
         r.root_evals = br.evals;
         return r;
     }
-    let _ = xa;
     done(b, b - a, xb, evals)
 }
 

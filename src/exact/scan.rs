@@ -459,27 +459,29 @@ impl<const N: usize> FastMode<N> {
     /// The point `s` after `p`, from the closed form.
     #[inline]
     pub(crate) fn advance(&self, p: &FastPoint<N>, s: f64) -> FastPoint<N> {
-        let mut q = *p;
-        for k in 0..N {
-            if self.mult[k] != 0.0 {
-                q.z[k] *= cexp(self.lambda[k] * s);
-            }
-        }
-        for j in 0..self.n_terms {
-            q.ph[j] *= cexp(self.mu[j] * s);
-        }
-        q
+        self.shifted(p, &self.shift(s))
     }
 
     /// The point one rung `k` after `p` (precomputed rotations).
     #[inline]
     pub(crate) fn advance_rung(&self, p: &FastPoint<N>, k: usize) -> FastPoint<N> {
         let (_, rl, rm) = &self.ladder[k];
+        self.rotated(p, rl, rm)
+    }
+
+    /// `p` with its modal coordinates and forcing phases multiplied by `hom` and `forced`.
+    #[inline]
+    fn rotated(
+        &self,
+        p: &FastPoint<N>,
+        hom: &[C; N],
+        forced: &[C; MAX_FAST_TERMS],
+    ) -> FastPoint<N> {
         let mut q = *p;
-        for (z, r) in q.z.iter_mut().zip(rl) {
+        for (z, r) in q.z.iter_mut().zip(hom) {
             *z *= r;
         }
-        for (e, r) in q.ph.iter_mut().zip(rm).take(self.n_terms) {
+        for (e, r) in q.ph.iter_mut().zip(forced).take(self.n_terms) {
             *e *= r;
         }
         q
@@ -532,14 +534,7 @@ impl<const N: usize> FastMode<N> {
     /// The point at a shift's offset from `p`.
     #[inline]
     pub(crate) fn shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> FastPoint<N> {
-        let mut q = *p;
-        for k in 0..N {
-            q.z[k] *= sh.hom[k];
-        }
-        for j in 0..self.n_terms {
-            q.ph[j] *= sh.forced[j];
-        }
-        q
+        self.rotated(p, &sh.hom, &sh.forced)
     }
 
     /// Guard `g`'s value, rate and rounding level at a shift's offset of a step from `(t, p)`.
@@ -551,6 +546,8 @@ impl<const N: usize> FastMode<N> {
         p: &FastPoint<N>,
         sh: &Shift<N>,
     ) -> (f64, f64, f64) {
+        // (Products formed as (c p) e, the association of the scan's own terms, so that the
+        // value's rounding is that of `guard_at` at the shift's offset.)
         let lin = (g.d + g.e * t) + g.e * sh.s;
         let (mut v, mut d, mut mag) = (lin, g.e, lin.abs());
         for k in 0..N {
