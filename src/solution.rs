@@ -342,9 +342,63 @@ impl<M: Copy, const N: usize> Solution<M, N> {
         Ok(self.segments[self.index_right(t)].mode)
     }
 
-    /// Sample on a sorted grid inside the solved span, with every event instant inside the
-    /// grid's range inserted (two rows each: left limit and post-event state).
-    pub fn sample(&self, grid: &[f64]) -> Result<Samples<M, N>> {
+    /// Call `f(t, mode, x)` for every time of the sorted `grid`, with the mode and state
+    /// right-continuous at events as [`Solution::mode_at`] and [`Solution::eval`] give them,
+    /// but walking the segments once instead of searching them per point, and evaluating
+    /// each segment's points together ([`DenseOutput::eval_each`]: the exact integrator's
+    /// states then agree with `eval` to rounding, not bit for bit). No event rows are
+    /// inserted; see [`Solution::sample`] for those.
+    ///
+    /// ```
+    /// use jounce::model::{QuarterCar, QuarterCarParams};
+    /// use jounce::{exact::Exact, solve, SolveOptions};
+    /// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
+    /// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default()).unwrap();
+    /// let grid: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
+    /// let mut n = 0;
+    /// sol.for_each_sorted(&grid, |t, mode, x| {
+    ///     assert_eq!(mode, sol.mode_at(t).unwrap());
+    ///     assert!((x - sol.eval(t).unwrap()).amax() <= 1e-13 * x.amax());
+    ///     n += 1;
+    /// }).unwrap();
+    /// assert_eq!(n, 101);
+    /// ```
+    pub fn for_each_sorted(&self, grid: &[f64], mut f: impl FnMut(f64, M, &State<N>)) -> Result<()>
+    where
+        M: Copy,
+    {
+        Self::check_sorted(grid)?;
+        let (Some(&first), Some(&last)) = (grid.first(), grid.last()) else {
+            return Ok(());
+        };
+        self.check_t(first)?;
+        self.check_t(last)?;
+        // The index `index_right` gives: the last segment starting at or before t (or 0).
+        let mut i = self.index_right(first);
+        let mut offsets: Vec<f64> = Vec::new();
+        let mut k0 = 0;
+        while k0 < grid.len() {
+            while i + 1 < self.segments.len() && self.segments[i + 1].t_start <= grid[k0] {
+                i += 1;
+            }
+            // The run of grid points in segment i, evaluated together.
+            let next_start = self
+                .segments
+                .get(i + 1)
+                .map_or(f64::INFINITY, |s| s.t_start);
+            let k1 = k0 + grid[k0..].partition_point(|&t| t < next_start);
+            let seg = &self.segments[i];
+            let t_a = seg.dense.t_start();
+            offsets.clear();
+            offsets.extend(grid[k0..k1].iter().map(|&t| t - t_a));
+            seg.dense
+                .eval_each(&offsets, &mut |k, x| f(grid[k0 + k], seg.mode, x));
+            k0 = k1;
+        }
+        Ok(())
+    }
+
+    fn check_sorted(grid: &[f64]) -> Result<()> {
         if grid
             .windows(2)
             .any(|w| w[0].partial_cmp(&w[1]).is_none_or(|o| o.is_gt()))
@@ -355,6 +409,13 @@ impl<M: Copy, const N: usize> Solution<M, N> {
                 why: "must be sorted in increasing order (and contain no NaN)",
             });
         }
+        Ok(())
+    }
+
+    /// Sample on a sorted grid inside the solved span, with every event instant inside the
+    /// grid's range inserted (two rows each: left limit and post-event state).
+    pub fn sample(&self, grid: &[f64]) -> Result<Samples<M, N>> {
+        Self::check_sorted(grid)?;
         let mut out = Samples::default();
         let (Some(&first), Some(&last)) = (grid.first(), grid.last()) else {
             return Ok(out);

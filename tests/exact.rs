@@ -496,3 +496,63 @@ fn certified_scan_agrees_with_the_paper_scan_in_fewer_steps() {
         );
     }
 }
+
+/// Sampling a solution in order (`Solution::for_each_sorted`: each segment's points evaluated
+/// together, the exact integrator rotating its exponentials from one point to the next)
+/// against evaluating every point on its own (`eval`, `mode_at`: fresh exponentials): on a
+/// fine uniform grid (runs of many points per step, so the periodic fresh start is crossed),
+/// on a non-uniform one (the rotation's spacing is wrong for every point and a fresh
+/// evaluation takes over), and on a grid with points exactly at the events; bad grids are
+/// refused by name.
+#[test]
+fn sampling_in_order_agrees_with_pointwise_evaluation() {
+    let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
+    let sol = solve(
+        &car,
+        &mut Exact::new(),
+        &car.ivp_from_rest(3.0),
+        &SolveOptions::default(),
+    )
+    .unwrap();
+    let events: Vec<f64> = sol.event_times();
+    assert!(events.len() > 8);
+    let uniform: Vec<f64> = (0..=40_000).map(|i| 3.0 * i as f64 / 40_000.0).collect();
+    let squares: Vec<f64> = (0..=5_000)
+        .map(|i| 3.0 * (i as f64 / 5_000.0).powi(2))
+        .collect();
+    let mut at_events = uniform[..2000].to_vec();
+    at_events.extend(events.iter().copied().filter(|&t| t > uniform[1999]));
+    let scale = uniform
+        .iter()
+        .map(|&t| sol.eval(t).unwrap().amax())
+        .fold(0.0, f64::max);
+    for (name, grid) in [
+        ("uniform", &uniform),
+        ("squares", &squares),
+        ("events", &at_events),
+    ] {
+        let mut worst: f64 = 0.0;
+        let mut n = 0;
+        sol.for_each_sorted(grid, |t, mode, x| {
+            assert_eq!(mode, sol.mode_at(t).unwrap(), "{name}: mode at {t}");
+            worst = worst.max((x - sol.eval(t).unwrap()).amax());
+            n += 1;
+        })
+        .unwrap();
+        assert_eq!(n, grid.len(), "{name}");
+        assert!(worst <= 1e-14 * scale, "{name}: {worst:e} of {scale:e}");
+    }
+    let none: Vec<f64> = Vec::new();
+    sol.for_each_sorted(&none, |_, _, _| panic!("no point"))
+        .unwrap();
+    let err = sol
+        .for_each_sorted(&[1.0, 0.5], |_, _, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("grid"), "{err}");
+    let err = sol
+        .for_each_sorted(&[1.0, 4.0], |_, _, _| {})
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("outside the solved time span"), "{err}");
+}

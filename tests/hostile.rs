@@ -385,7 +385,7 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
         + check_csv(&out2.join("events.csv"), &[1, 2]);
     assert_eq!(total, 50);
     // The exact integrator knows at once that its budget cannot reach t_end (10 s needs at
-    // least 10 s / its longest certified step, 0.072 s here: 139 steps).
+    // least 10 s / its longest certified step, 0.288 s here: 35 steps).
     let out3 = dir.join("out3");
     let r = jounce(&s(&[
         "simulate",
@@ -394,7 +394,7 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
         "--t-end",
         "10",
         "--max-steps",
-        "50",
+        "20",
         "--out",
         out3.to_str().unwrap(),
     ]));

@@ -113,23 +113,23 @@ pub(crate) fn period_stats(
     let value = |seg: &crate::solution::Segment<DamperMode, 4>, t: f64| {
         q.eval(car, t, &seg.eval(t), &seg.eval_derivative(t))
     };
-    // Integrals by 8-point Gauss-Legendre on each segment: the solution is analytic inside a
-    // segment, and segments are at most a scan step (exact) or an RK step long.
+    let panel = panel_length(car);
+    // Integrals by 8-point Gauss-Legendre on panels of each segment: the solution is analytic
+    // inside a segment, and a panel spans at most a fifth of the car's shortest period,
+    // however long the integrator's steps are.
     let mut sum = 0.0;
     let mut coef = vec![(0.0, 0.0); harmonics];
     let mut nodes: Vec<(f64, f64, f64)> = Vec::new(); // t, weight, value
     for seg in sol.segments() {
-        let (a, b) = (seg.t_start, seg.t_end);
-        if b <= a {
-            continue;
-        }
-        let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
-        for k in 0..8 {
-            let t = mid + half * GL_X[k];
-            let (v, _) = value(seg, t);
-            let wt = half * GL_W[k];
-            nodes.push((t, wt, v));
-            sum += wt * v;
+        for (a, b) in panels(seg.t_start, seg.t_end, panel) {
+            let (mid, half) = (0.5 * (a + b), 0.5 * (b - a));
+            for k in 0..8 {
+                let t = mid + half * GL_X[k];
+                let (v, _) = value(seg, t);
+                let wt = half * GL_W[k];
+                nodes.push((t, wt, v));
+                sum += wt * v;
+            }
         }
     }
     let mean = sum / period;
@@ -147,31 +147,30 @@ pub(crate) fn period_stats(
         c.1 *= 2.0 / period;
     }
     let rms = (var / period).sqrt();
-    // Extremes: segment ends, plus interior turning points located on the derivative.
+    // Extremes: panel ends and six points inside each panel, plus the turning points their
+    // derivative's sign changes locate.
     let (mut min, mut max) = (f64::INFINITY, f64::NEG_INFINITY);
     for seg in sol.segments() {
-        let (a, b) = (seg.t_start, seg.t_end);
-        if b <= a {
-            continue;
-        }
-        let n = 6;
-        let mut prev: Option<(f64, f64, f64)> = None;
-        for k in 0..=n {
-            let t = a + (b - a) * k as f64 / n as f64;
-            let (v, d) = value(seg, t);
-            min = min.min(v);
-            max = max.max(v);
-            if let Some((tp, _, dp)) = prev
-                && dp != 0.0
-                && d != 0.0
-                && (dp < 0.0) != (d < 0.0)
-            {
-                let br = find_root(|s| value(seg, s).1, tp, dp, t, d, 1e-15 * (b - a));
-                let (ve, _) = value(seg, br.hi);
-                min = min.min(ve);
-                max = max.max(ve);
+        for (a, b) in panels(seg.t_start, seg.t_end, panel) {
+            let n = 6;
+            let mut prev: Option<(f64, f64, f64)> = None;
+            for k in 0..=n {
+                let t = a + (b - a) * k as f64 / n as f64;
+                let (v, d) = value(seg, t);
+                min = min.min(v);
+                max = max.max(v);
+                if let Some((tp, _, dp)) = prev
+                    && dp != 0.0
+                    && d != 0.0
+                    && (dp < 0.0) != (d < 0.0)
+                {
+                    let br = find_root(|s| value(seg, s).1, tp, dp, t, d, 1e-15 * (b - a));
+                    let (ve, _) = value(seg, br.hi);
+                    min = min.min(ve);
+                    max = max.max(ve);
+                }
+                prev = Some((t, v, d));
             }
-            prev = Some((t, v, d));
         }
     }
     PeriodStats {
@@ -182,4 +181,37 @@ pub(crate) fn period_stats(
         max,
         harmonics: coef,
     }
+}
+
+/// Longest quadrature panel for the car: a fifth of the shortest period of its modes (both
+/// damper regimes) and of its input.
+fn panel_length(car: &QuarterCar) -> f64 {
+    let w = [DamperMode::Compression, DamperMode::Rebound]
+        .iter()
+        .flat_map(|&m| crate::model::quarter_car::characteristic_roots(car.params(), m))
+        .map(|r| r.norm())
+        .fold(car.omega(), f64::max);
+    0.2 * 2.0 * std::f64::consts::PI / w
+}
+
+/// `[a, b]` cut into equal panels no longer than `h` (none when `b <= a`).
+fn panels(a: f64, b: f64, h: f64) -> impl Iterator<Item = (f64, f64)> {
+    let n = if b > a {
+        ((b - a) / h).ceil().clamp(1.0, 1e6) as usize
+    } else {
+        0
+    };
+    (0..n).map(move |k| {
+        let lo = if k == 0 {
+            a
+        } else {
+            a + (b - a) * k as f64 / n as f64
+        };
+        let hi = if k + 1 == n {
+            b
+        } else {
+            a + (b - a) * (k + 1) as f64 / n as f64
+        };
+        (lo, hi)
+    })
 }

@@ -12,9 +12,9 @@
 //! tangency the step is cut at the guard's turning point. Every step handed to the driver
 //! therefore holds at most one root of each watched guard (`DenseOutput::certified_guards`),
 //! so the signs at its ends decide, and two crossings however close are never stepped over.
-//! The step is the longest certified rung of a ladder from `t_n / 8` to `16 t_n` in factors
-//! of `sqrt(2)` (see below for `t_n`), so that the modal coordinates and forcing phases are advanced by precomputed
-//! rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
+//! The step is the longest certified rung of a ladder from `t_n / 8` to `64 t_n` in factors
+//! of `sqrt(2)` (see below for `t_n`), so that the modal coordinates and forcing phases are
+//! advanced by precomputed rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
 //! the closed form at the last restart. Crossings are refined by safeguarded Newton on the
 //! scalar closed form, each probe's exponentials a short Taylor shift of the previous one's,
 //! and settled on the system's own guard with states from the same shifts
@@ -51,7 +51,7 @@ mod scan;
 
 pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
 
-use scan::{FastMode, FastPoint};
+use scan::{FastMode, FastPoint, Shift};
 
 pub use modal::{
     Formulation, FormulationChoice, MAX_FORCING_POWER, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE,
@@ -736,6 +736,42 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         match &self.mode {
             Some(m) => (x, m.derivative(self.t0 + s, &x)),
             None => (x, State::<N>::zeros()),
+        }
+    }
+    fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
+        let Some((fm, p0, _)) = &self.fast else {
+            for (k, &s) in offsets.iter().enumerate() {
+                f(k, &self.eval(s));
+            }
+            return;
+        };
+        // Successive offsets' exponentials by rotation (see `FastMode::rotate_on`): those of
+        // the previous offset times those of the first spacing; afresh every `ROTATIONS`
+        // offsets, so that rounding cannot accumulate.
+        const ROTATIONS: usize = 16;
+        let mut prev: Option<Shift<N>> = None;
+        let mut spacing: Option<Shift<N>> = None;
+        let mut run = 0;
+        for (k, &s) in offsets.iter().enumerate() {
+            if s == 0.0 || s == self.h {
+                f(k, if s == 0.0 { &self.x0 } else { &self.x1 });
+                continue;
+            }
+            let sh = match (&prev, &spacing) {
+                (Some(a), Some(d)) if run < ROTATIONS => fm.rotate_on(a, d, s),
+                _ => {
+                    run = 0;
+                    fm.shift(s)
+                }
+            };
+            run += 1;
+            if spacing.is_none()
+                && let Some(&next) = offsets.get(k + 1)
+            {
+                spacing = Some(fm.shift(next - s));
+            }
+            prev = Some(sh);
+            f(k, &fm.state(&fm.shifted(p0, &sh)));
         }
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {

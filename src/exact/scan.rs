@@ -241,10 +241,10 @@ pub(crate) fn cexp(z: C) -> C {
 }
 
 /// Ladder of step lengths of the certified scan: `h_nominal * sqrt(2)^(k - 6)`, from an eighth
-/// of the paper's scan step to sixteen times it. A certified stretch is cut to the longest rung
-/// that fits (so that every step reuses precomputed rotations); a stretch shorter than the
-/// lowest rung is taken as it is.
-pub const LADDER: usize = 15;
+/// of the paper's scan step to sixty-four times it. A certified stretch is cut to the longest
+/// rung that fits (so that every step reuses precomputed rotations); a stretch shorter than
+/// the lowest rung is taken as it is.
+pub const LADDER: usize = 19;
 const LADDER_BELOW: i32 = 6;
 
 /// Certified lengths below this fraction of the floor count as no certificate.
@@ -527,6 +527,29 @@ impl<const N: usize> FastMode<N> {
         }
         for j in 0..self.n_terms {
             sh.forced[j] *= exp_taylor(self.mu[j] * d, n);
+        }
+        sh
+    }
+
+    /// The exponentials at offset `s` from those at `a.s` rotated by those of a spacing
+    /// `d.s` (`s - a.s` is `d.s` up to rounding): `a d exp(rho (s - a.s - d.s))`, the last
+    /// factor a short Taylor series (see [`Shift`]), or all afresh when the spacing is off.
+    pub(crate) fn rotate_on(&self, a: &Shift<N>, d: &Shift<N>, s: f64) -> Shift<N> {
+        let delta = (s - a.s) - d.s;
+        let r = self.rho_max * delta.abs();
+        if r.is_nan() || r > TAYLOR_RADIUS {
+            return self.shift(s);
+        }
+        let n = taylor_terms(r);
+        let mut sh = *a;
+        sh.s = s;
+        for k in 0..N {
+            if self.mult[k] != 0.0 {
+                sh.hom[k] *= d.hom[k] * exp_taylor(self.lambda[k] * delta, n);
+            }
+        }
+        for j in 0..self.n_terms {
+            sh.forced[j] *= d.forced[j] * exp_taylor(self.mu[j] * delta, n);
         }
         sh
     }

@@ -37,6 +37,15 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
         (self.eval(s), self.eval_derivative(s))
     }
+    /// The states at the sorted offsets `offsets` (each in `[0, span()]`), handed to
+    /// `f(k, x)` in order. The default calls [`eval`](Self::eval) for each; a dense output may
+    /// share work between successive offsets (the exact integrator rotates its exponentials
+    /// from one offset to the next), with results that agree with `eval` to rounding.
+    fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
+        for (k, &s) in offsets.iter().enumerate() {
+            f(k, &self.eval(s));
+        }
+    }
     /// A copy for storing in a [`Solution`](crate::Solution). The built-in integrators store
     /// their dense output inline (no heap allocation per step); the default boxes it.
     fn store(&self) -> StoredDense<N> {
@@ -136,6 +145,9 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     }
     fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
         self.inner().eval_with_derivative(s)
+    }
+    fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
+        self.inner().eval_each(offsets, f)
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         self.inner().clone_box()

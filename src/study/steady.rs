@@ -72,18 +72,18 @@ where
     // One flat table (sample-major) and one reused row buffer: no allocation per sample.
     let mut buf: Vec<f64> = Vec::new();
     let mut table: Vec<f64> = Vec::new();
-    for i in 0..STEADY_SAMPLES {
-        let t = period * i as f64 / STEADY_SAMPLES as f64;
-        let x = sol.eval(t)?;
-        let mode = sol.mode_at(t)?;
+    let grid: Vec<f64> = (0..STEADY_SAMPLES)
+        .map(|i| period * i as f64 / STEADY_SAMPLES as f64)
+        .collect();
+    sol.for_each_sorted(&grid, |t, mode, x| {
         buf.clear();
         buf.extend(x.iter());
-        car.outputs(mode, t, &x, &mut buf);
-        if i == 0 {
+        car.outputs(mode, t, x, &mut buf);
+        if table.is_empty() {
             table.reserve_exact(buf.len() * STEADY_SAMPLES);
         }
         table.extend_from_slice(&buf);
-    }
+    })?;
     // Per column, in row order (so each sum is formed exactly as a column-wise pass would):
     // the sum, minimum and maximum in one pass over the table, the squared deviations from
     // the mean in a second.

@@ -687,6 +687,17 @@ impl<const N: usize> Vehicle<N> {
     }
 
     fn deflection(&self, e: &Element, t: f64, x: &State<N>) -> (f64, f64) {
+        self.deflection_on(e, x, |tr| self.track(tr, t))
+    }
+
+    /// [`Self::deflection`] with the height and rate of each track from `track`.
+    #[inline]
+    fn deflection_on(
+        &self,
+        e: &Element,
+        x: &State<N>,
+        track: impl Fn(usize) -> (f64, f64),
+    ) -> (f64, f64) {
         let n = N / 2;
         let (mut d, mut v) = (0.0, 0.0);
         for i in 0..n {
@@ -694,11 +705,18 @@ impl<const N: usize> Vehicle<N> {
             v += e.j[i] * x[n + i];
         }
         for &(tr, s) in &e.road {
-            let (z, zd) = self.track(tr, t);
+            let (z, zd) = track(tr);
             d += s * z;
             v += s * zd;
         }
         (d, v)
+    }
+
+    /// The force of element `e` in `mode` at deflection and rate `(d, v)`.
+    #[inline]
+    fn force(e: &Element, mode: VehicleMode, (d, v): (f64, f64)) -> f64 {
+        let law = e.laws[regime_of(e, mode)];
+        law.k * d + law.c * v + law.f
     }
 
     /// The deflection (extension from static, m) and its rate (m/s) of every element at
@@ -715,11 +733,7 @@ impl<const N: usize> Vehicle<N> {
     pub fn forces(&self, mode: VehicleMode, t: f64, x: &State<N>) -> Vec<f64> {
         self.elements
             .iter()
-            .map(|e| {
-                let law = e.laws[regime_of(e, mode)];
-                let (d, v) = self.deflection(e, t, x);
-                law.k * d + law.c * v + law.f
-            })
+            .map(|e| Self::force(e, mode, self.deflection(e, t, x)))
             .collect()
     }
 
@@ -1324,8 +1338,15 @@ impl<const N: usize> crate::io::Described<N> for Declared<Vehicle<N>, N> {
     }
     fn outputs(&self, mode: VehicleMode, t: f64, x: &State<N>, out: &mut Vec<f64>) {
         let v = self.description();
-        out.extend(v.forces(mode, t, x));
-        out.extend((0..v.tracks.len()).map(|i| v.track(i, t).0));
+        // Each track's road once per sample (the forces of the tyres on it and its column).
+        let roads: smallvec::SmallVec<[(f64, f64); 4]> =
+            (0..v.tracks.len()).map(|i| v.track(i, t)).collect();
+        out.extend(
+            v.elements
+                .iter()
+                .map(|e| Vehicle::<N>::force(e, mode, v.deflection_on(e, x, |tr| roads[tr]))),
+        );
+        out.extend(roads.iter().map(|r| r.0));
         let dx = crate::model::HybridSystem::flow(self, mode, t, x);
         out.extend(dx.iter().skip(N / 2).copied());
     }

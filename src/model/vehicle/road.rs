@@ -102,6 +102,8 @@ impl Road {
 pub(crate) struct TrackInput {
     /// `(P, w)` pairs.
     pub harmonics: Vec<(Complex<f64>, f64)>,
+    /// `(|P|, arg P, w)` of each pair, for [`TrackInput::at`] (set by [`TrackInput::new`]).
+    polar: Vec<(f64, f64, f64)>,
     /// The profile in time (delay applied).
     pub profile: Option<Arc<Profile>>,
     /// The track's delay behind the frontmost one \[s\].
@@ -112,10 +114,10 @@ impl TrackInput {
     /// Height \[m\] and rate \[m/s\] at `t`.
     pub fn at(&self, t: f64) -> (f64, f64) {
         let (mut z, mut zd) = (0.0, 0.0);
-        for &(p, w) in &self.harmonics {
-            let ph = w * t + p.arg();
-            z += p.norm() * ph.sin();
-            zd += p.norm() * w * ph.cos();
+        for &(norm, arg, w) in &self.polar {
+            let (sin, cos) = (w * t + arg).sin_cos();
+            z += norm * sin;
+            zd += norm * w * cos;
         }
         if let Some(pr) = &self.profile {
             z += pr.value(t);
@@ -192,6 +194,11 @@ impl TrackInput {
                 }
             }
         }
+        ti.polar = ti
+            .harmonics
+            .iter()
+            .map(|&(p, w)| (p.norm(), p.arg(), w))
+            .collect();
         Ok(ti)
     }
 }
