@@ -969,3 +969,37 @@ fn a_kept_exact_integrator_repeats_a_fresh_one_bit_for_bit() {
     assert!(modes.len() >= 4, "only {} modes visited", modes.len());
     assert!(kept.prepared_modes().count() >= 4);
 }
+
+/// The points of a sweep share their modes' eigendecompositions (`Exact::eigen_cache`):
+/// orbits found with a shared cache, over three frequencies of the hopping car (the modes'
+/// matrices are the same at every frequency), equal those of fresh integrators bit for bit,
+/// and the cache holds each matrix once (it does not grow after the first frequency has
+/// visited the modes the others visit).
+#[test]
+fn a_shared_eigendecomposition_cache_changes_no_bit() {
+    use jounce::exact::EigenCache;
+    use jounce::study::steady::{orbit_from_rest, orbit_from_rest_with};
+    let cache = std::sync::Arc::new(EigenCache::new());
+    let mut sizes = Vec::new();
+    for f in [1.5, 1.5, 1.4] {
+        let road = HarmonicRoad {
+            amplitude: 0.04,
+            freq_hz: f,
+        };
+        let car = Vehicle::<4>::system(&presets::quarter_car_stops(), road).unwrap();
+        let a = orbit_from_rest_with(&car, 1.0 / f, Some(&cache)).unwrap();
+        let b = orbit_from_rest(&car, 1.0 / f).unwrap();
+        assert_eq!(a.x0, b.x0, "{f} Hz");
+        assert_eq!(a.solution.x_final, b.solution.x_final);
+        assert_eq!(a.solution.event_times(), b.solution.event_times());
+        assert_eq!(a.multipliers, b.multipliers);
+        assert_eq!(a.periods, b.periods);
+        sizes.push(cache.len());
+    }
+    assert!(sizes[0] >= 3, "{sizes:?}");
+    assert_eq!(
+        sizes[0], sizes[1],
+        "the same point again adds nothing: {sizes:?}"
+    );
+    assert!(sizes[2] <= EigenCache::CAPACITY);
+}

@@ -176,6 +176,20 @@ pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
     mode_guess: S::Mode,
     opts: &PeriodicOptions,
 ) -> Result<PeriodicOrbit<S::Mode, N>> {
+    periodic_orbit_with(sys, period, x_guess, mode_guess, opts, Exact::new())
+}
+
+/// [`periodic_orbit`] with the exact integrator `exact` as configured by the caller (for
+/// instance sharing an [`EigenCache`](crate::exact::EigenCache) between the points of a
+/// sweep). It is used for every period of the search.
+pub fn periodic_orbit_with<S: PiecewiseLinear<N>, const N: usize>(
+    sys: &S,
+    period: f64,
+    x_guess: State<N>,
+    mode_guess: S::Mode,
+    opts: &PeriodicOptions,
+    mut exact: Exact<S::Mode, N>,
+) -> Result<PeriodicOrbit<S::Mode, N>> {
     if !(period.is_finite() && period > 0.0) {
         return Err(Error::InvalidParameter {
             name: "period",
@@ -192,7 +206,6 @@ pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
     // One integrator for every period: each mode's closed form (eigendecomposition,
     // propagators) is built once per search, not once per period; the numbers are those of a
     // fresh integrator (tests/vehicle.rs checks it bit for bit).
-    let mut exact = Exact::new();
     let mut one =
         |x: State<N>, mode: S::Mode, opts: &SolveOptions| -> Result<Solution<S::Mode, N>> {
             let ivp = Ivp {

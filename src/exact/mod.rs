@@ -54,8 +54,8 @@ pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
 use scan::{FastMode, FastPoint, Shift};
 
 pub use modal::{
-    Formulation, FormulationChoice, MAX_FORCING_POWER, MAX_MODAL_CONDITION, MIN_RESONANCE_DISTANCE,
-    ModalCache, ModeSolution,
+    EigenCache, Formulation, FormulationChoice, MAX_FORCING_POWER, MAX_MODAL_CONDITION,
+    MIN_RESONANCE_DISTANCE, ModalCache, ModeSolution,
 };
 
 use std::sync::{Arc, OnceLock};
@@ -125,6 +125,8 @@ pub struct Exact<M, const N: usize> {
     phase_age: usize,
     /// The current mode's guard table (modes with a piecewise-polynomial forcing).
     guards: Option<Arc<GuardTable<N>>>,
+    /// Eigendecompositions shared with other integrators (see [`Exact::eigen_cache`]).
+    eigen: Option<Arc<EigenCache>>,
 }
 
 /// Default step budget of one run: 10^9 scan steps (about 20 million periods of the fastest
@@ -164,7 +166,18 @@ impl<M, const N: usize> Exact<M, N> {
             phase: Vec::new(),
             phase_age: usize::MAX,
             guards: None,
+            eigen: None,
         }
+    }
+
+    /// Take the modes' eigendecompositions from `cache`, and add the ones computed here to
+    /// it: integrators of the points of a sweep share one, so that a flow matrix the points
+    /// have in common (only the forcing changes) is decomposed once. The results are bit for
+    /// bit those without a cache.
+    pub fn eigen_cache(mut self, cache: Arc<EigenCache>) -> Self {
+        self.eigen = Some(cache);
+        self.modes.clear();
+        self
     }
 
     /// Choose the nominal scan step.
@@ -266,7 +279,7 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             .iter()
             .map(|p| p.sol.h_nominal)
             .fold(f64::INFINITY, f64::min);
-        let ms = ModeSolution::new(
+        let ms = ModeSolution::with_cache(
             a,
             forcing,
             self.choice,
@@ -282,6 +295,7 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
                 ScanStep::Fixed(h) => h,
             },
             &label,
+            self.eigen.as_deref(),
         )?;
         let fast = if self.certified {
             let guards: Vec<_> = (0..sys.guard_count())

@@ -3,6 +3,7 @@
 //! and, where that is ill-conditioned, the matrix exponential of an augmented system.
 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
+use std::sync::Arc;
 
 use super::input::InputForm;
 use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, cexp, weights};
@@ -174,41 +175,79 @@ const SCHUR_MAX_ITERATIONS: usize = 10_000;
 /// holds p + 1 coefficient vectors, and beyond this the polynomial is ill-conditioned anyway.
 pub const MAX_FORCING_POWER: u32 = 32;
 
-impl<const N: usize> ModeSolution<N> {
-    /// Prepare mode `(a, forcing)`. `scan` maps the largest natural frequency of the mode and
-    /// of the forcing \[rad/s\] to the nominal step. `label` names the mode in errors.
-    pub fn new(
-        a: SMatrix<f64, N, N>,
-        forcing: Forcing<N>,
-        choice: FormulationChoice,
-        scan: impl Fn(f64) -> f64,
-        label: &str,
-    ) -> Result<Self> {
-        let forcing_finite = forcing.terms.iter().all(|t| {
-            t.rate.re.is_finite()
-                && t.rate.im.is_finite()
-                && t.coeff.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+/// Eigendecompositions of flow matrices shared between integrators: the points of a frequency
+/// sweep keep their modes' matrices while the forcing changes, so each matrix is decomposed
+/// once for the whole sweep instead of once per point. A decomposition taken from the cache
+/// is the one a fresh computation gives (the same computation on the same matrix, bit for
+/// bit). At most [`EigenCache::CAPACITY`] matrices are kept; beyond them, matrices are
+/// decomposed without being stored (memory stays bounded). Safe to share between threads.
+#[derive(Debug, Default)]
+pub struct EigenCache {
+    entries: std::sync::Mutex<Vec<(Vec<u64>, HeldEigen)>>,
+}
+
+/// A held decomposition (an `Eigen<N>` of the key's `N`), keyed by the matrix's bits.
+type HeldEigen = Arc<dyn std::any::Any + Send + Sync>;
+
+impl EigenCache {
+    /// Most matrices kept.
+    pub const CAPACITY: usize = 1024;
+
+    /// An empty cache.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Matrices held.
+    pub fn len(&self) -> usize {
+        self.entries.lock().map_or(0, |e| e.len())
+    }
+
+    /// Whether no matrix is held.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The decomposition of `a`, computed by `make` unless it is held (a failure is not kept).
+    fn get_or_insert<const N: usize>(
+        &self,
+        a: &SMatrix<f64, N, N>,
+        make: impl FnOnce() -> Result<Eigen<N>>,
+    ) -> Result<Arc<Eigen<N>>> {
+        let key: Vec<u64> = a.iter().map(|v| v.to_bits()).collect();
+        let held = self.entries.lock().ok().and_then(|e| {
+            e.iter()
+                .find(|(k, _)| *k == key)
+                .and_then(|(_, v)| v.clone().downcast::<Eigen<N>>().ok())
         });
-        if forcing.terms.iter().any(|t| t.power > MAX_FORCING_POWER) {
-            return Err(Error::LinearAlgebra {
-                mode: label.into(),
-                what: "a forcing term's power of t exceeds 32 (MAX_FORCING_POWER)",
-            });
+        if let Some(e) = held {
+            return Ok(e);
         }
-        if a.iter().any(|v| !v.is_finite()) || !forcing_finite {
-            return Err(Error::LinearAlgebra {
-                mode: label.into(),
-                what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
-            });
+        let e = Arc::new(make()?);
+        if let Ok(mut entries) = self.entries.lock()
+            && entries.len() < Self::CAPACITY
+            && !entries.iter().any(|(k, _)| *k == key)
+        {
+            entries.push((key, e.clone()));
         }
-        // A piecewise-polynomial forcing takes the mode's polynomial terms with it; the
-        // other terms stay with the modal or augmented formulation (superposition).
-        let (input, rest) = if forcing.input.is_empty() {
-            (None, forcing.clone())
-        } else {
-            let (f, r) = InputForm::split(&forcing);
-            (Some(f), r)
-        };
+        Ok(e)
+    }
+}
+
+/// What [`ModeSolution::new`] takes from a matrix's eigendecomposition.
+#[derive(Debug)]
+struct Eigen<const N: usize> {
+    /// The eigenvalues (from the Schur form when the decomposition failed).
+    eigenvalues: Vec<C>,
+    /// Eigenvalues, eigenvectors and their inverse, when the decomposition succeeded and the
+    /// eigenvector matrix is invertible.
+    modal: Option<(SVector<C, N>, SMatrix<C, N, N>, SMatrix<C, N, N>)>,
+    /// Condition number of the eigenvector matrix (infinite without one).
+    condition: f64,
+}
+
+impl<const N: usize> Eigen<N> {
+    fn of(a: &SMatrix<f64, N, N>, label: &str) -> Result<Self> {
         let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
@@ -237,6 +276,69 @@ impl<const N: usize> ModeSolution<N> {
                 })?;
             eigenvalues = schur.complex_eigenvalues().iter().copied().collect();
         }
+        Ok(Eigen {
+            eigenvalues,
+            modal,
+            condition,
+        })
+    }
+}
+
+impl<const N: usize> ModeSolution<N> {
+    /// Prepare mode `(a, forcing)`. `scan` maps the largest natural frequency of the mode and
+    /// of the forcing \[rad/s\] to the nominal step. `label` names the mode in errors.
+    pub fn new(
+        a: SMatrix<f64, N, N>,
+        forcing: Forcing<N>,
+        choice: FormulationChoice,
+        scan: impl Fn(f64) -> f64,
+        label: &str,
+    ) -> Result<Self> {
+        Self::with_cache(a, forcing, choice, scan, label, None)
+    }
+
+    /// [`ModeSolution::new`] with the eigendecomposition of `a` taken from, or added to,
+    /// `cache`.
+    pub fn with_cache(
+        a: SMatrix<f64, N, N>,
+        forcing: Forcing<N>,
+        choice: FormulationChoice,
+        scan: impl Fn(f64) -> f64,
+        label: &str,
+        cache: Option<&EigenCache>,
+    ) -> Result<Self> {
+        let forcing_finite = forcing.terms.iter().all(|t| {
+            t.rate.re.is_finite()
+                && t.rate.im.is_finite()
+                && t.coeff.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+        });
+        if forcing.terms.iter().any(|t| t.power > MAX_FORCING_POWER) {
+            return Err(Error::LinearAlgebra {
+                mode: label.into(),
+                what: "a forcing term's power of t exceeds 32 (MAX_FORCING_POWER)",
+            });
+        }
+        if a.iter().any(|v| !v.is_finite()) || !forcing_finite {
+            return Err(Error::LinearAlgebra {
+                mode: label.into(),
+                what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
+            });
+        }
+        // A piecewise-polynomial forcing takes the mode's polynomial terms with it; the
+        // other terms stay with the modal or augmented formulation (superposition).
+        let (input, rest) = if forcing.input.is_empty() {
+            (None, forcing.clone())
+        } else {
+            let (f, r) = InputForm::split(&forcing);
+            (Some(f), r)
+        };
+        let eig = match cache {
+            Some(c) => c.get_or_insert(&a, || Eigen::of(&a, label))?,
+            None => Arc::new(Eigen::of(&a, label)?),
+        };
+        let eigenvalues = eig.eigenvalues.clone();
+        let modal = eig.modal;
+        let condition = eig.condition;
         let a_norm = a.norm();
         let resonant = rest.terms.iter().any(|term| {
             eigenvalues.iter().any(|&l| {
@@ -883,6 +985,69 @@ mod tests {
 
     fn prepare(a: SMatrix<f64, 2, 2>, forcing: Forcing<2>) -> Result<ModeSolution<2>> {
         ModeSolution::new(a, forcing, FormulationChoice::Auto, |w| 1.0 / w, "m")
+    }
+
+    /// The eigendecomposition cache: a mode prepared with it evaluates bit for bit as one
+    /// prepared without; a failed matrix (non-finite) is an error with or without it and is
+    /// not kept; more distinct matrices than the capacity leave it at the capacity.
+    #[test]
+    fn the_eigen_cache_is_bounded_and_changes_no_bit() {
+        let cache = EigenCache::new();
+        let forcing = Forcing::<2>::default();
+        let m = |k: usize| SMatrix::<f64, 2, 2>::new(0.0, 1.0, -(1.0 + k as f64), -0.3);
+        for k in 0..EigenCache::CAPACITY + 10 {
+            let scan = |w: f64| 1.0 / w;
+            let a = ModeSolution::with_cache(
+                m(k),
+                forcing.clone(),
+                FormulationChoice::Auto,
+                scan,
+                "m",
+                Some(&cache),
+            )
+            .unwrap();
+            let b = prepare(m(k), forcing.clone()).unwrap();
+            let x0 = State::<2>::new(0.3, -0.7);
+            for s in [0.0, 0.37, 1.9] {
+                assert_eq!(
+                    a.eval(0.0, &x0, s),
+                    b.eval(0.0, &x0, s),
+                    "matrix {k}, s = {s}"
+                );
+            }
+        }
+        assert_eq!(cache.len(), EigenCache::CAPACITY);
+        // Held matrices are found again (the same bits), not added twice.
+        let again = ModeSolution::with_cache(
+            m(3),
+            forcing.clone(),
+            FormulationChoice::Auto,
+            |w| 1.0 / w,
+            "m",
+            Some(&cache),
+        )
+        .unwrap();
+        assert_eq!(
+            again.eval(0.0, &State::<2>::new(1.0, 0.0), 0.5),
+            prepare(m(3), forcing.clone())
+                .unwrap()
+                .eval(0.0, &State::<2>::new(1.0, 0.0), 0.5)
+        );
+        assert_eq!(cache.len(), EigenCache::CAPACITY);
+        let small = EigenCache::new();
+        let bad = SMatrix::<f64, 2, 2>::new(f64::NAN, 1.0, 0.0, 0.0);
+        assert!(
+            ModeSolution::with_cache(
+                bad,
+                forcing,
+                FormulationChoice::Auto,
+                |w| 1.0 / w,
+                "m",
+                Some(&small)
+            )
+            .is_err()
+        );
+        assert!(small.is_empty());
     }
 
     /// Two masses joined by a spring and a damper in free fall (a wheel in the air under its

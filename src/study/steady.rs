@@ -4,11 +4,13 @@
 use nalgebra::Complex;
 use serde::Serialize;
 
-use crate::analysis::periodic::{PeriodicOptions, PeriodicOrbit, periodic_orbit};
+use crate::analysis::periodic::{PeriodicOptions, PeriodicOrbit, periodic_orbit_with};
+use crate::exact::{EigenCache, Exact};
 use crate::model::State;
 use crate::model::vehicle::{HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
 use crate::model::{Declared, HybridSystem};
 use crate::{Result, Solution};
+use std::sync::Arc;
 
 use super::columns;
 
@@ -53,9 +55,23 @@ pub fn orbit_from_rest<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
     period: f64,
 ) -> Result<PeriodicOrbit<VehicleMode, N>> {
+    orbit_from_rest_with(car, period, None)
+}
+
+/// [`orbit_from_rest`] with the modes' eigendecompositions from `cache` (shared by the points
+/// of a sweep; the results are bit for bit the same).
+pub fn orbit_from_rest_with<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    period: f64,
+    cache: Option<&Arc<EigenCache>>,
+) -> Result<PeriodicOrbit<VehicleMode, N>> {
     let x0 = State::<N>::zeros();
     let mode = car.description().mode_at(0.0, &x0);
-    periodic_orbit(car, period, x0, mode, &PeriodicOptions::default())
+    let exact = match cache {
+        Some(c) => Exact::new().eigen_cache(c.clone()),
+        None => Exact::new(),
+    };
+    periodic_orbit_with(car, period, x0, mode, &PeriodicOptions::default(), exact)
 }
 
 /// Statistics of every state and output (mean, r.m.s. of the alternating part, half

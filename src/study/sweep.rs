@@ -11,6 +11,7 @@ use std::fmt::Write as _;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -24,8 +25,9 @@ use crate::model::QuarterCarParams;
 use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
 use crate::{Error, Result};
 
-use super::steady::{orbit_from_rest, orbit_statistics};
+use super::steady::{orbit_from_rest_with, orbit_statistics};
 use super::{Model, check, check_freq, columns, road_amplitude};
+use crate::exact::EigenCache;
 
 /// The file a sweep (or each of its parts) writes.
 pub const SWEEP_FILE: &str = "sweep.csv";
@@ -318,26 +320,31 @@ impl SweepPlan {
                 let pts = crate::analysis::sweep(params, &freqs[range], &opts, progress)?;
                 Ok(pts.iter().map(paper_row).collect())
             }
-            SweepPlan::Model { values, .. } => range
-                .into_par_iter()
-                .map(|i| -> Result<Vec<f64>> {
-                    let (spec, road) = self.point(i)?;
-                    let period = 1.0 / road.freq_hz;
-                    let mut row = vec![values[i]];
-                    crate::with_vehicle!(&spec, road, |car, N| {
-                        let orbit = orbit_from_rest(&car, period)?;
-                        let stats = orbit_statistics(&car, &orbit.solution, period)?;
-                        for s in &stats {
-                            row.extend_from_slice(&s[..3]);
-                        }
-                        row.push(orbit.spectral_radius());
-                        row.push(orbit.solution.events.len() as f64);
-                        row.push(orbit.periods as f64);
-                    });
-                    progress();
-                    Ok(row)
-                })
-                .collect(),
+            SweepPlan::Model { values, .. } => {
+                // The points share their modes' eigendecompositions (a frequency sweep keeps
+                // every matrix; the rows are bit for bit those without sharing).
+                let eigen = Arc::new(EigenCache::new());
+                range
+                    .into_par_iter()
+                    .map(|i| -> Result<Vec<f64>> {
+                        let (spec, road) = self.point(i)?;
+                        let period = 1.0 / road.freq_hz;
+                        let mut row = vec![values[i]];
+                        crate::with_vehicle!(&spec, road, |car, N| {
+                            let orbit = orbit_from_rest_with(&car, period, Some(&eigen))?;
+                            let stats = orbit_statistics(&car, &orbit.solution, period)?;
+                            for s in &stats {
+                                row.extend_from_slice(&s[..3]);
+                            }
+                            row.push(orbit.spectral_radius());
+                            row.push(orbit.solution.events.len() as f64);
+                            row.push(orbit.periods as f64);
+                        });
+                        progress();
+                        Ok(row)
+                    })
+                    .collect()
+            }
         }
     }
 
