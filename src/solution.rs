@@ -363,10 +363,11 @@ impl<M: Copy, const N: usize> Solution<M, N> {
     /// }).unwrap();
     /// assert_eq!(n, 101);
     /// ```
-    pub fn for_each_sorted(&self, grid: &[f64], mut f: impl FnMut(f64, M, &State<N>)) -> Result<()>
-    where
-        M: Copy,
-    {
+    pub fn for_each_sorted(
+        &self,
+        grid: &[f64],
+        mut f: impl FnMut(f64, M, &State<N>),
+    ) -> Result<()> {
         Self::check_sorted(grid)?;
         let (Some(&first), Some(&last)) = (grid.first(), grid.last()) else {
             return Ok(());

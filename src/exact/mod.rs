@@ -4,22 +4,21 @@
 //! its solution is known in closed form ([`ModeSolution`]): the only numerical work is finding
 //! the next switching instant.
 //!
-//! **The certified scan** (the default, [`Exact::certified`]). For a mode in modal form with
-//! at most [`MAX_FAST_TERMS`] harmonic or exponential forcing terms, each watched linear guard
-//! is, over a step, a scalar exponential sum in the offset. From its value, rate and curvature
-//! at the step's start and bounds on its higher derivatives (from the modal magnitudes), a
-//! Taylor certificate proves how far the guard keeps its sign, or stays monotone; near a
-//! tangency the step is cut at the guard's turning point. Every step handed to the driver
-//! therefore holds at most one root of each watched guard (`DenseOutput::certified_guards`),
-//! so the signs at its ends decide, and two crossings however close are never stepped over.
-//! The step is the longest certified rung of a ladder from `t_n / 8` to `64 t_n` in factors
-//! of `sqrt(2)` (see below for `t_n`), so that the modal coordinates and forcing phases are
-//! advanced by precomputed rotations; every [`REFRESH`] steps, and at each step's end time, they are recomputed from
-//! the closed form at the last restart. Crossings are refined by safeguarded Newton on the
-//! scalar closed form, each probe's exponentials a short Taylor shift of the previous one's,
-//! and settled on the system's own guard with states from the same shifts
-//! (`DenseOutput::refine_closed_form`). A step with no certificate
-//! (guard, rate and curvature all within rounding of zero) falls back to the driver's
+//! **The certified scan** (the default, [`Exact::certified`]). For a mode in modal form with at
+//! most [`MAX_FAST_TERMS`] harmonic or exponential forcing terms, each watched linear guard is,
+//! over a step, a scalar exponential sum in the offset. From its value, rate and curvature at the
+//! step's start and bounds on its higher derivatives (from the modal magnitudes), a Taylor
+//! certificate proves how far the guard keeps its sign, or stays monotone; near a tangency the step
+//! is cut at the guard's turning point. Every step handed to the driver therefore holds at most one
+//! root of each watched guard (`DenseOutput::certified_guards`), so the signs at its ends decide,
+//! and two crossings however close are never stepped over. The step is the longest certified rung
+//! of a ladder from `t_n / 8` to `64 t_n` in factors of `sqrt(2)` (see below for `t_n`), so that
+//! the modal coordinates and forcing phases are advanced by precomputed rotations; every
+//! [`REFRESH`] steps, and at each step's end time, they are recomputed from the closed form at the
+//! last restart. Crossings are refined by safeguarded Newton on the scalar closed form, each
+//! probe's exponentials a short Taylor shift of the previous one's, and settled on the system's own
+//! guard with states from the same shifts (`DenseOutput::refine_closed_form`). A step with no
+//! certificate (guard, rate and curvature all within rounding of zero) falls back to the driver's
 //! generic scan and is counted ([`Exact::uncertified_steps`]).
 //!
 //! **The paper's scan** (`certified(false)`, and modes the certified scan does not cover):
@@ -754,10 +753,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
     }
     fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
         let Some((fm, p0, _)) = &self.fast else {
-            for (k, &s) in offsets.iter().enumerate() {
-                f(k, &self.eval(s));
-            }
-            return;
+            return crate::integrators::eval_pointwise(self, offsets, f);
         };
         // Successive offsets' exponentials by rotation (see `FastMode::rotate_on`): those of
         // the previous offset times those of the first spacing; afresh every `ROTATIONS`

@@ -42,9 +42,7 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     /// share work between successive offsets (the exact integrator rotates its exponentials
     /// from one offset to the next), with results that agree with `eval` to rounding.
     fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
-        for (k, &s) in offsets.iter().enumerate() {
-            f(k, &self.eval(s));
-        }
+        eval_pointwise(self, offsets, f);
     }
     /// A copy for storing in a [`Solution`](crate::Solution). The built-in integrators store
     /// their dense output inline (no heap allocation per step); the default boxes it.
@@ -88,6 +86,18 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
         _system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
     ) -> Option<GuardRoot<N>> {
         None
+    }
+}
+
+/// [`DenseOutput::eval_each`] by one [`DenseOutput::eval`] per offset (its default, and the
+/// fallback of dense outputs that share work only for some steps).
+pub(crate) fn eval_pointwise<D: DenseOutput<N> + ?Sized, const N: usize>(
+    dense: &D,
+    offsets: &[f64],
+    f: &mut dyn FnMut(usize, &State<N>),
+) {
+    for (k, &s) in offsets.iter().enumerate() {
+        f(k, &dense.eval(s));
     }
 }
 
