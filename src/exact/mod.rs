@@ -105,9 +105,12 @@ pub struct Exact<M, const N: usize> {
     check_model: bool,
     certified: bool,
     modes: Vec<Prepared<M, N>>,
+    /// The current mode's closed form (modes without the certified scan).
     current: Option<Arc<ModeSolution<N>>>,
-    /// The current mode's certified-scan data, when it has one.
-    fast: Option<Arc<FastMode<N>>>,
+    /// The current mode's nominal step (`None` before the first restart).
+    h_nominal: Option<f64>,
+    /// Whether the current mode has the certified scan (its data are in `dense`).
+    fast: bool,
     /// Modal coordinates and phases at `t` (certified scan).
     point: FastPoint<N>,
     /// The point of the last restart: the modal coordinates are refreshed from it.
@@ -153,7 +156,8 @@ impl<M, const N: usize> Exact<M, N> {
             certified: true,
             modes: Vec::new(),
             current: None,
-            fast: None,
+            h_nominal: None,
+            fast: false,
             point: FastPoint::zero(),
             anchor: (0.0, FastPoint::zero()),
             age: 0,
@@ -242,6 +246,14 @@ struct Prepared<M, const N: usize> {
 
 /// Linear guards by id (`None`: not watched).
 type GuardTable<const N: usize> = Vec<Option<crate::model::LinearGuard<N>>>;
+
+/// What a restart takes from a prepared mode.
+enum Next<const N: usize> {
+    /// The certified scan's data.
+    Fast(Arc<FastMode<N>>),
+    /// The closed form and, with a piecewise-polynomial forcing, the guard table.
+    Closed(Arc<ModeSolution<N>>, Option<Arc<GuardTable<N>>>),
+}
 
 impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
     /// The closed form of `mode`, prepared on first use.
@@ -408,20 +420,30 @@ where
         check_finite(t, &x)?;
         self.budget.restart(why == Restart::Initial);
         let prepared = self.prepare(sys, mode)?;
-        let (ms, fast) = (prepared.sol.clone(), prepared.fast.clone());
-        self.guards = prepared.guards.clone();
+        let h_nominal = prepared.sol.h_nominal;
+        // A mode with the certified scan: one reference count taken, and the old step's one
+        // given back: the mode's data are held by the dense output alone.
+        let next = match &prepared.fast {
+            Some(fm) => Next::Fast(fm.clone()),
+            None => Next::Closed(prepared.sol.clone(), prepared.guards.clone()),
+        };
+        self.h_nominal = Some(h_nominal);
         self.t = t;
         self.x = x;
-        if let Some(fm) = fast {
-            self.point = fm.point(t, &x);
-            self.anchor = (t, self.point);
-            self.age = 0;
-            self.dense = ExactDense::fast(fm.clone(), t, 0.0, x, x, self.point, true);
-            self.fast = Some(fm);
-            self.current = Some(ms);
-            return Ok(());
-        }
-        self.fast = None;
+        let (ms, guards) = match next {
+            Next::Closed(ms, guards) => (ms, guards),
+            Next::Fast(fm) => {
+                self.point = fm.point(t, &x);
+                self.anchor = (t, self.point);
+                self.age = 0;
+                self.dense = ExactDense::fast(fm, t, 0.0, (x, x), self.point, true);
+                self.fast = true;
+                (self.current, self.guards) = (None, None);
+                return Ok(());
+            }
+        };
+        self.guards = guards;
+        self.fast = false;
         let f = ms.forcing_at(t);
         self.dense = ExactDense {
             mode: Some(ms.clone()),
@@ -441,14 +463,14 @@ where
     }
 
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
+        if self.fast {
+            return self.step_certified(t_stop);
+        }
         let ms = self.current.clone().ok_or_else(|| Error::InvalidOption {
             name: "restart",
             value: "not called".into(),
             why: "restart the integrator before stepping",
         })?;
-        if self.fast.is_some() {
-            return self.step_certified(t_stop);
-        }
         if ms.has_input() {
             let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
             return self.step_input(ms, t_stop, knot);
@@ -496,7 +518,7 @@ where
         self.work
     }
     fn suggested_time_tol(&self) -> Option<f64> {
-        self.current.as_ref().map(|m| 1e-15 * m.h_nominal)
+        self.h_nominal.map(|h| 1e-15 * h)
     }
 }
 
@@ -564,58 +586,82 @@ impl<M, const N: usize> Exact<M, N> {
     /// One step of the certified scan: the longest rung (or, below the lowest rung, the exact
     /// length) over which every watched guard provably has at most one root.
     fn step_certified(&mut self, t_stop: f64) -> Result<()> {
-        let Some(fm) = self.fast.as_deref() else {
-            return Ok(());
+        // The mode's data live in the dense output (set at the restart, updated in place
+        // here): no reference counting per step.
+        let Exact {
+            budget,
+            uncertified,
+            t,
+            x,
+            point,
+            anchor,
+            age,
+            work,
+            dense,
+            ..
+        } = self;
+        let ExactDense {
+            t0: d_t0,
+            h: d_h,
+            x0: d_x0,
+            x1: d_x1,
+            fast: Some(held),
+            ..
+        } = dense
+        else {
+            return Err(Error::InvalidOption {
+                name: "restart",
+                value: "not called".into(),
+                why: "restart the integrator before stepping",
+            });
         };
-        self.budget.check_reach(self.t, t_stop, fm.h_max)?;
-        self.budget.take(self.t)?;
-        let (len, certified) = fm.certified_length(self.t, &self.point);
+        let fm: &FastMode<N> = &held.mode;
+        budget.check_reach(*t, t_stop, fm.h_max)?;
+        budget.take(*t)?;
+        let (len, certified) = fm.certified_length(*t, point);
         if !certified {
-            self.uncertified += 1;
+            *uncertified += 1;
         }
-        let span = t_stop - self.t;
+        let span = t_stop - *t;
         let rung = if span > len {
             (0..LADDER).rev().find(|&k| fm.ladder[k].0 <= len)
         } else {
             None
         };
         let (h, mut p1) = match rung {
-            Some(k) => (fm.ladder[k].0, fm.advance_rung(&self.point, k)),
+            Some(k) => (fm.ladder[k].0, fm.advance_rung(point, k)),
             None => {
                 let h = span.min(len);
-                (h, fm.advance(&self.point, h))
+                (h, fm.advance(point, h))
             }
         };
-        let t1 = if h == span { t_stop } else { self.t + h };
-        self.age += 1;
-        if self.age >= REFRESH || t1 == t_stop {
-            let (t_r, p_r) = &self.anchor;
+        let t1 = if h == span { t_stop } else { *t + h };
+        *age += 1;
+        if *age >= REFRESH || t1 == t_stop {
+            let (t_r, p_r) = &*anchor;
             p1 = fm.refreshed(p_r, t1 - t_r, t1);
-            self.age = 0;
+            *age = 0;
         }
         let x1 = fm.state(&p1);
         check_finite(t1, &x1)?;
-        self.work.rhs_evals += 1;
-        self.work.accepted_steps += 1;
-        // Reuse the dense output in place when it already holds this mode (no reference-count
-        // traffic per step).
-        let d = &mut self.dense;
-        match &mut d.fast {
-            Some((held, p0, cert)) if std::ptr::eq(held.as_ref(), fm) => {
-                *p0 = self.point;
-                *cert = certified;
-                (d.t0, d.h, d.x0, d.x1) = (self.t, h, self.x, x1);
-            }
-            _ => {
-                let arc = self.fast.clone().expect("checked above");
-                self.dense = ExactDense::fast(arc, self.t, h, self.x, x1, self.point, certified);
-            }
-        }
-        self.t = t1;
-        self.x = x1;
-        self.point = p1;
+        work.rhs_evals += 1;
+        work.accepted_steps += 1;
+        (held.p0, held.certified) = (*point, certified);
+        (*d_t0, *d_h, *d_x0, *d_x1) = (*t, h, *x, x1);
+        *t = t1;
+        *x = x1;
+        *point = p1;
         Ok(())
     }
+}
+
+/// A step of the certified scan: its mode's data, the point at its start, and whether it is
+/// certified.
+#[derive(Debug, Clone)]
+struct FastStep<const N: usize> {
+    mode: Arc<FastMode<N>>,
+    p0: FastPoint<N>,
+    certified: bool,
 }
 
 /// The exact solution over one scan step.
@@ -631,9 +677,8 @@ pub struct ExactDense<const N: usize> {
     f1: State<N>,
     /// The modal form's per-step data, computed on the first interior evaluation.
     cache: OnceLock<Option<Box<ModalCache<N>>>>,
-    /// A certified-scan step: its mode's data, the point at its start, and whether it is
-    /// certified.
-    fast: Option<(Arc<FastMode<N>>, FastPoint<N>, bool)>,
+    /// A certified-scan step.
+    fast: Option<FastStep<N>>,
     /// The mode's linear guards (steps of modes with a piecewise-polynomial forcing).
     guards: Option<Arc<GuardTable<N>>>,
 }
@@ -656,13 +701,11 @@ impl<const N: usize> ExactDense<N> {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn fast(
         fm: Arc<FastMode<N>>,
         t0: f64,
         h: f64,
-        x0: State<N>,
-        x1: State<N>,
+        (x0, x1): (State<N>, State<N>),
         p0: FastPoint<N>,
         certified: bool,
     ) -> Self {
@@ -676,7 +719,11 @@ impl<const N: usize> ExactDense<N> {
             f0: z,
             f1: z,
             cache: OnceLock::new(),
-            fast: Some((fm, p0, certified)),
+            fast: Some(FastStep {
+                mode: fm,
+                p0,
+                certified,
+            }),
             guards: None,
         }
     }
@@ -712,8 +759,8 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         if s == self.h {
             return self.x1;
         }
-        if let Some((fm, p0, _)) = &self.fast {
-            return fm.state(&fm.advance(p0, s));
+        if let Some(f) = &self.fast {
+            return f.mode.state(&f.mode.advance(&f.p0, s));
         }
         let Some(m) = &self.mode else {
             return self.x0;
@@ -727,8 +774,8 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_derivative(&self, s: f64) -> State<N> {
-        if let Some((fm, p0, _)) = &self.fast {
-            return fm.derivative(&fm.advance(p0, s));
+        if let Some(f) = &self.fast {
+            return f.mode.derivative(&f.mode.advance(&f.p0, s));
         }
         let Some(m) = &self.mode else {
             return State::<N>::zeros();
@@ -752,7 +799,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
-        let Some((fm, p0, _)) = &self.fast else {
+        let Some(FastStep { mode: fm, p0, .. }) = &self.fast else {
             return crate::integrators::eval_pointwise(self, offsets, f);
         };
         // Successive offsets' exponentials by rotation (see `FastMode::rotate_on`): those of
@@ -781,7 +828,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
                 spacing = Some(fm.shift(next - s));
             }
             prev = Some(sh);
-            f(k, &fm.state(&fm.shifted(p0, &sh)));
+            f(k, &fm.state_shifted(p0, &sh));
         }
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
@@ -791,7 +838,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         StoredDense::Exact(self.without_cache())
     }
     fn certified_guards(&self) -> bool {
-        self.fast.as_ref().is_some_and(|f| f.2)
+        self.fast.as_ref().is_some_and(|f| f.certified)
     }
     fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
         let lg = self.guards.as_ref()?.get(guard)?.as_ref()?;
@@ -814,8 +861,9 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         start: f64,
         system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
     ) -> Option<crate::integrators::GuardRoot<N>> {
-        let (fm, p0, _) = self.fast.as_ref()?;
-        let (lo, hi, evals, mut near) = fm.refine(guard, self.t0, p0, bracket, tol, start)?;
+        let FastStep { mode: fm, p0, .. } = self.fast.as_ref()?;
+        let mut near = Shift::unset();
+        let (lo, hi, evals) = fm.refine(guard, self.t0, p0, bracket, (tol, start), &mut near)?;
         // States near the root from the last probe's exponentials; the ends of the step hold
         // theirs exactly as the scan computed them.
         let mut r = crate::events::settle(
@@ -825,8 +873,8 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
                 } else if s == self.h {
                     self.x1
                 } else {
-                    near = fm.shift_near(&near, s);
-                    fm.state(&fm.shifted(p0, &near))
+                    fm.shift_near_to(&mut near, s);
+                    fm.state_shifted(p0, &near)
                 };
                 (system_guard(s, &x), x)
             },
@@ -839,8 +887,8 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         Some(r)
     }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
-        if let Some((fm, p0, _)) = self.fast.as_ref() {
-            return fm.guard_at(guard, self.t0, p0, s);
+        if let Some(f) = self.fast.as_ref() {
+            return f.mode.guard_at(guard, self.t0, &f.p0, s);
         }
         // A mode with a piecewise-polynomial forcing: the guard on the closed-form state, its
         // rate from the flow, and an allowance of 64 ulps of the guard's terms.

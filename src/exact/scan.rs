@@ -310,6 +310,17 @@ pub(crate) struct Shift<const N: usize> {
 /// series would need more than six terms and cost as much as the exponentials).
 const TAYLOR_RADIUS: f64 = 2e-3;
 
+impl<const N: usize> Shift<N> {
+    /// A shift at no offset (`s` is NaN): the first move of it evaluates afresh.
+    pub(crate) fn unset() -> Self {
+        Shift {
+            s: f64::NAN,
+            hom: [C::new(1.0, 0.0); N],
+            forced: [C::new(1.0, 0.0); MAX_FAST_TERMS],
+        }
+    }
+}
+
 /// `1 / k` for the Taylor series.
 const INV: [f64; 6] = [1.0, 1.0, 0.5, 1.0 / 3.0, 0.25, 0.2];
 
@@ -489,36 +500,45 @@ impl<const N: usize> FastMode<N> {
 
     /// The exponentials of every term at offset `s`, evaluated afresh.
     pub(crate) fn shift(&self, s: f64) -> Shift<N> {
-        let mut sh = Shift {
-            s,
-            hom: [C::new(1.0, 0.0); N],
-            forced: [C::new(1.0, 0.0); MAX_FAST_TERMS],
-        };
-        for k in 0..N {
-            if self.mult[k] != 0.0 {
-                sh.hom[k] = cexp(self.lambda[k] * s);
-            }
-        }
-        for j in 0..self.n_terms {
-            sh.forced[j] = cexp(self.mu[j] * s);
-        }
+        let mut sh = Shift::unset();
+        self.shift_to(&mut sh, s);
         sh
     }
 
-    /// The exponentials at offset `s`, from those at `base` when `s` is near it (see
-    /// [`Shift`]), else afresh.
-    pub(crate) fn shift_near(&self, base: &Shift<N>, s: f64) -> Shift<N> {
-        let d = s - base.s;
+    /// `sh` made the exponentials at offset `s`, evaluated afresh (in place: a shift is larger
+    /// than the moves the compiler inlines, and a root finder's probes are cheap enough for a
+    /// copy per probe to show).
+    pub(crate) fn shift_to(&self, sh: &mut Shift<N>, s: f64) {
+        sh.s = s;
+        for k in 0..N {
+            sh.hom[k] = if self.mult[k] != 0.0 {
+                cexp(self.lambda[k] * s)
+            } else {
+                C::new(1.0, 0.0)
+            };
+        }
+        for j in 0..MAX_FAST_TERMS {
+            sh.forced[j] = if j < self.n_terms {
+                cexp(self.mu[j] * s)
+            } else {
+                C::new(1.0, 0.0)
+            };
+        }
+    }
+
+    /// `sh` moved to offset `s`: multiplied by the short Taylor series of `exp(rho (s -
+    /// sh.s))` when `s` is near it (see [`Shift`]), else evaluated afresh (also when `sh` is
+    /// [`Shift::unset`]).
+    pub(crate) fn shift_near_to(&self, sh: &mut Shift<N>, s: f64) {
+        let d = s - sh.s;
         let r = self.rho_max * d.abs();
         if r.is_nan() || r > TAYLOR_RADIUS {
-            return self.shift(s);
+            return self.shift_to(sh, s);
         }
-
         if d == 0.0 {
-            return *base;
+            return;
         }
         let n = taylor_terms(r);
-        let mut sh = *base;
         sh.s = s;
         for k in 0..N {
             if self.mult[k] != 0.0 {
@@ -528,7 +548,6 @@ impl<const N: usize> FastMode<N> {
         for j in 0..self.n_terms {
             sh.forced[j] *= exp_taylor(self.mu[j] * d, n);
         }
-        sh
     }
 
     /// The exponentials at offset `s` from those at `a.s` rotated by those of a spacing
@@ -592,37 +611,44 @@ impl<const N: usize> FastMode<N> {
 
     /// Refine a crossing of guard `id` in `(lo, hi]` of a step from `(t, p)` (`pre`: its sign
     /// at `lo`) by safeguarded Newton on the closed form from `start`, each probe shifted from
-    /// the one before (one set of fresh exponentials per crossing, as a rule). Returns the
-    /// final bracket, the probes spent and the exponentials of the last probe; `None` if `id`
-    /// is not a watched guard of this mode.
+    /// the one before (fresh exponentials only for a probe beyond the Taylor radius of the one
+    /// before: on workload W about two of the four probes per crossing). Returns the
+    /// final bracket and the probes spent, and leaves the exponentials of the last probe in
+    /// `near` (moved from where it was); `None` if `id` is not a watched guard of this mode.
     pub(crate) fn refine(
         &self,
         id: usize,
         t: f64,
         p: &FastPoint<N>,
         (lo, hi, pre): (f64, f64, f64),
-        tol: f64,
-        start: f64,
-    ) -> Option<(f64, f64, usize, Shift<N>)> {
+        (tol, start): (f64, f64),
+        near: &mut Shift<N>,
+    ) -> Option<(f64, f64, usize)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
-        let mut near: Option<Shift<N>> = None;
-        let (a, b, evals) = newton_bracket(
+        Some(newton_bracket(
             |s| {
-                let sh = match &near {
-                    Some(b) => self.shift_near(b, s),
-                    None => self.shift(s),
-                };
-                near = Some(sh);
-                self.guard_shifted(g, t, p, &sh)
+                self.shift_near_to(near, s);
+                self.guard_shifted(g, t, p, near)
             },
             lo,
             hi,
             pre,
             tol,
             start,
-        );
-        let near = near.unwrap_or_else(|| self.shift(b));
-        Some((a, b, evals, near))
+        ))
+    }
+
+    /// The state at a shift's offset from `p` (what `state(&shifted(p, sh))` gives, without
+    /// forming the point).
+    #[inline]
+    pub(crate) fn state_shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> crate::model::State<N> {
+        let mut x = crate::model::State::<N>::zeros();
+        for j in 0..self.n_terms {
+            let e = p.ph[j] * sh.forced[j];
+            x += self.c_re[j] * e.re - self.c_im[j] * e.im;
+        }
+        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * sh.hom[k] * self.mult[k]);
+        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
     }
 
     /// The guard `id`'s value and rate at offset `s` of a step starting at `(t, p)`, if it is
