@@ -445,26 +445,32 @@ impl<const N: usize> FastMode<N> {
         FastPoint { z, ph }
     }
 
+    /// `Re Σ_j c_j e_j + Re(V w)`: a state (or its time derivative) from the forcing terms'
+    /// factors `e_j` (their phases, times whatever the caller applies) and the modal factors
+    /// `w_k` (conjugate multiplicity included).
+    #[inline]
+    fn combine(&self, e: impl Fn(usize) -> C, w: impl Fn(usize) -> C) -> crate::model::State<N> {
+        let mut x = crate::model::State::<N>::zeros();
+        for j in 0..self.n_terms {
+            let e = e(j);
+            x += self.c_re[j] * e.re - self.c_im[j] * e.im;
+        }
+        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| w(k));
+        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+    }
+
     /// The state at a point.
     #[inline]
     pub(crate) fn state(&self, p: &FastPoint<N>) -> crate::model::State<N> {
-        let mut x = crate::model::State::<N>::zeros();
-        for j in 0..self.n_terms {
-            x += self.c_re[j] * p.ph[j].re - self.c_im[j] * p.ph[j].im;
-        }
-        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * self.mult[k]);
-        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+        self.combine(|j| p.ph[j], |k| p.z[k] * self.mult[k])
     }
 
     /// The time derivative of the state at a point.
     pub(crate) fn derivative(&self, p: &FastPoint<N>) -> crate::model::State<N> {
-        let mut x = crate::model::State::<N>::zeros();
-        for j in 0..self.n_terms {
-            let e = p.ph[j] * self.mu[j];
-            x += self.c_re[j] * e.re - self.c_im[j] * e.im;
-        }
-        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * self.lambda[k] * self.mult[k]);
-        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+        self.combine(
+            |j| p.ph[j] * self.mu[j],
+            |k| p.z[k] * self.lambda[k] * self.mult[k],
+        )
     }
 
     /// The point `s` after `p`, from the closed form.
@@ -642,13 +648,10 @@ impl<const N: usize> FastMode<N> {
     /// forming the point).
     #[inline]
     pub(crate) fn state_shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> crate::model::State<N> {
-        let mut x = crate::model::State::<N>::zeros();
-        for j in 0..self.n_terms {
-            let e = p.ph[j] * sh.forced[j];
-            x += self.c_re[j] * e.re - self.c_im[j] * e.im;
-        }
-        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| p.z[k] * sh.hom[k] * self.mult[k]);
-        x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
+        self.combine(
+            |j| p.ph[j] * sh.forced[j],
+            |k| p.z[k] * sh.hom[k] * self.mult[k],
+        )
     }
 
     /// The guard `id`'s value and rate at offset `s` of a step starting at `(t, p)`, if it is
