@@ -1,7 +1,9 @@
 //! The half car over 1 km of an ISO 8608 class C road at 20 m/s (a linear-interpolated
-//! profile sampled every 0.05 m: 20,000 knots, each a forcing breakpoint), exact against
-//! Dopri5 at rtol 1e-10, side by side. Before timing, each is scored against Dopri5 at
-//! rtol 1e-13 (the largest state difference over the run on a 10 ms grid), printed.
+//! profile sampled every 0.05 m: 20,000 knots, each a forcing breakpoint), exact (with its
+//! certified steps, the default, and with the certificate off: the paper's scan and generic
+//! detection) against Dopri5 at rtol 1e-10, side by side. Before timing, each is scored
+//! against Dopri5 at rtol 1e-13 (the largest state difference over the run on a 10 ms grid),
+//! printed with the share of certified steps.
 //!
 //! `cargo bench --bench road`
 
@@ -47,9 +49,16 @@ fn half_car_iso_c(c: &mut Criterion) {
             sol.events.len()
         );
     };
+    let mut exact = Exact::new();
+    score("exact", &solve(&car, &mut exact, &ivp, &sampled).unwrap());
+    println!(
+        "exact: {} certified steps, {} uncertified",
+        exact.certified_steps(),
+        exact.uncertified_steps()
+    );
     score(
-        "exact",
-        &solve(&car, &mut Exact::new(), &ivp, &sampled).unwrap(),
+        "exact, certificate off",
+        &solve(&car, &mut Exact::new().certified(false), &ivp, &sampled).unwrap(),
     );
     score(
         "dopri5 1e-10",
@@ -69,6 +78,9 @@ fn half_car_iso_c(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("exact", |b| {
         b.iter(|| solve(&car, &mut Exact::new(), &ivp, &opts).unwrap())
+    });
+    g.bench_function("exact, certificate off", |b| {
+        b.iter(|| solve(&car, &mut Exact::new().certified(false), &ivp, &opts).unwrap())
     });
     g.bench_function("dopri5 1e-10", |b| {
         b.iter(|| {

@@ -642,3 +642,183 @@ fn near_double_crossings_inside_one_step_are_both_found() {
         assert!((a - b).abs() < 1e-11, "{a} vs {b}");
     }
 }
+
+/// The fast oscillator of [`Peak`] about a road that rises linearly, `x'' = -w^2 (x - r(t))`
+/// with `r = c0 + k t` given as a piecewise-linear profile (knots every seventh of a period),
+/// watched relative to the road: `g = x - r(t) - level`. From `x = 1` at rest,
+/// `g = R cos(w t + phi) - level` with `R = |(1 - c0) + i k / w|`, `phi = arg`, so with
+/// `level = R cos(a)` each peak crosses twice, `2 a / w` apart.
+struct RoadPeak {
+    w: f64,
+    level: f64,
+    road: std::sync::Arc<jounce::model::Profile>,
+}
+
+impl HybridSystem<2> for RoadPeak {
+    type Mode = ();
+    fn flow(&self, _m: (), t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -self.w * self.w * (x[0] - self.road.value(t)))
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Either)
+    }
+    fn guard(&self, _m: (), _g: usize, t: f64, x: &State<2>) -> f64 {
+        x[0] - self.road.value(t) - self.level
+    }
+    fn guard_rate(&self, _m: (), _g: usize, t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0] - self.road.derivative(1, t))
+    }
+    fn next_breakpoint(&self, _m: (), t: f64) -> Option<f64> {
+        self.road.next_knot(t)
+    }
+}
+
+impl jounce::model::PiecewiseLinear<2> for RoadPeak {
+    fn matrix(&self, _m: ()) -> nalgebra::SMatrix<f64, 2, 2> {
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -self.w * self.w, 0.0)
+    }
+    fn forcing(&self, _m: ()) -> jounce::model::Forcing<2> {
+        jounce::model::Forcing::none().with_input(
+            self.road.clone(),
+            0,
+            State::<2>::new(0.0, self.w * self.w),
+        )
+    }
+    fn linear_guard(&self, _m: (), _g: usize) -> jounce::model::LinearGuard<2> {
+        let mut g = jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), -self.level);
+        g.time =
+            jounce::model::Forcing::none().with_input(self.road.clone(), 0, State::<1>::new(-1.0));
+        g
+    }
+}
+
+#[test]
+fn near_double_crossings_under_a_road_input_are_both_found_on_certified_steps() {
+    let (w, c0, k): (f64, f64, f64) = (1e4, 0.2, 50.0);
+    let half_gap: f64 = 0.5e-9 * w;
+    let amp = nalgebra::Complex::new(1.0 - c0, k / w);
+    let (r, phi) = (amp.norm(), amp.arg());
+    let period = 2.0 * PI / w;
+    let t_end = 3.5 * period;
+    let knots: Vec<f64> = (0..=28).map(|i| i as f64 * period / 7.0).collect();
+    let values: Vec<f64> = knots.iter().map(|t| c0 + k * t).collect();
+    let sys = RoadPeak {
+        w,
+        level: r * half_gap.cos(),
+        road: std::sync::Arc::new(jounce::model::Profile::linear(&knots, &values).unwrap()),
+    };
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: (),
+    };
+    // g(0) = r cos(phi) - level < 0 (phi > a): the pairs around the peaks m = 1, 2, 3.
+    let mut reference = Vec::new();
+    for m in 1..=3 {
+        let c = 2.0 * PI * m as f64 - phi;
+        reference.extend([(c - half_gap) / w, (c + half_gap) / w]);
+    }
+    let mut exact = Exact::new();
+    let sol = solve(&sys, &mut exact, &ivp, &SolveOptions::default()).unwrap();
+    // Every step certified: the pair around each peak is split at the peak.
+    assert_eq!(exact.uncertified_steps(), 0);
+    assert_eq!(exact.certified_steps(), sol.stats.accepted_steps);
+    let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+    assert_eq!(t.len(), reference.len(), "{t:?} vs {reference:?}");
+    for (a, b) in t.iter().zip(&reference) {
+        // As for `Peak`: a slope of w R sin(a) = 4e-5 per s, so ~1e-16 of x moves a root by
+        // ~2e-12 s.
+        assert!((a - b).abs() < 1e-11, "{a} vs {b}");
+    }
+}
+
+/// `x'' = -x` watched rising through `level = cos(theta0)`, the guard computed as
+/// `(x + B) - (level + B)` with `B = 1000` (a height in absolute coordinates, say), so that its
+/// values are multiples of the spacing of doubles at 1000 (1.1e-13). Started on the level and
+/// moving down, the guard reads exactly zero for the first 1e-13 s or so, dips to
+/// `-1 - level` and rises through zero at `t = 2 pi - 2 theta0`.
+struct Dip {
+    level: f64,
+}
+
+const DIP_OFFSET: f64 = 1000.0;
+
+impl HybridSystem<2> for Dip {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -x[0])
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Rising)
+    }
+    fn guard(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> f64 {
+        (x[0] + DIP_OFFSET) - (self.level + DIP_OFFSET)
+    }
+    fn guard_rate(&self, _m: (), _g: usize, _t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0])
+    }
+}
+
+impl jounce::model::PiecewiseLinear<2> for Dip {
+    fn matrix(&self, _m: ()) -> nalgebra::SMatrix<f64, 2, 2> {
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, 0.0)
+    }
+    fn forcing(&self, _m: ()) -> jounce::model::Forcing<2> {
+        jounce::model::Forcing::none()
+    }
+    fn linear_guard(&self, _m: (), _g: usize) -> jounce::model::LinearGuard<2> {
+        jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), -self.level)
+    }
+}
+
+#[test]
+fn a_crossing_after_a_start_within_rounding_of_zero_is_not_lost_in_the_noise() {
+    // The situation of a wheel that has just left the road (a quarter car with stops on an
+    // ISO 8608 road, found by comparing scans): the touchdown guard starts within rounding of
+    // zero and moving away from it, and the step holds its sign change to the far side. The
+    // root finder, started from the secant through the step's ends (right at the start, as
+    // the start value is ~0), met a zero of the noise there and took it for the crossing; the
+    // real one was lost. The scan step here is long (6 s) so that the whole dip lies in the
+    // first step of the generic scan.
+    let mut missed = Vec::new();
+    for j in 0..12 {
+        let theta0 = 0.3 + 0.05 * j as f64;
+        let x0 = State::<2>::new(theta0.cos(), -theta0.sin());
+        let sys = Dip { level: x0[0] };
+        let expected = 2.0 * PI - 2.0 * theta0;
+        let ivp = Ivp {
+            t0: 0.0,
+            t_end: 6.5,
+            x0,
+            mode: (),
+        };
+        for form in [
+            jounce::exact::FormulationChoice::Modal,
+            jounce::exact::FormulationChoice::Augmented,
+        ] {
+            let sol = solve(
+                &sys,
+                &mut Exact::new()
+                    .certified(false)
+                    .formulation(form)
+                    .scan_step(ScanStep::Fixed(6.0)),
+                &ivp,
+                &SolveOptions::default(),
+            )
+            .unwrap();
+            let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+            // 1e-12 s: the guard's resolution (1.1e-13) over its slope there (sin theta0).
+            if !(t.len() == 1 && (t[0] - expected).abs() < 1e-12) {
+                missed.push((theta0, form, t));
+            }
+        }
+    }
+    assert!(missed.is_empty(), "expected one event each: {missed:?}");
+}

@@ -371,7 +371,11 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
 ) -> Option<(f64, f64, f64)> {
     let t_a = dense.t_start();
     if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
-        return dir.accepts(ls, vr).then_some((sl, sr, ls));
+        if !dir.accepts(ls, vr) {
+            return None;
+        }
+        let lo = clear_of_noise(sys, mode, dense, g, (sl, vl, rl, ls), sr, stats);
+        return Some((lo, sr, ls));
     }
     let (Some(a), Some(b)) = (rl, rr) else {
         return None;
@@ -420,6 +424,58 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     }
     None
 }
+
+/// The left end of a crossing's bracket `[sl, sr]`, moved clear of rounding noise when the
+/// guard starts there within noise of zero and moving away from it, deeper into the
+/// pre-crossing side `ls` (a guard just crossed at a restart, say): the crossing then lies
+/// beyond a turning point, but a root finder on `[sl, sr]` can stop at a sign change of the
+/// noise right at `sl` and lose it. Probes at `sl + delta`, `delta` growing fourfold from
+/// `4 |vl| / |rate|` (at most 24 probes, within the first half of the bracket), take the first
+/// one whose value lies on the pre-crossing side and within a factor two of the growth the rate
+/// predicts (so not noise); otherwise `sl` stays.
+fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    dense: &D,
+    g: usize,
+    (sl, vl, rl, ls): (f64, f64, Option<f64>, f64),
+    sr: f64,
+    stats: &mut Stats,
+) -> f64 {
+    let Some(a) = rl else { return sl };
+    let span = sr - sl;
+    if !(a != 0.0 && sign(a) == ls && vl.abs() <= NOISE_REACH * a.abs() * span) {
+        return sl;
+    }
+    let t_a = dense.t_start();
+    let mut delta = (4.0 * vl.abs() / a.abs()).max(4.0 * f64::EPSILON * (t_a + sl).abs().max(span));
+    for _ in 0..24 {
+        if delta > 0.5 * span {
+            break;
+        }
+        let s = sl + delta;
+        let v = sys.guard(mode, g, t_a + s, &dense.eval(s));
+        stats.guard_evals += 1;
+        let grown = (v - vl).abs();
+        if v != 0.0
+            && sign(v) == ls
+            && grown >= 0.5 * a.abs() * delta
+            && grown <= 2.0 * a.abs() * delta
+        {
+            return s;
+        }
+        if v != 0.0 && sign(v) != ls && v.abs() >= 0.5 * a.abs() * delta {
+            // A genuine crossing this close to the start: the bracket stays.
+            break;
+        }
+        delta *= 4.0;
+    }
+    sl
+}
+
+/// A left bracket end counts as near zero (see [`clear_of_noise`]) when its guard value is
+/// below this fraction of what its rate covers over the bracket.
+const NOISE_REACH: f64 = 1e-6;
 
 #[cfg(test)]
 pub(crate) mod tests {

@@ -21,6 +21,16 @@
 //! certificate (guard, rate and curvature all within rounding of zero) falls back to the driver's
 //! generic scan and is counted ([`Exact::uncertified_steps`]).
 //!
+//! **Certified steps under a road profile.** A mode in modal form whose forcing has a
+//! piecewise-polynomial part (a road profile, in the flow and in the guards) keeps its
+//! closed-form steps (at most the nominal step, ending on knots), and each step gets the same
+//! certificate: between knots the input is a cubic, whose share of the guard's derivatives at
+//! the step's start and of the bounds on its higher derivatives follows from the modal
+//! equations without dividing by an eigenvalue. A step is cut short where the certificate ends
+//! (at a turning point near a tangency), and counted in [`Exact::certified_steps`]. Modes in
+//! the augmented formulation (a wheel in the air) are not covered: their steps are scanned by
+//! the driver's generic detection and count in neither.
+//!
 //! **The paper's scan** (`certified(false)`, and modes the certified scan does not cover):
 //! the analytic solution is scanned with a nominal step
 //! `t_n = 0.1 pi / max(highest natural frequency, forcing frequency)`; the driver's event
@@ -50,7 +60,7 @@ mod scan;
 
 pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
 
-use scan::{FastMode, FastPoint, Shift};
+use scan::{FastMode, FastPoint, InputCert, Shift};
 
 pub use modal::{
     EigenCache, Formulation, FormulationChoice, MAX_FORCING_POWER, MAX_MODAL_CONDITION,
@@ -117,6 +127,7 @@ pub struct Exact<M, const N: usize> {
     anchor: (f64, FastPoint<N>),
     age: usize,
     uncertified: usize,
+    certified_count: usize,
     t: f64,
     x: State<N>,
     dense: ExactDense<N>,
@@ -127,6 +138,9 @@ pub struct Exact<M, const N: usize> {
     phase_age: usize,
     /// The current mode's guard table (modes with a piecewise-polynomial forcing).
     guards: Option<Arc<GuardTable<N>>>,
+    /// The current mode's certificate data (modes in modal form with a piecewise-polynomial
+    /// forcing, see [`InputCert`]).
+    cert: Option<Arc<InputCert<N>>>,
     /// Eigendecompositions shared with other integrators (see [`Exact::eigen_cache`]).
     eigen: Option<Arc<EigenCache>>,
 }
@@ -162,6 +176,7 @@ impl<M, const N: usize> Exact<M, N> {
             anchor: (0.0, FastPoint::zero()),
             age: 0,
             uncertified: 0,
+            certified_count: 0,
             t: 0.0,
             x: State::<N>::zeros(),
             dense: ExactDense::empty(),
@@ -169,6 +184,7 @@ impl<M, const N: usize> Exact<M, N> {
             phase: Vec::new(),
             phase_age: usize::MAX,
             guards: None,
+            cert: None,
             eigen: None,
         }
     }
@@ -206,8 +222,9 @@ impl<M, const N: usize> Exact<M, N> {
 
     /// Use the certified linear-guard scan (the default) or, with `false`, the paper's fixed
     /// scan with the driver's generic guard detection. The certified scan applies to modes in
-    /// modal form whose forcing has at most [`MAX_FAST_TERMS`] harmonic or exponential terms;
-    /// other modes always use the fixed scan.
+    /// modal form whose forcing has at most [`MAX_FAST_TERMS`] harmonic or exponential terms,
+    /// and a piecewise-polynomial part (road profiles: certified closed-form steps, see the
+    /// module documentation); other modes always use the fixed scan.
     pub fn certified(mut self, on: bool) -> Self {
         self.certified = on;
         self.modes.clear();
@@ -219,6 +236,15 @@ impl<M, const N: usize> Exact<M, N> {
     /// was used instead. Counted since creation.
     pub fn uncertified_steps(&self) -> usize {
         self.uncertified
+    }
+
+    /// Steps on which every watched guard was proved to have at most one root (the certified
+    /// scan's steps, and the certified closed-form steps of modes with a piecewise-polynomial
+    /// forcing). Counted since creation; with [`Exact::uncertified_steps`] and the run's step
+    /// count it tells how much of a run the guarantee covered (modes outside the certified
+    /// scan, such as a wheel in the air, count in neither).
+    pub fn certified_steps(&self) -> usize {
+        self.certified_count
     }
 
     /// Skip the check that the model's flow and guards match its matrices.
@@ -242,6 +268,9 @@ struct Prepared<M, const N: usize> {
     /// The watched guards by id, for modes with a piecewise-polynomial forcing (their
     /// crossings are refined by Newton on the closed form).
     guards: Option<Arc<GuardTable<N>>>,
+    /// The certificate's data for the closed-form steps of a mode in modal form with a
+    /// piecewise-polynomial forcing.
+    cert: Option<Arc<InputCert<N>>>,
 }
 
 /// Linear guards by id (`None`: not watched).
@@ -251,8 +280,13 @@ type GuardTable<const N: usize> = Vec<Option<crate::model::LinearGuard<N>>>;
 enum Next<const N: usize> {
     /// The certified scan's data.
     Fast(Arc<FastMode<N>>),
-    /// The closed form and, with a piecewise-polynomial forcing, the guard table.
-    Closed(Arc<ModeSolution<N>>, Option<Arc<GuardTable<N>>>),
+    /// The closed form and, with a piecewise-polynomial forcing, the guard table and (in
+    /// modal form) the certificate's data.
+    Closed(
+        Arc<ModeSolution<N>>,
+        Option<Arc<GuardTable<N>>>,
+        Option<Arc<InputCert<N>>>,
+    ),
 }
 
 impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
@@ -308,14 +342,17 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             &label,
             self.eigen.as_deref(),
         )?;
-        let fast = if self.certified {
+        let (fast, cert) = if self.certified {
             let guards: Vec<_> = (0..sys.guard_count())
                 .filter(|&g| sys.guard_direction(mode, g).is_some())
                 .map(|g| (g, sys.linear_guard(mode, g)))
                 .collect();
-            ms.fast_mode(&guards).map(Arc::new)
+            (
+                ms.fast_mode(&guards).map(Arc::new),
+                ms.input_cert(&guards).map(Arc::new),
+            )
         } else {
-            None
+            (None, None)
         };
         let guards = ms.has_input().then(|| {
             Arc::new(
@@ -332,6 +369,7 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             sol: Arc::new(ms),
             fast,
             guards,
+            cert,
         });
         Ok(self.modes.last().expect("just pushed"))
     }
@@ -425,24 +463,29 @@ where
         // given back: the mode's data are held by the dense output alone.
         let next = match &prepared.fast {
             Some(fm) => Next::Fast(fm.clone()),
-            None => Next::Closed(prepared.sol.clone(), prepared.guards.clone()),
+            None => Next::Closed(
+                prepared.sol.clone(),
+                prepared.guards.clone(),
+                prepared.cert.clone(),
+            ),
         };
         self.h_nominal = Some(h_nominal);
         self.t = t;
         self.x = x;
-        let (ms, guards) = match next {
-            Next::Closed(ms, guards) => (ms, guards),
+        let (ms, guards, cert) = match next {
+            Next::Closed(ms, guards, cert) => (ms, guards, cert),
             Next::Fast(fm) => {
                 self.point = fm.point(t, &x);
                 self.anchor = (t, self.point);
                 self.age = 0;
                 self.dense = ExactDense::fast(fm, t, 0.0, (x, x), self.point, true);
                 self.fast = true;
-                (self.current, self.guards) = (None, None);
+                (self.current, self.guards, self.cert) = (None, None, None);
                 return Ok(());
             }
         };
         self.guards = guards;
+        self.cert = cert;
         self.fast = false;
         let f = ms.forcing_at(t);
         self.dense = ExactDense {
@@ -456,6 +499,7 @@ where
             cache: OnceLock::new(),
             fast: None,
             guards: None,
+            input_certified: false,
         };
         self.current = Some(ms);
         self.phase_age = usize::MAX;
@@ -501,7 +545,7 @@ where
         };
         let t1 = if nominal { self.t + h } else { t_stop };
         check_finite(t1, &x1)?;
-        self.record_step(ms, h, t1, x1, (f0, f1));
+        self.record_step(ms, h, t1, x1, (f0, f1), false);
         Ok(())
     }
 
@@ -524,8 +568,10 @@ where
 
 impl<M, const N: usize> Exact<M, N> {
     /// One scan step of a mode with a piecewise-polynomial forcing: at most the nominal step,
-    /// ending on the next knot (evaluated there from the left). Steps of a precomputed length
-    /// cost a few matrix-vector products; others use the closed form.
+    /// ending on the next knot (evaluated there from the left), and with the certificate (a
+    /// mode in modal form) no longer than the stretch over which every watched guard provably
+    /// has at most one root. Steps of a precomputed length cost a few matrix-vector products;
+    /// others use the closed form.
     fn step_input(
         &mut self,
         ms: Arc<ModeSolution<N>>,
@@ -536,27 +582,45 @@ impl<M, const N: usize> Exact<M, N> {
         self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
         self.budget.take(self.t)?;
         let nominal = self.t + 1.000001 * ms.h_nominal < t_end;
-        let (h, t1) = if nominal {
+        let (mut h, mut t1) = if nominal {
             (ms.h_nominal, self.t + ms.h_nominal)
         } else {
             (t_end - self.t, t_end)
         };
+        let mut on_knot = !nominal && knot.is_some();
+        let mut certified = false;
+        if let Some(cert) = &self.cert {
+            let (t0, x0) = (self.t, self.x);
+            let guards = self.guards.as_deref();
+            let rate = |id: usize, s: f64| input_guard_rates(&ms, guards, id, t0, &x0, s);
+            let (len, ok) = cert.certified_length(t0, &x0, h, rate);
+            if ok {
+                certified = true;
+                self.certified_count += 1;
+                if len < h {
+                    (h, t1, on_knot) = (len, t0 + len, false);
+                }
+            } else {
+                self.uncertified += 1;
+            }
+        }
         let x1 = ms
             .step_precomputed(self.t, &self.x, h)
             .unwrap_or_else(|| ms.eval(self.t, &self.x, h));
         check_finite(t1, &x1)?;
         let f0 = ms.forcing_at(self.t);
-        let f1 = if !nominal && knot.is_some() {
+        let f1 = if on_knot {
             ms.forcing_at(t1.next_down())
         } else {
             ms.forcing_at(t1)
         };
-        self.record_step(ms, h, t1, x1, (f0, f1));
+        self.record_step(ms, h, t1, x1, (f0, f1), certified);
         Ok(())
     }
 
     /// Count a closed-form step of length `h` ending at `(t1, x1)`, keep it as the dense
-    /// output (with the forcing at its ends) and move on to its end.
+    /// output (with the forcing at its ends, and whether its guards are certified) and move on
+    /// to its end.
     fn record_step(
         &mut self,
         ms: Arc<ModeSolution<N>>,
@@ -564,6 +628,7 @@ impl<M, const N: usize> Exact<M, N> {
         t1: f64,
         x1: State<N>,
         (f0, f1): (State<N>, State<N>),
+        input_certified: bool,
     ) {
         self.work.rhs_evals += 1;
         self.work.accepted_steps += 1;
@@ -578,6 +643,7 @@ impl<M, const N: usize> Exact<M, N> {
             cache: OnceLock::new(),
             fast: None,
             guards: self.guards.clone(),
+            input_certified,
         };
         self.t = t1;
         self.x = x1;
@@ -591,6 +657,7 @@ impl<M, const N: usize> Exact<M, N> {
         let Exact {
             budget,
             uncertified,
+            certified_count,
             t,
             x,
             point,
@@ -619,7 +686,9 @@ impl<M, const N: usize> Exact<M, N> {
         budget.check_reach(*t, t_stop, fm.h_max)?;
         budget.take(*t)?;
         let (len, certified) = fm.certified_length(*t, point);
-        if !certified {
+        if certified {
+            *certified_count += 1;
+        } else {
             *uncertified += 1;
         }
         let span = t_stop - *t;
@@ -655,6 +724,28 @@ impl<M, const N: usize> Exact<M, N> {
     }
 }
 
+/// Guard `id`'s first and second time derivatives at offset `s` of a step from `(t0, x0)` of a
+/// mode with a piecewise-polynomial forcing, from the closed form and the flow (`(0, 0)` for a
+/// guard that is not watched). For the certificate's rare cut at a turning point.
+fn input_guard_rates<const N: usize>(
+    ms: &ModeSolution<N>,
+    guards: Option<&GuardTable<N>>,
+    id: usize,
+    t0: f64,
+    x0: &State<N>,
+    s: f64,
+) -> (f64, f64) {
+    let Some(lg) = guards.and_then(|g| g.get(id)).and_then(|g| g.as_ref()) else {
+        return (0.0, 0.0);
+    };
+    let t = t0 + s;
+    let x = if s == 0.0 { *x0 } else { ms.eval(t0, x0, s) };
+    let dx = ms.derivative(t, &x);
+    let ddx = ms.matrix() * dx + ms.forcing().derivative_value(t);
+    let h2 = lg.time.nth_derivative_value(2, t)[0];
+    (lg.rate_at(t, &dx), lg.c.dot(&ddx) + h2)
+}
+
 /// A step of the certified scan: its mode's data, the point at its start, and whether it is
 /// certified.
 #[derive(Debug, Clone)]
@@ -681,6 +772,8 @@ pub struct ExactDense<const N: usize> {
     fast: Option<FastStep<N>>,
     /// The mode's linear guards (steps of modes with a piecewise-polynomial forcing).
     guards: Option<Arc<GuardTable<N>>>,
+    /// A closed-form step whose watched guards each provably have at most one root on it.
+    input_certified: bool,
 }
 
 impl<const N: usize> ExactDense<N> {
@@ -698,6 +791,7 @@ impl<const N: usize> ExactDense<N> {
             cache: OnceLock::new(),
             fast: self.fast.clone(),
             guards: self.guards.clone(),
+            input_certified: self.input_certified,
         }
     }
 
@@ -725,6 +819,7 @@ impl<const N: usize> ExactDense<N> {
                 certified,
             }),
             guards: None,
+            input_certified: false,
         }
     }
 
@@ -741,6 +836,7 @@ impl<const N: usize> ExactDense<N> {
             cache: OnceLock::new(),
             fast: None,
             guards: None,
+            input_certified: false,
         }
     }
 }
@@ -838,7 +934,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         StoredDense::Exact(self.without_cache())
     }
     fn certified_guards(&self) -> bool {
-        self.fast.as_ref().is_some_and(|f| f.certified)
+        self.input_certified || self.fast.as_ref().is_some_and(|f| f.certified)
     }
     fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
         let lg = self.guards.as_ref()?.get(guard)?.as_ref()?;

@@ -6,7 +6,7 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use std::sync::Arc;
 
 use super::input::InputForm;
-use super::scan::{FastGuard, FastMode, LADDER, MAX_FAST_TERMS, cexp, weights};
+use super::scan::{FastGuard, FastMode, InputCert, LADDER, MAX_FAST_TERMS, cexp, weights};
 use crate::error::{Error, Result};
 use crate::model::{Forcing, LinearGuard, State};
 
@@ -796,12 +796,48 @@ impl<const N: usize> ModeSolution<N> {
     /// when the mode is not in modal form or its forcing has powers of t or more than
     /// [`MAX_FAST_TERMS`] terms (the generic scan is used then).
     pub(crate) fn fast_mode(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<FastMode<N>> {
-        let Form::Modal(m) = &self.form else {
-            return None;
-        };
         if self.input.is_some() || guards.iter().any(|(_, g)| !g.time.input.is_empty()) {
             return None;
         }
+        self.modal_scan_data(guards)
+    }
+
+    /// The certificate's data for the steps of a mode in modal form with a
+    /// piecewise-polynomial forcing (see [`InputCert`]); `None` for other modes, or when the
+    /// rest of the forcing or a guard's time terms are outside what the certificate covers.
+    pub(crate) fn input_cert(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<InputCert<N>> {
+        self.input.as_ref()?;
+        let fm = self.modal_scan_data(guards)?;
+        let guard_input = guards
+            .iter()
+            .map(|(_, g)| Forcing {
+                terms: Vec::new(),
+                input: g.time.input.clone(),
+            })
+            .collect();
+        let modal = |b: &State<N>| fm.vinv * b.map(|v| C::new(v, 0.0));
+        let inputs = (self.forcing.input.iter())
+            .map(|i| (i.signal.clone(), i.order, modal(&i.coeff)))
+            .collect();
+        // The polynomial terms the piecewise part takes with it (see `InputForm::split`).
+        let poly = (self.forcing.terms.iter())
+            .filter(|t| t.rate == C::new(0.0, 0.0) && t.power <= 3)
+            .map(|t| (t.power, modal(&t.coeff.map(|c| c.re))))
+            .collect();
+        Some(InputCert {
+            fm,
+            guard_input,
+            inputs,
+            poly,
+        })
+    }
+
+    /// The modal data, exponential forcing terms and watched guards of the certified scan
+    /// (a guard's piecewise-polynomial time terms, and the forcing's, are left to the caller).
+    fn modal_scan_data(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<FastMode<N>> {
+        let Form::Modal(m) = &self.form else {
+            return None;
+        };
         if m.terms.len() > MAX_FAST_TERMS || m.terms.iter().any(|t| t.power != 0) {
             return None;
         }
@@ -985,6 +1021,108 @@ mod tests {
 
     fn prepare(a: SMatrix<f64, 2, 2>, forcing: Forcing<2>) -> Result<ModeSolution<2>> {
         ModeSolution::new(a, forcing, FormulationChoice::Auto, |w| 1.0 / w, "m")
+    }
+
+    /// The certificate of a mode with a piecewise-polynomial forcing: a damped oscillator
+    /// driven through its spring and damper by a cubic-spline road `r` (and a constant load),
+    /// watched by `x - r(t) - c` (the road in the guard too) and by `v`. From random states at
+    /// random times, near tangencies included, every certified stretch holds at most one sign
+    /// change of each guard by an independent dense count on the closed form; nearly every
+    /// start is certified, over stretches that are not negligible.
+    #[test]
+    fn input_certificates_hold_at_most_one_root() {
+        use crate::model::Profile;
+        let (w, zeta) = (40.0, 0.1);
+        let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * zeta * w);
+        let mut seed = 0x9e37_79b9_u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64)
+        };
+        let knots: Vec<f64> = (0..=60).map(|i| i as f64 * 0.05).collect();
+        let heights: Vec<f64> = knots.iter().map(|_| 0.2 * (rnd() - 0.5)).collect();
+        let road = Arc::new(Profile::cubic(&knots, &heights).unwrap());
+        let forcing = Forcing::<2>::none()
+            .with_input(road.clone(), 0, State::<2>::new(0.0, w * w))
+            .with_input(road.clone(), 1, State::<2>::new(0.0, 2.0 * zeta * w))
+            .with(crate::model::ExpPolyTerm::constant(State::<2>::new(
+                0.0, -9.81,
+            )));
+        let ms = prepare(a, forcing).unwrap();
+        let mut ga = LinearGuard::affine(State::<2>::new(1.0, 0.0), 0.004);
+        ga.time = Forcing::none().with_input(road.clone(), 0, State::<1>::new(-1.0));
+        let guards = vec![(0, ga.clone()), (1, LinearGuard::component(1))];
+        let cert = ms.input_cert(&guards).expect("modal with input");
+        let guard_at = |id: usize, t: f64, x: &State<2>| {
+            if id == 0 { ga.eval(t, x) } else { x[1] }
+        };
+        let rate = |t0: f64, x0: State<2>, id: usize, s: f64| {
+            let t = t0 + s;
+            let x = ms.eval(t0, &x0, s);
+            let dx = ms.derivative(t, &x);
+            let ddx = a * dx + ms.forcing().derivative_value(t);
+            if id == 0 {
+                (
+                    dx[0] - road.derivative(1, t),
+                    ddx[0] - road.derivative(2, t),
+                )
+            } else {
+                (dx[1], ddx[1])
+            }
+        };
+        let (mut certified, mut total_len) = (0, 0.0);
+        let trials = 300;
+        for trial in 0..trials {
+            let t0 = 0.1 + 2.7 * rnd();
+            // Up to the next knot (a third of a period at most; longer than the nominal
+            // step, so that the bounds on the higher derivatives matter).
+            let h = road.next_knot(t0).unwrap() - t0;
+            // Random states, a third of them put on a tangency of one guard (value and rate
+            // near zero) at t0.
+            let mut x0 = State::<2>::new(0.001 * (rnd() - 0.5), 0.03 * (rnd() - 0.5));
+            if trial % 3 == 0 {
+                x0[0] = road.value(t0) - 0.004 + 1e-7 * (rnd() - 0.5);
+                x0[1] = road.derivative(1, t0) + 1e-5 * (rnd() - 0.5);
+            } else if trial % 3 == 1 {
+                x0[1] = 1e-6 * (rnd() - 0.5);
+            }
+            let (len, ok) = cert.certified_length(t0, &x0, h, |id, s| rate(t0, x0, id, s));
+            if !ok {
+                continue;
+            }
+            certified += 1;
+            total_len += len / h;
+            for id in 0..2 {
+                let n = 4000;
+                let mut prev = guard_at(id, t0, &x0);
+                let mut changes = 0;
+                for i in 1..=n {
+                    let s = len * i as f64 / n as f64;
+                    let v = guard_at(id, t0 + s, &ms.eval(t0, &x0, s));
+                    if v != 0.0 && prev != 0.0 && v.signum() != prev.signum() {
+                        changes += 1;
+                    }
+                    if v != 0.0 {
+                        prev = v;
+                    }
+                }
+                assert!(
+                    changes <= 1,
+                    "trial {trial}, guard {id}: {changes} roots in {len}"
+                );
+            }
+        }
+        assert!(
+            certified >= trials * 9 / 10,
+            "{certified} of {trials} certified"
+        );
+        assert!(
+            total_len / certified as f64 > 0.05,
+            "{}",
+            total_len / certified as f64
+        );
     }
 
     /// The eigendecomposition cache: a mode prepared with it evaluates bit for bit as one

@@ -185,20 +185,29 @@ impl<const N: usize> ExpSum<N> {
     /// whole of `[0, u]` is monotone. A root of `g'` within rounding of `0` does not cut.
     pub fn turning_point(&self, u: f64) -> f64 {
         let (d0, _) = self.eval_rate(0.0);
-        let (du, _) = self.eval_rate(u);
         let (_, m, _, _) = self.start();
-        if d0.abs() <= ROUND * m[1] || du == 0.0 || d0.signum() == du.signum() {
-            return u;
-        }
-        let rate = |x: f64| {
-            let (d, dd) = self.eval_rate(x);
-            (d, dd, 0.0)
-        };
-        // The piece ends on the far side of the turning point's bracket; g is monotone on
-        // [0, lo] and at most one root of g lies in [lo, hi], so either end is safe.
-        let (_, hi, _) = newton_bracket(rate, 0.0, u, d0.signum(), 4.0 * f64::EPSILON * u, 0.5 * u);
-        hi
+        cut_at_turning(|x| self.eval_rate(x), d0, ROUND * m[1], u)
     }
+}
+
+/// The length of the first monotone piece of `[0, u]`, on which `g''` keeps its sign (so `g'`
+/// has at most one root there), given `rate(s) = (g'(s), g''(s))`, `g'(0) = d0` and the
+/// rounding level `round` of `d0`: if `g'` changes sign, the piece ends at that root
+/// (safeguarded Newton on `g'`), otherwise it is the whole of `[0, u]`. A root of `g'` within
+/// rounding of `0` does not cut.
+fn cut_at_turning(rate: impl Fn(f64) -> (f64, f64), d0: f64, round: f64, u: f64) -> f64 {
+    let (du, _) = rate(u);
+    if d0.abs() <= round || du == 0.0 || d0.signum() == du.signum() {
+        return u;
+    }
+    let rate = |x: f64| {
+        let (d, dd) = rate(x);
+        (d, dd, 0.0)
+    };
+    // The piece ends on the far side of the turning point's bracket; g is monotone on
+    // [0, lo] and at most one root of g lies in [lo, hi], so either end is safe.
+    let (_, hi, _) = newton_bracket(rate, 0.0, u, d0.signum(), 4.0 * f64::EPSILON * u, 0.5 * u);
+    hi
 }
 
 /// The certificate from the derivatives `g` at `s = 0`, the magnitude sums `m` of their terms
@@ -696,6 +705,157 @@ impl<const N: usize> FastMode<N> {
             len = len.min(u);
         }
         (len, certified)
+    }
+}
+
+/// The certificate for the steps of a mode in modal form whose forcing has a
+/// piecewise-polynomial part (a road profile), on the closed-form steps of that mode.
+///
+/// Between knots the forcing's piecewise part is a cubic `sum_j G_j s^j` in the offset from a
+/// step's start, and so is a guard's road term `sum_j q_j s^j`. In modal coordinates
+/// (`gamma_j = V^-1 G_j`) each coordinate obeys `w' = lambda w + sum_j gamma_j s^j`, so its
+/// derivatives at `s = 0` follow by recurrence (`w^(n+1)(0) = lambda w^(n)(0) + n! gamma_n`);
+/// over `[0, H]`, `w'' = e^{lambda s} w''(0) + int_0^s e^{lambda (s - r)} beta'(r) dr` gives
+/// `|w''| <= G (|w''(0)| + H max |beta'|)` with `G = max(1, exp(Re lambda H))`, and the third
+/// derivative the same with `beta''`. These are the bounds of the exponential sum's
+/// certificate (`ExpSum::certify`) with the input's share added; there is no division by
+/// `lambda`, so small eigenvalues need no care.
+#[derive(Debug, Clone)]
+pub(crate) struct InputCert<const N: usize> {
+    /// The mode's modal data, exponential forcing terms and watched guards (their constant,
+    /// linear and exponential time terms folded in).
+    pub(crate) fm: FastMode<N>,
+    /// The piecewise-polynomial part of each watched guard's time term (aligned with
+    /// `fm.guards`; no terms when the guard has none).
+    pub(crate) guard_input: Vec<crate::model::Forcing<1>>,
+    /// The forcing's piecewise-polynomial terms: signal, derivative order and the modal
+    /// coordinates `V^-1 b` of the vector `b` it multiplies.
+    pub(crate) inputs: Vec<(
+        std::sync::Arc<crate::model::Profile>,
+        u32,
+        nalgebra::SVector<C, N>,
+    )>,
+    /// The forcing's polynomial terms `b t^p` (p <= 3): `p` and `V^-1 b`.
+    pub(crate) poly: Vec<(u32, nalgebra::SVector<C, N>)>,
+}
+
+impl<const N: usize> InputCert<N> {
+    /// The modal coordinates `gamma_j = V^-1 G_j` of the piecewise-polynomial forcing's
+    /// Taylor coefficients about `t` (valid up to the next knot).
+    fn modal_input(&self, t: f64) -> [nalgebra::SVector<C, N>; 4] {
+        let mut gam = [nalgebra::SVector::<C, N>::zeros(); 4];
+        for (signal, order, vb) in &self.inputs {
+            let c = crate::model::profile::differentiate(&signal.taylor(t), *order);
+            for (gj, &cj) in gam.iter_mut().zip(&c) {
+                if cj != 0.0 {
+                    *gj += vb * C::new(cj, 0.0);
+                }
+            }
+        }
+        for &(p, ref vb) in &self.poly {
+            // t^p = (t0 + s)^p = sum_j binom(p, j) t0^(p-j) s^j
+            let mut binom = 1.0;
+            for (j, gj) in gam.iter_mut().enumerate().take(p as usize + 1) {
+                *gj += vb * C::new(binom * t.powi(p as i32 - j as i32), 0.0);
+                binom = binom * (p as usize - j) as f64 / (j + 1) as f64;
+            }
+        }
+        gam
+    }
+
+    /// The certified length of a step from `(t, x)` of at most `h` (which must not reach past
+    /// the next knot of any signal): `(length, certified)`; when a guard has no certificate,
+    /// `(h, false)`. `rate(id, s)` gives guard `id`'s first and second time derivatives at
+    /// offset `s`, for the rare cut at a turning point.
+    pub(crate) fn certified_length(
+        &self,
+        t: f64,
+        x: &crate::model::State<N>,
+        h: f64,
+        rate: impl Fn(usize, f64) -> (f64, f64),
+    ) -> (f64, bool) {
+        let fm = &self.fm;
+        let p = fm.point(t, x);
+        let gam = self.modal_input(t);
+        let mut len = h;
+        for (g, gi) in fm.guards.iter().zip(&self.guard_input) {
+            let (d, m, m2, m3) = self.start(g, gi, t, &p, &gam, len);
+            let u = match certify_from(d, m, m2, m3, len, fm.floor) {
+                Certificate::AtMostOne(u) => u,
+                Certificate::Turning(u) => cut_at_turning(|s| rate(g.id, s), d[1], ROUND * m[1], u),
+                Certificate::None => 0.0,
+            };
+            if u < MIN_CERTIFIED * fm.floor {
+                return (h, false);
+            }
+            len = len.min(u);
+        }
+        (len, true)
+    }
+
+    /// `g, g', g''` of guard `g` at the start `(t, p)` of a step, the magnitude sums of their
+    /// terms, and the bounds on the second and third derivatives over `[0, h]` (see
+    /// [`InputCert`]).
+    fn start(
+        &self,
+        g: &FastGuard<N>,
+        gi: &crate::model::Forcing<1>,
+        t: f64,
+        p: &FastPoint<N>,
+        gam: &[nalgebra::SVector<C, N>; 4],
+        h: f64,
+    ) -> ([f64; 3], [f64; 3], f64, f64) {
+        let fm = &self.fm;
+        let q = if gi.input.is_empty() {
+            [0.0; 4]
+        } else {
+            gi.input_taylor(t).map(|v| v[0])
+        };
+        let b = [g.d + g.e * t + q[0], g.e + q[1], q[2], q[3]];
+        let mut d = [b[0], b[1], 2.0 * b[2]];
+        let mut m = [b[0].abs(), b[1].abs(), 2.0 * b[2].abs()];
+        let mut m2 = 2.0 * b[2].abs() + 6.0 * b[3].abs() * h;
+        let mut m3 = 6.0 * b[3].abs();
+        // (Indexed: one coordinate of each of the four modal input vectors per eigenvalue.)
+        #[allow(clippy::needless_range_loop)]
+        for k in 0..N {
+            if fm.mult[k] == 0.0 {
+                continue;
+            }
+            let (l, z, cv) = (fm.lambda[k], p.z[k], g.cv[k]);
+            let gk = [gam[0][k], gam[1][k], gam[2][k], gam[3][k]];
+            let w1 = l * z + gk[0];
+            let w2 = l * w1 + gk[1];
+            let w3 = l * w2 + gk[2] * 2.0;
+            let (a0, a1, a2, a3) = (cv * z, cv * w1, cv * w2, cv * w3);
+            d[0] += a0.re;
+            d[1] += a1.re;
+            d[2] += a2.re;
+            let (acv, al) = (abs(cv), abs(l));
+            let gm = gk.map(abs);
+            let s1 = al * abs(z) + gm[0];
+            m[0] += abs(a0);
+            m[1] += acv * s1;
+            m[2] += acv * (al * s1 + gm[1]);
+            let grow = fm.w_hom[k][0];
+            m2 += grow * (abs(a2) + acv * h * (gm[1] + h * (2.0 * gm[2] + 3.0 * h * gm[3])));
+            m3 += grow * (abs(a3) + acv * h * (2.0 * gm[2] + 6.0 * h * gm[3]));
+        }
+        for j in 0..fm.n_terms {
+            let (a, rho, w) = (g.cc[j] * p.ph[j], fm.mu[j], fm.w_forced[j]);
+            let a1 = a * rho;
+            let a2 = a1 * rho;
+            d[0] += a.re;
+            d[1] += a1.re;
+            d[2] += a2.re;
+            let am = abs(a);
+            m[0] += am;
+            m[1] += am * w[1];
+            m[2] += am * w[2];
+            m2 += am * w[2];
+            m3 += am * w[3];
+        }
+        (d, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
     }
 }
 
