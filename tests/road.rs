@@ -608,3 +608,53 @@ fn ride_fractions_follow_the_event_log() {
         .value;
     assert!(ratio > 0.0 && ratio < 1.5, "{ratio}");
 }
+
+/// The quarter car with stops over 1 km of a rough road (ISO 8608 class E at 20 m/s, 50 s),
+/// where the wheel leaves the road hundreds of times: the exact integrator with its
+/// certificate (the default), with the certificate off, and Dopri5 at rtol 1e-12 log the same
+/// switches. This comparison found a touchdown and lift-off pair, 15 ms apart at 9.23 s, that
+/// one exact scan missed: the touchdown guard started within rounding of zero after the
+/// lift-off, and the root finder took a zero of the noise at the step's start for the crossing.
+#[test]
+fn a_rough_road_logs_the_same_switches_with_and_without_the_certificate_and_with_dopri5() {
+    let mut spec = presets::preset("quarter-car-stops").unwrap();
+    spec.speed = Some(20.0);
+    let iso = HarmonicProfile::iso8608(Iso8608Class::E, 0.011, 2.83, 1000, 1).unwrap();
+    let profile = iso.sampled(1000.0, 0.05, false).unwrap();
+    let car = Vehicle::<4>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap();
+    let ivp = car.description().ivp_at_rest(50.0);
+    let opts = SolveOptions::default();
+    let mut certified = Exact::new();
+    let a = solve(&car, &mut certified, &ivp, &opts).unwrap();
+    let b = solve(&car, &mut Exact::new().certified(false), &ivp, &opts).unwrap();
+    let c = solve(&car, &mut tight(), &ivp, &opts).unwrap();
+    let tyre = car.guard_id("tyre").expect("a tyre guard");
+    let lifts = a.events.iter().filter(|e| e.guards.contains(&tyre)).count();
+    assert!(lifts > 100, "{lifts} tyre events");
+    // Most steps are on the road and certified; the airborne ones are not covered.
+    assert!(
+        certified.certified_steps() * 2 > a.stats.accepted_steps,
+        "{} of {} steps certified",
+        certified.certified_steps(),
+        a.stats.accepted_steps
+    );
+    assert_eq!(certified.uncertified_steps(), 0);
+    // What is compared is the set of switches (none missed, none extra, the same guards in
+    // the same order). The instants themselves agree to ~1e-12 s, except after the crossing
+    // at 35.27 s, which is ill-conditioned (the guard's rate there is 1e-4 per s, so
+    // state differences of 1e-15 move it by ~1e-11 s, and the later instants inherit that;
+    // Dopri5's own error moves it by 1.3e-9 s): hence 1e-9 s between the exact scans.
+    for (name, other, tol) in [("certificate off", &b, 1e-9), ("Dopri5", &c, 1e-8)] {
+        assert_eq!(a.events.len(), other.events.len(), "{name}");
+        let mut worst: f64 = 0.0;
+        for (x, y) in a.events.iter().zip(&other.events) {
+            assert_eq!(x.guards, y.guards, "{name} at {}", x.t);
+            worst = worst.max((x.t - y.t).abs());
+        }
+        assert!(worst < tol, "{name}: worst instant gap {worst:e}");
+        println!(
+            "{name}: {} events, worst instant gap {worst:.2e} s",
+            a.events.len()
+        );
+    }
+}

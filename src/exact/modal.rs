@@ -824,11 +824,23 @@ impl<const N: usize> ModeSolution<N> {
             .filter(|t| t.rate == C::new(0.0, 0.0) && t.power <= 3)
             .map(|t| (t.power, modal(&t.coeff.map(|c| c.re))))
             .collect();
+        let cv_abs = (fm.guards.iter())
+            .map(|g| {
+                std::array::from_fn(|k| {
+                    if fm.mult[k] == 0.0 {
+                        0.0
+                    } else {
+                        g.cv[k].norm()
+                    }
+                })
+            })
+            .collect();
         Some(InputCert {
             fm,
             guard_input,
             inputs,
             poly,
+            cv_abs,
         })
     }
 

@@ -737,6 +737,9 @@ pub(crate) struct InputCert<const N: usize> {
     )>,
     /// The forcing's polynomial terms `b t^p` (p <= 3): `p` and `V^-1 b`.
     pub(crate) poly: Vec<(u32, nalgebra::SVector<C, N>)>,
+    /// `|cv_k|` of each watched guard (aligned with `fm.guards`; zero for the partner of a
+    /// conjugate pair).
+    pub(crate) cv_abs: Vec<[f64; N]>,
 }
 
 impl<const N: usize> InputCert<N> {
@@ -776,10 +779,10 @@ impl<const N: usize> InputCert<N> {
     ) -> (f64, bool) {
         let fm = &self.fm;
         let p = fm.point(t, x);
-        let gam = self.modal_input(t);
+        let coords = self.coordinates(&p, &self.modal_input(t), h);
         let mut len = h;
-        for (g, gi) in fm.guards.iter().zip(&self.guard_input) {
-            let (d, m, m2, m3) = self.start(g, gi, t, &p, &gam, len);
+        for ((g, gi), acv) in fm.guards.iter().zip(&self.guard_input).zip(&self.cv_abs) {
+            let (d, m, m2, m3) = self.start(g, gi, acv, t, &p, &coords, h);
             let u = match certify_from(d, m, m2, m3, len, fm.floor) {
                 Certificate::AtMostOne(u) => u,
                 Certificate::Turning(u) => cut_at_turning(|s| rate(g.id, s), d[1], ROUND * m[1], u),
@@ -793,16 +796,52 @@ impl<const N: usize> InputCert<N> {
         (len, true)
     }
 
+    /// Per eigenvalue (partners of a conjugate pair skipped), the modal coordinate's value and
+    /// first three derivatives at the start of a step from `p` with modal input coefficients
+    /// `gam`, the rounding scales of the first three, and the bounds on the second and third
+    /// derivatives over `[0, h]` (see [`InputCert`]): shared by every guard.
+    fn coordinates(
+        &self,
+        p: &FastPoint<N>,
+        gam: &[nalgebra::SVector<C, N>; 4],
+        h: f64,
+    ) -> [Coordinate; N] {
+        let fm = &self.fm;
+        std::array::from_fn(|k| {
+            if fm.mult[k] == 0.0 {
+                return Coordinate::default();
+            }
+            let (l, z) = (fm.lambda[k], p.z[k]);
+            let gk = [gam[0][k], gam[1][k], gam[2][k], gam[3][k]];
+            let w1 = l * z + gk[0];
+            let w2 = l * w1 + gk[1];
+            let w3 = l * w2 + gk[2] * 2.0;
+            let al = fm.w_hom[k][1] / fm.w_hom[k][0];
+            let gm = gk.map(abs);
+            let r0 = abs(z);
+            let r1 = al * r0 + gm[0];
+            let grow = fm.w_hom[k][0];
+            Coordinate {
+                w: [z, w1, w2],
+                round: [r0, r1, al * r1 + gm[1]],
+                b2: grow * (abs(w2) + h * (gm[1] + h * (2.0 * gm[2] + 3.0 * h * gm[3]))),
+                b3: grow * (abs(w3) + h * (2.0 * gm[2] + 6.0 * h * gm[3])),
+            }
+        })
+    }
+
     /// `g, g', g''` of guard `g` at the start `(t, p)` of a step, the magnitude sums of their
     /// terms, and the bounds on the second and third derivatives over `[0, h]` (see
-    /// [`InputCert`]).
+    /// [`InputCert`]), from the shared per-coordinate data and `acv = |cv_k|`.
+    #[allow(clippy::too_many_arguments)]
     fn start(
         &self,
         g: &FastGuard<N>,
         gi: &crate::model::Forcing<1>,
+        acv: &[f64; N],
         t: f64,
         p: &FastPoint<N>,
-        gam: &[nalgebra::SVector<C, N>; 4],
+        coords: &[Coordinate; N],
         h: f64,
     ) -> ([f64; 3], [f64; 3], f64, f64) {
         let fm = &self.fm;
@@ -816,30 +855,16 @@ impl<const N: usize> InputCert<N> {
         let mut m = [b[0].abs(), b[1].abs(), 2.0 * b[2].abs()];
         let mut m2 = 2.0 * b[2].abs() + 6.0 * b[3].abs() * h;
         let mut m3 = 6.0 * b[3].abs();
-        // (Indexed: one coordinate of each of the four modal input vectors per eigenvalue.)
-        #[allow(clippy::needless_range_loop)]
-        for k in 0..N {
-            if fm.mult[k] == 0.0 {
+        for ((c, cv), &a) in coords.iter().zip(&g.cv).zip(acv) {
+            if a == 0.0 {
                 continue;
             }
-            let (l, z, cv) = (fm.lambda[k], p.z[k], g.cv[k]);
-            let gk = [gam[0][k], gam[1][k], gam[2][k], gam[3][k]];
-            let w1 = l * z + gk[0];
-            let w2 = l * w1 + gk[1];
-            let w3 = l * w2 + gk[2] * 2.0;
-            let (a0, a1, a2, a3) = (cv * z, cv * w1, cv * w2, cv * w3);
-            d[0] += a0.re;
-            d[1] += a1.re;
-            d[2] += a2.re;
-            let (acv, al) = (abs(cv), abs(l));
-            let gm = gk.map(abs);
-            let s1 = al * abs(z) + gm[0];
-            m[0] += abs(a0);
-            m[1] += acv * s1;
-            m[2] += acv * (al * s1 + gm[1]);
-            let grow = fm.w_hom[k][0];
-            m2 += grow * (abs(a2) + acv * h * (gm[1] + h * (2.0 * gm[2] + 3.0 * h * gm[3])));
-            m3 += grow * (abs(a3) + acv * h * (2.0 * gm[2] + 6.0 * h * gm[3]));
+            for n in 0..3 {
+                d[n] += (cv * c.w[n]).re;
+                m[n] += a * c.round[n];
+            }
+            m2 += a * c.b2;
+            m3 += a * c.b3;
         }
         for j in 0..fm.n_terms {
             let (a, rho, w) = (g.cc[j] * p.ph[j], fm.mu[j], fm.w_forced[j]);
@@ -857,6 +882,19 @@ impl<const N: usize> InputCert<N> {
         }
         (d, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
     }
+}
+
+/// One modal coordinate at the start of a step of a mode with a piecewise-polynomial forcing
+/// (see [`InputCert::coordinates`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct Coordinate {
+    /// The value and first two derivatives.
+    w: [C; 3],
+    /// Their rounding scales.
+    round: [f64; 3],
+    /// Bounds on the second and third derivatives over the step.
+    b2: f64,
+    b3: f64,
 }
 
 #[cfg(test)]
