@@ -725,8 +725,9 @@ impl<M, const N: usize> Exact<M, N> {
 }
 
 /// Guard `id`'s first and second time derivatives at offset `s` of a step from `(t0, x0)` of a
-/// mode with a piecewise-polynomial forcing, from the closed form and the flow (`(0, 0)` for a
-/// guard that is not watched). For the certificate's rare cut at a turning point.
+/// mode with a piecewise-polynomial forcing, from the closed form and the flow (NaN for a guard
+/// that is not watched: the certificate then proves nothing). For the certificate's rare cut at
+/// a turning point.
 fn input_guard_rates<const N: usize>(
     ms: &ModeSolution<N>,
     guards: Option<&GuardTable<N>>,
@@ -736,7 +737,7 @@ fn input_guard_rates<const N: usize>(
     s: f64,
 ) -> (f64, f64) {
     let Some(lg) = guards.and_then(|g| g.get(id)).and_then(|g| g.as_ref()) else {
-        return (0.0, 0.0);
+        return (f64::NAN, f64::NAN);
     };
     let t = t0 + s;
     let x = if s == 0.0 { *x0 } else { ms.eval(t0, x0, s) };

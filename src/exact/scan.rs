@@ -66,6 +66,19 @@ fn start_data(
     let mut g = [b0, b1, 0.0];
     let mut m = [b0.abs(), b1.abs(), 0.0];
     let (mut m2, mut m3) = (0.0, 0.0);
+    add_terms(terms, &mut g, &mut m, (&mut m2, &mut m3));
+    (g, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
+}
+
+/// Add the terms `(a, rho, w)` (`Re a e^{rho s}`, bound weights `w`) to the derivatives `g` at
+/// `s = 0`, their magnitude sums `m` and the bounds `m2`, `m3` (see [`start_data`]).
+#[inline]
+fn add_terms(
+    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    g: &mut [f64; 3],
+    m: &mut [f64; 3],
+    (m2, m3): (&mut f64, &mut f64),
+) {
     for (a, rho, w) in terms {
         let a1 = a * rho;
         let a2 = a1 * rho;
@@ -76,10 +89,9 @@ fn start_data(
         m[0] += am;
         m[1] += am * w[1];
         m[2] += am * w[2];
-        m2 += am * w[2];
-        m3 += am * w[3];
+        *m2 += am * w[2];
+        *m3 += am * w[3];
     }
-    (g, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
 }
 
 /// `g`, `g'` and the rounding level of `g` (`4 eps Σ |terms|`) at offset `s`, from the terms
@@ -194,9 +206,13 @@ impl<const N: usize> ExpSum<N> {
 /// has at most one root there), given `rate(s) = (g'(s), g''(s))`, `g'(0) = d0` and the
 /// rounding level `round` of `d0`: if `g'` changes sign, the piece ends at that root
 /// (safeguarded Newton on `g'`), otherwise it is the whole of `[0, u]`. A root of `g'` within
-/// rounding of `0` does not cut.
+/// rounding of `0` does not cut; a rate that is not finite gives no piece (`0`).
 fn cut_at_turning(rate: impl Fn(f64) -> (f64, f64), d0: f64, round: f64, u: f64) -> f64 {
     let (du, _) = rate(u);
+    if !du.is_finite() {
+        // No rate to go by: nothing is certified.
+        return 0.0;
+    }
     if d0.abs() <= round || du == 0.0 || d0.signum() == du.signum() {
         return u;
     }
@@ -866,20 +882,8 @@ impl<const N: usize> InputCert<N> {
             m2 += a * c.b2;
             m3 += a * c.b3;
         }
-        for j in 0..fm.n_terms {
-            let (a, rho, w) = (g.cc[j] * p.ph[j], fm.mu[j], fm.w_forced[j]);
-            let a1 = a * rho;
-            let a2 = a1 * rho;
-            d[0] += a.re;
-            d[1] += a1.re;
-            d[2] += a2.re;
-            let am = abs(a);
-            m[0] += am;
-            m[1] += am * w[1];
-            m[2] += am * w[2];
-            m2 += am * w[2];
-            m3 += am * w[3];
-        }
+        let forced = (0..fm.n_terms).map(|j| (g.cc[j] * p.ph[j], fm.mu[j], fm.w_forced[j]));
+        add_terms(forced, &mut d, &mut m, (&mut m2, &mut m3));
         (d, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
     }
 }
