@@ -21,5 +21,5 @@ pub mod study;
 pub use nalgebra;
 
 pub use error::{Error, Result};
-pub use solution::{Event, EventKind, Samples, Segment, Solution, Stats, StopReason};
+pub use solution::{Event, EventGuards, EventKind, Samples, Segment, Solution, Stats, StopReason};
 pub use solve::{Ivp, SaveAt, SolveOptions, solve, solve_observed};

@@ -118,6 +118,10 @@ pub enum EventKind {
     Stop,
 }
 
+/// The guards of one logged event, lowest id first: inline up to four (no allocation per
+/// event unless more guards cross together); it dereferences to a slice.
+pub type EventGuards = smallvec::SmallVec<[usize; 4]>;
+
 /// One entry of the event log.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Event<M, const N: usize> {
@@ -125,7 +129,7 @@ pub struct Event<M, const N: usize> {
     pub t: f64,
     /// Guards that crossed at this instant (within the time tolerance), lowest id first. Every
     /// one's action was applied, in this order (see [`events`](crate::events)).
-    pub guards: Vec<usize>,
+    pub guards: EventGuards,
     /// Mode before the event.
     pub mode_before: M,
     /// Mode after the event.

@@ -244,7 +244,7 @@ fn record_links<M: Copy, O: Observer<M, N>, const N: usize>(
     for link in &res.links {
         rec.event(Event {
             t: t_ev,
-            guards: link.guards.to_vec(),
+            guards: link.guards.clone(),
             mode_before: link.mode_before,
             mode_after: link.mode_after,
             state_before: link.state_before,

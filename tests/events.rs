@@ -529,5 +529,5 @@ fn work_counter_snapshots() {
 }
 
 const SNAP_OSC_DOPRI: (usize, usize, usize, usize) = (258, 4, 1583, 9);
-const SNAP_CAR_EXACT: (usize, usize, usize, usize) = (116, 0, 116, 20);
+const SNAP_CAR_EXACT: (usize, usize, usize, usize) = (114, 0, 114, 20);
 const SNAP_CAR_DOPRI: (usize, usize, usize, usize) = (6475, 52, 39184, 20);

@@ -178,7 +178,7 @@ fn every_member_of_a_simultaneous_group_acts() {
     ] {
         assert_eq!(sol.events.len(), 1);
         let e = &sol.events[0];
-        assert_eq!(e.guards, vec![0, 1]);
+        assert_eq!(e.guards.as_slice(), &[0, 1]);
         assert!((e.t - 1.0).abs() < 1e-14);
         assert_eq!((e.state_after[1], e.state_after[2]), (10.0, 20.0));
         assert_eq!((sol.x_final[1], sol.x_final[2]), (10.0, 20.0));
@@ -241,13 +241,13 @@ fn a_reset_landing_on_another_surface_fires_it() {
         assert!((e.t - t_ref).abs() < 1e-12, "{}", e.t);
         if k % 2 == 0 {
             assert_eq!(
-                (e.mode_before, e.mode_after, e.guards.clone()),
+                (e.mode_before, e.mode_after, e.guards.to_vec()),
                 (Ab::A, Ab::B, vec![0])
             );
             assert_eq!(e.state_after[0], 2.0);
         } else {
             assert_eq!(
-                (e.mode_before, e.mode_after, e.guards.clone()),
+                (e.mode_before, e.mode_after, e.guards.to_vec()),
                 (Ab::B, Ab::A, vec![1])
             );
             assert_eq!(e.state_after[0], 0.0);

@@ -733,7 +733,7 @@ fn simultaneous_crossings_of_different_elements_compose() {
     let gap = worst_event_gap(&sol, &reference);
     assert!(gap < 1e-12, "{gap:e}");
     for e in &sol.events {
-        assert_eq!(e.guards, vec![0, 1], "at t = {}", e.t);
+        assert_eq!(e.guards.as_slice(), &[0, 1], "at t = {}", e.t);
         let (before, after) = (v.regimes(e.mode_before), v.regimes(e.mode_after));
         assert_eq!(before[2], before[3]);
         assert_eq!(after[2], after[3]);

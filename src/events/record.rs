@@ -238,7 +238,7 @@ mod tests {
         let x = step.eval(0.5);
         rec.event(Event {
             t: 0.5,
-            guards: vec![0],
+            guards: [0].into_iter().collect(),
             mode_before: (),
             mode_after: (),
             state_before: x,

@@ -125,11 +125,11 @@ fn landed_on<S: HybridSystem<N>, const N: usize>(
             && sys.guard_direction(prev.mode_before, g) == sys.guard_direction(mode, g)
             && sys.guard(prev.mode_before, g, t, &prev.state_before) == sys.guard(mode, g, t, x)
     };
+    // (The cheap test first: a guard is rarely exactly zero, and `handled` evaluates two.)
     (0..sys.guard_count())
-        .filter(|&g| !handled(g))
         .filter(|&g| {
             sys.guard_direction(mode, g).is_some_and(|dir| {
-                sys.guard(mode, g, t, x) == 0.0 && {
+                sys.guard(mode, g, t, x) == 0.0 && !handled(g) && {
                     let r = guard_rate_along_flow(sys, mode, g, t, x);
                     r != 0.0 && dir.accepts_rate(r)
                 }

@@ -14,6 +14,12 @@
 //!   root of the right side: no root of `g` there;
 //! - *level 1*: the same for `g'` with `M3`: `g` is strictly monotone there, so it has at most
 //!   one root, and the signs at the two ends of the step decide whether it crosses;
+//! - *level 1, past the extremum*: when `g` starts on the near side of zero (within rounding of
+//!   a root, as after every switch, or moving towards zero), `sigma g` with `sigma` the sign of
+//!   `g'` is bounded below by `sigma g0 + sigma g1 u - M2 u^2 / 2`, positive between the
+//!   parabola's two roots `ua < ub`; with `g` monotone on `[0, ua]`, `[0, ub]` holds at most
+//!   one root, and `ub` lies beyond `g`'s extremum (a sinusoid starting on a root: 2 rad of
+//!   phase instead of the monotone stretch's 1.4);
 //! - *level 2*: near a tangency (`g` and `g'` both small), `g''` keeps its sign over
 //!   `[0, |g''(0)| / M3)`, so `g'` has at most one root there; the step is cut at that turning
 //!   point (found by safeguarded Newton on `g'`) and each part is monotone.
@@ -238,7 +244,22 @@ fn certify_from(g: [f64; 3], m: [f64; 3], m2: f64, m3: f64, h_max: f64, floor: f
     }
     if g[1].abs() > e[1] {
         let s = g[1].signum();
-        best = best.max(concave_root(s * g[1] - e[1], s * g[2] - e[2], m3));
+        let (p0, p1) = (s * g[0] - e[0], s * g[1] - e[1]);
+        let mono = concave_root(p1, s * g[2] - e[2], m3);
+        best = best.max(mono);
+        if p0 <= 0.0 && m2 > 0.0 {
+            // Past the monotone stretch: `s g` is bounded below by `p0 + p1 u - m2 u^2 / 2`,
+            // positive between its roots `ua < ub`; with `g` monotone on `[0, ua]`, at most
+            // one root lies in `[0, ub]` (and it lies in `[0, ua]`).
+            let disc = p1 * p1 + 2.0 * m2 * p0;
+            if disc > 0.0 {
+                let sq = disc.sqrt();
+                let (ua, ub) = (-2.0 * p0 / (p1 + sq), (p1 + sq) / m2);
+                if mono >= ua {
+                    best = best.max(ub);
+                }
+            }
+        }
     }
     if best >= floor.min(h_max) {
         return Certificate::AtMostOne(best.min(h_max));
@@ -731,9 +752,10 @@ impl<const N: usize> FastMode<N> {
 /// step's start, and so is a guard's road term `sum_j q_j s^j`. In modal coordinates
 /// (`gamma_j = V^-1 G_j`) each coordinate obeys `w' = lambda w + sum_j gamma_j s^j`, so its
 /// derivatives at `s = 0` follow by recurrence (`w^(n+1)(0) = lambda w^(n)(0) + n! gamma_n`);
-/// over `[0, H]`, `w'' = e^{lambda s} w''(0) + int_0^s e^{lambda (s - r)} beta'(r) dr` gives
-/// `|w''| <= G (|w''(0)| + H max |beta'|)` with `G = max(1, exp(Re lambda H))`, and the third
-/// derivative the same with `beta''`. These are the bounds of the exponential sum's
+/// over `[0, H]`, `w''` obeys `w''' = lambda w'' + beta''` (`beta = sum_j gamma_j s^j`), so
+/// `w'' = e^{lambda s} w''(0) + int_0^s e^{lambda (s - r)} beta''(r) dr` gives
+/// `|w''| <= G (|w''(0)| + H max |beta''|)` with `G = max(1, exp(Re lambda H))`, and the third
+/// derivative the same with `beta'''`. These are the bounds of the exponential sum's
 /// certificate (`ExpSum::certify`) with the input's share added; there is no division by
 /// `lambda`, so small eigenvalues need no care.
 #[derive(Debug, Clone)]
@@ -840,8 +862,9 @@ impl<const N: usize> InputCert<N> {
             Coordinate {
                 w: [z, w1, w2],
                 round: [r0, r1, al * r1 + gm[1]],
-                b2: grow * (abs(w2) + h * (gm[1] + h * (2.0 * gm[2] + 3.0 * h * gm[3]))),
-                b3: grow * (abs(w3) + h * (2.0 * gm[2] + 6.0 * h * gm[3])),
+                // max |beta''| = 2 |gamma_2| + 6 h |gamma_3|, max |beta'''| = 6 |gamma_3|.
+                b2: grow * (abs(w2) + h * (2.0 * gm[2] + 6.0 * h * gm[3])),
+                b3: grow * (abs(w3) + h * 6.0 * gm[3]),
             }
         })
     }
@@ -990,6 +1013,53 @@ mod tests {
             assert!(n <= 1, "{n} roots in a certified stretch of {len}");
         }
         assert!(certified > 350, "{certified}");
+    }
+
+    /// Starts on a root (the guard just crossed, as after every switch): the certificate may
+    /// reach past the guard's first extremum (`s g` bounded below by its Taylor parabola
+    /// between the parabola's roots), and every such stretch still holds at most one sign
+    /// change of g by an independent dense count: the one at the start.
+    #[test]
+    fn stretches_from_a_root_reach_past_the_extremum_and_hold_one_root() {
+        let mut seed = 0x9e37_79b9_u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut certified, mut past_extremum) = (0, 0);
+        for i in 0..200 {
+            let terms: Vec<(C, C)> = (0..3)
+                .map(|_| {
+                    (
+                        C::new(rnd(), rnd()),
+                        C::new(-2.0 * rnd().abs(), 30.0 * rnd()),
+                    )
+                })
+                .collect();
+            let h = 0.5;
+            // g(0) = 0 up to rounding, then a few ulps either side of it.
+            let b0 = -terms.iter().map(|t| t.0.re).sum::<f64>();
+            let b0 = b0 + (i % 5) as f64 * 2.0 * f64::EPSILON * (rnd() - 0.5);
+            let s = sum(&terms, b0, 0.2 * rnd(), h);
+            let len = match s.certify(h, 1e-3) {
+                Certificate::AtMostOne(u) => u,
+                Certificate::Turning(u) => s.turning_point(u),
+                Certificate::None => continue,
+            };
+            certified += 1;
+            let n = changes(|x| s.eval(x).0, len);
+            assert!(
+                n <= 1,
+                "{n} roots in a certified stretch of {len} from a root"
+            );
+            if changes(|x| s.eval(x).1, len) > 0 {
+                past_extremum += 1;
+            }
+        }
+        assert!(certified > 175, "{certified}");
+        assert!(past_extremum > 50, "{past_extremum} of {certified}");
     }
 
     /// Two roots 1e-9 apart around a minimum of `g = (1 - eps) - cos(w (s - s0))` (w = 1e4,
