@@ -944,6 +944,8 @@ impl<const N: usize> ModeSolution<N> {
             v_re: m.v_re,
             v_im: m.v_im,
             vinv: m.vinv,
+            vinv_re: m.vinv.map(|c| c.re),
+            vinv_im: m.vinv.map(|c| c.im),
             n_terms,
             mu,
             c_re,

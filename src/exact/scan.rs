@@ -322,6 +322,10 @@ pub(crate) struct FastMode<const N: usize> {
     pub(crate) v_re: nalgebra::SMatrix<f64, N, N>,
     pub(crate) v_im: nalgebra::SMatrix<f64, N, N>,
     pub(crate) vinv: nalgebra::SMatrix<C, N, N>,
+    /// `V^-1` split into real and imaginary parts: the modal coordinates of a real vector
+    /// from two real products.
+    pub(crate) vinv_re: nalgebra::SMatrix<f64, N, N>,
+    pub(crate) vinv_im: nalgebra::SMatrix<f64, N, N>,
     pub(crate) n_terms: usize,
     pub(crate) mu: [C; MAX_FAST_TERMS],
     /// Particular solution `Re(c_j e^{mu_j t})`, split.
@@ -487,7 +491,9 @@ impl<const N: usize> FastMode<N> {
             *e = cexp(self.mu[j] * t);
             xp += self.c_re[j] * e.re - self.c_im[j] * e.im;
         }
-        let z = self.vinv * (x - xp).map(|v| C::new(v, 0.0));
+        let r = x - xp;
+        let (z_re, z_im) = (self.vinv_re * r, self.vinv_im * r);
+        let z = nalgebra::SVector::<C, N>::from_fn(|k, _| C::new(z_re[k], z_im[k]));
         FastPoint { z, ph }
     }
 
