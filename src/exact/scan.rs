@@ -985,34 +985,50 @@ mod tests {
         count
     }
 
+    /// A reproducible generator of uniform numbers in `[-1, 1)` (a linear congruential one).
+    fn lcg(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// Three random damped oscillations `(a, rho)`: `|Re rho| <= 2`, `|Im rho| <= 30`.
+    fn random_terms(rnd: &mut impl FnMut() -> f64) -> Vec<(C, C)> {
+        (0..3)
+            .map(|_| {
+                (
+                    C::new(rnd(), rnd()),
+                    C::new(-2.0 * rnd().abs(), 30.0 * rnd()),
+                )
+            })
+            .collect()
+    }
+
+    /// The certified stretch of `s` from 0 (at most `h`; a turning point cuts it), if any.
+    fn certified_len(s: &ExpSum<4>, h: f64) -> Option<f64> {
+        match s.certify(h, 1e-3) {
+            Certificate::AtMostOne(u) => Some(u),
+            Certificate::Turning(u) => Some(s.turning_point(u)),
+            Certificate::None => None,
+        }
+    }
+
     /// On random sums (damped oscillations plus a drift), every certified stretch holds at
     /// most one sign change of g by an independent dense count, and every level-0 certificate
     /// (g's sign kept at the far end) none.
     #[test]
     fn certified_stretches_hold_at_most_one_root() {
-        let mut seed = 0x1234_5678_u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = lcg(0x1234_5678);
         let mut certified = 0;
         for _ in 0..400 {
-            let terms: Vec<(C, C)> = (0..3)
-                .map(|_| {
-                    (
-                        C::new(rnd(), rnd()),
-                        C::new(-2.0 * rnd().abs(), 30.0 * rnd()),
-                    )
-                })
-                .collect();
+            let terms = random_terms(&mut rnd);
             let h = 0.5;
             let s = sum(&terms, 0.3 * rnd(), rnd(), h);
-            let len = match s.certify(h, 1e-3) {
-                Certificate::AtMostOne(u) => u,
-                Certificate::Turning(u) => s.turning_point(u),
-                Certificate::None => continue,
+            let Some(len) = certified_len(&s, h) else {
+                continue;
             };
             certified += 1;
             let n = changes(|x| s.eval(x).0, len);
@@ -1027,32 +1043,17 @@ mod tests {
     /// change of g by an independent dense count: the one at the start.
     #[test]
     fn stretches_from_a_root_reach_past_the_extremum_and_hold_one_root() {
-        let mut seed = 0x9e37_79b9_u64;
-        let mut rnd = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut rnd = lcg(0x9e37_79b9);
         let (mut certified, mut past_extremum) = (0, 0);
         for i in 0..200 {
-            let terms: Vec<(C, C)> = (0..3)
-                .map(|_| {
-                    (
-                        C::new(rnd(), rnd()),
-                        C::new(-2.0 * rnd().abs(), 30.0 * rnd()),
-                    )
-                })
-                .collect();
+            let terms = random_terms(&mut rnd);
             let h = 0.5;
             // g(0) = 0 up to rounding, then a few ulps either side of it.
             let b0 = -terms.iter().map(|t| t.0.re).sum::<f64>();
             let b0 = b0 + (i % 5) as f64 * 2.0 * f64::EPSILON * (rnd() - 0.5);
             let s = sum(&terms, b0, 0.2 * rnd(), h);
-            let len = match s.certify(h, 1e-3) {
-                Certificate::AtMostOne(u) => u,
-                Certificate::Turning(u) => s.turning_point(u),
-                Certificate::None => continue,
+            let Some(len) = certified_len(&s, h) else {
+                continue;
             };
             certified += 1;
             let n = changes(|x| s.eval(x).0, len);
