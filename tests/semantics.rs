@@ -643,6 +643,53 @@ fn near_double_crossings_inside_one_step_are_both_found() {
     }
 }
 
+/// Record-only crossings of [`Peak`]'s level just below the peaks, over three decades of
+/// frequency (14 values) and depths `1 - level` from 1e-14 (45 machine epsilons) to 1e-3 (12
+/// values): each crossing is logged once, at the closed-form instant within what rounding of
+/// `x` (a few ulps) allows over the guard's slope `w sin(a)`. Before the fix in
+/// `Tracks::resume_at`, 135 of these 168 runs logged extra events: a crossing whose guard
+/// read on the pre-crossing side at the resume point (the state there evaluated apart from the
+/// root finder's, so rounded differently) fired again about 1e-13 s later.
+#[test]
+fn record_only_crossings_near_a_peak_are_logged_once_whatever_the_depth() {
+    let mut checked = 0;
+    for iw in 0..14 {
+        let w = 1e2 * 10f64.powf(iw as f64 * 0.25);
+        for id in 0..12 {
+            let depth = 1e-14 * 10f64.powf(id as f64);
+            let level = 1.0 - depth;
+            let a = level.acos();
+            let sys = Peak { w, level };
+            let period = 2.0 * PI / w;
+            let ivp = Ivp {
+                t0: 0.0,
+                t_end: 3.5 * period,
+                x0: State::<2>::new(1.0, 0.0),
+                mode: (),
+            };
+            let sol = solve(&sys, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
+            let mut reference = vec![a / w];
+            for k in 1..=3 {
+                let tk = k as f64 * period;
+                reference.extend([tk - a / w, tk + a / w]);
+            }
+            let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+            assert_eq!(t.len(), 7, "w {w:e}, depth {depth:e}: {t:?}");
+            // x is a closed form of magnitude 1: a few ulps of it over the slope, plus the
+            // rounding of t itself.
+            let allowance = 16.0 * f64::EPSILON / (w * a.sin()) + 4.0 * f64::EPSILON * ivp.t_end;
+            for (got, want) in t.iter().zip(&reference) {
+                assert!(
+                    (got - want).abs() <= allowance,
+                    "w {w:e}, depth {depth:e}: {got} vs {want} (allowance {allowance:e})"
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 14 * 12);
+}
+
 /// The fast oscillator of [`Peak`] about a road that rises linearly, `x'' = -w^2 (x - r(t))`
 /// with `r = c0 + k t` given as a piecewise-linear profile (knots every seventh of a period),
 /// watched relative to the road: `g = x - r(t) - level`. From `x = 1` at rest,

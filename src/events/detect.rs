@@ -142,8 +142,14 @@ impl<const N: usize> Tracks<N> {
                 None
             };
             if let Some(&(_, post)) = handled.iter().find(|h| h.0 == g) {
-                // The located point lies on the post-crossing side (or exactly on zero).
+                // The located point lies on the post-crossing side (or exactly on zero). A
+                // reading on the other side there is rounding (of a state or time evaluated
+                // differently from the root finder's): taken as zero, so that the remembered
+                // post sign decides and the crossing just handled cannot fire again.
                 tr.sign = post;
+                if tr.value != 0.0 && sign(tr.value) != post {
+                    tr.value = 0.0;
+                }
             } else if tr.value != 0.0 {
                 tr.sign = sign(tr.value);
             }
