@@ -643,51 +643,157 @@ fn near_double_crossings_inside_one_step_are_both_found() {
     }
 }
 
-/// Record-only crossings of [`Peak`]'s level just below the peaks, over three decades of
-/// frequency (14 values) and depths `1 - level` from 1e-14 (45 machine epsilons) to 1e-3 (12
-/// values): each crossing is logged once, at the closed-form instant within what rounding of
-/// `x` (a few ulps) allows over the guard's slope `w sin(a)`. Before the fix in
-/// `Tracks::resume_at`, 135 of these 168 runs logged extra events: a crossing whose guard
-/// read on the pre-crossing side at the resume point (the state there evaluated apart from the
-/// root finder's, so rounded differently) fired again about 1e-13 s later.
-#[test]
-fn record_only_crossings_near_a_peak_are_logged_once_whatever_the_depth() {
-    let mut checked = 0;
-    for iw in 0..14 {
-        let w = 1e2 * 10f64.powf(iw as f64 * 0.25);
-        for id in 0..12 {
-            let depth = 1e-14 * 10f64.powf(id as f64);
-            let level = 1.0 - depth;
-            let a = level.acos();
-            let sys = Peak { w, level };
-            let period = 2.0 * PI / w;
-            let ivp = Ivp {
-                t0: 0.0,
-                t_end: 3.5 * period,
-                x0: State::<2>::new(1.0, 0.0),
-                mode: (),
-            };
-            let sol = solve(&sys, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
-            let mut reference = vec![a / w];
-            for k in 1..=3 {
-                let tk = k as f64 * period;
-                reference.extend([tk - a / w, tk + a / w]);
+/// [`Peak`] with a mode that every crossing toggles (`switching`), or record-only crossings;
+/// the guard is watched both ways, or (`directed`) falling in mode `false` and rising in mode
+/// `true`, as a damper's switching surface is.
+struct PeakSwitch {
+    w: f64,
+    level: f64,
+    switching: bool,
+    directed: bool,
+}
+
+impl HybridSystem<2> for PeakSwitch {
+    type Mode = bool;
+    fn flow(&self, _m: bool, _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -self.w * self.w * x[0])
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, m: bool, _g: usize) -> Option<Direction> {
+        Some(match (self.directed, m) {
+            (false, _) => Direction::Either,
+            (true, false) => Direction::Falling,
+            (true, true) => Direction::Rising,
+        })
+    }
+    fn guard(&self, _m: bool, _g: usize, _t: f64, x: &State<2>) -> f64 {
+        x[0] - self.level
+    }
+    fn guard_rate(
+        &self,
+        _m: bool,
+        _g: usize,
+        _t: f64,
+        _x: &State<2>,
+        dx: &State<2>,
+    ) -> Option<f64> {
+        Some(dx[0])
+    }
+    fn on_event(&self, m: bool, _g: usize, _t: f64, x: &State<2>) -> EventAction<bool, 2> {
+        if self.switching {
+            EventAction::Switch {
+                mode: !m,
+                state: *x,
             }
-            let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
-            assert_eq!(t.len(), 7, "w {w:e}, depth {depth:e}: {t:?}");
-            // x is a closed form of magnitude 1: a few ulps of it over the slope, plus the
-            // rounding of t itself.
-            let allowance = 16.0 * f64::EPSILON / (w * a.sin()) + 4.0 * f64::EPSILON * ivp.t_end;
-            for (got, want) in t.iter().zip(&reference) {
-                assert!(
-                    (got - want).abs() <= allowance,
-                    "w {w:e}, depth {depth:e}: {got} vs {want} (allowance {allowance:e})"
-                );
-            }
-            checked += 1;
+        } else {
+            EventAction::Record
         }
     }
-    assert_eq!(checked, 14 * 12);
+}
+
+impl jounce::model::PiecewiseLinear<2> for PeakSwitch {
+    fn matrix(&self, _m: bool) -> nalgebra::SMatrix<f64, 2, 2> {
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -self.w * self.w, 0.0)
+    }
+    fn forcing(&self, _m: bool) -> jounce::model::Forcing<2> {
+        jounce::model::Forcing::none()
+    }
+    fn linear_guard(&self, _m: bool, _g: usize) -> jounce::model::LinearGuard<2> {
+        jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), -self.level)
+    }
+}
+
+/// Crossings of a level just below the peaks of `x'' = -w^2 x` (from `x = 1` at rest, 3.5
+/// periods: 7 crossings), over three decades of frequency (14 values, 1e2 to 1.8e5 rad/s) and
+/// depths `1 - level` from 1e-14 (45 machine epsilons) to 1e-3 (12 values); record-only,
+/// switching both ways and switching one way per mode; the exact integrator with and without
+/// its certificate (the paper's scan with generic detection) and Dopri5 (rtol 1e-12). Every
+/// crossing is found once, at its closed-form instant within what a few ulps of `x` (16 for the
+/// certified scan, 64 for the general closed form, 1e4 for Dopri5) allow over the guard's slope
+/// `w sin(a)` (Dopri5 and the generic scan from depth 1e-9, where the level is clear of the
+/// 1e-12 errors of Dopri5's state). Before the fixes (measured on this grid):
+/// with the certificate, 135 of 168 record-only runs logged extra events about 1e-13 s after a
+/// crossing (the resume point read on the pre side), and 66 of 168 two-way switching runs did
+/// (the event state re-evaluated apart from the root finder's); without it, 8 of 98 two-way
+/// runs stopped as chattering (a restart within rounding of the root taken as a crossing) and 11
+/// of 98 one-way runs lost every crossing after the first peak (a step ending within rounding of
+/// the second root of a pair took the bracket to that root).
+#[test]
+fn crossings_near_a_peak_are_each_found_once_at_any_depth_switching_or_not() {
+    let mut checked = 0;
+    for (switching, directed) in [(false, false), (true, false), (true, true)] {
+        for integrator in 0..3 {
+            for iw in 0..14 {
+                let w = 1e2 * 10f64.powf(iw as f64 * 0.25);
+                for id in 0..12 {
+                    let depth = 1e-14 * 10f64.powf(id as f64);
+                    if integrator > 0 && depth < 1e-9 {
+                        continue;
+                    }
+                    let level = 1.0 - depth;
+                    let a = level.acos();
+                    let sys = PeakSwitch {
+                        w,
+                        level,
+                        switching,
+                        directed,
+                    };
+                    let period = 2.0 * PI / w;
+                    let ivp = Ivp {
+                        t0: 0.0,
+                        t_end: 3.5 * period,
+                        x0: State::<2>::new(1.0, 0.0),
+                        mode: false,
+                    };
+                    let opts = SolveOptions::default();
+                    let (sol, name, ulps) = match integrator {
+                        0 => (solve(&sys, &mut Exact::new(), &ivp, &opts), "exact", 16.0),
+                        // (Its steps' states come from the general closed form, complex modal
+                        // products of the state: up to 33 ulps measured, 64 allowed.)
+                        1 => (
+                            solve(&sys, &mut Exact::new().certified(false), &ivp, &opts),
+                            "exact, certificate off",
+                            64.0,
+                        ),
+                        _ => (
+                            solve(
+                                &sys,
+                                &mut Dopri5::new().tolerances(1e-12, 1e-14),
+                                &ivp,
+                                &opts,
+                            ),
+                            "dopri5",
+                            1e4,
+                        ),
+                    };
+                    let case = format!(
+                        "{name}, switching {switching}, directed {directed}, w {w:e}, depth {depth:e}"
+                    );
+                    let sol = sol.unwrap_or_else(|e| panic!("{case}: {e}"));
+                    assert_eq!(sol.stop, StopReason::Finished, "{case}");
+                    let mut reference = vec![a / w];
+                    for k in 1..=3 {
+                        let tk = k as f64 * period;
+                        reference.extend([tk - a / w, tk + a / w]);
+                    }
+                    let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+                    assert_eq!(t.len(), 7, "{case}: {t:?}");
+                    let allowance =
+                        ulps * f64::EPSILON / (w * a.sin()) + 4.0 * f64::EPSILON * ivp.t_end;
+                    for (got, want) in t.iter().zip(&reference) {
+                        assert!(
+                            (got - want).abs() <= allowance,
+                            "{case}: {got} vs {want} (allowance {allowance:e})"
+                        );
+                    }
+                    checked += 1;
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * (168 + 2 * 98));
 }
 
 /// The fast oscillator of [`Peak`] about a road that rises linearly, `x'' = -w^2 (x - r(t))`

@@ -376,19 +376,29 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     stats: &mut Stats,
 ) -> Option<(f64, f64, f64)> {
     let t_a = dense.t_start();
-    if vr != 0.0 && ls != 0.0 && sign(vr) != ls {
-        if !dir.accepts(ls, vr) {
-            return None;
-        }
+    let plain = vr != 0.0 && ls != 0.0 && sign(vr) != ls;
+    if plain && !dir.accepts(ls, vr) {
+        return None;
+    }
+    // Rates that say the guard turned inside: moving off the pre side at `sl` and back
+    // towards it at `sr`. With a sign change too, the right end may be a second root within
+    // rounding of `sr` (its sign is then noise) with the crossing wanted inside: the extremum
+    // decides, and a crossing before it is bracketed by `[sl, sm]`.
+    let turned =
+        ls != 0.0 && matches!((rl, rr), (Some(a), Some(b)) if sign(a) == -ls && sign(b) == ls);
+    let plain_candidate = |stats: &mut Stats| {
         let lo = clear_of_noise(sys, mode, dense, g, (sl, vl, rl, ls), sr, stats);
-        return Some((lo, sr, ls));
+        Some((lo, sr, ls))
+    };
+    if plain && !turned {
+        return plain_candidate(stats);
+    }
+    if !(turned && (plain || vr == 0.0 || sign(vr) == ls)) {
+        return None;
     }
     let (Some(a), Some(b)) = (rl, rr) else {
         return None;
     };
-    if !(ls != 0.0 && (vr == 0.0 || sign(vr) == ls) && sign(a) == -ls && sign(b) == ls) {
-        return None;
-    }
     // The guard turns back inside [sl, sr]: check its extremum.
     let rate = |s: f64| {
         let (x, dx) = dense.eval_with_derivative(s);
@@ -424,9 +434,12 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     if vm.abs() > graze && sign(vm) != ls {
         if dir.accepts(ls, vm) {
             return Some((sl, sm, ls));
-        } else if dir.accepts(vm, ls) {
+        } else if !plain && dir.accepts(vm, ls) {
             return Some((sm, sr, sign(vm)));
         }
+    }
+    if plain {
+        return plain_candidate(stats);
     }
     None
 }
@@ -471,8 +484,18 @@ fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize
             return s;
         }
         if v != 0.0 && sign(v) != ls && v.abs() >= 0.5 * a.abs() * delta {
-            // A genuine crossing this close to the start: the bracket stays.
-            break;
+            // On the crossing's side already: a genuine crossing this close to the start only
+            // if the guard has turned there (its rate no longer has the start's sign), and
+            // then the bracket stays; with the rate unchanged it is rounding noise (of a
+            // state within ulps of the start), and the probes go on.
+            let (x, dx) = dense.eval_with_derivative(s);
+            stats.guard_evals += 1;
+            let turned = sys
+                .guard_rate(mode, g, t_a + s, &x, &dx)
+                .is_none_or(|r| r == 0.0 || sign(r) != ls);
+            if turned {
+                break;
+            }
         }
         delta *= 4.0;
     }

@@ -206,8 +206,26 @@ pub(crate) fn settle<const N: usize>(
         return done(b, 0.0, xb, evals);
     }
     if b - a > tol && side(fa) == pre && side(fb) == -pre {
-        let br = find_root(|s| eval(s).0, a, fa, b, fb, tol);
-        let mut r = done(br.hi, br.width(), None, evals);
+        // The state of the reported point as `f` gave it with its guard value (`f` may round
+        // differently on another call): the last post-side evaluation, which is where the
+        // bracket's post end last moved.
+        let mut post = xb.map(|x| (b, x));
+        let br = find_root(
+            |s| {
+                let (v, x) = eval(s);
+                if side(v) != pre {
+                    post = Some((s, x));
+                }
+                v
+            },
+            a,
+            fa,
+            b,
+            fb,
+            tol,
+        );
+        let x = post.filter(|p| p.0 == br.hi).map(|p| p.1);
+        let mut r = done(br.hi, br.width(), x, evals);
         r.root_evals = br.evals;
         return r;
     }
