@@ -363,7 +363,9 @@ impl<const N: usize> Tracks<N> {
 /// Whether guard `g` crosses in its direction between two samples `(s, value, rate, sign)` on
 /// the left (the sign is the remembered one where the value is zero) and `(s, value, rate)`
 /// on the right: a change of sign, or a dip through zero and back around a turning point
-/// located from the guard's rate. Returns the bracket and the pre-crossing sign.
+/// located from the guard's rate. A change of sign whose end rates say the guard turned inside
+/// is bracketed up to the turning point when the extremum is across zero (the right end may
+/// sit within rounding of a second root). Returns the bracket and the pre-crossing sign.
 #[allow(clippy::too_many_arguments)]
 fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     sys: &S,
@@ -451,7 +453,9 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
 /// noise right at `sl` and lose it. Probes at `sl + delta`, `delta` growing fourfold from
 /// `4 |vl| / |rate|` (at most 24 probes, within the first half of the bracket), take the first
 /// one whose value lies on the pre-crossing side and within a factor two of the growth the rate
-/// predicts (so not noise); otherwise `sl` stays.
+/// predicts (so not noise); a probe on the crossing's side ends the search (`sl` stays) only
+/// when the guard's rate there has turned too (a genuine crossing this close), not when it
+/// still has the start's sign (noise). Otherwise `sl` stays.
 fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     sys: &S,
     mode: S::Mode,
