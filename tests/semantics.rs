@@ -643,20 +643,30 @@ fn near_double_crossings_inside_one_step_are_both_found() {
     }
 }
 
-/// [`Peak`] with a mode that every crossing toggles (`switching`), or record-only crossings;
-/// the guard is watched both ways, or (`directed`) falling in mode `false` and rising in mode
-/// `true`, as a damper's switching surface is.
-struct PeakSwitch {
+/// `x'' + 2 zeta w x' + w^2 x = f cos(om t)` watched at `level` (`g = x - level`), with a mode
+/// that every crossing toggles (`switching`), or record-only crossings; the guard is watched
+/// both ways, or (`directed`) falling in mode `false` and rising in mode `true`, as a damper's
+/// switching surface is. Both modes have the same flow.
+struct LevelWatch {
     w: f64,
+    zeta: f64,
+    om: f64,
+    f: f64,
     level: f64,
     switching: bool,
     directed: bool,
 }
 
-impl HybridSystem<2> for PeakSwitch {
+impl HybridSystem<2> for LevelWatch {
     type Mode = bool;
-    fn flow(&self, _m: bool, _t: f64, x: &State<2>) -> State<2> {
-        State::<2>::new(x[1], -self.w * self.w * x[0])
+    fn flow(&self, _m: bool, t: f64, x: &State<2>) -> State<2> {
+        let (w, z) = (self.w, self.zeta);
+        let drive = if self.f == 0.0 {
+            0.0
+        } else {
+            self.f * (self.om * t).cos()
+        };
+        State::<2>::new(x[1], -w * w * x[0] - 2.0 * z * w * x[1] + drive)
     }
     fn guard_count(&self) -> usize {
         1
@@ -693,27 +703,87 @@ impl HybridSystem<2> for PeakSwitch {
     }
 }
 
-impl jounce::model::PiecewiseLinear<2> for PeakSwitch {
+impl jounce::model::PiecewiseLinear<2> for LevelWatch {
     fn matrix(&self, _m: bool) -> nalgebra::SMatrix<f64, 2, 2> {
-        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -self.w * self.w, 0.0)
+        let (w, z) = (self.w, self.zeta);
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * z * w)
     }
     fn forcing(&self, _m: bool) -> jounce::model::Forcing<2> {
-        jounce::model::Forcing::none()
+        if self.f == 0.0 {
+            return jounce::model::Forcing::none();
+        }
+        let term = jounce::model::ExpPolyTerm::cos(self.om, State::<2>::new(0.0, self.f));
+        jounce::model::Forcing::none().with(term)
     }
     fn linear_guard(&self, _m: bool, _g: usize) -> jounce::model::LinearGuard<2> {
         jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), -self.level)
     }
 }
 
+/// Run `sys` (an oscillation `x = amp cos(phase(t))` watched at `amp (1 - depth)`) from `ivp`
+/// under the exact integrator with and without its certificate and Dopri5 (rtol 1e-12), and
+/// check the events against `reference`, the closed-form instants: each crossing found once,
+/// within what a few ulps of `x` (32 for the certified scan, 128 for the general closed form,
+/// 1e4 for Dopri5) allow over the guard's slope `slope`. Dopri5 and the certificate-off scan
+/// only from depth 1e-9, where the level is clear of the 1e-12 errors of Dopri5's state.
+/// Returns the runs checked.
+fn check_level_crossings(
+    sys: &LevelWatch,
+    ivp: &Ivp<bool, 2>,
+    (amp, depth, slope): (f64, f64, f64),
+    reference: &[f64],
+) -> usize {
+    let mut checked = 0;
+    let opts = SolveOptions::default();
+    for integrator in 0..3 {
+        if integrator > 0 && depth < 1e-9 {
+            continue;
+        }
+        // (The certificate-off steps' states come from the general closed form, complex modal
+        // products and the forcing's particular solution: up to 108 ulps measured.)
+        let (sol, name, ulps) = match integrator {
+            // (Its root finder stops within 4 ulps of the sum of the guard's terms'
+            // magnitudes, which exceed `amp` where the terms partly cancel: up to 19 ulps of
+            // `amp` measured, on the forced response.)
+            0 => (solve(sys, &mut Exact::new(), ivp, &opts), "exact", 32.0),
+            1 => (
+                solve(sys, &mut Exact::new().certified(false), ivp, &opts),
+                "exact, certificate off",
+                128.0,
+            ),
+            _ => (
+                solve(sys, &mut Dopri5::new().tolerances(1e-12, 1e-14), ivp, &opts),
+                "dopri5",
+                1e4,
+            ),
+        };
+        let case = format!(
+            "{name}, switching {}, directed {}, w {:e}, om {:e}, depth {depth:e}",
+            sys.switching, sys.directed, sys.w, sys.om
+        );
+        let sol = sol.unwrap_or_else(|e| panic!("{case}: {e}"));
+        assert_eq!(sol.stop, StopReason::Finished, "{case}");
+        let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+        assert_eq!(t.len(), reference.len(), "{case}: {t:?} vs {reference:?}");
+        let allowance = ulps * f64::EPSILON * amp / slope + 4.0 * f64::EPSILON * ivp.t_end;
+        for (got, want) in t.iter().zip(reference) {
+            assert!(
+                (got - want).abs() <= allowance,
+                "{case}: {got} vs {want} (allowance {allowance:e})"
+            );
+        }
+        checked += 1;
+    }
+    checked
+}
+
+/// The three watches of a level (record-only, two-way and one-way switching).
+const WATCHES: [(bool, bool); 3] = [(false, false), (true, false), (true, true)];
+
 /// Crossings of a level just below the peaks of `x'' = -w^2 x` (from `x = 1` at rest, 3.5
 /// periods: 7 crossings), over three decades of frequency (14 values, 1e2 to 1.8e5 rad/s) and
-/// depths `1 - level` from 1e-14 (45 machine epsilons) to 1e-3 (12 values); record-only,
-/// switching both ways and switching one way per mode; the exact integrator with and without
-/// its certificate (the paper's scan with generic detection) and Dopri5 (rtol 1e-12). Every
-/// crossing is found once, at its closed-form instant within what a few ulps of `x` (16 for the
-/// certified scan, 64 for the general closed form, 1e4 for Dopri5) allow over the guard's slope
-/// `w sin(a)` (Dopri5 and the generic scan from depth 1e-9, where the level is clear of the
-/// 1e-12 errors of Dopri5's state). Before the fixes (measured on this grid):
+/// depths `1 - level` from 1e-14 (45 machine epsilons) to 1e-3 (12 values), for every watch
+/// and integrator of [`check_level_crossings`]. Before the fixes (measured on this grid):
 /// with the certificate, 135 of 168 record-only runs logged extra events about 1e-13 s after a
 /// crossing (the resume point read on the pre side), and 66 of 168 two-way switching runs did
 /// (the event state re-evaluated apart from the root finder's); without it, 8 of 98 two-way
@@ -723,77 +793,97 @@ impl jounce::model::PiecewiseLinear<2> for PeakSwitch {
 #[test]
 fn crossings_near_a_peak_are_each_found_once_at_any_depth_switching_or_not() {
     let mut checked = 0;
-    for (switching, directed) in [(false, false), (true, false), (true, true)] {
-        for integrator in 0..3 {
-            for iw in 0..14 {
-                let w = 1e2 * 10f64.powf(iw as f64 * 0.25);
-                for id in 0..12 {
-                    let depth = 1e-14 * 10f64.powf(id as f64);
-                    if integrator > 0 && depth < 1e-9 {
-                        continue;
-                    }
-                    let level = 1.0 - depth;
-                    let a = level.acos();
-                    let sys = PeakSwitch {
-                        w,
-                        level,
-                        switching,
-                        directed,
-                    };
-                    let period = 2.0 * PI / w;
-                    let ivp = Ivp {
-                        t0: 0.0,
-                        t_end: 3.5 * period,
-                        x0: State::<2>::new(1.0, 0.0),
-                        mode: false,
-                    };
-                    let opts = SolveOptions::default();
-                    let (sol, name, ulps) = match integrator {
-                        0 => (solve(&sys, &mut Exact::new(), &ivp, &opts), "exact", 16.0),
-                        // (Its steps' states come from the general closed form, complex modal
-                        // products of the state: up to 33 ulps measured, 64 allowed.)
-                        1 => (
-                            solve(&sys, &mut Exact::new().certified(false), &ivp, &opts),
-                            "exact, certificate off",
-                            64.0,
-                        ),
-                        _ => (
-                            solve(
-                                &sys,
-                                &mut Dopri5::new().tolerances(1e-12, 1e-14),
-                                &ivp,
-                                &opts,
-                            ),
-                            "dopri5",
-                            1e4,
-                        ),
-                    };
-                    let case = format!(
-                        "{name}, switching {switching}, directed {directed}, w {w:e}, depth {depth:e}"
-                    );
-                    let sol = sol.unwrap_or_else(|e| panic!("{case}: {e}"));
-                    assert_eq!(sol.stop, StopReason::Finished, "{case}");
-                    let mut reference = vec![a / w];
-                    for k in 1..=3 {
-                        let tk = k as f64 * period;
-                        reference.extend([tk - a / w, tk + a / w]);
-                    }
-                    let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
-                    assert_eq!(t.len(), 7, "{case}: {t:?}");
-                    let allowance =
-                        ulps * f64::EPSILON / (w * a.sin()) + 4.0 * f64::EPSILON * ivp.t_end;
-                    for (got, want) in t.iter().zip(&reference) {
-                        assert!(
-                            (got - want).abs() <= allowance,
-                            "{case}: {got} vs {want} (allowance {allowance:e})"
-                        );
-                    }
-                    checked += 1;
+    for (switching, directed) in WATCHES {
+        for iw in 0..14 {
+            let w = 1e2 * 10f64.powf(iw as f64 * 0.25);
+            for id in 0..12 {
+                let depth = 1e-14 * 10f64.powf(id as f64);
+                let level = 1.0 - depth;
+                let a = level.acos();
+                let sys = LevelWatch {
+                    w,
+                    zeta: 0.0,
+                    om: 0.0,
+                    f: 0.0,
+                    level,
+                    switching,
+                    directed,
+                };
+                let period = 2.0 * PI / w;
+                let ivp = Ivp {
+                    t0: 0.0,
+                    t_end: 3.5 * period,
+                    x0: State::<2>::new(1.0, 0.0),
+                    mode: false,
+                };
+                let mut reference = vec![a / w];
+                for k in 1..=3 {
+                    let tk = k as f64 * period;
+                    reference.extend([tk - a / w, tk + a / w]);
                 }
+                checked += check_level_crossings(&sys, &ivp, (1.0, depth, w * a.sin()), &reference);
             }
         }
     }
     assert_eq!(checked, 3 * (168 + 2 * 98));
+}
+
+/// As above for a damped oscillator (zeta 0.1) driven at 0.4 and 1.7 times its natural
+/// frequency (10 natural frequencies, 10 to 5e3 rad/s; 12 depths), started on its periodic
+/// solution `x = amp cos(om t + phi)` so that the closed-form instants are
+/// `(2 pi k +- a - phi) / om`: the certified scan with a forcing term, the general closed form
+/// with its particular solution, Dopri5. Before the last fix here (two probes in a row clear
+/// of noise before a bracket's left end moves), 59 of 140 record-only and 71 of 140 two-way
+/// switching runs without the certificate logged extra events within 1e-12 s of a crossing.
+#[test]
+fn crossings_near_the_peaks_of_a_forced_response_are_each_found_once() {
+    let mut checked = 0;
+    for (switching, directed) in WATCHES {
+        for iw in 0..10 {
+            let w = 1e1 * 10f64.powf(iw as f64 * 0.3);
+            for r in [0.4, 1.7] {
+                for id in 0..12 {
+                    let depth = 1e-14 * 10f64.powf(id as f64);
+                    let (zeta, om, f) = (0.1, r * w, w * w);
+                    let x = nalgebra::Complex::new(f, 0.0)
+                        / nalgebra::Complex::new(w * w - om * om, 2.0 * zeta * w * om);
+                    let (amp, phi) = (x.norm(), x.arg());
+                    let a = (1.0 - depth).acos();
+                    let sys = LevelWatch {
+                        w,
+                        zeta,
+                        om,
+                        f,
+                        level: amp * (1.0 - depth),
+                        switching,
+                        directed,
+                    };
+                    let t_end = 3.5 * 2.0 * PI / om;
+                    let ivp = Ivp {
+                        t0: 0.0,
+                        t_end,
+                        x0: State::<2>::new(x.re, (nalgebra::Complex::new(0.0, om) * x).re),
+                        mode: false,
+                    };
+                    // Rising crossings at phase -a, falling at +a; a one-way watch starts
+                    // with a falling one.
+                    let mut reference: Vec<(f64, bool)> = (-1..6)
+                        .flat_map(|k| [(-a, true), (a, false)].map(move |(p, up)| (k, p, up)))
+                        .map(|(k, p, up)| ((2.0 * PI * k as f64 + p - phi) / om, up))
+                        .filter(|&(t, _)| t > 0.0 && t < t_end)
+                        .collect();
+                    reference.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    if directed && reference.first().is_some_and(|r| r.1) {
+                        reference.remove(0);
+                    }
+                    let reference: Vec<f64> = reference.iter().map(|r| r.0).collect();
+                    let slope = om * amp * a.sin();
+                    checked += check_level_crossings(&sys, &ivp, (amp, depth, slope), &reference);
+                }
+            }
+        }
+    }
+    assert_eq!(checked, 3 * (240 + 2 * 140));
 }
 
 /// The fast oscillator of [`Peak`] about a road that rises linearly, `x'' = -w^2 (x - r(t))`

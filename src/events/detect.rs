@@ -452,8 +452,8 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
 /// beyond a turning point, but a root finder on `[sl, sr]` can stop at a sign change of the
 /// noise right at `sl` and lose it. Probes at `sl + delta`, `delta` growing fourfold from
 /// `4 |vl| / |rate|` (at most 24 probes, within the first half of the bracket), take the first
-/// one whose value lies on the pre-crossing side and within a factor two of the growth the rate
-/// predicts (so not noise); a probe on the crossing's side ends the search (`sl` stays) only
+/// one whose value, and the value of the probe before it, lie on the pre-crossing side and
+/// within a factor two of the growth the rate predicts (so not noise); a probe on the crossing's side ends the search (`sl` stays) only
 /// when the guard's rate there has turned too (a genuine crossing this close), not when it
 /// still has the start's sign (noise). Otherwise `sl` stays.
 fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
@@ -472,6 +472,9 @@ fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize
     }
     let t_a = dense.t_start();
     let mut delta = (4.0 * vl.abs() / a.abs()).max(4.0 * f64::EPSILON * (t_a + sl).abs().max(span));
+    // Whether the probe before grew as the rate predicts: two in a row (4x apart) are needed,
+    // as one alone can match by chance where the predicted growth is at the noise's level.
+    let mut grew_before = false;
     for _ in 0..24 {
         if delta > 0.5 * span {
             break;
@@ -480,13 +483,14 @@ fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize
         let v = sys.guard(mode, g, t_a + s, &dense.eval(s));
         stats.guard_evals += 1;
         let grown = (v - vl).abs();
-        if v != 0.0
+        let grew = v != 0.0
             && sign(v) == ls
             && grown >= 0.5 * a.abs() * delta
-            && grown <= 2.0 * a.abs() * delta
-        {
+            && grown <= 2.0 * a.abs() * delta;
+        if grew && grew_before {
             return s;
         }
+        grew_before = grew;
         if v != 0.0 && sign(v) != ls && v.abs() >= 0.5 * a.abs() * delta {
             // On the crossing's side already: a genuine crossing this close to the start only
             // if the guard has turned there (its rate no longer has the start's sign), and
