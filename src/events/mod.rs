@@ -38,6 +38,15 @@
 //! cannot fire again at the same instant, while a genuine second crossing an instant later
 //! (with no minimum time gap) is still found.
 //!
+//! Rounding near a crossing: the state kept at an event is the one whose guard value the root
+//! finder read on the post side; where the scan resumes after a record-only event, a reading of
+//! the handled guard on the pre side is taken as zero (its post sign decides); a guard that
+//! starts within rounding of zero and reads on the crossing's side while its rate still points
+//! away is noise, not a crossing (the bracket's left end moves past it once two probes in a row
+//! grow as the rate predicts); and a sign change whose end rates say the guard turned inside the
+//! step is bracketed up to the turning point, since its right end may sit within rounding of a
+//! second root.
+//!
 //! [`Restart::Switch`]: crate::integrators::Restart::Switch
 //! [`Restart::Reset`]: crate::integrators::Restart::Reset
 //!
