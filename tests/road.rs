@@ -658,3 +658,37 @@ fn a_rough_road_logs_the_same_switches_with_and_without_the_certificate_and_with
         );
     }
 }
+
+/// A wheel in the air over a rough road: the `quarter-car-stops` preset over 400 m of ISO 8608
+/// class E at 25 m/s (16 s, about 1,300 switches, many of them lift-offs and touchdowns). In
+/// the air the flow has no road term but the tyre's guard has, and the road can rise by
+/// millimetres between two scan steps: before the exact integrator's steps ended on the
+/// guard's knots there too, it missed four touchdown/lift-off pairs that Dopri5 found (the
+/// first at 1.5598 s, where the wheel then sat 2 mm inside the road for 7 ms). Exact with and
+/// without the certificate and Dopri5 (rtol 1e-12) log the same switches; instants within
+/// 1e-12 s between the exact scans (6.8e-14 s measured) and 1e-10 s of Dopri5 (8.3e-12 s).
+#[test]
+fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
+    let mut spec = presets::preset("quarter-car-stops").unwrap();
+    spec.speed = Some(25.0);
+    let iso = HarmonicProfile::iso8608(Iso8608Class::E, 0.011, 2.83, 1000, 1).unwrap();
+    let profile = iso.sampled(400.0, 0.05, false).unwrap();
+    let car = Vehicle::<4>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap();
+    let ivp = car.description().ivp_at_rest(400.0 / 25.0);
+    let opts = SolveOptions::default();
+    let a = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();
+    let b = solve(&car, &mut Exact::new().certified(false), &ivp, &opts).unwrap();
+    let c = solve(&car, &mut tight(), &ivp, &opts).unwrap();
+    let tyre = car.guard_id("tyre").expect("a tyre guard");
+    let contacts = c.events.iter().filter(|e| e.guards.contains(&tyre)).count();
+    assert!(contacts > 100, "{contacts} tyre events");
+    for (name, other, tol) in [("certificate off", &b, 1e-12), ("Dopri5", &c, 1e-10)] {
+        assert_eq!(a.events.len(), other.events.len(), "{name}");
+        let mut worst: f64 = 0.0;
+        for (x, y) in a.events.iter().zip(&other.events) {
+            assert_eq!(x.guards, y.guards, "{name} at {}", x.t);
+            worst = worst.max((x.t - y.t).abs());
+        }
+        assert!(worst < tol, "{name}: worst instant gap {worst:e}");
+    }
+}

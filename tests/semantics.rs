@@ -1065,3 +1065,127 @@ fn a_crossing_after_a_start_within_rounding_of_zero_is_not_lost_in_the_noise() {
     }
     assert!(missed.is_empty(), "expected one event each: {missed:?}");
 }
+
+/// A ball in free flight (`x'' = -9.81`, from 0.1 m at rest) over a road that is flat but for a
+/// triangular spike 6 cm high and 4 ms long at 0.1 s, watched as `g = x - road(t)`: the flow
+/// has no road term, only the guard has (a wheel in the air over a rough road). The ball clips
+/// the spike (two crossings 2.3 ms apart) and meets the flat road at `sqrt(0.1 / 4.905)` s.
+struct Spike {
+    road: std::sync::Arc<jounce::model::Profile>,
+}
+
+const SPIKE_G: f64 = 9.81;
+
+impl HybridSystem<2> for Spike {
+    type Mode = ();
+    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
+        State::<2>::new(x[1], -SPIKE_G)
+    }
+    fn guard_count(&self) -> usize {
+        1
+    }
+    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+        Some(Direction::Either)
+    }
+    fn guard(&self, _m: (), _g: usize, t: f64, x: &State<2>) -> f64 {
+        x[0] - self.road.value(t)
+    }
+    fn guard_rate(&self, _m: (), _g: usize, t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
+        Some(dx[0] - self.road.derivative(1, t))
+    }
+    fn next_breakpoint(&self, _m: (), t: f64) -> Option<f64> {
+        self.road.next_knot(t)
+    }
+}
+
+impl jounce::model::PiecewiseLinear<2> for Spike {
+    fn matrix(&self, _m: ()) -> nalgebra::SMatrix<f64, 2, 2> {
+        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, 0.0, 0.0)
+    }
+    fn forcing(&self, _m: ()) -> jounce::model::Forcing<2> {
+        jounce::model::Forcing::none().with(jounce::model::ExpPolyTerm::constant(State::<2>::new(
+            0.0, -SPIKE_G,
+        )))
+    }
+    fn linear_guard(&self, _m: (), _g: usize) -> jounce::model::LinearGuard<2> {
+        let road = jounce::model::TimeFunction::none().with_input(
+            self.road.clone(),
+            0,
+            nalgebra::SVector::<f64, 1>::new(-1.0),
+        );
+        jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), 0.0).plus_time(road)
+    }
+}
+
+/// [`Spike`] under every integrator: the three crossings at their closed-form instants (roots
+/// of `0.1 - 4.905 t^2 = road(t)` on each linear piece). Before the exact integrator's steps
+/// ended on the knots of a guard's road term when the flow has none, its 50 ms scan steps
+/// stepped over the spike and saw only the last crossing.
+#[test]
+fn a_road_spike_under_a_body_in_free_flight_is_found_by_every_integrator() {
+    let (t1, h, w) = (0.1, 0.06, 0.002);
+    let knots = [0.0, t1, t1 + w, t1 + 2.0 * w, 0.3];
+    let values = [0.0, 0.0, h, 0.0, 0.0];
+    let sys = Spike {
+        road: std::sync::Arc::new(jounce::model::Profile::linear(&knots, &values).unwrap()),
+    };
+    let k = h / w;
+    let half_g = 0.5 * SPIKE_G;
+    // Rising flank: 0.1 - half_g t^2 = k (t - t1); falling: 0.1 - half_g t^2 = h - k (t - t1 - w).
+    // The smaller root of half_g t^2 + b t + c, in the form free of cancellation for b < 0.
+    let rising = {
+        let c = -0.1 - k * t1;
+        (-k + (k * k - 4.0 * half_g * c).sqrt()) / (2.0 * half_g)
+    };
+    let falling = {
+        let c = h + k * (t1 + w) - 0.1;
+        2.0 * c / (k + (k * k - 4.0 * half_g * c).sqrt())
+    };
+    let reference = [rising, falling, (0.1 / half_g).sqrt()];
+    assert!(reference[0] > t1 && reference[0] < t1 + w);
+    assert!(reference[1] > t1 + w && reference[1] < t1 + 2.0 * w);
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 0.2,
+        x0: State::<2>::new(0.1, 0.0),
+        mode: (),
+    };
+    let opts = SolveOptions::default();
+    // (A free-flight mode has no time scale of its own: the exact integrator asks for a scan
+    // step, here 50 ms, twelve times the spike's length.)
+    let scan = ScanStep::Fixed(0.05);
+    let runs = [
+        (
+            "exact",
+            solve(&sys, &mut Exact::new().scan_step(scan), &ivp, &opts),
+        ),
+        (
+            "exact, certificate off",
+            solve(
+                &sys,
+                &mut Exact::new().scan_step(scan).certified(false),
+                &ivp,
+                &opts,
+            ),
+        ),
+        (
+            "dopri5",
+            solve(
+                &sys,
+                &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                &ivp,
+                &opts,
+            ),
+        ),
+        ("rk4", solve(&sys, &mut Rk4::new(1e-3), &ivp, &opts)),
+    ];
+    for (name, sol) in runs {
+        let sol = sol.unwrap_or_else(|e| panic!("{name}: {e}"));
+        let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
+        assert_eq!(t.len(), 3, "{name}: {t:?} vs {reference:?}");
+        for (got, want) in t.iter().zip(&reference) {
+            // The solution is a quadratic: every method is exact up to rounding.
+            assert!((got - want).abs() < 1e-12, "{name}: {got} vs {want}");
+        }
+    }
+}

@@ -515,13 +515,20 @@ where
             value: "not called".into(),
             why: "restart the integrator before stepping",
         })?;
+        let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
         if ms.has_input() {
-            let knot = sys.next_breakpoint(mode, self.t).filter(|&b| b < t_stop);
             return self.step_input(ms, t_stop, knot);
         }
-        let span = t_stop - self.t;
         self.budget.check_reach(self.t, t_stop, ms.h_nominal)?;
         self.budget.take(self.t)?;
+        // A flow with no piecewise input may still have watched guards with one (the road
+        // under a lifted wheel): the step ends on the guards' next knot too, so that the scan
+        // sees the guard's kinks as every integrator does.
+        let t_stop = match knot {
+            Some(b) if b > self.t => b,
+            _ => t_stop,
+        };
+        let span = t_stop - self.t;
         let nominal = self.t + 1.000001 * ms.h_nominal < t_stop;
         let (h, (x1, f0, f1)) = if nominal {
             if self.phase_age >= PHASE_REFRESH {
