@@ -644,19 +644,29 @@ fn a_rough_road_logs_the_same_switches_with_and_without_the_certificate_and_with
     // at 35.27 s, which is ill-conditioned (the guard's rate there is 1e-4 per s, so
     // state differences of 1e-15 move it by ~1e-11 s, and the later instants inherit that;
     // Dopri5's own error moves it by 1.3e-9 s): hence 1e-9 s between the exact scans.
-    for (name, other, tol) in [("certificate off", &b, 1e-9), ("Dopri5", &c, 1e-8)] {
-        assert_eq!(a.events.len(), other.events.len(), "{name}");
-        let mut worst: f64 = 0.0;
-        for (x, y) in a.events.iter().zip(&other.events) {
-            assert_eq!(x.guards, y.guards, "{name} at {}", x.t);
-            worst = worst.max((x.t - y.t).abs());
-        }
-        assert!(worst < tol, "{name}: worst instant gap {worst:e}");
-        println!(
-            "{name}: {} events, worst instant gap {worst:.2e} s",
-            a.events.len()
-        );
+    assert_same_switches(&a, &b, "certificate off", 1e-9);
+    assert_same_switches(&a, &c, "Dopri5", 1e-8);
+}
+
+/// `a` and `other` (named `name`) log the same switches (none missed, none extra, the same
+/// guards in the same order), at instants within `tol` s.
+fn assert_same_switches<M, const N: usize>(
+    a: &jounce::Solution<M, N>,
+    other: &jounce::Solution<M, N>,
+    name: &str,
+    tol: f64,
+) {
+    assert_eq!(a.events.len(), other.events.len(), "{name}");
+    let mut worst: f64 = 0.0;
+    for (x, y) in a.events.iter().zip(&other.events) {
+        assert_eq!(x.guards, y.guards, "{name} at {}", x.t);
+        worst = worst.max((x.t - y.t).abs());
     }
+    assert!(worst < tol, "{name}: worst instant gap {worst:e}");
+    println!(
+        "{name}: {} events, worst instant gap {worst:.2e} s",
+        a.events.len()
+    );
 }
 
 /// A wheel in the air over a rough road: the `quarter-car-stops` preset over 400 m of ISO 8608
@@ -682,13 +692,6 @@ fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
     let tyre = car.guard_id("tyre").expect("a tyre guard");
     let contacts = c.events.iter().filter(|e| e.guards.contains(&tyre)).count();
     assert!(contacts > 100, "{contacts} tyre events");
-    for (name, other, tol) in [("certificate off", &b, 1e-12), ("Dopri5", &c, 1e-10)] {
-        assert_eq!(a.events.len(), other.events.len(), "{name}");
-        let mut worst: f64 = 0.0;
-        for (x, y) in a.events.iter().zip(&other.events) {
-            assert_eq!(x.guards, y.guards, "{name} at {}", x.t);
-            worst = worst.max((x.t - y.t).abs());
-        }
-        assert!(worst < tol, "{name}: worst instant gap {worst:e}");
-    }
+    assert_same_switches(&a, &b, "certificate off", 1e-12);
+    assert_same_switches(&a, &c, "Dopri5", 1e-10);
 }
