@@ -724,7 +724,8 @@ impl jounce::model::PiecewiseLinear<2> for LevelWatch {
 /// under the exact integrator with and without its certificate and Dopri5 (rtol 1e-12), and
 /// check the events against `reference`, the closed-form instants: each crossing found once,
 /// within what a few ulps of `x` (32 for the certified scan, 128 for the general closed form,
-/// 1e4 for Dopri5) allow over the guard's slope `slope`. Dopri5 and the certificate-off scan
+/// 1e4 for Dopri5; measured worst over both tests 19, 76 and 7,500) allow over the guard's
+/// slope `slope`. Dopri5 and the certificate-off scan
 /// only from depth 1e-9, where the level is clear of the 1e-12 errors of Dopri5's state.
 /// Returns the runs checked.
 fn check_level_crossings(
@@ -740,7 +741,7 @@ fn check_level_crossings(
             continue;
         }
         // (The certificate-off steps' states come from the general closed form, complex modal
-        // products and the forcing's particular solution: up to 108 ulps measured.)
+        // products and the forcing's particular solution: up to 76 ulps measured.)
         let (sol, name, ulps) = match integrator {
             // (Its root finder stops within 4 ulps of the sum of the guard's terms'
             // magnitudes, which exceed `amp` where the terms partly cancel: up to 19 ulps of
