@@ -609,6 +609,16 @@ fn ride_fractions_follow_the_event_log() {
     assert!(ratio > 0.0 && ratio < 1.5, "{ratio}");
 }
 
+/// The `quarter-car-stops` preset at `speed` m/s over `length` m of an ISO 8608 class E road
+/// (1,000 harmonics, seed 1, sampled every 0.05 m).
+fn stops_on_class_e(speed: f64, length: f64) -> jounce::model::Declared<Vehicle<4>, 4> {
+    let mut spec = presets::preset("quarter-car-stops").unwrap();
+    spec.speed = Some(speed);
+    let iso = HarmonicProfile::iso8608(Iso8608Class::E, 0.011, 2.83, 1000, 1).unwrap();
+    let profile = iso.sampled(length, 0.05, false).unwrap();
+    Vehicle::<4>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap()
+}
+
 /// The quarter car with stops over 1 km of a rough road (ISO 8608 class E at 20 m/s, 50 s),
 /// where the wheel leaves the road hundreds of times: the exact integrator with its
 /// certificate (the default), with the certificate off, and Dopri5 at rtol 1e-12 log the same
@@ -617,11 +627,7 @@ fn ride_fractions_follow_the_event_log() {
 /// lift-off, and the root finder took a zero of the noise at the step's start for the crossing.
 #[test]
 fn a_rough_road_logs_the_same_switches_with_and_without_the_certificate_and_with_dopri5() {
-    let mut spec = presets::preset("quarter-car-stops").unwrap();
-    spec.speed = Some(20.0);
-    let iso = HarmonicProfile::iso8608(Iso8608Class::E, 0.011, 2.83, 1000, 1).unwrap();
-    let profile = iso.sampled(1000.0, 0.05, false).unwrap();
-    let car = Vehicle::<4>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap();
+    let car = stops_on_class_e(20.0, 1000.0);
     let ivp = car.description().ivp_at_rest(50.0);
     let opts = SolveOptions::default();
     let mut certified = Exact::new();
@@ -679,11 +685,7 @@ fn assert_same_switches<M, const N: usize>(
 /// 1e-12 s between the exact scans (6.8e-14 s measured) and 1e-10 s of Dopri5 (8.3e-12 s).
 #[test]
 fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
-    let mut spec = presets::preset("quarter-car-stops").unwrap();
-    spec.speed = Some(25.0);
-    let iso = HarmonicProfile::iso8608(Iso8608Class::E, 0.011, 2.83, 1000, 1).unwrap();
-    let profile = iso.sampled(400.0, 0.05, false).unwrap();
-    let car = Vehicle::<4>::system(&spec, Road::surface(Surface::Profile(profile))).unwrap();
+    let car = stops_on_class_e(25.0, 400.0);
     let ivp = car.description().ivp_at_rest(400.0 / 25.0);
     let opts = SolveOptions::default();
     let a = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();

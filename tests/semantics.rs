@@ -568,45 +568,10 @@ fn exact_bouncing_ball_with_the_zeno_guard_off_ends() {
     }
 }
 
-/// A fast harmonic oscillator `x'' = -w^2 x` (w = 1e4 rad/s, from x = 1 at rest) watched at a
-/// level just below its peak, so that each peak crosses it twice, 1e-9 s apart, inside one
-/// exact scan step (3e-5 s long).
-struct Peak {
-    w: f64,
-    level: f64,
-}
-
-impl HybridSystem<2> for Peak {
-    type Mode = ();
-    fn flow(&self, _m: (), _t: f64, x: &State<2>) -> State<2> {
-        State::<2>::new(x[1], -self.w * self.w * x[0])
-    }
-    fn guard_count(&self) -> usize {
-        1
-    }
-    fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
-        Some(Direction::Either)
-    }
-    fn guard(&self, _m: (), _g: usize, _t: f64, x: &State<2>) -> f64 {
-        x[0] - self.level
-    }
-    fn guard_rate(&self, _m: (), _g: usize, _t: f64, _x: &State<2>, dx: &State<2>) -> Option<f64> {
-        Some(dx[0])
-    }
-}
-
-impl jounce::model::PiecewiseLinear<2> for Peak {
-    fn matrix(&self, _m: ()) -> nalgebra::SMatrix<f64, 2, 2> {
-        nalgebra::SMatrix::<f64, 2, 2>::new(0.0, 1.0, -self.w * self.w, 0.0)
-    }
-    fn forcing(&self, _m: ()) -> jounce::model::Forcing<2> {
-        jounce::model::Forcing::none()
-    }
-    fn linear_guard(&self, _m: (), _g: usize) -> jounce::model::LinearGuard<2> {
-        jounce::model::LinearGuard::affine(State::<2>::new(1.0, 0.0), -self.level)
-    }
-}
-
+/// A fast harmonic oscillator `x'' = -w^2 x` (w = 1e4 rad/s, from x = 1 at rest; a
+/// [`LevelWatch`] with neither damping nor forcing, record-only) watched at a level just below
+/// its peak, so that each peak crosses it twice, 1e-9 s apart, inside one exact scan step
+/// (3e-5 s long).
 #[test]
 fn near_double_crossings_inside_one_step_are_both_found() {
     // cos(w t) = level at w t = 2 pi k +- a, a = acos(level); the pair around each peak is
@@ -614,13 +579,21 @@ fn near_double_crossings_inside_one_step_are_both_found() {
     let w: f64 = 1e4;
     let half_gap: f64 = 0.5e-9 * w;
     let level = half_gap.cos();
-    let sys = Peak { w, level };
+    let sys = LevelWatch {
+        w,
+        zeta: 0.0,
+        om: 0.0,
+        f: 0.0,
+        level,
+        switching: false,
+        directed: false,
+    };
     let period = 2.0 * PI / w;
     let ivp = Ivp {
         t0: 0.0,
         t_end: 3.5 * period,
         x0: State::<2>::new(1.0, 0.0),
-        mode: (),
+        mode: false,
     };
     // The first crossing (down through the level just after t = 0) and a pair at each of the
     // peaks k = 1, 2, 3: 7 events in all.
@@ -887,7 +860,8 @@ fn crossings_near_the_peaks_of_a_forced_response_are_each_found_once() {
     assert_eq!(checked, 3 * (240 + 2 * 140));
 }
 
-/// The fast oscillator of [`Peak`] about a road that rises linearly, `x'' = -w^2 (x - r(t))`
+/// The fast oscillator of `near_double_crossings_inside_one_step_are_both_found` about a road
+/// that rises linearly, `x'' = -w^2 (x - r(t))`
 /// with `r = c0 + k t` given as a piecewise-linear profile (knots every seventh of a period),
 /// watched relative to the road: `g = x - r(t) - level`. From `x = 1` at rest,
 /// `g = R cos(w t + phi) - level` with `R = |(1 - c0) + i k / w|`, `phi = arg`, so with
@@ -974,7 +948,7 @@ fn near_double_crossings_under_a_road_input_are_both_found_on_certified_steps() 
     let t: Vec<f64> = sol.events.iter().map(|e| e.t).collect();
     assert_eq!(t.len(), reference.len(), "{t:?} vs {reference:?}");
     for (a, b) in t.iter().zip(&reference) {
-        // As for `Peak`: a slope of w R sin(a) = 4e-5 per s, so ~1e-16 of x moves a root by
+        // As without the road: a slope of w R sin(a) = 4e-5 per s, so ~1e-16 of x moves a root by
         // ~2e-12 s.
         assert!((a - b).abs() < 1e-11, "{a} vs {b}");
     }

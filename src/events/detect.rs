@@ -480,7 +480,8 @@ fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize
             break;
         }
         let s = sl + delta;
-        let v = sys.guard(mode, g, t_a + s, &dense.eval(s));
+        let x = dense.eval(s);
+        let v = sys.guard(mode, g, t_a + s, &x);
         stats.guard_evals += 1;
         let grown = (v - vl).abs();
         let grew = v != 0.0
@@ -496,7 +497,7 @@ fn clear_of_noise<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize
             // if the guard has turned there (its rate no longer has the start's sign), and
             // then the bracket stays; with the rate unchanged it is rounding noise (of a
             // state within ulps of the start), and the probes go on.
-            let (x, dx) = dense.eval_with_derivative(s);
+            let dx = dense.eval_derivative(s);
             stats.guard_evals += 1;
             let turned = sys
                 .guard_rate(mode, g, t_a + s, &x, &dx)
