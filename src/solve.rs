@@ -198,7 +198,7 @@ where
                 (t_now, x_now) = (t_ev, x_minus);
                 break 'steps;
             }
-            tracks.resume_at(sys, mode, dense, cx.s, &cx.guards, &mut stats);
+            tracks.resume_at(sys, mode, dense, cx.s, &x_minus, &cx.guards, &mut stats);
             if at_end {
                 break;
             }

@@ -556,3 +556,61 @@ fn sampling_in_order_agrees_with_pointwise_evaluation() {
         .to_string();
     assert!(err.contains("outside the solved time span"), "{err}");
 }
+
+/// Refinement work per switch on workload W (the paper's car from rest, 30 s at 1 to 20 Hz):
+/// each switch is refined by safeguarded Halley iteration on the closed form, stopped on a
+/// predicted error far below the time tolerance and settled on the system's guard. The issue
+/// asks for 2-3 closed-form evaluations per switch; the mean must stay at most 3 (2.6 when
+/// written; Newton iteration with a probe to confirm convergence took 4.1). Every switch is
+/// also checked against an independent root of the guard, found by bisection on the state
+/// from the mode's own closed form (`ModeSolution::eval`, not the scan's modal shifts): the
+/// reported instant within 4 ulps of t of it (2 when written).
+#[test]
+fn each_switch_costs_at_most_three_closed_form_evaluations() {
+    let (mut evals, mut switches) = (0, 0);
+    for f in [1.0, 2.0, 5.0, 10.0, 20.0] {
+        let car = QuarterCar::new(QuarterCarParams::paper(), f).unwrap();
+        let ivp = car.ivp_from_rest(30.0);
+        let mut ex = Exact::new();
+        let sol = solve(&car, &mut ex, &ivp, &SolveOptions::default()).unwrap();
+        evals += sol.stats.root_evals;
+        switches += sol.events.len();
+        for (i, e) in sol.events.iter().enumerate() {
+            // The mode's closed form from where it began: the previous switch's state after.
+            let (t_a, x_a) = match i {
+                0 => (ivp.t0, ivp.x0),
+                _ => (sol.events[i - 1].t, sol.events[i - 1].state_after),
+            };
+            let ms = ex.mode_solution(&car, e.mode_before).unwrap();
+            let g = |t: f64| ms.eval(t_a, &x_a, t - t_a)[3];
+            let (mut lo, mut hi) = (e.t - 1e-7, e.t + 1e-7);
+            let pre = g(lo).signum();
+            assert_ne!(pre, g(hi).signum(), "{f} Hz, t = {}", e.t);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                if g(mid).signum() == pre {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let ulp = f64::EPSILON * e.t;
+            assert!(
+                (e.t - hi).abs() <= 4.0 * ulp,
+                "{f} Hz: switch at {} vs bisection {} ({:.1} ulps)",
+                e.t,
+                hi,
+                (e.t - hi) / ulp
+            );
+        }
+    }
+    assert_eq!(switches, 2280);
+    let mean = evals as f64 / switches as f64;
+    assert!(
+        mean <= 3.0,
+        "{evals} root evaluations for {switches} switches: {mean:.2} each"
+    );
+}

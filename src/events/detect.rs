@@ -116,36 +116,42 @@ impl<const N: usize> Tracks<N> {
 
     /// Set every guard's memory at offset `s` of the current step, where a crossing that changed
     /// nothing (a record-only event, or a graze) was just handled: the scan goes on from there
-    /// without restarting the integrator. `handled` lists that crossing's guards with their
-    /// post-crossing signs.
+    /// without restarting the integrator. `x` is the state there as the event was located and
+    /// logged (the root finder's own post-side state), so that the guards read here what the
+    /// root finder read; `handled` lists that crossing's guards with their post-crossing signs.
+    #[allow(clippy::too_many_arguments)]
     pub fn resume_at<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
         &mut self,
         sys: &S,
         mode: S::Mode,
         dense: &D,
         s: f64,
+        x: &State<N>,
         handled: &[(usize, f64)],
         stats: &mut Stats,
     ) {
         let t = dense.t_start() + s;
-        let x = dense.eval(s);
-        let dx = dense.eval_derivative(s);
+        let dx = if self.g.iter().any(|tr| tr.dir.is_some() && tr.has_rate) {
+            dense.eval_derivative(s)
+        } else {
+            State::<N>::zeros()
+        };
         for (g, tr) in self.g.iter_mut().enumerate() {
             if tr.dir.is_none() {
                 continue;
             }
-            tr.value = sys.guard(mode, g, t, &x);
+            tr.value = sys.guard(mode, g, t, x);
             stats.guard_evals += 1;
             tr.rate = if tr.has_rate {
-                sys.guard_rate(mode, g, t, &x, &dx)
+                sys.guard_rate(mode, g, t, x, &dx)
             } else {
                 None
             };
             if let Some(&(_, post)) = handled.iter().find(|h| h.0 == g) {
                 // The located point lies on the post-crossing side (or exactly on zero). A
-                // reading on the other side there is rounding (of a state or time evaluated
-                // differently from the root finder's): taken as zero, so that the remembered
-                // post sign decides and the crossing just handled cannot fire again.
+                // reading on the other side there is rounding (a state evaluated apart from the
+                // root finder's, as a step's end state is): taken as zero, so that the
+                // remembered post sign decides and the crossing just handled cannot fire again.
                 tr.sign = post;
                 if tr.value != 0.0 && sign(tr.value) != post {
                     tr.value = 0.0;
@@ -675,7 +681,15 @@ pub(crate) mod tests {
         let first = 0.99f64.asin() - 1.0;
         assert!(tr.candidates[0].hi <= first + 1e-9 || tr.candidates[0].lo <= first);
         // Handled at its root (post sign +): the scan from there finds the way back down.
-        tr.resume_at(&sys, (), &step, first, &[(0, 1.0)], &mut stats);
+        tr.resume_at(
+            &sys,
+            (),
+            &step,
+            first,
+            &step.eval(first),
+            &[(0, 1.0)],
+            &mut stats,
+        );
         tr.detect(
             &sys,
             (),

@@ -240,6 +240,30 @@ mod tests {
     use crate::events::detect::tests::{Levels, SinStep};
     use crate::model::Direction;
 
+    /// A probe that understates its derivatives (it claims `x^3 - 0.1` is a line of slope 1)
+    /// makes the Halley iteration stop on a wrong predicted root; settling on the function
+    /// itself still brackets the true root to the tolerance, post side reported.
+    #[test]
+    fn settling_corrects_a_wrong_predicted_root() {
+        use crate::events::root::{Probe, halley_bracket};
+        let root = 0.1f64.cbrt();
+        let lying = |x: f64| Probe {
+            v: x * x * x - 0.1,
+            d: 1.0,
+            d2: 0.0,
+            d3_max: 0.0,
+            noise: 0.0,
+        };
+        let (lo, hi, _) = halley_bracket(lying, 0.0, 1.0, -1.0, 1e-15, 0.2);
+        assert!((lo - root).abs() > 0.1 && lo == hi, "{lo} {hi}");
+        let f = |s: f64| (s * s * s - 0.1, State::<1>::new(s));
+        let r = settle(f, (lo, hi), (0.0, 1.0, -1.0), 1e-15);
+        assert!(r.width <= 1e-15, "{}", r.width);
+        assert!(f(r.s).0 >= 0.0 && f(r.s - r.width).0 <= 0.0);
+        assert!((r.s - root).abs() <= 1e-15, "{} vs {root}", r.s);
+        assert_eq!(r.x.map(|x| x[0]), Some(r.s));
+    }
+
     #[test]
     fn the_earliest_crossing_wins_and_simultaneous_guards_group() {
         // Guards 0 and 2 cross together at asin(0.5); guard 1 later, at asin(0.8).

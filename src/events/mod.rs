@@ -39,8 +39,9 @@
 //! (with no minimum time gap) is still found.
 //!
 //! Rounding near a crossing: the state kept at an event is the one whose guard value the root
-//! finder read on the post side; where the scan resumes after a record-only event, a reading of
-//! the handled guard on the pre side is taken as zero (its post sign decides); a guard that
+//! finder read on the post side; where the scan resumes after a record-only event, the guards are
+//! read on that same state, and a reading of the handled guard on the pre side (the step's end
+//! state, evaluated apart) is taken as zero (its post sign decides); a guard that
 //! starts within rounding of zero and reads on the crossing's side while its rate still points
 //! away is noise, not a crossing (the bracket's left end moves past it once two probes in a row
 //! grow as the rate predicts); and a sign change whose end rates say the guard turned inside the
@@ -73,8 +74,8 @@ pub use record::Observer;
 pub(crate) use record::Recorder;
 pub use resolve::MAX_CHAIN;
 pub(crate) use resolve::{Resolution, resolve};
-pub(crate) use root::newton_bracket;
 pub use root::{Bracket, find_root};
+pub(crate) use root::{Probe, halley_bracket, newton_bracket};
 pub(crate) use zeno::ZenoMonitor;
 
 use crate::error::{Error, Result, nonzero_count, positive_option};

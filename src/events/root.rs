@@ -183,6 +183,98 @@ pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
     (lo, hi, evals)
 }
 
+/// One probe of a guard's closed form for [`halley_bracket`]: value, first and second time
+/// derivatives, a bound on the third derivative's magnitude near the probe, and the value's
+/// rounding allowance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Probe {
+    pub v: f64,
+    pub d: f64,
+    pub d2: f64,
+    pub d3_max: f64,
+    pub noise: f64,
+}
+
+/// Safeguarded Halley iteration for a root of `f` in `[lo, hi]` with `f(lo)` of sign `pre`,
+/// for callers that check the result on the system's own guard (as
+/// [`settle`](crate::events::settle) does): the returned bracket may be *predicted* rather
+/// than probed.
+///
+/// Each iterate keeps the bracket, as in [`newton_bracket`]; the correction is Halley's
+/// (`-v d / (d^2 - v d2 / 2)`), with a bisection instead when it
+/// leaves the bracket or fails to halve `|f|`. After a correction `delta` the error of the new
+/// point is to leading order at most `(A^2 + B) |delta|^3` with `A = |d2| / (2 |d|)` and
+/// `B = d3_max / (6 |d|)`; when twice that is below a tenth of the closing distance the
+/// iteration stops without probing the new point and returns it as both ends (as for a probe
+/// within the rounding allowance of zero: the caller's settling steps out from it). `evals`
+/// counts the probes.
+pub(crate) fn halley_bracket<F: FnMut(f64) -> Probe>(
+    mut f: F,
+    mut lo: f64,
+    mut hi: f64,
+    pre: f64,
+    tol: f64,
+    start: f64,
+) -> (f64, f64, usize) {
+    let mut evals = 0;
+    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
+    let mut x = if inside(start, lo, hi) {
+        start
+    } else {
+        0.5 * (lo + hi)
+    };
+    let mut v_prev = f64::INFINITY;
+    for _ in 0..200 {
+        if hi - lo <= tol || !inside(x, lo, hi) {
+            break;
+        }
+        let p = f(x);
+        evals += 1;
+        if p.v.abs() <= p.noise {
+            return (x, x, evals);
+        }
+        let on_pre = p.v.signum() == pre;
+        if on_pre {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let w = hi - lo;
+        if w <= tol || lo.next_up() >= hi {
+            break;
+        }
+        let mid = lo + 0.5 * w;
+        // Halley's correction with one division.
+        let step = -p.v * p.d / (p.d * p.d - 0.5 * p.v * p.d2);
+        let next_pt = x + step;
+        let progress = p.v.abs() <= 0.5 * v_prev;
+        v_prev = p.v.abs();
+        let ok = p.d != 0.0 && step.is_finite() && inside(next_pt, lo, hi) && progress;
+        let close = (0.5 * tol).max(2.0 * x.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
+        // The predicted error `2 (A^2 + B) |step|^3` against a tenth of `close`, both sides
+        // times `d^2`.
+        if ok {
+            let k = 0.25 * p.d2 * p.d2 + p.d3_max * p.d.abs() / 6.0;
+            if 2.0 * k * step.abs().powi(3) <= 0.1 * close * p.d * p.d {
+                return (next_pt, next_pt, evals);
+            }
+        }
+        let mut next = if ok { next_pt } else { mid };
+        if (next - x).abs() <= close {
+            // Converged: step just across the root to close the bracket.
+            next = if on_pre { x + close } else { x - close };
+            if !inside(next, lo, hi) {
+                next = mid;
+            }
+        }
+        if !inside(next, lo, hi) {
+            break;
+        }
+        x = next;
+    }
+    (lo, hi, evals)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -205,6 +297,36 @@ mod tests {
         assert!(f(br.lo) <= 0.0 && f(br.hi) >= 0.0);
         assert!(br.width() <= 1e-14);
         assert!((br.hi - 0.3).abs() <= 1e-14);
+    }
+
+    /// `sin x - 1/2` with its exact derivatives and `|g'''| <= 1`: Halley's cubic convergence
+    /// and the predicted stop need fewer probes than Newton from the same start, and the
+    /// predicted point is the root to an ulp.
+    #[test]
+    fn halley_stops_on_a_predicted_root_in_fewer_probes_than_newton() {
+        let root = 0.5f64.asin();
+        let probe = |x: f64| Probe {
+            v: x.sin() - 0.5,
+            d: x.cos(),
+            d2: -x.sin(),
+            d3_max: 1.0,
+            noise: 0.0,
+        };
+        let newton = |x: f64| (x.sin() - 0.5, x.cos(), 0.0);
+        for start in [0.3, 0.6, 0.9] {
+            let (lo, hi, evals) = halley_bracket(probe, 0.0, 1.0, -1.0, 1e-15, start);
+            let (_, _, n_evals) = newton_bracket(newton, 0.0, 1.0, -1.0, 1e-15, start);
+            assert!(
+                evals < n_evals,
+                "from {start}: {evals} vs Newton's {n_evals}"
+            );
+            assert!(evals <= 3, "from {start}: {evals}");
+            assert!(
+                lo <= hi && (lo - root).abs() <= 2.0 * f64::EPSILON,
+                "{lo} {hi}"
+            );
+            assert!((hi - root).abs() <= 2.0 * f64::EPSILON, "{lo} {hi}");
+        }
     }
 
     #[test]

@@ -15,9 +15,13 @@
 //! of a ladder from `t_n / 8` to `64 t_n` in factors of `sqrt(2)` (see below for `t_n`), so that
 //! the modal coordinates and forcing phases are advanced by precomputed rotations; every
 //! [`REFRESH`] steps, and at each step's end time, they are recomputed from the closed form at the
-//! last restart. Crossings are refined by safeguarded Newton on the scalar closed form, each
-//! probe's exponentials a short Taylor shift of the previous one's, and settled on the system's own
-//! guard with states from the same shifts (`DenseOutput::refine_closed_form`). A step with no
+//! last restart. Crossings are refined by safeguarded Halley iteration on the scalar closed form
+//! (its second derivative costs one product per term), each probe's exponentials a short Taylor
+//! shift of the previous one's when near it, stopped without a confirming probe once the error
+//! bound from the third derivative predicts the next point to far below the time tolerance, and
+//! settled on the system's own guard with states from the same shifts
+//! (`DenseOutput::refine_closed_form`): on workload W 2.6 closed-form probes per switch (4.1 with
+//! Newton and a confirming probe). A step with no
 //! certificate (guard, rate and curvature all within rounding of zero) falls back to the driver's
 //! generic scan and is counted ([`Exact::uncertified_steps`]).
 //!

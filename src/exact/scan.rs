@@ -31,7 +31,7 @@
 
 use nalgebra::Complex;
 
-use crate::events::newton_bracket;
+use crate::events::{Probe, halley_bracket, newton_bracket};
 
 type C = Complex<f64>;
 
@@ -637,42 +637,45 @@ impl<const N: usize> FastMode<N> {
         self.rotated(p, &sh.hom, &sh.forced)
     }
 
-    /// Guard `g`'s value, rate and rounding level at a shift's offset of a step from `(t, p)`.
+    /// Guard `g`'s value, first and second derivatives, a bound on the third derivative and
+    /// the rounding level at a shift's offset of a step from `(t, p)`.
     #[inline]
-    fn guard_shifted(
-        &self,
-        g: &FastGuard<N>,
-        t: f64,
-        p: &FastPoint<N>,
-        sh: &Shift<N>,
-    ) -> (f64, f64, f64) {
+    fn guard_shifted(&self, g: &FastGuard<N>, t: f64, p: &FastPoint<N>, sh: &Shift<N>) -> Probe {
         // (Products formed as (c p) e, the association of the scan's own terms, so that the
         // value's rounding is that of `guard_at` at the shift's offset.)
         let lin = (g.d + g.e * t) + g.e * sh.s;
-        let (mut v, mut d, mut mag) = (lin, g.e, lin.abs());
+        let (mut v, mut d, mut d2, mut mag) = (lin, g.e, 0.0, 0.0);
+        let mut term = |ae: C, rho: C| {
+            let ae1 = ae * rho;
+            v += ae.re;
+            d += ae1.re;
+            d2 += (ae1 * rho).re;
+            mag += abs(ae);
+        };
         for k in 0..N {
             if self.mult[k] != 0.0 {
-                let ae = g.cv[k] * p.z[k] * sh.hom[k];
-                v += ae.re;
-                d += (ae * self.lambda[k]).re;
-                mag += abs(ae);
+                term(g.cv[k] * p.z[k] * sh.hom[k], self.lambda[k]);
             }
         }
         for j in 0..self.n_terms {
-            let ae = g.cc[j] * p.ph[j] * sh.forced[j];
-            v += ae.re;
-            d += (ae * self.mu[j]).re;
-            mag += abs(ae);
+            term(g.cc[j] * p.ph[j] * sh.forced[j], self.mu[j]);
         }
-        (v, d, 4.0 * f64::EPSILON * mag)
+        Probe {
+            v,
+            d,
+            d2,
+            d3_max: self.rho_max.powi(3) * mag,
+            noise: 4.0 * f64::EPSILON * (mag + lin.abs()),
+        }
     }
 
     /// Refine a crossing of guard `id` in `(lo, hi]` of a step from `(t, p)` (`pre`: its sign
-    /// at `lo`) by safeguarded Newton on the closed form from `start`, each probe shifted from
-    /// the one before (fresh exponentials only for a probe beyond the Taylor radius of the one
-    /// before: on workload W about two of the four probes per crossing). Returns the
-    /// final bracket and the probes spent, and leaves the exponentials of the last probe in
-    /// `near` (moved from where it was); `None` if `id` is not a watched guard of this mode.
+    /// at `lo`) by safeguarded Halley iteration on the closed form from `start`, each probe
+    /// shifted from the one before (fresh exponentials only for a probe beyond the Taylor
+    /// radius of the one before). Returns the final bracket, which may be predicted rather
+    /// than probed (see [`halley_bracket`]: the caller settles it on the system's guard), and
+    /// the probes spent, and leaves the exponentials of the last probe in `near` (moved from
+    /// where it was); `None` if `id` is not a watched guard of this mode.
     pub(crate) fn refine(
         &self,
         id: usize,
@@ -683,7 +686,7 @@ impl<const N: usize> FastMode<N> {
         near: &mut Shift<N>,
     ) -> Option<(f64, f64, usize)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
-        Some(newton_bracket(
+        Some(halley_bracket(
             |s| {
                 self.shift_near_to(near, s);
                 self.guard_shifted(g, t, p, near)

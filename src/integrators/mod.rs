@@ -75,8 +75,9 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     /// guard `system_guard(s, x)` reads on the pre and the post side. Returns `None` (the
     /// default) when the dense output has no closed form of the guard; the driver then runs
     /// safeguarded Newton on [`guard_closed_form`](Self::guard_closed_form) or its bracketing
-    /// root finder, with states from [`eval`](Self::eval). The exact integrator shares the
-    /// exponentials between successive probes.
+    /// root finder, with states from [`eval`](Self::eval). The exact integrator runs
+    /// safeguarded Halley iteration with a predicted stop and shares the exponentials between
+    /// successive probes.
     fn refine_closed_form(
         &self,
         _guard: usize,
