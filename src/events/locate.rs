@@ -44,25 +44,16 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         }
         let g = c.guard;
         let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
-        // On a closed form of the guard when the dense output has one: its own refinement,
-        // else Newton on it; both start from the secant through the bracket's ends (the
-        // scan's values when it saw a plain sign change, else the closed form's). Without
-        // one, the bracketing root finder on the system's guard.
+        // On a closed form of the guard when the dense output has one, from the secant
+        // through the bracket's ends (the scan's values when it saw a plain sign change, else
+        // the closed form's); without one, the bracketing root finder on the system's guard.
         let ends = c.ends.or_else(|| {
             let lo = dense.guard_closed_form(g, c.lo)?.0;
             let hi = dense.guard_closed_form(g, c.hi)?.0;
             stats.guard_evals += 2;
             Some((lo, hi))
         });
-        let closed = ends.and_then(|ends| {
-            refine_own(sys, mode, dense, c, ends, tol, stats).or_else(|| {
-                // (At offset 0 the closed form costs no exponential: a cheap test of whether
-                // it exists.)
-                dense
-                    .guard_closed_form(g, 0.0)
-                    .map(|_| newton(sys, mode, dense, c, ends, tol, stats))
-            })
-        });
+        let closed = ends.and_then(|ends| closed_form_root(sys, mode, dense, c, ends, tol, stats));
         let (s_ev, width, x_ev) = if let Some(r) = closed {
             r
         } else {
@@ -100,21 +91,16 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     })
 }
 
-/// The secant through a candidate's ends (their guard values `vlo`, `vhi`), or its midpoint.
-fn secant_start(c: &Candidate, vlo: f64, vhi: f64) -> f64 {
-    if vlo != vhi && vlo.is_finite() && vhi.is_finite() {
-        c.lo + (c.hi - c.lo) * vlo / (vlo - vhi)
-    } else {
-        0.5 * (c.lo + c.hi)
-    }
-}
-
-/// Refine candidate `c` with the dense output's own refinement
-/// ([`DenseOutput::refine_closed_form`]: the exact integrator's Halley iteration sharing
-/// exponentials between probes), started from the secant through the bracket's ends, whose
-/// guard values are `(vlo, vhi)`. Returns the offset, the final bracket's width and, when
-/// known, the state at the offset; `None` when the dense output has no refinement of its own.
-fn refine_own<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
+/// Refine candidate `c` on a closed form of its guard, started from the secant through the
+/// bracket's ends (guard values `(vlo, vhi)`): with the dense output's own refinement when it
+/// has one ([`DenseOutput::refine_closed_form`]: the exact integrator's Halley iteration
+/// sharing exponentials between probes), else by safeguarded Newton on
+/// [`DenseOutput::guard_closed_form`], the final bracket checked, and if need be widened and
+/// closed again, on the system's own guard, so that the reported point reads the post sign
+/// exactly as with the bracketing root finder. Returns the offset, the final bracket's width
+/// and, when known, the state at the offset; `None` when the dense output has no closed form
+/// of the guard.
+fn closed_form_root<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
     sys: &S,
     mode: S::Mode,
     dense: &D,
@@ -125,56 +111,43 @@ fn refine_own<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
 ) -> Option<(f64, f64, Option<State<N>>)> {
     let t_a = dense.t_start();
     let g = c.guard;
-    let r = dense.refine_closed_form(
-        g,
-        (c.lo, c.hi, c.pre),
-        tol,
-        secant_start(c, vlo, vhi),
-        &mut |s, x| sys.guard(mode, g, t_a + s, x),
-    )?;
+    let start = if vlo != vhi && vlo.is_finite() && vhi.is_finite() {
+        c.lo + (c.hi - c.lo) * vlo / (vlo - vhi)
+    } else {
+        0.5 * (c.lo + c.hi)
+    };
+    let own = dense.refine_closed_form(g, (c.lo, c.hi, c.pre), tol, start, &mut |s, x| {
+        sys.guard(mode, g, t_a + s, x)
+    });
+    let r = match own {
+        Some(r) => r,
+        None => {
+            // (At offset 0 the closed form costs no exponential: a cheap test of whether it
+            // exists.)
+            dense.guard_closed_form(g, 0.0)?;
+            let closed = |s: f64| {
+                dense
+                    .guard_closed_form(g, s)
+                    .unwrap_or((f64::NAN, f64::NAN, 0.0))
+            };
+            let (lo, hi, evals) = newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
+            let mut r = settle(
+                |s| {
+                    let x = dense.eval(s);
+                    (sys.guard(mode, g, t_a + s, &x), x)
+                },
+                (lo, hi),
+                (c.lo, c.hi, c.pre),
+                tol,
+            );
+            r.root_evals += evals;
+            r.guard_evals += evals;
+            r
+        }
+    };
     stats.root_evals += r.root_evals;
     stats.guard_evals += r.guard_evals;
     Some((r.s, r.width, r.x))
-}
-
-/// Refine candidate `c` by safeguarded Newton on the dense output's closed form of the guard
-/// ([`DenseOutput::guard_closed_form`]), started from the secant through the bracket's ends
-/// (guard values `(vlo, vhi)`); the final bracket is checked, and if need be widened and
-/// closed again, on the system's own guard, so that the reported point reads the post sign
-/// exactly as with the bracketing root finder. Returns the offset, the final bracket's width
-/// and, when known, the state at the offset.
-fn newton<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usize>(
-    sys: &S,
-    mode: S::Mode,
-    dense: &D,
-    c: &Candidate,
-    (vlo, vhi): (f64, f64),
-    tol: f64,
-    stats: &mut Stats,
-) -> (f64, f64, Option<State<N>>) {
-    let t_a = dense.t_start();
-    let g = c.guard;
-    let closed = |s: f64| {
-        dense
-            .guard_closed_form(g, s)
-            .unwrap_or((f64::NAN, f64::NAN, 0.0))
-    };
-    let start = secant_start(c, vlo, vhi);
-    let (lo, hi, evals) = newton_bracket(closed, c.lo, c.hi, c.pre, tol, start);
-    let mut r = settle(
-        |s| {
-            let x = dense.eval(s);
-            (sys.guard(mode, g, t_a + s, &x), x)
-        },
-        (lo, hi),
-        (c.lo, c.hi, c.pre),
-        tol,
-    );
-    r.root_evals += evals;
-    r.guard_evals += evals;
-    stats.root_evals += r.root_evals;
-    stats.guard_evals += r.guard_evals;
-    (r.s, r.width, r.x)
 }
 
 /// Settle a bracket `(lo, hi)` found on a closed form of a guard on the system's own guard:

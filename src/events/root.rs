@@ -123,64 +123,31 @@ fn interpolate(lo: f64, flo: f64, hi: f64, fhi: f64, third: Option<(f64, f64)>) 
 /// both sides with one more evaluation.
 pub(crate) fn newton_bracket<F: FnMut(f64) -> (f64, f64, f64)>(
     mut f: F,
-    mut lo: f64,
-    mut hi: f64,
+    lo: f64,
+    hi: f64,
     pre: f64,
     tol: f64,
     start: f64,
 ) -> (f64, f64, usize) {
-    let mut evals = 0;
-    let inside = |x: f64, lo: f64, hi: f64| x > lo && x < hi;
-    let mut x = if inside(start, lo, hi) {
-        start
-    } else {
-        0.5 * (lo + hi)
-    };
-    let mut v_prev = f64::INFINITY;
-    for _ in 0..200 {
-        if hi - lo <= tol || !inside(x, lo, hi) {
-            break;
-        }
-        let (v, d, noise) = f(x);
-        evals += 1;
-        if v.abs() <= noise {
-            return (x, x, evals);
-        }
-        let on_pre = v.signum() == pre;
-        if on_pre {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        let w = hi - lo;
-        if w <= tol || lo.next_up() >= hi {
-            break;
-        }
-        let mid = lo + 0.5 * w;
-        let step = -v / d;
-        let newton = x + step;
-        // Newton while it stays inside the bracket and at least halves |f|.
-        let progress = v.abs() <= 0.5 * v_prev;
-        v_prev = v.abs();
-        let mut next = if d != 0.0 && step.is_finite() && inside(newton, lo, hi) && progress {
-            newton
-        } else {
-            mid
-        };
-        let close = (0.5 * tol).max(2.0 * x.abs().max(f64::MIN_POSITIVE) * f64::EPSILON);
-        if (next - x).abs() <= close {
-            // Converged: step just across the root to close the bracket.
-            next = if on_pre { x + close } else { x - close };
-            if !inside(next, lo, hi) {
-                next = mid;
+    // Halley's iteration without a second derivative is Newton's, and with no bound on the
+    // third it never predicts: every returned end has been probed.
+    halley_bracket(
+        |x| {
+            let (v, d, noise) = f(x);
+            Probe {
+                v,
+                d,
+                d2: 0.0,
+                d3_max: f64::INFINITY,
+                noise,
             }
-        }
-        if !inside(next, lo, hi) {
-            break;
-        }
-        x = next;
-    }
-    (lo, hi, evals)
+        },
+        lo,
+        hi,
+        pre,
+        tol,
+        start,
+    )
 }
 
 /// One probe of a guard's closed form for [`halley_bracket`]: value, first and second time
@@ -244,8 +211,12 @@ pub(crate) fn halley_bracket<F: FnMut(f64) -> Probe>(
             break;
         }
         let mid = lo + 0.5 * w;
-        // Halley's correction with one division.
-        let step = -p.v * p.d / (p.d * p.d - 0.5 * p.v * p.d2);
+        // Halley's correction with one division (Newton's without a second derivative).
+        let step = if p.d2 == 0.0 {
+            -p.v / p.d
+        } else {
+            -p.v * p.d / (p.d * p.d - 0.5 * p.v * p.d2)
+        };
         let next_pt = x + step;
         let progress = p.v.abs() <= 0.5 * v_prev;
         v_prev = p.v.abs();
