@@ -7,10 +7,11 @@
 //!
 //! Demonstrates: the same workload under several integrators, switching instants as JSON.
 //!
-//! Writes JSON `{"method": ..., "seconds": s, "runs": [{"f_hz": f, "switches": [t, ...]}, ...]}`
-//! to the file given as the second argument (default: standard output), where `seconds` is
-//! the median over the repeats (third argument, default 1, at most 1000) of W timed inside
-//! this process.
+//! Writes JSON `{"method": ..., "seconds": s, "runs": [{"f_hz": f, "switches": [t, ...],
+//! "stats": {...}}, ...]}` to the file given as the second argument (default: standard
+//! output), where `seconds` is the median over the repeats (third argument, default 1, at most
+//! 1000) of W timed inside this process and `stats` the run's work counters (`Stats`: steps,
+//! guard and root-finder evaluations; `null` for the ode_solvers peer).
 //!
 //! ```sh
 //! cargo run --release --example workload_w -- exact w.json 5
@@ -45,22 +46,25 @@ fn main() -> Result<(), jounce::Error> {
         for f in [1.0, 2.0, 5.0, 10.0, 20.0] {
             let car = QuarterCar::new(QuarterCarParams::paper(), f)?;
             let ivp = car.ivp_from_rest(30.0);
-            let switches = match method.as_str() {
-                "exact" => solve(&car, &mut Exact::new(), &ivp, &opts)?.event_times(),
-                "rk45" => solve(
-                    &car,
-                    &mut Dopri5::new().tolerances(1e-10, 1e-12),
-                    &ivp,
-                    &opts,
-                )?
-                .event_times(),
-                "ode_solvers-dopri5" => segmentwise(&car, Peer::Dopri5, 30.0, 1e-10)?.switches,
+            let (switches, stats) = match method.as_str() {
+                "exact" => {
+                    let sol = solve(&car, &mut Exact::new(), &ivp, &opts)?;
+                    (sol.event_times(), Some(sol.stats))
+                }
+                "rk45" => {
+                    let mut rk = Dopri5::new().tolerances(1e-10, 1e-12);
+                    let sol = solve(&car, &mut rk, &ivp, &opts)?;
+                    (sol.event_times(), Some(sol.stats))
+                }
+                "ode_solvers-dopri5" => {
+                    (segmentwise(&car, Peer::Dopri5, 30.0, 1e-10)?.switches, None)
+                }
                 other => {
                     eprintln!("error: unknown method `{other}` (exact, rk45, ode_solvers-dopri5)");
                     std::process::exit(2);
                 }
             };
-            runs.push(serde_json::json!({ "f_hz": f, "switches": switches }));
+            runs.push(serde_json::json!({ "f_hz": f, "switches": switches, "stats": stats }));
         }
         times.push(start.elapsed().as_secs_f64());
     }
