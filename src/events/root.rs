@@ -167,14 +167,14 @@ pub(crate) struct Probe {
 /// [`settle`](crate::events::settle) does): the returned bracket may be *predicted* rather
 /// than probed.
 ///
-/// Each iterate keeps the bracket, as in [`newton_bracket`]; the correction is Halley's
-/// (`-v d / (d^2 - v d2 / 2)`), with a bisection instead when it
-/// leaves the bracket or fails to halve `|f|`. After a correction `delta` the error of the new
-/// point is to leading order at most `(A^2 + B) |delta|^3` with `A = |d2| / (2 |d|)` and
-/// `B = d3_max / (6 |d|)`; when twice that is below a tenth of the closing distance the
-/// iteration stops without probing the new point and returns it as both ends (as for a probe
-/// within the rounding allowance of zero: the caller's settling steps out from it). `evals`
-/// counts the probes.
+/// Each iterate keeps the bracket; the correction is Halley's, `-v d / (d^2 - v d2 / 2)`
+/// (Newton's when `d2` is zero), with a bisection instead when it leaves the bracket or fails
+/// to halve `|f|`. After a correction `delta` the error of the new point is to leading order
+/// at most `(A^2 + B) |delta|^3` with `A = |d2| / (2 |d|)` and `B = d3_max / (6 |d|)`; when
+/// twice that is below a tenth of the closing distance the iteration stops without probing
+/// the new point and returns it as both ends (as for a probe within the rounding allowance of
+/// zero: the caller's settling steps out from it). An infinite `d3_max` never predicts.
+/// Returns `(lo, hi, evals)` as [`newton_bracket`] does; `evals` counts the probes.
 pub(crate) fn halley_bracket<F: FnMut(f64) -> Probe>(
     mut f: F,
     mut lo: f64,
