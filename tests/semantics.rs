@@ -578,30 +578,9 @@ fn near_double_crossings_inside_one_step_are_both_found() {
     // 2 a / w = 1e-9 s apart.
     let w: f64 = 1e4;
     let half_gap: f64 = 0.5e-9 * w;
-    let level = half_gap.cos();
-    let sys = LevelWatch {
-        w,
-        zeta: 0.0,
-        om: 0.0,
-        f: 0.0,
-        level,
-        switching: false,
-        directed: false,
-    };
-    let period = 2.0 * PI / w;
-    let ivp = Ivp {
-        t0: 0.0,
-        t_end: 3.5 * period,
-        x0: State::<2>::new(1.0, 0.0),
-        mode: false,
-    };
     // The first crossing (down through the level just after t = 0) and a pair at each of the
     // peaks k = 1, 2, 3: 7 events in all.
-    let mut reference = vec![half_gap / w];
-    for k in 1..=3 {
-        let tk = k as f64 * period;
-        reference.extend([tk - half_gap / w, tk + half_gap / w]);
-    }
+    let (sys, ivp, reference) = undamped_peaks(w, half_gap.cos(), half_gap, (false, false));
     // The certified scan (the default) proves every step holds at most one root of the guard:
     // the pair around each peak is split at the peak, with no uncertified step.
     let mut exact = Exact::new();
@@ -752,6 +731,39 @@ fn check_level_crossings(
 }
 
 /// The three watches of a level (record-only, two-way and one-way switching).
+/// `x'' = -w^2 x` from `x = 1` at rest for 3.5 periods, watched at `level = cos(a)` (both
+/// given, so that a tiny `a` keeps its digits) with `(switching, directed)`: the system, the
+/// problem and the 7 closed-form crossing instants `a / w`, `2 pi k / w -+ a / w` (k = 1, 2, 3).
+fn undamped_peaks(
+    w: f64,
+    level: f64,
+    a: f64,
+    (switching, directed): (bool, bool),
+) -> (LevelWatch, Ivp<bool, 2>, Vec<f64>) {
+    let sys = LevelWatch {
+        w,
+        zeta: 0.0,
+        om: 0.0,
+        f: 0.0,
+        level,
+        switching,
+        directed,
+    };
+    let period = 2.0 * PI / w;
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.5 * period,
+        x0: State::<2>::new(1.0, 0.0),
+        mode: false,
+    };
+    let mut reference = vec![a / w];
+    for k in 1..=3 {
+        let tk = k as f64 * period;
+        reference.extend([tk - a / w, tk + a / w]);
+    }
+    (sys, ivp, reference)
+}
+
 const WATCHES: [(bool, bool); 3] = [(false, false), (true, false), (true, true)];
 
 /// Crossings of a level just below the peaks of `x'' = -w^2 x` (from `x = 1` at rest, 3.5
@@ -774,27 +786,7 @@ fn crossings_near_a_peak_are_each_found_once_at_any_depth_switching_or_not() {
                 let depth = 1e-14 * 10f64.powf(id as f64);
                 let level = 1.0 - depth;
                 let a = level.acos();
-                let sys = LevelWatch {
-                    w,
-                    zeta: 0.0,
-                    om: 0.0,
-                    f: 0.0,
-                    level,
-                    switching,
-                    directed,
-                };
-                let period = 2.0 * PI / w;
-                let ivp = Ivp {
-                    t0: 0.0,
-                    t_end: 3.5 * period,
-                    x0: State::<2>::new(1.0, 0.0),
-                    mode: false,
-                };
-                let mut reference = vec![a / w];
-                for k in 1..=3 {
-                    let tk = k as f64 * period;
-                    reference.extend([tk - a / w, tk + a / w]);
-                }
+                let (sys, ivp, reference) = undamped_peaks(w, level, a, (switching, directed));
                 checked += check_level_crossings(&sys, &ivp, (1.0, depth, w * a.sin()), &reference);
             }
         }
