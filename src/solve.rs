@@ -172,25 +172,11 @@ where
             }
             if res.changed(mode, &x_minus) {
                 rec.segment(dense, t_ev, mode);
-                let why = if res.state_reset() {
-                    Restart::Reset
-                } else {
-                    Restart::Switch
-                };
-                mode = res.mode;
-                (t_now, x_now) = (t_ev, res.state);
+                (mode, t_now, x_now) = (res.mode, t_ev, res.state);
                 if done {
                     break 'steps;
                 }
-                integrator.restart(sys, mode, t_ev, x_now, why)?;
-                // Without a reset the located point lies on the post-crossing side of the
-                // group's guards: they keep that sign so that they do not fire again.
-                let keep: &[(usize, f64)] = if why == Restart::Switch {
-                    &cx.guards
-                } else {
-                    &[]
-                };
-                tracks.init(sys, mode, t_ev, &x_now, keep, &mut stats);
+                restart_after(sys, integrator, &mut tracks, &res, &cx, t_ev, &mut stats)?;
                 continue 'steps;
             }
             if done {
@@ -207,6 +193,42 @@ where
         rec.grid(dense, t_a + h, mode)?;
         rec.segment(dense, integrator.t(), mode);
         (t_now, x_now) = (integrator.t(), x_end);
+        // A guard resting on its surface (a damper of a car at rest) may leave it where the
+        // input changes (a road knot): decided again here, a departure into its crossing
+        // side is an event at this instant, as at any other crossing.
+        if t_now < t_end {
+            let departing = tracks.departures(sys, mode, t_now, &x_now, &mut stats);
+            if !departing.is_empty() {
+                let cx = Crossing {
+                    s: h,
+                    width: 0.0,
+                    guards: departing,
+                    x: Some(x_now),
+                };
+                let members: smallvec::SmallVec<[usize; 4]> =
+                    cx.guards.iter().map(|g| g.0).collect();
+                let res = resolve(sys, mode, t_now, &x_now, &members)?;
+                check_finite(t_now, &res.state)?;
+                record_links(&res, &cx, t_now, t_a, &mut rec, &mut stats)?;
+                let end = stop_reason(&res, t_now, &members, &mut zeno, &mut occurrences, ev_opts)?;
+                let done = end.is_some();
+                if let Some(reason) = end {
+                    stop = reason;
+                }
+                if res.changed(mode, &x_now) {
+                    (mode, x_now) = (res.mode, res.state);
+                    if done {
+                        break 'steps;
+                    }
+                    restart_after(sys, integrator, &mut tracks, &res, &cx, t_now, &mut stats)?;
+                } else {
+                    tracks.set_signs(&cx.guards);
+                    if done {
+                        break 'steps;
+                    }
+                }
+            }
+        }
     }
 
     if stop == StopReason::Finished {
@@ -230,6 +252,38 @@ where
         samples: rec.samples,
         segments: rec.segments,
     })
+}
+
+/// Restart `integrator` after the crossing `cx` at `t` changed the mode or the state (`res`),
+/// and set the guards' memory there.
+fn restart_after<S, I, const N: usize>(
+    sys: &S,
+    integrator: &mut I,
+    tracks: &mut Tracks<N>,
+    res: &Resolution<S::Mode, N>,
+    cx: &Crossing<N>,
+    t: f64,
+    stats: &mut Stats,
+) -> Result<()>
+where
+    S: HybridSystem<N>,
+    I: Integrator<S, N>,
+{
+    let why = if res.state_reset() {
+        Restart::Reset
+    } else {
+        Restart::Switch
+    };
+    integrator.restart(sys, res.mode, t, res.state, why)?;
+    // Without a reset the located point lies on the post-crossing side of the group's
+    // guards: they keep that sign so that they do not fire again.
+    let keep: &[(usize, f64)] = if why == Restart::Switch {
+        &cx.guards
+    } else {
+        &[]
+    };
+    tracks.init(sys, res.mode, t, &res.state, keep, stats);
+    Ok(())
 }
 
 /// Log the links of a resolution as events.

@@ -196,6 +196,9 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> HybridSystem<M>
     fn resolve_start_mode(&self, mode: S::Mode, t: f64, x: &State<M>) -> S::Mode {
         self.sys.resolve_start_mode(mode, t, &head(x))
     }
+    fn departure_sign(&self, mode: S::Mode, guard: usize, t: f64, x: &State<M>) -> f64 {
+        self.sys.departure_sign(mode, guard, t, &head(x))
+    }
     fn next_breakpoint(&self, mode: S::Mode, t: f64) -> Option<f64> {
         self.sys.next_breakpoint(mode, t)
     }

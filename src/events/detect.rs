@@ -6,6 +6,7 @@ use super::root::find_root;
 use crate::integrators::DenseOutput;
 use crate::model::{Direction, HybridSystem, State};
 use crate::solution::Stats;
+use smallvec::SmallVec;
 
 /// Interior samples per step used when a watched guard has no analytic rate and the user did
 /// not choose ([`EventOptions::interior_samples`] = `None`), as DifferentialEquations.jl does
@@ -79,8 +80,11 @@ impl<const N: usize> Tracks<N> {
 
     /// Set every guard's memory at a (re)start point `(t, x)` in `mode`. A guard exactly at zero
     /// takes the sign given by `keep` (the post-crossing sign of a guard just handled whose
-    /// state was not reset), else the sign of its rate along the flow: the side it is about to
-    /// move to (a crossing in its direction there has already been fired as a chained event).
+    /// state was not reset), else its [departure sign](HybridSystem::departure_sign) along the
+    /// flow: the side it is about to move to (a crossing in its direction there has already
+    /// been fired as a chained event). A guard whose derivatives all vanish there keeps sign 0:
+    /// it *rests* on its surface, and [`departures`](Self::departures) decides again where it
+    /// may leave it.
     pub fn init<S: HybridSystem<N>>(
         &mut self,
         sys: &S,
@@ -107,10 +111,47 @@ impl<const N: usize> Tracks<N> {
             } else if let Some(&(_, post)) = keep.iter().find(|k| k.0 == g) {
                 post
             } else {
-                sign(
-                    rate.unwrap_or_else(|| crate::model::guard_rate_along_flow(sys, mode, g, t, x)),
-                )
+                sys.departure_sign(mode, g, t, x)
             };
+        }
+    }
+
+    /// At a point `(t, x)` where the run resumes in `mode` after a step (a road knot, any
+    /// forcing breakpoint, or a plain step end), every guard that rests on its surface (value
+    /// exactly zero, no sign known) is decided again by its
+    /// [departure sign](HybridSystem::departure_sign): a departure into the side that crosses
+    /// in its direction is returned (guard and post-crossing sign) as a crossing there;
+    /// a departure the other way sets the guard's sign.
+    pub fn departures<S: HybridSystem<N>>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        t: f64,
+        x: &State<N>,
+        stats: &mut Stats,
+    ) -> SmallVec<[(usize, f64); 4]> {
+        let mut out = SmallVec::new();
+        for (g, tr) in self.g.iter_mut().enumerate() {
+            let Some(dir) = tr.dir else { continue };
+            if tr.value != 0.0 || tr.sign != 0.0 {
+                continue;
+            }
+            let side = sys.departure_sign(mode, g, t, x);
+            stats.guard_evals += 1;
+            if dir.accepts_rate(side) {
+                out.push((g, side));
+            } else if side != 0.0 {
+                tr.sign = side;
+            }
+        }
+        out
+    }
+
+    /// Give the guards of `handled` (a crossing that changed nothing) their post-crossing
+    /// signs.
+    pub fn set_signs(&mut self, handled: &[(usize, f64)]) {
+        for &(g, post) in handled {
+            self.g[g].sign = post;
         }
     }
 

@@ -1,5 +1,6 @@
 //! Stage 2, *locate*: refine each candidate bracket to the time tolerance and keep the earliest
-//! crossing, together with every guard that crosses within the tolerance of it.
+//! crossing, together with every guard that crosses within the tolerance of it or already
+//! reads on its post-crossing side at the located state.
 
 use super::detect::{Candidate, sign};
 use super::root::{find_root, newton_bracket};
@@ -82,6 +83,23 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         roots.push((g, s_ev, width, -c.pre));
     }
     roots.retain(|r| r.1 <= best + tol);
+    // A guard whose own root lies farther than the tolerance from the earliest one, but which
+    // already reads on its post-crossing side (or zero) at the state where that one is
+    // located, crossed with the group (the two roots are within rounding of each other, as a
+    // symmetric car's left and right dampers are): handled now, it would never be seen again.
+    if candidates.len() > roots.len() {
+        let x = x_best.unwrap_or_else(|| dense.eval(best));
+        for c in candidates.iter() {
+            if roots.iter().any(|r| r.0 == c.guard) {
+                continue;
+            }
+            let v = sys.guard(mode, c.guard, t_a + best, &x);
+            stats.guard_evals += 1;
+            if v == 0.0 || sign(v) == -c.pre {
+                roots.push((c.guard, best, 0.0, -c.pre));
+            }
+        }
+    }
     roots.sort_by_key(|r| r.0);
     Some(Crossing {
         s: best,

@@ -10,7 +10,7 @@
 //!
 //! Chains: when a group changed the mode or the state, the new point may lie exactly on another
 //! switching surface. Every guard watched in the new mode that is exactly zero there and whose
-//! rate along the new flow crosses in its direction fires at once, as the next link of the
+//! first non-vanishing derivative along the new flow crosses in its direction fires at once, as the next link of the
 //! chain, with its own reset; each link is logged as an event of its own at the same instant.
 //! A chain is cut after [`MAX_CHAIN`] links with [`Error::EventChain`].
 //!
@@ -21,7 +21,7 @@
 //! with [`StopReason::Chattering`](crate::StopReason::Chattering).
 
 use crate::error::{Error, Result};
-use crate::model::{EventAction, HybridSystem, State, guard_rate_along_flow};
+use crate::model::{EventAction, HybridSystem, State};
 use crate::solution::EventKind;
 use smallvec::{SmallVec, smallvec};
 
@@ -111,7 +111,8 @@ fn apply_group<S: HybridSystem<N>, const N: usize>(
 }
 
 /// Guards watched in `mode` that are exactly zero at `(t, x)` and about to cross in their
-/// direction. A guard of the link just applied whose crossing the link did not undo (same
+/// direction (the sign of the first non-vanishing derivative,
+/// [`HybridSystem::departure_sign`]). A guard of the link just applied whose crossing the link did not undo (same
 /// direction watched, same value) is the crossing already handled, not a new one.
 fn landed_on<S: HybridSystem<N>, const N: usize>(
     sys: &S,
@@ -129,10 +130,9 @@ fn landed_on<S: HybridSystem<N>, const N: usize>(
     (0..sys.guard_count())
         .filter(|&g| {
             sys.guard_direction(mode, g).is_some_and(|dir| {
-                sys.guard(mode, g, t, x) == 0.0 && !handled(g) && {
-                    let r = guard_rate_along_flow(sys, mode, g, t, x);
-                    r != 0.0 && dir.accepts_rate(r)
-                }
+                sys.guard(mode, g, t, x) == 0.0
+                    && !handled(g)
+                    && dir.accepts_rate(sys.departure_sign(mode, g, t, x))
             })
         })
         .collect()
@@ -167,10 +167,8 @@ pub(crate) fn resolve<S: HybridSystem<N>, const N: usize>(
             // Back where it started: a graze (no event), or a sliding mode.
             let sliding = guards.iter().any(|&g| {
                 sys.guard_direction(mode, g).is_some_and(|dir| {
-                    sys.guard(mode, g, t, x) == 0.0 && {
-                        let r = guard_rate_along_flow(sys, mode, g, t, x);
-                        r != 0.0 && dir.accepts_rate(r)
-                    }
+                    sys.guard(mode, g, t, x) == 0.0
+                        && dir.accepts_rate(sys.departure_sign(mode, g, t, x))
                 })
             });
             return Ok(Resolution {

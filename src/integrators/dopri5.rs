@@ -267,6 +267,11 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
                 });
             }
             let (t, x, k1) = (self.t, self.x, self.k1);
+            let t1 = if h == span { t_stop } else { t + h };
+            let at_knot = knot.is_some() && h == span;
+            // The stages of a step that ends on a knot all lie on its left: `t + h` may round
+            // an ulp past the knot (onto the next piece of the input, a jump of a road step).
+            let t6 = if at_knot { t1.next_down() } else { t + h };
             let k2 = self.rhs(sys, mode, t + C2 * h, &(x + k1 * (h * A21)));
             let k3 = self.rhs(sys, mode, t + C3 * h, &(x + (k1 * A31 + k2 * A32) * h));
             let k4 = self.rhs(
@@ -284,12 +289,10 @@ impl<S: HybridSystem<N>, const N: usize> Integrator<S, N> for Dopri5<N> {
             let k6 = self.rhs(
                 sys,
                 mode,
-                t + h,
+                t6,
                 &(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h),
             );
             let x1 = x + (k1 * A71 + k3 * A73 + k4 * A74 + k5 * A75 + k6 * A76) * h;
-            let t1 = if h == span { t_stop } else { t + h };
-            let at_knot = knot.is_some() && h == span;
             let k7 = self.rhs(sys, mode, if at_knot { t1.next_down() } else { t1 }, &x1);
             let err = (k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h;
             let mut en = self.tol.error_norm(&err, &x, &x1);

@@ -52,7 +52,7 @@ use std::sync::{Arc, OnceLock};
 
 use nalgebra::SMatrix;
 
-use super::pwl::{Forcing, LinearGuard, PiecewiseLinear};
+use super::pwl::{Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
 use super::{Direction, EventAction, HybridSystem, State};
 use crate::error::{Error, Result};
 
@@ -60,10 +60,10 @@ use crate::error::{Error, Result};
 pub const MAX_DECLARED_MODES: usize = 1 << 16;
 
 /// Highest derivative of a guard examined when a run starts on its surface.
-pub const MAX_START_ORDER: usize = 12;
+pub const MAX_START_ORDER: usize = super::pwl::MAX_DEPARTURE_ORDER;
 
 /// A derivative counts as zero when within this many ulps of the magnitude of its terms.
-pub const START_ZERO: f64 = 64.0 * f64::EPSILON;
+pub const START_ZERO: f64 = super::pwl::DEPARTURE_ZERO;
 
 /// An affine state reset `x+ = R x- + r`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -278,34 +278,14 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
     }
 
     /// The sign of the first non-vanishing time derivative of guard `guard` along `mode`'s
-    /// flow at `(t, x)` (orders `1..=MAX_START_ORDER`), or 0 if all vanish.
+    /// flow at `(t, x)` (orders `1..=MAX_START_ORDER`), or 0 if all vanish (or the guard is
+    /// not watched in `mode`).
     pub fn start_sign(&self, mode: D::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {
         let b = self.built(mode);
-        let Some(Some(g)) = b.guards.get(guard) else {
-            return 0.0;
-        };
-        let g = &g.guard;
-        let mut xk = *x; // x^(k-1)
-        let mut mag = x.abs(); // magnitude of the terms that make up x^(k-1)
-        let mut fk = b.forcing.clone(); // f^(k-1)
-        let mut hk = g.time.derivative(); // h^(k)
-        let a_abs = b.matrix.abs();
-        for k in 1..=MAX_START_ORDER {
-            let f = fk.eval(t);
-            let next = b.matrix * xk + f; // x^(k)
-            mag = a_abs * mag + f.abs();
-            let h = hk.value(t);
-            let e = if k == 1 { g.e } else { 0.0 };
-            let v = g.c.dot(&next) + h + e;
-            let scale = g.c.abs().dot(&mag) + h.abs() + e.abs();
-            if v != 0.0 && v.abs() > START_ZERO * scale {
-                return v.signum();
-            }
-            xk = next;
-            fk = fk.derivative();
-            hk = hk.derivative();
+        match b.guards.get(guard) {
+            Some(Some(g)) => pwl_departure_sign(&b.matrix, &b.forcing, &g.guard, t, x),
+            _ => 0.0,
         }
-        0.0
     }
 }
 
@@ -391,6 +371,11 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
         super::settle_start_mode(self, mode, t, x, self.names.len() + 4, |m, g| {
             self.start_sign(m, g, t, x)
         })
+    }
+
+    /// [`Declared::start_sign`]: every order up to [`MAX_START_ORDER`], exactly.
+    fn departure_sign(&self, mode: D::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {
+        self.start_sign(mode, guard, t, x)
     }
 }
 

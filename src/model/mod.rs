@@ -24,7 +24,7 @@ pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition
 pub use profile::Profile;
 pub use pwl::{
     ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,
-    pwl_next_breakpoint,
+    pwl_departure_sign, pwl_next_breakpoint,
 };
 pub use quarter_car::{DamperMode, QuarterCar, QuarterCarParams};
 
@@ -155,9 +155,29 @@ pub trait HybridSystem<const N: usize> {
     /// derivative comes from [`guard_rate`](Self::guard_rate), or a central difference along the
     /// flow when that is `None`. A start point off every switching surface keeps `mode`.
     fn resolve_start_mode(&self, mode: Self::Mode, t: f64, x: &State<N>) -> Self::Mode {
-        settle_start_mode(self, mode, t, x, 4, |m, g| {
-            guard_rate_along_flow(self, m, g, t, x)
-        })
+        settle_start_mode(self, mode, t, x, 4, |m, g| self.departure_sign(m, g, t, x))
+    }
+
+    /// The side guard `guard` leaves zero to from `(t, x)` along `mode`'s flow: the sign of
+    /// its first non-vanishing time derivative there, taken from the right of `t` (after a
+    /// knot of the input, the new piece decides), or 0 when every derivative examined
+    /// vanishes (a guard resting on its surface, as a damper of a car at rest does).
+    ///
+    /// The driver asks it wherever a watched guard sits exactly at zero at a point where the
+    /// run starts, restarts after an event, or a step ends (a road knot, any forcing
+    /// breakpoint): a departure into the side that crosses in the guard's direction is an
+    /// event there. Default: the sign of the first derivative ([`guard_rate_along_flow`]);
+    /// piecewise-linear systems examine higher orders exactly ([`pwl_departure_sign`],
+    /// which [`Declared`] systems use).
+    fn departure_sign(&self, mode: Self::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {
+        let r = guard_rate_along_flow(self, mode, guard, t, x);
+        if r > 0.0 {
+            1.0
+        } else if r < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
     }
 }
 

@@ -417,6 +417,52 @@ pub fn pwl_next_breakpoint<S: PiecewiseLinear<N> + ?Sized, const N: usize>(
     next
 }
 
+/// Highest derivative of a guard examined by [`pwl_departure_sign`].
+pub const MAX_DEPARTURE_ORDER: usize = 12;
+
+/// A derivative counts as zero in [`pwl_departure_sign`] when within this many ulps of the
+/// magnitude of the terms it is summed from.
+pub const DEPARTURE_ZERO: f64 = 64.0 * f64::EPSILON;
+
+/// The sign of the first non-vanishing time derivative of `guard` along the flow
+/// `dx/dt = matrix x + forcing(t)` at `(t, x)`, from the right of `t`, or 0 when all of the
+/// first [`MAX_DEPARTURE_ORDER`] vanish: [`HybridSystem::departure_sign`] of a
+/// piecewise-linear system.
+///
+/// `g^(k)(t)` is computed exactly from `x^(k+1) = A x^(k) + f^(k)(t)` and the guard's time
+/// term and its derivatives; a value within rounding of zero ([`DEPARTURE_ZERO`] times the
+/// magnitude of the terms summed) counts as zero. This is the paper's Eq. (12) (`k = 2` for
+/// the quarter car from rest) generalised to any order.
+pub fn pwl_departure_sign<const N: usize>(
+    matrix: &SMatrix<f64, N, N>,
+    forcing: &Forcing<N>,
+    guard: &LinearGuard<N>,
+    t: f64,
+    x: &State<N>,
+) -> f64 {
+    let mut xk = *x; // x^(k-1)
+    let mut mag = x.abs(); // magnitude of the terms that make up x^(k-1)
+    let mut fk = forcing.clone(); // f^(k-1)
+    let mut hk = guard.time.derivative(); // h^(k)
+    let a_abs = matrix.abs();
+    for k in 1..=MAX_DEPARTURE_ORDER {
+        let f = fk.eval(t);
+        let next = matrix * xk + f; // x^(k)
+        mag = a_abs * mag + f.abs();
+        let h = hk.value(t);
+        let e = if k == 1 { guard.e } else { 0.0 };
+        let v = guard.c.dot(&next) + h + e;
+        let scale = guard.c.abs().dot(&mag) + h.abs() + e.abs();
+        if v != 0.0 && v.abs() > DEPARTURE_ZERO * scale {
+            return v.signum();
+        }
+        xk = next;
+        fk = fk.derivative();
+        hk = hk.derivative();
+    }
+    0.0
+}
+
 /// `A_m x + f_m(t)`: the flow of a piecewise-linear system, for implementing
 /// [`HybridSystem::flow`].
 pub fn pwl_flow<S: PiecewiseLinear<N> + ?Sized, const N: usize>(

@@ -14,7 +14,7 @@
 use nalgebra::{Complex, SMatrix};
 use serde::{Deserialize, Serialize};
 
-use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear};
+use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
 use super::{Direction, EventAction, HybridSystem, State};
 use crate::error::{Error, Result, non_negative, positive};
 use crate::solve::Ivp;
@@ -392,6 +392,17 @@ impl HybridSystem<4> for QuarterCar {
         } else {
             mode
         }
+    }
+
+    /// Every order of `dy2/dt`'s derivatives, exactly ([`pwl_departure_sign`]).
+    fn departure_sign(&self, mode: DamperMode, guard: usize, t: f64, x: &State<4>) -> f64 {
+        pwl_departure_sign(
+            &self.matrix(mode),
+            &self.forcing(mode),
+            &self.linear_guard(mode, guard),
+            t,
+            x,
+        )
     }
 }
 
