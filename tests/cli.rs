@@ -1040,3 +1040,137 @@ fn sharded_sweeps_merge_into_the_unsharded_file() {
     assert!(stderr(&o).contains("--shard"), "{}", stderr(&o));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The numeric columns of a CSV file: header, then per column its values (text columns give
+/// NaN).
+fn numeric_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let mut cols = vec![Vec::new(); header.len()];
+    for line in lines {
+        for (c, v) in line.split(',').enumerate().take(header.len()) {
+            cols[c].push(v.parse::<f64>().unwrap_or(f64::NAN));
+        }
+    }
+    (header, cols)
+}
+
+/// `--method rk45` really runs Dopri5 in `sweep`, `steady` and `ride`: the files differ from
+/// the exact integrator's in their last digits and agree to Dopri5's tolerance (rtol 1e-10:
+/// every value within 1e-8 of its variable's size; the worst measured is 2.6e-10).
+#[test]
+fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
+    let cases: [(&str, Vec<&str>, &str); 3] = [
+        (
+            "sweep",
+            vec![
+                "--preset",
+                "quarter-car-stops",
+                "--amplitude",
+                "0.03",
+                "--f-min",
+                "1",
+                "--f-max",
+                "3",
+                "--points",
+                "5",
+            ],
+            "sweep.csv",
+        ),
+        (
+            "steady",
+            vec![
+                "--preset",
+                "half-car",
+                "--amplitude",
+                "0.02",
+                "--freq-hz",
+                "1.5",
+            ],
+            "statistics.csv",
+        ),
+        (
+            "ride",
+            vec![
+                "--preset",
+                "half-car",
+                "--road",
+                "bump:0.05:0.5",
+                "--speed",
+                "15",
+                "--length",
+                "20",
+            ],
+            "metrics.csv",
+        ),
+    ];
+    for (cmd, args, file) in cases {
+        let mut files = Vec::new();
+        for method in ["exact", "rk45"] {
+            let dir = scratch(&format!("{cmd}-{method}"));
+            let mut a = vec![cmd];
+            a.extend(&args);
+            a.extend(["--method", method, "--out", dir.to_str().unwrap()]);
+            let o = jounce(&a);
+            assert!(o.status.success(), "{cmd} {method}: {}", stderr(&o));
+            if cmd != "sweep" {
+                assert!(stdout(&o).contains(&format!("\"method\":\"{method}\"")));
+            }
+            files.push(dir);
+        }
+        let (a, b) = (files[0].join(file), files[1].join(file));
+        assert_ne!(
+            std::fs::read(&a).unwrap(),
+            std::fs::read(&b).unwrap(),
+            "{cmd}: rk45 wrote the exact integrator's bytes"
+        );
+        let (ha, ca) = numeric_csv(&a);
+        let (hb, cb) = numeric_csv(&b);
+        assert_eq!(ha, hb);
+        // Each value against the size of its variable: a sweep's `mean_X`, `rms_X` and
+        // `amp_X` columns together, a statistics row (one variable) together, a metric by
+        // itself; quantities zero in exact arithmetic (a mean velocity) are rounding noise
+        // of that size.
+        let rows = ca[0].len();
+        let variable = |name: &str| -> String {
+            match cmd {
+                "sweep" => name
+                    .split_once('_')
+                    .map_or(name.to_string(), |(_, v)| v.to_string()),
+                _ => String::new(),
+            }
+        };
+        let mut worst: f64 = 0.0;
+        for r in 0..rows {
+            for (c, name) in ha.iter().enumerate() {
+                let (p, q) = (ca[c][r], cb[c][r]);
+                if name == "periods" || p.is_nan() {
+                    continue;
+                }
+                let scale = match cmd {
+                    "sweep" => ha
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, n)| variable(n) == variable(name))
+                        .flat_map(|(k, _)| ca[k].iter())
+                        .fold(1e-300f64, |m, v| m.max(v.abs())),
+                    "steady" => ca
+                        .iter()
+                        .map(|col| col[r])
+                        .filter(|v| !v.is_nan())
+                        .fold(1e-300f64, |m, v| m.max(v.abs())),
+                    _ => p.abs().max(1e-300),
+                };
+                if p != q {
+                    worst = worst.max((p - q).abs() / scale);
+                }
+            }
+        }
+        assert!(worst < 1e-8, "{cmd}: rk45 and exact differ by {worst:e}");
+        println!("{cmd}: worst relative difference {worst:e}");
+        for d in files {
+            let _ = std::fs::remove_dir_all(d);
+        }
+    }
+}

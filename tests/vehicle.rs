@@ -987,7 +987,8 @@ fn a_shared_eigendecomposition_cache_changes_no_bit() {
             freq_hz: f,
         };
         let car = Vehicle::<4>::system(&presets::quarter_car_stops(), road).unwrap();
-        let a = orbit_from_rest_with(&car, 1.0 / f, Some(&cache)).unwrap();
+        let a = orbit_from_rest_with(&car, 1.0 / f, Some(&cache), jounce::analysis::Method::Exact)
+            .unwrap();
         let b = orbit_from_rest(&car, 1.0 / f).unwrap();
         assert_eq!(a.x0, b.x0, "{f} Hz");
         assert_eq!(a.solution.x_final, b.solution.x_final);

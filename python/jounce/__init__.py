@@ -345,6 +345,7 @@ class SteadyState:
         self.residual: float = d["residual"]
         self.events_per_period: int = d["events_per_period"]
         self.mode_at_phase_0: str = d["mode_at_phase_0"]
+        self.method: str = d["method"]
         self.model: str = d["model"]
         self.freq_hz: float = d["freq_hz"]
         self.amplitude: float = d["amplitude"]
@@ -363,13 +364,23 @@ def steady_state(
     config: Optional[PathLike] = None,
     freq_hz: float,
     amplitude: Optional[float] = None,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
 ) -> SteadyState:
-    """The periodic steady state of a model under a harmonic road (``jounce steady``)."""
+    """The periodic steady state of a model under a harmonic road (``jounce steady``).
+
+    method: ``"exact"`` (Laplace-interval) or ``"rk45"`` (Dormand-Prince at ``rtol``,
+    ``atol``), as ``--method`` on the command line.
+    """
     return SteadyState(
         _jounce.steady_state(
             _model_json(preset, model, config),
             _num("freq_hz", freq_hz),
             amplitude=_opt_num("amplitude", amplitude),
+            method=str(method),
+            rtol=_num("rtol", rtol),
+            atol=_num("atol", atol),
         )
     )
 
@@ -559,7 +570,7 @@ class Ride:
         history: the time history table (``t`` [s], the point's acceleration and weighted
             acceleration, element forces, road heights) or None with ``history=False``;
             history_units maps its columns to units.
-        events, psd_segments.
+        events, psd_segments; method: the integrator (``exact`` or ``rk45``).
     """
 
     def __init__(self, d: Dict[str, Any]):
@@ -570,6 +581,7 @@ class Ride:
         )
         self._values: Dict[str, float] = {x[0]: x[1] for x in m}
         self.events: int = d["events"]
+        self.method: str = d["method"]
         self.psd_segments: int = d["psd_segments"]
         signals = d["psd_signals"]
         self.psd_units: Dict[str, str] = {"freq_hz": "Hz"}
@@ -613,6 +625,9 @@ def ride(
     point: Optional[str] = None,
     dt: float = 1e-3,
     history: bool = True,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
 ) -> Ride:
     """A vehicle over a road at a speed (``jounce ride``).
 
@@ -625,6 +640,7 @@ def ride(
         dx, interp, n_min, n_max, harmonics: how the random road is built and sampled.
         point: the body point whose vertical acceleration is weighted.
         dt: output grid [s]; history: keep the time history (memory: rows x columns).
+        method: ``"exact"`` or ``"rk45"`` (at ``rtol``, ``atol``), as ``--method``.
     """
     return Ride(
         _jounce.ride(
@@ -642,6 +658,9 @@ def ride(
             point=None if point is None else str(point),
             dt=_num("dt", dt),
             history=bool(history),
+            method=str(method),
+            rtol=_num("rtol", rtol),
+            atol=_num("atol", atol),
         )
     )
 
@@ -677,7 +696,7 @@ def ride_study(
     if len(seeds) > 1_000_000:
         raise InvalidInputError(f"invalid option `seeds`: {len(seeds)} seeds; at most 1e6 per study")
     allowed = {"road", "speed", "length", "right_seed", "dx", "interp", "n_min", "n_max",
-               "harmonics", "point", "dt"}
+               "harmonics", "point", "dt", "method", "rtol", "atol"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
         raise InvalidInputError(f"ride_study: unknown keyword {', '.join(unknown)}")
@@ -685,7 +704,7 @@ def ride_study(
     if missing:
         raise InvalidInputError(f"ride_study: give {', '.join(missing)} (as for ride)")
     rk = dict(kwargs)
-    for k in ("speed", "length", "dx", "n_min", "n_max", "dt"):
+    for k in ("speed", "length", "dx", "n_min", "n_max", "dt", "rtol", "atol"):
         if k in rk:
             rk[k] = _num(k, rk[k])
     for k in ("harmonics", "right_seed"):

@@ -31,7 +31,14 @@ def simulate(
     max_rows: int = 5_000_000,
     amplitude: Optional[float] = None,
 ) -> Dict[str, Any]: ...
-def steady_state(model_json: str, freq_hz: float, amplitude: Optional[float] = None) -> Dict[str, Any]: ...
+def steady_state(
+    model_json: str,
+    freq_hz: float,
+    amplitude: Optional[float] = None,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> Dict[str, Any]: ...
 def sweep_plan(
     model_json: str,
     f_min: Optional[float] = None,
@@ -63,4 +70,7 @@ def ride(
     point: Optional[str] = None,
     dt: float = 1e-3,
     history: bool = True,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
 ) -> Dict[str, Any]: ...

@@ -180,21 +180,26 @@ fn simulate<'py>(
 
 /// The periodic steady state under a harmonic road (see `jounce.steady_state`).
 #[pyfunction]
-#[pyo3(signature = (model_json, freq_hz, amplitude=None))]
+#[pyo3(signature = (model_json, freq_hz, amplitude=None, method="exact", rtol=1e-10, atol=1e-12))]
 fn steady_state<'py>(
     py: Python<'py>,
     model_json: &str,
     freq_hz: f64,
     amplitude: Option<f64>,
+    method: &str,
+    rtol: f64,
+    atol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     jounce::study::check_freq("--freq-hz", freq_hz).map_err(err)?;
+    let method = jounce::study::method(method, rtol, atol).map_err(err)?;
     let r = py
         .detach(|| {
             let (spec, amplitude) = vehicle_and_amplitude(&m, amplitude)?;
             jounce::study::steady::steady(
                 &spec,
                 jounce::model::vehicle::HarmonicRoad { amplitude, freq_hz },
+                method,
             )
         })
         .map_err(err)?;
@@ -215,6 +220,7 @@ fn steady_state<'py>(
     d.set_item("events_per_period", r.events_per_period)?;
     d.set_item("spectral_radius", r.spectral_radius)?;
     d.set_item("mode_at_phase_0", &r.mode_at_phase_0)?;
+    d.set_item("method", r.method)?;
     Ok(d)
 }
 
@@ -296,7 +302,7 @@ fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyRes
 
 /// A vehicle over a road (see `jounce.ride`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true))]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12))]
 #[allow(clippy::too_many_arguments)]
 fn ride<'py>(
     py: Python<'py>,
@@ -314,6 +320,9 @@ fn ride<'py>(
     point: Option<String>,
     dt: f64,
     history: bool,
+    method: &str,
+    rtol: f64,
+    atol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let cubic = match interp {
@@ -339,6 +348,7 @@ fn ride<'py>(
         harmonics,
         point,
         dt,
+        method: jounce::study::method(method, rtol, atol).map_err(err)?,
     };
     let (report, names, rows) = py
         .detach(|| -> jounce::Result<_> {
@@ -373,6 +383,7 @@ fn ride<'py>(
         .collect();
     d.set_item("metrics", metrics)?;
     d.set_item("events", report.events)?;
+    d.set_item("method", req.method.name())?;
     d.set_item("psd_segments", report.psd_segments)?;
     d.set_item("psd_signals", report.psd_signals.clone())?;
     if let Some((f, p)) = report.psd {

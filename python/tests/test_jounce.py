@@ -196,6 +196,38 @@ def test_steady_state_of_a_hopping_car_is_bounded_and_matches_the_cli(tmp_path):
     assert np.array_equal(bits([float(r[1]) for r in frows]), bits(st.multipliers.real))
 
 
+def test_method_rk45_is_used_by_steady_ride_and_sweep_as_on_the_command_line(tmp_path):
+    kw = dict(preset="half-car", freq_hz=1.5, amplitude=0.02)
+    ex = jounce.steady_state(**kw)
+    rk = jounce.steady_state(**kw, method="rk45", rtol=1e-10)
+    assert (ex.method, rk.method) == ("exact", "rk45")
+    a = ex.statistics.iloc[:, 2:].to_numpy(dtype=float)
+    b = rk.statistics.iloc[:, 2:].to_numpy(dtype=float)
+    assert not np.array_equal(bits(a), bits(b))
+    # each row is one variable: within 1e-8 of its size (Dopri5 at rtol 1e-10)
+    scale = np.max(np.abs(a), axis=1, keepdims=True)
+    assert np.all(np.abs(a - b) <= 1e-8 * scale)
+    out = tmp_path / "steady"
+    cli("steady", "--preset", "half-car", "--freq-hz", "1.5", "--amplitude", "0.02",
+        "--method", "rk45", "--out", str(out))
+    _, rows = read_csv(out / "statistics.csv")
+    assert np.array_equal(bits([[float(v) for v in r[2:]] for r in rows]), bits(b))
+    rides = [jounce.ride(preset="half-car", road="bump:0.05:0.5", speed=15, length=20,
+                         method=m, history=False) for m in ("exact", "rk45")]
+    assert rides[1].method == "rk45"
+    va, vb = (r.metrics["value"].to_numpy() for r in rides)
+    assert not np.array_equal(bits(va), bits(vb))
+    assert np.all(np.abs(va - vb) <= 1e-8 * np.maximum(np.abs(va), 1e-300))
+    sw = [jounce.sweep(preset="quarter-car-stops", f_min=1, f_max=3, points=3, amplitude=0.03,
+                       method=m) for m in ("exact", "rk45")]
+    assert not np.array_equal(bits(sw[0]["amp_body.z"]), bits(sw[1]["amp_body.z"]))
+    assert np.allclose(sw[0]["amp_body.z"], sw[1]["amp_body.z"], rtol=1e-8, atol=0)
+    with pytest.raises(jounce.InvalidInputError, match="method"):
+        jounce.steady_state(**kw, method="euler")
+    with pytest.raises(jounce.InvalidInputError, match="rtol"):
+        jounce.ride(road="bump:0.05:0.5", speed=15, length=20, method="rk45", rtol=0.0)
+
+
 # ---------------------------------------------------------------- sweeps
 
 

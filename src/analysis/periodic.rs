@@ -25,6 +25,7 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
 use crate::error::{Error, Result};
 use crate::exact::Exact;
+use crate::integrators::Integrator;
 use crate::model::{EventAction, HybridSystem, PiecewiseLinear, State};
 use crate::solution::Solution;
 use crate::solve::{Ivp, SolveOptions, solve};
@@ -179,17 +180,23 @@ pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
     periodic_orbit_with(sys, period, x_guess, mode_guess, opts, Exact::new())
 }
 
-/// [`periodic_orbit`] with the exact integrator `exact` as configured by the caller (for
-/// instance sharing an [`EigenCache`](crate::exact::EigenCache) between the points of a
-/// sweep). It is used for every period of the search.
-pub fn periodic_orbit_with<S: PiecewiseLinear<N>, const N: usize>(
+/// [`periodic_orbit`] with the integrator `integrator` as configured by the caller: the exact
+/// integrator sharing an [`EigenCache`](crate::exact::EigenCache) between the points of a
+/// sweep, say, or [`Dopri5`](crate::integrators::Dopri5) at its tolerances (the period map
+/// and its events are then Dopri5's; the monodromy matrix is still built in closed form
+/// along them). It is used for every period of the search.
+pub fn periodic_orbit_with<S, I, const N: usize>(
     sys: &S,
     period: f64,
     x_guess: State<N>,
     mode_guess: S::Mode,
     opts: &PeriodicOptions,
-    mut exact: Exact<S::Mode, N>,
-) -> Result<PeriodicOrbit<S::Mode, N>> {
+    mut integrator: I,
+) -> Result<PeriodicOrbit<S::Mode, N>>
+where
+    S: PiecewiseLinear<N>,
+    I: Integrator<S, N>,
+{
     if !(period.is_finite() && period > 0.0) {
         return Err(Error::InvalidParameter {
             name: "period",
@@ -214,7 +221,7 @@ pub fn periodic_orbit_with<S: PiecewiseLinear<N>, const N: usize>(
                 x0: x,
                 mode,
             };
-            solve(sys, &mut exact, &ivp, opts)
+            solve(sys, &mut integrator, &ivp, opts)
         };
     let (mut x, mut mode) = (x_guess, mode_guess);
     let mut periods = 0;

@@ -22,10 +22,12 @@ use std::sync::Arc;
 use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 use rustfft::FftPlanner;
 
+use super::Method;
 use super::weighting::Weighting;
 use crate::error::{Error, Result};
 use crate::events::Observer;
 use crate::exact::{Exact, ScanStep};
+use crate::integrators::Dopri5;
 use crate::model::declared::Declared;
 use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
 use crate::model::{
@@ -286,6 +288,8 @@ pub struct RideOptions {
     pub dt: f64,
     /// Welch segment length in samples (a power of two, at least 64).
     pub segment: usize,
+    /// The integrator (default: exact).
+    pub method: Method,
 }
 
 impl Default for RideOptions {
@@ -295,6 +299,7 @@ impl Default for RideOptions {
             weighting: Weighting::Wk,
             dt: 1e-3,
             segment: 8192,
+            method: Method::Exact,
         }
     }
 }
@@ -495,19 +500,20 @@ pub fn ride<'h, const N: usize, const M: usize>(
     let w = Weighted::<_, N, M>::new(car, row, opts.weighting)?;
     // The filter's poles touch no guard: scan at the model's own nominal step, the shortest
     // over its modes (all of them up to MAX_SCAN_MODES; beyond, a quarter of the start mode's).
-    let mut probe = Exact::<VehicleMode, N>::new();
     let ivp_n = v.ivp_at_rest(t_end);
-    let modes = crate::model::Declare::mode_count(v);
-    let h = if modes <= MAX_SCAN_MODES {
-        let mut h = f64::INFINITY;
-        for m in 0..modes {
-            h = h.min(probe.mode_solution(car, VehicleMode(m as u32))?.h_nominal);
-        }
-        h
-    } else {
-        0.25 * probe.mode_solution(car, ivp_n.mode)?.h_nominal
+    let scan_step = || -> Result<f64> {
+        let mut probe = Exact::<VehicleMode, N>::new();
+        let modes = crate::model::Declare::mode_count(v);
+        Ok(if modes <= MAX_SCAN_MODES {
+            let mut h = f64::INFINITY;
+            for m in 0..modes {
+                h = h.min(probe.mode_solution(car, VehicleMode(m as u32))?.h_nominal);
+            }
+            h
+        } else {
+            0.25 * probe.mode_solution(car, ivp_n.mode)?.h_nominal
+        })
     };
-    let mut ex = Exact::<VehicleMode, M>::new().scan_step(ScanStep::Fixed(h));
     let ivp = Ivp {
         t0: 0.0,
         t_end,
@@ -546,7 +552,16 @@ pub fn ride<'h, const N: usize, const M: usize>(
         row_buf: Vec::new(),
         events: 0,
     };
-    let sol = solve_observed(&w, &mut ex, &ivp, &solve_opts, &mut obs)?;
+    let sol = match opts.method {
+        Method::Exact => {
+            let mut ex = Exact::<VehicleMode, M>::new().scan_step(ScanStep::Fixed(scan_step()?));
+            solve_observed(&w, &mut ex, &ivp, &solve_opts, &mut obs)?
+        }
+        Method::Rk45 { rtol, atol } => {
+            let mut rk45 = Dopri5::new().tolerances(rtol, atol);
+            solve_observed(&w, &mut rk45, &ivp, &solve_opts, &mut obs)?
+        }
+    };
     if !matches!(sol.stop, crate::StopReason::Finished) {
         return Err(Error::InvalidOption {
             name: "ride",

@@ -192,6 +192,8 @@ enum Command {
         #[arg(long, allow_hyphen_values = true, value_name = "M")]
         amplitude: Option<f64>,
         #[command(flatten)]
+        method: MethodArgs,
+        #[command(flatten)]
         out: OutArgs,
     },
     /// A vehicle over a road at a speed: ISO 2631-1 weighted acceleration (r.m.s., VDV,
@@ -256,7 +258,7 @@ enum MethodName {
 }
 
 #[derive(Args, Debug, Clone, Copy)]
-struct MethodArgs {
+pub(crate) struct MethodArgs {
     /// Integrator.
     #[arg(long, value_enum, default_value_t = MethodName::Exact)]
     method: MethodName,
@@ -282,7 +284,7 @@ pub(crate) use jounce::study::check as flag;
 pub(crate) use jounce::study::check_freq as freq_flag;
 
 impl MethodArgs {
-    fn method(&self) -> Result<Method, Error> {
+    pub(crate) fn method(&self) -> Result<Method, Error> {
         let name = match self.method {
             MethodName::Exact => "exact",
             MethodName::Rk45 => "rk45",
@@ -585,11 +587,13 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             car,
             freq_hz,
             amplitude,
+            method,
             out,
         } => {
             freq_flag("--freq-hz", freq_hz)?;
+            let method = method.method()?;
             let (spec, amplitude) = vehicle_and_amplitude(&car.car()?, amplitude)?;
-            steady(&spec, HarmonicRoad { amplitude, freq_hz }, &out).map(|_| Outcome::Done)
+            steady(&spec, HarmonicRoad { amplitude, freq_hz }, method, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
@@ -998,11 +1002,16 @@ fn weighting(filter: &str, freqs: Option<&str>, json: bool) -> Result<(), Error>
     Ok(())
 }
 
-fn steady(spec: &VehicleSpec, road: HarmonicRoad, out: &OutArgs) -> Result<(), Error> {
+fn steady(
+    spec: &VehicleSpec,
+    road: HarmonicRoad,
+    method: Method,
+    out: &OutArgs,
+) -> Result<(), Error> {
     use jounce::io::CsvStream;
     use jounce::study::steady::STAT_NAMES;
     let dir = OutDir::create(&out.out, out.force)?;
-    let r = jounce::study::steady::steady(spec, road)?;
+    let r = jounce::study::steady::steady(spec, road, method)?;
     let mut header = vec!["name", "unit"];
     header.extend(STAT_NAMES);
     let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
@@ -1037,6 +1046,7 @@ fn steady(spec: &VehicleSpec, road: HarmonicRoad, out: &OutArgs) -> Result<(), E
         "spectral_radius": r.spectral_radius,
         "stable": r.spectral_radius < 1.0,
         "mode_at_phase_0": r.mode_at_phase_0,
+        "method": r.method,
     });
     let target = dir.commit()?;
     println!("{summary}");

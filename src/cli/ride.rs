@@ -13,7 +13,7 @@ use jounce::plot::{Chart, Series, colors, render};
 use jounce::study::ride::{RideRequest, prepare};
 
 use super::out::OutDir;
-use super::{CarArgs, OutArgs};
+use super::{CarArgs, MethodArgs, OutArgs};
 
 /// The `ride` command's flags.
 #[derive(Args, Debug, Clone)]
@@ -82,6 +82,8 @@ pub struct RideArgs {
     )]
     dt: f64,
     #[command(flatten)]
+    method: MethodArgs,
+    #[command(flatten)]
     out: OutArgs,
 }
 
@@ -94,8 +96,8 @@ enum Interp {
 }
 
 impl RideArgs {
-    fn request(&self) -> RideRequest {
-        RideRequest {
+    fn request(&self) -> Result<RideRequest, Error> {
+        Ok(RideRequest {
             road: self.road.clone(),
             speed: self.speed,
             length: self.length,
@@ -108,12 +110,13 @@ impl RideArgs {
             harmonics: self.harmonics,
             point: self.point.clone(),
             dt: self.dt,
-        }
+            method: self.method.method()?,
+        })
     }
 }
 
 pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
-    let setup = prepare(&a.car.car()?, &a.request())?;
+    let setup = prepare(&a.car.car()?, &a.request()?)?;
     let (spec, t_end) = (&setup.spec, setup.t_end);
     let speed = spec.speed.unwrap_or(a.speed);
     let names = setup.history_names()?;
@@ -161,6 +164,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         "speed_m_s": speed,
         "length_m": a.length,
         "duration_s": t_end,
+        "method": setup.opts.method.name(),
         "events": report.events,
         "psd_segments": report.psd_segments,
         "metrics": report.metrics.iter().map(|m| (m.name.clone(), m.value)).collect::<std::collections::BTreeMap<_, _>>(),

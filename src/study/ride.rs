@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use crate::analysis::Method;
 use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
 use crate::io::clip;
 use crate::model::input::{HarmonicProfile, Iso8608Class};
@@ -44,6 +45,8 @@ pub struct RideRequest {
     pub point: Option<String>,
     /// Output grid spacing \[s\].
     pub dt: f64,
+    /// The integrator.
+    pub method: Method,
 }
 
 impl Default for RideRequest {
@@ -61,6 +64,7 @@ impl Default for RideRequest {
             harmonics: 1000,
             point: None,
             dt: 1e-3,
+            method: Method::Exact,
         }
     }
 }
@@ -262,6 +266,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         point: r.point.clone(),
         dt: r.dt,
         segment,
+        method: r.method,
         ..RideOptions::default()
     };
     Ok(RideSetup {

@@ -4,8 +4,10 @@
 use nalgebra::Complex;
 use serde::Serialize;
 
+use crate::analysis::Method;
 use crate::analysis::periodic::{PeriodicOptions, PeriodicOrbit, periodic_orbit_with};
 use crate::exact::{EigenCache, Exact};
+use crate::integrators::Dopri5;
 use crate::model::State;
 use crate::model::vehicle::{HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
 use crate::model::{Declared, HybridSystem};
@@ -48,30 +50,44 @@ pub struct SteadyReport {
     pub spectral_radius: f64,
     /// The mode at phase 0.
     pub mode_at_phase_0: String,
+    /// The integrator: `exact` or `rk45`.
+    pub method: &'static str,
 }
 
-/// The periodic orbit of a vehicle under its road input, searched from rest at phase 0.
+/// The periodic orbit of a vehicle under its road input, searched from rest at phase 0 with
+/// the exact integrator.
 pub fn orbit_from_rest<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
     period: f64,
 ) -> Result<PeriodicOrbit<VehicleMode, N>> {
-    orbit_from_rest_with(car, period, None)
+    orbit_from_rest_with(car, period, None, Method::Exact)
 }
 
-/// [`orbit_from_rest`] with the modes' eigendecompositions from `cache` (shared by the points
-/// of a sweep; the results are bit for bit the same).
+/// [`orbit_from_rest`] with `method`; the exact integrator takes the modes'
+/// eigendecompositions from `cache` (shared by the points of a sweep; the results are bit for
+/// bit the same).
 pub fn orbit_from_rest_with<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
     period: f64,
     cache: Option<&Arc<EigenCache>>,
+    method: Method,
 ) -> Result<PeriodicOrbit<VehicleMode, N>> {
     let x0 = State::<N>::zeros();
     let mode = car.description().mode_at(0.0, &x0);
-    let exact = match cache {
-        Some(c) => Exact::new().eigen_cache(c.clone()),
-        None => Exact::new(),
-    };
-    periodic_orbit_with(car, period, x0, mode, &PeriodicOptions::default(), exact)
+    let opts = PeriodicOptions::default();
+    match method {
+        Method::Exact => {
+            let exact = match cache {
+                Some(c) => Exact::new().eigen_cache(c.clone()),
+                None => Exact::new(),
+            };
+            periodic_orbit_with(car, period, x0, mode, &opts, exact)
+        }
+        Method::Rk45 { rtol, atol } => {
+            let rk45 = Dopri5::new().tolerances(rtol, atol);
+            periodic_orbit_with(car, period, x0, mode, &opts, rk45)
+        }
+    }
 }
 
 /// Statistics of every state and output (mean, r.m.s. of the alternating part, half
@@ -131,8 +147,9 @@ where
         .collect())
 }
 
-/// The periodic steady state of `spec` under `road` (checked: frequency and amplitude).
-pub fn steady(spec: &VehicleSpec, road: HarmonicRoad) -> Result<SteadyReport> {
+/// The periodic steady state of `spec` under `road` (checked: frequency and amplitude),
+/// integrated with `method`.
+pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<SteadyReport> {
     super::check_freq("--freq-hz", road.freq_hz)?;
     super::check(
         "--amplitude",
@@ -145,7 +162,7 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad) -> Result<SteadyReport> {
     let period = 1.0 / road.freq_hz;
     crate::with_vehicle!(spec, road, |car, N| {
         let v = car.description();
-        let orbit = orbit_from_rest(&car, period)?;
+        let orbit = orbit_from_rest_with(&car, period, None, method)?;
         let (names, units) = columns(&car);
         let stats = orbit_statistics(&car, &orbit.solution, period)?;
         Ok(SteadyReport {
@@ -165,6 +182,7 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad) -> Result<SteadyReport> {
             events_per_period: orbit.solution.events.len(),
             spectral_radius: orbit.spectral_radius(),
             mode_at_phase_0: v.mode_label(orbit.mode0),
+            method: method.name(),
         })
     })
 }

@@ -69,6 +69,9 @@ pub enum SweepPlan {
         freq_hz: Option<f64>,
         /// The swept values.
         values: Vec<f64>,
+        /// The integrator of the steady states.
+        #[serde(default)]
+        method: Method,
     },
 }
 
@@ -127,7 +130,7 @@ pub struct SweepRequest {
     pub amplitude: Option<f64>,
     /// Number of points, both ends included.
     pub points: usize,
-    /// Integrator of the paper's own sweep.
+    /// Integrator of the steady states.
     pub method: Method,
 }
 
@@ -166,6 +169,7 @@ impl SweepPlan {
                     need("--f-max", r.f_max)?,
                     r.points,
                 )?,
+                method: r.method,
             },
             Some(p) => {
                 let (a, b) = (need("--from", r.from)?, need("--to", r.to)?);
@@ -182,6 +186,7 @@ impl SweepPlan {
                     param: p.clone(),
                     freq_hz: Some(check_freq("--freq-hz", need("--freq-hz", r.freq_hz)?)?),
                     values,
+                    method: r.method,
                 }
             }
         };
@@ -221,6 +226,7 @@ impl SweepPlan {
             param,
             freq_hz,
             values,
+            ..
         } = self
         else {
             unreachable!("only generic plans have model points")
@@ -320,7 +326,7 @@ impl SweepPlan {
                 let pts = crate::analysis::sweep(params, &freqs[range], &opts, progress)?;
                 Ok(pts.iter().map(paper_row).collect())
             }
-            SweepPlan::Model { values, .. } => {
+            SweepPlan::Model { values, method, .. } => {
                 // The points share their modes' eigendecompositions (a frequency sweep keeps
                 // every matrix; the rows are bit for bit those without sharing).
                 let eigen = Arc::new(EigenCache::new());
@@ -331,7 +337,7 @@ impl SweepPlan {
                         let period = 1.0 / road.freq_hz;
                         let mut row = vec![values[i]];
                         crate::with_vehicle!(&spec, road, |car, N| {
-                            let orbit = orbit_from_rest_with(&car, period, Some(&eigen))?;
+                            let orbit = orbit_from_rest_with(&car, period, Some(&eigen), *method)?;
                             let stats = orbit_statistics(&car, &orbit.solution, period)?;
                             for s in &stats {
                                 row.extend_from_slice(&s[..3]);
