@@ -697,3 +697,152 @@ fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
     assert_same_switches(&a, &b, "certificate off", 1e-12);
     assert_same_switches(&a, &c, "Dopri5", 1e-10);
 }
+
+/// A ride starts at rest on the road as it is at the start (each track at its wheelbase
+/// delay): on ISO class C roads whose height at the start is tens of millimetres off zero,
+/// the tyre loads of the first grid row are the static loads (the weight each tyre carries,
+/// computed on a flat road), and with no tyre damping nothing accelerates yet. Before, the
+/// car started at its flat-road equilibrium: seed 1 loaded the tyre with 396 N instead of
+/// 4365 N and seed 2 began 15 ms in the air.
+#[test]
+fn a_ride_starts_at_rest_on_the_road() {
+    use jounce::study::Model;
+    use jounce::study::ride::{RideRequest, prepare};
+    for preset in ["quarter-car-stops", "half-car"] {
+        let model = Model::preset(preset).unwrap();
+        for seed in 1..=3 {
+            let req = RideRequest {
+                road: "iso8608:C".into(),
+                speed: 20.0,
+                length: 40.0,
+                seed,
+                ..RideRequest::default()
+            };
+            let setup = prepare(&model, &req).unwrap();
+            let names = setup.history_names().unwrap();
+            let mut first: Option<Vec<f64>> = None;
+            let mut sink = |row: &[f64]| {
+                first.get_or_insert_with(|| row.to_vec());
+                Ok(())
+            };
+            let report = setup.run(Some(&mut sink)).unwrap();
+            let first = first.unwrap();
+            let road0 = names.iter().position(|n| n.0.starts_with("road.")).unwrap();
+            if seed <= 2 {
+                // (seed 1: -20.9 mm, seed 2: -29.7 mm under the front wheel)
+                assert!(first[road0].abs() > 1e-2, "{preset} seed {seed}: road at 0");
+            }
+            let car = Vehicle::<8>::system(&setup.spec, setup.road.clone());
+            let statics: Vec<(String, f64)> = match preset {
+                "half-car" => {
+                    let car = car.unwrap();
+                    let v = car.description();
+                    v.element_names()
+                        .iter()
+                        .map(|s| s.to_string())
+                        .zip(v.static_forces())
+                        .collect()
+                }
+                _ => {
+                    let car = Vehicle::<4>::system(&setup.spec, setup.road.clone()).unwrap();
+                    let v = car.description();
+                    v.element_names()
+                        .iter()
+                        .map(|s| s.to_string())
+                        .zip(v.static_forces())
+                        .collect()
+                }
+            };
+            for (name, load) in statics.iter().filter(|(n, _)| n.contains("tyre")) {
+                let k = names
+                    .iter()
+                    .position(|n| n.0 == format!("{name}.force"))
+                    .unwrap();
+                assert!(
+                    (first[k] - load).abs() < 1e-9 * load.abs(),
+                    "{preset} seed {seed}: {name} carries {} N at the start, static {load} N",
+                    first[k]
+                );
+            }
+            if preset == "quarter-car-stops" {
+                assert!(
+                    first[1].abs() < 1e-9,
+                    "body accelerates at rest: {}",
+                    first[1]
+                );
+            }
+            let airborne = report
+                .metrics
+                .iter()
+                .find(|m| m.name == "tyre.airborne_fraction")
+                .map_or(0.0, |m| m.value);
+            assert_eq!(airborne, 0.0, "{preset} seed {seed}");
+        }
+    }
+}
+
+/// `settle` leaves the first seconds out of every metric: the weighted r.m.s. and VDV equal
+/// the trapezoidal ones of the history's rows from `settle` on, the duration is the rest of
+/// the run, and a settling time as long as the run is refused naming `--settle`.
+#[test]
+fn settle_leaves_the_start_out_of_the_metrics() {
+    use jounce::study::Model;
+    use jounce::study::ride::{RideRequest, prepare};
+    let model = Model::preset("half-car").unwrap();
+    for settle in [None, Some(0.0), Some(0.75)] {
+        let req = RideRequest {
+            road: "iso8608:C".into(),
+            speed: 20.0,
+            length: 60.0,
+            settle,
+            ..RideRequest::default()
+        };
+        let setup = prepare(&model, &req).unwrap();
+        let s = setup.opts.settle;
+        let want = settle.unwrap_or(0.3);
+        assert!(
+            (s - want).abs() < 1e-15,
+            "default: a tenth of the 3 s run, {s}"
+        );
+        let mut rows: Vec<(f64, f64)> = Vec::new();
+        let mut sink = |row: &[f64]| {
+            rows.push((row[0], row[2]));
+            Ok(())
+        };
+        let report = setup.run(Some(&mut sink)).unwrap();
+        let get = |n: &str| report.metrics.iter().find(|m| m.name == n).unwrap().value;
+        let kept: Vec<f64> = rows
+            .iter()
+            .filter(|r| r.0 >= s - 1e-12)
+            .map(|r| r.1)
+            .collect();
+        let dt = 1e-3;
+        let trap = |p: i32| {
+            let f = |v: f64| v.abs().powi(p);
+            (kept.iter().map(|&v| f(v)).sum::<f64>() - 0.5 * (f(kept[0]) + f(kept[kept.len() - 1])))
+                * dt
+        };
+        let span = (kept.len() - 1) as f64 * dt;
+        let rms = (trap(2) / span).sqrt();
+        let vdv = trap(4).powf(0.25);
+        assert!(
+            (get("body.acc.wk.rms") - rms).abs() < 1e-12 * rms,
+            "settle {s}"
+        );
+        assert!(
+            (get("body.acc.wk.vdv") - vdv).abs() < 1e-12 * vdv,
+            "settle {s}"
+        );
+        assert!((get("duration") - (3.0 - s)).abs() < 1e-12);
+        assert_eq!(get("settle"), s);
+    }
+    let req = RideRequest {
+        road: "iso8608:C".into(),
+        speed: 20.0,
+        length: 60.0,
+        settle: Some(3.0),
+        ..RideRequest::default()
+    };
+    let e = prepare(&model, &req).unwrap().run(None).unwrap_err();
+    assert!(e.to_string().contains("--settle"), "{e}");
+}

@@ -628,6 +628,7 @@ def ride(
     method: str = "exact",
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    settle: Optional[float] = None,
 ) -> Ride:
     """A vehicle over a road at a speed (``jounce ride``).
 
@@ -641,6 +642,9 @@ def ride(
         point: the body point whose vertical acceleration is weighted.
         dt: output grid [s]; history: keep the time history (memory: rows x columns).
         method: ``"exact"`` or ``"rk45"`` (at ``rtol``, ``atol``), as ``--method``.
+        settle: seconds at the start left out of every metric (``--settle``; None: 0 for a
+            shape, the first second, at most a tenth of the run, for iso8608 and profile
+            roads). The car starts at rest on the road as it is at the start.
     """
     return Ride(
         _jounce.ride(
@@ -661,6 +665,7 @@ def ride(
             method=str(method),
             rtol=_num("rtol", rtol),
             atol=_num("atol", atol),
+            settle=_opt_num("settle", settle),
         )
     )
 
@@ -696,7 +701,7 @@ def ride_study(
     if len(seeds) > 1_000_000:
         raise InvalidInputError(f"invalid option `seeds`: {len(seeds)} seeds; at most 1e6 per study")
     allowed = {"road", "speed", "length", "right_seed", "dx", "interp", "n_min", "n_max",
-               "harmonics", "point", "dt", "method", "rtol", "atol"}
+               "harmonics", "point", "dt", "method", "rtol", "atol", "settle"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
         raise InvalidInputError(f"ride_study: unknown keyword {', '.join(unknown)}")
@@ -710,6 +715,8 @@ def ride_study(
     for k in ("harmonics", "right_seed"):
         if rk.get(k) is not None:
             rk[k] = _count(k, rk[k])
+    if rk.get("settle") is not None:
+        rk["settle"] = _num("settle", rk["settle"])
     if client is None:
         results = []
         for k, s in enumerate(seeds):

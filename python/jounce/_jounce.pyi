@@ -73,4 +73,5 @@ def ride(
     method: str = "exact",
     rtol: float = 1e-10,
     atol: float = 1e-12,
+    settle: Optional[float] = None,
 ) -> Dict[str, Any]: ...

@@ -302,7 +302,7 @@ fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyRes
 
 /// A vehicle over a road (see `jounce.ride`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12))]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None))]
 #[allow(clippy::too_many_arguments)]
 fn ride<'py>(
     py: Python<'py>,
@@ -323,6 +323,7 @@ fn ride<'py>(
     method: &str,
     rtol: f64,
     atol: f64,
+    settle: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let cubic = match interp {
@@ -349,6 +350,7 @@ fn ride<'py>(
         point,
         dt,
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
+        settle,
     };
     let (report, names, rows) = py
         .detach(|| -> jounce::Result<_> {

@@ -290,6 +290,9 @@ pub struct RideOptions {
     pub segment: usize,
     /// The integrator (default: exact).
     pub method: Method,
+    /// The first `settle` seconds are left out of every metric and spectrum (the time
+    /// history keeps them) \[s\]; default 0.
+    pub settle: f64,
 }
 
 impl Default for RideOptions {
@@ -300,6 +303,7 @@ impl Default for RideOptions {
             dt: 1e-3,
             segment: 8192,
             method: Method::Exact,
+            settle: 0.0,
         }
     }
 }
@@ -489,6 +493,13 @@ pub fn ride<'h, const N: usize, const M: usize>(
             why: "the run must be finite, > 0 s and at most 1e7 samples of dt long",
         });
     }
+    if !(opts.settle.is_finite() && opts.settle >= 0.0 && opts.settle < t_end) {
+        return Err(Error::InvalidOption {
+            name: "--settle",
+            value: format!("{}", opts.settle),
+            why: "the settling time must be finite, >= 0 and shorter than the run [s]",
+        });
+    }
     let v = car.description();
     let point = point_name(v, opts);
     let j = v.point(&point)?;
@@ -514,11 +525,16 @@ pub fn ride<'h, const N: usize, const M: usize>(
             0.25 * probe.mode_solution(car, ivp_n.mode)?.h_nominal
         })
     };
+    // At rest on the road as it is at the start (each track at its delay), the weighting
+    // filter at rest too: no acceleration yet.
+    let (rest, rest_mode) = rest_on_road(car, 0.0)?;
+    let mut x0 = State::<M>::zeros();
+    x0.fixed_rows_mut::<N>(0).copy_from(&rest);
     let ivp = Ivp {
         t0: 0.0,
         t_end,
-        x0: State::<M>::zeros(),
-        mode: ivp_n.mode,
+        x0,
+        mode: rest_mode,
     };
     let solve_opts = SolveOptions {
         dense: false,
@@ -551,6 +567,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
         history: history.take(),
         row_buf: Vec::new(),
         events: 0,
+        settle: opts.settle,
     };
     let sol = match opts.method {
         Method::Exact => {
@@ -574,10 +591,21 @@ pub fn ride<'h, const N: usize, const M: usize>(
         obs.add_regime_time(m, t_final);
     }
     let dt = opts.dt;
-    let dur = t_final;
+    let dur = t_final - opts.settle;
     let wk = opts.weighting.name();
     let mut metrics = vec![
-        metric("duration", dur, "s", "length of the run"),
+        metric(
+            "duration",
+            dur,
+            "s",
+            "time the metrics cover: the run after the settling time",
+        ),
+        metric(
+            "settle",
+            opts.settle,
+            "s",
+            "time at the start left out of every metric and spectrum",
+        ),
         metric(
             &format!("{point}.acc.rms"),
             obs.acc.rms(dt),
@@ -688,6 +716,73 @@ pub fn ride<'h, const N: usize, const M: usize>(
     })
 }
 
+/// Most rounds of [`rest_on_road`] (each settles the regimes of the previous one's rest).
+const REST_ROUNDS: usize = 8;
+
+/// The static equilibrium of `car` on the road as it is at `t`: every track's height at its
+/// wheelbase delay held still (its rate left out), velocities zero, positions solving
+/// `A_m x + f_m(t) = 0` in the mode `m` that holds at the answer (stops engaged, tyres off the
+/// road; settled within a few rounds). On a flat road at height zero this is the state zero.
+/// Refused when no equilibrium exists (a body no spring holds) or the regimes do not settle.
+pub fn rest_on_road<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    t: f64,
+) -> Result<(State<N>, VehicleMode)> {
+    let v = car.description();
+    let n = N / 2;
+    // First guess: every vertical degree of freedom at the tracks' mean height (the
+    // equilibrium itself for a quarter car), so that the tyres start in contact.
+    let tracks = v.spec().tracks.len();
+    let mean = (0..tracks).map(|k| v.track(k, t).0).sum::<f64>() / tracks.max(1) as f64;
+    let mut x = State::<N>::zeros();
+    for (i, name) in v.dof_names().iter().enumerate() {
+        if name.ends_with(".z") {
+            x[i] = mean;
+        }
+    }
+    let mut mode = v.mode_at(t, &x);
+    for _ in 0..REST_ROUNDS {
+        let a = car.matrix(mode);
+        // The forcing with the road held at its height: the rate of every track's road
+        // (through a tyre's damping) taken out.
+        let mut fs = car.forcing(mode).eval(t);
+        for k in 0..tracks {
+            fs -= v.road_input(mode, k).1 * v.track(k, t).1;
+        }
+        if fs.iter().all(|&c| c == 0.0) {
+            return Ok((State::<N>::zeros(), v.mode_at(t, &State::<N>::zeros())));
+        }
+        // The acceleration rows: A21 p + f2 = 0 (the velocity rows hold with v = 0).
+        let a21 = DMatrix::<f64>::from_fn(n, n, |i, j| a[(n + i, j)]);
+        let f2 = DVector::<f64>::from_fn(n, |i, _| -fs[n + i]);
+        let p = a21.lu().solve(&f2).ok_or_else(|| Error::InvalidOption {
+            name: "--road",
+            value: "the road's height at the start".into(),
+            why: "the car cannot rest on it: a body is held by no spring",
+        })?;
+        for i in 0..n {
+            x[i] = p[i];
+        }
+        if x.iter().any(|c| !c.is_finite()) {
+            return Err(Error::InvalidOption {
+                name: "--road",
+                value: "the road's height at the start".into(),
+                why: "the car has no finite equilibrium on it",
+            });
+        }
+        let next = v.mode_at(t, &x);
+        if next == mode {
+            return Ok((x, mode));
+        }
+        mode = next;
+    }
+    Err(Error::InvalidOption {
+        name: "--road",
+        value: "the road's height at the start".into(),
+        why: "the car's regimes at rest on it do not settle (a stop or a tyre on its edge)",
+    })
+}
+
 /// The columns `history` receives from [`ride`] after the time: the point's acceleration,
 /// its weighted acceleration, then every element's force \[N\] and every track's road height
 /// \[m\], with units.
@@ -750,13 +845,18 @@ struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
     history: Option<&'c mut HistorySink<'c>>,
     row_buf: Vec<f64>,
     events: usize,
+    /// Grid rows before this time go to the history only \[s\].
+    settle: f64,
 }
 
 impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
     fn add_regime_time(&mut self, mode: VehicleMode, t: f64) {
         let v = self.w.inner().description();
-        for (e, r) in v.regimes(mode).into_iter().enumerate() {
-            self.regime_time[e][r] += t - self.last_t;
+        let from = self.last_t.max(self.settle);
+        if t > from {
+            for (e, r) in v.regimes(mode).into_iter().enumerate() {
+                self.regime_time[e][r] += t - from;
+            }
         }
         self.last_t = t;
     }
@@ -778,19 +878,20 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         let xh = head::<N, M>(x);
         let a = self.w.output(mode, t, x);
         let aw = self.w.weighted(x);
-        self.acc.push(a);
-        self.accw.push(aw);
-        let defl = v.deflections(t, &xh);
         let forces = v.forces(mode, t, &xh);
-        for (e, (d, _)) in defl.iter().enumerate() {
-            self.travel[e].push(*d);
-            self.load[e].push(forces[e] - self.static_f[e]);
-        }
         let heights: Vec<f64> = (0..self.road.len()).map(|i| v.track(i, t).0).collect();
-        for (acc, &z) in self.road.iter_mut().zip(&heights) {
-            acc.push(z);
+        if t >= self.settle - 1e-9 * self.dt {
+            self.acc.push(a);
+            self.accw.push(aw);
+            for (e, (d, _)) in v.deflections(t, &xh).iter().enumerate() {
+                self.travel[e].push(*d);
+                self.load[e].push(forces[e] - self.static_f[e]);
+            }
+            for (acc, &z) in self.road.iter_mut().zip(&heights) {
+                acc.push(z);
+            }
+            self.welch.push(&[a, aw], &mut self.planner);
         }
-        self.welch.push(&[a, aw], &mut self.planner);
         if let Some(h) = self.history.as_mut() {
             self.row_buf.clear();
             self.row_buf.extend([t, a, aw]);

@@ -81,6 +81,12 @@ pub struct RideArgs {
         value_name = "S"
     )]
     dt: f64,
+    /// Seconds at the start left out of every metric and spectrum (the history keeps them);
+    /// default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the
+    /// first second (at most a tenth of the run). The car starts at rest on the road as it is
+    /// at the start (each track at its wheelbase delay).
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    settle: Option<f64>,
     #[command(flatten)]
     method: MethodArgs,
     #[command(flatten)]
@@ -111,6 +117,7 @@ impl RideArgs {
             point: self.point.clone(),
             dt: self.dt,
             method: self.method.method()?,
+            settle: self.settle,
         })
     }
 }

@@ -47,6 +47,20 @@ pub struct RideRequest {
     pub dt: f64,
     /// The integrator.
     pub method: Method,
+    /// Seconds at the start left out of every metric (`None`: [`default_settle`]).
+    pub settle: Option<f64>,
+}
+
+/// The settling time of a ride when none is asked for \[s\]: none for a shape met from a
+/// level road (bump, pothole, ramp, step: the car rests until it arrives), and for a random or
+/// measured road the first second (at most a tenth of the run), in which the start at rest
+/// on the road, moving under a still car, gives way to the road's own response.
+pub fn default_settle(road: &str, t_end: f64) -> f64 {
+    if road.starts_with("iso8608:") || road.starts_with("profile:") {
+        (0.1 * t_end).min(1.0)
+    } else {
+        0.0
+    }
 }
 
 impl Default for RideRequest {
@@ -65,6 +79,7 @@ impl Default for RideRequest {
             point: None,
             dt: 1e-3,
             method: Method::Exact,
+            settle: None,
         }
     }
 }
@@ -267,6 +282,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         dt: r.dt,
         segment,
         method: r.method,
+        settle: r.settle.unwrap_or_else(|| default_settle(&r.road, t_end)),
         ..RideOptions::default()
     };
     Ok(RideSetup {
