@@ -698,6 +698,30 @@ fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
     assert_same_switches(&a, &c, "Dopri5", 1e-10);
 }
 
+/// A ride over ISO 8608 class C at 20 m/s.
+fn iso_ride(length: f64, seed: u64, settle: Option<f64>) -> jounce::study::ride::RideRequest {
+    jounce::study::ride::RideRequest {
+        road: "iso8608:C".into(),
+        speed: 20.0,
+        length,
+        seed,
+        settle,
+        ..jounce::study::ride::RideRequest::default()
+    }
+}
+
+/// Every element's name and static force on a flat road.
+fn static_loads(setup: &jounce::study::ride::RideSetup) -> jounce::Result<Vec<(String, f64)>> {
+    jounce::with_vehicle!(&setup.spec, setup.road.clone(), |car, N| {
+        let v = car.description();
+        Ok(v.element_names()
+            .iter()
+            .map(|s| s.to_string())
+            .zip(v.static_forces())
+            .collect())
+    })
+}
+
 /// A ride starts at rest on the road as it is at the start (each track at its wheelbase
 /// delay): on ISO class C roads whose height at the start is tens of millimetres off zero,
 /// the tyre loads of the first grid row are the static loads (the weight each tyre carries,
@@ -707,18 +731,11 @@ fn a_wheel_in_the_air_over_a_rough_road_touches_down_where_dopri5_says() {
 #[test]
 fn a_ride_starts_at_rest_on_the_road() {
     use jounce::study::Model;
-    use jounce::study::ride::{RideRequest, prepare};
+    use jounce::study::ride::prepare;
     for preset in ["quarter-car-stops", "half-car"] {
         let model = Model::preset(preset).unwrap();
         for seed in 1..=3 {
-            let req = RideRequest {
-                road: "iso8608:C".into(),
-                speed: 20.0,
-                length: 40.0,
-                seed,
-                ..RideRequest::default()
-            };
-            let setup = prepare(&model, &req).unwrap();
+            let setup = prepare(&model, &iso_ride(40.0, seed, None)).unwrap();
             let names = setup.history_names().unwrap();
             let mut first: Option<Vec<f64>> = None;
             let mut sink = |row: &[f64]| {
@@ -732,27 +749,7 @@ fn a_ride_starts_at_rest_on_the_road() {
                 // (seed 1: -20.9 mm, seed 2: -29.7 mm under the front wheel)
                 assert!(first[road0].abs() > 1e-2, "{preset} seed {seed}: road at 0");
             }
-            let car = Vehicle::<8>::system(&setup.spec, setup.road.clone());
-            let statics: Vec<(String, f64)> = match preset {
-                "half-car" => {
-                    let car = car.unwrap();
-                    let v = car.description();
-                    v.element_names()
-                        .iter()
-                        .map(|s| s.to_string())
-                        .zip(v.static_forces())
-                        .collect()
-                }
-                _ => {
-                    let car = Vehicle::<4>::system(&setup.spec, setup.road.clone()).unwrap();
-                    let v = car.description();
-                    v.element_names()
-                        .iter()
-                        .map(|s| s.to_string())
-                        .zip(v.static_forces())
-                        .collect()
-                }
-            };
+            let statics = static_loads(&setup).unwrap();
             for (name, load) in statics.iter().filter(|(n, _)| n.contains("tyre")) {
                 let k = names
                     .iter()
@@ -787,17 +784,10 @@ fn a_ride_starts_at_rest_on_the_road() {
 #[test]
 fn settle_leaves_the_start_out_of_the_metrics() {
     use jounce::study::Model;
-    use jounce::study::ride::{RideRequest, prepare};
+    use jounce::study::ride::prepare;
     let model = Model::preset("half-car").unwrap();
     for settle in [None, Some(0.0), Some(0.75)] {
-        let req = RideRequest {
-            road: "iso8608:C".into(),
-            speed: 20.0,
-            length: 60.0,
-            settle,
-            ..RideRequest::default()
-        };
-        let setup = prepare(&model, &req).unwrap();
+        let setup = prepare(&model, &iso_ride(60.0, 1, settle)).unwrap();
         let s = setup.opts.settle;
         let want = settle.unwrap_or(0.3);
         assert!(
@@ -836,13 +826,9 @@ fn settle_leaves_the_start_out_of_the_metrics() {
         assert!((get("duration") - (3.0 - s)).abs() < 1e-12);
         assert_eq!(get("settle"), s);
     }
-    let req = RideRequest {
-        road: "iso8608:C".into(),
-        speed: 20.0,
-        length: 60.0,
-        settle: Some(3.0),
-        ..RideRequest::default()
-    };
-    let e = prepare(&model, &req).unwrap().run(None).unwrap_err();
+    let e = prepare(&model, &iso_ride(60.0, 1, Some(3.0)))
+        .unwrap()
+        .run(None)
+        .unwrap_err();
     assert!(e.to_string().contains("--settle"), "{e}");
 }
