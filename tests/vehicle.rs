@@ -1004,3 +1004,30 @@ fn a_shared_eigendecomposition_cache_changes_no_bit() {
     );
     assert!(sizes[2] <= EigenCache::CAPACITY);
 }
+
+/// Stiffnesses more than 1e12 apart cannot share one f64 state-space matrix (the softer rate
+/// would be held to 2e-4 of itself): refused, naming the stiff element's index and both
+/// elements; 1e12 N/m against the 190 kN/m tyre (5e6 apart) is accepted.
+#[test]
+fn stiffnesses_beyond_f64_are_refused_naming_the_elements() {
+    let with_spring = |k: f64| {
+        let mut spec = presets::preset("quarter-car-stops").unwrap();
+        let spring = spec
+            .elements
+            .iter_mut()
+            .find(|e| e.name == "spring")
+            .unwrap();
+        spring.stiffness = Some(k);
+        Vehicle::<4>::system(
+            &spec,
+            jounce::model::vehicle::Road::surface(jounce::model::vehicle::Surface::Flat),
+        )
+    };
+    assert!(with_spring(1e12).is_ok());
+    let e = with_spring(1e18).unwrap_err().to_string();
+    assert!(
+        e.contains("elements[0]") && e.contains("`spring`") && e.contains("`tyre`"),
+        "{e}"
+    );
+    assert!(e.contains("5.3e12 times stiffer"), "{e}");
+}

@@ -145,8 +145,9 @@ pub struct ModeSolution<const N: usize> {
     forcing: Forcing<N>,
     /// Eigenvalues of `A` (the roots of the characteristic polynomial).
     pub eigenvalues: Vec<C>,
-    /// Condition number `|V| |V^-1|` (Frobenius) of the eigenvector matrix (infinite when
-    /// the decomposition failed).
+    /// Condition number `|V| |V^-1|` (Frobenius) of the eigenvector matrix `V = D W` (`W`
+    /// those of the balanced matrix `D^-1 A D`, `D` a diagonal of powers of two; infinite
+    /// when the decomposition failed).
     pub condition: f64,
     /// The formulation in use.
     pub formulation: Formulation,
@@ -234,6 +235,87 @@ impl EigenCache {
     }
 }
 
+/// Most sweeps of [`balance`] (each scales every row and column by powers of two; a few
+/// sweeps suffice for the matrices of a mechanical system).
+const BALANCE_MAX_SWEEPS: usize = 64;
+
+/// Balance `a` by a diagonal similarity of powers of two (Parlett and Reinsch, 2-norm):
+/// returns `B = D^-1 A D` and the diagonal of `D`, with every row of `B` about as large as
+/// its column. Bounded by [`BALANCE_MAX_SWEEPS`]; the scaling is exact in binary.
+pub(crate) fn balance_dyn(a: &DMatrix<f64>) -> (DMatrix<f64>, DVector<f64>) {
+    let n = a.nrows();
+    let mut b = a.clone();
+    let mut d = DVector::<f64>::repeat(n, 1.0);
+    for _ in 0..BALANCE_MAX_SWEEPS {
+        let mut changed = false;
+        for i in 0..n {
+            // off-diagonal norms: the diagonal is unchanged by the similarity
+            let mut col = 0.0;
+            let mut row = 0.0;
+            for j in 0..n {
+                if j != i {
+                    col += b[(j, i)] * b[(j, i)];
+                    row += b[(i, j)] * b[(i, j)];
+                }
+            }
+            if !(col > 0.0 && row > 0.0 && col.is_finite() && row.is_finite()) {
+                continue;
+            }
+            let (mut c, mut r) = (col.sqrt(), row.sqrt());
+            let total = col + row;
+            let mut f = 1.0;
+            while c < r / 2.0 && f < 1e150 {
+                c *= 2.0;
+                r /= 2.0;
+                f *= 2.0;
+            }
+            while c >= r * 2.0 && f > 1e-150 {
+                c /= 2.0;
+                r *= 2.0;
+                f /= 2.0;
+            }
+            if c * c + r * r < 0.95 * total {
+                changed = true;
+                d[i] *= f;
+                for j in 0..n {
+                    b[(j, i)] *= f;
+                    b[(i, j)] /= f;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    (b, d)
+}
+
+/// [`balance_dyn`] of a fixed-size matrix.
+pub(crate) fn balance<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+) -> (SMatrix<f64, N, N>, SVector<f64, N>) {
+    let (b, d) = balance_dyn(&DMatrix::from_fn(N, N, |i, j| a[(i, j)]));
+    (
+        SMatrix::<f64, N, N>::from_fn(|i, j| b[(i, j)]),
+        SVector::<f64, N>::from_fn(|i, _| d[i]),
+    )
+}
+
+/// `exp(M)` by scaling and squaring of the balanced matrix: `D exp(D^-1 M D) D^-1`. The
+/// matrices of stiff modes mix entries of very different sizes (`k/m` beside 1); balancing
+/// keeps the scaling and squaring's rounding relative to the balanced norm instead of the
+/// largest entry (the stiff-spring table of README *Accuracy limits* is measured with it).
+pub(crate) fn expm(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let (b, d) = balance_dyn(m);
+    let mut e = b.exp();
+    for i in 0..e.nrows() {
+        for j in 0..e.ncols() {
+            e[(i, j)] *= d[i] / d[j];
+        }
+    }
+    e
+}
+
 /// What [`ModeSolution::new`] takes from a matrix's eigendecomposition.
 #[derive(Debug)]
 struct Eigen<const N: usize> {
@@ -248,7 +330,12 @@ struct Eigen<const N: usize> {
 
 impl<const N: usize> Eigen<N> {
     fn of(a: &SMatrix<f64, N, N>, label: &str) -> Result<Self> {
-        let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| a[(i, j)]);
+        // Decompose the balanced matrix B = D^-1 A D: a stiff mode's matrix has entries of
+        // very different sizes (k/m beside 1), and an unbalanced decomposition's backward
+        // error, eps |A|, swamps the slow eigenvalues. D holds powers of two, so V = D W
+        // (W the eigenvectors of B) and V^-1 = W^-1 D^-1 carry no rounding of their own.
+        let (b, d) = balance(a);
+        let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| b[(i, j)]);
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
         let mut modal = None;
@@ -258,8 +345,13 @@ impl<const N: usize> Eigen<N> {
             let u = eig.U();
             let lambda = SVector::<C, N>::from_fn(|i, _| s[i]);
             eigenvalues = lambda.iter().copied().collect();
-            let v = SMatrix::<C, N, N>::from_fn(|i, j| u[(i, j)]);
-            if let Some(vinv) = v.try_inverse() {
+            let w = SMatrix::<C, N, N>::from_fn(|i, j| u[(i, j)]);
+            if let Some(winv) = w.try_inverse() {
+                let v = SMatrix::<C, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
+                let vinv = SMatrix::<C, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
+                // The condition of V itself, not of W: the modal sum is formed in the
+                // state's own coordinates, where nearly repeated eigenvalues make nearly
+                // parallel columns whatever the balancing did for the decomposition.
                 condition = v.norm() * vinv.norm();
                 modal = Some((lambda, v, vinv));
             }
@@ -462,18 +554,22 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         match &ms.form {
-            Form::Modal(m) => {
-                let e = m.lambda.map(|l| (l * h_nominal).exp());
-                let v = SMatrix::<C, N, N>::from_fn(|i, j| C::new(m.v_re[(i, j)], m.v_im[(i, j)]));
-                ms.phi_h = (v * SMatrix::<C, N, N>::from_diagonal(&e) * m.vinv).map(|c| c.re);
+            Form::Modal(_) => {
+                // The uncertified scan iterates this propagator, so its rounding
+                // accumulates: take it from the balanced exponential, not from
+                // V exp(Lambda h) V^-1, whose rounding grows with the eigenvector matrix's
+                // condition (measured against a 40-digit exponential: 1.2e-13 relative per
+                // step for a quarter car with a 1e11 N/m spring).
+                let e = expm(&DMatrix::from_fn(N, N, |i, j| a[(i, j)] * h_nominal));
+                ms.phi_h = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
             }
             Form::Augmented(g) => {
-                ms.aug_h = Some((&g.m * h_nominal).exp());
+                ms.aug_h = Some(expm(&(&g.m * h_nominal)));
                 let norm = g.m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
                 let delta =
                     (h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
                 if delta > 0.0 && delta.is_finite() {
-                    ms.aug_grid = Some(((&g.m * delta).exp(), delta, norm));
+                    ms.aug_grid = Some((expm(&(&g.m * delta)), delta, norm));
                 }
             }
         }
@@ -623,7 +719,7 @@ impl<const N: usize> ModeSolution<N> {
     /// Augmented form: the state at offset `s` from the augmented state `w0` at `t0`, by a
     /// fresh matrix exponential.
     fn eval_expm(&self, g: &Augmented, t0: f64, w0: &DVector<f64>, s: f64) -> State<N> {
-        let w = (&g.m * s).exp() * w0;
+        let w = expm(&(&g.m * s)) * w0;
         State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, s)
     }
 

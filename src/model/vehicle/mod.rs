@@ -132,6 +132,15 @@ pub struct Vehicle<const N: usize> {
     body_dofs: Vec<(usize, Option<usize>, Option<usize>)>,
 }
 
+/// Largest ratio of two element stiffnesses in one vehicle. The state-space matrix holds a
+/// soft element's rate beside a stiff one's only to about `eps * ratio` of itself (the
+/// entries of the stiff element cancel in the soft one's direction); beyond 1e12 that is
+/// 2e-4, and the response of the soft element is no longer what was asked for. Measured
+/// below it against a 50-digit reference (a quarter car, spring rate over tyre rate 5e6):
+/// states within 5e-11 over 0.05 s, 1e-8 over 0.2 s with 917 of the 931 damper switches
+/// (README, *Accuracy limits*).
+pub const MAX_STIFFNESS_RATIO: f64 = 1e12;
+
 fn bad(field: String, why: impl Into<String>) -> Error {
     Error::InvalidModel {
         field,
@@ -487,6 +496,28 @@ impl<const N: usize> Vehicle<N> {
                 stride: 0,
                 breakpoints,
             });
+        }
+        // Stiffnesses so far apart that f64 cannot hold them in one state-space matrix:
+        // the soft element's rate is a small difference of the stiff one's entries.
+        let rate = |e: &Element| e.laws.iter().map(|l| l.k.abs()).fold(0.0, f64::max);
+        let stiff =
+            (0..elements.len()).max_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
+        let soft = (0..elements.len())
+            .filter(|&i| rate(&elements[i]) > 0.0)
+            .min_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
+        if let (Some(a), Some(b)) = (stiff, soft) {
+            let ratio = rate(&elements[a]) / rate(&elements[b]);
+            if ratio > MAX_STIFFNESS_RATIO {
+                return Err(bad(
+                    format!("elements[{a}]"),
+                    format!(
+                        "`{}` is {ratio:.1e} times stiffer than `{}` (at most {MAX_STIFFNESS_RATIO:.0e}): in f64 the state-space matrix holds the softer rate only to about {:.0e} of itself; soften the stiff element or join the bodies it connects",
+                        elements[a].name,
+                        elements[b].name,
+                        f64::EPSILON * ratio
+                    ),
+                ));
+            }
         }
         // Static equilibrium under gravity, all elements nominal.
         let mut k = DMatrix::<f64>::zeros(n, n);
