@@ -77,14 +77,30 @@ fn iso8608_roads_have_the_class_variance() {
     }
     let c = Iso8608Class::C;
     let (n_min, n_max) = (0.01, 10.0);
-    let road = HarmonicProfile::iso8608(c, n_min, n_max, 20_000, 7).unwrap();
-    // The realisation's variance against the integral of Gd (midpoint rule, fine bands).
+    let count = 20_000;
+    let road = HarmonicProfile::iso8608(c, n_min, n_max, count, 7).unwrap();
+    // The realisation's variance, sum Gd(n_i) dn with one n_i drawn uniformly in each band,
+    // against the integral of Gd: its mean, with the draws' standard deviation from Gd's own
+    // moments over each band [a, b]: E Gd = g n0^2 (1/a - 1/b) / dn and
+    // E Gd^2 = g^2 n0^4 (1/a^3 - 1/b^3) / (3 dn).
     let analytic = c.band_variance(n_min, n_max);
-    let rel = (road.variance() - analytic).abs() / analytic;
+    let dn = (n_max - n_min) / count as f64;
+    let (g, n0) = (c.gd_n0(), 0.1);
+    let sd = (0..count)
+        .map(|i| {
+            let (a, b) = (n_min + i as f64 * dn, n_min + (i + 1) as f64 * dn);
+            let m1 = g * n0 * n0 * (1.0 / a - 1.0 / b) / dn;
+            let m2 = g * g * n0.powi(4) * (a.powi(-3) - b.powi(-3)) / (3.0 * dn);
+            (m2 - m1 * m1).max(0.0) * dn * dn
+        })
+        .sum::<f64>()
+        .sqrt();
+    let dev = (road.variance() - analytic).abs();
     assert!(
-        rel < 2e-3,
-        "variance {} vs {analytic}: {rel:e}",
-        road.variance()
+        dev < 4.0 * sd && sd < 3e-3 * analytic,
+        "variance {} vs {analytic}: {} standard deviations of {sd:e}",
+        road.variance(),
+        dev / sd
     );
     // A sampled record of 2 km (a coarser band, sampled well above its Nyquist rate): its
     // mean square is the variance within the statistical error of a finite record (the
