@@ -210,6 +210,25 @@ fn hand_flow(zr: f64, x: [f64; 4]) -> [f64; 4] {
     ]
 }
 
+/// [`hand_flow`] from rest over `road` (in time) to `t_end` by classical RK4 at 2 us:
+/// `each(k, t, x)` after step `k` (from 1), at its end `t`.
+fn hand_reference(road: &Profile, t_end: f64, mut each: impl FnMut(usize, f64, &[f64; 4])) {
+    let h = 2e-6;
+    let steps = (t_end / h).round() as usize;
+    let mut x = [0.0; 4];
+    let f = |t: f64, x: [f64; 4]| hand_flow(road.value(t), x);
+    let add = |x: [f64; 4], k: [f64; 4], s: f64| std::array::from_fn(|i| x[i] + s * k[i]);
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let k1 = f(t, x);
+        let k2 = f(t + 0.5 * h, add(x, k1, 0.5 * h));
+        let k3 = f(t + 0.5 * h, add(x, k2, 0.5 * h));
+        let k4 = f(t + h, add(x, k3, h));
+        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        each(k + 1, (k + 1) as f64 * h, &x);
+    }
+}
+
 #[test]
 fn the_first_stroke_after_rest_matches_a_state_law_reference() {
     let lead = 5.0;
@@ -220,23 +239,12 @@ fn the_first_stroke_after_rest_matches_a_state_law_reference() {
     let t_end = lead / SPEED + 0.6;
     // The reference: RK4 at 2 us; its forces are continuous in the state (kinks only), so its
     // error stays near 1e-10 m here (halving the step changes it by less than that).
-    let h = 2e-6;
-    let steps = (t_end / h).round() as usize;
-    let mut x = [0.0; 4];
-    let mut reference = vec![(0.0, x)];
-    for k in 0..steps {
-        let t = k as f64 * h;
-        let f = |t: f64, x: [f64; 4]| hand_flow(time_road.value(t), x);
-        let add = |x: [f64; 4], k: [f64; 4], s: f64| std::array::from_fn(|i| x[i] + s * k[i]);
-        let k1 = f(t, x);
-        let k2 = f(t + 0.5 * h, add(x, k1, 0.5 * h));
-        let k3 = f(t + 0.5 * h, add(x, k2, 0.5 * h));
-        let k4 = f(t + h, add(x, k3, h));
-        x = std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
-        if (k + 1) % 500 == 0 {
-            reference.push(((k + 1) as f64 * h, x));
+    let mut reference = vec![(0.0, [0.0; 4])];
+    hand_reference(&time_road, t_end, |k, t, x| {
+        if k % 500 == 0 {
+            reference.push((t, *x));
         }
-    }
+    });
     let travel_peak = reference
         .iter()
         .map(|(_, x)| (x[0] - x[1]).abs())
@@ -301,6 +309,96 @@ fn a_symmetric_car_stays_symmetric() {
                     "{what}: left and right wheels part at step {k}"
                 );
             }
+        }
+    }
+}
+
+/// The ride's peaks are the continuous solution's extrema, not the grid's: over a bump met
+/// after 5 m at rest, `spring.travel.peak` and `tyre.dynamic_load.peak` of `quarter-car-stops`
+/// against the state-law reference (RK4 at 2 us, each extremum refined by the parabola
+/// through its three samples), for both integrators; the grid values (`*.peak_grid`, a 1 ms
+/// grid) fall short of it by far more than the tolerance.
+#[test]
+fn ride_peaks_are_the_continuous_extrema() {
+    use jounce::study::Model;
+    use jounce::study::ride::{RideRequest, prepare};
+    const G: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
+    let (lead, after) = (5.0, 0.6);
+    let road = shape("bump", lead);
+    let time_road = road.to_time(SPEED, 0.0).unwrap();
+    let t_end = lead / SPEED + after;
+    let (kt, weight) = (190e3, (400.0 + 45.0) * G);
+    let travel = |x: &[f64; 4]| x[0] - x[1];
+    let load = |t: f64, x: &[f64; 4]| {
+        let f = kt * (weight / kt + time_road.value(t) - x[1]);
+        f.max(0.0) - weight
+    };
+    // (the last three samples of each signal, its peak)
+    let mut hist: [[f64; 3]; 2] = [[0.0; 3]; 2];
+    let mut peak = [0.0f64; 2];
+    let refine = |s: &[f64; 3]| {
+        let (a, b, c) = (s[0].abs(), s[1].abs(), s[2].abs());
+        if b >= a && b >= c && a + c - 2.0 * b != 0.0 {
+            b - (c - a) * (c - a) / (8.0 * (a + c - 2.0 * b))
+        } else {
+            b
+        }
+    };
+    hand_reference(&time_road, t_end, |_, t, x| {
+        for (j, v) in [travel(x), load(t, x)].into_iter().enumerate() {
+            hist[j] = [hist[j][1], hist[j][2], v];
+            peak[j] = peak[j].max(refine(&hist[j])).max(v.abs());
+        }
+    });
+    assert!(
+        peak[0] > 0.06,
+        "the stroke reaches the bump stop: {}",
+        peak[0]
+    );
+    let model = Model::preset("quarter-car-stops").unwrap();
+    for method in ["exact", "rk45"] {
+        let req = RideRequest {
+            road: format!("bump:0.08:0.5:{lead}"),
+            speed: SPEED,
+            length: SPEED * t_end,
+            method: if method == "exact" {
+                jounce::analysis::Method::Exact
+            } else {
+                jounce::analysis::Method::Rk45 {
+                    rtol: 1e-12,
+                    atol: 1e-14,
+                }
+            },
+            ..RideRequest::default()
+        };
+        let report = prepare(&model, &req).unwrap().run(None).unwrap();
+        let m = |name: &str| {
+            report
+                .metrics
+                .iter()
+                .find(|m| m.name == name)
+                .unwrap_or_else(|| panic!("no metric {name}"))
+                .value
+        };
+        // The reference's own error is near 1e-10 m (halving its step changes it by less).
+        for (j, name, tol) in [
+            (0, "spring.travel", 1e-9),
+            (1, "tyre.dynamic_load", kt * 1e-9),
+        ] {
+            let (cont, grid) = (m(&format!("{name}.peak")), m(&format!("{name}.peak_grid")));
+            println!(
+                "{method} {name}: continuous {cont}, grid {grid}, reference {}",
+                peak[j]
+            );
+            assert!(
+                (cont - peak[j]).abs() < tol,
+                "{method} {name}.peak {cont} vs reference {}",
+                peak[j]
+            );
+            assert!(
+                grid < peak[j] - 100.0 * tol,
+                "{method} {name}: the grid peak {grid}"
+            );
         }
     }
 }

@@ -433,7 +433,10 @@ pub struct RideReport {
 struct Accum {
     sum2: f64,
     sum4: f64,
+    /// Largest absolute value on the grid.
     peak: f64,
+    /// Largest absolute value of the continuous signal (step ends, turning points).
+    cpeak: f64,
     first: Option<f64>,
     last: f64,
     n: usize,
@@ -447,6 +450,7 @@ impl Accum {
         self.sum2 += v * v;
         self.sum4 += v.powi(4);
         self.peak = self.peak.max(v.abs());
+        self.cpeak = self.cpeak.max(v.abs());
         self.last = v;
         self.n += 1;
     }
@@ -626,15 +630,21 @@ pub fn ride<'h, const N: usize, const M: usize>(
         ),
         metric(
             &format!("{point}.acc.{wk}.peak"),
+            obs.accw.cpeak,
+            "m/s^2",
+            "largest absolute weighted acceleration of the continuous solution (turning points located between the grid rows)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.peak_grid"),
             obs.accw.peak,
             "m/s^2",
-            "largest absolute weighted acceleration on the grid",
+            "largest absolute weighted acceleration on the output grid",
         ),
         metric(
             &format!("{point}.acc.{wk}.crest"),
-            obs.accw.peak / obs.accw.rms(dt),
+            obs.accw.cpeak / obs.accw.rms(dt),
             "-",
-            "crest factor: peak over r.m.s. of the weighted acceleration",
+            "crest factor: continuous peak over r.m.s. of the weighted acceleration",
         ),
     ];
     for (e, name) in v.element_names().iter().enumerate() {
@@ -650,9 +660,15 @@ pub fn ride<'h, const N: usize, const M: usize>(
                 ));
                 metrics.push(metric(
                     &format!("{name}.travel.peak"),
+                    obs.travel[e].cpeak,
+                    "m",
+                    "largest absolute suspension travel of the continuous solution",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.travel.peak_grid"),
                     obs.travel[e].peak,
                     "m",
-                    "largest absolute suspension travel on the grid",
+                    "largest absolute suspension travel on the output grid",
                 ));
             }
             ElementKind::BumpStop | ElementKind::ReboundStop => {
@@ -680,9 +696,15 @@ pub fn ride<'h, const N: usize, const M: usize>(
                 ));
                 metrics.push(metric(
                     &format!("{name}.dynamic_load.peak"),
+                    obs.load[e].cpeak,
+                    "N",
+                    "largest absolute dynamic tyre load of the continuous solution",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.peak_grid"),
                     obs.load[e].peak,
                     "N",
-                    "largest absolute dynamic tyre load on the grid",
+                    "largest absolute dynamic tyre load on the output grid",
                 ));
                 if v.regime_names(e).len() > 1 {
                     metrics.push(metric(
@@ -862,7 +884,161 @@ impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
     }
 }
 
+impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
+    /// The signals whose continuous peaks are kept, at `(t, x)` in `mode`: the weighted
+    /// acceleration, then each element's travel and dynamic load (see [`Accum::cpeak`]).
+    fn peak_signals(&self, mode: VehicleMode, t: f64, x: &State<M>, out: &mut Vec<f64>) {
+        let v = self.w.inner().description();
+        let xh = head::<N, M>(x);
+        out.clear();
+        out.push(self.w.weighted(x));
+        out.extend(v.deflections(t, &xh).iter().map(|(d, _)| *d));
+        let forces = v.forces(mode, t, &xh);
+        out.extend(forces.iter().zip(&self.static_f).map(|(f, s)| f - s));
+    }
+
+    /// The continuous peak of signal `i` so far.
+    fn cpeak(&self, i: usize) -> f64 {
+        let e = self.travel.len();
+        match i {
+            0 => self.accw.cpeak,
+            i if i <= e => self.travel[i - 1].cpeak,
+            i => self.load[i - 1 - e].cpeak,
+        }
+    }
+
+    /// The accumulator of peak signal `i` (the order of [`Self::peak_signals`]).
+    fn peak_accum(&mut self, i: usize) -> &mut Accum {
+        let e = self.travel.len();
+        match i {
+            0 => &mut self.accw,
+            i if i <= e => &mut self.travel[i - 1],
+            i => &mut self.load[i - 1 - e],
+        }
+    }
+}
+
+/// Iterations of the turning-point search (each halves the bracket or better).
+const TURNING_ITERATIONS: usize = 80;
+
+/// The largest `|f|` over `[a, b]` of a signal that is smooth there, given `f` and its
+/// one-sided difference quotients at the two ends: the ends, and the turning point between
+/// them when the slope changes sign, located by the Illinois method on the centred difference
+/// quotient (a root of `f'` located on the step's continuous solution: its error in time
+/// changes the value only to second order).
+fn turning_peak(
+    f: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    da: f64,
+    db: f64,
+) -> f64 {
+    let ends = fa.abs().max(fb.abs());
+    let opposite = |p: f64, q: f64| p * q < 0.0;
+    if !opposite(da, db) {
+        return ends;
+    }
+    let delta = 1e-7 * (b - a);
+    let slope = |t: f64| (f(t + delta) - f(t - delta)) / (2.0 * delta);
+    let (mut lo, mut hi) = (a + delta, b - delta);
+    if hi <= lo || hi.is_nan() || lo.is_nan() {
+        return ends;
+    }
+    let (mut slo, mut shi) = (slope(lo), slope(hi));
+    if !opposite(slo, shi) {
+        return ends;
+    }
+    let mut side = 0i8;
+    let mut best = ends;
+    for _ in 0..TURNING_ITERATIONS {
+        let mut t = (lo * shi - hi * slo) / (shi - slo);
+        if !(t > lo && t < hi) {
+            t = 0.5 * (lo + hi);
+        }
+        let st = slope(t);
+        best = best.max(f(t).abs());
+        if st == 0.0 || hi - lo <= 1e-12 * (b - a) {
+            break;
+        }
+        if (st < 0.0) == (slo < 0.0) {
+            (lo, slo) = (t, st);
+            if side == -1 {
+                shi *= 0.5;
+            }
+            side = -1;
+        } else {
+            (hi, shi) = (t, st);
+            if side == 1 {
+                slo *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    best
+}
+
 impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'_, '_, '_, N, M> {
+    fn span<D: crate::integrators::DenseOutput<M> + ?Sized>(
+        &mut self,
+        dense: &D,
+        t_a: f64,
+        t_b: f64,
+        mode: VehicleMode,
+    ) -> Result<()> {
+        // Continuous peaks: the signals at the piece's ends and, where a signal's slope
+        // changes sign inside the piece and the turning point could top the peak so far, at
+        // the turning point. The metrics cover the run after the settling time.
+        let a = t_a.max(self.settle);
+        if t_b < a {
+            return Ok(());
+        }
+        let t0 = dense.t_start();
+        let at = |t: f64, out: &mut Vec<f64>| {
+            self.peak_signals(mode, t, &dense.eval(t - t0), out);
+        };
+        let (mut fa, mut fb) = (Vec::new(), Vec::new());
+        at(a, &mut fa);
+        at(t_b, &mut fb);
+        let w = t_b - a;
+        let delta = 1e-6 * w;
+        let mut turning = Vec::new();
+        if delta > 4.0 * f64::EPSILON * t_b.abs() {
+            let (mut ga, mut gb) = (Vec::new(), Vec::new());
+            at(a + delta, &mut ga);
+            at(t_b - delta, &mut gb);
+            for i in 0..fa.len() {
+                let da = (ga[i] - fa[i]) / delta;
+                let db = (fb[i] - gb[i]) / delta;
+                // the excursion past the ends of a slope that changes sign once, with a
+                // factor 2 of margin
+                let bound = fa[i].abs().max(fb[i].abs()) + w * da.abs().max(db.abs());
+                if da * db < 0.0 && bound > self.cpeak(i) {
+                    turning.push((i, da, db));
+                }
+            }
+        }
+        let mut peaks: Vec<f64> = fa
+            .iter()
+            .zip(&fb)
+            .map(|(x, y)| x.abs().max(y.abs()))
+            .collect();
+        for (i, da, db) in turning {
+            let f = |t: f64| {
+                let mut out = Vec::new();
+                at(t, &mut out);
+                out[i]
+            };
+            peaks[i] = peaks[i].max(turning_peak(&f, a, t_b, fa[i], fb[i], da, db));
+        }
+        for (i, p) in peaks.into_iter().enumerate() {
+            let acc = self.peak_accum(i);
+            acc.cpeak = acc.cpeak.max(p);
+        }
+        Ok(())
+    }
+
     fn sample(&mut self, t: f64, x: &State<M>, mode: VehicleMode) -> Result<()> {
         if self.last_mode.is_none() {
             self.last_mode = Some(mode);

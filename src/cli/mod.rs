@@ -718,6 +718,15 @@ impl<M, const N: usize, C: Observer<M, N>> Observer<M, N> for Streamer<C> {
         self.count()?;
         self.csv.event(e)
     }
+    fn span<D: jounce::integrators::DenseOutput<N> + ?Sized>(
+        &mut self,
+        dense: &D,
+        t_a: f64,
+        t_b: f64,
+        mode: M,
+    ) -> Result<(), Error> {
+        self.csv.span(dense, t_a, t_b, mode)
+    }
 }
 
 /// The checked time flags of `simulate`: (t_end, dt).

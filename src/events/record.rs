@@ -21,6 +21,19 @@ pub trait Observer<M, const N: usize> {
     fn event(&mut self, _event: &Event<M, N>) -> Result<()> {
         Ok(())
     }
+    /// A piece `[t_a, t_b]` of an accepted step, in `mode`, with the step's continuous
+    /// solution `dense` (evaluated at offsets from `dense.t_start()`): every piece of the run
+    /// once, in time order, before the grid rows it holds. For quantities between the grid
+    /// rows (continuous extrema); the default ignores it.
+    fn span<D: DenseOutput<N> + ?Sized>(
+        &mut self,
+        _dense: &D,
+        _t_a: f64,
+        _t_b: f64,
+        _mode: M,
+    ) -> Result<()> {
+        Ok(())
+    }
 }
 
 impl<M, const N: usize> Observer<M, N> for () {}
@@ -107,6 +120,8 @@ pub(crate) struct Recorder<'a, M, O, const N: usize> {
     pub events: Vec<Event<M, N>>,
     pub segments: Vec<Segment<M, N>>,
     pub observer: &'a mut O,
+    /// The run is handed to the observer's [`Observer::span`] up to this time.
+    covered: f64,
 }
 
 impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
@@ -144,6 +159,7 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
             events: Vec::new(),
             segments: Vec::new(),
             observer,
+            covered: t0,
         }
     }
 
@@ -159,6 +175,11 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
     /// end of the run).
     pub fn grid<D: DenseOutput<N> + ?Sized>(&mut self, dense: &D, t_b: f64, mode: M) -> Result<()> {
         let t_a = dense.t_start();
+        let from = self.covered.max(t_a);
+        if t_b >= from {
+            self.observer.span(dense, from, t_b, mode)?;
+            self.covered = t_b;
+        }
         while let Some(t) = self.grid.peek() {
             if t < t_b || (t_b >= self.t_end && t <= t_b) {
                 self.sample(t, dense.eval(t - t_a), mode)?;
