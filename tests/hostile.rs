@@ -506,3 +506,199 @@ fn memory_does_not_grow_with_t_end() {
     assert!(peaks[1] < peaks[0] + 4 * 1024, "{peaks:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A device or a FIFO where a road profile or a sweep part's file should be: refused at once,
+/// naming the flag or the file, instead of reading /dev/zero until memory runs out or waiting
+/// for ever on a FIFO's writer (and nothing is left behind).
+#[test]
+fn devices_and_fifos_are_refused_not_read() {
+    let dir = scratch("fifo");
+    let fifo = dir.join("road.fifo");
+    let made = Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let mut roads = vec!["/dev/zero".to_string()];
+    if made {
+        roads.push(fifo.display().to_string());
+    }
+    for road in &roads {
+        let out = dir.join("ride");
+        let o = jounce(&s(&[
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            &format!("profile:{road}"),
+            "--speed",
+            "10",
+            "--length",
+            "20",
+            "--out",
+            &out.display().to_string(),
+        ]));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{road}: {err}");
+        assert!(
+            err.contains("--road") && err.contains("not a regular file"),
+            "{road}: {err}"
+        );
+        assert!(!out.exists(), "{road}: output left behind");
+    }
+    if made {
+        // a sweep part whose sweep.csv, then whose shard.json, is a FIFO
+        for victim in ["sweep.csv", "shard.json"] {
+            let parts: Vec<PathBuf> = (1..=2)
+                .map(|k| dir.join(format!("{victim}-p{k}")))
+                .collect();
+            for (k, p) in parts.iter().enumerate() {
+                let o = jounce(&s(&[
+                    "sweep",
+                    "--preset",
+                    "paper",
+                    "--f-min",
+                    "1",
+                    "--f-max",
+                    "3",
+                    "--points",
+                    "4",
+                    "--shard",
+                    &format!("{}/2", k + 1),
+                    "--out",
+                    &p.display().to_string(),
+                ]));
+                assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            }
+            let f = parts[1].join(victim);
+            std::fs::remove_file(&f).unwrap();
+            assert!(Command::new("mkfifo").arg(&f).status().unwrap().success());
+            let merged = dir.join(format!("{victim}-merged"));
+            let mut args = vec![
+                "merge".to_string(),
+                "--out".into(),
+                merged.display().to_string(),
+            ];
+            args.extend(parts.iter().map(|p| p.display().to_string()));
+            let o = jounce(&args);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(1), "{victim}: {err}");
+            assert!(
+                err.contains(victim) && err.contains("not a regular file"),
+                "{err}"
+            );
+            assert_eq!(
+                entries(&dir)
+                    .iter()
+                    .filter(|e| e.contains(".partial"))
+                    .count(),
+                0
+            );
+            assert!(!merged.exists());
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Standard output that goes away or fills: a closed pipe ends the command quietly with
+/// status 0, as the standard tools do; a full device is an error naming standard output
+/// (status 1, the output folder already complete), never a panic.
+#[test]
+fn standard_output_errors_are_not_panics() {
+    for args in [
+        s(&["weighting", "--filter", "wk"]),
+        s(&["roots", "--preset", "half-car"]),
+        s(&["preset", "half-car"]),
+    ] {
+        let mut c = bin();
+        c.args(&args).stdout(Stdio::piped()).stderr(Stdio::piped());
+        let mut child = c.spawn().unwrap();
+        drop(child.stdout.take()); // the reader goes away at once
+        let o = child.wait_with_output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    if let Ok(full) = std::fs::OpenOptions::new().write(true).open("/dev/full") {
+        let dir = scratch("full");
+        let out = dir.join("sim");
+        let mut c = bin();
+        c.args(s(&[
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            "2",
+            "--t-end",
+            "1",
+            "--out",
+            &out.display().to_string(),
+        ]))
+        .stdout(full)
+        .stderr(Stdio::piped());
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(
+            err.contains("standard output") && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(out.join("trajectory.csv").exists());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// Two runs started together onto one new `--out`: the one that finishes second is refused
+/// (before, both exited 0 and the second silently replaced the first's output), and the
+/// folder holds the winner's files; `--force` replaces through an aside folder of its own (a
+/// user's `.NAME.old` is left alone).
+#[test]
+fn a_second_run_onto_the_same_folder_does_not_replace_the_first() {
+    let dir = scratch("race");
+    let out = dir.join("o");
+    let sim = |freq: &str, t_end: &str, extra: &[&str]| {
+        let mut c = bin();
+        c.args(s(&[
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            freq,
+            "--t-end",
+            t_end,
+            "--out",
+            &out.display().to_string(),
+        ]))
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+        c
+    };
+    let (a, b) = (
+        sim("2", "300", &[]).spawn().unwrap(),
+        sim("3", "300", &[]).spawn().unwrap(),
+    );
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let codes = (a.status.code(), b.status.code());
+    assert!(
+        codes == (Some(0), Some(1)) || codes == (Some(1), Some(0)),
+        "{codes:?}: {} / {}",
+        String::from_utf8_lossy(&a.stderr),
+        String::from_utf8_lossy(&b.stderr)
+    );
+    let winner = if codes.0 == Some(0) { &a } else { &b };
+    let summary = String::from_utf8_lossy(&winner.stdout);
+    let held = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    let last = held.lines().last().unwrap().to_string();
+    let freq = if codes.0 == Some(0) { "2.0" } else { "3.0" };
+    assert!(
+        summary.contains(&format!("\"freq_hz\":{freq}")),
+        "{summary}"
+    );
+    std::fs::create_dir(dir.join(".o.old")).unwrap();
+    let o = run_limited(sim("5", "1", &["--force"]), Duration::from_secs(60));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let now = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
+    assert_ne!(now.lines().last().unwrap(), last);
+    assert_eq!(entries(&dir), vec![".o.old".to_string(), "o".to_string()]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -72,7 +72,7 @@ pub fn run(args: CompareArgs) -> Result<(), Error> {
     let target = dir.commit()?;
     for f in files {
         if let Some(name) = f.file_name() {
-            println!("wrote {}", target.join(name).display());
+            say!("wrote {}", target.join(name).display())?;
         }
     }
     Ok(())

@@ -1,8 +1,40 @@
 //! Command-line parsing and the commands.
 
+/// `println!` to standard output that returns a write error (a closed pipe, a full disk)
+/// as an [`Error`] instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        writeln!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)
+    }};
+}
+
+/// [`say!`] without the newline (`print!`).
+macro_rules! say_raw {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        write!(std::io::stdout().lock(), $($arg)*).map_err($crate::cli::stdout_error)
+    }};
+}
+
 mod compare;
 mod out;
 mod ride;
+
+/// A failed write to standard output, as an error that names it.
+pub(crate) fn stdout_error(source: std::io::Error) -> Error {
+    Error::Io {
+        path: PathBuf::from("standard output"),
+        source,
+    }
+}
+
+/// Whether `e` is a write to standard output whose reader went away (`| head`): the output
+/// was not wanted any more, so the command ends quietly, as the standard tools do.
+fn closed_stdout(e: &Error) -> bool {
+    matches!(e, Error::Io { path, source }
+        if source.kind() == std::io::ErrorKind::BrokenPipe && path.as_os_str() == "standard output")
+}
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -389,6 +421,7 @@ pub fn main() -> ExitCode {
             eprintln!("{msg}");
             ExitCode::from(EXIT_EARLY)
         }
+        Err(e) if closed_stdout(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e}");
             ExitCode::from(EXIT_ERROR)
@@ -464,7 +497,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             let path = dir.final_path(SWEEP_FILE);
             dir.commit()?;
             match shard {
-                Some(sh) => println!(
+                Some(sh) => say!(
                     "wrote part {}/{} ({} of {} points) to {}",
                     sh.index,
                     sh.count,
@@ -472,8 +505,8 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                     plan.len(),
                     path.display()
                 ),
-                None => println!("wrote {}", path.display()),
-            }
+                None => say!("wrote {}", path.display()),
+            }?;
             Ok(Outcome::Done)
         }
         Command::Merge { parts, out } => {
@@ -481,11 +514,11 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             let rows = merge(&parts, &dir.path().join(SWEEP_FILE))?;
             let path = dir.final_path(SWEEP_FILE);
             dir.commit()?;
-            println!(
+            say!(
                 "merged {} parts ({rows} rows) into {}",
                 parts.len(),
                 path.display()
-            );
+            )?;
             Ok(Outcome::Done)
         }
         Command::Reproduce {
@@ -529,31 +562,34 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             )?;
             pb.finish_and_clear();
             let target = dir.commit()?;
-            println!(
+            say!(
                 "wrote {} files to {} in {:.2} s (sweep {:.2} s)",
                 report.files.len(),
                 target.display(),
                 report.total_seconds,
                 report.sweep_seconds
-            );
-            println!(
+            )?;
+            say!(
                 "Fig. 13 slope: {:.6} 1/Hz with sqrt(2) rms (paper -0.27953), {:.6} 1/Hz with half peak-to-peak (Eq. 15: {:.6})",
-                report.fig13.fit_rms.slope, report.fig13.fit_amp.slope, report.fig13.slope_eq15
-            );
-            println!("see {}", target.join("summary.md").display());
+                report.fig13.fit_rms.slope,
+                report.fig13.fit_amp.slope,
+                report.fig13.slope_eq15
+            )?;
+            say!("see {}", target.join("summary.md").display())?;
             Ok(Outcome::Done)
         }
         Command::Preset { name, list, params } => {
             if list {
-                println!("{:<20} {:<8} what", "name", "states");
+                say!("{:<20} {:<8} what", "name", "states")?;
                 for (n, d) in presets::NAMES.iter().zip(presets::DESCRIPTIONS) {
                     let states = presets::preset(n)?.state_dim();
-                    println!("{n:<20} {states:<8} {d}");
+                    say!("{n:<20} {states:<8} {d}")?;
                 }
-                println!(
+                say!(
                     "{:<20} {:<8} the paper's car with the values printed in its text (parameter preset; --params)",
-                    "paper-as-printed", 4
-                );
+                    "paper-as-printed",
+                    4
+                )?;
                 return Ok(Outcome::Done);
             }
             let name = name.unwrap_or_default();
@@ -567,11 +603,11 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                     path: PathBuf::from(clip(&name)),
                     why: e.to_string(),
                 })?;
-                println!(
+                say!(
                     "# jounce quarter-car parameters, preset `{name}` (known presets: {}).\n\
                      # m1, m2 [kg]; c1, c2_compression (c-), c2_rebound (c+) [N s/m]; k1, k2 [N/m].\n{body}",
                     PRESETS.join(", ")
-                );
+                )?;
                 return Ok(Outcome::Done);
             }
             let spec = presets::preset(&name).map_err(|_| Error::InvalidOption {
@@ -579,7 +615,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 value: clip(&name),
                 why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car; see --list)",
             })?;
-            print!("{}", to_toml(&spec)?);
+            say_raw!("{}", to_toml(&spec)?)?;
             Ok(Outcome::Done)
         }
         Command::Compare(args) => compare::run(args).map(|_| Outcome::Done),
@@ -617,21 +653,24 @@ fn roots(params: &QuarterCarParams, json: bool) -> Result<(), Error> {
                 })
             })
             .collect();
-        println!("{}", serde_json::json!({ "modes": modes }));
+        say!("{}", serde_json::json!({ "modes": modes }))?;
     } else {
-        println!(
+        say!(
             "{:<12} {:>10} {:>18} {:>18}",
-            "mode", "c2 [Ns/m]", "real [1/s]", "imag [rad/s]"
-        );
+            "mode",
+            "c2 [Ns/m]",
+            "real [1/s]",
+            "imag [rad/s]"
+        )?;
         for m in DamperMode::ALL {
             for z in characteristic_roots(params, m) {
-                println!(
+                say!(
                     "{:<12} {:>10} {:>18.10} {:>18.10}",
                     m.name(),
                     params.c2(m),
                     z.re,
                     z.im
-                );
+                )?;
             }
         }
     }
@@ -874,7 +913,7 @@ where
                 "wall_time_s": seconds,
                 "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
             });
-            println!("{summary}");
+            say!("{summary}")?;
             if sol.stop.is_requested() {
                 Ok(Outcome::Done)
             } else {
@@ -931,27 +970,30 @@ fn model_roots(spec: &VehicleSpec, json: bool) -> Result<(), Error> {
                 })
             })
             .collect();
-        println!(
+        say!(
             "{}",
             serde_json::json!({ "model": spec.name, "modes": modes, "mode_count": count })
-        );
+        )?;
     } else {
-        println!(
+        say!(
             "{:>18} {:>18} {:>12} {:>10}  mode",
-            "real [1/s]", "imag [rad/s]", "f_n [Hz]", "zeta"
-        );
+            "real [1/s]",
+            "imag [rad/s]",
+            "f_n [Hz]",
+            "zeta"
+        )?;
         for (m, r) in &rows {
             for &(re, im) in r {
                 let wn = re.hypot(im);
                 let zeta = if wn > 0.0 { -re / wn } else { f64::NAN };
-                println!(
+                say!(
                     "{re:>18.10} {im:>18.10} {:>12.6} {zeta:>10.6}  {m}",
                     wn / (2.0 * std::f64::consts::PI)
-                );
+                )?;
             }
         }
         if count > rows.len() {
-            println!("({} of {count} modes shown)", rows.len());
+            say!("({} of {count} modes shown)", rows.len())?;
         }
     }
     Ok(())
@@ -997,15 +1039,15 @@ fn weighting(filter: &str, freqs: Option<&str>, json: bool) -> Result<(), Error>
             .iter()
             .map(|&f| serde_json::json!({ "f_hz": f, "magnitude": w.magnitude(f) }))
             .collect();
-        println!(
+        say!(
             "{}",
             serde_json::json!({ "filter": w.name(), "values": rows })
-        );
+        )?;
     } else {
-        println!("{:>12} {:>14} {:>10}", "f [Hz]", "|W|", "dB");
+        say!("{:>12} {:>14} {:>10}", "f [Hz]", "|W|", "dB")?;
         for f in freqs {
             let m = w.magnitude(f);
-            println!("{f:>12} {m:>14.6} {:>10.3}", 20.0 * m.log10());
+            say!("{f:>12} {m:>14.6} {:>10.3}", 20.0 * m.log10())?;
         }
     }
     Ok(())
@@ -1058,7 +1100,7 @@ fn steady(
         "method": r.method,
     });
     let target = dir.commit()?;
-    println!("{summary}");
+    say!("{summary}")?;
     eprintln!("wrote {}", target.display());
     Ok(())
 }

@@ -21,6 +21,8 @@ pub struct OutDir {
     target: PathBuf,
     tmp: PathBuf,
     done: bool,
+    /// Replace a target that holds files (`--force`).
+    force: bool,
 }
 
 impl OutDir {
@@ -75,6 +77,7 @@ impl OutDir {
             target: target.to_path_buf(),
             tmp,
             done: false,
+            force,
         })
     }
 
@@ -88,10 +91,30 @@ impl OutDir {
         self.target.join(name)
     }
 
-    /// Move the folder into place (replacing an existing target).
+    /// Move the folder into place. Without `force` only onto nothing or an empty folder: the
+    /// rename itself refuses a folder that holds files, so a run that finishes second onto
+    /// the same target fails instead of replacing the first one's output. With `force` the
+    /// old target is moved aside (to a name of this process's own), the new one renamed into
+    /// place and the old one removed; if that removal fails the new output stands and a
+    /// warning names what is left.
     pub fn commit(mut self) -> Result<PathBuf, Error> {
-        if self.target.exists() {
-            let old = self.tmp.with_extension("old");
+        let holds_files = std::fs::read_dir(&self.target).is_ok_and(|mut d| d.next().is_some());
+        if holds_files && !self.force {
+            return Err(Error::InvalidOption {
+                name: "--out",
+                value: clip(&self.target.display().to_string()),
+                why: "the folder was filled by another run while this one was writing; nothing replaced (pass --force to replace it)",
+            });
+        }
+        if holds_files {
+            let name = self
+                .target
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "out".into());
+            let old = self
+                .tmp
+                .with_file_name(format!(".{name}.old-{}", std::process::id()));
             std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
             if let Err(source) = std::fs::rename(&self.tmp, &self.target) {
                 // Put the old folder back.
@@ -101,11 +124,31 @@ impl OutDir {
                     source,
                 });
             }
-            std::fs::remove_dir_all(&old).map_err(io(&old))?;
+            self.done = true;
+            if let Err(e) = std::fs::remove_dir_all(&old) {
+                eprintln!(
+                    "warning: the new output is in {}, but the old one could not be removed from {}: {e}",
+                    self.target.display(),
+                    old.display()
+                );
+            }
         } else {
-            std::fs::rename(&self.tmp, &self.target).map_err(io(&self.target))?;
+            std::fs::rename(&self.tmp, &self.target).map_err(|source| {
+                if self.target.exists() {
+                    Error::InvalidOption {
+                        name: "--out",
+                        value: clip(&self.target.display().to_string()),
+                        why: "the folder was filled by another run while this one was writing; nothing replaced (pass --force to replace it)",
+                    }
+                } else {
+                    Error::Io {
+                        path: self.target.clone(),
+                        source,
+                    }
+                }
+            })?;
+            self.done = true;
         }
-        self.done = true;
         Ok(self.target.clone())
     }
 }

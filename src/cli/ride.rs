@@ -177,7 +177,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         "metrics": report.metrics.iter().map(|m| (m.name.clone(), m.value)).collect::<std::collections::BTreeMap<_, _>>(),
     });
     let target = dir.commit()?;
-    println!("{summary}");
+    say!("{summary}")?;
     eprintln!("wrote {}", target.display());
     Ok(())
 }

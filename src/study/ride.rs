@@ -166,23 +166,16 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
 
 /// A measured profile: CSV with a header and columns distance_m, height_m.
 pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::InvalidOption {
-        name: "--road",
-        value: clip(&format!("{}: {e}", path.display())),
-        why: "cannot read the profile file",
-    })?;
-    if meta.len() > MAX_PROFILE_BYTES {
-        return Err(Error::InvalidOption {
+    // A regular file of at most 64 MiB, read through a bound: never a device (/dev/zero
+    // reads for ever) or a FIFO (opening one waits for a writer), nor a file that grows.
+    let text = crate::model::vehicle::file::read_bounded(path, MAX_PROFILE_BYTES).map_err(|e| {
+        Error::InvalidOption {
             name: "--road",
-            value: clip(&path.display().to_string()),
-            why: "the profile file is larger than 64 MiB",
-        });
-    }
-    let mut rd = csv::Reader::from_path(path).map_err(|e| Error::InvalidOption {
-        name: "--road",
-        value: clip(&format!("{}: {e}", path.display())),
-        why: "cannot read the profile CSV",
+            value: clip(&format!("{}: {e}", path.display())),
+            why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
+        }
     })?;
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
     let (mut x, mut z) = (Vec::new(), Vec::new());
     for (i, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| Error::InvalidOption {

@@ -649,15 +649,29 @@ fn read_line(r: &mut impl BufRead, buf: &mut Vec<u8>, path: &Path) -> Result<boo
     Ok(n > 0)
 }
 
+/// Open a file of a part, refusing anything but a regular file: opening a FIFO waits for a
+/// writer (a merge would hang), and a device never ends.
+fn open_regular(path: &Path) -> Result<std::fs::File> {
+    let meta = std::fs::metadata(path).map_err(io(path))?;
+    if !meta.is_file() {
+        return Err(shard_err(
+            path,
+            "not a regular file (a FIFO, a device or a folder)",
+        ));
+    }
+    std::fs::File::open(path).map_err(io(path))
+}
+
 /// Read a part's manifest.
 pub fn read_manifest(part: &Path) -> Result<Manifest> {
     let path = part.join(SHARD_FILE);
-    let f = std::fs::File::open(&path).map_err(|_| {
-        shard_err(
+    if !path.exists() {
+        return Err(shard_err(
             part,
             format!("no {SHARD_FILE}: not a part written by `jounce sweep --shard K/N`"),
-        )
-    })?;
+        ));
+    }
+    let f = open_regular(&path)?;
     let mut text = String::new();
     f.take(MAX_MANIFEST)
         .read_to_string(&mut text)
@@ -752,7 +766,7 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
     let mut total = 0usize;
     for (m, p) in &manifests {
         let path = p.join(SWEEP_FILE);
-        let f = std::fs::File::open(&path).map_err(io(&path))?;
+        let f = open_regular(&path)?;
         let mut r = BufReader::new(f);
         if !read_line(&mut r, &mut line, &path)? {
             return Err(shard_err(&path, "empty file"));
