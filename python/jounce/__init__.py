@@ -62,6 +62,11 @@ __all__ = [
 PathLike = Union[str, "os.PathLike[str]"]
 
 
+def __dir__() -> List[str]:
+    """The package's public names (``dir(jounce)``), not the modules and typing names it uses."""
+    return sorted(__all__ + ["__version__"])
+
+
 class JounceWarning(UserWarning):
     """A run that ended before its end time for a reason that is not an error (a terminal
     event, detected Zeno behaviour); the result holds the run up to that instant."""

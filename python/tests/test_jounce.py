@@ -429,3 +429,11 @@ def test_tables_fall_back_to_numpy_without_pandas(monkeypatch):
     assert isinstance(s.events, jounce.Table)
     assert s.events.columns[0] == "t" and isinstance(s.events["t"], np.ndarray)
     assert len(s.events) == s.stats["events"]
+
+
+def test_dir_lists_the_public_names_only():
+    names = dir(jounce)
+    assert not {"np", "os", "sys", "json", "Dict", "Any", "warnings"} & set(names)
+    assert set(names) == set(jounce.__all__) | {"__version__"}
+    for name in names:
+        assert getattr(jounce, name) is not None
