@@ -1023,6 +1023,70 @@ fn sharded_sweeps_merge_into_the_unsharded_file() {
     let o = jounce(&["merge", "--out", &mixed, &p0, &p1, &p2, &p3]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("another study"), "{}", stderr(&o));
+    // altered parts are refused: a value scaled by 1.5, two rows swapped, a relabelled
+    // version (each on a fresh copy of study 0's parts; the header and row counts still hold)
+    let copy = |tag: &str| -> Vec<String> {
+        (1..=4)
+            .map(|k| {
+                let from = PathBuf::from(d(&format!("s0-part{k}")));
+                let to = PathBuf::from(d(&format!("{tag}-part{k}")));
+                std::fs::create_dir_all(&to).unwrap();
+                for f in ["sweep.csv", "shard.json"] {
+                    std::fs::copy(from.join(f), to.join(f)).unwrap();
+                }
+                to.display().to_string()
+            })
+            .collect()
+    };
+    let edit = |part: &str, file: &str, f: &dyn Fn(String) -> String| {
+        let path = PathBuf::from(part).join(file);
+        let text = std::fs::read_to_string(&path).unwrap();
+        let new = f(text.clone());
+        assert_ne!(new, text);
+        std::fs::write(&path, new).unwrap();
+    };
+    let scale = |text: String| {
+        let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        let mut cells: Vec<String> = lines[1].split(',').map(String::from).collect();
+        let c = (1..cells.len())
+            .find(|&c| cells[c].parse::<f64>().is_ok_and(|v| v != 0.0))
+            .unwrap();
+        let v: f64 = cells[c].parse().unwrap();
+        cells[c] = format!("{}", v * 1.5);
+        lines[1] = cells.join(",");
+        lines.join("\n") + "\n"
+    };
+    let swap = |text: String| {
+        let mut lines: Vec<&str> = text.lines().collect();
+        lines.swap(1, 2);
+        lines.join("\n") + "\n"
+    };
+    let relabel = |text: String| {
+        text.replace(
+            &format!("\"jounce\": \"{}\"", env!("CARGO_PKG_VERSION")),
+            "\"jounce\": \"0.0.1\"",
+        )
+    };
+    for (tag, file, f, why) in [
+        (
+            "scaled",
+            "sweep.csv",
+            &scale as &dyn Fn(String) -> String,
+            "altered",
+        ),
+        ("swapped", "sweep.csv", &swap, "altered"),
+        ("relabelled", "shard.json", &relabel, "jounce 0.0.1"),
+    ] {
+        let parts = copy(tag);
+        edit(&parts[2], file, f);
+        let out = d(&format!("{tag}-merged"));
+        let mut m = vec!["merge", "--out", out.as_str()];
+        m.extend(parts.iter().map(String::as_str));
+        let o = jounce(&m);
+        assert_eq!(o.status.code(), Some(1), "{tag}: {}", stderr(&o));
+        assert!(stderr(&o).contains(why), "{tag}: {}", stderr(&o));
+        assert!(!PathBuf::from(&out).exists());
+    }
     let o = jounce(&[
         "sweep",
         "--f-min",

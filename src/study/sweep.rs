@@ -587,6 +587,9 @@ pub struct Manifest {
     pub first: usize,
     /// Rows of the part's `sweep.csv`.
     pub rows: usize,
+    /// CRC-32 of the part's `sweep.csv` (every byte, header included), 8 hex digits: `merge`
+    /// refuses a part whose file no longer matches it (a value edited, rows swapped).
+    pub crc32: String,
 }
 
 /// Compute part `shard` of `plan` and write it into `dir` as `sweep.csv` (with the full
@@ -600,7 +603,9 @@ pub fn write_part(
     shard.check(plan.len())?;
     let range = shard.range(plan.len());
     let rows = plan.rows(range.clone(), progress)?;
-    plan.write_csv(&dir.join(SWEEP_FILE), &rows)?;
+    let csv_path = dir.join(SWEEP_FILE);
+    plan.write_csv(&csv_path, &rows)?;
+    let written = std::fs::read(&csv_path).map_err(io(&csv_path))?;
     let m = Manifest {
         format: MANIFEST_FORMAT.into(),
         jounce: env!("CARGO_PKG_VERSION").into(),
@@ -609,6 +614,7 @@ pub fn write_part(
         points: plan.len(),
         first: range.start,
         rows: rows.len(),
+        crc32: format!("{:08x}", crc32fast::hash(&written)),
     };
     let text = serde_json::to_string_pretty(&m).map_err(|e| Error::InvalidModel {
         field: "shard.json".into(),
@@ -729,7 +735,17 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
         ));
     }
     let mut seen = vec![false; m0.shard.count];
+    let ours = env!("CARGO_PKG_VERSION");
     for (m, p) in &manifests {
+        if m.jounce != ours {
+            return Err(shard_err(
+                p,
+                format!(
+                    "was written by jounce {}, and this is jounce {ours}: another version may compute other bytes; compute every part with one version",
+                    m.jounce
+                ),
+            ));
+        }
         if m.plan != m0.plan || m.jounce != m0.jounce || m.points != m0.points {
             return Err(shard_err(
                 p,
@@ -768,9 +784,11 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
         let path = p.join(SWEEP_FILE);
         let f = open_regular(&path)?;
         let mut r = BufReader::new(f);
+        let mut crc = crc32fast::Hasher::new();
         if !read_line(&mut r, &mut line, &path)? {
             return Err(shard_err(&path, "empty file"));
         }
+        crc.update(&line);
         match &header {
             None => {
                 w.write_all(&line).map_err(io(out))?;
@@ -787,6 +805,7 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
             if rows > m.rows {
                 break;
             }
+            crc.update(&line);
             w.write_all(&line).map_err(io(out))?;
         }
         if rows != m.rows {
@@ -797,6 +816,12 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
                     if rows > m.rows { "+" } else { "" },
                     m.rows
                 ),
+            ));
+        }
+        if format!("{:08x}", crc.finalize()) != m.crc32 {
+            return Err(shard_err(
+                &path,
+                "was altered after it was written: it no longer matches the checksum in its shard.json",
             ));
         }
         total += rows;
