@@ -572,6 +572,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
         row_buf: Vec::new(),
         events: 0,
         settle: opts.settle,
+        span_buf: Default::default(),
     };
     let sol = match opts.method {
         Method::Exact => {
@@ -869,6 +870,8 @@ struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
     events: usize,
     /// Grid rows before this time go to the history only \[s\].
     settle: f64,
+    /// Scratch of [`Observer::span`], kept between steps.
+    span_buf: [Vec<f64>; 4],
 }
 
 impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
@@ -995,17 +998,17 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
             return Ok(());
         }
         let t0 = dense.t_start();
+        // (buffers kept between steps: this runs once per step)
+        let [mut fa, mut fb, mut ga, mut gb] = std::mem::take(&mut self.span_buf);
         let at = |t: f64, out: &mut Vec<f64>| {
             self.peak_signals(mode, t, &dense.eval(t - t0), out);
         };
-        let (mut fa, mut fb) = (Vec::new(), Vec::new());
         at(a, &mut fa);
         at(t_b, &mut fb);
         let w = t_b - a;
         let delta = 1e-6 * w;
         let mut turning = Vec::new();
         if delta > 4.0 * f64::EPSILON * t_b.abs() {
-            let (mut ga, mut gb) = (Vec::new(), Vec::new());
             at(a + delta, &mut ga);
             at(t_b - delta, &mut gb);
             for i in 0..fa.len() {
@@ -1019,23 +1022,23 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
                 }
             }
         }
-        let mut peaks: Vec<f64> = fa
-            .iter()
-            .zip(&fb)
-            .map(|(x, y)| x.abs().max(y.abs()))
-            .collect();
+        // the ends' peaks, kept in `ga` (its difference quotients are used up)
+        ga.clear();
+        ga.extend(fa.iter().zip(&fb).map(|(x, y)| x.abs().max(y.abs())));
+
         for (i, da, db) in turning {
             let f = |t: f64| {
                 let mut out = Vec::new();
                 at(t, &mut out);
                 out[i]
             };
-            peaks[i] = peaks[i].max(turning_peak(&f, a, t_b, fa[i], fb[i], da, db));
+            ga[i] = ga[i].max(turning_peak(&f, a, t_b, fa[i], fb[i], da, db));
         }
-        for (i, p) in peaks.into_iter().enumerate() {
+        for (i, &p) in ga.iter().enumerate() {
             let acc = self.peak_accum(i);
             acc.cpeak = acc.cpeak.max(p);
         }
+        self.span_buf = [fa, fb, ga, gb];
         Ok(())
     }
 
