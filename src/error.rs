@@ -154,6 +154,11 @@ pub enum Error {
         what: &'static str,
     },
 
+    /// The run was stopped from outside ([`crate::cancel::request`]: a Python
+    /// `KeyboardInterrupt`).
+    #[error("interrupted: the run was cancelled")]
+    Cancelled,
+
     /// A steady-state computation did not settle.
     #[error(
         "steady state not reached after {periods} periods (relative change {residual:e} > {tol:e}); raise `max_periods` or check that the system is damped"

@@ -26,8 +26,9 @@ bracket_s, the width of the final root bracket [s].
 for Q in x1, x2, y1, y2 [delta0], non-linear model; lin_ the same for the linearised model \
 (c_eq of Eq. 13); eq15_mean_y2, Eq. (15)'s estimate of mean(y2) from lin_amp_y2 [delta0]; \
 switches_per_period; periods (integrated until periodic).
-Vehicle models (presets other than paper, --model): SI units; each output folder has columns.csv \
-with the unit and meaning of every column of its files.";
+Vehicle models (presets other than paper, --model): SI units. Every output folder has columns.csv \
+(file, column, unit, meaning) documenting every column of its CSV files; headers carry names only, \
+and text fields with commas are quoted.";
 
 /// Read a parameter file: a regular file of at most 1 MiB (never a device or a FIFO), parsed
 /// as TOML, or JSON by a `.json` extension. Errors name the field and the line, and echo at
@@ -189,10 +190,28 @@ impl CsvStream {
         self.line.push_str(s);
     }
 
-    /// Append a text field (written as is: it must not contain commas, quotes or newlines).
+    /// Append a text field, quoted as RFC 4180 asks when it holds a comma, a quote or a line
+    /// break (quotes doubled), so that every CSV reader sees one field.
     pub fn text(&mut self, s: &str) {
         self.sep();
-        self.line.push_str(s);
+        if s.contains([',', '"', '\n', '\r']) {
+            self.line.push('"');
+            for c in s.chars() {
+                if c == '"' {
+                    self.line.push('"');
+                }
+                self.line.push(c);
+            }
+            self.line.push('"');
+        } else {
+            self.line.push_str(s);
+        }
+    }
+
+    /// Append an integer.
+    pub fn int(&mut self, n: u64) {
+        self.sep();
+        let _ = std::fmt::Write::write_fmt(&mut self.line, format_args!("{n}"));
     }
 
     /// End the row and write it.
@@ -325,18 +344,64 @@ pub fn write_events(path: &Path, sol: &Solution<DamperMode, 4>) -> Result<()> {
     w.finish()
 }
 
-/// `sweep.csv`.
-pub fn write_sweep(path: &Path, points: &[SweepPoint]) -> Result<()> {
-    let qs = [Quantity::X1, Quantity::X2, Quantity::Y1, Quantity::Y2];
+/// The quantities of the paper's `sweep.csv`, in column order.
+pub const PAPER_SWEEP_QUANTITIES: [Quantity; 4] =
+    [Quantity::X1, Quantity::X2, Quantity::Y1, Quantity::Y2];
+
+/// The columns of the paper's `sweep.csv` (what `reproduce` and the paper's `sweep` write).
+pub fn paper_sweep_header() -> Vec<String> {
     let mut header: Vec<String> = vec!["f_hz".into()];
     for prefix in ["", "lin_"] {
-        for q in qs {
+        for q in PAPER_SWEEP_QUANTITIES {
             for stat in ["mean", "rms", "amp"] {
                 header.push(format!("{prefix}{stat}_{}", q.name()));
             }
         }
     }
     header.extend(["eq15_mean_y2", "switches_per_period", "periods"].map(String::from));
+    header
+}
+
+/// What a sweep statistic column is: `mean_Q`, `rms_Q`, `amp_Q` (with `lin_` before them
+/// for the paper's linearised model); `None` for other names.
+pub fn sweep_stat_meaning(name: &str) -> Option<String> {
+    let (prefix, rest) = match name.strip_prefix("lin_") {
+        Some(r) => ("linearised model (c_eq of Eq. 13): ", r),
+        None => ("", name),
+    };
+    let (what, q) = rest.split_once('_')?;
+    let what = match what {
+        "mean" => "mean",
+        "rms" => "r.m.s. of the alternating part",
+        "amp" => "half peak-to-peak",
+        _ => return None,
+    };
+    Some(format!("{prefix}{what} of {q} over one period"))
+}
+
+/// The columns of the paper's `sweep.csv`, documented ([`paper_sweep_header`]).
+pub fn paper_sweep_columns() -> ColumnDocs {
+    let mut d = ColumnDocs::new();
+    for n in paper_sweep_header() {
+        let (unit, meaning) = match n.as_str() {
+            "f_hz" => ("Hz", "excitation frequency".to_string()),
+            "eq15_mean_y2" => (
+                "delta0",
+                "Eq. (15)'s estimate of mean(y2) from lin_amp_y2".into(),
+            ),
+            "switches_per_period" => ("-", "damper switches per period".into()),
+            "periods" => ("-", "periods integrated until periodic".into()),
+            other => ("delta0", sweep_stat_meaning(other).unwrap_or_default()),
+        };
+        d.add("sweep.csv", &n, unit, &meaning);
+    }
+    d
+}
+
+/// `sweep.csv`.
+pub fn write_sweep(path: &Path, points: &[SweepPoint]) -> Result<()> {
+    let qs = PAPER_SWEEP_QUANTITIES;
+    let header = paper_sweep_header();
     let rows: Vec<Vec<String>> = points
         .iter()
         .map(|p| {
@@ -403,7 +468,7 @@ pub trait Described<const N: usize>: crate::model::HybridSystem<N> {
 /// Streams a run of any [`Described`] model into `trajectory.csv` (`t`, every state by name,
 /// every output by name, `mode`) and `events.csv` (`t`, `element`, `from`, `to`, the states
 /// before the event by name, `bracket_s`), row by row (an [`Observer`]).
-/// [`write_columns`] documents every column with its unit.
+/// [`system_columns`] documents every column with its unit.
 pub struct SystemCsv<'a, S: Described<N>, const N: usize> {
     sys: &'a S,
     trajectory: CsvStream,
@@ -479,62 +544,109 @@ impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for SystemCsv<'_, S, 
     }
 }
 
-/// Write `columns.csv` for a [`SystemCsv`] run of `sys`: every column of `trajectory.csv` and
+/// Name of the file in every output folder that documents the columns of its CSV files.
+pub const COLUMNS_FILE: &str = "columns.csv";
+
+/// The rows of an output folder's `columns.csv`: every column of every CSV file the folder
+/// holds, as `file`, `column`, `unit` (`-` for a count, a name or a ratio) and `meaning`, in
+/// the order of each file's header. Headers carry names only; units live here.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct ColumnDocs {
+    rows: Vec<[String; 4]>,
+}
+
+impl ColumnDocs {
+    /// No rows yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Document `column` of `file`.
+    pub fn add(&mut self, file: &str, column: &str, unit: &str, meaning: &str) -> &mut Self {
+        self.rows
+            .push([file, column, unit, meaning].map(str::to_string));
+        self
+    }
+
+    /// Append every row of `other`.
+    pub fn extend(&mut self, other: ColumnDocs) -> &mut Self {
+        self.rows.extend(other.rows);
+        self
+    }
+
+    /// The rows: `[file, column, unit, meaning]`.
+    pub fn rows(&self) -> &[[String; 4]] {
+        &self.rows
+    }
+
+    /// Write `dir/columns.csv` (synced).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let mut w = CsvStream::create(
+            &dir.join(COLUMNS_FILE),
+            &["file", "column", "unit", "meaning"],
+        )?;
+        for r in &self.rows {
+            for f in r {
+                w.text(f);
+            }
+            w.end_row()?;
+        }
+        w.finish()
+    }
+}
+
+/// The columns of a [`SystemCsv`] run of `sys`: every column of `trajectory.csv` and
 /// `events.csv` with its unit and meaning.
-pub fn write_columns<S: Described<N>, const N: usize>(sys: &S, path: &Path) -> Result<()> {
-    let mut w = CsvStream::create(path, &["file", "column", "unit", "meaning"])?;
-    let row = |w: &mut CsvStream, f: &str, c: &str, u: &str, m: &str| -> Result<()> {
-        w.text(f);
-        w.text(c);
-        w.text(u);
-        w.text(&m.replace(',', ";"));
-        w.end_row()
-    };
+pub fn system_columns<S: Described<N>, const N: usize>(sys: &S) -> ColumnDocs {
+    let mut d = ColumnDocs::new();
     let names = sys.state_names();
     let units = sys.state_units();
-    for file in ["trajectory.csv", "events.csv"] {
-        row(&mut w, file, "t", "s", "time")?;
-        if file == "events.csv" {
-            row(
-                &mut w,
-                file,
-                "element",
-                "-",
-                "the element (guard) that switched; `+` joins simultaneous ones",
-            )?;
-            row(&mut w, file, "from", "-", "its regime before the event")?;
-            row(&mut w, file, "to", "-", "its regime after the event")?;
-        }
-        for (n, u) in names.iter().zip(&units) {
-            let m = if file == "events.csv" {
-                "state just before the event"
-            } else {
-                "state"
-            };
-            row(&mut w, file, n, u, m)?;
-        }
-        if file == "trajectory.csv" {
-            for (n, (u, m)) in sys.output_names().iter().zip(sys.output_docs()) {
-                row(&mut w, file, n, &u, &m)?;
-            }
-            row(
-                &mut w,
-                file,
-                "mode",
-                "-",
-                "every element's regime; at an event two rows share t: before and after",
-            )?;
-        } else {
-            row(
-                &mut w,
-                file,
-                "bracket_s",
-                "s",
-                "width of the final root bracket",
-            )?;
-        }
+    let (tr, ev) = ("trajectory.csv", "events.csv");
+    d.add(tr, "t", "s", "time");
+    for (n, u) in names.iter().zip(&units) {
+        d.add(tr, n, u, "state");
     }
-    w.finish()
+    for (n, (u, m)) in sys.output_names().iter().zip(sys.output_docs()) {
+        d.add(tr, n, &u, &m);
+    }
+    d.add(
+        tr,
+        "mode",
+        "-",
+        "every element's regime; at an event two rows share t: before and after",
+    );
+    d.add(ev, "t", "s", "time of the event");
+    d.add(
+        ev,
+        "element",
+        "-",
+        "the element (guard) that switched; `+` joins simultaneous ones",
+    );
+    d.add(ev, "from", "-", "its regime before the event");
+    d.add(ev, "to", "-", "its regime after the event");
+    for (n, u) in names.iter().zip(&units) {
+        d.add(ev, n, u, "state just before the event");
+    }
+    d.add(ev, "bracket_s", "s", "width of the final root bracket");
+    d
+}
+
+/// The columns of the paper's car's `trajectory.csv` and `events.csv` ([`TRAJECTORY_HEADER`],
+/// [`EVENTS_HEADER`]: the generic ones without `element`, since its one damper is what switches).
+pub fn paper_columns(car: &QuarterCar) -> ColumnDocs {
+    let mut d = system_columns(car);
+    d.rows
+        .retain(|r| !(r[0] == "events.csv" && r[1] == "element"));
+    for r in &mut d.rows {
+        let meaning = match (r[0].as_str(), r[1].as_str()) {
+            (_, "mode") => "the damper's regime; at a switch two rows share t: before and after",
+            ("events.csv", "from") => "the damper's regime before the switch",
+            ("events.csv", "to") => "the damper's regime after the switch",
+            _ => continue,
+        };
+        r[3] = meaning.into();
+    }
+    d
 }
 
 /// The paper's car in the generic writers' terms (the Python package's `simulate` uses it):

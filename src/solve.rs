@@ -138,6 +138,7 @@ where
     let mut stop = StopReason::Finished;
 
     'steps: while t_now < t_end {
+        crate::cancel::check()?;
         integrator.step(sys, mode, t_end)?;
         let dense = integrator.dense();
         let (t_a, h, x_end) = (dense.t_start(), dense.span(), *integrator.state());

@@ -816,7 +816,7 @@ fn ride_writes_metrics_spectra_and_histories() {
     assert!(metrics.contains("front_tyre.dynamic_load.ratio,"));
     assert!(metrics.contains("rear_spring.travel.rms,"));
     let hist = std::fs::read_to_string(dir.join("history.csv")).unwrap();
-    assert!(hist.starts_with("t [s],body.acc [m/s^2],body.acc.wk [m/s^2],"));
+    assert!(hist.starts_with("t,body.acc,body.acc.wk,"));
     assert_eq!(hist.lines().count(), 1 + 10_001);
     // The same seed gives the same road and the same numbers; another seed does not.
     let dir2 = scratch("ride2");

@@ -702,3 +702,344 @@ fn a_second_run_onto_the_same_folder_does_not_replace_the_first() {
     assert_eq!(entries(&dir), vec![".o.old".to_string(), "o".to_string()]);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Requests that would run and print numbers meaning nothing are refused, naming the flag:
+/// a profile whose unit is unknown or that has no header, a shape beyond the ride's end, a
+/// profile shorter than the ride, a second seed with nothing to apply to, an unstable orbit
+/// under `--require-stable`.
+#[test]
+fn meaningless_requests_are_refused_naming_the_flag() {
+    let dir = scratch("meaningless");
+    let w = |name: &str, body: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, body).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    let rows = "0,0\n5,0\n5.5,0.03\n6,0\n40,0\n";
+    let headerless = w("headerless.csv", rows);
+    let cm = w("cm.csv", &format!("distance_cm,height_cm\n{rows}"));
+    let plain = w("plain.csv", &format!("distance,height\n{rows}"));
+    let short = w("short.csv", "distance_m,height_m\n0,0\n1,0.01\n2,0\n");
+    let backwards = w("back.csv", "distance_m,height_m\n0,0\n5,0\n4,0.01\n40,0\n");
+    let one_row = w("one.csv", "distance_m,height_m\n50,0\n");
+    // A body held by a damper only (no gravity, so it rests anywhere): every orbit has a
+    // Floquet multiplier of exactly 1.
+    let free = w(
+        "free.toml",
+        "name = \"free\"\ngravity = 0.0\n[[bodies]]\nname = \"body\"\nmass = 400.0\n[[bodies]]\nname = \"wheel\"\nmass = 45.0\n[[tracks]]\nname = \"road\"\n[[elements]]\nname = \"damper\"\ntype = \"damper\"\ntop = \"body\"\nbottom = \"wheel\"\nslopes = [1500.0]\nbreakpoints = []\n[[elements]]\nname = \"tyre\"\ntype = \"tyre\"\ntop = \"wheel\"\nroad = \"road\"\nstiffness = 190000.0\nlift_off = false\n",
+    );
+    let out = dir.join("out").to_str().unwrap().to_string();
+    let ride = |road: &str, extra: &[&str]| -> Vec<String> {
+        let mut v = s(&[
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            road,
+            "--speed",
+            "10",
+            "--length",
+            "30",
+            "--out",
+            &out,
+        ]);
+        v.extend(s(extra));
+        v
+    };
+    let cases: Vec<(Vec<String>, &str, &str)> = vec![
+        (
+            ride(&format!("profile:{headerless}"), &[]),
+            "--road",
+            "header",
+        ),
+        (ride(&format!("profile:{cm}"), &[]), "--road", "_mm"),
+        (ride(&format!("profile:{plain}"), &[]), "--road", "unit"),
+        (
+            ride(&format!("profile:{short}"), &[]),
+            "--road",
+            "ends before",
+        ),
+        (ride("bump:0.05:0.5:30", &[]), "--road", "never met"),
+        (ride("pothole:0.05:0.5:45", &[]), "--road", "never met"),
+        (ride("step:0.02:31", &[]), "--road", "never met"),
+        (ride("step:0.02:30.5", &[]), "--road", "never met"),
+        (ride("bump:0.05:-1", &[]), "--road", "LENGTH"),
+        (ride("ramp:2000:1", &[]), "--road", "HEIGHT"),
+        (
+            ride(&format!("profile:{backwards}"), &[]),
+            "--road",
+            "row 4",
+        ),
+        (
+            ride(&format!("profile:{one_row}"), &[]),
+            "--road",
+            "at least 2 rows",
+        ),
+        (
+            ride("iso8608:C", &["--right-seed", "7"]),
+            "--right-seed",
+            "right",
+        ),
+        (
+            s(&[
+                "sweep",
+                "--preset",
+                "quarter-car-stops",
+                "--param",
+                "speed",
+                "--from",
+                "10",
+                "--to",
+                "30",
+                "--points",
+                "3",
+                "--freq-hz",
+                "2",
+                "--amplitude",
+                "0.02",
+                "--out",
+                &out,
+            ]),
+            "--param",
+            "every row would be the same",
+        ),
+        (
+            s(&[
+                "ride",
+                "--preset",
+                "half-car",
+                "--road",
+                "bump:0.05:0.5",
+                "--speed",
+                "10",
+                "--length",
+                "30",
+                "--right-seed",
+                "7",
+                "--out",
+                &out,
+            ]),
+            "--right-seed",
+            "iso8608",
+        ),
+        (
+            s(&[
+                "steady",
+                "--model",
+                &free,
+                "--freq-hz",
+                "2",
+                "--amplitude",
+                "0.01",
+                "--require-stable",
+                "--out",
+                &out,
+            ]),
+            "--require-stable",
+            "not stable",
+        ),
+    ];
+    let before = entries(&dir);
+    for (args, flag, needle) in &cases {
+        let o = jounce(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains(flag) && err.contains(needle),
+            "{args:?}: {err}"
+        );
+        assert_eq!(entries(&dir), before, "{args:?} left files behind");
+    }
+    // Without --require-stable the free body's orbit is written, with a warning, and flagged.
+    let o = jounce(&s(&[
+        "steady",
+        "--model",
+        &free,
+        "--freq-hz",
+        "2",
+        "--amplitude",
+        "0.01",
+        "--out",
+        &out,
+    ]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("warning: the periodic orbit is not stable"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("\"stable\":false"));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = jounce(&s(&[
+        "sweep",
+        "--model",
+        &free,
+        "--f-min",
+        "1",
+        "--f-max",
+        "3",
+        "--points",
+        "3",
+        "--amplitude",
+        "0.01",
+        "--out",
+        &out,
+    ]));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(err.contains("3 of 3 points are unstable"), "{err}");
+    let csv = std::fs::read_to_string(Path::new(&out).join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == "stable").unwrap();
+    for line in csv.lines().skip(1) {
+        assert_eq!(line.split(',').nth(k), Some("0"), "{line}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A profile in millimetres (its header says so) is the same road as in metres.
+#[test]
+fn a_profile_in_millimetres_is_read_as_millimetres() {
+    let dir = scratch("mm");
+    let m = dir.join("m.csv");
+    let mm = dir.join("mm.csv");
+    std::fs::write(&m, "distance_m,height_m\n0,0\n5,0\n5.5,0.03\n6,0\n40,0\n").unwrap();
+    std::fs::write(&mm, "x [m],z [mm]\n0,0\n5,0\n5.5,30\n6,0\n40,0\n").unwrap();
+    let metrics = |p: &Path, name: &str| -> serde_json::Value {
+        let out = dir.join(name);
+        let o = jounce(&s(&[
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            &format!("profile:{}", p.display()),
+            "--speed",
+            "10",
+            "--length",
+            "30",
+            "--out",
+            out.to_str().unwrap(),
+        ]));
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["metrics"].clone()
+    };
+    let (a, b) = (metrics(&m, "a"), metrics(&mm, "b"));
+    let peak = a["spring.travel.peak"].as_f64().unwrap();
+    assert!(peak > 1e-3, "the bump moves the car: {peak}");
+    for (k, v) in a.as_object().unwrap() {
+        let (x, y) = (v.as_f64().unwrap(), b[k].as_f64().unwrap());
+        assert!(
+            (x - y).abs() <= 1e-9 * x.abs().max(1e-12),
+            "{k}: {x} vs {y}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// SIGINT, SIGTERM or SIGHUP in the middle of a run: the run's temporary folder is removed,
+/// nothing appears at `--out`, and the status is 130.
+#[test]
+fn a_signal_mid_run_leaves_nothing_behind() {
+    for signal in ["INT", "TERM", "HUP"] {
+        let dir = scratch(&format!("signal-{signal}"));
+        let out = dir.join("run");
+        let mut child = bin()
+            .args([
+                "simulate",
+                "--preset",
+                "paper",
+                "--freq-hz",
+                "2",
+                "--t-end",
+                "1e5",
+                "--dt",
+                "1e-2",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait until the run writes into its temporary folder (and some rows are in it).
+        let start = Instant::now();
+        let partial = loop {
+            let found = std::fs::read_dir(&dir).unwrap().find_map(|e| {
+                let p = e.unwrap().path();
+                let name = p.file_name().unwrap().to_string_lossy().into_owned();
+                name.starts_with(".run.partial-").then_some(p)
+            });
+            if let Some(p) = found
+                && std::fs::metadata(p.join("trajectory.csv")).is_ok_and(|m| m.len() > 1 << 16)
+            {
+                break p;
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "the run never started"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        let kill = Command::new("kill")
+            .args([format!("-{signal}"), child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let t0 = Instant::now();
+        let o = loop {
+            if child.try_wait().unwrap().is_some() {
+                break child.wait_with_output().unwrap();
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "SIG{signal}: still running"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(130), "SIG{signal}: {err}");
+        assert!(err.contains("interrupted"), "SIG{signal}: {err}");
+        assert!(!partial.exists(), "SIG{signal}: {} left", partial.display());
+        assert!(entries(&dir).is_empty(), "SIG{signal}: {:?}", entries(&dir));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+/// The longest legal `--out` name (255 bytes) works, and `--force` onto it too: the temporary
+/// and set-aside names stay within the file-name limit.
+#[test]
+fn a_255_byte_output_name_is_taken() {
+    let dir = scratch("longname");
+    for name in ["x".repeat(255), format!("{}é", "y".repeat(253))] {
+        assert_eq!(name.len(), 255);
+        let out = dir.join(&name);
+        let args = |force: bool| {
+            let mut v = s(&["simulate", "--freq-hz", "2", "--t-end", "0.5", "--out"]);
+            v.push(out.to_str().unwrap().to_string());
+            if force {
+                v.push("--force".into());
+            }
+            v
+        };
+        for force in [false, true] {
+            let o = jounce(&args(force));
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert_eq!(o.status.code(), Some(0), "force {force}: {err}");
+            assert!(out.join("trajectory.csv").is_file());
+        }
+        // Only the output folders are left.
+        assert!(
+            entries(&dir).iter().all(|e| !e.starts_with('.')),
+            "{:?}",
+            entries(&dir)
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

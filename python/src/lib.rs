@@ -29,6 +29,39 @@ create_exception!(
     "Bad input: an option out of range, an invalid model or file; the message names the keyword argument or the model field."
 );
 
+/// How often a run's caller looks for Python signals (Ctrl-C) while the run computes.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Run `f` on a thread of its own with the GIL released, looking for Python signals every
+/// 20 ms meanwhile: a `KeyboardInterrupt` (or any exception a signal handler raises) asks
+/// the run to stop ([`jounce::cancel`]), waits the one step it takes to stop, and is raised.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce() -> jounce::Result<T> + Send,
+) -> PyResult<T> {
+    let _claim = jounce::cancel::Guard::new();
+    std::thread::scope(|scope| {
+        let run = scope.spawn(f);
+        let mut signal: Option<PyErr> = None;
+        while !run.is_finished() {
+            if signal.is_none()
+                && let Err(e) = py.check_signals()
+            {
+                jounce::cancel::request();
+                signal = Some(e);
+            }
+            py.detach(|| std::thread::sleep(SIGNAL_POLL));
+        }
+        let result = run
+            .join()
+            .map_err(|_| JounceError::new_err("the run failed unexpectedly (a panic)"))?;
+        match (signal, result) {
+            (Some(e), _) => Err(e),
+            (None, r) => r.map_err(err),
+        }
+    })
+}
+
 /// Respell command-line flags (`--freq-hz`) as the keyword arguments of the Python API
 /// (`freq_hz`; `--from` becomes `from_`).
 fn respell(msg: &str) -> String {
@@ -151,9 +184,7 @@ fn simulate<'py>(
         amplitude,
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
     };
-    let run = py
-        .detach(|| jounce::study::simulate::simulate(&m, &req))
-        .map_err(err)?;
+    let run = interruptible(py, || jounce::study::simulate::simulate(&m, &req))?;
     let d = PyDict::new(py);
     let width = run.columns.len();
     let n = run.n_states;
@@ -193,16 +224,14 @@ fn steady_state<'py>(
     let m = model(model_json)?;
     jounce::study::check_freq("--freq-hz", freq_hz).map_err(err)?;
     let method = jounce::study::method(method, rtol, atol).map_err(err)?;
-    let r = py
-        .detach(|| {
-            let (spec, amplitude) = vehicle_and_amplitude(&m, amplitude)?;
-            jounce::study::steady::steady(
-                &spec,
-                jounce::model::vehicle::HarmonicRoad { amplitude, freq_hz },
-                method,
-            )
-        })
-        .map_err(err)?;
+    let r = interruptible(py, || {
+        let (spec, amplitude) = vehicle_and_amplitude(&m, amplitude)?;
+        jounce::study::steady::steady(
+            &spec,
+            jounce::model::vehicle::HarmonicRoad { amplitude, freq_hz },
+            method,
+        )
+    })?;
     let d = PyDict::new(py);
     let stats: Vec<f64> = r.stats.iter().flatten().copied().collect();
     d.set_item("model", &r.model)?;
@@ -270,18 +299,16 @@ fn sweep_rows<'py>(
     start: usize,
     end: usize,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let (rows, width) = py
-        .detach(|| -> jounce::Result<_> {
-            let plan = SweepPlan::from_json(plan_json)?;
-            let rows = plan.rows(start..end, &|| {})?;
-            // the column count from a row; from the model only when there is none
-            let width = match rows.first() {
-                Some(r) => r.len(),
-                None => plan.columns()?.len(),
-            };
-            Ok((rows, width))
-        })
-        .map_err(err)?;
+    let (rows, width) = interruptible(py, || -> jounce::Result<_> {
+        let plan = SweepPlan::from_json(plan_json)?;
+        let rows = plan.rows(start..end, &|| {})?;
+        // the column count from a row; from the model only when there is none
+        let width = match rows.first() {
+            Some(r) => r.len(),
+            None => plan.columns()?.len(),
+        };
+        Ok((rows, width))
+    })?;
     let flat: Vec<f64> = rows.into_iter().flatten().collect();
     matrix(py, flat, width)
 }
@@ -352,31 +379,29 @@ fn ride<'py>(
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
         settle,
     };
-    let (report, names, rows) = py
-        .detach(|| -> jounce::Result<_> {
-            let setup = prepare(&m, &req)?;
-            let names = setup.history_names()?;
-            let width = names.len() as u64;
-            if history && (setup.t_end / req.dt + 2.0) * width as f64 > MAX_MEMORY_VALUES as f64 {
-                return Err(Error::InvalidOption {
-                    name: "--length",
-                    value: format!("{}", req.length),
-                    why: "the time history would exceed 1e8 numbers in memory; pass history=False, a coarser dt or a shorter road",
-                });
-            }
-            let mut rows: Vec<f64> = Vec::new();
-            let report = if history {
-                let mut sink = |row: &[f64]| -> jounce::Result<()> {
-                    rows.extend_from_slice(row);
-                    Ok(())
-                };
-                setup.run(Some(&mut sink))?
-            } else {
-                setup.run(None)?
+    let (report, names, rows) = interruptible(py, || -> jounce::Result<_> {
+        let setup = prepare(&m, &req)?;
+        let names = setup.history_names()?;
+        let width = names.len() as u64;
+        if history && (setup.t_end / req.dt + 2.0) * width as f64 > MAX_MEMORY_VALUES as f64 {
+            return Err(Error::InvalidOption {
+                name: "--length",
+                value: format!("{}", req.length),
+                why: "the time history would exceed 1e8 numbers in memory; pass history=False, a coarser dt or a shorter road",
+            });
+        }
+        let mut rows: Vec<f64> = Vec::new();
+        let report = if history {
+            let mut sink = |row: &[f64]| -> jounce::Result<()> {
+                rows.extend_from_slice(row);
+                Ok(())
             };
-            Ok((report, names, rows))
-        })
-        .map_err(err)?;
+            setup.run(Some(&mut sink))?
+        } else {
+            setup.run(None)?
+        };
+        Ok((report, names, rows))
+    })?;
     let d = PyDict::new(py);
     let metrics: Vec<(String, f64, &str, String)> = report
         .metrics
@@ -410,6 +435,9 @@ fn ride<'py>(
 /// The compiled core of the `jounce` Python package.
 #[pymodule]
 fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // NumPy's C API is imported here, at `import jounce`, not inside the first run (where a
+    // Ctrl-C during the import surfaced as a panic).
+    numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("JounceError", m.py().get_type::<JounceError>())?;
     m.add("InvalidInputError", m.py().get_type::<InvalidInputError>())?;

@@ -280,7 +280,7 @@ pub struct Metric {
 #[derive(Debug, Clone, PartialEq)]
 pub struct RideOptions {
     /// The body point whose vertical acceleration is weighted (`<body>` or
-    /// `<body>.<point>`; default: the first body).
+    /// `<body>.<point>`; default: the heaviest body).
     pub point: Option<String>,
     /// The weighting (default `Wk`, vertical).
     pub weighting: Weighting,
@@ -689,12 +689,15 @@ pub fn ride<'h, const N: usize, const M: usize>(
                     "N",
                     "r.m.s. dynamic tyre load (contact force minus static load)",
                 ));
-                metrics.push(metric(
-                    &format!("{name}.dynamic_load.ratio"),
-                    rms / s,
-                    "-",
-                    "r.m.s. dynamic tyre load over the static load",
-                ));
+                // A tyre without static load (a model without gravity) has no ratio.
+                if s > 0.0 {
+                    metrics.push(metric(
+                        &format!("{name}.dynamic_load.ratio"),
+                        rms / s,
+                        "-",
+                        "r.m.s. dynamic tyre load over the static load",
+                    ));
+                }
                 metrics.push(metric(
                     &format!("{name}.dynamic_load.peak"),
                     obs.load[e].cpeak,
@@ -834,11 +837,17 @@ pub fn ride_history_names<const N: usize>(
     names
 }
 
-/// The weighted point: the option's, or the first body.
+/// The weighted point: the option's, or the heaviest body (the sprung mass, where comfort
+/// is felt; the first such body when several weigh the same).
 fn point_name<const N: usize>(v: &Vehicle<N>, opts: &RideOptions) -> String {
-    opts.point
-        .clone()
-        .unwrap_or_else(|| v.spec().bodies[0].name.clone())
+    opts.point.clone().unwrap_or_else(|| {
+        let bodies = &v.spec().bodies;
+        let heaviest = bodies
+            .iter()
+            .enumerate()
+            .fold(0, |k, (i, b)| if b.mass > bodies[k].mass { i } else { k });
+        bodies[heaviest].name.clone()
+    })
 }
 
 fn metric(name: &str, value: f64, unit: &'static str, description: &str) -> Metric {

@@ -225,6 +225,11 @@ enum Command {
         amplitude: Option<f64>,
         #[command(flatten)]
         method: MethodArgs,
+        /// Fail (exit 1, nothing written) when the orbit found is not stable (a Floquet
+        /// multiplier on or outside the unit circle); without it such an orbit is written with
+        /// a warning.
+        #[arg(long)]
+        require_stable: bool,
         #[command(flatten)]
         out: OutArgs,
     },
@@ -373,6 +378,7 @@ enum Outcome {
 }
 
 pub fn main() -> ExitCode {
+    out::remove_partial_output_on_signals();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -484,14 +490,18 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             let dir = OutDir::create(&out.out, out.force)?;
             let n = shard.map_or(plan.len(), |sh| sh.range(plan.len()).len());
             let pb = progress_bar(n, "sweep");
-            match shard {
-                Some(sh) => {
-                    write_part(&plan, sh, dir.path(), &|| pb.inc(1))?;
-                }
+            let unstable = match shard {
+                Some(sh) => write_part(&plan, sh, dir.path(), &|| pb.inc(1))?.unstable,
                 None => {
                     let rows = plan.rows(0..plan.len(), &|| pb.inc(1))?;
-                    plan.write_csv(&dir.path().join(SWEEP_FILE), &rows)?;
+                    plan.write_folder(dir.path(), &rows)?;
+                    plan.unstable(&rows)
                 }
+            };
+            if unstable > 0 {
+                eprintln!(
+                    "warning: {unstable} of {n} points are unstable orbits (spectral radius >= 1; the `stable` column is 0): there the car does not settle to the row's response"
+                );
             }
             pb.finish_and_clear();
             let path = dir.final_path(SWEEP_FILE);
@@ -624,12 +634,14 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             freq_hz,
             amplitude,
             method,
+            require_stable,
             out,
         } => {
             freq_flag("--freq-hz", freq_hz)?;
             let method = method.method()?;
             let (spec, amplitude) = vehicle_and_amplitude(&car.car()?, amplitude)?;
-            steady(&spec, HarmonicRoad { amplitude, freq_hz }, method, &out).map(|_| Outcome::Done)
+            let road = HarmonicRoad { amplitude, freq_hz };
+            steady(&spec, road, method, require_stable, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
@@ -799,7 +811,7 @@ fn simulate(
         out,
         |t, e| QuarterCarCsv::create(&car, t, e),
         |m| m.name().to_string(),
-        |_| Ok(()),
+        |dir| jounce::io::paper_columns(&car).write(dir),
     )
 }
 
@@ -825,7 +837,7 @@ fn simulate_model(
             out,
             |t, e| SystemCsv::create(&car, t, e),
             |m| car.description().mode_label(m),
-            |dir| jounce::io::write_columns(&car, &dir.join("columns.csv")),
+            |dir| jounce::io::system_columns(&car).write(dir),
         )
     })
 }
@@ -1057,12 +1069,21 @@ fn steady(
     spec: &VehicleSpec,
     road: HarmonicRoad,
     method: Method,
+    require_stable: bool,
     out: &OutArgs,
 ) -> Result<(), Error> {
     use jounce::io::CsvStream;
-    use jounce::study::steady::STAT_NAMES;
+    use jounce::study::steady::{STAT_MEANINGS, STAT_NAMES};
     let dir = OutDir::create(&out.out, out.force)?;
     let r = jounce::study::steady::steady(spec, road, method)?;
+    let stable = r.spectral_radius < 1.0;
+    if !stable && require_stable {
+        return Err(Error::InvalidOption {
+            name: "--require-stable",
+            value: format!("spectral radius {}", r.spectral_radius),
+            why: "the periodic orbit found is not stable (a Floquet multiplier on or outside the unit circle: it would not be reached from nearby starts); nothing written",
+        });
+    }
     let mut header = vec!["name", "unit"];
     header.extend(STAT_NAMES);
     let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
@@ -1080,13 +1101,41 @@ fn steady(
         &["index", "re", "im", "magnitude"],
     )?;
     for (i, &(re, im)) in r.multipliers.iter().enumerate() {
-        f.num(i as f64);
+        f.int(i as u64);
         f.num(re);
         f.num(im);
         f.num(re.hypot(im));
         f.end_row()?;
     }
     f.finish()?;
+    let mut docs = jounce::io::ColumnDocs::new();
+    let st = "statistics.csv";
+    docs.add(st, "name", "-", "the state or output");
+    docs.add(
+        st,
+        "unit",
+        "-",
+        "its unit (the unit of the statistics on its row)",
+    );
+    for (n, m) in STAT_NAMES.iter().zip(STAT_MEANINGS) {
+        docs.add(st, n, "(unit column)", m);
+    }
+    let fl = "floquet.csv";
+    docs.add(
+        fl,
+        "index",
+        "-",
+        "multiplier number, by decreasing magnitude",
+    );
+    docs.add(fl, "re", "-", "real part of the Floquet multiplier");
+    docs.add(fl, "im", "-", "imaginary part");
+    docs.add(
+        fl,
+        "magnitude",
+        "-",
+        "its magnitude (the orbit is stable when all are below 1)",
+    );
+    docs.write(dir.path())?;
     let summary = serde_json::json!({
         "model": r.model,
         "freq_hz": r.freq_hz,
@@ -1095,12 +1144,18 @@ fn steady(
         "residual": r.residual,
         "events_per_period": r.events_per_period,
         "spectral_radius": r.spectral_radius,
-        "stable": r.spectral_radius < 1.0,
+        "stable": stable,
         "mode_at_phase_0": r.mode_at_phase_0,
         "method": r.method,
     });
     let target = dir.commit()?;
     say!("{summary}")?;
+    if !stable {
+        eprintln!(
+            "warning: the periodic orbit is not stable (spectral radius {} >= 1): it is not the response the car settles to from nearby starts (floquet.csv; --require-stable makes this an error)",
+            r.spectral_radius
+        );
+    }
     eprintln!("wrote {}", target.display());
     Ok(())
 }

@@ -3,9 +3,55 @@
 //! failure the temporary folder is removed, so nothing half-written is left behind.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
 
 use jounce::Error;
 use jounce::io::clip;
+
+/// The temporary folders of this process not yet committed or removed: a terminating signal
+/// removes them before the process ends.
+static PENDING: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn pending() -> MutexGuard<'static, Vec<PathBuf>> {
+    PENDING.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Longest file name most file systems take \[bytes\].
+const NAME_MAX: usize = 255;
+
+/// The name of a hidden folder beside the target `name`, tagged `tag` (`partial`, `old`) and
+/// this process's id: `.NAME.TAG-PID`, within [`NAME_MAX`] bytes. A name too long for that
+/// keeps its head and a CRC-32 of the whole (so two long targets still differ).
+fn beside(name: &str, tag: &str) -> String {
+    let suffix = format!(".{tag}-{}", std::process::id());
+    if 1 + name.len() + suffix.len() <= NAME_MAX {
+        return format!(".{name}{suffix}");
+    }
+    let hash = format!("~{:08x}", crc32fast::hash(name.as_bytes()));
+    let mut keep = NAME_MAX - 1 - suffix.len() - hash.len();
+    while !name.is_char_boundary(keep) {
+        keep -= 1;
+    }
+    format!(".{}{hash}{suffix}", &name[..keep])
+}
+
+/// Exit status after SIGINT, SIGTERM or SIGHUP (128 + SIGINT, as shells report an interrupt).
+pub const EXIT_SIGNAL: i32 = 130;
+
+/// On SIGINT, SIGTERM or SIGHUP remove every uncommitted temporary folder, say so, and exit
+/// with [`EXIT_SIGNAL`]. The handler holds the registry's lock until the process ends, and a
+/// commit holds it while it renames, so a signal lands either before a commit (nothing left)
+/// or after it (the output complete).
+pub fn remove_partial_output_on_signals() {
+    let _ = ctrlc::set_handler(|| {
+        let folders = pending();
+        for f in folders.iter() {
+            let _ = std::fs::remove_dir_all(f);
+        }
+        eprintln!("interrupted: nothing written");
+        std::process::exit(EXIT_SIGNAL);
+    });
+}
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
     move |source| Error::Io {
@@ -68,11 +114,14 @@ impl OutDir {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(io(&parent))?;
-        let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
+        let tmp = parent.join(beside(&name, "partial"));
+        let mut folders = pending();
         if tmp.exists() {
             std::fs::remove_dir_all(&tmp).map_err(io(&tmp))?;
         }
         std::fs::create_dir(&tmp).map_err(io(&tmp))?;
+        folders.push(tmp.clone());
+        drop(folders);
         Ok(OutDir {
             target: target.to_path_buf(),
             tmp,
@@ -98,6 +147,16 @@ impl OutDir {
     /// place and the old one removed; if that removal fails the new output stands and a
     /// warning names what is left.
     pub fn commit(mut self) -> Result<PathBuf, Error> {
+        let mut folders = pending();
+        let r = self.rename_into_place();
+        if self.done {
+            folders.retain(|f| *f != self.tmp);
+        }
+        drop(folders);
+        r
+    }
+
+    fn rename_into_place(&mut self) -> Result<PathBuf, Error> {
         let holds_files = std::fs::read_dir(&self.target).is_ok_and(|mut d| d.next().is_some());
         if holds_files && !self.force {
             return Err(Error::InvalidOption {
@@ -112,9 +171,7 @@ impl OutDir {
                 .file_name()
                 .map(|n| n.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "out".into());
-            let old = self
-                .tmp
-                .with_file_name(format!(".{name}.old-{}", std::process::id()));
+            let old = self.tmp.with_file_name(beside(&name, "old"));
             std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
             if let Err(source) = std::fs::rename(&self.tmp, &self.target) {
                 // Put the old folder back.
@@ -156,7 +213,9 @@ impl OutDir {
 impl Drop for OutDir {
     fn drop(&mut self) {
         if !self.done {
+            let mut folders = pending();
             let _ = std::fs::remove_dir_all(&self.tmp);
+            folders.retain(|f| *f != self.tmp);
         }
     }
 }

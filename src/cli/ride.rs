@@ -7,7 +7,7 @@ use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use jounce::Error;
-use jounce::io::CsvStream;
+use jounce::io::{ColumnDocs, CsvStream};
 use jounce::model::vehicle::VehicleSpec;
 use jounce::plot::{Chart, Series, colors, render};
 use jounce::study::ride::{RideRequest, prepare};
@@ -70,7 +70,7 @@ pub struct RideArgs {
     #[arg(long, default_value_t = 1000, value_name = "N")]
     harmonics: usize,
     /// Body point whose vertical acceleration is weighted (`body` or `body.point`; default
-    /// the first body).
+    /// the heaviest body, the sprung mass).
     #[arg(long, value_name = "POINT")]
     point: Option<String>,
     /// Output grid spacing \[s\] (metrics, spectra, time histories).
@@ -128,8 +128,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let speed = spec.speed.unwrap_or(a.speed);
     let names = setup.history_names()?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
-    let header: Vec<String> = names.iter().map(|(n, u)| format!("{n} [{u}]")).collect();
-    let header_refs: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
+    let header_refs: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
     let mut hist = CsvStream::create(&dir.path().join("history.csv"), &header_refs)?;
     let pb = ProgressBar::new(1000);
     pb.set_style(
@@ -225,25 +224,27 @@ fn write_outputs(
         "\nNo spectra: the record is shorter than one Welch segment (64 samples).\n".to_string()
     });
     jounce::io::write_text(&dir.join("metrics.md"), &md)?;
-    let mut cols = CsvStream::create(&dir.join("columns.csv"), &["file", "column", "unit"])?;
+    let mut docs = ColumnDocs::new();
     for (n, u) in names {
-        cols.text("history.csv");
-        cols.text(n);
-        cols.text(u);
-        cols.end_row()?;
+        docs.add("history.csv", n, u, &history_meaning(n));
     }
-    for (n, u) in &report.psd_signals {
-        cols.text("psd.csv");
-        cols.text(n);
-        cols.text(u);
-        cols.end_row()?;
+    if report.psd.is_some() {
+        docs.add("psd.csv", "freq_hz", "Hz", "frequency");
+        for (n, u) in &report.psd_signals {
+            let m = format!("power spectral density (Welch) of {n}");
+            docs.add("psd.csv", n, u, &m);
+        }
     }
-    cols.finish()?;
+    let mc = "metrics.csv";
+    docs.add(mc, "name", "-", "the metric");
+    docs.add(mc, "value", "(unit column)", "its value");
+    docs.add(mc, "unit", "-", "the unit of the value");
+    docs.add(mc, "description", "-", "what the metric is");
+    docs.write(dir)?;
     if let Some((f, p)) = &report.psd {
-        let mut header = vec!["freq_hz [Hz]".to_string()];
-        header.extend(report.psd_signals.iter().map(|(n, u)| format!("{n} [{u}]")));
-        let refs: Vec<&str> = header.iter().map(|s| s.as_str()).collect();
-        let mut w = CsvStream::create(&dir.join("psd.csv"), &refs)?;
+        let mut header = vec!["freq_hz"];
+        header.extend(report.psd_signals.iter().map(|(n, _)| n.as_str()));
+        let mut w = CsvStream::create(&dir.join("psd.csv"), &header)?;
         for (k, fk) in f.iter().enumerate() {
             w.num(*fk);
             for s in p {
@@ -318,5 +319,22 @@ fn readable(v: f64) -> String {
         format!("{v:.digits$}")
     } else {
         format!("{v:.5e}")
+    }
+}
+
+/// What a column of `history.csv` is (the names `ride_history_names` gives).
+fn history_meaning(name: &str) -> String {
+    if name == "t" {
+        "time".into()
+    } else if let Some(track) = name.strip_prefix("road.") {
+        format!("road height under track {track}")
+    } else if let Some(e) = name.strip_suffix(".force") {
+        format!("force of element {e}")
+    } else if let Some(p) = name.strip_suffix(".acc") {
+        format!("vertical acceleration of {p}, unweighted")
+    } else if let Some((p, w)) = name.rsplit_once(".acc.") {
+        format!("vertical acceleration of {p}, frequency-weighted by ISO 2631-1 {w}")
+    } else {
+        name.into()
     }
 }

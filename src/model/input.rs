@@ -225,7 +225,14 @@ impl HarmonicProfile {
             });
         }
         let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();
-        let z: Vec<f64> = x.iter().map(|&x| self.height(x)).collect();
+        // Up to 2e9 terms: a stop request ([`crate::cancel`]) is honoured along the way.
+        let mut z = Vec::with_capacity(x.len());
+        for (i, &xi) in x.iter().enumerate() {
+            if i % 1024 == 0 {
+                crate::cancel::check()?;
+            }
+            z.push(self.height(xi));
+        }
         if cubic {
             Profile::cubic(&x, &z)
         } else {

@@ -9,7 +9,9 @@ use crate::analysis::{
     linear_response, run, steady_state, sweep,
 };
 use crate::error::{Error, Result};
-use crate::io::{COLUMNS, num, write_sweep, write_table, write_text};
+use crate::io::{
+    COLUMNS, ColumnDocs, num, paper_sweep_columns, write_sweep, write_table, write_text,
+};
 use crate::model::quarter_car::characteristic_roots;
 use crate::model::{DamperMode, QuarterCar, QuarterCarParams};
 use crate::plot::{Chart, Series, colors, render};
@@ -113,6 +115,30 @@ pub fn reproduce(
             pim.into(),
         ]);
     }
+    let mut docs = ColumnDocs::new();
+    for (c, u, m) in [
+        ("mode", "-", "damper regime"),
+        ("c2_ns_per_m", "N s/m", "damping coefficient of the regime"),
+        ("pair", "-", "root pair number"),
+        ("re_per_s", "1/s", "real part of the characteristic root"),
+        (
+            "im_rad_per_s",
+            "rad/s",
+            "imaginary part of the characteristic root",
+        ),
+        (
+            "paper_re",
+            "1/s",
+            "real part as printed in the paper's Table 1",
+        ),
+        (
+            "paper_im",
+            "rad/s",
+            "imaginary part as printed in the paper's Table 1",
+        ),
+    ] {
+        docs.add("table1.csv", c, u, m);
+    }
     let path = out.join("table1.csv");
     write_table(
         &path,
@@ -130,7 +156,7 @@ pub fn reproduce(
     files.push(path);
 
     // Figures 3-6: steady-state time histories at history_hz.
-    files.extend(time_histories(out, opts)?);
+    files.extend(time_histories(out, opts, &mut docs)?);
 
     // The sweep (Figs. 7-13).
     total(freqs.len());
@@ -147,9 +173,12 @@ pub fn reproduce(
     let path = out.join("sweep.csv");
     write_sweep(&path, &points)?;
     files.push(path);
-    files.extend(sweep_figures(out, &points)?);
+    docs.extend(paper_sweep_columns());
+    files.extend(sweep_figures(out, &points, &mut docs)?);
     let f13 = fig13(p, &points);
-    files.extend(fig13_figure(out, &f13)?);
+    files.extend(fig13_figure(out, &f13, &mut docs)?);
+    docs.write(out)?;
+    files.push(out.join(crate::io::COLUMNS_FILE));
 
     // Summary.
     let path = out.join("summary.md");
@@ -164,7 +193,11 @@ pub fn reproduce(
     })
 }
 
-fn time_histories(out: &Path, opts: &ReproduceOptions) -> Result<Vec<PathBuf>> {
+fn time_histories(
+    out: &Path,
+    opts: &ReproduceOptions,
+    docs: &mut ColumnDocs,
+) -> Result<Vec<PathBuf>> {
     let p = &opts.params;
     let f = opts.history_hz;
     let car = QuarterCar::new(*p, f)?;
@@ -252,7 +285,20 @@ fn time_histories(out: &Path, opts: &ReproduceOptions) -> Result<Vec<PathBuf>> {
             ]);
         }
         let name = q.name();
-        let path = out.join(format!("{stem}.csv"));
+        let file = format!("{stem}.csv");
+        let unit = if ylabel.contains("omega") {
+            "omega delta0"
+        } else {
+            "delta0"
+        };
+        docs.add(&file, "omega_t_rad", "rad", "phase omega t");
+        docs.add(&file, "t_s", "s", "time");
+        let m = format!("{name}, non-linear model ({title})");
+        docs.add(&file, &format!("{name}_nonlinear"), unit, &m);
+        let m = format!("{name}, linearised model (c_eq, Eq. 13)");
+        docs.add(&file, &format!("{name}_linear"), unit, &m);
+        docs.add(&file, "mode", "-", "damper regime of the non-linear model");
+        let path = out.join(file);
         write_table(
             &path,
             &[
@@ -281,7 +327,7 @@ fn time_histories(out: &Path, opts: &ReproduceOptions) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn sweep_figures(out: &Path, points: &[SweepPoint]) -> Result<Vec<PathBuf>> {
+fn sweep_figures(out: &Path, points: &[SweepPoint], docs: &mut ColumnDocs) -> Result<Vec<PathBuf>> {
     // (file, title, y label, quantity, statistic: 0 = mean, 1 = r.m.s., Eq. 15 line)
     let figs = [
         (
@@ -362,7 +408,29 @@ fn sweep_figures(out: &Path, points: &[SweepPoint]) -> Result<Vec<PathBuf>> {
                 .dashed(),
             );
         }
-        let path = out.join(format!("{stem}.csv"));
+        let file = format!("{stem}.csv");
+        docs.add(&file, "f_hz", "Hz", "excitation frequency");
+        docs.add(
+            &file,
+            "nonlinear",
+            "delta0",
+            &format!("{ylabel}, non-linear model"),
+        );
+        docs.add(
+            &file,
+            "linear",
+            "delta0",
+            &format!("{ylabel}, linearised model (c_eq, Eq. 13)"),
+        );
+        if with_eq15 {
+            docs.add(
+                &file,
+                "eq15_from_linear",
+                "delta0",
+                "Eq. (15) from the linear alternating part",
+            );
+        }
+        let path = out.join(file);
         write_table(&path, &header, &rows)?;
         files.push(path);
         let chart = Chart {
@@ -377,7 +445,21 @@ fn sweep_figures(out: &Path, points: &[SweepPoint]) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
-fn fig13_figure(out: &Path, f: &Fig13) -> Result<Vec<PathBuf>> {
+fn fig13_figure(out: &Path, f: &Fig13, docs: &mut ColumnDocs) -> Result<Vec<PathBuf>> {
+    let file = "fig13.csv";
+    docs.add(file, "f_hz", "Hz", "excitation frequency");
+    docs.add(
+        file,
+        "ratio_mean_to_sqrt2_rms_y2",
+        "-",
+        "mean(y2) / (sqrt(2) rms(y2))",
+    );
+    docs.add(
+        file,
+        "ratio_mean_to_amp_y2",
+        "-",
+        "mean(y2) / half peak-to-peak of y2",
+    );
     let rows: Vec<Vec<String>> = (0..f.freq_hz.len())
         .map(|i| vec![num(f.freq_hz[i]), num(f.ratio_rms[i]), num(f.ratio_amp[i])])
         .collect();

@@ -58,6 +58,34 @@ pub fn write(out: &Path, runs: &[(f64, Vec<Row>)]) -> Result<Vec<PathBuf>> {
         &rows,
     )?;
     files.push(path);
+    let mut docs = crate::io::ColumnDocs::new();
+    for (c, u, m) in [
+        ("f_hz", "Hz", "excitation frequency"),
+        ("method", "-", "integrator family"),
+        (
+            "setting",
+            "-",
+            "rtol, or the RK4 step [s]; 0 for the exact integrator",
+        ),
+        (
+            "switch_err_s",
+            "s",
+            "largest error of the switch times against the reference",
+        ),
+        ("switches", "-", "damper switches found"),
+        (
+            "state_err_rel",
+            "-",
+            "relative error of the final state against the reference",
+        ),
+        ("rhs_evals", "-", "right-hand-side evaluations"),
+        ("steps", "-", "steps taken"),
+        ("wall_s", "s", "median wall time of the run"),
+    ] {
+        docs.add("compare.csv", c, u, m);
+    }
+    docs.write(out)?;
+    files.push(out.join(crate::io::COLUMNS_FILE));
     for (f, rs) in runs {
         for (axis, label) in [
             ("time", "log10(median wall time / s)"),

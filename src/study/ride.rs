@@ -41,7 +41,7 @@ pub struct RideRequest {
     pub n_max: f64,
     /// Harmonics the random road is built from.
     pub harmonics: usize,
-    /// Body point whose vertical acceleration is weighted (default: the first body).
+    /// Body point whose vertical acceleration is weighted (default: the heaviest body).
     pub point: Option<String>,
     /// Output grid spacing \[s\].
     pub dt: f64,
@@ -131,40 +131,104 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
             .unwrap_or(5.0);
         Ok((h, l, at))
     };
+    // A shape's own checks name its fields as the library does (`length`, `x0`): said here
+    // as fields of `--road`, not to be confused with `--length`.
+    let shaped = |p: Result<Profile>| -> Result<Profile> {
+        p.map_err(|e| match e {
+            Error::InvalidParameter { name, .. } => bad(match name {
+                "x0" => "AT (where the shape starts) must be finite and within 1e9 m",
+                "length" => "the shape's LENGTH must be finite, > 0 and at most 1e9 m",
+                _ => "the shape's HEIGHT (DEPTH) must be finite and within 1000 m",
+            }),
+            other => other,
+        })
+    };
+    let mut start = None;
     let p = match kind {
         "iso8608" => {
             let class = Iso8608Class::from_name(rest)
                 .map_err(|_| bad("the ISO 8608 class is one of A..H"))?;
             let h = HarmonicProfile::iso8608(class, r.n_min, r.n_max, r.harmonics, seed)?;
-            h.sampled(r.length, r.dx, r.cubic)?
+            // Its checks name the library's parameters; said here as the flags.
+            h.sampled(r.length, r.dx, r.cubic).map_err(|e| match e {
+                Error::InvalidParameter { name, value, why } => Error::InvalidOption {
+                    name: if name == "dx" { "--dx" } else { "--length" },
+                    value: format!("{value}"),
+                    why,
+                },
+                other => other,
+            })?
         }
         "bump" => {
             let (h, l, at) = shape(2)?;
-            Profile::bump(at, l, h)?
+            start = Some(at);
+            shaped(Profile::bump(at, l, h))?
         }
         "pothole" => {
             let (d, l, at) = shape(2)?;
-            Profile::pothole(at, l, d)?
+            start = Some(at);
+            shaped(Profile::pothole(at, l, d))?
         }
         "ramp" => {
             let (h, l, at) = shape(2)?;
-            Profile::ramp(at, l, h)?
+            start = Some(at);
+            shaped(Profile::ramp(at, l, h))?
         }
         "step" => {
             let (h, _, at) = shape(1)?;
-            Profile::step(at, h)?
+            start = Some(at);
+            shaped(Profile::step(at, h))?
         }
-        "profile" => read_profile(Path::new(rest), r.cubic)?,
+        "profile" => {
+            let p = read_profile(Path::new(rest), r.cubic)?;
+            start = p.knots().first().copied();
+            let end = p.knots().last().copied().unwrap_or(0.0);
+            if end < r.length {
+                return Err(Error::InvalidOption {
+                    name: "--road",
+                    value: clip(&format!("{rest}: ends at {end} m")),
+                    why: "the profile ends before the ride does (--length); beyond its last row the road would be held level: shorten --length or give the whole road",
+                });
+            }
+            p
+        }
         _ => {
             return Err(bad(
                 "unknown road kind (iso8608, bump, pothole, ramp, step, profile)",
             ));
         }
     };
+    if let Some(start) = start
+        && start >= r.length
+    {
+        return Err(Error::InvalidOption {
+            name: "--road",
+            value: clip(&format!("{}: starts at {start} m", r.road)),
+            why: "the road's shape starts at or beyond the end of the ride (--length): it is never met",
+        });
+    }
     Ok(Surface::Profile(p))
 }
 
-/// A measured profile: CSV with a header and columns distance_m, height_m.
+/// The factor to metres of a profile column named with its unit: `distance_m`, `height_mm`,
+/// `x [m]`, `z (mm)`; `None` when the name carries no unit jounce knows.
+fn profile_unit(name: &str) -> Option<f64> {
+    let n = name.trim().to_ascii_lowercase();
+    let unit = n
+        .strip_suffix(']')
+        .and_then(|r| r.rsplit_once('['))
+        .or_else(|| n.strip_suffix(')').and_then(|r| r.rsplit_once('(')))
+        .map(|(_, u)| u.trim())
+        .or_else(|| n.rsplit_once('_').map(|(_, u)| u))?;
+    match unit {
+        "m" => Some(1.0),
+        "mm" => Some(1e-3),
+        _ => None,
+    }
+}
+
+/// A measured profile: CSV with a header naming its columns with their unit (distance_m,
+/// height_m; `_mm` for millimetres), then one row per point.
 pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     // A regular file of at most 64 MiB, read through a bound: never a device (/dev/zero
     // reads for ever) or a FIFO (opening one waits for a writer), nor a file that grows.
@@ -176,6 +240,25 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
         }
     })?;
     let mut rd = csv::Reader::from_reader(text.as_bytes());
+    let at = |what: String| clip(&format!("{}: {what}", path.display()));
+    let header = rd.headers().map_err(|e| Error::InvalidOption {
+        name: "--road",
+        value: at(e.to_string()),
+        why: "malformed CSV (expected a header, then distance_m,height_m per row)",
+    })?;
+    let mut scale = [1.0; 2];
+    for (k, s) in scale.iter_mut().enumerate() {
+        let name = header.get(k).unwrap_or("").trim();
+        *s = profile_unit(name).ok_or_else(|| Error::InvalidOption {
+            name: "--road",
+            value: at(format!("header `{}`", header.iter().collect::<Vec<_>>().join(","))),
+            why: if name.parse::<f64>().is_ok() {
+                "the first row holds numbers: a profile starts with a header naming its two columns with their unit (distance_m,height_m, or _mm)"
+            } else {
+                "each of the first two header names must end in its unit, _m or _mm (distance_m,height_mm; `x [m]` too)"
+            },
+        })?;
+    }
     let (mut x, mut z) = (Vec::new(), Vec::new());
     for (i, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| Error::InvalidOption {
@@ -200,14 +283,31 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
                     why: "each row needs two finite numbers: distance_m, height_m",
                 })
         };
-        x.push(field(0)?);
-        z.push(field(1)?);
+        let xi = field(0)? * scale[0];
+        if x.last().is_some_and(|&prev| xi <= prev) {
+            return Err(Error::InvalidOption {
+                name: "--road",
+                value: at(format!("row {}: distance {xi} m", i + 2)),
+                why: "the profile's distances must increase strictly from row to row",
+            });
+        }
+        x.push(xi);
+        z.push(field(1)? * scale[1]);
     }
-    if cubic {
+    let p = if cubic {
         Profile::cubic(&x, &z)
     } else {
         Profile::linear(&x, &z)
-    }
+    };
+    p.map_err(|_| Error::InvalidOption {
+        name: "--road",
+        value: at(format!("{} rows", x.len())),
+        why: if cubic {
+            "a profile needs at least 2 rows (3 for --interp cubic) and at most 1,000,000"
+        } else {
+            "a profile needs at least 2 rows and at most 1,000,000"
+        },
+    })
 }
 
 /// Check `r` and build the vehicle's road: everything but the run.
@@ -256,6 +356,20 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
     spec.speed = Some(speed);
     let mut road = Road::surface(surface(r, r.seed)?);
     if let Some(seed) = r.right_seed {
+        if !r.road.starts_with("iso8608:") {
+            return Err(Error::InvalidOption {
+                name: "--right-seed",
+                value: seed.to_string(),
+                why: "a second seed applies to a random road (iso8608:CLASS) only",
+            });
+        }
+        if !spec.tracks.iter().any(|t| t.name.contains("right")) {
+            return Err(Error::InvalidOption {
+                name: "--right-seed",
+                value: seed.to_string(),
+                why: "the model has no track whose name contains `right` (it would change nothing)",
+            });
+        }
         let right = surface(r, seed)?;
         for t in spec.tracks.iter().filter(|t| t.name.contains("right")) {
             road = road.with_track(&t.name, right.clone());

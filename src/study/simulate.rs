@@ -125,6 +125,8 @@ struct Collector<'a, S> {
     run: Run,
     rows: u64,
     max_rows: u64,
+    /// The cap the caller set (`max_rows` is at most it, lower when memory bounds it).
+    asked_rows: u64,
     buf: Vec<f64>,
 }
 
@@ -144,6 +146,14 @@ pub fn count_row(rows: &mut u64, max_rows: u64) -> Result<()> {
 
 impl<S> Collector<'_, S> {
     fn count(&mut self) -> Result<()> {
+        if self.rows >= self.max_rows && self.max_rows < self.asked_rows {
+            // The cap is memory's, not the one the caller set: say so.
+            return Err(Error::InvalidOption {
+                name: "--dt",
+                value: format!("{} rows of grid and events", self.rows + 1),
+                why: "the output would exceed 1e8 numbers in memory (the events add rows to the grid); choose a coarser --dt or a shorter --t-end",
+            });
+        }
         count_row(&mut self.rows, self.max_rows)
     }
 }
@@ -261,6 +271,7 @@ where
         },
         rows: 0,
         max_rows,
+        asked_rows: r.max_rows,
         buf: Vec::new(),
     };
     let sol = stream(sys, ivp, r.method, r.max_steps, dt, &mut obs)?;

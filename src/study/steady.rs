@@ -22,6 +22,15 @@ pub const STEADY_SAMPLES: usize = 4096;
 /// Names of the statistics of [`SteadyReport::stats`], in order.
 pub const STAT_NAMES: [&str; 5] = ["mean", "rms_alternating", "half_peak_to_peak", "min", "max"];
 
+/// What each of [`STAT_NAMES`] is, for `columns.csv`.
+pub const STAT_MEANINGS: [&str; 5] = [
+    "mean over one period",
+    "r.m.s. of the alternating part (the mean removed)",
+    "half the peak-to-peak range",
+    "least value over the period",
+    "largest value over the period",
+];
+
 /// The periodic steady state of a vehicle under a harmonic road.
 #[derive(Debug, Clone, Serialize)]
 pub struct SteadyReport {

@@ -17,10 +17,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::{
-    MAX_SWEEP_POINTS, Method, Quantity, SteadyStateOptions, SweepOptions, SweepPoint,
-    frequency_grid,
+    MAX_SWEEP_POINTS, Method, SteadyStateOptions, SweepOptions, SweepPoint, frequency_grid,
 };
-use crate::io::{clip, create};
+use crate::io::{PAPER_SWEEP_QUANTITIES, clip, create, sweep_stat_meaning};
 use crate::model::QuarterCarParams;
 use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
 use crate::{Error, Result};
@@ -172,6 +171,14 @@ impl SweepPlan {
                 method: r.method,
             },
             Some(p) => {
+                let x0 = spec.tracks.first().map_or(0.0, |t| t.x);
+                if p == "speed" && spec.tracks.iter().all(|t| t.x == x0) {
+                    return Err(Error::InvalidOption {
+                        name: "--param",
+                        value: "speed".into(),
+                        why: "under a harmonic road the speed only sets the delays between tracks at different x, and this model's tracks all lie at one x: every row would be the same",
+                    });
+                }
                 let (a, b) = (need("--from", r.from)?, need("--to", r.to)?);
                 for (n, v) in [("--from", a), ("--to", b)] {
                     check(n, v, -1e300, true, 1e300, "must be finite")?;
@@ -270,18 +277,7 @@ impl SweepPlan {
     /// The column names of `sweep.csv`.
     pub fn columns(&self) -> Result<Vec<String>> {
         match self {
-            SweepPlan::Paper { .. } => {
-                let mut header: Vec<String> = vec!["f_hz".into()];
-                for prefix in ["", "lin_"] {
-                    for q in PAPER_QUANTITIES {
-                        for stat in ["mean", "rms", "amp"] {
-                            header.push(format!("{prefix}{stat}_{}", q.name()));
-                        }
-                    }
-                }
-                header.extend(["eq15_mean_y2", "switches_per_period", "periods"].map(String::from));
-                Ok(header)
-            }
+            SweepPlan::Paper { .. } => Ok(crate::io::paper_sweep_header()),
             SweepPlan::Model { spec, param, .. } => {
                 let road = HarmonicRoad {
                     amplitude: 0.0,
@@ -294,11 +290,63 @@ impl SweepPlan {
                         header.push(format!("{stat}_{n}"));
                     }
                 }
-                header
-                    .extend(["spectral_radius", "events_per_period", "periods"].map(String::from));
+                header.extend(
+                    ["spectral_radius", "stable", "events_per_period", "periods"].map(String::from),
+                );
                 Ok(header)
             }
         }
+    }
+
+    /// What every column of `sweep.csv` means, with its unit ([`SweepPlan::columns`]'s
+    /// order), for the folder's `columns.csv`.
+    pub fn column_docs(&self) -> Result<crate::io::ColumnDocs> {
+        let SweepPlan::Model { spec, param, .. } = self else {
+            return Ok(crate::io::paper_sweep_columns());
+        };
+        let road = HarmonicRoad {
+            amplitude: 0.0,
+            freq_hz: 1.0,
+        };
+        let (qs, units) = crate::with_vehicle!(spec, road, |car, N| columns(&car));
+        let mut d = crate::io::ColumnDocs::new();
+        if param == "f_hz" {
+            d.add(SWEEP_FILE, param, "Hz", "excitation frequency");
+        } else {
+            let m = format!("the swept model field {param} (in the model file's unit)");
+            d.add(SWEEP_FILE, param, "SI", &m);
+        }
+        for (q, u) in qs.iter().zip(&units) {
+            for stat in ["mean", "rms", "amp"] {
+                let n = format!("{stat}_{q}");
+                d.add(
+                    SWEEP_FILE,
+                    &n,
+                    u,
+                    &sweep_stat_meaning(&n).unwrap_or_default(),
+                );
+            }
+        }
+        d.add(
+            SWEEP_FILE,
+            "spectral_radius",
+            "-",
+            "largest Floquet multiplier magnitude (stable below 1)",
+        );
+        d.add(
+            SWEEP_FILE,
+            "stable",
+            "-",
+            "1 when the orbit is stable (spectral radius below 1), else 0: an unstable orbit is not the response the car settles to",
+        );
+        d.add(SWEEP_FILE, "events_per_period", "-", "events in one period");
+        d.add(
+            SWEEP_FILE,
+            "periods",
+            "-",
+            "periods integrated until periodic",
+        );
+        Ok(d)
     }
 
     /// The rows of points `range` (in order), computed in parallel; `progress` is called once
@@ -343,6 +391,7 @@ impl SweepPlan {
                                 row.extend_from_slice(&s[..3]);
                             }
                             row.push(orbit.spectral_radius());
+                            row.push(f64::from(u8::from(orbit.spectral_radius() < 1.0)));
                             row.push(orbit.solution.events.len() as f64);
                             row.push(orbit.periods as f64);
                         });
@@ -355,17 +404,19 @@ impl SweepPlan {
     }
 
     /// Append one row of `sweep.csv` (its line, newline included) to `line`. The paper's
-    /// sweep writes `{:e}` floats and integer counts (as `reproduce` does), the generic one
-    /// the shortest round-trip floats.
+    /// sweep writes `{:e}` floats (as `reproduce` does), the generic one the shortest
+    /// round-trip floats; counts and flags (the last two columns of the paper's sweep, the last
+    /// three of the generic one) are written as integers.
     pub fn format_row(&self, row: &[f64], line: &mut String) {
         let mut fmt = ryu::Buffer::new();
         let paper = matches!(self, SweepPlan::Paper { .. });
+        let ints = if paper { 2 } else { 3 };
         let n = row.len();
         for (k, &v) in row.iter().enumerate() {
             if k > 0 {
                 line.push(',');
             }
-            if paper && k + 2 >= n {
+            if k + ints >= n {
                 let _ = write!(line, "{}", v as u64);
             } else if paper {
                 let _ = write!(line, "{v:e}");
@@ -374,6 +425,26 @@ impl SweepPlan {
             }
         }
         line.push('\n');
+    }
+
+    /// How many of `rows` are unstable orbits (their `stable` column 0; none for the
+    /// paper's sweep, whose rows carry no Floquet multipliers).
+    pub fn unstable(&self, rows: &[Vec<f64>]) -> usize {
+        match self {
+            SweepPlan::Paper { .. } => 0,
+            // `stable` is the third column from the end (before the two counts).
+            SweepPlan::Model { .. } => rows
+                .iter()
+                .filter(|r| r.len() >= 3 && r[r.len() - 3] == 0.0)
+                .count(),
+        }
+    }
+
+    /// Write `rows` into the folder `dir`: `sweep.csv` ([`write_csv`](Self::write_csv)) and
+    /// `columns.csv` ([`column_docs`](Self::column_docs)).
+    pub fn write_folder(&self, dir: &Path, rows: &[Vec<f64>]) -> Result<()> {
+        self.write_csv(&dir.join(SWEEP_FILE), rows)?;
+        self.column_docs()?.write(dir)
     }
 
     /// Write `sweep.csv` (header and `rows`) to `path`, synced.
@@ -441,13 +512,10 @@ impl SweepPlan {
     }
 }
 
-/// The quantities of the paper's sweep, in column order.
-const PAPER_QUANTITIES: [Quantity; 4] = [Quantity::X1, Quantity::X2, Quantity::Y1, Quantity::Y2];
-
 fn paper_row(p: &SweepPoint) -> Vec<f64> {
     let mut r = vec![p.freq_hz];
     for lin in [false, true] {
-        for q in PAPER_QUANTITIES {
+        for q in PAPER_SWEEP_QUANTITIES {
             let (m, s, a) = if lin { p.linear(q) } else { p.nonlinear(q) };
             r.extend([m, s, a]);
         }
@@ -590,6 +658,9 @@ pub struct Manifest {
     /// CRC-32 of the part's `sweep.csv` (every byte, header included), 8 hex digits: `merge`
     /// refuses a part whose file no longer matches it (a value edited, rows swapped).
     pub crc32: String,
+    /// Rows of the part that are unstable orbits ([`SweepPlan::unstable`]).
+    #[serde(default)]
+    pub unstable: usize,
 }
 
 /// Compute part `shard` of `plan` and write it into `dir` as `sweep.csv` (with the full
@@ -603,8 +674,9 @@ pub fn write_part(
     shard.check(plan.len())?;
     let range = shard.range(plan.len());
     let rows = plan.rows(range.clone(), progress)?;
+    let unstable = plan.unstable(&rows);
     let csv_path = dir.join(SWEEP_FILE);
-    plan.write_csv(&csv_path, &rows)?;
+    plan.write_folder(dir, &rows)?;
     let written = std::fs::read(&csv_path).map_err(io(&csv_path))?;
     let m = Manifest {
         format: MANIFEST_FORMAT.into(),
@@ -615,6 +687,7 @@ pub fn write_part(
         first: range.start,
         rows: rows.len(),
         crc32: format!("{:08x}", crc32fast::hash(&written)),
+        unstable,
     };
     let text = serde_json::to_string_pretty(&m).map_err(|e| Error::InvalidModel {
         field: "shard.json".into(),
@@ -695,9 +768,10 @@ pub fn read_manifest(part: &Path) -> Result<Manifest> {
 }
 
 /// Join parts written by [`write_part`] (given in any order) into `out`: the header once,
-/// then every part's rows in part order — the bytes the unsharded run writes. Every part must
-/// come from the same plan, each exactly once, all of them, unaltered (row counts and header
-/// checked). Streams: memory does not grow with the sweep.
+/// then every part's rows in part order — the bytes the unsharded run writes — and, beside it,
+/// the parts' `columns.csv` (which must be one file). Every part must come from the same plan,
+/// each exactly once, all of them, unaltered (row counts, header and checksum checked).
+/// Streams: memory does not grow with the sweep.
 pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
     let Some(first) = parts.first() else {
         return Err(Error::InvalidOption {
@@ -828,12 +902,82 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
     }
     w.flush().map_err(io(out))?;
     w.get_ref().sync_all().map_err(io(out))?;
+    // The column documentation: every part's is the same file (one plan, one version).
+    let mut docs: Option<Vec<u8>> = None;
+    for (_, p) in &manifests {
+        let path = p.join(crate::io::COLUMNS_FILE);
+        let mut bytes = Vec::new();
+        open_regular(&path)?
+            .take(MAX_LINE + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io(&path))?;
+        if bytes.len() as u64 > MAX_LINE {
+            return Err(shard_err(
+                &path,
+                "larger than 1 MiB: not a jounce columns.csv",
+            ));
+        }
+        match &docs {
+            None => docs = Some(bytes),
+            Some(d) if *d != bytes => {
+                return Err(shard_err(
+                    &path,
+                    "differs from the first part's columns.csv",
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    let cols = out.with_file_name(crate::io::COLUMNS_FILE);
+    let mut c = create(&cols)?;
+    c.write_all(docs.as_deref().unwrap_or_default())
+        .and_then(|_| c.flush())
+        .map_err(io(&cols))?;
     Ok(total)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A plan carried as JSON (to Python, to Dask workers) holds the very values of the plan
+    /// it came from: the rows a task computes are the rows the CLI computes.
+    #[test]
+    fn a_plan_through_json_keeps_every_value_bit_for_bit() {
+        let spec = presets::quarter_car_stops();
+        let model = Model::Vehicle { spec };
+        let paper = Model::QuarterCar {
+            params: QuarterCarParams::default(),
+        };
+        let mut checked = 0;
+        for (f_min, f_max, points) in [(0.5, 20.0, 80), (0.3, 17.7, 997), (1.1, 3.3, 61)] {
+            for m in [&model, &paper] {
+                let plan = SweepPlan::new(
+                    m,
+                    &SweepRequest {
+                        f_min: Some(f_min),
+                        f_max: Some(f_max),
+                        amplitude: matches!(m, Model::Vehicle { .. }).then_some(0.02),
+                        points,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+                let back = SweepPlan::from_json(&plan.to_json().unwrap()).unwrap();
+                let bits = |p: &SweepPlan| -> Vec<u64> {
+                    let v = match p {
+                        SweepPlan::Paper { freqs, .. } => freqs,
+                        SweepPlan::Model { values, .. } => values,
+                    };
+                    v.iter().map(|x| x.to_bits()).collect()
+                };
+                assert_eq!(bits(&plan), bits(&back), "{f_min}..{f_max} ({points})");
+                assert_eq!(plan, back);
+                checked += points;
+            }
+        }
+        assert_eq!(checked, 2 * (80 + 997 + 61));
+    }
 
     #[test]
     fn shards_cover_every_point_once() {
