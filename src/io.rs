@@ -568,6 +568,14 @@ impl ColumnDocs {
         self
     }
 
+    /// Document several columns of `file`: `(column, unit, meaning)` each.
+    pub fn file(&mut self, file: &str, columns: &[(&str, &str, &str)]) -> &mut Self {
+        for (c, u, m) in columns {
+            self.add(file, c, u, m);
+        }
+        self
+    }
+
     /// Append every row of `other`.
     pub fn extend(&mut self, other: ColumnDocs) -> &mut Self {
         self.rows.extend(other.rows);

@@ -1120,20 +1120,18 @@ fn steady(
     for (n, m) in STAT_NAMES.iter().zip(STAT_MEANINGS) {
         docs.add(st, n, "(unit column)", m);
     }
-    let fl = "floquet.csv";
-    docs.add(
-        fl,
-        "index",
-        "-",
-        "multiplier number, by decreasing magnitude",
-    );
-    docs.add(fl, "re", "-", "real part of the Floquet multiplier");
-    docs.add(fl, "im", "-", "imaginary part");
-    docs.add(
-        fl,
-        "magnitude",
-        "-",
-        "its magnitude (the orbit is stable when all are below 1)",
+    docs.file(
+        "floquet.csv",
+        &[
+            ("index", "-", "multiplier number, by decreasing magnitude"),
+            ("re", "-", "real part of the Floquet multiplier"),
+            ("im", "-", "imaginary part"),
+            (
+                "magnitude",
+                "-",
+                "its magnitude (the orbit is stable when all are below 1)",
+            ),
+        ],
     );
     docs.write(dir.path())?;
     let summary = serde_json::json!({

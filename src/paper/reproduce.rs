@@ -116,29 +116,30 @@ pub fn reproduce(
         ]);
     }
     let mut docs = ColumnDocs::new();
-    for (c, u, m) in [
-        ("mode", "-", "damper regime"),
-        ("c2_ns_per_m", "N s/m", "damping coefficient of the regime"),
-        ("pair", "-", "root pair number"),
-        ("re_per_s", "1/s", "real part of the characteristic root"),
-        (
-            "im_rad_per_s",
-            "rad/s",
-            "imaginary part of the characteristic root",
-        ),
-        (
-            "paper_re",
-            "1/s",
-            "real part as printed in the paper's Table 1",
-        ),
-        (
-            "paper_im",
-            "rad/s",
-            "imaginary part as printed in the paper's Table 1",
-        ),
-    ] {
-        docs.add("table1.csv", c, u, m);
-    }
+    docs.file(
+        "table1.csv",
+        &[
+            ("mode", "-", "damper regime"),
+            ("c2_ns_per_m", "N s/m", "damping coefficient of the regime"),
+            ("pair", "-", "root pair number"),
+            ("re_per_s", "1/s", "real part of the characteristic root"),
+            (
+                "im_rad_per_s",
+                "rad/s",
+                "imaginary part of the characteristic root",
+            ),
+            (
+                "paper_re",
+                "1/s",
+                "real part as printed in the paper's Table 1",
+            ),
+            (
+                "paper_im",
+                "rad/s",
+                "imaginary part as printed in the paper's Table 1",
+            ),
+        ],
+    );
     let path = out.join("table1.csv");
     write_table(
         &path,
@@ -446,19 +447,21 @@ fn sweep_figures(out: &Path, points: &[SweepPoint], docs: &mut ColumnDocs) -> Re
 }
 
 fn fig13_figure(out: &Path, f: &Fig13, docs: &mut ColumnDocs) -> Result<Vec<PathBuf>> {
-    let file = "fig13.csv";
-    docs.add(file, "f_hz", "Hz", "excitation frequency");
-    docs.add(
-        file,
-        "ratio_mean_to_sqrt2_rms_y2",
-        "-",
-        "mean(y2) / (sqrt(2) rms(y2))",
-    );
-    docs.add(
-        file,
-        "ratio_mean_to_amp_y2",
-        "-",
-        "mean(y2) / half peak-to-peak of y2",
+    docs.file(
+        "fig13.csv",
+        &[
+            ("f_hz", "Hz", "excitation frequency"),
+            (
+                "ratio_mean_to_sqrt2_rms_y2",
+                "-",
+                "mean(y2) / (sqrt(2) rms(y2))",
+            ),
+            (
+                "ratio_mean_to_amp_y2",
+                "-",
+                "mean(y2) / half peak-to-peak of y2",
+            ),
+        ],
     );
     let rows: Vec<Vec<String>> = (0..f.freq_hz.len())
         .map(|i| vec![num(f.freq_hz[i]), num(f.ratio_rms[i]), num(f.ratio_amp[i])])

@@ -59,31 +59,32 @@ pub fn write(out: &Path, runs: &[(f64, Vec<Row>)]) -> Result<Vec<PathBuf>> {
     )?;
     files.push(path);
     let mut docs = crate::io::ColumnDocs::new();
-    for (c, u, m) in [
-        ("f_hz", "Hz", "excitation frequency"),
-        ("method", "-", "integrator family"),
-        (
-            "setting",
-            "-",
-            "rtol, or the RK4 step [s]; 0 for the exact integrator",
-        ),
-        (
-            "switch_err_s",
-            "s",
-            "largest error of the switch times against the reference",
-        ),
-        ("switches", "-", "damper switches found"),
-        (
-            "state_err_rel",
-            "-",
-            "relative error of the final state against the reference",
-        ),
-        ("rhs_evals", "-", "right-hand-side evaluations"),
-        ("steps", "-", "steps taken"),
-        ("wall_s", "s", "median wall time of the run"),
-    ] {
-        docs.add("compare.csv", c, u, m);
-    }
+    docs.file(
+        "compare.csv",
+        &[
+            ("f_hz", "Hz", "excitation frequency"),
+            ("method", "-", "integrator family"),
+            (
+                "setting",
+                "-",
+                "rtol, or the RK4 step [s]; 0 for the exact integrator",
+            ),
+            (
+                "switch_err_s",
+                "s",
+                "largest error of the switch times against the reference",
+            ),
+            ("switches", "-", "damper switches found"),
+            (
+                "state_err_rel",
+                "-",
+                "relative error of the final state against the reference",
+            ),
+            ("rhs_evals", "-", "right-hand-side evaluations"),
+            ("steps", "-", "steps taken"),
+            ("wall_s", "s", "median wall time of the run"),
+        ],
+    );
     docs.write(out)?;
     files.push(out.join(crate::io::COLUMNS_FILE));
     for (f, rs) in runs {
