@@ -746,6 +746,21 @@ fn meaningless_requests_are_refused_naming_the_flag() {
         v.extend(s(extra));
         v
     };
+    let steady_free = |extra: &[&str]| -> Vec<String> {
+        let mut v = s(&[
+            "steady",
+            "--model",
+            &free,
+            "--freq-hz",
+            "2",
+            "--amplitude",
+            "0.01",
+            "--out",
+            &out,
+        ]);
+        v.extend(s(extra));
+        v
+    };
     let cases: Vec<(Vec<String>, &str, &str)> = vec![
         (
             ride(&format!("profile:{headerless}"), &[]),
@@ -823,18 +838,7 @@ fn meaningless_requests_are_refused_naming_the_flag() {
             "iso8608",
         ),
         (
-            s(&[
-                "steady",
-                "--model",
-                &free,
-                "--freq-hz",
-                "2",
-                "--amplitude",
-                "0.01",
-                "--require-stable",
-                "--out",
-                &out,
-            ]),
+            steady_free(&["--require-stable"]),
             "--require-stable",
             "not stable",
         ),
@@ -852,17 +856,7 @@ fn meaningless_requests_are_refused_naming_the_flag() {
         assert_eq!(entries(&dir), before, "{args:?} left files behind");
     }
     // Without --require-stable the free body's orbit is written, with a warning, and flagged.
-    let o = jounce(&s(&[
-        "steady",
-        "--model",
-        &free,
-        "--freq-hz",
-        "2",
-        "--amplitude",
-        "0.01",
-        "--out",
-        &out,
-    ]));
+    let o = jounce(&steady_free(&[]));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{err}");
     assert!(
