@@ -174,7 +174,7 @@ pub enum Error {
 
     /// Parts of a sharded study do not make one whole (missing, repeated or foreign parts,
     /// an altered file).
-    #[error("cannot merge {path}: {why}")]
+    #[error("cannot merge {}: {why}", shown(.path))]
     Shard {
         /// The part (or output) concerned.
         path: PathBuf,
@@ -183,7 +183,7 @@ pub enum Error {
     },
 
     /// A parameter or model file could not be read or understood.
-    #[error("cannot read {path}: {why}")]
+    #[error("cannot read {}: {why}", shown(.path))]
     Config {
         /// The file.
         path: PathBuf,
@@ -192,7 +192,7 @@ pub enum Error {
     },
 
     /// An input/output operation failed.
-    #[error("cannot write {path}: {source}")]
+    #[error("cannot write {}: {source}", shown(.path))]
     Io {
         /// The file or folder.
         path: PathBuf,
@@ -202,7 +202,7 @@ pub enum Error {
     },
 
     /// A figure could not be drawn.
-    #[error("cannot draw figure {path}: {why}")]
+    #[error("cannot draw figure {}: {why}", shown(.path))]
     Plot {
         /// The output file.
         path: PathBuf,
@@ -264,4 +264,9 @@ pub(crate) fn nonzero_count(name: &'static str, value: usize) -> Result<usize> {
             why: "must be >= 1",
         })
     }
+}
+
+/// A path as messages show it: at most about 200 characters ([`crate::io::clip`]).
+fn shown(path: &std::path::Path) -> String {
+    crate::io::clip(&path.display().to_string())
 }

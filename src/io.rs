@@ -35,27 +35,10 @@ and text fields with commas are quoted.";
 /// most about 200 characters of the file.
 pub fn load_params(path: &Path) -> Result<QuarterCarParams> {
     let err = |why: String| Error::Config {
-        path: PathBuf::from(clip(&path.display().to_string())),
+        path: path.to_path_buf(),
         why,
     };
-    let meta = std::fs::metadata(path).map_err(|e| err(e.to_string()))?;
-    if !meta.is_file() {
-        return Err(err("not a regular file".into()));
-    }
-    if meta.len() > MAX_CONFIG_BYTES {
-        return Err(err(format!(
-            "{} bytes; a parameter file may have at most 1 MiB",
-            meta.len()
-        )));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_CONFIG_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(|e| err(e.to_string()))?;
-    if bytes.len() as u64 > MAX_CONFIG_BYTES {
-        return Err(err("grew past 1 MiB while being read".into()));
-    }
-    let text = String::from_utf8(bytes).map_err(|_| err("not UTF-8 text".into()))?;
+    let text = read_text(path, MAX_CONFIG_BYTES).map_err(err)?;
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
@@ -69,28 +52,108 @@ pub fn parse_params(text: &str, json: bool) -> std::result::Result<QuarterCarPar
     let parsed = if json {
         serde_json::from_str::<QuarterCarParams>(text).map_err(|e| e.to_string())
     } else {
-        toml::from_str::<QuarterCarParams>(text).map_err(|e| {
-            // Point at the offending line, which names the field.
-            match e.span() {
-                Some(span) => {
-                    let line_no = text[..span.start.min(text.len())].matches('\n').count();
-                    let line = text.lines().nth(line_no).unwrap_or("").trim();
-                    format!(
-                        "{} (line {}: `{}`)",
-                        e.message().trim(),
-                        line_no + 1,
-                        clip(line)
-                    )
-                }
-                None => e.message().to_string(),
-            }
-        })
+        toml::from_str::<QuarterCarParams>(text).map_err(|e| toml_message(text, &e))
     };
-    parsed.map_err(|why| clip(why.lines().next().unwrap_or("")))
+    parsed.map_err(|why| one_line(&why))
 }
 
 /// Largest parameter file read.
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
+
+/// Open `path` for reading only if it is a regular file. The file is opened without waiting
+/// (a FIFO would wait for a writer) and checked on the open handle, so a path swapped for a
+/// FIFO or a device between a check and the open is still refused.
+pub fn open_regular(path: &Path) -> std::result::Result<File, String> {
+    let mut opts = std::fs::OpenOptions::new();
+    opts.read(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        opts.custom_flags(libc::O_NONBLOCK);
+    }
+    let file = opts.open(path).map_err(|e| e.to_string())?;
+    let meta = file.metadata().map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file (a FIFO, a device or a folder)".into());
+    }
+    Ok(file)
+}
+
+/// Read a regular text file of at most `max` bytes through [`open_regular`]: never a device
+/// (which never ends), a FIFO or a file that grows while it is read; UTF-8 only.
+pub fn read_text(path: &Path, max: u64) -> std::result::Result<String, String> {
+    let file = open_regular(path)?;
+    let shown = if max.is_multiple_of(1 << 20) {
+        format!("{} MiB", max >> 20)
+    } else {
+        format!("{max} bytes")
+    };
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    if len > max {
+        return Err(format!("{len} bytes; at most {shown} are read"));
+    }
+    let mut bytes = Vec::new();
+    file.take(max + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| e.to_string())?;
+    if bytes.len() as u64 > max {
+        return Err(format!("grew past {shown} while being read"));
+    }
+    String::from_utf8(bytes).map_err(|_| "not UTF-8 text".into())
+}
+
+/// A TOML parser's error on one line: its message, then the line number and (clipped) the
+/// line it points at, instead of the parser's multi-line picture.
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = one_line(e.message());
+    match e.span() {
+        Some(span) => {
+            let line_no = text[..span.start.min(text.len())].matches('\n').count();
+            let line = text.lines().nth(line_no).unwrap_or("").trim();
+            format!("{msg} (line {}: `{}`)", line_no + 1, clip(line))
+        }
+        None => msg,
+    }
+}
+
+/// A message on one line with every `quoted` span clipped ([`clip`]): user input quoted in a
+/// parser's message is cut, the message's own words (lists of valid names) are not.
+pub fn one_line(msg: &str) -> String {
+    let flat = msg.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut out = String::with_capacity(flat.len().min(4096));
+    for (i, part) in flat.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if i % 2 == 1 {
+            out.push_str(&clip(part));
+        } else {
+            out.push_str(part);
+        }
+    }
+    clip_long(&out)
+}
+
+/// A whole message cut, at a word boundary, to at most about 1000 characters.
+fn clip_long(s: &str) -> String {
+    const MAX: usize = 1000;
+    if s.chars().count() <= MAX {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(MAX).collect();
+    let cut = head.rfind(' ').unwrap_or(head.len());
+    format!("{}... ({} characters)", &head[..cut], s.chars().count())
+}
+
+/// A number as a message shows it: as typed for ordinary magnitudes, in exponent form for
+/// very large or very small ones (`1e300`, `5e-324`, not three hundred digits).
+pub fn shown_num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
 
 /// At most about 200 characters of user input, for messages.
 pub fn clip(s: &str) -> String {

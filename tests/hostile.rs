@@ -1037,3 +1037,380 @@ fn a_255_byte_output_name_is_taken() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Model files and values that are wrong: every one refused when the model is loaded, on one
+/// line naming the field (and, in TOML, the line), quoting at most about 200 characters of what
+/// was typed, never a parser's multi-line picture, never a failure mid-run naming a mode.
+#[test]
+fn model_file_errors_are_one_line_and_name_the_field() {
+    let dir = scratch("model");
+    let preset = bin()
+        .args(["preset", "quarter-car-stops"])
+        .output()
+        .unwrap();
+    assert!(preset.status.success());
+    let good = String::from_utf8(preset.stdout).unwrap();
+    let w = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // `edit` replaces text that must be in the preset (a changed preset fails loudly here).
+    let edit = |name: &str, from: &str, to: &str| {
+        assert!(good.contains(from), "the preset has no `{from}`");
+        w(name, &good.replacen(from, to, 1))
+    };
+    let long_name = edit(
+        "longname.toml",
+        "name = \"spring\"",
+        &format!("name = \"{}\"", "s".repeat(500_000)),
+    );
+    let long_type = edit(
+        "longtype.toml",
+        "type = \"damper\"",
+        &format!("type = \"{}\"", "d".repeat(5000)),
+    );
+    let bad_float = edit("badfloat.toml", "mass = 45.0", "mass = 45.0.0");
+    let unknown = edit("unknown.toml", "mass = 45.0", "mass = 45.0\nmas = 3");
+    let bad_type = edit(
+        "badtype.toml",
+        "type = \"damper\"",
+        "type = \"dampingthing\"",
+    );
+    let tiny_wheel = edit("tinywheel.toml", "mass = 45.0", "mass = 5e-324");
+    let small_wheel = edit("smallwheel.toml", "mass = 45.0", "mass = 1e-300");
+    let nan_mass = edit("nanmass.toml", "mass = 45.0", "mass = nan");
+    let text_mass = edit("textmass.toml", "mass = 45.0", "mass = \"heavy\"");
+    let no_mass = edit("nomass.toml", "mass = 45.0\n", "");
+    let huge_spring = edit(
+        "hugespring.toml",
+        "stiffness = 22000.0",
+        "stiffness = 1e300",
+    );
+    let all_huge = w(
+        "allhuge.toml",
+        &good
+            .replace("stiffness = 22000.0", "stiffness = 1e300")
+            .replace("stiffness = 250000.0", "stiffness = 1e300")
+            .replace("stiffness = 190000.0", "stiffness = 1e300"),
+    );
+    let huge_damper = edit(
+        "hugedamper.toml",
+        "slopes = [600.0, 1800.0, 4500.0, 1500.0]",
+        "slopes = [1e300, 1800.0, 4500.0, 1500.0]",
+    );
+    let neg_slope = edit(
+        "negslope.toml",
+        "slopes = [600.0, 1800.0, 4500.0, 1500.0]",
+        "slopes = [-600.0, 1800.0, 4500.0, 1500.0]",
+    );
+    let bad_breaks = edit(
+        "badbreaks.toml",
+        "breakpoints = [-0.1, 0.0, 0.15]",
+        "breakpoints = [0.1, 0.0, 0.15]",
+    );
+    let short_breaks = edit(
+        "shortbreaks.toml",
+        "breakpoints = [-0.1, 0.0, 0.15]",
+        "breakpoints = [-0.1, 0.0]",
+    );
+    let neg_clear = edit("negclear.toml", "clearance = 0.06", "clearance = -0.06");
+    let dup_name = edit("dupname.toml", "name = \"damper\"", "name = \"spring\"");
+    let no_body = edit("nobody.toml", "bottom = \"wheel\"", "bottom = \"axle\"");
+    let no_track = edit("notrack.toml", "road = \"road\"", "road = \"lane\"");
+    let bad_name = edit(
+        "badname.toml",
+        "name = \"spring\"",
+        "name = \"spring coil\"",
+    );
+    let open_string = edit("openstring.toml", "name = \"spring\"", "name = \"spring");
+    let bad_header = edit("badheader.toml", "[[elements]]", "[[elements]");
+    let json_trunc = w("trunc.json", r#"{"name": "x", "bodies": [{"name": "#);
+    let json_field = w("field.json", r#"{"name": "x", "bodys": []}"#);
+    let o = dir.join("out").to_str().unwrap().to_string();
+    let sim = |model: &str| {
+        s(&[
+            "simulate",
+            "--model",
+            model,
+            "--freq-hz",
+            "1",
+            "--amplitude",
+            "0.01",
+            "--t-end",
+            "1",
+            "--out",
+            &o,
+        ])
+    };
+    let ride = |extra: &[&str]| {
+        let mut a = s(&[
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            "iso8608:C",
+            "--speed",
+            "20",
+            "--length",
+            "10",
+            "--out",
+            &o,
+        ]);
+        a.extend(s(extra));
+        a
+    };
+    // An `--out` of 4.5 kB, below a folder that does not exist.
+    let long_out = format!("/nonexistent/{}", "a/".repeat(2300));
+    let cases: Vec<(Vec<String>, u8, &str)> = vec![
+        (sim(&long_name), 1, "elements[0].name"),
+        (sim(&long_type), 1, "`tyre`, `anti-roll-bar`"),
+        (sim(&bad_float), 1, "line 17"),
+        (sim(&unknown), 1, "unknown field `mas`"),
+        (sim(&bad_type), 1, "`dampingthing`"),
+        (sim(&tiny_wheel), 1, "`bodies[1].mass` (line 17)"),
+        (sim(&small_wheel), 1, "bodies[1].mass"),
+        (sim(&nan_mass), 1, "bodies[1].mass"),
+        (sim(&text_mass), 1, "line 17"),
+        (sim(&no_mass), 1, "mass"),
+        (sim(&huge_spring), 1, "times stiffer"),
+        (sim(&all_huge), 1, "`elements[0].stiffness` (line 27)"),
+        (sim(&huge_damper), 1, "`elements[1].slopes` (line 34)"),
+        (sim(&neg_slope), 1, "elements[1]"),
+        (sim(&bad_breaks), 1, "elements[1].breakpoints"),
+        (sim(&short_breaks), 1, "elements[1]"),
+        (sim(&neg_clear), 1, "elements[2].clearance"),
+        (sim(&dup_name), 1, "names two elements"),
+        (sim(&no_body), 1, "elements[0].bottom"),
+        (sim(&no_track), 1, "elements[4].road"),
+        (sim(&bad_name), 1, "elements[0].name"),
+        (sim(&open_string), 1, "line"),
+        (sim(&bad_header), 1, "line"),
+        (sim(&json_trunc), 1, "trunc.json"),
+        (sim(&json_field), 1, "bodys"),
+        // The same load, through the other commands.
+        (s(&["roots", "--model", &tiny_wheel]), 1, "bodies[1].mass"),
+        (
+            s(&[
+                "steady",
+                "--model",
+                &tiny_wheel,
+                "--freq-hz",
+                "1",
+                "--amplitude",
+                "0.01",
+                "--out",
+                &o,
+            ]),
+            1,
+            "bodies[1].mass",
+        ),
+        (
+            s(&[
+                "ride",
+                "--model",
+                &all_huge,
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "10",
+                "--out",
+                &o,
+            ]),
+            1,
+            "elements[0].stiffness",
+        ),
+        (
+            s(&[
+                "sweep",
+                "--model",
+                &bad_type,
+                "--f-min",
+                "1",
+                "--f-max",
+                "2",
+                "--amplitude",
+                "0.01",
+                "--out",
+                &o,
+            ]),
+            1,
+            "`dampingthing`",
+        ),
+        // Seeds as a careless user types them.
+        (ride(&["--seed", "-1"]), 2, "--seed"),
+        (ride(&["--seed", "1e3"]), 2, "--seed"),
+        (ride(&["--seed", "18446744073709551616"]), 2, "--seed"),
+        (ride(&["--seed", ""]), 2, "--seed"),
+        (ride(&["--right-seed", "x"]), 2, "--right-seed"),
+        // A 4.5 kB output path: named, clipped.
+        (
+            s(&[
+                "simulate",
+                "--preset",
+                "paper",
+                "--freq-hz",
+                "2",
+                "--t-end",
+                "1",
+                "--out",
+                &long_out,
+            ]),
+            1,
+            "cannot write /nonexistent/a/a/",
+        ),
+    ];
+    let before = entries(&dir);
+    for (args, code, needle) in &cases {
+        let o = jounce(args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        let shown: Vec<String> = args.iter().map(|a| io_clip(a)).collect();
+        assert_eq!(o.status.code(), Some(*code as i32), "{shown:?}: {err}");
+        assert!(!err.contains("panicked"), "{shown:?} panicked: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{shown:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{shown:?}: expected '{needle}' in: {err}"
+        );
+        assert!(!err.contains("VehicleMode"), "{shown:?}: {err}");
+        assert!(
+            err.len() < 700,
+            "{shown:?}: {} characters of message",
+            err.len()
+        );
+        assert_eq!(entries(&dir), before, "{shown:?} left files behind");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A file-size limit (`ulimit -f`) reached mid-run is an error like any failed write (exit 1,
+/// the file named as the user asked for it, nothing left), not a kill by SIGXFSZ that leaves
+/// the temporary folder behind.
+#[test]
+fn a_file_size_limit_is_an_error_not_a_kill() {
+    let dir = scratch("xfsz");
+    let out = dir.join("big");
+    let mut c = Command::new("sh");
+    c.arg("-c")
+        .arg("ulimit -f 100 && exec \"$@\"")
+        .arg("sh")
+        .arg(env!("CARGO_BIN_EXE_jounce"))
+        .args([
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            "2",
+            "--t-end",
+            "100",
+            "--dt",
+            "1e-4",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+    let o = run_limited(c, Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let named = out.join("trajectory.csv");
+    assert!(
+        err.contains(&format!("cannot write {}", named.display())),
+        "{err}"
+    );
+    assert!(entries(&dir).is_empty(), "{:?}", entries(&dir));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Temporary folders left by runs that died (SIGKILL, a crash) are removed by the next run
+/// onto the same target; one of a live process and a `.old` backup are left alone.
+#[test]
+fn temporary_folders_of_dead_runs_are_swept() {
+    let dir = scratch("stale");
+    let mut done = Command::new("true").spawn().unwrap();
+    let dead = done.id();
+    done.wait().unwrap();
+    let stale = format!(".run.partial-{dead}");
+    // This test's own process lives for the whole run.
+    let live = format!(".run.partial-{}", std::process::id());
+    let other = format!(".walk.partial-{dead}"); // another target's
+    let backup = format!(".run.old-{dead}");
+    for d in [&stale, &live, &other, &backup] {
+        std::fs::create_dir(dir.join(d)).unwrap();
+        std::fs::write(dir.join(d).join("trajectory.csv"), "t\n").unwrap();
+    }
+    let o = jounce(&s(&[
+        "simulate",
+        "--freq-hz",
+        "2",
+        "--t-end",
+        "0.5",
+        "--out",
+        dir.join("run").to_str().unwrap(),
+    ]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut want = vec![backup, live, other, "run".to_string()];
+    want.sort();
+    assert_eq!(entries(&dir), want);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Twenty runs started together onto one new folder: exactly one wins, the other nineteen exit
+/// 1 naming `--out` and leave nothing; twenty forced runs all land, one after the other, and
+/// leave one complete output and no backup.
+#[test]
+fn twenty_runs_onto_one_folder() {
+    let dir = scratch("twenty");
+    let out = dir.join("o");
+    let sim = |freq: usize, force: bool| {
+        let mut c = bin();
+        c.args(s(&[
+            "simulate",
+            "--preset",
+            "paper",
+            "--freq-hz",
+            &freq.to_string(),
+            "--t-end",
+            "30",
+            "--out",
+            &out.display().to_string(),
+        ]));
+        if force {
+            c.arg("--force");
+        }
+        c.stdout(Stdio::piped()).stderr(Stdio::piped());
+        c
+    };
+    for force in [false, true] {
+        let children: Vec<_> = (1..=20).map(|f| sim(f, force).spawn().unwrap()).collect();
+        let outputs: Vec<Output> = children
+            .into_iter()
+            .map(|c| c.wait_with_output().unwrap())
+            .collect();
+        let won: Vec<usize> = (0..20).filter(|&i| outputs[i].status.success()).collect();
+        for (i, o) in outputs.iter().enumerate() {
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(!err.contains("panicked"), "{err}");
+            if !o.status.success() {
+                assert_eq!(o.status.code(), Some(1), "{err}");
+                assert!(!force, "forced run {i} failed: {err}");
+                assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+                assert!(err.contains("--out"), "{err}");
+            }
+        }
+        if force {
+            assert_eq!(won.len(), 20);
+        } else {
+            assert_eq!(won.len(), 1, "{won:?}");
+            // The folder holds the winner's run.
+            let summary = String::from_utf8_lossy(&outputs[won[0]].stdout);
+            let freq = format!("\"freq_hz\":{}.0", won[0] + 1);
+            assert!(summary.contains(&freq), "{summary}");
+        }
+        assert_eq!(entries(&dir), vec!["o".to_string()]);
+        let rows = check_csv(&out.join("trajectory.csv"), &[8]);
+        assert!(rows > 100, "{rows} rows");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -429,7 +429,7 @@ pub fn main() -> ExitCode {
         }
         Err(e) if closed_stdout(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", out::as_target(e));
             ExitCode::from(EXIT_ERROR)
         }
     }

@@ -16,6 +16,27 @@ fn pending() -> MutexGuard<'static, Vec<PathBuf>> {
     PENDING.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// Every temporary folder of this process with its target, kept after the folder is gone so
+/// that an error met inside it can name the file the user asked for.
+static NAMES: Mutex<Vec<(PathBuf, PathBuf)>> = Mutex::new(Vec::new());
+
+/// `e` with a path inside a temporary folder (`.out.partial-PID/history.csv`) told as the path
+/// the user asked for (`out/history.csv`): nothing is left at either, but the user knows the
+/// second.
+pub fn as_target(e: Error) -> Error {
+    match e {
+        Error::Io { path, source } => {
+            let names = NAMES.lock().unwrap_or_else(|e| e.into_inner());
+            let path = names
+                .iter()
+                .find_map(|(tmp, target)| path.strip_prefix(tmp).ok().map(|r| target.join(r)))
+                .unwrap_or(path);
+            Error::Io { path, source }
+        }
+        e => e,
+    }
+}
+
 /// Longest file name most file systems take \[bytes\].
 const NAME_MAX: usize = 255;
 
@@ -23,7 +44,12 @@ const NAME_MAX: usize = 255;
 /// this process's id: `.NAME.TAG-PID`, within [`NAME_MAX`] bytes. A name too long for that
 /// keeps its head and a CRC-32 of the whole (so two long targets still differ).
 fn beside(name: &str, tag: &str) -> String {
-    let suffix = format!(".{tag}-{}", std::process::id());
+    beside_of(name, tag, std::process::id())
+}
+
+/// [`beside`] for the process `pid`.
+fn beside_of(name: &str, tag: &str, pid: u32) -> String {
+    let suffix = format!(".{tag}-{pid}");
     if 1 + name.len() + suffix.len() <= NAME_MAX {
         return format!(".{name}{suffix}");
     }
@@ -42,7 +68,17 @@ pub const EXIT_SIGNAL: i32 = 130;
 /// with [`EXIT_SIGNAL`]. The handler holds the registry's lock until the process ends, and a
 /// commit holds it while it renames, so a signal lands either before a commit (nothing left)
 /// or after it (the output complete).
+///
+/// SIGXFSZ (a file past the size limit `ulimit -f` sets) would end the process on the spot,
+/// leaving the temporary folder; it is ignored instead, so the write fails with an error and
+/// the folder is removed as after any failed write.
 pub fn remove_partial_output_on_signals() {
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to "ignore" at start-up, before any thread is
+    // spawned; no handler code runs.
+    unsafe {
+        libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+    }
     let _ = ctrlc::set_handler(|| {
         let folders = pending();
         for f in folders.iter() {
@@ -114,6 +150,7 @@ impl OutDir {
             _ => PathBuf::from("."),
         };
         std::fs::create_dir_all(&parent).map_err(io(&parent))?;
+        sweep_dead_partials(&parent, &name);
         let tmp = parent.join(beside(&name, "partial"));
         let mut folders = pending();
         if tmp.exists() {
@@ -122,6 +159,10 @@ impl OutDir {
         std::fs::create_dir(&tmp).map_err(io(&tmp))?;
         folders.push(tmp.clone());
         drop(folders);
+        NAMES
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .push((tmp.clone(), target.to_path_buf()));
         Ok(OutDir {
             target: target.to_path_buf(),
             tmp,
@@ -145,7 +186,8 @@ impl OutDir {
     /// the same target fails instead of replacing the first one's output. With `force` the
     /// old target is moved aside (to a name of this process's own), the new one renamed into
     /// place and the old one removed; if that removal fails the new output stands and a
-    /// warning names what is left.
+    /// warning names what is left. Forced runs that commit at the same moment each retry
+    /// until their own output is in place (the last one stays), leaving no backup behind.
     pub fn commit(mut self) -> Result<PathBuf, Error> {
         let mut folders = pending();
         let r = self.rename_into_place();
@@ -156,57 +198,135 @@ impl OutDir {
         r
     }
 
-    fn rename_into_place(&mut self) -> Result<PathBuf, Error> {
-        let holds_files = std::fs::read_dir(&self.target).is_ok_and(|mut d| d.next().is_some());
-        if holds_files && !self.force {
-            return Err(Error::InvalidOption {
-                name: "--out",
-                value: clip(&self.target.display().to_string()),
-                why: "the folder was filled by another run while this one was writing; nothing replaced (pass --force to replace it)",
-            });
+    fn filled_by_another(&self) -> Error {
+        Error::InvalidOption {
+            name: "--out",
+            value: clip(&self.target.display().to_string()),
+            why: "the folder was filled by another run while this one was writing; nothing replaced (pass --force to replace it)",
         }
-        if holds_files {
-            let name = self
-                .target
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "out".into());
-            let old = self.tmp.with_file_name(beside(&name, "old"));
-            std::fs::rename(&self.target, &old).map_err(io(&self.target))?;
-            if let Err(source) = std::fs::rename(&self.tmp, &self.target) {
-                // Put the old folder back.
-                let _ = std::fs::rename(&old, &self.target);
-                return Err(Error::Io {
-                    path: self.target.clone(),
-                    source,
-                });
-            }
-            self.done = true;
-            if let Err(e) = std::fs::remove_dir_all(&old) {
-                eprintln!(
-                    "warning: the new output is in {}, but the old one could not be removed from {}: {e}",
-                    self.target.display(),
-                    old.display()
-                );
-            }
-        } else {
-            std::fs::rename(&self.tmp, &self.target).map_err(|source| {
-                if self.target.exists() {
-                    Error::InvalidOption {
-                        name: "--out",
-                        value: clip(&self.target.display().to_string()),
-                        why: "the folder was filled by another run while this one was writing; nothing replaced (pass --force to replace it)",
-                    }
-                } else {
-                    Error::Io {
+    }
+
+    fn rename_into_place(&mut self) -> Result<PathBuf, Error> {
+        /// Forced commits racing each other: each attempt either lands or finds the target
+        /// changed by another run; a bound ends a pathological loop with an error.
+        const ATTEMPTS: usize = 1000;
+        let name = self
+            .target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        let old = self.tmp.with_file_name(beside(&name, "old"));
+        for _ in 0..ATTEMPTS {
+            // Onto nothing or an empty folder: the rename itself decides, atomically.
+            match std::fs::rename(&self.tmp, &self.target) {
+                Ok(()) => {
+                    self.done = true;
+                    return Ok(self.target.clone());
+                }
+                Err(source) if !is_occupied(&source) => {
+                    return Err(Error::Io {
                         path: self.target.clone(),
                         source,
-                    }
+                    });
                 }
-            })?;
-            self.done = true;
+                Err(_) if !self.force => return Err(self.filled_by_another()),
+                Err(_) => {}
+            }
+            // Forced: move what is there aside, then put ours in its place.
+            match std::fs::rename(&self.target, &old) {
+                Ok(()) => {}
+                // Another forced run moved it first: try again.
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(source) => {
+                    return Err(Error::Io {
+                        path: self.target.clone(),
+                        source,
+                    });
+                }
+            }
+            let placed = std::fs::rename(&self.tmp, &self.target);
+            if let Err(e) = std::fs::remove_dir_all(&old)
+                && placed.is_ok()
+            {
+                eprintln!(
+                    "warning: the new output is in {}, but the old one could not be removed from {}: {e}",
+                    clip(&self.target.display().to_string()),
+                    clip(&old.display().to_string())
+                );
+            }
+            match placed {
+                Ok(()) => {
+                    self.done = true;
+                    return Ok(self.target.clone());
+                }
+                // Another forced run placed its output in the gap; what was moved aside was
+                // older than both, and is gone. Replace that run's output in turn.
+                Err(e) if is_occupied(&e) => continue,
+                Err(source) => {
+                    return Err(Error::Io {
+                        path: self.target.clone(),
+                        source,
+                    });
+                }
+            }
         }
-        Ok(self.target.clone())
+        Err(Error::InvalidOption {
+            name: "--out",
+            value: clip(&self.target.display().to_string()),
+            why: "other runs kept replacing the folder; this run's output was not put in place",
+        })
+    }
+}
+
+/// Whether a rename failed because its target is a folder that holds files.
+fn is_occupied(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::DirectoryNotEmpty | std::io::ErrorKind::AlreadyExists
+    )
+}
+
+/// Remove the temporary folders for target `name` in `parent` left by processes that no longer
+/// run (killed by SIGKILL, a crash, a power cut). A folder of a live process (a concurrent run
+/// onto the same target) is left alone; so is a `.old` backup, which may be the only copy of a
+/// replaced output.
+fn sweep_dead_partials(parent: &Path, name: &str) {
+    let Ok(dir) = std::fs::read_dir(parent) else {
+        return;
+    };
+    for entry in dir.flatten() {
+        let file = entry.file_name();
+        let Some(file) = file.to_str() else { continue };
+        let Some((_, pid)) = file.rsplit_once(".partial-") else {
+            continue;
+        };
+        let Ok(pid) = pid.parse::<u32>() else {
+            continue;
+        };
+        if pid == std::process::id() || beside_of(name, "partial", pid) != file || alive(pid) {
+            continue;
+        }
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            let _ = std::fs::remove_dir_all(entry.path());
+        }
+    }
+}
+
+/// Whether process `pid` exists (on other systems than Unix: assumed so, nothing is removed).
+fn alive(pid: u32) -> bool {
+    #[cfg(unix)]
+    {
+        let Ok(p) = libc::pid_t::try_from(pid) else {
+            return true;
+        };
+        // SAFETY: signal 0 sends nothing; it only asks whether the process exists.
+        let r = unsafe { libc::kill(p, 0) };
+        r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = pid;
+        true
     }
 }
 

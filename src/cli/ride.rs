@@ -32,11 +32,11 @@ pub struct RideArgs {
     #[arg(long, allow_hyphen_values = true, value_name = "M")]
     length: f64,
     /// Seed of the random road (iso8608).
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = 1, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
     seed: u64,
     /// A second seed for tracks whose name contains `right` (an independent right wheel
     /// path); by default every track runs in the same path.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
     right_seed: Option<u64>,
     /// Sample spacing of the random road's profile \[m\].
     #[arg(
@@ -337,4 +337,16 @@ fn history_meaning(name: &str) -> String {
     } else {
         name.into()
     }
+}
+
+/// A seed as typed: a whole number from 0 to 2^64 - 1 (`-1` is refused by name, not taken for
+/// a flag).
+fn seed(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| {
+        format!(
+            "`{}`: a seed is a whole number from 0 to {}",
+            jounce::io::clip(s),
+            u64::MAX
+        )
+    })
 }

@@ -232,12 +232,10 @@ fn profile_unit(name: &str) -> Option<f64> {
 pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     // A regular file of at most 64 MiB, read through a bound: never a device (/dev/zero
     // reads for ever) or a FIFO (opening one waits for a writer), nor a file that grows.
-    let text = crate::model::vehicle::file::read_bounded(path, MAX_PROFILE_BYTES).map_err(|e| {
-        Error::InvalidOption {
-            name: "--road",
-            value: clip(&format!("{}: {e}", path.display())),
-            why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
-        }
+    let text = crate::io::read_text(path, MAX_PROFILE_BYTES).map_err(|e| Error::InvalidOption {
+        name: "--road",
+        value: clip(&format!("{}: {e}", path.display())),
+        why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
     })?;
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let at = |what: String| clip(&format!("{}: {what}", path.display()));

@@ -731,14 +731,7 @@ fn read_line(r: &mut impl BufRead, buf: &mut Vec<u8>, path: &Path) -> Result<boo
 /// Open a file of a part, refusing anything but a regular file: opening a FIFO waits for a
 /// writer (a merge would hang), and a device never ends.
 fn open_regular(path: &Path) -> Result<std::fs::File> {
-    let meta = std::fs::metadata(path).map_err(io(path))?;
-    if !meta.is_file() {
-        return Err(shard_err(
-            path,
-            "not a regular file (a FIFO, a device or a folder)",
-        ));
-    }
-    std::fs::File::open(path).map_err(io(path))
+    crate::io::open_regular(path).map_err(|why| shard_err(path, why))
 }
 
 /// Read a part's manifest.

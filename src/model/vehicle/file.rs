@@ -32,42 +32,22 @@
 //!
 //! Errors name the field (`elements[1].stiffness`) and, in TOML, the line.
 
-use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use super::{HarmonicRoad, VehicleSpec};
 use crate::error::{Error, Result};
-use crate::io::clip;
+use crate::io::{one_line, toml_message};
 
 /// Largest model file read \[bytes\].
 pub const MAX_MODEL_BYTES: u64 = 1 << 20;
 
-/// Read a regular text file of at most `max` bytes (never a device or a FIFO).
-pub(crate) fn read_bounded(path: &Path, max: u64) -> std::result::Result<String, String> {
-    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file".into());
-    }
-    if meta.len() > max {
-        return Err(format!("{} bytes; at most {max} are read", meta.len()));
-    }
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > max {
-        return Err(format!("grew past {max} bytes while being read"));
-    }
-    String::from_utf8(bytes).map_err(|_| "not UTF-8 text".into())
-}
-
 /// Read, parse and check a model file. Errors name the file, the field and (TOML) the line.
 pub fn load_model(path: &Path) -> Result<VehicleSpec> {
     let err = |why: String| Error::Config {
-        path: PathBuf::from(clip(&path.display().to_string())),
+        path: path.to_path_buf(),
         why,
     };
-    let text = read_bounded(path, MAX_MODEL_BYTES).map_err(err)?;
+    let text = crate::io::read_text(path, MAX_MODEL_BYTES).map_err(err)?;
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
@@ -78,9 +58,9 @@ pub fn load_model(path: &Path) -> Result<VehicleSpec> {
 /// the field and, in TOML, the line.
 pub fn parse_model(text: &str, json: bool) -> std::result::Result<VehicleSpec, String> {
     let spec: VehicleSpec = if json {
-        serde_json::from_str(text).map_err(|e| clip(&e.to_string()))?
+        serde_json::from_str(text).map_err(|e| one_line(&e.to_string()))?
     } else {
-        toml::from_str(text).map_err(|e| clip(&e.to_string()))?
+        toml::from_str(text).map_err(|e| toml_message(text, &e))?
     };
     match check(&spec) {
         Ok(()) => Ok(spec),

@@ -57,6 +57,7 @@ use super::declared::{Declare, Declared, GuardSpec, ModeSpec, Transition};
 use super::pwl::{CVector, ExpPolyTerm, Forcing, LinearGuard, TimeFunction};
 use super::{Direction, State};
 use crate::error::{Error, Result};
+use crate::io::shown_num as num;
 use crate::solve::Ivp;
 
 /// Most degrees of freedom a vehicle may have (states: twice this).
@@ -141,6 +142,11 @@ pub struct Vehicle<const N: usize> {
 /// (README, *Accuracy limits*).
 pub const MAX_STIFFNESS_RATIO: f64 = 1e12;
 
+/// Fastest rate of motion a model may have \[1/s\]: `sqrt(k j^2 / m)` and `c j^2 / m` of every
+/// element on every degree of freedom it moves. A vehicle's fastest modes are below 1e6 1/s
+/// (a 1e12 N/m element on a 45 kg wheel is 1.5e5); beyond 1e9 a value or its unit is wrong.
+pub const MAX_RATE: f64 = 1e9;
+
 fn bad(field: String, why: impl Into<String>) -> Error {
     Error::InvalidModel {
         field,
@@ -188,7 +194,10 @@ fn finite_positive(field: String, v: Option<f64>, what: &str) -> Result<f64> {
     match v {
         None => Err(bad(field, format!("required: {what}"))),
         Some(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Some(v) => Err(bad(field, format!("= {v}: {what}; must be finite and > 0"))),
+        Some(v) => Err(bad(
+            field,
+            format!("= {}: {what}; must be finite and > 0", num(v)),
+        )),
     }
 }
 
@@ -198,7 +207,7 @@ fn finite_non_negative(field: String, v: Option<f64>, what: &str) -> Result<f64>
         Some(v) if v.is_finite() && v >= 0.0 => Ok(v),
         Some(v) => Err(bad(
             field,
-            format!("= {v}: {what}; must be finite and >= 0"),
+            format!("= {}: {what}; must be finite and >= 0", num(v)),
         )),
     }
 }
@@ -283,6 +292,7 @@ impl<const N: usize> Vehicle<N> {
         let mut dof_names = Vec::new();
         let mut mass = Vec::new();
         let mut body_dofs = Vec::new(); // (heave, pitch, roll) indices
+        let mut dof_fields = Vec::new(); // the field that sets each degree of freedom's mass
         for (i, b) in spec.bodies.iter().enumerate() {
             let f = |name: &str| format!("bodies[{i}].{name}");
             check_name(&f("name"), &b.name)?;
@@ -292,6 +302,7 @@ impl<const N: usize> Vehicle<N> {
             let m = finite_positive(f("mass"), Some(b.mass), "mass [kg]")?;
             let heave = dof_names.len();
             dof_names.push(format!("{}.z", b.name));
+            dof_fields.push(f("mass"));
             mass.push(m);
             let mut rot = |v: Option<f64>, what: &str, dof: &str| -> Result<Option<usize>> {
                 match v {
@@ -299,6 +310,7 @@ impl<const N: usize> Vehicle<N> {
                     Some(_) => {
                         let i = finite_positive(f(what), v, "moment of inertia [kg m^2]")?;
                         dof_names.push(format!("{}.{dof}", b.name));
+                        dof_fields.push(f(what));
                         mass.push(i);
                         Ok(Some(dof_names.len() - 1))
                     }
@@ -517,6 +529,47 @@ impl<const N: usize> Vehicle<N> {
                         f64::EPSILON * ratio
                     ),
                 ));
+            }
+        }
+        // Time scales no integrator can follow (a mass in grams typed as kilograms is fine; a
+        // denormal mass is not): refused here, naming the mass, not mid-run naming a mode.
+        for (ei, e) in elements.iter().enumerate() {
+            for l in &e.laws {
+                for (i, &ji) in e.j.iter().enumerate() {
+                    if ji == 0.0 {
+                        continue;
+                    }
+                    let stiff = (l.k.abs() * ji * ji / mass[i]).sqrt();
+                    let damp = l.c.abs() * ji * ji / mass[i];
+                    let by_stiffness = stiff.is_nan() || stiff >= damp || damp.is_nan();
+                    let rate = if by_stiffness { stiff } else { damp };
+                    if rate.is_nan() || rate > MAX_RATE {
+                        let (field, value) = if by_stiffness {
+                            ("stiffness", format!("{} N/m", num(l.k.abs())))
+                        } else if spec.elements[ei].slopes.is_some() {
+                            ("slopes", format!("{} N s/m", num(l.c.abs())))
+                        } else {
+                            ("damping", format!("{} N s/m", num(l.c.abs())))
+                        };
+                        // Name the value that is out of any vehicle's range: a mass below a
+                        // gram (or 1e-3 kg m^2), else the element's rate.
+                        let at = if mass[i] < 1e-3 {
+                            dof_fields[i].clone()
+                        } else {
+                            format!("elements[{ei}].{field}")
+                        };
+                        return Err(bad(
+                            at,
+                            format!(
+                                "`{}` ({value}) on {} (`{}` = {}) moves at a rate of {rate:.1e} 1/s (at most {MAX_RATE:.0e}); check the values and their units",
+                                e.name,
+                                dof_names[i],
+                                dof_fields[i],
+                                num(mass[i]),
+                            ),
+                        ));
+                    }
+                }
             }
         }
         // Static equilibrium under gravity, all elements nominal.
