@@ -1245,6 +1245,13 @@ fn model_file_errors_are_one_line_and_name_the_field() {
         (ride(&["--seed", "18446744073709551616"]), 2, "--seed"),
         (ride(&["--seed", ""]), 2, "--seed"),
         (ride(&["--right-seed", "x"]), 2, "--right-seed"),
+        // Lead-ins and settling times out of range.
+        (ride(&["--lead-in", "-1"]), 1, "--lead-in"),
+        (ride(&["--lead-in", "nan"]), 1, "--lead-in"),
+        (ride(&["--lead-in", "1e300"]), 1, "--lead-in"),
+        (ride(&["--lead-in", "x"]), 2, "--lead-in"),
+        (ride(&["--settle", "0.5"]), 1, "--settle"),
+        (ride(&["--settle", "-1"]), 1, "--settle"),
         // A 4.5 kB output path: named, clipped.
         (
             s(&[

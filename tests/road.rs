@@ -826,9 +826,139 @@ fn settle_leaves_the_start_out_of_the_metrics() {
         assert!((get("duration") - (3.0 - s)).abs() < 1e-12);
         assert_eq!(get("settle"), s);
     }
-    let e = prepare(&model, &iso_ride(60.0, 1, Some(3.0)))
-        .unwrap()
-        .run(None)
-        .unwrap_err();
+    let e = prepare(&model, &iso_ride(60.0, 1, Some(3.0))).unwrap_err();
     assert!(e.to_string().contains("--settle"), "{e}");
+}
+
+/// The half car with linear dampers (each at the mean of its two slopes): a linear model, for
+/// which two runs over one road differ by a free response only.
+fn linear_half_car() -> jounce::study::Model {
+    let mut spec = jounce::model::vehicle::presets::half_car();
+    for e in spec
+        .elements
+        .iter_mut()
+        .filter(|e| e.kind == jounce::model::vehicle::ElementKind::Damper)
+    {
+        let s = e.slopes.take().unwrap();
+        e.breakpoints = None;
+        e.damping = Some(s.iter().sum::<f64>() / s.len() as f64);
+    }
+    jounce::study::Model::Vehicle { spec }
+}
+
+/// `lead_in` starts a ride at rest on level ground and eases the road in: the first row has
+/// every road height 0, the static tyre loads and no acceleration; from `road_start` on every
+/// track meets the road of the ride without a lead-in, shifted by `road_start` (to 1e-9 m);
+/// and, the model being linear, the two responses differ by a free response that dies out
+/// (superposition: the difference at the end is below 1e-7 of what it was at the start), for
+/// both integrators. The metrics cover the road proper only.
+#[test]
+fn a_lead_in_starts_on_level_ground_and_meets_the_same_road() {
+    use jounce::analysis::Method;
+    use jounce::study::ride::prepare;
+    let model = linear_half_car();
+    let spec = model.spec();
+    let xs: Vec<f64> = spec.tracks.iter().map(|t| t.x).collect();
+    let behind =
+        xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);
+    assert!((behind - 2.8).abs() < 1e-12, "{behind}");
+    // A lead-in that puts the road proper on the output grid: (7.2 + 2.8) / 20 = 0.5 s.
+    let lead_in = 10.0 - behind;
+    let k0 = (0.5 / iso_ride(1.0, 1, None).dt).round() as usize;
+    assert_eq!(k0, 500);
+    let methods = [
+        Method::Exact,
+        Method::Rk45 {
+            rtol: 1e-10,
+            atol: 1e-12,
+        },
+    ];
+    for method in methods {
+        let run = |lead: f64| {
+            let req = jounce::study::ride::RideRequest {
+                lead_in: lead,
+                method,
+                ..iso_ride(200.0, 1, None)
+            };
+            let setup = prepare(&model, &req).unwrap();
+            let names = setup.history_names().unwrap();
+            let mut rows: Vec<Vec<f64>> = Vec::new();
+            let mut sink = |row: &[f64]| {
+                rows.push(row.to_vec());
+                Ok(())
+            };
+            let report = setup.run(Some(&mut sink)).unwrap();
+            (setup, names, rows, report)
+        };
+        let (on, names, on_rows, on_report) = run(0.0);
+        let (led, led_names, led_rows, led_report) = run(lead_in);
+        assert_eq!(names, led_names);
+        assert_eq!(on.road_start, 0.0);
+        assert!((led.road_start - 0.5).abs() < 1e-15, "{}", led.road_start);
+        assert!((led.t_end - 10.5).abs() < 1e-12, "{}", led.t_end);
+        let roads: Vec<usize> = (0..names.len())
+            .filter(|&i| names[i].0.starts_with("road."))
+            .collect();
+        assert_eq!(roads.len(), 2);
+        // The first row: level ground, static loads, nothing moving.
+        let first = &led_rows[0];
+        for &r in &roads {
+            assert_eq!(first[r], 0.0, "{}", names[r].0);
+        }
+        for (name, load) in static_loads(&led).unwrap() {
+            let k = names
+                .iter()
+                .position(|n| n.0 == format!("{name}.force"))
+                .unwrap();
+            assert!(
+                (first[k] - load).abs() <= 1e-9 * load.abs().max(1.0),
+                "{name}: {} vs {load}",
+                first[k]
+            );
+        }
+        assert!(first[1].abs() < 1e-9, "{}", first[1]);
+        // The same road from road_start on; the lead-in itself is smooth and starts at 0.
+        for (k, row) in on_rows.iter().enumerate() {
+            for &r in &roads {
+                let d = (led_rows[k0 + k][r] - row[r]).abs();
+                assert!(d < 1e-9, "{} at {}: {d}", names[r].0, row[0]);
+            }
+        }
+        for w in led_rows[..=k0].windows(2) {
+            for &r in &roads {
+                // 20 m/s over a road of slope at most ~0.1: under 2.5 mm per 1 ms sample.
+                assert!(
+                    (w[1][r] - w[0][r]).abs() < 2.5e-3,
+                    "{} jumps at {}",
+                    names[r].0,
+                    w[1][0]
+                );
+            }
+        }
+        // Superposition: the difference of the two responses is a free response.
+        let diff = |k: usize| (led_rows[k0 + k][1] - on_rows[k][1]).abs();
+        let n = on_rows.len();
+        let early = (0..1000).map(diff).fold(0.0, f64::max);
+        let late = (n - 1000..n).map(diff).fold(0.0, f64::max);
+        assert!(
+            early > 1e-2,
+            "{method:?}: the two starts differ by {early} m/s^2 only"
+        );
+        // (measured: 0.73 m/s^2 at the start, 8e-10 at the end, for both)
+        assert!(late < 1e-7 * early, "{method:?}: {late} left of {early}");
+        // Metrics over the road proper: same duration, settle counted after the lead-in.
+        let get = |r: &jounce::analysis::ride::RideReport, m: &str| {
+            r.metrics.iter().find(|x| x.name == m).unwrap().value
+        };
+        assert!((get(&led_report, "duration") - get(&on_report, "duration")).abs() < 1e-9);
+        assert!((get(&led_report, "settle") - (0.5 + get(&on_report, "settle"))).abs() < 1e-12);
+    }
+    for bad in [-1.0, f64::NAN, f64::INFINITY, 1e6] {
+        let req = jounce::study::ride::RideRequest {
+            lead_in: bad,
+            ..iso_ride(40.0, 1, None)
+        };
+        let e = prepare(&model, &req).unwrap_err();
+        assert!(e.to_string().contains("--lead-in"), "{bad}: {e}");
+    }
 }

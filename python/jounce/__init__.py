@@ -576,6 +576,8 @@ class Ride:
             acceleration, element forces, road heights) or None with ``history=False``;
             history_units maps its columns to units.
         events, psd_segments; method: the integrator (``exact`` or ``rk45``).
+        road_start: when the road proper starts [s] (0 without a lead-in); the metrics
+            start there.
     """
 
     def __init__(self, d: Dict[str, Any]):
@@ -587,6 +589,7 @@ class Ride:
         self._values: Dict[str, float] = {x[0]: x[1] for x in m}
         self.events: int = d["events"]
         self.method: str = d["method"]
+        self.road_start: float = d["road_start"]
         self.psd_segments: int = d["psd_segments"]
         signals = d["psd_signals"]
         self.psd_units: Dict[str, str] = {"freq_hz": "Hz"}
@@ -634,6 +637,7 @@ def ride(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     settle: Optional[float] = None,
+    lead_in: float = 0.0,
 ) -> Ride:
     """A vehicle over a road at a speed (``jounce ride``).
 
@@ -647,9 +651,14 @@ def ride(
         point: the body point whose vertical acceleration is weighted.
         dt: output grid [s]; history: keep the time history (memory: rows x columns).
         method: ``"exact"`` or ``"rk45"`` (at ``rtol``, ``atol``), as ``--method``.
-        settle: seconds at the start left out of every metric (``--settle``; None: 0 for a
-            shape, the first second, at most a tenth of the run, for iso8608 and profile
-            roads). The car starts at rest on the road as it is at the start.
+        settle: seconds at the start of the road proper left out of every metric
+            (``--settle``; None: 0 for a shape, the first second, at most a tenth of the run,
+            for iso8608 and profile roads).
+        lead_in: how the ride starts (``--lead-in``, metres): 0 at rest on the road as it is
+            at the start (every track at its wheelbase delay); > 0 at rest on level ground,
+            then a lead-in of that length easing the road in from height and slope 0. The
+            history includes the lead-in; ``road_start`` [s] is when the road proper starts,
+            and the metrics start there.
     """
     return Ride(
         _jounce.ride(
@@ -671,6 +680,7 @@ def ride(
             rtol=_num("rtol", rtol),
             atol=_num("atol", atol),
             settle=_opt_num("settle", settle),
+            lead_in=_num("lead_in", lead_in),
         )
     )
 
@@ -706,7 +716,7 @@ def ride_study(
     if len(seeds) > 1_000_000:
         raise InvalidInputError(f"invalid option `seeds`: {len(seeds)} seeds; at most 1e6 per study")
     allowed = {"road", "speed", "length", "right_seed", "dx", "interp", "n_min", "n_max",
-               "harmonics", "point", "dt", "method", "rtol", "atol", "settle"}
+               "harmonics", "point", "dt", "method", "rtol", "atol", "settle", "lead_in"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
         raise InvalidInputError(f"ride_study: unknown keyword {', '.join(unknown)}")
@@ -714,7 +724,7 @@ def ride_study(
     if missing:
         raise InvalidInputError(f"ride_study: give {', '.join(missing)} (as for ride)")
     rk = dict(kwargs)
-    for k in ("speed", "length", "dx", "n_min", "n_max", "dt", "rtol", "atol"):
+    for k in ("speed", "length", "dx", "n_min", "n_max", "dt", "rtol", "atol", "lead_in"):
         if k in rk:
             rk[k] = _num(k, rk[k])
     for k in ("harmonics", "right_seed"):

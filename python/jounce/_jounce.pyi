@@ -74,4 +74,5 @@ def ride(
     rtol: float = 1e-10,
     atol: float = 1e-12,
     settle: Optional[float] = None,
+    lead_in: float = 0.0,
 ) -> Dict[str, Any]: ...

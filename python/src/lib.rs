@@ -329,7 +329,7 @@ fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyRes
 
 /// A vehicle over a road (see `jounce.ride`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None))]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn ride<'py>(
     py: Python<'py>,
@@ -351,6 +351,7 @@ fn ride<'py>(
     rtol: f64,
     atol: f64,
     settle: Option<f64>,
+    lead_in: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let cubic = match interp {
@@ -378,8 +379,9 @@ fn ride<'py>(
         dt,
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
         settle,
+        lead_in,
     };
-    let (report, names, rows) = interruptible(py, || -> jounce::Result<_> {
+    let (report, names, rows, road_start) = interruptible(py, || -> jounce::Result<_> {
         let setup = prepare(&m, &req)?;
         let names = setup.history_names()?;
         let width = names.len() as u64;
@@ -400,9 +402,10 @@ fn ride<'py>(
         } else {
             setup.run(None)?
         };
-        Ok((report, names, rows))
+        Ok((report, names, rows, setup.road_start))
     })?;
     let d = PyDict::new(py);
+    d.set_item("road_start", road_start)?;
     let metrics: Vec<(String, f64, &str, String)> = report
         .metrics
         .iter()

@@ -9,6 +9,7 @@ repository (`.ci/run` builds it first).
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import subprocess
@@ -378,6 +379,28 @@ def test_ride_over_a_bump_follows_the_bump_and_matches_the_cli(tmp_path):
         jounce.ride(road="cobbles", speed=10.0, length=10.0)
     with pytest.raises(jounce.InvalidInputError, match="`interp`"):
         jounce.ride(road="iso8608:C", speed=10.0, length=10.0, interp="spline")
+
+
+def test_a_ride_with_a_lead_in_matches_the_cli_and_starts_level(tmp_path):
+    kw = dict(road="iso8608:C", speed=20.0, length=40.0, seed=2)
+    r = jounce.ride(preset="half-car", lead_in=7.2, **kw)
+    # the road proper starts after the lead-in and the 2.8 m between the axles: (7.2 + 2.8) / 20
+    assert r.road_start == pytest.approx(0.5, abs=1e-15)
+    hist = r.history
+    roads = [c for c in hist.columns if c.startswith("road.")]
+    assert len(roads) == 2 and all(hist[c].iloc[0] == 0.0 for c in roads)
+    assert hist["t"].iloc[-1] == pytest.approx(2.5, abs=1e-9)
+    assert jounce.ride(preset="half-car", **kw).road_start == 0.0
+    out = tmp_path / "ride"
+    p = cli("ride", "--preset", "half-car", "--road", "iso8608:C", "--speed", "20",
+            "--length", "40", "--seed", "2", "--lead-in", "7.2", "--out", str(out))
+    summary = json.loads(p.stdout)
+    assert summary["road_start_s"] == r.road_start and summary["lead_in_m"] == 7.2
+    _, mrows = read_csv(out / "metrics.csv")
+    assert [m[0] for m in mrows] == list(r.metrics["name"])
+    assert np.array_equal(bits([float(m[1]) for m in mrows]), bits(r.metrics["value"]))
+    with pytest.raises(jounce.InvalidInputError, match="`lead_in`"):
+        jounce.ride(preset="half-car", lead_in=-1.0, **kw)
 
 
 @pytest.mark.parametrize(

@@ -609,7 +609,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
             "settle",
             opts.settle,
             "s",
-            "time at the start left out of every metric and spectrum",
+            "time at the start of the run (any lead-in included) left out of every metric and spectrum",
         ),
         metric(
             &format!("{point}.acc.rms"),

@@ -83,10 +83,20 @@ pub struct RideArgs {
     dt: f64,
     /// Seconds at the start left out of every metric and spectrum (the history keeps them);
     /// default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the
-    /// first second (at most a tenth of the run). The car starts at rest on the road as it is
-    /// at the start (each track at its wheelbase delay).
+    /// first second (at most a tenth of the run), counted from the start of the road proper.
     #[arg(long, allow_hyphen_values = true, value_name = "S")]
     settle: Option<f64>,
+    /// How the ride starts. 0 (default): at rest on the road as it is at the start (each track
+    /// at its wheelbase delay). M > 0: at rest on level ground, then M metres of lead-in that
+    /// ease the road in from height and slope 0 (a cubic) before the road proper; the history
+    /// includes the lead-in, and every metric starts where the road proper does.
+    #[arg(
+        long,
+        default_value_t = 0.0,
+        allow_hyphen_values = true,
+        value_name = "M"
+    )]
+    lead_in: f64,
     #[command(flatten)]
     method: MethodArgs,
     #[command(flatten)]
@@ -118,6 +128,7 @@ impl RideArgs {
             dt: self.dt,
             method: self.method.method()?,
             settle: self.settle,
+            lead_in: self.lead_in,
         })
     }
 }
@@ -169,6 +180,8 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         "road": a.road,
         "speed_m_s": speed,
         "length_m": a.length,
+        "lead_in_m": a.lead_in,
+        "road_start_s": setup.road_start,
         "duration_s": t_end,
         "method": setup.opts.method.name(),
         "events": report.events,

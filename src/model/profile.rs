@@ -308,6 +308,55 @@ impl Profile {
         Ok(p)
     }
 
+    /// This profile as met after a lead-in of `length` \[m\] that eases a level road into it:
+    /// height 0 before distance 0; on `[0, length]` the cubic that leaves height and slope 0
+    /// at 0 and arrives at this profile's height and slope at `start`; from `length` on this
+    /// profile shifted by `shift = length - start`, so that the result at `x` is this profile at
+    /// `x - shift`. Returns the result and `shift`. A car resting on level ground at distance
+    /// 0 (every wheel at or behind it) then meets the profile from `start` on with no jump in
+    /// height or slope.
+    pub fn after_lead_in(&self, start: f64, length: f64) -> Result<(Profile, f64)> {
+        if !(length.is_finite() && length > 0.0 && length <= 1e6) {
+            return Err(bad(
+                "lead_in",
+                length,
+                "the lead-in must be finite, > 0 and at most 1e6 m",
+            ));
+        }
+        if !start.is_finite() {
+            return Err(bad("start", start, "must be finite [m]"));
+        }
+        let shift = length - start;
+        let (z1, s1) = (self.value(start), self.derivative(1, start));
+        // Hermite cubic: h(0) = h'(0) = 0, h(L) = z1, h'(L) = s1.
+        let blend = [
+            0.0,
+            0.0,
+            (3.0 * z1 - s1 * length) / (length * length),
+            (s1 * length - 2.0 * z1) / (length * length * length),
+        ];
+        let mut knots = vec![0.0, length];
+        let mut coeffs = vec![blend];
+        let n = self.knots.len();
+        // Knots at or before `start`: the rest of the profile begins inside (or before) the
+        // segment that holds `start`, taken as its Taylor polynomial about `start`.
+        let k = self.upper(start);
+        if k < n {
+            coeffs.push(self.taylor(start));
+            for i in k..n {
+                knots.push(self.knots[i] + shift);
+                if i + 1 < n {
+                    coeffs.push(self.coeffs[i]);
+                }
+            }
+        }
+        let mut p = Profile::new(knots, coeffs)?;
+        if k < n {
+            p.end = self.end;
+        }
+        Ok((p, shift))
+    }
+
     /// The most common knot spacing, as the median of the first (up to) 65 segments.
     pub fn typical_spacing(&self) -> f64 {
         let mut h: Vec<f64> = self

@@ -47,8 +47,14 @@ pub struct RideRequest {
     pub dt: f64,
     /// The integrator.
     pub method: Method,
-    /// Seconds at the start left out of every metric (`None`: [`default_settle`]).
+    /// Seconds at the start left out of every metric (`None`: [`default_settle`]), counted
+    /// from the start of the road proper (after any lead-in).
     pub settle: Option<f64>,
+    /// How the ride starts: 0 (the default) at rest on the road as it is at the start (every
+    /// track at its wheelbase delay); `L` > 0 at rest on level ground, with a lead-in of `L`
+    /// metres that eases the road in from height and slope 0 (see
+    /// [`Profile::after_lead_in`]) before the road proper begins \[m\].
+    pub lead_in: f64,
 }
 
 /// The settling time of a ride when none is asked for \[s\]: none for a shape met from a
@@ -80,6 +86,7 @@ impl Default for RideRequest {
             dt: 1e-3,
             method: Method::Exact,
             settle: None,
+            lead_in: 0.0,
         }
     }
 }
@@ -93,8 +100,12 @@ pub struct RideSetup {
     pub road: Road,
     /// Metric options (point, grid, Welch segment).
     pub opts: RideOptions,
-    /// Duration \[s\]: length / speed.
+    /// Duration \[s\]: (lead-in + length) / speed.
     pub t_end: f64,
+    /// When the road proper starts \[s\]: 0 without a lead-in, else the time the front track
+    /// needs to reach it (the lead-in and the wheelbase behind it, at the speed); every metric
+    /// starts here (plus the settling time), the history from 0.
+    pub road_start: f64,
 }
 
 fn num(field: &'static str, s: &str) -> Result<f64> {
@@ -342,7 +353,52 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         1.0,
         "must be finite and in [1e-6, 1] s",
     )?;
-    let t_end = length / speed;
+    let lead_in = check(
+        "--lead-in",
+        r.lead_in,
+        0.0,
+        true,
+        1e5,
+        "must be finite, >= 0 and at most 1e5 m",
+    )?;
+    let mut spec = model.spec();
+    spec.speed = Some(speed);
+    // With a lead-in every track starts on level ground: the road proper starts where the
+    // rearmost track stood at the start of a ride without one, `behind` metres back.
+    let behind = {
+        let xs = spec.tracks.iter().map(|t| t.x);
+        xs.clone().fold(f64::NEG_INFINITY, f64::max) - xs.fold(f64::INFINITY, f64::min)
+    };
+    let behind = if behind.is_finite() { behind } else { 0.0 };
+    let shift = if lead_in > 0.0 { lead_in + behind } else { 0.0 };
+    let lead = |s: Surface| -> Result<Surface> {
+        match s {
+            Surface::Profile(p) if lead_in > 0.0 => Ok(Surface::Profile(
+                p.after_lead_in(-behind, lead_in)
+                    .map_err(|e| Error::InvalidOption {
+                        name: "--lead-in",
+                        value: clip(&format!("{lead_in}")),
+                        why: match e {
+                            Error::InvalidParameter { why, .. } => why,
+                            _ => "the road cannot follow this lead-in",
+                        },
+                    })?
+                    .0,
+            )),
+            s => Ok(s),
+        }
+    };
+    if let Some(st) = r.settle
+        && !(st.is_finite() && st >= 0.0 && st < length / speed)
+    {
+        return Err(Error::InvalidOption {
+            name: "--settle",
+            value: clip(&format!("{st}")),
+            why: "the settling time must be finite, >= 0 and shorter than the road's length / speed [s]",
+        });
+    }
+    let road_start = shift / speed;
+    let t_end = road_start + length / speed;
     if t_end / r.dt > MAX_RIDE_SAMPLES {
         return Err(Error::InvalidOption {
             name: "--length",
@@ -350,9 +406,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
             why: "length / speed / dt exceeds 1e7 grid rows; shorten the road or raise --dt",
         });
     }
-    let mut spec = model.spec();
-    spec.speed = Some(speed);
-    let mut road = Road::surface(surface(r, r.seed)?);
+    let mut road = Road::surface(lead(surface(r, r.seed)?)?);
     if let Some(seed) = r.right_seed {
         if !r.road.starts_with("iso8608:") {
             return Err(Error::InvalidOption {
@@ -368,14 +422,14 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
                 why: "the model has no track whose name contains `right` (it would change nothing)",
             });
         }
-        let right = surface(r, seed)?;
+        let right = lead(surface(r, seed)?)?;
         for t in spec.tracks.iter().filter(|t| t.name.contains("right")) {
             road = road.with_track(&t.name, right.clone());
         }
     }
     // Welch segments: 8192 samples, fewer for short records (at least 4 half-overlapping
     // segments where the record allows, never under 64 samples).
-    let samples = (t_end / r.dt) as usize;
+    let samples = ((t_end - road_start) / r.dt) as usize;
     let segment = if samples >= 64 {
         let quarter = (samples * 2 / 5).max(64);
         (1usize << (usize::BITS - 1 - quarter.leading_zeros())).min(8192)
@@ -387,7 +441,9 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         dt: r.dt,
         segment,
         method: r.method,
-        settle: r.settle.unwrap_or_else(|| default_settle(&r.road, t_end)),
+        settle: road_start
+            + r.settle
+                .unwrap_or_else(|| default_settle(&r.road, length / speed)),
         ..RideOptions::default()
     };
     Ok(RideSetup {
@@ -395,6 +451,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         road,
         opts,
         t_end,
+        road_start,
     })
 }
 
