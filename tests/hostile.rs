@@ -287,8 +287,17 @@ fn input_errors_name_the_flag_and_leave_nothing() {
         (s(&["nosuchcommand"]), 2, "nosuchcommand"),
     ];
     assert!(cases.len() >= 50, "{} cases", cases.len());
-    let before = entries(&dir);
-    for (args, code, needle) in &cases {
+    assert_refused(&dir, &cases, 600);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Run every case `(arguments, exit status, text the message must hold)`: each must end with
+/// that status and a one-line message holding the text, shorter than `max_len` bytes (no more
+/// than about 200 characters of any input echoed), never a panic or a mode's internal name,
+/// and must leave `dir` as it was.
+fn assert_refused(dir: &Path, cases: &[(Vec<String>, u8, &str)], max_len: usize) {
+    let before = entries(dir);
+    for (args, code, needle) in cases {
         let o = jounce(args);
         let err = String::from_utf8_lossy(&o.stderr);
         let shown: Vec<String> = args.iter().map(|a| io_clip(a)).collect();
@@ -299,15 +308,29 @@ fn input_errors_name_the_flag_and_leave_nothing() {
             err.contains(needle),
             "{shown:?}: expected '{needle}' in: {err}"
         );
-        // No more than about 200 characters of any input are echoed.
+        assert!(!err.contains("VehicleMode"), "{shown:?}: {err}");
         assert!(
-            err.len() < 600,
+            err.len() < max_len,
             "{shown:?}: {} characters of message",
             err.len()
         );
-        assert_eq!(entries(&dir), before, "{shown:?} left files behind");
+        assert_eq!(entries(dir), before, "{shown:?} left files behind");
     }
-    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `simulate --preset paper --freq-hz FREQ --t-end T_END --out OUT`.
+fn paper_sim(freq: &str, t_end: &str, out: &str) -> Vec<String> {
+    s(&[
+        "simulate",
+        "--preset",
+        "paper",
+        "--freq-hz",
+        freq,
+        "--t-end",
+        t_end,
+        "--out",
+        out,
+    ])
 }
 
 fn io_clip(a: &str) -> String {
@@ -622,19 +645,9 @@ fn standard_output_errors_are_not_panics() {
         let dir = scratch("full");
         let out = dir.join("sim");
         let mut c = bin();
-        c.args(s(&[
-            "simulate",
-            "--preset",
-            "paper",
-            "--freq-hz",
-            "2",
-            "--t-end",
-            "1",
-            "--out",
-            &out.display().to_string(),
-        ]))
-        .stdout(full)
-        .stderr(Stdio::piped());
+        c.args(paper_sim("2", "1", &out.display().to_string()))
+            .stdout(full)
+            .stderr(Stdio::piped());
         let o = c.output().unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{err}");
@@ -657,20 +670,10 @@ fn a_second_run_onto_the_same_folder_does_not_replace_the_first() {
     let out = dir.join("o");
     let sim = |freq: &str, t_end: &str, extra: &[&str]| {
         let mut c = bin();
-        c.args(s(&[
-            "simulate",
-            "--preset",
-            "paper",
-            "--freq-hz",
-            freq,
-            "--t-end",
-            t_end,
-            "--out",
-            &out.display().to_string(),
-        ]))
-        .args(extra)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped());
+        c.args(paper_sim(freq, t_end, &out.display().to_string()))
+            .args(extra)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
         c
     };
     let (a, b) = (
@@ -944,19 +947,8 @@ fn a_signal_mid_run_leaves_nothing_behind() {
         let dir = scratch(&format!("signal-{signal}"));
         let out = dir.join("run");
         let mut child = bin()
-            .args([
-                "simulate",
-                "--preset",
-                "paper",
-                "--freq-hz",
-                "2",
-                "--t-end",
-                "1e5",
-                "--dt",
-                "1e-2",
-                "--out",
-                out.to_str().unwrap(),
-            ])
+            .args(paper_sim("2", "1e5", out.to_str().unwrap()))
+            .args(["--dt", "1e-2"])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -1060,32 +1052,129 @@ fn model_file_errors_are_one_line_and_name_the_field() {
         assert!(good.contains(from), "the preset has no `{from}`");
         w(name, &good.replacen(from, to, 1))
     };
-    let long_name = edit(
-        "longname.toml",
-        "name = \"spring\"",
-        &format!("name = \"{}\"", "s".repeat(500_000)),
-    );
-    let long_type = edit(
-        "longtype.toml",
-        "type = \"damper\"",
-        &format!("type = \"{}\"", "d".repeat(5000)),
-    );
-    let bad_float = edit("badfloat.toml", "mass = 45.0", "mass = 45.0.0");
-    let unknown = edit("unknown.toml", "mass = 45.0", "mass = 45.0\nmas = 3");
+    let long_name = format!("name = \"{}\"", "s".repeat(500_000));
+    let long_type = format!("type = \"{}\"", "d".repeat(5000));
+    let slopes = "slopes = [600.0, 1800.0, 4500.0, 1500.0]";
+    let breaks = "breakpoints = [-0.1, 0.0, 0.15]";
+    // (file, text of the preset, what replaces it, what the message must name)
+    let edits: Vec<(&str, &str, &str, &str)> = vec![
+        (
+            "longname.toml",
+            "name = \"spring\"",
+            &long_name,
+            "elements[0].name",
+        ),
+        (
+            "longtype.toml",
+            "type = \"damper\"",
+            &long_type,
+            "`tyre`, `anti-roll-bar`",
+        ),
+        ("badfloat.toml", "mass = 45.0", "mass = 45.0.0", "line 17"),
+        (
+            "unknown.toml",
+            "mass = 45.0",
+            "mass = 45.0\nmas = 3",
+            "unknown field `mas`",
+        ),
+        (
+            "tinywheel.toml",
+            "mass = 45.0",
+            "mass = 5e-324",
+            "`bodies[1].mass` (line 17)",
+        ),
+        (
+            "smallwheel.toml",
+            "mass = 45.0",
+            "mass = 1e-300",
+            "bodies[1].mass",
+        ),
+        (
+            "nanmass.toml",
+            "mass = 45.0",
+            "mass = nan",
+            "bodies[1].mass",
+        ),
+        (
+            "textmass.toml",
+            "mass = 45.0",
+            "mass = \"heavy\"",
+            "line 17",
+        ),
+        ("nomass.toml", "mass = 45.0\n", "", "mass"),
+        (
+            "hugespring.toml",
+            "stiffness = 22000.0",
+            "stiffness = 1e300",
+            "times stiffer",
+        ),
+        (
+            "hugedamper.toml",
+            slopes,
+            "slopes = [1e300, 1800.0, 4500.0, 1500.0]",
+            "`elements[1].slopes` (line 34)",
+        ),
+        (
+            "negslope.toml",
+            slopes,
+            "slopes = [-600.0, 1800.0, 4500.0, 1500.0]",
+            "elements[1]",
+        ),
+        (
+            "badbreaks.toml",
+            breaks,
+            "breakpoints = [0.1, 0.0, 0.15]",
+            "elements[1].breakpoints",
+        ),
+        (
+            "shortbreaks.toml",
+            breaks,
+            "breakpoints = [-0.1, 0.0]",
+            "elements[1]",
+        ),
+        (
+            "negclear.toml",
+            "clearance = 0.06",
+            "clearance = -0.06",
+            "elements[2].clearance",
+        ),
+        (
+            "dupname.toml",
+            "name = \"damper\"",
+            "name = \"spring\"",
+            "names two elements",
+        ),
+        (
+            "nobody.toml",
+            "bottom = \"wheel\"",
+            "bottom = \"axle\"",
+            "elements[0].bottom",
+        ),
+        (
+            "notrack.toml",
+            "road = \"road\"",
+            "road = \"lane\"",
+            "elements[4].road",
+        ),
+        (
+            "badname.toml",
+            "name = \"spring\"",
+            "name = \"spring coil\"",
+            "elements[0].name",
+        ),
+        (
+            "openstring.toml",
+            "name = \"spring\"",
+            "name = \"spring",
+            "line 23",
+        ),
+        ("badheader.toml", "[[elements]]", "[[elements]", "line 22"),
+    ];
+    let tiny_wheel = edit("tinywheel.toml", "mass = 45.0", "mass = 5e-324");
     let bad_type = edit(
         "badtype.toml",
         "type = \"damper\"",
         "type = \"dampingthing\"",
-    );
-    let tiny_wheel = edit("tinywheel.toml", "mass = 45.0", "mass = 5e-324");
-    let small_wheel = edit("smallwheel.toml", "mass = 45.0", "mass = 1e-300");
-    let nan_mass = edit("nanmass.toml", "mass = 45.0", "mass = nan");
-    let text_mass = edit("textmass.toml", "mass = 45.0", "mass = \"heavy\"");
-    let no_mass = edit("nomass.toml", "mass = 45.0\n", "");
-    let huge_spring = edit(
-        "hugespring.toml",
-        "stiffness = 22000.0",
-        "stiffness = 1e300",
     );
     let all_huge = w(
         "allhuge.toml",
@@ -1094,37 +1183,6 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             .replace("stiffness = 250000.0", "stiffness = 1e300")
             .replace("stiffness = 190000.0", "stiffness = 1e300"),
     );
-    let huge_damper = edit(
-        "hugedamper.toml",
-        "slopes = [600.0, 1800.0, 4500.0, 1500.0]",
-        "slopes = [1e300, 1800.0, 4500.0, 1500.0]",
-    );
-    let neg_slope = edit(
-        "negslope.toml",
-        "slopes = [600.0, 1800.0, 4500.0, 1500.0]",
-        "slopes = [-600.0, 1800.0, 4500.0, 1500.0]",
-    );
-    let bad_breaks = edit(
-        "badbreaks.toml",
-        "breakpoints = [-0.1, 0.0, 0.15]",
-        "breakpoints = [0.1, 0.0, 0.15]",
-    );
-    let short_breaks = edit(
-        "shortbreaks.toml",
-        "breakpoints = [-0.1, 0.0, 0.15]",
-        "breakpoints = [-0.1, 0.0]",
-    );
-    let neg_clear = edit("negclear.toml", "clearance = 0.06", "clearance = -0.06");
-    let dup_name = edit("dupname.toml", "name = \"damper\"", "name = \"spring\"");
-    let no_body = edit("nobody.toml", "bottom = \"wheel\"", "bottom = \"axle\"");
-    let no_track = edit("notrack.toml", "road = \"road\"", "road = \"lane\"");
-    let bad_name = edit(
-        "badname.toml",
-        "name = \"spring\"",
-        "name = \"spring coil\"",
-    );
-    let open_string = edit("openstring.toml", "name = \"spring\"", "name = \"spring");
-    let bad_header = edit("badheader.toml", "[[elements]]", "[[elements]");
     let json_trunc = w("trunc.json", r#"{"name": "x", "bodies": [{"name": "#);
     let json_field = w("field.json", r#"{"name": "x", "bodys": []}"#);
     let o = dir.join("out").to_str().unwrap().to_string();
@@ -1143,11 +1201,10 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             &o,
         ])
     };
-    let ride = |extra: &[&str]| {
-        let mut a = s(&[
-            "ride",
-            "--preset",
-            "quarter-car-stops",
+    let ride_on = |car: &[&str], extra: &[&str]| {
+        let mut a = s(&["ride"]);
+        a.extend(s(car));
+        a.extend(s(&[
             "--road",
             "iso8608:C",
             "--speed",
@@ -1156,36 +1213,20 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "10",
             "--out",
             &o,
-        ]);
+        ]));
         a.extend(s(extra));
         a
     };
+    let ride = |extra: &[&str]| ride_on(&["--preset", "quarter-car-stops"], extra);
     // An `--out` of 4.5 kB, below a folder that does not exist.
     let long_out = format!("/nonexistent/{}", "a/".repeat(2300));
-    let cases: Vec<(Vec<String>, u8, &str)> = vec![
-        (sim(&long_name), 1, "elements[0].name"),
-        (sim(&long_type), 1, "`tyre`, `anti-roll-bar`"),
-        (sim(&bad_float), 1, "line 17"),
-        (sim(&unknown), 1, "unknown field `mas`"),
+    let mut cases: Vec<(Vec<String>, u8, &str)> = edits
+        .iter()
+        .map(|&(file, from, to, needle)| (sim(&edit(file, from, to)), 1, needle))
+        .collect();
+    cases.extend([
         (sim(&bad_type), 1, "`dampingthing`"),
-        (sim(&tiny_wheel), 1, "`bodies[1].mass` (line 17)"),
-        (sim(&small_wheel), 1, "bodies[1].mass"),
-        (sim(&nan_mass), 1, "bodies[1].mass"),
-        (sim(&text_mass), 1, "line 17"),
-        (sim(&no_mass), 1, "mass"),
-        (sim(&huge_spring), 1, "times stiffer"),
         (sim(&all_huge), 1, "`elements[0].stiffness` (line 27)"),
-        (sim(&huge_damper), 1, "`elements[1].slopes` (line 34)"),
-        (sim(&neg_slope), 1, "elements[1]"),
-        (sim(&bad_breaks), 1, "elements[1].breakpoints"),
-        (sim(&short_breaks), 1, "elements[1]"),
-        (sim(&neg_clear), 1, "elements[2].clearance"),
-        (sim(&dup_name), 1, "names two elements"),
-        (sim(&no_body), 1, "elements[0].bottom"),
-        (sim(&no_track), 1, "elements[4].road"),
-        (sim(&bad_name), 1, "elements[0].name"),
-        (sim(&open_string), 1, "line"),
-        (sim(&bad_header), 1, "line"),
         (sim(&json_trunc), 1, "trunc.json"),
         (sim(&json_field), 1, "bodys"),
         // The same load, through the other commands.
@@ -1206,19 +1247,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "bodies[1].mass",
         ),
         (
-            s(&[
-                "ride",
-                "--model",
-                &all_huge,
-                "--road",
-                "iso8608:C",
-                "--speed",
-                "20",
-                "--length",
-                "10",
-                "--out",
-                &o,
-            ]),
+            ride_on(&["--model", &all_huge], &[]),
             1,
             "elements[0].stiffness",
         ),
@@ -1254,41 +1283,12 @@ fn model_file_errors_are_one_line_and_name_the_field() {
         (ride(&["--settle", "-1"]), 1, "--settle"),
         // A 4.5 kB output path: named, clipped.
         (
-            s(&[
-                "simulate",
-                "--preset",
-                "paper",
-                "--freq-hz",
-                "2",
-                "--t-end",
-                "1",
-                "--out",
-                &long_out,
-            ]),
+            paper_sim("2", "1", &long_out),
             1,
             "cannot write /nonexistent/a/a/",
         ),
-    ];
-    let before = entries(&dir);
-    for (args, code, needle) in &cases {
-        let o = jounce(args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        let shown: Vec<String> = args.iter().map(|a| io_clip(a)).collect();
-        assert_eq!(o.status.code(), Some(*code as i32), "{shown:?}: {err}");
-        assert!(!err.contains("panicked"), "{shown:?} panicked: {err}");
-        assert_eq!(err.trim_end().lines().count(), 1, "{shown:?}: {err}");
-        assert!(
-            err.contains(needle),
-            "{shown:?}: expected '{needle}' in: {err}"
-        );
-        assert!(!err.contains("VehicleMode"), "{shown:?}: {err}");
-        assert!(
-            err.len() < 700,
-            "{shown:?}: {} characters of message",
-            err.len()
-        );
-        assert_eq!(entries(&dir), before, "{shown:?} left files behind");
-    }
+    ]);
+    assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -1304,19 +1304,8 @@ fn a_file_size_limit_is_an_error_not_a_kill() {
         .arg("ulimit -f 100 && exec \"$@\"")
         .arg("sh")
         .arg(env!("CARGO_BIN_EXE_jounce"))
-        .args([
-            "simulate",
-            "--preset",
-            "paper",
-            "--freq-hz",
-            "2",
-            "--t-end",
-            "100",
-            "--dt",
-            "1e-4",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        .args(paper_sim("2", "100", out.to_str().unwrap()))
+        .args(["--dt", "1e-4"]);
     let o = run_limited(c, Duration::from_secs(60));
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
@@ -1372,17 +1361,11 @@ fn twenty_runs_onto_one_folder() {
     let out = dir.join("o");
     let sim = |freq: usize, force: bool| {
         let mut c = bin();
-        c.args(s(&[
-            "simulate",
-            "--preset",
-            "paper",
-            "--freq-hz",
+        c.args(paper_sim(
             &freq.to_string(),
-            "--t-end",
             "30",
-            "--out",
             &out.display().to_string(),
-        ]));
+        ));
         if force {
             c.arg("--force");
         }
