@@ -244,25 +244,32 @@ impl OutDir {
                     });
                 }
             }
-            let placed = std::fs::rename(&self.tmp, &self.target);
-            if let Err(e) = std::fs::remove_dir_all(&old)
-                && placed.is_ok()
-            {
-                eprintln!(
-                    "warning: the new output is in {}, but the old one could not be removed from {}: {e}",
-                    clip(&self.target.display().to_string()),
-                    clip(&old.display().to_string())
-                );
-            }
-            match placed {
+            match std::fs::rename(&self.tmp, &self.target) {
                 Ok(()) => {
                     self.done = true;
+                    if let Err(e) = std::fs::remove_dir_all(&old) {
+                        eprintln!(
+                            "warning: the new output is in {}, but the old one could not be removed from {}: {e}",
+                            clip(&self.target.display().to_string()),
+                            clip(&old.display().to_string())
+                        );
+                    }
                     return Ok(self.target.clone());
                 }
-                // Another forced run placed its output in the gap; what was moved aside was
-                // older than both, and is gone. Replace that run's output in turn.
-                Err(e) if is_occupied(&e) => continue,
+                // Another forced run placed its complete output in the gap: what was moved
+                // aside is older than both and may go. Replace that run's output in turn.
+                Err(e) if is_occupied(&e) => {
+                    let _ = std::fs::remove_dir_all(&old);
+                    continue;
+                }
+                // Any other failure: put the old output back (nothing is replaced).
                 Err(source) => {
+                    if std::fs::rename(&old, &self.target).is_err() {
+                        eprintln!(
+                            "warning: the old output could not be put back; it is kept in {}",
+                            clip(&old.display().to_string())
+                        );
+                    }
                     return Err(Error::Io {
                         path: self.target.clone(),
                         source,
