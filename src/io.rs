@@ -136,13 +136,23 @@ pub fn one_line(msg: &str) -> String {
 
 /// A whole message cut, at a word boundary, to at most about 1000 characters.
 fn clip_long(s: &str) -> String {
-    const MAX: usize = 1000;
-    if s.chars().count() <= MAX {
+    cut(s, 1000, true)
+}
+
+/// `s` cut to its first `max` characters (back to the last space if `at_word`), with the
+/// full length said; `s` itself when it is no longer.
+fn cut(s: &str, max: usize, at_word: bool) -> String {
+    let count = s.chars().count();
+    if count <= max {
         return s.to_string();
     }
-    let head: String = s.chars().take(MAX).collect();
-    let cut = head.rfind(' ').unwrap_or(head.len());
-    format!("{}... ({} characters)", &head[..cut], s.chars().count())
+    let head: String = s.chars().take(max).collect();
+    let end = if at_word {
+        head.rfind(' ').unwrap_or(head.len())
+    } else {
+        head.len()
+    };
+    format!("{}... ({count} characters)", &head[..end])
 }
 
 /// A number as a message shows it: as typed for ordinary magnitudes, in exponent form for
@@ -157,12 +167,7 @@ pub fn shown_num(v: f64) -> String {
 
 /// At most about 200 characters of user input, for messages.
 pub fn clip(s: &str) -> String {
-    const MAX: usize = 200;
-    if s.chars().count() <= MAX {
-        return s.to_string();
-    }
-    let head: String = s.chars().take(MAX).collect();
-    format!("{head}... ({} characters)", s.chars().count())
+    cut(s, 200, false)
 }
 
 /// Create `path` for buffered writing; the error names the file.

@@ -102,6 +102,8 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> Error + '_ {
 pub struct OutDir {
     target: PathBuf,
     tmp: PathBuf,
+    /// Where `--force` moves the old target aside while the new one is put in place.
+    old: PathBuf,
     done: bool,
     /// Replace a target that holds files (`--force`).
     force: bool,
@@ -165,6 +167,7 @@ impl OutDir {
             .push((tmp.clone(), target.to_path_buf()));
         Ok(OutDir {
             target: target.to_path_buf(),
+            old: parent.join(beside(&name, "old")),
             tmp,
             done: false,
             force,
@@ -210,12 +213,7 @@ impl OutDir {
         /// Forced commits racing each other: each attempt either lands or finds the target
         /// changed by another run; a bound ends a pathological loop with an error.
         const ATTEMPTS: usize = 1000;
-        let name = self
-            .target
-            .file_name()
-            .map(|n| n.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out".into());
-        let old = self.tmp.with_file_name(beside(&name, "old"));
+        let old = self.old.clone();
         for _ in 0..ATTEMPTS {
             // Onto nothing or an empty folder: the rename itself decides, atomically.
             match std::fs::rename(&self.tmp, &self.target) {
