@@ -4,6 +4,7 @@ The quarter car `quarter-car-stops` with its spring at 1e3 ... 1e12 N/m (1.5 Hz,
 rest) against the 50-digit reference of python/tests/test_stiff.py, for the exact integrator
 and RK45 at rtol 1e-13: the worst relative error of the final state and the switch sequence.
 The runs of 0.2 s at 1e11 and 1e12 N/m take the reference about 2 and 6 minutes.
+A switch count in a cell is the integrator's, where its sequence is not the reference's.
 
     python benches/stiff_accuracy.py          # (with the jounce package and mpmath installed)
 """
@@ -18,7 +19,7 @@ import test_stiff as ref  # noqa: E402
 
 import jounce  # noqa: E402
 
-CASES = ref.CASES + [(1e11, 0.2), (1e12, 0.2)]
+CASES = ref.CASES + [(1e12, 0.065), (1e12, 0.2)]
 
 print("| spring [N/m] | run | switches (reference) | exact: error, switches | rk45: error, switches |")
 print("|---|---|---|---|---|")

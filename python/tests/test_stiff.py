@@ -75,14 +75,17 @@ def flow(m, y, dt):
 
 
 def bisect(f, a, b, fa, tol):
-    """A root of f in [a, b] (f(a) has sign fa's, f(b) the other), to tol."""
+    """A root of f in [a, b] (f(a) has sign fa's, f(b) the other), to tol: the bracket's end
+    on f(b)'s side, so that a crossing's state is past the crossing and the next regime does
+    not start on the side it came from (a midpoint on that side logged a pair of switches at
+    one instant, a graze that is not there)."""
     while b - a > tol:
         m = (a + b) / 2
         if (f(m) > 0) == (fa > 0):
             a = m
         else:
             b = m
-    return (a + b) / 2
+    return b
 
 
 def hermite(p0, m0, p1, m1, u):
@@ -167,8 +170,19 @@ def model(k: float) -> jounce.Model:
 
 
 # (spring rate, duration): 0.05 s (no switch but the first; the rate 1e12 logged 5362
-# switches on rounding before the modes were balanced) and 0.2 s at 1e10 (93 switches).
-CASES = [(1e3, 0.05), (1e6, 0.05), (1e9, 0.05), (1e10, 0.05), (1e11, 0.05), (1e12, 0.05), (1e10, 0.2)]
+# switches on rounding before the modes were balanced), 0.2 s at 1e10 (93 switches) and 1e11
+# (295 switches; the exact integrator's state was 2.5e-9 off before the stiff spring's
+# extension became a coordinate of its own, 6e-13 now).
+CASES = [
+    (1e3, 0.05),
+    (1e6, 0.05),
+    (1e9, 0.05),
+    (1e10, 0.05),
+    (1e11, 0.05),
+    (1e12, 0.05),
+    (1e10, 0.2),
+    (1e11, 0.2),
+]
 
 
 @pytest.mark.parametrize("k,t_end", CASES)
@@ -193,3 +207,23 @@ def test_stiff_springs_match_a_50_digit_reference(k, t_end):
         scale = np.abs(final)
         err = np.abs(x - np.array(final)) / scale
         assert err.max() < 1e-9, (name, k, t_end, err)
+
+
+def test_the_stiffest_spring_through_the_start_of_its_chatter():
+    """1e12 N/m to 0.065 s: 472 damper switches in the last 0.01 s, the relative velocity
+    leaving zero by as little as 1.1e-11 m/s (the first excursion). Before the spring's
+    extension was a coordinate of its own the exact integrator's state was 9.3e-10 off here
+    (its relative velocity 1.4e-10 m/s); RK45 at rtol 1e-13 carries 2.8e-11 m/s of error in the
+    relative velocity, more than the shallowest excursions, and misses two switches, so it is
+    not held to this reference."""
+    k, t_end = 1e12, 0.065
+    events, final = reference(k, t_end)
+    assert len(events) > 400
+    s = jounce.simulate(model=model(k), freq_hz=FREQ, t_end=t_end, amplitude=AMP, method="exact")
+    ev = s.events
+    assert list(zip(ev["from"], ev["to"])) == [(a, b) for _, a, b in events]
+    dt = np.abs(ev["t"].to_numpy() - np.array([float(e[0]) for e in events]))
+    assert dt.max() < 1e-7, dt.max()
+    x = s.states[-1]
+    err = np.abs(x - np.array(final)) / np.abs(final)
+    assert err.max() < 1e-9, err

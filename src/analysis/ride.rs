@@ -31,8 +31,8 @@ use crate::integrators::Dopri5;
 use crate::model::declared::Declared;
 use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
 use crate::model::{
-    Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm, LinearGuard,
-    PiecewiseLinear, State,
+    Coordinates, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm,
+    LinearGuard, PiecewiseLinear, State,
 };
 use crate::solve::{Ivp, SaveAt, SolveOptions, solve_observed};
 
@@ -257,6 +257,26 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>
             e: g.e,
             time: g.time,
         }
+    }
+    /// The vehicle's coordinates, the filter states unchanged: `T = diag(T_v, I)`, and the
+    /// filter's input row `row^T A T_v = (row^T T_v) A'_v` taken in them.
+    fn coordinates(&self, mode: S::Mode) -> Option<Coordinates<M>> {
+        let v = self.sys.coordinates(mode)?;
+        let ra = (self.row.transpose() * v.t) * v.matrix;
+        let mut out = Coordinates {
+            t: SMatrix::<f64, M, M>::identity(),
+            t_inv: SMatrix::<f64, M, M>::identity(),
+            matrix: self.matrix(mode),
+        };
+        out.t.fixed_view_mut::<N, N>(0, 0).copy_from(&v.t);
+        out.t_inv.fixed_view_mut::<N, N>(0, 0).copy_from(&v.t_inv);
+        out.matrix.fixed_view_mut::<N, N>(0, 0).copy_from(&v.matrix);
+        for i in 0..M - N {
+            for j in 0..N {
+                out.matrix[(N + i, j)] = self.fb[i] * ra[j];
+            }
+        }
+        Some(out)
     }
 }
 

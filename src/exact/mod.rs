@@ -312,8 +312,12 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
         let label = format!("{mode:?}");
         let a = sys.matrix(mode);
         let forcing = sys.forcing(mode);
+        let coords = sys.coordinates(mode);
         if self.check_model {
             check_consistency(sys, mode, &a, &forcing, &label)?;
+        }
+        if let Some(c) = &coords {
+            check_coordinates(&a, c, &label)?;
         }
         let scan = self.scan;
         // The time scale of a mode: its eigenvalues and forcing, and the time terms of its
@@ -328,8 +332,9 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             .iter()
             .map(|p| p.sol.h_nominal)
             .fold(f64::INFINITY, f64::min);
-        let ms = ModeSolution::with_cache(
+        let ms = ModeSolution::in_coordinates(
             a,
+            coords.as_ref(),
             forcing,
             self.choice,
             move |w| match scan {
@@ -377,6 +382,49 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
         });
         Ok(self.modes.last().expect("just pushed"))
     }
+}
+
+/// Refuse coordinates that do not describe the mode: `T T^-1` must be the identity and
+/// `T A' T^-1` the mode's matrix, each to rounding of the entries it is summed from (`A`
+/// holds its soft entries only to `eps` of the stiff ones in the same row, which is why the
+/// model gave `A'`).
+fn check_coordinates<const N: usize>(
+    a: &nalgebra::SMatrix<f64, N, N>,
+    c: &crate::model::Coordinates<N>,
+    label: &str,
+) -> Result<()> {
+    let abs = |m: &nalgebra::SMatrix<f64, N, N>| m.map(f64::abs);
+    let id = c.t * c.t_inv;
+    let id_scale = abs(&c.t) * abs(&c.t_inv);
+    let back = c.t * c.matrix * c.t_inv;
+    let back_scale = abs(&c.t) * abs(&c.matrix) * abs(&c.t_inv);
+    let tol = 64.0 * N as f64 * f64::EPSILON;
+    for i in 0..N {
+        // rounding is relative to the largest entry of the row it is formed in
+        let row = |m: &nalgebra::SMatrix<f64, N, N>| (0..N).map(|j| m[(i, j)]).fold(0.0, f64::max);
+        let (id_row, back_row) = (row(&id_scale), row(&back_scale).max(row(&abs(a))));
+        for j in 0..N {
+            let want = if i == j { 1.0 } else { 0.0 };
+            // NaN entries fail too
+            let ok_id = (id[(i, j)] - want).abs() <= tol * id_row;
+            let ok_a = (back[(i, j)] - a[(i, j)]).abs() <= tol * back_row;
+            let (bad_id, bad_a) = (!ok_id, !ok_a);
+            if bad_id || bad_a {
+                return Err(Error::InvalidModel {
+                    field: format!("mode {label}"),
+                    why: format!(
+                        "the model's coordinates do not describe the mode ({} at row {i}, column {j})",
+                        if bad_id {
+                            "T T^-1 is not the identity"
+                        } else {
+                            "T A' T^-1 differs from the mode's matrix"
+                        }
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Probe the flow and the guards at a few points and compare with the linear description.
@@ -1015,5 +1063,69 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         let value = lg.c.dot(&x) + lg.d + lg.e * t + h;
         let scale = lg.c.abs().dot(&x.abs()) + lg.d.abs() + (lg.e * t).abs() + h.abs();
         Some((value, lg.rate_at(t, &dx), 64.0 * f64::EPSILON * scale))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_coordinates;
+    use crate::model::Coordinates;
+    use nalgebra::SMatrix;
+
+    /// A quarter car's matrix in relative coordinates `(zb, zb - zw, vb, vb - vw)`.
+    fn car() -> (SMatrix<f64, 4, 4>, Coordinates<4>) {
+        let (mb, mw, k, kt, c) = (400.0, 45.0, 22000.0, 190000.0, 1500.0);
+        #[rustfmt::skip]
+        let a = SMatrix::<f64, 4, 4>::from_row_slice(&[
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            -k / mb, k / mb, -c / mb, c / mb,
+            k / mw, -(k + kt) / mw, c / mw, -c / mw,
+        ]);
+        #[rustfmt::skip]
+        let p = SMatrix::<f64, 4, 4>::from_row_slice(&[
+            1.0, 0.0, 0.0, 0.0,
+            1.0, -1.0, 0.0, 0.0,
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 1.0, -1.0,
+        ]);
+        #[rustfmt::skip]
+        let rel = SMatrix::<f64, 4, 4>::from_row_slice(&[
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            0.0, -k / mb, 0.0, -c / mb,
+            kt / mw, -k / mb - k / mw - kt / mw, 0.0, -c / mb - c / mw,
+        ]);
+        (
+            a,
+            Coordinates {
+                t: p,
+                t_inv: p,
+                matrix: rel,
+            },
+        )
+    }
+
+    /// Coordinates that describe the mode are accepted; a matrix that is not the mode's
+    /// (a tyre rate 1e-6 off), a `T^-1` that is not `T`'s inverse, or a NaN are refused
+    /// naming the mode and what is wrong.
+    #[test]
+    fn coordinates_that_do_not_describe_the_mode_are_refused() {
+        let (a, good) = car();
+        assert!(check_coordinates(&a, &good, "m").is_ok());
+        let mut off = good.clone();
+        off.matrix[(3, 0)] *= 1.0 + 1e-6;
+        let mut inverse = good.clone();
+        inverse.t_inv[(1, 0)] = 0.5;
+        let mut nan = good.clone();
+        nan.matrix[(2, 1)] = f64::NAN;
+        for (c, what) in [
+            (off, "differs from the mode's matrix"),
+            (inverse, "is not the identity"),
+            (nan, "differs from the mode's matrix"),
+        ] {
+            let e = check_coordinates(&a, &c, "m").unwrap_err().to_string();
+            assert!(e.contains("mode m") && e.contains(what), "{e}");
+        }
     }
 }

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use super::input::InputForm;
 use super::scan::{FastGuard, FastMode, InputCert, LADDER, MAX_FAST_TERMS, cexp, weights};
 use crate::error::{Error, Result};
-use crate::model::{Forcing, LinearGuard, State};
+use crate::model::{Coordinates, Forcing, LinearGuard, State};
 
 type C = Complex<f64>;
 
@@ -213,9 +213,17 @@ impl EigenCache {
     fn get_or_insert<const N: usize>(
         &self,
         a: &SMatrix<f64, N, N>,
+        coords: Option<&Coordinates<N>>,
         make: impl FnOnce() -> Result<Eigen<N>>,
     ) -> Result<Arc<Eigen<N>>> {
-        let key: Vec<u64> = a.iter().map(|v| v.to_bits()).collect();
+        let mut key: Vec<u64> = a.iter().map(|v| v.to_bits()).collect();
+        if let Some(c) = coords {
+            key.extend(
+                [c.t, c.t_inv, c.matrix]
+                    .iter()
+                    .flat_map(|m| m.iter().map(|v| v.to_bits())),
+            );
+        }
         let held = self.entries.lock().ok().and_then(|e| {
             e.iter()
                 .find(|(k, _)| *k == key)
@@ -316,6 +324,22 @@ pub(crate) fn expm(m: &DMatrix<f64>) -> DMatrix<f64> {
     e
 }
 
+/// `exp(A h)` of a mode's matrix: [`expm`] of `A h`, or with coordinates `x = T y` of the
+/// matrix `A' = T^-1 A T` the model assembled in them, `T exp(A' h) T^-1`.
+fn expm_mode<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    coords: Option<&Coordinates<N>>,
+    h: f64,
+) -> SMatrix<f64, N, N> {
+    let m = coords.map_or(a, |c| &c.matrix);
+    let e = expm(&DMatrix::from_fn(N, N, |i, j| m[(i, j)] * h));
+    let e = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
+    match coords {
+        Some(c) => c.t * e * c.t_inv,
+        None => e,
+    }
+}
+
 /// What [`ModeSolution::new`] takes from a matrix's eigendecomposition.
 #[derive(Debug)]
 struct Eigen<const N: usize> {
@@ -329,12 +353,15 @@ struct Eigen<const N: usize> {
 }
 
 impl<const N: usize> Eigen<N> {
-    fn of(a: &SMatrix<f64, N, N>, label: &str) -> Result<Self> {
+    fn of(a: &SMatrix<f64, N, N>, coords: Option<&Coordinates<N>>, label: &str) -> Result<Self> {
         // Decompose the balanced matrix B = D^-1 A D: a stiff mode's matrix has entries of
         // very different sizes (k/m beside 1), and an unbalanced decomposition's backward
         // error, eps |A|, swamps the slow eigenvalues. D holds powers of two, so V = D W
         // (W the eigenvectors of B) and V^-1 = W^-1 D^-1 carry no rounding of their own.
-        let (b, d) = balance(a);
+        // With the model's coordinates x = T y, A is replaced by the matrix assembled in
+        // them, A' = T^-1 A T, which holds the soft rates the rounded A lost beside the stiff
+        // ones: V = T D W and V^-1 = W^-1 D^-1 T^-1.
+        let (b, d) = balance(coords.map_or(a, |c| &c.matrix));
         let fa = faer::Mat::<f64>::from_fn(N, N, |i, j| b[(i, j)]);
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
@@ -347,8 +374,12 @@ impl<const N: usize> Eigen<N> {
             eigenvalues = lambda.iter().copied().collect();
             let w = SMatrix::<C, N, N>::from_fn(|i, j| u[(i, j)]);
             if let Some(winv) = w.try_inverse() {
-                let v = SMatrix::<C, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
-                let vinv = SMatrix::<C, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
+                let mut v = SMatrix::<C, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
+                let mut vinv = SMatrix::<C, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
+                if let Some(c) = coords {
+                    v = c.t.map(|x| C::new(x, 0.0)) * v;
+                    vinv *= c.t_inv.map(|x| C::new(x, 0.0));
+                }
                 // The condition of V itself, not of W: the modal sum is formed in the
                 // state's own coordinates, where nearly repeated eigenvalues make nearly
                 // parallel columns whatever the balancing did for the decomposition.
@@ -399,6 +430,23 @@ impl<const N: usize> ModeSolution<N> {
         label: &str,
         cache: Option<&EigenCache>,
     ) -> Result<Self> {
+        Self::in_coordinates(a, None, forcing, choice, scan, label, cache)
+    }
+
+    /// [`ModeSolution::with_cache`] with the model's coordinates of the mode
+    /// ([`PiecewiseLinear::coordinates`](crate::model::PiecewiseLinear::coordinates)): the
+    /// eigendecomposition and the propagator of the modal formulation are taken of the
+    /// matrix assembled in them (the augmented formulation and a piecewise-polynomial
+    /// forcing's part still work on `a`).
+    pub fn in_coordinates(
+        a: SMatrix<f64, N, N>,
+        coords: Option<&Coordinates<N>>,
+        forcing: Forcing<N>,
+        choice: FormulationChoice,
+        scan: impl Fn(f64) -> f64,
+        label: &str,
+        cache: Option<&EigenCache>,
+    ) -> Result<Self> {
         let forcing_finite = forcing.terms.iter().all(|t| {
             t.rate.re.is_finite()
                 && t.rate.im.is_finite()
@@ -425,8 +473,8 @@ impl<const N: usize> ModeSolution<N> {
             (Some(f), r)
         };
         let eig = match cache {
-            Some(c) => c.get_or_insert(&a, || Eigen::of(&a, label))?,
-            None => Arc::new(Eigen::of(&a, label)?),
+            Some(c) => c.get_or_insert(&a, coords, || Eigen::of(&a, coords, label))?,
+            None => Arc::new(Eigen::of(&a, coords, label)?),
         };
         let eigenvalues = eig.eigenvalues.clone();
         let modal = eig.modal;
@@ -560,8 +608,7 @@ impl<const N: usize> ModeSolution<N> {
                 // V exp(Lambda h) V^-1, whose rounding grows with the eigenvector matrix's
                 // condition (measured against a 40-digit exponential: 1.2e-13 relative per
                 // step for a quarter car with a 1e11 N/m spring).
-                let e = expm(&DMatrix::from_fn(N, N, |i, j| a[(i, j)] * h_nominal));
-                ms.phi_h = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
+                ms.phi_h = expm_mode(&a, coords, h_nominal);
             }
             Form::Augmented(g) => {
                 ms.aug_h = Some(expm(&(&g.m * h_nominal)));

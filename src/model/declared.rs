@@ -52,7 +52,7 @@ use std::sync::{Arc, OnceLock};
 
 use nalgebra::SMatrix;
 
-use super::pwl::{Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
+use super::pwl::{Coordinates, Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
 use super::{Direction, EventAction, HybridSystem, State};
 use crate::error::{Error, Result};
 
@@ -160,6 +160,11 @@ pub trait Declare<const N: usize>: Send + Sync {
     fn guard_name(&self, guard: usize) -> String;
     /// The description of `mode`.
     fn declare(&self, mode: Self::Mode) -> ModeSpec<Self::Mode, N>;
+    /// `mode`'s matrix in coordinates that hold it more accurately
+    /// ([`PiecewiseLinear::coordinates`]); `None` by default.
+    fn coordinates(&self, _mode: Self::Mode) -> Option<Coordinates<N>> {
+        None
+    }
 }
 
 /// The mode data as kept: guards indexed by id.
@@ -391,6 +396,9 @@ impl<D: Declare<N>, const N: usize> PiecewiseLinear<N> for Declared<D, N> {
             || LinearGuard::affine(State::<N>::zeros(), 1.0),
             |g| g.guard.clone(),
         )
+    }
+    fn coordinates(&self, mode: D::Mode) -> Option<Coordinates<N>> {
+        self.decl.coordinates(mode)
     }
 }
 

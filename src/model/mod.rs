@@ -23,7 +23,7 @@ pub mod vehicle;
 pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition};
 pub use profile::Profile;
 pub use pwl::{
-    ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,
+    Coordinates, ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,
     pwl_departure_sign, pwl_next_breakpoint,
 };
 pub use quarter_car::{DamperMode, QuarterCar, QuarterCarParams};

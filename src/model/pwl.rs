@@ -396,6 +396,34 @@ pub trait PiecewiseLinear<const N: usize>: HybridSystem<N> {
     fn forcing(&self, mode: Self::Mode) -> Forcing<N>;
     /// Guard `guard` of `mode` as a linear function.
     fn linear_guard(&self, mode: Self::Mode, guard: usize) -> LinearGuard<N>;
+    /// Coordinates in which `mode`'s matrix is known more accurately than
+    /// [`matrix`](Self::matrix) holds it, or `None` (the default) to work in the state's own.
+    ///
+    /// A model whose stiffnesses differ by many orders of magnitude rounds the soft ones
+    /// into the stiff ones when it sums them into one entry of `A_m` (a 1e12 N/m spring
+    /// beside a 190 kN/m tyre keeps the tyre's rate to 1e-9); assembled in coordinates that
+    /// hold the stiff element's extension as a state of its own, the same matrix has no such
+    /// sum. The exact integrator decomposes that matrix instead (see [`Coordinates`]).
+    fn coordinates(&self, _mode: Self::Mode) -> Option<Coordinates<N>> {
+        None
+    }
+}
+
+/// A change of coordinates `x = T y` and a mode's matrix in them, `T^-1 A_m T`, assembled
+/// from the model's own laws rather than from the rounded `A_m`
+/// ([`PiecewiseLinear::coordinates`]).
+///
+/// `T` and `T^-1` should be exact (small integers and the model's own lever arms), so that
+/// moving between the coordinates rounds no more than the state's own representation. The
+/// exact integrator checks on first use that `T · matrix · T^-1` is `A_m` to rounding.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Coordinates<const N: usize> {
+    /// `T`: the state from the new coordinates, `x = T y`.
+    pub t: SMatrix<f64, N, N>,
+    /// `T^-1`: the new coordinates from the state, `y = T^-1 x`.
+    pub t_inv: SMatrix<f64, N, N>,
+    /// The mode's matrix in the new coordinates, `T^-1 A_m T`.
+    pub matrix: SMatrix<f64, N, N>,
 }
 
 /// The first knot after `t` of the piecewise-polynomial terms of `mode`'s forcing and of its

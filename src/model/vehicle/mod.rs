@@ -43,8 +43,11 @@
 
 pub mod file;
 pub mod presets;
+mod relative;
 pub mod road;
 pub mod spec;
+
+pub use relative::RELATIVE_STIFFNESS;
 
 use road::TrackInput;
 pub use road::{HarmonicRoad, MAX_ROAD_HARMONICS, Road, Surface};
@@ -54,7 +57,7 @@ pub use spec::{BodySpec, ElementKind, ElementSpec, STANDARD_GRAVITY, TrackSpec, 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
 use super::declared::{Declare, Declared, GuardSpec, ModeSpec, Transition};
-use super::pwl::{CVector, ExpPolyTerm, Forcing, LinearGuard, TimeFunction};
+use super::pwl::{CVector, Coordinates, ExpPolyTerm, Forcing, LinearGuard, TimeFunction};
 use super::{Direction, State};
 use crate::error::{Error, Result};
 use crate::io::shown_num as num;
@@ -131,15 +134,20 @@ pub struct Vehicle<const N: usize> {
     q_static: Vec<f64>,
     /// Per body: its (heave, pitch, roll) degree-of-freedom indices.
     body_dofs: Vec<(usize, Option<usize>, Option<usize>)>,
+    /// Coordinates holding the stiff elements' extensions, when the vehicle has any.
+    relative: Option<relative::Relative>,
 }
 
 /// Largest ratio of two element stiffnesses in one vehicle. The state-space matrix holds a
 /// soft element's rate beside a stiff one's only to about `eps * ratio` of itself (the
 /// entries of the stiff element cancel in the soft one's direction); beyond 1e12 that is
-/// 2e-4, and the response of the soft element is no longer what was asked for. Measured
-/// below it against a 50-digit reference (a quarter car, spring rate over tyre rate 5e6):
-/// states within 5e-11 over 0.05 s, 1e-8 over 0.2 s with 917 of the 931 damper switches
-/// (README, *Accuracy limits*).
+/// 2e-4, and the response of the soft element is no longer what was asked for. The exact
+/// integrator works around it for stiff elements between bodies (their extensions become
+/// coordinates, [`RELATIVE_STIFFNESS`]), but the model's own right-hand side, which RK45
+/// integrates, and every output are formed in the state's coordinates. Measured below it
+/// against a 50-digit reference (a quarter car, spring rate over tyre rate 5e6, README
+/// *Accuracy limits*): the exact integrator's state within 3e-13 after 0.2 s, with the
+/// reference's switch sequence over the first 0.065 s (472 damper switches).
 pub const MAX_STIFFNESS_RATIO: f64 = 1e12;
 
 /// Fastest rate of motion a model may have \[1/s\]: `sqrt(k j^2 / m)` and `c j^2 / m` of every
@@ -572,10 +580,22 @@ impl<const N: usize> Vehicle<N> {
                 }
             }
         }
-        // Static equilibrium under gravity, all elements nominal.
+        // Static equilibrium under gravity, all elements nominal: P^T K P r = P^T g in the
+        // stiff elements' relative coordinates (q = P r, each element's deflection w . r with
+        // w = P^T j), so that a stiff element's static deflection is not a difference of two
+        // nearly equal displacements; P = I without stiff elements.
+        let relative = relative::Relative::of(&elements, &mass);
+        let rows: Vec<DVector<f64>> = elements
+            .iter()
+            .map(|e| {
+                relative
+                    .as_ref()
+                    .map_or_else(|| e.j.clone(), |r| r.row(&e.j))
+            })
+            .collect();
         let mut k = DMatrix::<f64>::zeros(n, n);
-        for e in &elements {
-            k += e.laws[e.nominal].k * &e.j * e.j.transpose();
+        for (e, w) in elements.iter().zip(&rows) {
+            k += e.laws[e.nominal].k * w * w.transpose();
         }
         let mut g = DVector::<f64>::zeros(n);
         for (i, d) in dof_names.iter().enumerate() {
@@ -583,7 +603,10 @@ impl<const N: usize> Vehicle<N> {
                 g[i] = -spec.gravity * mass[i];
             }
         }
-        let q_static = if spec.gravity == 0.0 {
+        if let Some(r) = &relative {
+            g = r.row(&g);
+        }
+        let r_static = if spec.gravity == 0.0 {
             DVector::zeros(n)
         } else {
             k.clone().lu().solve(&g).filter(|q| q.iter().all(|v| v.is_finite())).ok_or_else(|| {
@@ -593,9 +616,12 @@ impl<const N: usize> Vehicle<N> {
                 )
             })?
         };
-        for (i, e) in elements.iter_mut().enumerate() {
+        let q_static = relative
+            .as_ref()
+            .map_or_else(|| r_static.clone(), |r| r.state(&r_static));
+        for (i, (e, w)) in elements.iter_mut().zip(&rows).enumerate() {
             let law = e.laws[e.nominal];
-            e.f0 = law.k * e.j.dot(&q_static) + law.f;
+            e.f0 = law.k * w.dot(&r_static) + law.f;
             if e.kind == ElementKind::Tyre && e.laws.len() == 2 {
                 let kt = law.k;
                 let s0 = -e.f0 / kt;
@@ -642,6 +668,7 @@ impl<const N: usize> Vehicle<N> {
             }
         }
         Ok(Vehicle {
+            relative,
             spec: spec.clone(),
             road,
             dof_names,
@@ -840,6 +867,18 @@ impl<const N: usize> Vehicle<N> {
             }
         }
         (bz, bzd)
+    }
+
+    /// The elements whose extension is a coordinate of its own in the matrices the exact
+    /// integrator decomposes (those [`RELATIVE_STIFFNESS`] times stiffer than the softest
+    /// element, stiffest first; see [`PiecewiseLinear::coordinates`]), by index. Empty for a
+    /// vehicle without stiff elements, whose matrices are the state's own.
+    ///
+    /// [`PiecewiseLinear::coordinates`]: crate::model::PiecewiseLinear::coordinates
+    pub fn relative_elements(&self) -> Vec<usize> {
+        self.relative
+            .as_ref()
+            .map_or_else(Vec::new, |r| r.pivots.iter().map(|&(e, _)| e).collect())
     }
 
     /// The kind of element `element`.
@@ -1329,6 +1368,11 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
             forcing,
             guards,
         }
+    }
+
+    fn coordinates(&self, mode: VehicleMode) -> Option<Coordinates<N>> {
+        let rel = self.relative.as_ref()?;
+        Some(rel.coordinates(&self.elements, &self.mass, mode))
     }
 }
 
