@@ -212,7 +212,7 @@ where
     };
     // One integrator for every period: each mode's closed form (eigendecomposition,
     // propagators) is built once per search, not once per period; the numbers are those of a
-    // fresh integrator (tests/vehicle.rs checks it bit for bit).
+    // fresh integrator (tests/suite/vehicle.rs checks it bit for bit).
     let mut one =
         |x: State<N>, mode: S::Mode, opts: &SolveOptions| -> Result<Solution<S::Mode, N>> {
             let ivp = Ivp {
