@@ -113,6 +113,13 @@ struct Element {
     breakpoints: Vec<f64>,
 }
 
+impl Element {
+    /// The largest stiffness of any of its regimes \[N/m\].
+    fn stiffness(&self) -> f64 {
+        self.laws.iter().map(|l| l.k.abs()).fold(0.0, f64::max)
+    }
+}
+
 /// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
 /// dimension, twice the degrees of freedom ([`VehicleSpec::state_dim`]).
 #[derive(Debug, Clone)]
@@ -519,7 +526,7 @@ impl<const N: usize> Vehicle<N> {
         }
         // Stiffnesses so far apart that f64 cannot hold them in one state-space matrix:
         // the soft element's rate is a small difference of the stiff one's entries.
-        let rate = |e: &Element| e.laws.iter().map(|l| l.k.abs()).fold(0.0, f64::max);
+        let rate = Element::stiffness;
         let stiff =
             (0..elements.len()).max_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
         let soft = (0..elements.len())

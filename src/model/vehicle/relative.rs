@@ -49,7 +49,7 @@ impl Relative {
     /// element with no pivot keeps the coordinates as they are.
     pub(super) fn of(elements: &[Element], mass: &[f64]) -> Option<Self> {
         let n = mass.len();
-        let rate = |e: &Element| e.laws.iter().map(|l| l.k.abs()).fold(0.0, f64::max);
+        let rate = Element::stiffness;
         let softest = elements
             .iter()
             .map(rate)
