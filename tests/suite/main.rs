@@ -1,8 +1,9 @@
 //! The integration tests, one module per subject, in one test binary: each binary is linked
-//! with whole-program optimisation under `cargo test --release`, and one link instead of one
-//! per subject saves most of the suite's build. The tests that change process-wide state (the
-//! cancel flag) or end the process (the fuzzers' watchdog) keep binaries of their own
-//! (`tests/cancel.rs`, `tests/config_fuzz.rs`, `tests/model_fuzz.rs`).
+//! with whole-program optimisation under `cargo test --release`, so there is one such link
+//! instead of one per subject (a small saving on two cores, where the links ran two at a
+//! time). The tests that change process-wide state (the cancel flag) or end the process (the
+//! fuzzers' watchdog) keep binaries of their own (`tests/cancel.rs`, `tests/config_fuzz.rs`,
+//! `tests/model_fuzz.rs`).
 
 mod cli;
 mod departure;
