@@ -232,21 +232,26 @@ def test_stiff_springs_match_a_50_digit_reference(k, t_end):
         assert err.max() < 1e-9, (name, k, t_end, err)
 
 
-def test_the_stiffest_spring_through_the_start_of_its_chatter():
-    """1e12 N/m to 0.065 s: 472 damper switches in the last 0.01 s, the relative velocity
-    leaving zero by as little as 1.1e-11 m/s (the first excursion). Before the spring's
-    extension was a coordinate of its own the exact integrator's state was 9.3e-10 off here
-    (its relative velocity 1.4e-10 m/s); RK45 at rtol 1e-13 carries 2.8e-11 m/s of error in the
-    relative velocity, more than the shallowest excursions, and misses two switches, so it is
-    not held to this reference."""
-    k, t_end = 1e12, 0.065
+def test_the_stiffest_spring_through_its_whole_chatter():
+    """1e12 N/m to 0.075 s: the 929 damper switches of the chatter (0.0556 to 0.0741 s), the
+    relative velocity leaving zero by as little as 1.1e-11 m/s (the first excursion) and
+    3.8e-11 m/s (the last). Before the spring's extension was a coordinate of its own the
+    exact integrator's state was 9.3e-10 off at 0.065 s; before that coordinate was handed
+    from mode to mode at the switches (instead of formed again from the two displacements,
+    adding about 1e-13 m/s to the relative velocity at each), the last dips came out 6e-11
+    m/s too deep, their switches up to 2.6e-7 s late and one dip too many (931 switches).
+    RK45 at rtol 1e-13 carries 2.8e-11 m/s of error in the relative velocity, more than the
+    shallowest excursions, and misses switches, so it is not held to this reference."""
+    k, t_end = 1e12, 0.075
     events, final = reference(k, t_end)
-    assert len(events) > 400
+    assert len(events) > 900
     s = jounce.simulate(model=model(k), freq_hz=FREQ, t_end=t_end, amplitude=AMP, method="exact")
     ev = s.events
     assert list(zip(ev["from"], ev["to"])) == [(a, b) for _, a, b in events]
     dt = np.abs(ev["t"].to_numpy() - np.array([float(e[0]) for e in events]))
-    assert dt.max() < 1e-7, dt.max()
+    # measured 3.7e-11 s at the shallowest dips, where the relative velocity crosses zero at
+    # 1e-4 m/s^2
+    assert dt.max() < 1e-9, dt.max()
     x = s.states[-1]
     err = np.abs(x - np.array(final)) / np.abs(final)
     assert err.max() < 1e-9, err

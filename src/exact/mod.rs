@@ -521,13 +521,20 @@ where
                 prepared.cert.clone(),
             ),
         };
+        let carried = match &next {
+            Next::Fast(fm) => self.carried(fm, t, &x, why),
+            Next::Closed(..) => None,
+        };
         self.h_nominal = Some(h_nominal);
         self.t = t;
         self.x = x;
         let (ms, guards, cert) = match next {
             Next::Closed(ms, guards, cert) => (ms, guards, cert),
             Next::Fast(fm) => {
-                self.point = fm.point(t, &x);
+                self.point = match carried {
+                    Some(y) => fm.point_y(t, &y),
+                    None => fm.point(t, &x),
+                };
                 self.anchor = (t, self.point);
                 self.age = 0;
                 self.dense = ExactDense::fast(fm, t, 0.0, (x, x), self.point, true);
@@ -626,6 +633,37 @@ where
 }
 
 impl<M, const N: usize> Exact<M, N> {
+    /// At a mode switch between two modes of the certified scan kept in the same coordinates
+    /// `x = T y` (a model with a stiff element, see
+    /// [`PiecewiseLinear::coordinates`]): the state at the switch `(t, x)` in those
+    /// coordinates, from the last step's closed form, so that the new mode starts from it and
+    /// not from `T^-1 x`. A stiff element's extension is a coordinate of `y`; formed again
+    /// from the two displacements of `x` it would carry their rounding (`eps` of a
+    /// displacement, about 1e-13 m/s of the relative velocity of a 1e12 N/m spring through
+    /// its mode) into every mode switch. `None` (start from `x`) for another restart, other
+    /// coordinates, or a state that is not the step's at `t` (to `1e-12` of its size).
+    fn carried(&self, fm: &FastMode<N>, t: f64, x: &State<N>, why: Restart) -> Option<State<N>> {
+        let (tm, _) = fm.coordinates()?;
+        let step = self
+            .dense
+            .fast
+            .as_ref()
+            .filter(|_| why == Restart::Switch && self.fast)?;
+        let (t_old, _) = step.mode.coordinates().filter(|(t_old, _)| t_old == tm)?;
+        let (t0, h) = (self.dense.t0, self.dense.h);
+        let p = if t == self.t {
+            self.point
+        } else if t >= t0 && t <= t0 + h {
+            step.mode.advance(&step.p0, t - t0)
+        } else {
+            return None;
+        };
+        let y = step.mode.state_y(&p);
+        let scale = x.amax();
+        let same = (t_old * y - x).amax() <= 1e-12 * scale;
+        same.then_some(y)
+    }
+
     /// One scan step of a mode with a piecewise-polynomial forcing: at most the nominal step,
     /// ending on the next knot (evaluated there from the left), and with the certificate (a
     /// mode in modal form) no longer than the stretch over which every watched guard provably

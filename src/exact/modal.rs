@@ -55,6 +55,9 @@ struct Term<const N: usize> {
     /// The forcing's own coefficient: f = Re(beta t^p e^{mu t}).
     b_re: State<N>,
     b_im: State<N>,
+    /// With the model's coordinates: `c_0` in them, `T^-1 c_0` formed from the modal
+    /// coordinates (see [`ModalY`]).
+    y0: Option<(State<N>, State<N>)>,
 }
 
 impl<const N: usize> Term<N> {
@@ -86,6 +89,8 @@ struct Modal<const N: usize> {
     v_im: SMatrix<f64, N, N>,
     vinv: SMatrix<C, N, N>,
     terms: Vec<Term<N>>,
+    /// The eigenvectors in the model's coordinates, when it gave them.
+    y: Option<ModalY<N>>,
 }
 
 /// What evaluating the modal form inside one step needs, computed once per step on demand:
@@ -340,6 +345,20 @@ fn expm_mode<const N: usize>(
     }
 }
 
+/// The modal form in the model's coordinates `x = T y`
+/// ([`PiecewiseLinear::coordinates`](crate::model::PiecewiseLinear::coordinates)): the
+/// eigenvectors `V_y = D W` and their inverse there. The certified scan keeps its points in
+/// these coordinates, so that a stiff element's extension, a coordinate of its own, is not
+/// formed again as a difference of two large displacements (rounded to `eps` of them) at
+/// every mode switch.
+#[derive(Debug, Clone)]
+pub(crate) struct ModalY<const N: usize> {
+    pub(crate) t: SMatrix<f64, N, N>,
+    pub(crate) t_inv: SMatrix<f64, N, N>,
+    pub(crate) v: SMatrix<C, N, N>,
+    pub(crate) vinv: SMatrix<C, N, N>,
+}
+
 /// What [`ModeSolution::new`] takes from a matrix's eigendecomposition.
 #[derive(Debug)]
 struct Eigen<const N: usize> {
@@ -348,6 +367,9 @@ struct Eigen<const N: usize> {
     /// Eigenvalues, eigenvectors and their inverse, when the decomposition succeeded and the
     /// eigenvector matrix is invertible.
     modal: Option<(SVector<C, N>, SMatrix<C, N, N>, SMatrix<C, N, N>)>,
+    /// With the model's coordinates `x = T y`: the eigenvectors in them, `D W`, their
+    /// inverse `W^-1 D^-1`, and `T`, `T^-1` (see [`ModalY`]).
+    modal_y: Option<ModalY<N>>,
     /// Condition number of the eigenvector matrix (infinite without one).
     condition: f64,
 }
@@ -366,6 +388,7 @@ impl<const N: usize> Eigen<N> {
         let eig = fa.eigen().ok();
         let mut eigenvalues = Vec::new();
         let mut modal = None;
+        let mut modal_y = None;
         let mut condition = f64::INFINITY;
         if let Some(eig) = &eig {
             let s = eig.S().column_vector();
@@ -377,6 +400,12 @@ impl<const N: usize> Eigen<N> {
                 let mut v = SMatrix::<C, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
                 let mut vinv = SMatrix::<C, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
                 if let Some(c) = coords {
+                    modal_y = Some(ModalY {
+                        t: c.t,
+                        t_inv: c.t_inv,
+                        v,
+                        vinv,
+                    });
                     v = c.t.map(|x| C::new(x, 0.0)) * v;
                     vinv *= c.t_inv.map(|x| C::new(x, 0.0));
                 }
@@ -402,6 +431,7 @@ impl<const N: usize> Eigen<N> {
         Ok(Eigen {
             eigenvalues,
             modal,
+            modal_y,
             condition,
         })
     }
@@ -478,6 +508,7 @@ impl<const N: usize> ModeSolution<N> {
         };
         let eigenvalues = eig.eigenvalues.clone();
         let modal = eig.modal;
+        let modal_y = eig.modal_y.clone();
         let condition = eig.condition;
         let a_norm = a.norm();
         let resonant = rest.terms.iter().any(|term| {
@@ -515,7 +546,8 @@ impl<const N: usize> ModeSolution<N> {
             let mut terms = Vec::new();
             for term in &rest.terms {
                 let mu = term.rate;
-                // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally.
+                // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally (the modal
+                // coordinates of c_q).
                 let solve = |rhs: &SVector<C, N>| -> Option<SVector<C, N>> {
                     let y = vinv * rhs;
                     let mut z = y;
@@ -526,10 +558,11 @@ impl<const N: usize> ModeSolution<N> {
                         }
                         z[k] = y[k] / d;
                     }
-                    Some(v * z)
+                    Some(z)
                 };
                 let p = term.power as usize;
                 let mut cs = vec![SVector::<C, N>::zeros(); p + 1];
+                let mut y0 = None;
                 for q in (0..=p).rev() {
                     let mut rhs = if q == p {
                         term.coeff
@@ -539,10 +572,17 @@ impl<const N: usize> ModeSolution<N> {
                     if q < p {
                         rhs -= cs[q + 1] * C::new((q + 1) as f64, 0.0);
                     }
-                    cs[q] = solve(&rhs).ok_or_else(|| Error::LinearAlgebra {
+                    let z = solve(&rhs).ok_or_else(|| Error::LinearAlgebra {
                         mode: label.into(),
                         what: "the forcing is exactly resonant with an eigenvalue; use the augmented formulation",
                     })?;
+                    cs[q] = v * z;
+                    if q == 0
+                        && let Some(my) = &modal_y
+                    {
+                        let c = my.v * z;
+                        y0 = Some((c.map(|z| z.re), c.map(|z| z.im)));
+                    }
                 }
                 terms.push(Term {
                     mu,
@@ -552,6 +592,7 @@ impl<const N: usize> ModeSolution<N> {
                     c_im: cs.iter().map(|c| c.map(|z| z.im)).collect(),
                     b_re: term.coeff.map(|z| z.re),
                     b_im: term.coeff.map(|z| z.im),
+                    y0,
                 });
             }
             let mut conj_of = [usize::MAX; N];
@@ -574,6 +615,7 @@ impl<const N: usize> ModeSolution<N> {
                 v_im: v.map(|z| z.im),
                 vinv,
                 terms,
+                y: modal_y,
             })
         } else {
             Form::Augmented(Augmented::new(&a, &rest))
@@ -958,7 +1000,7 @@ impl<const N: usize> ModeSolution<N> {
                 input: g.time.input.clone(),
             })
             .collect();
-        let modal = |b: &State<N>| fm.vinv * b.map(|v| C::new(v, 0.0));
+        let modal = |b: &State<N>| fm.modal_of(b);
         let inputs = (self.forcing.input.iter())
             .map(|i| (i.signal.clone(), i.order, modal(&i.coeff)))
             .collect();
@@ -1010,18 +1052,34 @@ impl<const N: usize> ModeSolution<N> {
         let mut mu = [zero; MAX_FAST_TERMS];
         let mut c_re = [State::<N>::zeros(); MAX_FAST_TERMS];
         let mut c_im = [State::<N>::zeros(); MAX_FAST_TERMS];
+        // In the model's coordinates when it gave them (see `ModalY`): the points, the
+        // particular solution and the guards' projections are all taken there.
+        let y =
+            m.y.as_ref()
+                .filter(|_| m.terms.iter().all(|t| t.y0.is_some()));
         for (j, t) in m.terms.iter().enumerate() {
             mu[j] = t.mu;
-            c_re[j] = t.c_re[0];
-            c_im[j] = t.c_im[0];
+            (c_re[j], c_im[j]) = match (y, t.y0) {
+                (Some(_), Some(y0)) => y0,
+                _ => (t.c_re[0], t.c_im[0]),
+            };
         }
+        let (v_re, v_im, vinv) = match y {
+            Some(y) => (y.v.map(|z| z.re), y.v.map(|z| z.im), y.vinv),
+            None => (m.v_re, m.v_im, m.vinv),
+        };
         // A guard's own time terms (a road height under a tyre) join the forcing term of the
         // same rate, or come in as terms with no particular solution of their own.
         let mut fast_guards = Vec::with_capacity(guards.len());
         for (id, g) in guards {
+            // The guard's row in the points' coordinates: c^T T.
+            let gc = match y {
+                Some(y) => y.t.transpose() * g.c,
+                None => g.c,
+            };
             let mut cc = [zero; MAX_FAST_TERMS];
             for j in 0..n_terms {
-                cc[j] = C::new(c_re[j].dot(&g.c), c_im[j].dot(&g.c));
+                cc[j] = C::new(c_re[j].dot(&gc), c_im[j].dot(&gc));
             }
             let (mut d, mut e) = (g.d, g.e);
             for term in &g.time.terms {
@@ -1050,8 +1108,8 @@ impl<const N: usize> ModeSolution<N> {
             }
             let mut cv = [zero; N];
             for k in 0..N {
-                let col_re = m.v_re.column(k).dot(&g.c);
-                let col_im = m.v_im.column(k).dot(&g.c);
+                let col_re = v_re.column(k).dot(&gc);
+                let col_im = v_im.column(k).dot(&gc);
                 cv[k] = C::new(col_re, col_im) * mult[k];
             }
             fast_guards.push(FastGuard {
@@ -1084,11 +1142,12 @@ impl<const N: usize> ModeSolution<N> {
         Some(FastMode {
             lambda,
             mult,
-            v_re: m.v_re,
-            v_im: m.v_im,
-            vinv: m.vinv,
-            vinv_re: m.vinv.map(|c| c.re),
-            vinv_im: m.vinv.map(|c| c.im),
+            v_re,
+            v_im,
+            vinv,
+            vinv_re: vinv.map(|c| c.re),
+            vinv_im: vinv.map(|c| c.im),
+            coords: y.map(|y| (y.t, y.t_inv)),
             n_terms,
             mu,
             c_re,

@@ -326,6 +326,10 @@ pub(crate) struct FastMode<const N: usize> {
     /// from two real products.
     pub(crate) vinv_re: nalgebra::SMatrix<f64, N, N>,
     pub(crate) vinv_im: nalgebra::SMatrix<f64, N, N>,
+    /// `(T, T^-1)` when the model gave coordinates `x = T y` for the mode: `v_re`, `v_im`,
+    /// `vinv` and the particular solution `c_re`, `c_im` are then in `y` (see
+    /// [`ModalY`](crate::exact::modal::ModalY)), and a state is `T` times their sum.
+    pub(crate) coords: Option<(nalgebra::SMatrix<f64, N, N>, nalgebra::SMatrix<f64, N, N>)>,
     pub(crate) n_terms: usize,
     pub(crate) mu: [C; MAX_FAST_TERMS],
     /// Particular solution `Re(c_j e^{mu_j t})`, split.
@@ -485,6 +489,30 @@ impl<const N: usize> FastMode<N> {
 
     /// The point at `(t, x)`.
     pub(crate) fn point(&self, t: f64, x: &crate::model::State<N>) -> FastPoint<N> {
+        match &self.coords {
+            Some((_, t_inv)) => self.point_y(t, &(t_inv * x)),
+            None => self.point_y(t, x),
+        }
+    }
+
+    /// The modal coordinates of a vector of the state's space, `V^-1 b`.
+    pub(crate) fn modal_of(&self, b: &crate::model::State<N>) -> nalgebra::SVector<C, N> {
+        match &self.coords {
+            Some((_, t_inv)) => self.vinv * (t_inv * b).map(|v| C::new(v, 0.0)),
+            None => self.vinv * b.map(|v| C::new(v, 0.0)),
+        }
+    }
+
+    /// The coordinates `(T, T^-1)` the points are kept in, if the model gave them.
+    pub(crate) fn coordinates(
+        &self,
+    ) -> Option<&(nalgebra::SMatrix<f64, N, N>, nalgebra::SMatrix<f64, N, N>)> {
+        self.coords.as_ref()
+    }
+
+    /// The point at `(t, y)`, `y` in the points' coordinates (the state itself when the model
+    /// gave none).
+    pub(crate) fn point_y(&self, t: f64, x: &crate::model::State<N>) -> FastPoint<N> {
         let mut ph = [C::new(0.0, 0.0); MAX_FAST_TERMS];
         let mut xp = crate::model::State::<N>::zeros();
         for (j, e) in ph.iter_mut().enumerate().take(self.n_terms) {
@@ -497,11 +525,21 @@ impl<const N: usize> FastMode<N> {
         FastPoint { z, ph }
     }
 
-    /// `Re Σ_j c_j e_j + Re(V w)`: a state (or its time derivative) from the forcing terms'
-    /// factors `e_j` (their phases, times whatever the caller applies) and the modal factors
-    /// `w_k` (conjugate multiplicity included).
+    /// `T (Re Σ_j c_j e_j + Re(V w))` (no `T` without coordinates): a state (or its time
+    /// derivative) from the forcing terms' factors `e_j` (their phases, times whatever the
+    /// caller applies) and the modal factors `w_k` (conjugate multiplicity included).
     #[inline]
     fn combine(&self, e: impl Fn(usize) -> C, w: impl Fn(usize) -> C) -> crate::model::State<N> {
+        let y = self.combine_y(e, w);
+        match &self.coords {
+            Some((t, _)) => t * y,
+            None => y,
+        }
+    }
+
+    /// [`combine`](Self::combine) in the points' coordinates (without `T`).
+    #[inline]
+    fn combine_y(&self, e: impl Fn(usize) -> C, w: impl Fn(usize) -> C) -> crate::model::State<N> {
         let mut x = crate::model::State::<N>::zeros();
         for j in 0..self.n_terms {
             let e = e(j);
@@ -515,6 +553,12 @@ impl<const N: usize> FastMode<N> {
     #[inline]
     pub(crate) fn state(&self, p: &FastPoint<N>) -> crate::model::State<N> {
         self.combine(|j| p.ph[j], |k| p.z[k] * self.mult[k])
+    }
+
+    /// The state at a point in the points' coordinates (`T^-1 x`, formed without `T^-1`; the
+    /// state itself when the model gave no coordinates).
+    pub(crate) fn state_y(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+        self.combine_y(|j| p.ph[j], |k| p.z[k] * self.mult[k])
     }
 
     /// The time derivative of the state at a point.
