@@ -22,9 +22,9 @@ pub fn requested() -> bool {
 }
 
 /// `Err(Cancelled)` once a stop has been asked for: the step loop's check.
-pub(crate) fn check() -> crate::Result<()> {
+pub(crate) fn check() -> crate::error::Result<()> {
     if requested() {
-        Err(crate::Error::Cancelled)
+        Err(crate::error::Error::Cancelled)
     } else {
         Ok(())
     }

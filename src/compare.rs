@@ -28,12 +28,13 @@ use std::time::Instant;
 use nalgebra::SMatrix;
 
 use crate::error::{Error, Result, nonzero_count, positive_option};
-use crate::events::find_root;
 use crate::exact::{Exact, FormulationChoice};
 use crate::integrators::{Dopri5, Rk4};
+use crate::model::Ivp;
 use crate::model::{DamperMode, HybridSystem, Ode, QuarterCar, QuarterCarParams, State};
+use crate::numeric::find_root;
 use crate::solution::Solution;
-use crate::solve::{Ivp, SolveOptions, solve};
+use crate::solve::{SolveOptions, solve};
 
 /// What to compare.
 #[derive(Debug, Clone, PartialEq)]

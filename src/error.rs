@@ -266,7 +266,77 @@ pub(crate) fn nonzero_count(name: &'static str, value: usize) -> Result<usize> {
     }
 }
 
-/// A path as messages show it: at most about 200 characters ([`crate::io::clip`]).
+/// A path as messages show it: at most about 200 characters ([`clip`]).
 fn shown(path: &std::path::Path) -> String {
-    crate::io::clip(&path.display().to_string())
+    clip(&path.display().to_string())
+}
+
+// Messages: user input clipped, numbers as typed, a TOML parser's error on one line.
+
+/// A TOML parser's error on one line: its message, then the line number and (clipped) the
+/// line it points at, instead of the parser's multi-line picture.
+pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
+    let msg = one_line(e.message());
+    match e.span() {
+        Some(span) => {
+            let line_no = text[..span.start.min(text.len())].matches('\n').count();
+            let line = text.lines().nth(line_no).unwrap_or("").trim();
+            format!("{msg} (line {}: `{}`)", line_no + 1, clip(line))
+        }
+        None => msg,
+    }
+}
+
+/// A message on one line with every `quoted` span clipped ([`clip`]): user input quoted in a
+/// parser's message is cut, the message's own words (lists of valid names) are not.
+pub fn one_line(msg: &str) -> String {
+    let flat = msg.split_whitespace().collect::<Vec<_>>().join(" ");
+    let mut out = String::with_capacity(flat.len().min(4096));
+    for (i, part) in flat.split('`').enumerate() {
+        if i > 0 {
+            out.push('`');
+        }
+        if i % 2 == 1 {
+            out.push_str(&clip(part));
+        } else {
+            out.push_str(part);
+        }
+    }
+    clip_long(&out)
+}
+
+/// A whole message cut, at a word boundary, to at most about 1000 characters.
+fn clip_long(s: &str) -> String {
+    cut(s, 1000, true)
+}
+
+/// `s` cut to its first `max` characters (back to the last space if `at_word`), with the
+/// full length said; `s` itself when it is no longer.
+fn cut(s: &str, max: usize, at_word: bool) -> String {
+    let count = s.chars().count();
+    if count <= max {
+        return s.to_string();
+    }
+    let head: String = s.chars().take(max).collect();
+    let end = if at_word {
+        head.rfind(' ').unwrap_or(head.len())
+    } else {
+        head.len()
+    };
+    format!("{}... ({count} characters)", &head[..end])
+}
+
+/// A number as a message shows it: as typed for ordinary magnitudes, in exponent form for
+/// very large or very small ones (`1e300`, `5e-324`, not three hundred digits).
+pub fn shown_num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// At most about 200 characters of user input, for messages.
+pub fn clip(s: &str) -> String {
+    cut(s, 200, false)
 }

@@ -2,13 +2,14 @@
 //! documentation ([`COLUMNS`]).
 
 use std::fs::File;
-use std::io::{BufWriter, Read, Write};
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use crate::analysis::{Quantity, SweepPoint};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, one_line, toml_message};
 use crate::events::Observer;
-use crate::model::{DamperMode, QuarterCar, QuarterCarParams, State};
+use crate::files::read_text;
+use crate::model::{DamperMode, Described, QuarterCar, QuarterCarParams, State};
 use crate::solution::{Event, Solution};
 
 /// What the columns of the files mean, with units (written into `summary.md` and shown by the
@@ -59,116 +60,6 @@ pub fn parse_params(text: &str, json: bool) -> std::result::Result<QuarterCarPar
 
 /// Largest parameter file read.
 pub const MAX_CONFIG_BYTES: u64 = 1 << 20;
-
-/// Open `path` for reading only if it is a regular file. The file is opened without waiting
-/// (a FIFO would wait for a writer) and checked on the open handle, so a path swapped for a
-/// FIFO or a device between a check and the open is still refused.
-pub fn open_regular(path: &Path) -> std::result::Result<File, String> {
-    let mut opts = std::fs::OpenOptions::new();
-    opts.read(true);
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::OpenOptionsExt;
-        opts.custom_flags(libc::O_NONBLOCK);
-    }
-    let file = opts.open(path).map_err(|e| e.to_string())?;
-    let meta = file.metadata().map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("not a regular file (a FIFO, a device or a folder)".into());
-    }
-    Ok(file)
-}
-
-/// Read a regular text file of at most `max` bytes through [`open_regular`]: never a device
-/// (which never ends), a FIFO or a file that grows while it is read; UTF-8 only.
-pub fn read_text(path: &Path, max: u64) -> std::result::Result<String, String> {
-    let file = open_regular(path)?;
-    let shown = if max.is_multiple_of(1 << 20) {
-        format!("{} MiB", max >> 20)
-    } else {
-        format!("{max} bytes")
-    };
-    let len = file.metadata().map_err(|e| e.to_string())?.len();
-    if len > max {
-        return Err(format!("{len} bytes; at most {shown} are read"));
-    }
-    let mut bytes = Vec::new();
-    file.take(max + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| e.to_string())?;
-    if bytes.len() as u64 > max {
-        return Err(format!("grew past {shown} while being read"));
-    }
-    String::from_utf8(bytes).map_err(|_| "not UTF-8 text".into())
-}
-
-/// A TOML parser's error on one line: its message, then the line number and (clipped) the
-/// line it points at, instead of the parser's multi-line picture.
-pub fn toml_message(text: &str, e: &toml::de::Error) -> String {
-    let msg = one_line(e.message());
-    match e.span() {
-        Some(span) => {
-            let line_no = text[..span.start.min(text.len())].matches('\n').count();
-            let line = text.lines().nth(line_no).unwrap_or("").trim();
-            format!("{msg} (line {}: `{}`)", line_no + 1, clip(line))
-        }
-        None => msg,
-    }
-}
-
-/// A message on one line with every `quoted` span clipped ([`clip`]): user input quoted in a
-/// parser's message is cut, the message's own words (lists of valid names) are not.
-pub fn one_line(msg: &str) -> String {
-    let flat = msg.split_whitespace().collect::<Vec<_>>().join(" ");
-    let mut out = String::with_capacity(flat.len().min(4096));
-    for (i, part) in flat.split('`').enumerate() {
-        if i > 0 {
-            out.push('`');
-        }
-        if i % 2 == 1 {
-            out.push_str(&clip(part));
-        } else {
-            out.push_str(part);
-        }
-    }
-    clip_long(&out)
-}
-
-/// A whole message cut, at a word boundary, to at most about 1000 characters.
-fn clip_long(s: &str) -> String {
-    cut(s, 1000, true)
-}
-
-/// `s` cut to its first `max` characters (back to the last space if `at_word`), with the
-/// full length said; `s` itself when it is no longer.
-fn cut(s: &str, max: usize, at_word: bool) -> String {
-    let count = s.chars().count();
-    if count <= max {
-        return s.to_string();
-    }
-    let head: String = s.chars().take(max).collect();
-    let end = if at_word {
-        head.rfind(' ').unwrap_or(head.len())
-    } else {
-        head.len()
-    };
-    format!("{}... ({count} characters)", &head[..end])
-}
-
-/// A number as a message shows it: as typed for ordinary magnitudes, in exponent form for
-/// very large or very small ones (`1e300`, `5e-324`, not three hundred digits).
-pub fn shown_num(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
-
-/// At most about 200 characters of user input, for messages.
-pub fn clip(s: &str) -> String {
-    cut(s, 200, false)
-}
 
 /// Create `path` for buffered writing; the error names the file.
 pub(crate) fn create(path: &Path) -> Result<BufWriter<File>> {
@@ -501,38 +392,6 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
         })
 }
 
-/// What a model tells the generic writers ([`SystemCsv`]) about itself: names and units of
-/// its states and outputs, the outputs' values, and names for modes and events.
-pub trait Described<const N: usize>: crate::model::HybridSystem<N> {
-    /// Names of the state components (column names).
-    fn state_names(&self) -> Vec<String>;
-    /// Units of the state components.
-    fn state_units(&self) -> Vec<String>;
-    /// Names of further outputs (element forces, road heights); default none.
-    fn output_names(&self) -> Vec<String> {
-        Vec::new()
-    }
-    /// `(unit, meaning)` of each output.
-    fn output_docs(&self) -> Vec<(String, String)> {
-        Vec::new()
-    }
-    /// The outputs at `(t, x)` in `mode`, appended to `out`.
-    fn outputs(&self, _mode: Self::Mode, _t: f64, _x: &State<N>, _out: &mut Vec<f64>) {}
-    /// A name of `mode` for files (no commas, quotes or newlines).
-    fn mode_name(&self, mode: Self::Mode) -> String {
-        format!("{mode:?}").replace([',', '"', '\n'], " ")
-    }
-    /// What crossed at an event, and the regime before and after, for `events.csv`.
-    fn event_names(&self, e: &Event<Self::Mode, N>) -> (String, String, String) {
-        let what: Vec<String> = e.guards.iter().map(|&g| self.guard_name(g)).collect();
-        (
-            what.join("+"),
-            self.mode_name(e.mode_before),
-            self.mode_name(e.mode_after),
-        )
-    }
-}
-
 /// Streams a run of any [`Described`] model into `trajectory.csv` (`t`, every state by name,
 /// every output by name, `mode`) and `events.csv` (`t`, `element`, `from`, `to`, the states
 /// before the event by name, `bracket_s`), row by row (an [`Observer`]).
@@ -598,7 +457,7 @@ impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for SystemCsv<'_, S, 
     }
 
     fn event(&mut self, e: &Event<S::Mode, N>) -> Result<()> {
-        let (what, from, to) = self.sys.event_names(e);
+        let (what, from, to) = self.sys.event_names(&e.guards, e.mode_before, e.mode_after);
         let w = &mut self.events;
         w.num(e.t);
         w.text(&what);

@@ -7,9 +7,11 @@ pub mod compare;
 pub mod error;
 pub mod events;
 pub mod exact;
+pub mod files;
 pub mod integrators;
 pub mod io;
 pub mod model;
+pub mod numeric;
 pub mod paper;
 #[cfg(feature = "plot")]
 pub mod plot;
@@ -22,5 +24,7 @@ pub mod study;
 pub use nalgebra;
 
 pub use error::{Error, Result};
+pub use model::Ivp;
+pub use solution::SaveAt;
 pub use solution::{Event, EventGuards, EventKind, Samples, Segment, Solution, Stats, StopReason};
-pub use solve::{Ivp, SaveAt, SolveOptions, solve, solve_observed};
+pub use solve::{SolveOptions, solve, solve_observed};

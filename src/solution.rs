@@ -2,8 +2,27 @@
 //! reason.
 
 use crate::error::{Error, Result};
-use crate::integrators::{DenseOutput, StoredDense};
+use crate::exact::ExactDense;
+use crate::integrators::{DenseOutput, Dopri5Dense, HermiteDense};
 use crate::model::State;
+use crate::numeric::GuardRoot;
+use std::any::Any;
+
+/// An output grid.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SaveAt {
+    /// These times, sorted (those outside the run's span are skipped).
+    Times(Vec<f64>),
+    /// `t0 + k dt` for `k = 0, 1, ...` up to `t_end`, and `t_end` itself: no grid is stored, so
+    /// any number of rows costs no memory.
+    Every(f64),
+}
+
+impl From<Vec<f64>> for SaveAt {
+    fn from(t: Vec<f64>) -> Self {
+        SaveAt::Times(t)
+    }
+}
 
 /// Why a run ended. Every variant is a successful run; failures are [`Error`]s.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -456,5 +475,96 @@ impl<M: Copy, const N: usize> Solution<M, N> {
     /// Switching instants of all events \[s\].
     pub fn event_times(&self) -> Vec<f64> {
         self.events.iter().map(|e| e.t).collect()
+    }
+}
+
+/// The dense output of one stored step: inline for the built-in integrators, boxed for others.
+#[derive(Debug)]
+pub enum StoredDense<const N: usize> {
+    /// A Dormand–Prince step.
+    Dopri5(Dopri5Dense<N>),
+    /// An RK4 step (cubic Hermite interpolant).
+    Hermite(HermiteDense<N>),
+    /// A scan step of the exact integrator (the closed form).
+    Exact(ExactDense<N>),
+    /// Any other integrator's dense output.
+    Boxed(Box<dyn DenseOutput<N>>),
+}
+
+impl<const N: usize> StoredDense<N> {
+    /// A stored copy of `dense`: inline for the built-in integrators' dense outputs (no heap
+    /// allocation per step; the exact integrator's without its per-step evaluation cache),
+    /// boxed for any other.
+    pub fn of<D: DenseOutput<N> + 'static>(dense: &D) -> Self {
+        let any = dense as &dyn Any;
+        if let Some(d) = any.downcast_ref::<Dopri5Dense<N>>() {
+            StoredDense::Dopri5(*d)
+        } else if let Some(d) = any.downcast_ref::<HermiteDense<N>>() {
+            StoredDense::Hermite(*d)
+        } else if let Some(d) = any.downcast_ref::<ExactDense<N>>() {
+            StoredDense::Exact(d.without_cache())
+        } else if let Some(d) = any.downcast_ref::<StoredDense<N>>() {
+            match d {
+                StoredDense::Dopri5(d) => StoredDense::Dopri5(*d),
+                StoredDense::Hermite(d) => StoredDense::Hermite(*d),
+                StoredDense::Exact(d) => StoredDense::Exact(d.without_cache()),
+                StoredDense::Boxed(d) => StoredDense::Boxed(d.clone_box()),
+            }
+        } else {
+            StoredDense::Boxed(dense.clone_box())
+        }
+    }
+
+    fn inner(&self) -> &dyn DenseOutput<N> {
+        match self {
+            StoredDense::Dopri5(d) => d,
+            StoredDense::Hermite(d) => d,
+            StoredDense::Exact(d) => d,
+            StoredDense::Boxed(d) => d.as_ref(),
+        }
+    }
+}
+
+impl<const N: usize> DenseOutput<N> for StoredDense<N> {
+    fn t_start(&self) -> f64 {
+        self.inner().t_start()
+    }
+    fn span(&self) -> f64 {
+        self.inner().span()
+    }
+    fn eval(&self, s: f64) -> State<N> {
+        self.inner().eval(s)
+    }
+    fn eval_derivative(&self, s: f64) -> State<N> {
+        self.inner().eval_derivative(s)
+    }
+    fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
+        self.inner().eval_with_derivative(s)
+    }
+    fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
+        self.inner().eval_each(offsets, f)
+    }
+    fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
+        self.inner().clone_box()
+    }
+    fn certified_guards(&self) -> bool {
+        self.inner().certified_guards()
+    }
+    fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
+        self.inner().guard_rate_closed_form(guard, s)
+    }
+    fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
+        self.inner().guard_closed_form(guard, s)
+    }
+    fn refine_closed_form(
+        &self,
+        guard: usize,
+        bracket: (f64, f64, f64),
+        tol: f64,
+        start: f64,
+        system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
+    ) -> Option<GuardRoot<N>> {
+        self.inner()
+            .refine_closed_form(guard, bracket, tol, start, system_guard)
     }
 }

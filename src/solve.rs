@@ -7,38 +7,10 @@ use crate::events::{
     resolve,
 };
 use crate::integrators::{DenseOutput, Integrator, Restart, check_finite};
-use crate::model::{HybridSystem, State};
+use crate::model::HybridSystem;
+use crate::model::Ivp;
+use crate::solution::SaveAt;
 use crate::solution::{Event, Solution, Stats, StopReason};
-
-/// An initial-value problem for a hybrid system: start time, end time, state and mode.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Ivp<M, const N: usize> {
-    /// Start time \[s\].
-    pub t0: f64,
-    /// End time \[s\] (must exceed `t0`).
-    pub t_end: f64,
-    /// Initial state.
-    pub x0: State<N>,
-    /// Proposed initial mode. If the start lies on a switching surface the system's
-    /// [`resolve_start_mode`](HybridSystem::resolve_start_mode) may change it.
-    pub mode: M,
-}
-
-/// An output grid.
-#[derive(Debug, Clone, PartialEq)]
-pub enum SaveAt {
-    /// These times, sorted (those outside the run's span are skipped).
-    Times(Vec<f64>),
-    /// `t0 + k dt` for `k = 0, 1, ...` up to `t_end`, and `t_end` itself: no grid is stored, so
-    /// any number of rows costs no memory.
-    Every(f64),
-}
-
-impl From<Vec<f64>> for SaveAt {
-    fn from(t: Vec<f64>) -> Self {
-        SaveAt::Times(t)
-    }
-}
 
 /// Options of one run.
 #[derive(Debug, Clone, PartialEq)]

@@ -360,7 +360,7 @@ fn ride<'py>(
         _ => {
             return Err(InvalidInputError::new_err(format!(
                 "invalid option `interp` = {}: linear or cubic",
-                jounce::io::clip(interp)
+                jounce::error::clip(interp)
             )));
         }
     };

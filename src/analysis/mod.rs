@@ -25,9 +25,10 @@ pub use sweep::{
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::exact::Exact;
 use crate::integrators::Dopri5;
+use crate::model::Ivp;
 use crate::model::{DamperMode, QuarterCar, QuarterCarParams, State};
 use crate::solution::Solution;
-use crate::solve::{Ivp, SolveOptions, solve};
+use crate::solve::{SolveOptions, solve};
 use nalgebra::SMatrix;
 
 /// Which integrator runs the non-linear model.

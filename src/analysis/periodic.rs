@@ -26,9 +26,10 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 use crate::error::{Error, Result};
 use crate::exact::Exact;
 use crate::integrators::Integrator;
+use crate::model::Ivp;
 use crate::model::{EventAction, HybridSystem, PiecewiseLinear, State};
 use crate::solution::Solution;
-use crate::solve::{Ivp, SolveOptions, solve};
+use crate::solve::{SolveOptions, solve};
 
 /// Options of [`periodic_orbit`].
 #[derive(Debug, Clone, Copy, PartialEq)]

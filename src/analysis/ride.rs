@@ -28,13 +28,15 @@ use crate::error::{Error, Result};
 use crate::events::Observer;
 use crate::exact::{Exact, ScanStep};
 use crate::integrators::Dopri5;
+use crate::model::Ivp;
 use crate::model::declared::Declared;
 use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
 use crate::model::{
     Coordinates, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm,
     LinearGuard, PiecewiseLinear, State,
 };
-use crate::solve::{Ivp, SaveAt, SolveOptions, solve_observed};
+use crate::solution::SaveAt;
+use crate::solve::{SolveOptions, solve_observed};
 
 type C = Complex<f64>;
 

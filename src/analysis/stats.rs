@@ -1,8 +1,8 @@
 //! Per-period statistics of the quarter car's response, by Gauss–Legendre quadrature on the
 //! smooth pieces of the dense output.
 
-use crate::events::find_root;
 use crate::model::{DamperMode, QuarterCar, State};
+use crate::numeric::find_root;
 use crate::solution::Solution;
 
 /// A response quantity, normalised as in the paper.

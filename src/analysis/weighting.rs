@@ -88,7 +88,7 @@ impl Weighting {
             "wd" => Ok(Weighting::Wd),
             _ => Err(Error::InvalidOption {
                 name: "--filter",
-                value: crate::io::clip(name),
+                value: crate::error::clip(name),
                 why: "unknown weighting; known: wk, wd",
             }),
         }

@@ -43,8 +43,9 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use jounce::analysis::{Method, SteadyStateOptions};
+use jounce::error::clip;
 use jounce::events::Observer;
-use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv, clip};
+use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv};
 use jounce::model::quarter_car::{PRESETS, characteristic_roots};
 use jounce::model::vehicle::file::to_toml;
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
@@ -731,7 +732,7 @@ impl Sink<DamperMode, 4> for QuarterCarCsv<'_> {
     }
 }
 
-impl<S: jounce::io::Described<N>, const N: usize> Sink<S::Mode, N> for SystemCsv<'_, S, N> {
+impl<S: jounce::model::Described<N>, const N: usize> Sink<S::Mode, N> for SystemCsv<'_, S, N> {
     fn rows(&self) -> (u64, u64) {
         SystemCsv::rows(self)
     }

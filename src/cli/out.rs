@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::sync::{Mutex, MutexGuard};
 
 use jounce::Error;
-use jounce::io::clip;
+use jounce::error::clip;
 
 /// The temporary folders of this process not yet committed or removed: a terminating signal
 /// removes them before the process ends.

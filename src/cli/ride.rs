@@ -358,7 +358,7 @@ fn seed(s: &str) -> Result<u64, String> {
     s.trim().parse::<u64>().map_err(|_| {
         format!(
             "`{}`: a seed is a whole number from 0 to {}",
-            jounce::io::clip(s),
+            jounce::error::clip(s),
             u64::MAX
         )
     })

@@ -2,9 +2,9 @@
 //! points, and the per-guard memory (value, sign, rate) it carries from step to step.
 
 use super::EventOptions;
-use super::root::find_root;
 use crate::integrators::DenseOutput;
 use crate::model::{Direction, HybridSystem, State};
+use crate::numeric::{find_root, sign};
 use crate::solution::Stats;
 use smallvec::SmallVec;
 
@@ -12,18 +12,6 @@ use smallvec::SmallVec;
 /// not choose ([`EventOptions::interior_samples`] = `None`), as DifferentialEquations.jl does
 /// with its `interp_points`.
 pub const AUTO_INTERIOR_SAMPLES: usize = 8;
-
-/// Sign of `v`: -1, 0 or +1.
-#[inline]
-pub(crate) fn sign(v: f64) -> f64 {
-    if v > 0.0 {
-        1.0
-    } else if v < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
-}
 
 /// What the driver remembers of one guard between scans.
 #[derive(Debug, Clone, Copy, Default)]
@@ -466,8 +454,7 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         } else {
             0.5 * (sl + sr)
         };
-        let (_, hi, evals) =
-            crate::events::root::newton_bracket(closed, sl, sr, sign(a), tol, start);
+        let (_, hi, evals) = crate::numeric::newton_bracket(closed, sl, sr, sign(a), tol, start);
         stats.root_evals += evals;
         stats.guard_evals += evals;
         hi

@@ -64,18 +64,15 @@ mod detect;
 mod locate;
 mod record;
 mod resolve;
-mod root;
 mod zeno;
 
 pub use detect::AUTO_INTERIOR_SAMPLES;
 pub(crate) use detect::Tracks;
-pub(crate) use locate::{Crossing, locate, settle};
+pub(crate) use locate::{Crossing, locate};
 pub use record::Observer;
 pub(crate) use record::Recorder;
 pub use resolve::MAX_CHAIN;
 pub(crate) use resolve::{Resolution, resolve};
-pub use root::{Bracket, find_root};
-pub(crate) use root::{Probe, halley_bracket, newton_bracket};
 pub(crate) use zeno::ZenoMonitor;
 
 use crate::error::{Error, Result, nonzero_count, positive_option};

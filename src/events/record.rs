@@ -5,8 +5,7 @@
 use crate::error::Result;
 use crate::integrators::DenseOutput;
 use crate::model::State;
-use crate::solution::{Event, Samples, Segment};
-use crate::solve::SaveAt;
+use crate::solution::{Event, Samples, SaveAt, Segment, StoredDense};
 
 /// Receives the run's output while it is produced: grid samples (event instants included, two
 /// rows each) and events, in time order. An error returned here ends the run with that error.
@@ -201,13 +200,13 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
     }
 
     /// Keep the step `dense` up to `t_b` as a dense segment.
-    pub fn segment<D: DenseOutput<N> + ?Sized>(&mut self, dense: &D, t_b: f64, mode: M) {
+    pub fn segment<D: DenseOutput<N> + 'static>(&mut self, dense: &D, t_b: f64, mode: M) {
         if self.keep_dense {
             self.segments.push(Segment {
                 mode,
                 t_start: dense.t_start(),
                 t_end: t_b,
-                dense: dense.store(),
+                dense: StoredDense::of(dense),
             });
         }
     }

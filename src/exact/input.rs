@@ -135,7 +135,7 @@ impl<const N: usize> InputForm<N> {
                 k[(b * N + i, (b + 1) * N + i)] = h;
             }
         }
-        let e = super::modal::expm(&k);
+        let e = super::matrix::expm(&k);
         let phi = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
         let mut psi = [SMatrix::<f64, N, N>::zeros(); 4];
         for (jj, p) in psi.iter_mut().enumerate() {
@@ -230,7 +230,7 @@ impl<const N: usize> InputForm<N> {
         for j in 1..4 {
             m[(N + j, N + j - 1)] = s;
         }
-        let e = super::modal::expm(&m);
+        let e = super::matrix::expm(&m);
         State::<N>::from_fn(|i, _| e[(i, N)])
     }
 }

@@ -59,6 +59,7 @@
 //! back is two crossings, and the first one in the guard's direction fires.
 
 mod input;
+mod matrix;
 mod modal;
 mod scan;
 
@@ -74,9 +75,7 @@ pub use modal::{
 use std::sync::{Arc, OnceLock};
 
 use crate::error::{Error, Result};
-use crate::integrators::{
-    Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite,
-};
+use crate::integrators::{Budget, DenseOutput, Integrator, Restart, Work, check_finite};
 use crate::model::{PiecewiseLinear, State};
 
 /// How the nominal scan step is chosen.
@@ -877,7 +876,7 @@ pub struct ExactDense<const N: usize> {
 impl<const N: usize> ExactDense<N> {
     /// A copy without the per-step evaluation cache (which holds a heap vector): storing a
     /// step costs no allocation, and the cache is rebuilt on first use.
-    fn without_cache(&self) -> Self {
+    pub(crate) fn without_cache(&self) -> Self {
         ExactDense {
             mode: self.mode.clone(),
             t0: self.t0,
@@ -1028,9 +1027,6 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(self.without_cache())
     }
-    fn store(&self) -> StoredDense<N> {
-        StoredDense::Exact(self.without_cache())
-    }
     fn certified_guards(&self) -> bool {
         self.input_certified || self.fast.as_ref().is_some_and(|f| f.certified)
     }
@@ -1054,13 +1050,13 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         tol: f64,
         start: f64,
         system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
-    ) -> Option<crate::integrators::GuardRoot<N>> {
+    ) -> Option<crate::numeric::GuardRoot<N>> {
         let FastStep { mode: fm, p0, .. } = self.fast.as_ref()?;
         let mut near = Shift::unset();
         let (lo, hi, evals) = fm.refine(guard, self.t0, p0, bracket, (tol, start), &mut near)?;
         // States near the root from the last probe's exponentials; the ends of the step hold
         // theirs exactly as the scan computed them.
-        let mut r = crate::events::settle(
+        let mut r = crate::numeric::settle(
             |s| {
                 let x = if s == 0.0 {
                     self.x0

@@ -31,7 +31,7 @@
 
 use nalgebra::Complex;
 
-use crate::events::{Probe, halley_bracket, newton_bracket};
+use crate::numeric::{Probe, halley_bracket, newton_bracket};
 
 type C = Complex<f64>;
 

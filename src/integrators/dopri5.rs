@@ -3,9 +3,7 @@
 //! Coefficients, the dense-output formula and the step-size controller follow Hairer, Nørsett &
 //! Wanner, *Solving Ordinary Differential Equations I*, §II.4–II.6 (the `DOPRI5` code).
 
-use super::{
-    Budget, DenseOutput, Integrator, Restart, StoredDense, Tolerances, Work, check_finite, ulp,
-};
+use super::{Budget, DenseOutput, Integrator, Restart, Tolerances, Work, check_finite, ulp};
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::model::{HybridSystem, State};
 
@@ -465,8 +463,5 @@ impl<const N: usize> DenseOutput<N> for Dopri5Dense<N> {
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(*self)
-    }
-    fn store(&self) -> StoredDense<N> {
-        StoredDense::Dopri5(*self)
     }
 }

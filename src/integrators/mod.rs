@@ -14,6 +14,7 @@ pub use rk4::{HermiteDense, Rk4};
 
 use crate::error::Result;
 use crate::model::{HybridSystem, State};
+use crate::numeric::GuardRoot;
 use std::fmt::Debug;
 
 /// The continuous output of one accepted step, valid over offsets `s` in `[0, span()]` from
@@ -30,7 +31,8 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn eval(&self, s: f64) -> State<N>;
     /// The time derivative of the state at offset `s`.
     fn eval_derivative(&self, s: f64) -> State<N>;
-    /// A boxed copy, for storing in a [`Solution`](crate::Solution).
+    /// A boxed copy, for storing in a [`Solution`](crate::Solution) (the built-in integrators'
+    /// dense outputs are stored inline instead).
     fn clone_box(&self) -> Box<dyn DenseOutput<N>>;
     /// The state and its time derivative at offset `s` (one evaluation where the dense
     /// output can share the work).
@@ -43,11 +45,6 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     /// from one offset to the next), with results that agree with `eval` to rounding.
     fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
         eval_pointwise(self, offsets, f);
-    }
-    /// A copy for storing in a [`Solution`](crate::Solution). The built-in integrators store
-    /// their dense output inline (no heap allocation per step); the default boxes it.
-    fn store(&self) -> StoredDense<N> {
-        StoredDense::Boxed(self.clone_box())
     }
     /// Whether every guard watched over this step is proved to have at most one root in it
     /// (the exact integrator's certified scan). The driver then trusts the signs at the two
@@ -99,92 +96,6 @@ pub(crate) fn eval_pointwise<D: DenseOutput<N> + ?Sized, const N: usize>(
 ) {
     for (k, &s) in offsets.iter().enumerate() {
         f(k, &dense.eval(s));
-    }
-}
-
-/// A crossing refined by [`DenseOutput::refine_closed_form`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GuardRoot<const N: usize> {
-    /// Offset of the crossing: the post-crossing end of the final bracket.
-    pub s: f64,
-    /// Width of the final bracket.
-    pub width: f64,
-    /// The state at `s`, when the refinement computed it.
-    pub x: Option<State<N>>,
-    /// Evaluations spent by root finders (closed form and system's guard).
-    pub root_evals: usize,
-    /// Evaluations of the guard (closed form and system's guard).
-    pub guard_evals: usize,
-}
-
-/// The dense output of one stored step: inline for the built-in integrators, boxed for others.
-#[derive(Debug)]
-pub enum StoredDense<const N: usize> {
-    /// A Dormand–Prince step.
-    Dopri5(Dopri5Dense<N>),
-    /// An RK4 step (cubic Hermite interpolant).
-    Hermite(HermiteDense<N>),
-    /// A scan step of the exact integrator (the closed form).
-    Exact(crate::exact::ExactDense<N>),
-    /// Any other integrator's dense output.
-    Boxed(Box<dyn DenseOutput<N>>),
-}
-
-impl<const N: usize> StoredDense<N> {
-    fn inner(&self) -> &dyn DenseOutput<N> {
-        match self {
-            StoredDense::Dopri5(d) => d,
-            StoredDense::Hermite(d) => d,
-            StoredDense::Exact(d) => d,
-            StoredDense::Boxed(d) => d.as_ref(),
-        }
-    }
-}
-
-impl<const N: usize> DenseOutput<N> for StoredDense<N> {
-    fn t_start(&self) -> f64 {
-        self.inner().t_start()
-    }
-    fn span(&self) -> f64 {
-        self.inner().span()
-    }
-    fn eval(&self, s: f64) -> State<N> {
-        self.inner().eval(s)
-    }
-    fn eval_derivative(&self, s: f64) -> State<N> {
-        self.inner().eval_derivative(s)
-    }
-    fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
-        self.inner().eval_with_derivative(s)
-    }
-    fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
-        self.inner().eval_each(offsets, f)
-    }
-    fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
-        self.inner().clone_box()
-    }
-    fn store(&self) -> StoredDense<N> {
-        self.inner().store()
-    }
-    fn certified_guards(&self) -> bool {
-        self.inner().certified_guards()
-    }
-    fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
-        self.inner().guard_rate_closed_form(guard, s)
-    }
-    fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
-        self.inner().guard_closed_form(guard, s)
-    }
-    fn refine_closed_form(
-        &self,
-        guard: usize,
-        bracket: (f64, f64, f64),
-        tol: f64,
-        start: f64,
-        system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
-    ) -> Option<GuardRoot<N>> {
-        self.inner()
-            .refine_closed_form(guard, bracket, tol, start, system_guard)
     }
 }
 

@@ -1,6 +1,6 @@
 //! Fixed-step classical Runge–Kutta (order 4), for comparisons.
 
-use super::{Budget, DenseOutput, Integrator, Restart, StoredDense, Work, check_finite};
+use super::{Budget, DenseOutput, Integrator, Restart, Work, check_finite};
 use crate::error::{Error, Result};
 use crate::model::{HybridSystem, State};
 
@@ -197,8 +197,5 @@ impl<const N: usize> DenseOutput<N> for HermiteDense<N> {
     }
     fn clone_box(&self) -> Box<dyn DenseOutput<N>> {
         Box::new(*self)
-    }
-    fn store(&self) -> StoredDense<N> {
-        StoredDense::Hermite(*self)
     }
 }

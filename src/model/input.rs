@@ -70,7 +70,7 @@ impl Iso8608Class {
             _ => {
                 return Err(Error::InvalidOption {
                     name: "class",
-                    value: crate::io::clip(name),
+                    value: crate::error::clip(name),
                     why: "an ISO 8608 class is one of A, B, C, D, E, F, G, H",
                 });
             }

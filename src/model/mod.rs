@@ -13,7 +13,9 @@
 //! [exact integrator](crate::exact) can solve them in closed form.
 
 pub mod declared;
+mod described;
 pub mod input;
+mod ivp;
 pub mod profile;
 pub mod pwl;
 pub mod quarter_car;
@@ -21,6 +23,8 @@ pub mod testbed;
 pub mod vehicle;
 
 pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition};
+pub use described::Described;
+pub use ivp::Ivp;
 pub use profile::Profile;
 pub use pwl::{
     Coordinates, ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
 use super::{Direction, EventAction, HybridSystem, State};
 use crate::error::{Error, Result, non_negative, positive};
-use crate::solve::Ivp;
+use crate::model::Ivp;
 
 /// The damper's mode: which damping coefficient acts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]

@@ -12,10 +12,11 @@ use crate::error::{Error, Result};
 use crate::io::{
     COLUMNS, ColumnDocs, num, paper_sweep_columns, write_sweep, write_table, write_text,
 };
+use crate::model::Ivp;
 use crate::model::quarter_car::characteristic_roots;
 use crate::model::{DamperMode, QuarterCar, QuarterCarParams};
 use crate::plot::{Chart, Series, colors, render};
-use crate::solve::{Ivp, SolveOptions};
+use crate::solve::SolveOptions;
 
 /// Table 1 as printed in the paper: (mode, pair, real, imaginary).
 pub const PAPER_TABLE1: [(DamperMode, usize, &str, &str); 4] = [

@@ -24,8 +24,9 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::analysis::Method;
+use crate::error::clip;
 use crate::integrators::MIN_RTOL;
-use crate::io::{clip, load_params};
+use crate::io::load_params;
 use crate::model::QuarterCarParams;
 use crate::model::vehicle::{VehicleSpec, file, presets};
 use crate::{Error, Result};
@@ -219,7 +220,9 @@ pub fn vehicle_and_amplitude(model: &Model, amplitude: Option<f64>) -> Result<(V
 }
 
 /// Names and units of a model's states, then its outputs.
-pub fn columns<S: crate::io::Described<N>, const N: usize>(car: &S) -> (Vec<String>, Vec<String>) {
+pub fn columns<S: crate::model::Described<N>, const N: usize>(
+    car: &S,
+) -> (Vec<String>, Vec<String>) {
     let mut names = car.state_names();
     names.extend(car.output_names());
     let mut units = car.state_units();

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use crate::analysis::Method;
 use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
-use crate::io::clip;
+use crate::error::clip;
 use crate::model::input::{HarmonicProfile, Iso8608Class};
 use crate::model::profile::{MAX_KNOTS, Profile};
 use crate::model::vehicle::{Road, Surface, VehicleSpec};
@@ -243,11 +243,12 @@ fn profile_unit(name: &str) -> Option<f64> {
 pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     // A regular file of at most 64 MiB, read through a bound: never a device (/dev/zero
     // reads for ever) or a FIFO (opening one waits for a writer), nor a file that grows.
-    let text = crate::io::read_text(path, MAX_PROFILE_BYTES).map_err(|e| Error::InvalidOption {
-        name: "--road",
-        value: clip(&format!("{}: {e}", path.display())),
-        why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
-    })?;
+    let text =
+        crate::files::read_text(path, MAX_PROFILE_BYTES).map_err(|e| Error::InvalidOption {
+            name: "--road",
+            value: clip(&format!("{}: {e}", path.display())),
+            why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
+        })?;
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let at = |what: String| clip(&format!("{}: {what}", path.display()));
     let header = rd.headers().map_err(|e| Error::InvalidOption {

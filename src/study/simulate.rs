@@ -8,7 +8,7 @@ use crate::analysis::Method;
 use crate::events::Observer;
 use crate::exact::Exact;
 use crate::integrators::Dopri5;
-use crate::io::Described;
+use crate::model::Described;
 use crate::model::vehicle::HarmonicRoad;
 use crate::model::{PiecewiseLinear, QuarterCar, State};
 use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
@@ -172,7 +172,7 @@ impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> 
 
     fn event(&mut self, e: &Event<S::Mode, N>) -> Result<()> {
         self.count()?;
-        let (what, from, to) = self.sys.event_names(e);
+        let (what, from, to) = self.sys.event_names(&e.guards, e.mode_before, e.mode_after);
         let r = &mut self.run;
         r.event_t.push(e.t);
         r.event_element.push(what);

@@ -107,7 +107,7 @@ pub fn orbit_statistics<S, const N: usize>(
     period: f64,
 ) -> Result<Vec<[f64; 5]>>
 where
-    S: crate::io::Described<N> + HybridSystem<N>,
+    S: crate::model::Described<N> + HybridSystem<N>,
     S::Mode: Copy,
 {
     // One flat table (sample-major) and one reused row buffer: no allocation per sample.

@@ -19,7 +19,8 @@ use serde::{Deserialize, Serialize};
 use crate::analysis::{
     MAX_SWEEP_POINTS, Method, SteadyStateOptions, SweepOptions, SweepPoint, frequency_grid,
 };
-use crate::io::{PAPER_SWEEP_QUANTITIES, clip, create, sweep_stat_meaning};
+use crate::error::clip;
+use crate::io::{PAPER_SWEEP_QUANTITIES, create, sweep_stat_meaning};
 use crate::model::QuarterCarParams;
 use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
 use crate::{Error, Result};
@@ -731,7 +732,7 @@ fn read_line(r: &mut impl BufRead, buf: &mut Vec<u8>, path: &Path) -> Result<boo
 /// Open a file of a part, refusing anything but a regular file: opening a FIFO waits for a
 /// writer (a merge would hang), and a device never ends.
 fn open_regular(path: &Path) -> Result<std::fs::File> {
-    crate::io::open_regular(path).map_err(|why| shard_err(path, why))
+    crate::files::open_regular(path).map_err(|why| shard_err(path, why))
 }
 
 /// Read a part's manifest.

@@ -334,7 +334,7 @@ fn paper_sim(freq: &str, t_end: &str, out: &str) -> Vec<String> {
 }
 
 fn io_clip(a: &str) -> String {
-    jounce::io::clip(a)
+    jounce::error::clip(a)
 }
 
 /// Lines of a CSV file, each with the header's number of fields, numbers parsing as f64.

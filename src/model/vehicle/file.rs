@@ -36,7 +36,7 @@ use std::path::Path;
 
 use super::{HarmonicRoad, VehicleSpec};
 use crate::error::{Error, Result};
-use crate::io::{one_line, toml_message};
+use crate::error::{one_line, toml_message};
 
 /// Largest model file read \[bytes\].
 pub const MAX_MODEL_BYTES: u64 = 1 << 20;
@@ -47,7 +47,7 @@ pub fn load_model(path: &Path) -> Result<VehicleSpec> {
         path: path.to_path_buf(),
         why,
     };
-    let text = crate::io::read_text(path, MAX_MODEL_BYTES).map_err(err)?;
+    let text = crate::files::read_text(path, MAX_MODEL_BYTES).map_err(err)?;
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));

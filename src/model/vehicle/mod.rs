@@ -59,9 +59,9 @@ use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 use super::declared::{Declare, Declared, GuardSpec, ModeSpec, Transition};
 use super::pwl::{CVector, Coordinates, ExpPolyTerm, Forcing, LinearGuard, TimeFunction};
 use super::{Direction, State};
+use crate::error::shown_num as num;
 use crate::error::{Error, Result};
-use crate::io::shown_num as num;
-use crate::solve::Ivp;
+use crate::model::Ivp;
 
 /// Most degrees of freedom a vehicle may have (states: twice this).
 pub const MAX_DOF: usize = 8;
@@ -985,7 +985,7 @@ fn check_name(field: &str, name: &str) -> Result<()> {
             field.into(),
             format!(
                 "`{}`: a name is 1 to 64 characters of letters, digits, `_` and `-`",
-                crate::io::clip(name)
+                crate::error::clip(name)
             ),
         ))
     }
@@ -1424,7 +1424,7 @@ macro_rules! with_vehicle {
     }};
 }
 
-impl<const N: usize> crate::io::Described<N> for Declared<Vehicle<N>, N> {
+impl<const N: usize> crate::model::Described<N> for Declared<Vehicle<N>, N> {
     fn state_names(&self) -> Vec<String> {
         self.description().state_names.clone()
     }
@@ -1488,20 +1488,21 @@ impl<const N: usize> crate::io::Described<N> for Declared<Vehicle<N>, N> {
     fn mode_name(&self, mode: VehicleMode) -> String {
         self.description().mode_label(mode)
     }
-    fn event_names(&self, e: &crate::Event<VehicleMode, N>) -> (String, String, String) {
+    fn event_names(
+        &self,
+        guards: &[usize],
+        before: VehicleMode,
+        after: VehicleMode,
+    ) -> (String, String, String) {
         let v = self.description();
-        let mut els: Vec<usize> = e
-            .guards
-            .iter()
-            .filter_map(|&g| v.guard_element(g))
-            .collect();
+        let mut els: Vec<usize> = guards.iter().filter_map(|&g| v.guard_element(g)).collect();
         els.dedup();
         let join =
             |f: &dyn Fn(usize) -> String| els.iter().map(|&i| f(i)).collect::<Vec<_>>().join("+");
         (
             join(&|i| v.elements[i].name.clone()),
-            join(&|i| v.regime_name(i, e.mode_before).to_string()),
-            join(&|i| v.regime_name(i, e.mode_after).to_string()),
+            join(&|i| v.regime_name(i, before).to_string()),
+            join(&|i| v.regime_name(i, after).to_string()),
         )
     }
 }

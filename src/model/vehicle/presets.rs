@@ -34,7 +34,7 @@ pub fn preset(name: &str) -> Result<VehicleSpec> {
         "full-car" => Ok(full_car()),
         _ => Err(Error::InvalidOption {
             name: "preset",
-            value: crate::io::clip(name),
+            value: crate::error::clip(name),
             why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car",
         }),
     }

@@ -29,7 +29,7 @@ impl Bracket {
 /// opposite signs, until the bracket is no wider than `tol` or no `f64` lies strictly inside it.
 ///
 /// ```
-/// use jounce::events::find_root;
+/// use jounce::numeric::find_root;
 /// let f = |x: f64| x * x - 2.0;
 /// let br = find_root(f, 1.0, f(1.0), 2.0, f(2.0), 1e-15);
 /// assert!((br.hi - 2f64.sqrt()).abs() <= 1e-15);
