@@ -47,6 +47,7 @@ __all__ = [
     "Table",
     "load_model",
     "load_params",
+    "modes",
     "preset",
     "preset_names",
     "ride",
@@ -207,6 +208,27 @@ def _model_json(preset: Optional[str], model: Union[None, PathLike, Model], conf
     if config is not None:
         return _jounce.load_params(os.fspath(config))
     return _jounce.preset("paper" if preset is None else preset)
+
+
+def modes(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    regime: str = "rest",
+) -> Dict[str, Any]:
+    """The modes of vibration of a model (``jounce modes --json``): a dict with ``model``,
+    ``regimes`` (one dict per regime: ``regime``, ``nominal``, ``modes``) and
+    ``regime_count``. Each mode has ``kind`` (oscillatory, overdamped, rigid, unstable),
+    ``eigenvalue`` [1/s, rad/s], ``damped_hz``, ``undamped_hz``, ``damping_ratio`` (None
+    unless oscillatory), ``label`` (heave, pitch, roll, ``<body> hop``) and ``shape`` (per
+    degree of freedom: ``dof``, ``unit``, ``amplitude`` and ``phase_deg`` relative to the
+    dominant one, ``energy`` share).
+
+    regime: ``"rest"`` (every regime the model can take at rest, the one it is in first),
+    ``"nominal"``, ``"all"``, or ``"ELEMENT=REGIME,..."``, as ``--regime``.
+    """
+    return json.loads(_jounce.modes(_model_json(preset, model, config), regime=str(regime)))
 
 
 class Simulation:

@@ -157,6 +157,15 @@ fn model_toml(json: &str) -> PyResult<String> {
     to_toml(&model(json)?.spec()).map_err(err)
 }
 
+/// The modes of vibration of a model in the regimes `regime` names, as JSON (see
+/// `jounce.modes`).
+#[pyfunction]
+#[pyo3(signature = (model_json, regime="rest"))]
+fn modes(model_json: &str, regime: &str) -> PyResult<String> {
+    let report = jounce::study::modes::modes(&model(model_json)?, regime).map_err(err)?;
+    serde_json::to_string(&report).map_err(|e| JounceError::new_err(e.to_string()))
+}
+
 /// Simulate from rest under a harmonic road; a dict of arrays (see `jounce.simulate`).
 #[pyfunction]
 #[pyo3(signature = (model_json, freq_hz, t_end, method="exact", rtol=1e-10, atol=1e-12, dt=None, max_steps=None, max_rows=DEFAULT_MAX_MEMORY_ROWS, amplitude=None))]
@@ -450,6 +459,7 @@ fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(load_params, m)?)?;
     m.add_function(wrap_pyfunction!(check_model, m)?)?;
     m.add_function(wrap_pyfunction!(model_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;

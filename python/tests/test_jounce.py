@@ -460,3 +460,19 @@ def test_dir_lists_the_public_names_only():
     assert set(names) == set(jounce.__all__) | {"__version__"}
     for name in names:
         assert getattr(jounce, name) is not None
+
+
+@pytest.mark.parametrize("preset", ["paper", "quarter-car-stops", "half-car", "full-car"])
+def test_modes_match_the_command_line_number_for_number(preset):
+    """`jounce.modes` and `jounce modes --json` are one computation: the same dict."""
+    py = jounce.modes(preset)
+    out = cli("modes", "--preset", preset, "--json")
+    assert json.loads(out.stdout) == py
+    assert py["regimes"][0]["nominal"] and py["regime_count"] == len(py["regimes"])
+    labels = {m["label"] for m in py["regimes"][0]["modes"]}
+    assert "heave" in labels
+
+
+def test_modes_name_the_regime_keyword_on_bad_input():
+    with pytest.raises(jounce.InvalidInputError, match="regime"):
+        jounce.modes("quarter-car-stops", regime="tyre=flying")

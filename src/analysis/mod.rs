@@ -10,6 +10,7 @@
 //! multipliers) and [`weighting`] (the ISO 2631-1 frequency weightings).
 
 mod linear;
+pub mod modes;
 pub mod periodic;
 pub mod ride;
 mod stats;

@@ -18,6 +18,7 @@ macro_rules! say_raw {
 }
 
 mod compare;
+mod modes;
 mod out;
 mod ride;
 
@@ -90,6 +91,23 @@ enum Command {
     Roots {
         #[command(flatten)]
         car: CarArgs,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Modes of vibration: per regime (by default every regime the model can take at rest,
+    /// the one it is in first), each mode's damped and undamped natural frequency, damping
+    /// ratio and shape, labelled by the degrees of freedom that hold most of its kinetic
+    /// energy (heave, pitch, roll, wheel hop).
+    Modes {
+        #[command(flatten)]
+        car: CarArgs,
+        /// Which regimes: rest (every regime the model can take at rest), nominal (the one
+        /// it is in at rest), all (every combination, at most 256 shown), or
+        /// ELEMENT=REGIME[,ELEMENT=REGIME...] (the regime at rest with these elements
+        /// changed).
+        #[arg(long, value_name = "WHICH", default_value = "rest")]
+        regime: String,
         /// Print JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -442,6 +460,9 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             Model::QuarterCar { params } => roots(&params, json).map(|_| Outcome::Done),
             Model::Vehicle { spec } => model_roots(&spec, json).map(|_| Outcome::Done),
         },
+        Command::Modes { car, regime, json } => {
+            modes::run(&car, &regime, json).map(|_| Outcome::Done)
+        }
         Command::Simulate {
             car,
             sim,

@@ -59,7 +59,7 @@
 //! back is two crossings, and the first one in the guard's direction fires.
 
 mod input;
-mod matrix;
+pub(crate) mod matrix;
 mod modal;
 mod scan;
 

@@ -12,6 +12,7 @@ mod events;
 mod exact;
 mod harness;
 mod hostile;
+mod modes;
 mod periodic;
 mod properties;
 mod ride;

@@ -911,16 +911,73 @@ impl<const N: usize> Vehicle<N> {
                 continue;
             }
             let (d, v) = self.deflection(e, t, x);
-            let r = match e.kind {
-                ElementKind::Damper => e.breakpoints.iter().filter(|&&b| b <= v).count(),
-                ElementKind::BumpStop => usize::from(d + e.breakpoints[0] < 0.0),
-                ElementKind::ReboundStop => usize::from(d - e.breakpoints[0] > 0.0),
-                ElementKind::Tyre => usize::from(e.breakpoints[0] - d < 0.0),
-                _ => 0,
-            };
-            id += r as u32 * e.stride;
+            id += regime_at(e, d, v) as u32 * e.stride;
         }
         VehicleMode(id)
+    }
+
+    /// The regimes each element can take at rest (state zero, every road at zero): per element,
+    /// its regime there first, then the regime across a breakpoint it sits on (a damper at
+    /// zero velocity on a breakpoint at zero, a stop exactly at its clearance, a tyre at zero
+    /// load), if any.
+    pub fn regimes_at_rest(&self) -> Vec<Vec<usize>> {
+        let x = State::<N>::zeros();
+        let mode = self.mode_at_rest();
+        self.elements
+            .iter()
+            .map(|e| {
+                let r = regime_of(e, mode);
+                if e.laws.len() < 2 {
+                    return vec![r];
+                }
+                let (d, v) = self.deflection_on(e, &x, |_| (0.0, 0.0));
+                let on_edge = match e.kind {
+                    ElementKind::Damper => e.breakpoints.contains(&v),
+                    ElementKind::BumpStop => d + e.breakpoints[0] == 0.0,
+                    ElementKind::ReboundStop => d - e.breakpoints[0] == 0.0,
+                    ElementKind::Tyre => e.breakpoints[0] - d == 0.0,
+                    _ => false,
+                };
+                match (e.kind, on_edge) {
+                    (ElementKind::Damper, true) if r > 0 => vec![r, r - 1],
+                    (ElementKind::Damper, _) | (_, false) => vec![r],
+                    (_, true) => vec![r, 1 - r],
+                }
+            })
+            .collect()
+    }
+
+    /// The mode at rest (state zero, every road at zero).
+    pub fn mode_at_rest(&self) -> VehicleMode {
+        let x = State::<N>::zeros();
+        let mut id = 0u32;
+        for e in &self.elements {
+            if e.laws.len() < 2 {
+                continue;
+            }
+            let (d, v) = self.deflection_on(e, &x, |_| (0.0, 0.0));
+            id += regime_at(e, d, v) as u32 * e.stride;
+        }
+        VehicleMode(id)
+    }
+
+    /// The mode in which element `i` is in regime `regimes[i]` (indices into
+    /// [`regime_names`](Self::regime_names)); `None` when the list has the wrong length or a
+    /// regime does not exist.
+    pub fn mode_of(&self, regimes: &[usize]) -> Option<VehicleMode> {
+        if regimes.len() != self.elements.len() {
+            return None;
+        }
+        let mut id = 0u32;
+        for (e, &r) in self.elements.iter().zip(regimes) {
+            if r >= e.laws.len().max(1) {
+                return None;
+            }
+            if e.laws.len() > 1 {
+                id += r as u32 * e.stride;
+            }
+        }
+        Some(VehicleMode(id))
     }
 
     /// The initial-value problem from rest at static equilibrium (state zero) at `t = 0`.
@@ -961,6 +1018,17 @@ impl<const N: usize> Vehicle<N> {
             }
         }
         h.merged()
+    }
+}
+
+/// The regime of element `e` at deflection `d` and extension rate `v`.
+fn regime_at(e: &Element, d: f64, v: f64) -> usize {
+    match e.kind {
+        ElementKind::Damper => e.breakpoints.iter().filter(|&&b| b <= v).count(),
+        ElementKind::BumpStop => usize::from(d + e.breakpoints[0] < 0.0),
+        ElementKind::ReboundStop => usize::from(d - e.breakpoints[0] > 0.0),
+        ElementKind::Tyre => usize::from(e.breakpoints[0] - d < 0.0),
+        _ => 0,
     }
 }
 
