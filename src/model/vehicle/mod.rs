@@ -905,12 +905,17 @@ impl<const N: usize> Vehicle<N> {
     /// [`resolve_start_mode`](crate::model::HybridSystem::resolve_start_mode) at the start of
     /// a run.
     pub fn mode_at(&self, t: f64, x: &State<N>) -> VehicleMode {
+        self.mode_on(x, |tr| self.track(tr, t))
+    }
+
+    /// The mode at state `x` with each track's height and rate from `track`.
+    fn mode_on(&self, x: &State<N>, track: impl Fn(usize) -> (f64, f64) + Copy) -> VehicleMode {
         let mut id = 0u32;
         for e in &self.elements {
             if e.laws.len() < 2 {
                 continue;
             }
-            let (d, v) = self.deflection(e, t, x);
+            let (d, v) = self.deflection_on(e, x, track);
             id += regime_at(e, d, v) as u32 * e.stride;
         }
         VehicleMode(id)
@@ -922,15 +927,14 @@ impl<const N: usize> Vehicle<N> {
     /// load), if any.
     pub fn regimes_at_rest(&self) -> Vec<Vec<usize>> {
         let x = State::<N>::zeros();
-        let mode = self.mode_at_rest();
         self.elements
             .iter()
             .map(|e| {
-                let r = regime_of(e, mode);
                 if e.laws.len() < 2 {
-                    return vec![r];
+                    return vec![0];
                 }
                 let (d, v) = self.deflection_on(e, &x, |_| (0.0, 0.0));
+                let r = regime_at(e, d, v);
                 let on_edge = match e.kind {
                     ElementKind::Damper => e.breakpoints.contains(&v),
                     ElementKind::BumpStop => d + e.breakpoints[0] == 0.0,
@@ -949,16 +953,7 @@ impl<const N: usize> Vehicle<N> {
 
     /// The mode at rest (state zero, every road at zero).
     pub fn mode_at_rest(&self) -> VehicleMode {
-        let x = State::<N>::zeros();
-        let mut id = 0u32;
-        for e in &self.elements {
-            if e.laws.len() < 2 {
-                continue;
-            }
-            let (d, v) = self.deflection_on(e, &x, |_| (0.0, 0.0));
-            id += regime_at(e, d, v) as u32 * e.stride;
-        }
-        VehicleMode(id)
+        self.mode_on(&State::<N>::zeros(), |_| (0.0, 0.0))
     }
 
     /// The mode in which element `i` is in regime `regimes[i]` (indices into
