@@ -8,7 +8,8 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use jounce::exact::{Exact, FormulationChoice, ModeSolution};
 use jounce::integrators::Dopri5;
-use jounce::model::{DamperMode, PiecewiseLinear, QuarterCar, QuarterCarParams, State};
+use jounce::model::{PiecewiseLinear, QuarterCarParams, State};
+use jounce::paper::{DamperMode, QuarterCar};
 use jounce::{SolveOptions, solve};
 use nalgebra::SMatrix;
 

@@ -6,7 +6,8 @@ use std::hint::black_box;
 use std::io::Write;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use jounce::io::{CsvStream, TRAJECTORY_HEADER};
+use jounce::io::CsvStream;
+use jounce::paper::TRAJECTORY_HEADER;
 
 const ROWS: usize = 100_000;
 

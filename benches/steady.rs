@@ -22,7 +22,7 @@ fn orbits(c: &mut Criterion) {
             freq_hz: 1.5,
         };
         g.bench_function(format!("{name}, 1.5 Hz"), |b| {
-            b.iter(|| steady(&spec, road, jounce::analysis::Method::Exact).unwrap())
+            b.iter(|| steady(&spec, road, jounce::integrators::Method::Exact).unwrap())
         });
     }
     let plan = SweepPlan::new(

@@ -4,8 +4,9 @@
 //! `cargo bench --bench sweep`
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use jounce::analysis::{Method, SteadyStateOptions, SweepOptions, frequency_grid, sweep};
+use jounce::integrators::Method;
 use jounce::model::QuarterCarParams;
+use jounce::paper::{SteadyStateOptions, SweepOptions, frequency_grid, sweep};
 
 fn paper_sweep(c: &mut Criterion) {
     let p = QuarterCarParams::paper();

@@ -19,9 +19,10 @@
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
 use jounce::model::{
-    DamperMode, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, LinearGuard,
-    PiecewiseLinear, QuarterCarParams, State,
+    Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, LinearGuard, PiecewiseLinear,
+    QuarterCarParams, State,
 };
+use jounce::paper::DamperMode;
 use jounce::{Ivp, SolveOptions, solve};
 use nalgebra::SMatrix;
 

@@ -5,7 +5,7 @@
 //! integrator, Dopri5 with event location (rtol 1e-3 … 1e-13), RK4 at fixed steps, `ode_solvers`
 //! Dopri5/Dop853 driven segment by segment, and the naive sign-in-the-right-hand-side approach.
 //!
-//! Demonstrates: `jounce::compare::compare` and the work–precision plots.
+//! Demonstrates: `jounce::paper::compare::compare` and the work–precision plots.
 //!
 //! Writes compare.csv and the diagrams into the folder given as first argument (default
 //! `compare-example`).
@@ -14,7 +14,7 @@
 //! cargo run --release --example work_precision -- compare-example
 //! ```
 
-use jounce::compare::{CompareOptions, compare};
+use jounce::paper::compare::{CompareOptions, compare};
 
 fn main() -> Result<(), jounce::Error> {
     let out = std::env::args()
@@ -39,7 +39,7 @@ fn main() -> Result<(), jounce::Error> {
         path: out.clone().into(),
         source,
     })?;
-    let files = jounce::plot::compare::write(out.as_ref(), &[(opts.freq_hz, rows)])?;
+    let files = jounce::paper::compare_figures::write(out.as_ref(), &[(opts.freq_hz, rows)])?;
     println!("wrote {} files to {out}", files.len());
     Ok(())
 }

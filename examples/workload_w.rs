@@ -17,10 +17,11 @@
 //! cargo run --release --example workload_w -- exact w.json 5
 //! ```
 
-use jounce::compare::{Peer, segmentwise};
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
-use jounce::model::{QuarterCar, QuarterCarParams};
+use jounce::model::QuarterCarParams;
+use jounce::paper::QuarterCar;
+use jounce::paper::compare::{Peer, segmentwise};
 use jounce::{SolveOptions, solve};
 
 fn main() -> Result<(), jounce::Error> {

@@ -3,7 +3,6 @@
 
 pub mod analysis;
 pub mod cancel;
-pub mod compare;
 pub mod error;
 pub mod events;
 pub mod exact;

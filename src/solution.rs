@@ -373,7 +373,8 @@ impl<M: Copy, const N: usize> Solution<M, N> {
     /// inserted; see [`Solution::sample`] for those.
     ///
     /// ```
-    /// use jounce::model::{QuarterCar, QuarterCarParams};
+    /// use jounce::model::QuarterCarParams;
+    /// use jounce::paper::QuarterCar;
     /// use jounce::{exact::Exact, solve, SolveOptions};
     /// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
     /// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default()).unwrap();

@@ -2,7 +2,8 @@
 //! next claim clears it. (A test binary of its own: the flag is one for the whole process.)
 
 use jounce::exact::Exact;
-use jounce::model::{QuarterCar, QuarterCarParams};
+use jounce::model::QuarterCarParams;
+use jounce::paper::QuarterCar;
 use jounce::{Error, SolveOptions, cancel, solve};
 
 #[test]

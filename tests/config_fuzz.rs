@@ -13,8 +13,8 @@ use std::time::Instant;
 
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
-use jounce::io::parse_params;
-use jounce::model::QuarterCar;
+use jounce::model::parse_params;
+use jounce::paper::QuarterCar;
 use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;

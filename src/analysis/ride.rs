@@ -22,12 +22,12 @@ use std::sync::Arc;
 use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 use rustfft::FftPlanner;
 
-use super::Method;
 use super::weighting::Weighting;
 use crate::error::{Error, Result};
 use crate::events::Observer;
 use crate::exact::{Exact, ScanStep};
 use crate::integrators::Dopri5;
+use crate::integrators::Method;
 use crate::model::Ivp;
 use crate::model::declared::Declared;
 use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};

@@ -3,8 +3,8 @@
 use clap::Args;
 
 use jounce::Error;
-use jounce::compare::{CompareOptions, MAX_REPEATS, compare};
 use jounce::model::QuarterCarParams;
+use jounce::paper::compare::{CompareOptions, MAX_REPEATS, compare};
 
 use super::out::OutDir;
 use super::{OutArgs, flag, freq_flag};
@@ -68,7 +68,7 @@ pub fn run(args: CompareArgs) -> Result<(), Error> {
         let rows = compare(&opts)?;
         all.push((f, rows));
     }
-    let files = jounce::plot::compare::write(dir.path(), &all)?;
+    let files = jounce::paper::compare_figures::write(dir.path(), &all)?;
     let target = dir.commit()?;
     for f in files {
         if let Some(name) = f.file_name() {

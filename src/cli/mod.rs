@@ -43,16 +43,18 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use jounce::analysis::{Method, SteadyStateOptions};
 use jounce::error::clip;
 use jounce::events::Observer;
-use jounce::io::{COLUMNS, QuarterCarCsv, SystemCsv};
-use jounce::model::quarter_car::{PRESETS, characteristic_roots};
+use jounce::integrators::Method;
+use jounce::io::SystemCsv;
 use jounce::model::vehicle::file::to_toml;
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
-use jounce::model::{DamperMode, QuarterCar, QuarterCarParams, State};
 use jounce::model::{HybridSystem, PiecewiseLinear};
+use jounce::model::{PARAM_PRESETS, QuarterCarParams, State};
 use jounce::paper::reproduce::{ReproduceOptions, reproduce};
+use jounce::paper::{
+    COLUMNS, DamperMode, QuarterCar, QuarterCarCsv, SteadyStateOptions, characteristic_roots,
+};
 use jounce::study::simulate::{SimulateRequest, check_times};
 use jounce::study::sweep::{
     SWEEP_FILE, Shard, SweepPlan, SweepRequest, frequency_range, merge, write_part,
@@ -638,7 +640,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 say!(
                     "# jounce quarter-car parameters, preset `{name}` (known presets: {}).\n\
                      # m1, m2 [kg]; c1, c2_compression (c-), c2_rebound (c+) [N s/m]; k1, k2 [N/m].\n{body}",
-                    PRESETS.join(", ")
+                    PARAM_PRESETS.join(", ")
                 )?;
                 return Ok(Outcome::Done);
             }
@@ -833,7 +835,7 @@ fn simulate(
         out,
         |t, e| QuarterCarCsv::create(&car, t, e),
         |m| m.name().to_string(),
-        |dir| jounce::io::paper_columns(&car).write(dir),
+        |dir| jounce::paper::paper_columns(&car).write(dir),
     )
 }
 

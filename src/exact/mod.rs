@@ -103,7 +103,8 @@ impl Default for ScanStep {
 /// ```
 /// use jounce::{solve, SolveOptions};
 /// use jounce::exact::Exact;
-/// use jounce::model::{QuarterCar, QuarterCarParams};
+/// use jounce::model::QuarterCarParams;
+/// use jounce::paper::QuarterCar;
 ///
 /// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0)?;
 /// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default())?;

@@ -7,9 +7,11 @@
 //! that is what makes comparisons between integrators fair.
 
 mod dopri5;
+mod method;
 mod rk4;
 
 pub use dopri5::{Dopri5, Dopri5Dense};
+pub use method::Method;
 pub use rk4::{HermiteDense, Rk4};
 
 use crate::error::Result;

@@ -18,7 +18,7 @@ pub mod input;
 mod ivp;
 pub mod profile;
 pub mod pwl;
-pub mod quarter_car;
+mod quarter_car_params;
 pub mod testbed;
 pub mod vehicle;
 
@@ -30,7 +30,9 @@ pub use pwl::{
     Coordinates, ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,
     pwl_departure_sign, pwl_next_breakpoint,
 };
-pub use quarter_car::{DamperMode, QuarterCar, QuarterCarParams};
+pub use quarter_car_params::{
+    MAX_CONFIG_BYTES, PARAM_PRESETS, QuarterCarParams, load_params, parse_params,
+};
 
 use nalgebra::SVector;
 use std::fmt::Debug;

@@ -7,8 +7,8 @@
 
 use nalgebra::{Complex, SMatrix};
 
-use crate::model::quarter_car::{horner, horner_derivative, quartic_roots};
-use crate::model::{DamperMode, QuarterCarParams, State};
+use super::quarter_car::{DamperMode, horner, horner_derivative, quartic_roots};
+use crate::model::{QuarterCarParams, State};
 
 type C = Complex<f64>;
 

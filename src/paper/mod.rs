@@ -5,6 +5,28 @@
 //! The paper is one user of the framework: this module uses the model, solver and analysis
 //! layers, and nothing below it uses this module.
 
+pub mod compare;
+#[cfg(feature = "plot")]
+pub mod compare_figures;
+mod files;
 pub mod laplace;
+mod linear;
+mod quarter_car;
 #[cfg(feature = "plot")]
 pub mod reproduce;
+mod stats;
+mod steady;
+mod sweep;
+
+pub use files::{
+    COLUMNS, EVENTS_HEADER, PAPER_SWEEP_QUANTITIES, QuarterCarCsv, TRAJECTORY_HEADER,
+    paper_columns, paper_sweep_columns, paper_sweep_header, write_events, write_sweep,
+    write_trajectory,
+};
+pub use linear::{LinearResponse, linear_response};
+pub use quarter_car::{DamperMode, QuarterCar, characteristic_roots, quartic_roots};
+pub use stats::{PeriodStats, Quantity};
+pub use steady::{SteadyState, SteadyStateOptions, eq15_mean, eq15_slope, run, steady_state};
+pub use sweep::{
+    Fig13, LineFit, MAX_SWEEP_POINTS, SweepOptions, SweepPoint, fig13, frequency_grid, sweep,
+};

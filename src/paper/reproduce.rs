@@ -4,17 +4,14 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::analysis::{
-    Fig13, Quantity, SteadyStateOptions, SweepOptions, SweepPoint, fig13, frequency_grid,
-    linear_response, run, steady_state, sweep,
+use super::{
+    COLUMNS, DamperMode, Fig13, Quantity, QuarterCar, SteadyStateOptions, SweepOptions, SweepPoint,
+    characteristic_roots, fig13, frequency_grid, linear_response, paper_sweep_columns, run,
+    steady_state, sweep, write_sweep,
 };
 use crate::error::{Error, Result};
-use crate::io::{
-    COLUMNS, ColumnDocs, num, paper_sweep_columns, write_sweep, write_table, write_text,
-};
-use crate::model::Ivp;
-use crate::model::quarter_car::characteristic_roots;
-use crate::model::{DamperMode, QuarterCar, QuarterCarParams};
+use crate::io::{ColumnDocs, num, write_table, write_text};
+use crate::model::{Ivp, QuarterCarParams};
 use crate::plot::{Chart, Series, colors, render};
 use crate::solve::SolveOptions;
 
@@ -473,7 +470,7 @@ fn fig13_figure(out: &Path, f: &Fig13, docs: &mut ColumnDocs) -> Result<Vec<Path
         &["f_hz", "ratio_mean_to_sqrt2_rms_y2", "ratio_mean_to_amp_y2"],
         &rows,
     )?;
-    let line = |fit: &crate::analysis::LineFit| -> Vec<(f64, f64)> {
+    let line = |fit: &super::LineFit| -> Vec<(f64, f64)> {
         [f.freq_hz[0], *f.freq_hz.last().unwrap_or(&1.0)]
             .iter()
             .map(|&x| (x, fit.intercept + fit.slope * x))

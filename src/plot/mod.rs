@@ -1,8 +1,6 @@
 //! Line charts as PNG and SVG with plotters, fonts embedded (no system library or installed
 //! font needed).
 
-pub mod compare;
-
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 

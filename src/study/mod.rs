@@ -24,12 +24,11 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::Method;
 use crate::error::clip;
 use crate::integrators::MIN_RTOL;
-use crate::io::load_params;
-use crate::model::QuarterCarParams;
+use crate::integrators::Method;
 use crate::model::vehicle::{VehicleSpec, file, presets};
+use crate::model::{QuarterCarParams, load_params};
 use crate::{Error, Result};
 
 /// The presets, in the order `jounce preset --list` shows them.

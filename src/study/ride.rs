@@ -3,9 +3,9 @@
 
 use std::path::Path;
 
-use crate::analysis::Method;
 use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
 use crate::error::clip;
+use crate::integrators::Method;
 use crate::model::input::{HarmonicProfile, Iso8608Class};
 use crate::model::profile::{MAX_KNOTS, Profile};
 use crate::model::vehicle::{Road, Surface, VehicleSpec};

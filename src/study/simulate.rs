@@ -4,13 +4,14 @@
 
 use serde::Serialize;
 
-use crate::analysis::Method;
 use crate::events::Observer;
 use crate::exact::Exact;
 use crate::integrators::Dopri5;
+use crate::integrators::Method;
 use crate::model::Described;
 use crate::model::vehicle::HarmonicRoad;
-use crate::model::{PiecewiseLinear, QuarterCar, State};
+use crate::model::{PiecewiseLinear, State};
+use crate::paper::QuarterCar;
 use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
 
 use super::{MAX_T_END, Model, check, check_freq, paper_amplitude, road_amplitude};

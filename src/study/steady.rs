@@ -4,10 +4,10 @@
 use nalgebra::Complex;
 use serde::Serialize;
 
-use crate::analysis::Method;
 use crate::analysis::periodic::{PeriodicOptions, PeriodicOrbit, periodic_orbit_with};
 use crate::exact::{EigenCache, Exact};
 use crate::integrators::Dopri5;
+use crate::integrators::Method;
 use crate::model::State;
 use crate::model::vehicle::{HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
 use crate::model::{Declared, HybridSystem};

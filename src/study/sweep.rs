@@ -16,13 +16,15 @@ use std::sync::Arc;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::analysis::{
-    MAX_SWEEP_POINTS, Method, SteadyStateOptions, SweepOptions, SweepPoint, frequency_grid,
-};
 use crate::error::clip;
-use crate::io::{PAPER_SWEEP_QUANTITIES, create, sweep_stat_meaning};
+use crate::integrators::Method;
+use crate::io::{create, sweep_stat_meaning};
 use crate::model::QuarterCarParams;
 use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
+use crate::paper::{
+    MAX_SWEEP_POINTS, PAPER_SWEEP_QUANTITIES, SteadyStateOptions, SweepOptions, SweepPoint,
+    frequency_grid,
+};
 use crate::{Error, Result};
 
 use super::steady::{orbit_from_rest_with, orbit_statistics};
@@ -278,7 +280,7 @@ impl SweepPlan {
     /// The column names of `sweep.csv`.
     pub fn columns(&self) -> Result<Vec<String>> {
         match self {
-            SweepPlan::Paper { .. } => Ok(crate::io::paper_sweep_header()),
+            SweepPlan::Paper { .. } => Ok(crate::paper::paper_sweep_header()),
             SweepPlan::Model { spec, param, .. } => {
                 let road = HarmonicRoad {
                     amplitude: 0.0,
@@ -303,7 +305,7 @@ impl SweepPlan {
     /// order), for the folder's `columns.csv`.
     pub fn column_docs(&self) -> Result<crate::io::ColumnDocs> {
         let SweepPlan::Model { spec, param, .. } = self else {
-            return Ok(crate::io::paper_sweep_columns());
+            return Ok(crate::paper::paper_sweep_columns());
         };
         let road = HarmonicRoad {
             amplitude: 0.0,
@@ -372,7 +374,7 @@ impl SweepPlan {
                         ..Default::default()
                     },
                 };
-                let pts = crate::analysis::sweep(params, &freqs[range], &opts, progress)?;
+                let pts = crate::paper::sweep(params, &freqs[range], &opts, progress)?;
                 Ok(pts.iter().map(paper_row).collect())
             }
             SweepPlan::Model { values, method, .. } => {
@@ -1011,7 +1013,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let rows = plan.rows(0..3, &|| {}).unwrap();
         plan.write_csv(&dir.join("a.csv"), &rows).unwrap();
-        let pts = crate::analysis::sweep(
+        let pts = crate::paper::sweep(
             &params,
             plan.values(),
             &SweepOptions {
@@ -1020,7 +1022,7 @@ mod tests {
             &|| {},
         )
         .unwrap();
-        crate::io::write_sweep(&dir.join("b.csv"), &pts).unwrap();
+        crate::paper::write_sweep(&dir.join("b.csv"), &pts).unwrap();
         let (a, b) = (
             std::fs::read(dir.join("a.csv")).unwrap(),
             std::fs::read(dir.join("b.csv")).unwrap(),

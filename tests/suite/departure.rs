@@ -362,9 +362,9 @@ fn ride_peaks_are_the_continuous_extrema() {
             speed: SPEED,
             length: SPEED * t_end,
             method: if method == "exact" {
-                jounce::analysis::Method::Exact
+                jounce::integrators::Method::Exact
             } else {
-                jounce::analysis::Method::Rk45 {
+                jounce::integrators::Method::Rk45 {
                     rtol: 1e-12,
                     atol: 1e-14,
                 }

@@ -4,7 +4,8 @@ use jounce::events::{EventOptions, Terminal, ZenoGuard};
 use jounce::exact::Exact;
 use jounce::integrators::{Dopri5, Rk4};
 use jounce::model::testbed::{AsymmetricOscillator, BouncingBall, VelocitySign};
-use jounce::model::{Direction, EventAction, HybridSystem, QuarterCar, QuarterCarParams, State};
+use jounce::model::{Direction, EventAction, HybridSystem, QuarterCarParams, State};
+use jounce::paper::QuarterCar;
 use jounce::{Ivp, SolveOptions, StopReason, solve};
 
 fn oscillator() -> AsymmetricOscillator {
@@ -311,7 +312,7 @@ fn guard_zero_at_start_does_not_fire() {
         .unwrap(),
     ] {
         assert!(sol.events[0].t > 0.05, "{}", sol.events[0].t);
-        assert_eq!(sol.mode0, jounce::model::DamperMode::Compression);
+        assert_eq!(sol.mode0, jounce::paper::DamperMode::Compression);
     }
     // A sine guard starting exactly on zero, moving up, with direction Rising: no event at t0.
     let sys = Sine {

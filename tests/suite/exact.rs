@@ -3,13 +3,13 @@
 
 use jounce::exact::{Exact, Formulation, FormulationChoice, ModeSolution, ScanStep};
 use jounce::integrators::Dopri5;
-use jounce::model::quarter_car::characteristic_roots;
-use jounce::model::quarter_car::quartic_roots;
 use jounce::model::{
-    DamperMode, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, LinearGuard,
-    PiecewiseLinear, QuarterCar, QuarterCarParams, State,
+    Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, LinearGuard, PiecewiseLinear,
+    QuarterCarParams, State,
 };
 use jounce::paper::laplace::LaplaceMode;
+use jounce::paper::{DamperMode, QuarterCar};
+use jounce::paper::{characteristic_roots, quartic_roots};
 use jounce::{Error, SolveOptions, solve};
 use nalgebra::{DMatrix, DVector, SMatrix};
 

@@ -156,7 +156,7 @@ fn a_linear_models_multipliers_are_exp_lambda_t() {
 fn the_paper_cars_orbit_matches_analysis_steady_state() {
     let p = QuarterCarParams::paper();
     for f in [1.0, 2.5, 8.0] {
-        let ss = jounce::analysis::steady_state(&p, f, &Default::default()).unwrap();
+        let ss = jounce::paper::steady_state(&p, f, &Default::default()).unwrap();
         let road = HarmonicRoad {
             amplitude: 1.0,
             freq_hz: f,

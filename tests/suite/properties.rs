@@ -3,7 +3,8 @@
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
 use jounce::model::testbed::{AsymmetricOscillator, VelocitySign};
-use jounce::model::{DamperMode, QuarterCar, QuarterCarParams, State};
+use jounce::model::{QuarterCarParams, State};
+use jounce::paper::{DamperMode, QuarterCar};
 use jounce::{Ivp, SolveOptions, solve};
 use proptest::prelude::*;
 

@@ -854,7 +854,7 @@ fn linear_half_car() -> jounce::study::Model {
 /// both integrators. The metrics cover the road proper only.
 #[test]
 fn a_lead_in_starts_on_level_ground_and_meets_the_same_road() {
-    use jounce::analysis::Method;
+    use jounce::integrators::Method;
     use jounce::study::ride::prepare;
     let model = linear_half_car();
     let spec = model.spec();

@@ -8,9 +8,8 @@ use jounce::events::{EventOptions, ZenoGuard};
 use jounce::exact::{Exact, ScanStep};
 use jounce::integrators::{Dopri5, Rk4};
 use jounce::model::testbed::BouncingBall;
-use jounce::model::{
-    DamperMode, Direction, EventAction, HybridSystem, Ode, QuarterCar, QuarterCarParams, State,
-};
+use jounce::model::{Direction, EventAction, HybridSystem, Ode, QuarterCarParams, State};
+use jounce::paper::{DamperMode, QuarterCar};
 use jounce::{Error, EventKind, Ivp, SolveOptions, StopReason, solve};
 use std::f64::consts::PI;
 

@@ -1,11 +1,12 @@
 //! Steady state under harmonic input: the exact identities of NOTES.md, the linearised model's
 //! closed form, and sweep determinism.
 
-use jounce::analysis::{
-    Method, Quantity, SteadyStateOptions, SweepOptions, eq15_slope, frequency_grid,
-    linear_response, steady_state, sweep,
-};
+use jounce::integrators::Method;
 use jounce::model::QuarterCarParams;
+use jounce::paper::{
+    Quantity, SteadyStateOptions, SweepOptions, eq15_slope, frequency_grid, linear_response,
+    steady_state, sweep,
+};
 
 #[test]
 fn mean_force_identities_hold_exactly() {

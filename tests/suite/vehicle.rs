@@ -5,15 +5,15 @@
 
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
-use jounce::model::quarter_car::characteristic_roots;
 use jounce::model::vehicle::file::{parse_model, to_toml};
 use jounce::model::vehicle::{
     BodySpec, ElementKind, ElementSpec, HarmonicRoad, Vehicle, VehicleMode, VehicleSpec, presets,
 };
 use jounce::model::{
-    DamperMode, Declare, Direction, EventAction, HybridSystem, PiecewiseLinear, QuarterCar,
-    QuarterCarParams, State,
+    Declare, Direction, EventAction, HybridSystem, PiecewiseLinear, QuarterCarParams, State,
 };
+use jounce::paper::characteristic_roots;
+use jounce::paper::{DamperMode, QuarterCar};
 use jounce::{Ivp, Solution, SolveOptions, solve};
 
 const G: f64 = 9.81;
@@ -848,7 +848,7 @@ fn guards_are_addressable_by_name() {
 fn paper_preset_reaches_the_steady_state_of_the_sweep() {
     let p = QuarterCarParams::paper();
     for f in [1.0, 2.0, 5.0, 10.0] {
-        let ss = jounce::analysis::steady_state(&p, f, &Default::default()).unwrap();
+        let ss = jounce::paper::steady_state(&p, f, &Default::default()).unwrap();
         let road = HarmonicRoad {
             amplitude: 1.0,
             freq_hz: f,
@@ -987,8 +987,13 @@ fn a_shared_eigendecomposition_cache_changes_no_bit() {
             freq_hz: f,
         };
         let car = Vehicle::<4>::system(&presets::quarter_car_stops(), road).unwrap();
-        let a = orbit_from_rest_with(&car, 1.0 / f, Some(&cache), jounce::analysis::Method::Exact)
-            .unwrap();
+        let a = orbit_from_rest_with(
+            &car,
+            1.0 / f,
+            Some(&cache),
+            jounce::integrators::Method::Exact,
+        )
+        .unwrap();
         let b = orbit_from_rest(&car, 1.0 / f).unwrap();
         assert_eq!(a.x0, b.x0, "{f} Hz");
         assert_eq!(a.solution.x_final, b.solution.x_final);

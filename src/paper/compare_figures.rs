@@ -1,11 +1,11 @@
-//! Work-precision diagrams and CSV of a [`compare`](crate::compare::compare) run.
+//! Work-precision diagrams and CSV of a [`compare`](super::compare::compare) run.
 
 use std::path::{Path, PathBuf};
 
-use super::{Chart, Series, colors, render};
-use crate::compare::Row;
+use super::compare::Row;
 use crate::error::Result;
 use crate::io::{num, write_table};
+use crate::plot::{Chart, Series, colors, render};
 
 /// Families in plotting order, with colours.
 const FAMILIES: [(&str, plotters::style::RGBColor); 6] = [

@@ -2,8 +2,10 @@
 
 use nalgebra::{Complex, SMatrix, SVector};
 
-use super::{Quantity, eq15_mean};
-use crate::model::{DamperMode, QuarterCarParams, State};
+use super::quarter_car::DamperMode;
+use super::stats::Quantity;
+use super::steady::eq15_mean;
+use crate::model::{QuarterCarParams, State};
 
 type C = Complex<f64>;
 

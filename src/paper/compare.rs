@@ -27,11 +27,12 @@ use std::time::Instant;
 
 use nalgebra::SMatrix;
 
+use super::quarter_car::{DamperMode, QuarterCar};
 use crate::error::{Error, Result, nonzero_count, positive_option};
 use crate::exact::{Exact, FormulationChoice};
 use crate::integrators::{Dopri5, Rk4};
 use crate::model::Ivp;
-use crate::model::{DamperMode, HybridSystem, Ode, QuarterCar, QuarterCarParams, State};
+use crate::model::{HybridSystem, Ode, QuarterCarParams, State};
 use crate::numeric::find_root;
 use crate::solution::Solution;
 use crate::solve::{SolveOptions, solve};

@@ -14,10 +14,11 @@
 use nalgebra::{Complex, SMatrix};
 use serde::{Deserialize, Serialize};
 
-use super::pwl::{ExpPolyTerm, Forcing, LinearGuard, PiecewiseLinear, pwl_departure_sign};
-use super::{Direction, EventAction, HybridSystem, State};
-use crate::error::{Error, Result, non_negative, positive};
-use crate::model::Ivp;
+use crate::error::{Error, Result};
+use crate::model::{
+    Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, Ivp, LinearGuard, PiecewiseLinear,
+    QuarterCarParams, State, pwl_departure_sign,
+};
 
 /// The damper's mode: which damping coefficient acts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -48,106 +49,9 @@ impl DamperMode {
     pub const ALL: [DamperMode; 2] = [DamperMode::Compression, DamperMode::Rebound];
 }
 
-/// Physical parameters of the quarter car. Field names are those of parameter files.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct QuarterCarParams {
-    /// Unsprung mass m1 (axle, wheel, tyre) \[kg\].
-    pub m1: f64,
-    /// Sprung mass m2 (body share) \[kg\].
-    pub m2: f64,
-    /// Tyre damping c1 \[N s/m\].
-    pub c1: f64,
-    /// Tyre stiffness k1 \[N/m\].
-    pub k1: f64,
-    /// Suspension spring stiffness k2 \[N/m\].
-    pub k2: f64,
-    /// Suspension damping in compression, the paper's c2(-) \[N s/m\].
-    pub c2_compression: f64,
-    /// Suspension damping in rebound, the paper's c2(+) \[N s/m\].
-    pub c2_rebound: f64,
-}
-
-/// Names of the built-in parameter presets, for `--preset`.
-pub const PRESETS: [&str; 2] = ["paper", "paper-as-printed"];
-
+/// The paper's maths on its parameters: damping per damper mode, Eq. (13)'s equivalent
+/// damping, Eq. (5)'s characteristic polynomial and the flow matrix in the paper's coordinates.
 impl QuarterCarParams {
-    /// The values that reproduce the paper's Table 1 and its slope -2(c+ - c-)/k2 = -0.27938 1/Hz:
-    /// m1 = 36 kg, m2 = 240 kg, c1 = 50 N s/m, k1 = 160 kN/m, k2 = 16 kN/m, c- = 515 N s/m,
-    /// c+ = 2750 N s/m.
-    ///
-    /// The paper's text prints m1 = 40 kg and k2 = 160 kN/m; with those values the roots of its
-    /// Eq. (5) do not match its own Table 1, whereas these reproduce every printed digit. See
-    /// [`paper_as_printed`](Self::paper_as_printed) for the printed values.
-    pub fn paper() -> Self {
-        QuarterCarParams {
-            m1: 36.0,
-            m2: 240.0,
-            c1: 50.0,
-            k1: 160e3,
-            k2: 16e3,
-            c2_compression: 515.0,
-            c2_rebound: 2750.0,
-        }
-    }
-
-    /// The values exactly as printed in the paper's text (m1 = 40 kg, k2 = 160 kN/m). They do
-    /// *not* reproduce its Table 1 or figures; kept for comparison.
-    pub fn paper_as_printed() -> Self {
-        QuarterCarParams {
-            m1: 40.0,
-            k2: 160e3,
-            ..Self::paper()
-        }
-    }
-
-    /// A preset by name (see [`PRESETS`]).
-    pub fn preset(name: &str) -> Result<Self> {
-        match name {
-            "paper" => Ok(Self::paper()),
-            "paper-as-printed" => Ok(Self::paper_as_printed()),
-            _ => Err(Error::InvalidOption {
-                name: "preset",
-                value: name.to_string(),
-                why: "unknown preset; known presets: paper, paper-as-printed",
-            }),
-        }
-    }
-
-    /// Check every field; the error names the first bad one.
-    pub fn validate(&self) -> Result<()> {
-        positive("m1", self.m1)?;
-        positive("m2", self.m2)?;
-        non_negative("c1", self.c1)?;
-        positive("k1", self.k1)?;
-        positive("k2", self.k2)?;
-        non_negative("c2_compression", self.c2_compression)?;
-        non_negative("c2_rebound", self.c2_rebound)?;
-        // Each field may be finite on its own while a ratio in the flow matrix overflows
-        // (k1 = 1e300 with m1 = 1e-10): name the ratio rather than fail later in the solver.
-        let q = 1.0 / self.m1 + 1.0 / self.m2;
-        let ratios = [
-            ("k1 / m1", self.k1 / self.m1),
-            ("k2 / m1", self.k2 / self.m1),
-            ("c1 / m1", self.c1 / self.m1),
-            ("c2_compression / m1", self.c2_compression / self.m1),
-            ("c2_rebound / m1", self.c2_rebound / self.m1),
-            ("k2 (1/m1 + 1/m2)", q * self.k2),
-            ("c2_compression (1/m1 + 1/m2)", q * self.c2_compression),
-            ("c2_rebound (1/m1 + 1/m2)", q * self.c2_rebound),
-        ];
-        for (name, value) in ratios {
-            if !value.is_finite() {
-                return Err(Error::InvalidParameter {
-                    name,
-                    value,
-                    why: "this ratio of the parameters overflows; their magnitudes are out of range",
-                });
-            }
-        }
-        Ok(())
-    }
-
     /// Suspension damping in `mode` \[N s/m\].
     pub fn c2(&self, mode: DamperMode) -> f64 {
         match mode {
@@ -214,16 +118,11 @@ impl QuarterCarParams {
     }
 }
 
-impl Default for QuarterCarParams {
-    fn default() -> Self {
-        Self::paper()
-    }
-}
-
 /// The asymmetric quarter car under harmonic ground input `x0 = sin(omega t)`.
 ///
 /// ```
-/// use jounce::model::{QuarterCar, QuarterCarParams, DamperMode, HybridSystem};
+/// use jounce::model::{HybridSystem, QuarterCarParams};
+/// use jounce::paper::{DamperMode, QuarterCar};
 /// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0)?;
 /// let ivp = car.ivp_from_rest(1.0);
 /// // Eq. (12) at rest: the damper starts in compression.

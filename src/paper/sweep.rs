@@ -3,7 +3,9 @@
 
 use rayon::prelude::*;
 
-use super::{Quantity, SteadyStateOptions, eq15_slope, linear_response, steady_state};
+use super::linear::linear_response;
+use super::stats::Quantity;
+use super::steady::{SteadyStateOptions, eq15_slope, steady_state};
 use crate::error::{Error, Result};
 use crate::model::QuarterCarParams;
 

@@ -1,7 +1,8 @@
 //! Per-period statistics of the quarter car's response, by Gauss–Legendre quadrature on the
 //! smooth pieces of the dense output.
 
-use crate::model::{DamperMode, QuarterCar, State};
+use super::quarter_car::{DamperMode, QuarterCar};
+use crate::model::State;
 use crate::numeric::find_root;
 use crate::solution::Solution;
 
@@ -188,7 +189,7 @@ pub(crate) fn period_stats(
 fn panel_length(car: &QuarterCar) -> f64 {
     let w = [DamperMode::Compression, DamperMode::Rebound]
         .iter()
-        .flat_map(|&m| crate::model::quarter_car::characteristic_roots(car.params(), m))
+        .flat_map(|&m| super::quarter_car::characteristic_roots(car.params(), m))
         .map(|r| r.norm())
         .fold(car.omega(), f64::max);
     0.2 * 2.0 * std::f64::consts::PI / w

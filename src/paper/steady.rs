@@ -1,0 +1,314 @@
+//! The paper's periodic steady state: Newton's method on the period map of the quarter car,
+//! with its exact Jacobian (the vector field is continuous across the damper's switch, so the
+//! monodromy is the product of the modes' propagators), and the per-period statistics the
+//! paper reports. Eq. (15)'s zero-mean-force estimate is here too.
+
+use nalgebra::SMatrix;
+
+use super::linear::linear_response;
+use super::quarter_car::{DamperMode, QuarterCar};
+use super::stats::{self, PeriodStats, Quantity};
+use crate::error::{Error, Result, nonzero_count, positive_option};
+use crate::exact::Exact;
+use crate::integrators::{Dopri5, Method};
+use crate::model::{Ivp, QuarterCarParams, State};
+use crate::solution::Solution;
+use crate::solve::{SolveOptions, solve};
+
+/// Run the quarter car with `method`.
+pub fn run(
+    car: &QuarterCar,
+    method: Method,
+    ivp: &Ivp<DamperMode, 4>,
+    opts: &SolveOptions,
+) -> Result<Solution<DamperMode, 4>> {
+    Runner::new(method).run(car, ivp, opts)
+}
+
+/// One integrator kept across the runs of a computation, so that the exact integrator's
+/// per-mode closed forms (eigendecompositions, propagators) are built once, not once a period.
+#[derive(Debug)]
+pub(crate) enum Runner {
+    Exact(Box<Exact<DamperMode, 4>>),
+    Rk45(Box<Dopri5<4>>),
+}
+
+impl Runner {
+    pub(crate) fn new(method: Method) -> Self {
+        match method {
+            Method::Exact => Runner::Exact(Box::default()),
+            Method::Rk45 { rtol, atol } => {
+                Runner::Rk45(Box::new(Dopri5::new().tolerances(rtol, atol)))
+            }
+        }
+    }
+
+    pub(crate) fn run(
+        &mut self,
+        car: &QuarterCar,
+        ivp: &Ivp<DamperMode, 4>,
+        opts: &SolveOptions,
+    ) -> Result<Solution<DamperMode, 4>> {
+        match self {
+            Runner::Exact(e) => solve(car, e.as_mut(), ivp, opts),
+            Runner::Rk45(d) => solve(car, d.as_mut(), ivp, opts),
+        }
+    }
+}
+
+/// Options of a steady-state computation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SteadyStateOptions {
+    /// Integrator.
+    pub method: Method,
+    /// Periodicity tolerance: the state at the same phase of two successive periods agrees to
+    /// this, relative to the state's largest component. Default 1e-10.
+    pub tol: f64,
+    /// Most periods to integrate before giving up. Default 20000.
+    pub max_periods: usize,
+    /// Number of Fourier harmonics to report per quantity. Default 5.
+    pub harmonics: usize,
+    /// Start from the linearised steady state shifted by Eq. (15) (the paper's suggestion)
+    /// instead of from rest. Default on; it only changes how fast the iteration settles.
+    pub informed_start: bool,
+}
+
+impl Default for SteadyStateOptions {
+    fn default() -> Self {
+        SteadyStateOptions {
+            method: Method::Exact,
+            tol: 1e-10,
+            max_periods: 20_000,
+            harmonics: 5,
+            informed_start: true,
+        }
+    }
+}
+
+/// The periodic steady state of the non-linear car at one frequency.
+#[derive(Debug)]
+pub struct SteadyState {
+    /// Excitation frequency \[Hz\].
+    pub freq_hz: f64,
+    /// Periods integrated until periodic (the reported period excluded).
+    pub periods: usize,
+    /// Relative change of the state over the last period.
+    pub residual: f64,
+    /// Damper switches in one period.
+    pub switches_per_period: usize,
+    /// Total rebound travel of the suspension in one period (sum of the rebound strokes)
+    /// \[delta0\].
+    pub rebound_travel: f64,
+    /// Statistics of each [`Quantity`] over the period, normalised as the paper does.
+    pub stats: Vec<(Quantity, PeriodStats)>,
+    /// The solution over the reported period (dense output), starting at phase 0.
+    pub period: Solution<DamperMode, 4>,
+}
+
+impl SteadyState {
+    /// Statistics of one quantity.
+    pub fn get(&self, q: Quantity) -> &PeriodStats {
+        &self
+            .stats
+            .iter()
+            .find(|(k, _)| *k == q)
+            .expect("all quantities are computed")
+            .1
+    }
+}
+
+/// The periodic steady state of `params` at `freq_hz`.
+pub fn steady_state(
+    params: &QuarterCarParams,
+    freq_hz: f64,
+    opts: &SteadyStateOptions,
+) -> Result<SteadyState> {
+    positive_option("tol", opts.tol)?;
+    nonzero_count("max_periods", opts.max_periods)?;
+    let car = QuarterCar::new(*params, freq_hz)?;
+    let period = car.period();
+    let mut x = if opts.informed_start {
+        informed_start(&car)
+    } else {
+        car.rest_state()
+    };
+    let mut mode = car_start_mode(&car, &x);
+    let fast = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let mut residual = f64::INFINITY;
+    let mut periods = 0;
+    // Newton's method on the period map P (one period from phase 0), with its exact Jacobian:
+    // the vector field is continuous across dy2/dt = 0 (the damper force vanishes there), so
+    // the saltation matrices are the identity and dP/dx is the product of the modes'
+    // propagators exp(A_m dt) between the switches. Plain iteration x <- P(x) is the fallback
+    // whenever a Newton step does not reduce the residual.
+    let mut newton = true;
+    let mut runner = Runner::new(opts.method);
+    while periods < opts.max_periods {
+        let ivp = Ivp {
+            t0: 0.0,
+            t_end: period,
+            x0: x,
+            mode,
+        };
+        let sol = runner.run(&car, &ivp, &fast)?;
+        periods += 1;
+        let r = sol.x_final - x;
+        let new_residual = r.amax() / sol.x_final.amax().max(f64::MIN_POSITIVE);
+        if new_residual <= opts.tol {
+            residual = new_residual;
+            x = sol.x_final;
+            mode = sol.mode_final;
+            break;
+        }
+        if new_residual >= residual {
+            newton = false; // the last Newton step did not help: iterate plainly for a while
+        }
+        residual = new_residual;
+        let step = if newton {
+            let j = monodromy(params, &sol);
+            (SMatrix::<f64, 4, 4>::identity() - j).lu().solve(&r)
+        } else {
+            None
+        };
+        match step {
+            Some(dx) if dx.iter().all(|v| v.is_finite()) => x += dx,
+            _ => x = sol.x_final,
+        }
+        if !newton && periods % 8 == 0 {
+            newton = true;
+        }
+        mode = car_start_mode(&car, &x);
+    }
+    if residual > opts.tol {
+        return Err(Error::SteadyStateNotConverged {
+            periods,
+            residual,
+            tol: opts.tol,
+        });
+    }
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: period,
+        x0: x,
+        mode,
+    };
+    let sol = runner.run(&car, &ivp, &SolveOptions::default())?;
+    let stats = Quantity::ALL
+        .iter()
+        .map(|&q| (q, stats::period_stats(&car, &sol, q, opts.harmonics)))
+        .collect();
+    let rebound_travel = rebound_travel(&sol);
+    Ok(SteadyState {
+        freq_hz,
+        periods,
+        residual,
+        switches_per_period: sol.events.len(),
+        rebound_travel,
+        stats,
+        period: sol,
+    })
+}
+
+fn car_start_mode(car: &QuarterCar, x: &State<4>) -> DamperMode {
+    use crate::model::HybridSystem;
+    car.resolve_start_mode(DamperMode::Compression, 0.0, x)
+}
+
+/// d x(T) / d x(0) over one period: the product of exp(A_m dt) over the intervals between
+/// switches.
+fn monodromy(params: &QuarterCarParams, sol: &Solution<DamperMode, 4>) -> SMatrix<f64, 4, 4> {
+    let mut j = SMatrix::<f64, 4, 4>::identity();
+    let (mut t, mut mode) = (sol.t0, sol.mode0);
+    for e in &sol.events {
+        j = (params.matrix(mode) * (e.t - t)).exp() * j;
+        t = e.t;
+        mode = e.mode_after;
+    }
+    (params.matrix(mode) * (sol.t_final - t)).exp() * j
+}
+
+/// The linearised steady state at phase 0 with y2 shifted by Eq. (15).
+fn informed_start(car: &QuarterCar) -> State<4> {
+    let lin = linear_response(car.params(), car.freq_hz());
+    let mut x = lin.state_at(0.0);
+    x[1] += lin.eq15_mean_y2;
+    x
+}
+
+/// Sum of the rebound strokes of y2 over the solution (switch to switch, plus the partial
+/// strokes at both ends).
+fn rebound_travel(sol: &Solution<DamperMode, 4>) -> f64 {
+    let mut pts: Vec<(f64, DamperMode)> = vec![(sol.x0[1], sol.mode0)];
+    for e in &sol.events {
+        pts.push((e.state_before[1], e.mode_after));
+    }
+    pts.push((sol.x_final[1], sol.mode_final));
+    let mut travel = 0.0;
+    for w in pts.windows(2) {
+        // w[0].1 is the mode during the stroke from w[0].0 to w[1].0
+        if w[0].1 == DamperMode::Rebound {
+            travel += w[1].0 - w[0].0;
+        }
+    }
+    travel
+}
+
+/// Eq. (15): the mean suspension extension that makes the mean damper force vanish, from an
+/// alternating amplitude `delta_2a` of y2: `-(c+ - c-) omega / (pi k2) delta_2a`.
+pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 {
+    let omega = 2.0 * std::f64::consts::PI * freq_hz;
+    -(params.c2_rebound - params.c2_compression) * omega / (std::f64::consts::PI * params.k2)
+        * delta_2a
+}
+
+/// The slope Eq. (15) predicts for mean(y2) / (alternating y2) against frequency:
+/// `-2 (c+ - c-) / k2` \[1/Hz\].
+pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
+    -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
+}
+
+#[cfg(test)]
+mod runner_tests {
+    use super::*;
+
+    #[test]
+    fn one_integrator_across_periods_gives_bit_identical_periods_and_builds_each_mode_once() {
+        let car = QuarterCar::new(QuarterCarParams::paper(), 5.0).unwrap();
+        for method in [
+            Method::Exact,
+            Method::Rk45 {
+                rtol: 1e-10,
+                atol: 1e-12,
+            },
+        ] {
+            let mut runner = Runner::new(method);
+            let mut x = car.rest_state();
+            let mut mode = car_start_mode(&car, &x);
+            let opts = SolveOptions {
+                dense: false,
+                ..SolveOptions::default()
+            };
+            for _ in 0..6 {
+                let ivp = Ivp {
+                    t0: 0.0,
+                    t_end: car.period(),
+                    x0: x,
+                    mode,
+                };
+                let kept = runner.run(&car, &ivp, &opts).unwrap();
+                let fresh = run(&car, method, &ivp, &opts).unwrap();
+                assert_eq!(kept.x_final, fresh.x_final);
+                assert_eq!(kept.event_times(), fresh.event_times());
+                assert_eq!(kept.stats, fresh.stats);
+                x = kept.x_final;
+                mode = kept.mode_final;
+            }
+            if let Runner::Exact(e) = &runner {
+                assert_eq!(e.prepared_modes().count(), 2);
+            }
+        }
+    }
+}
