@@ -7,7 +7,9 @@ use std::io::Write;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use jounce::io::CsvStream;
-use jounce::paper::TRAJECTORY_HEADER;
+
+/// A trajectory file's columns: time, four states, three outputs and the mode.
+const TRAJECTORY_HEADER: [&str; 9] = ["t", "y1", "y2", "y3", "y4", "x0", "x1", "x2", "mode"];
 
 const ROWS: usize = 100_000;
 

@@ -6,7 +6,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use jounce::integrators::Method;
 use jounce::model::QuarterCarParams;
-use jounce::paper::{SteadyStateOptions, SweepOptions, frequency_grid, sweep};
+use jounce::paper::{SteadyStateOptions, SweepOptions, sweep};
+use jounce::study::sweep::frequency_grid;
 
 fn paper_sweep(c: &mut Criterion) {
     let p = QuarterCarParams::paper();

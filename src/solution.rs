@@ -373,11 +373,12 @@ impl<M: Copy, const N: usize> Solution<M, N> {
     /// inserted; see [`Solution::sample`] for those.
     ///
     /// ```
-    /// use jounce::model::QuarterCarParams;
-    /// use jounce::paper::QuarterCar;
+    /// use jounce::model::vehicle::{HarmonicRoad, Vehicle, presets};
     /// use jounce::{exact::Exact, solve, SolveOptions};
-    /// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
-    /// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default()).unwrap();
+    /// let road = HarmonicRoad { amplitude: 1.0, freq_hz: 2.0 };
+    /// let car = Vehicle::<4>::system(&presets::preset("paper").unwrap(), road).unwrap();
+    /// let ivp = car.description().ivp_at_rest(1.0);
+    /// let sol = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default()).unwrap();
     /// let grid: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
     /// let mut n = 0;
     /// sol.for_each_sorted(&grid, |t, mode, x| {

@@ -111,16 +111,16 @@ class Model:
         self._data = json.loads(self._json)
 
     @property
-    def kind(self) -> str:
-        """``"quarter_car"`` (the paper's car, in units of the road amplitude) or ``"vehicle"``."""
-        return self._data["kind"]
-
-    @property
     def name(self) -> str:
         """The model's name."""
-        if self.kind == "quarter_car":
-            return "paper"
         return self._data["spec"]["name"]
+
+    @property
+    def default_amplitude(self) -> Optional[float]:
+        """The road amplitude [m] a harmonic study takes when none is given: 1 for the paper's
+        car and quarter-car parameter files (they are in units of their road amplitude),
+        ``None`` (it must be given) for every other model."""
+        return self._data.get("default_amplitude")
 
     def to_json(self) -> str:
         """The model as JSON (what ``Model(text)`` reads back)."""
@@ -141,7 +141,7 @@ class Model:
         return hash(self._json)
 
     def __repr__(self) -> str:
-        return f"Model({self.name!r}, kind={self.kind!r})"
+        return f"Model({self.name!r})"
 
     def __reduce__(self):
         return (Model, (self._json,))
@@ -238,8 +238,8 @@ class Simulation:
         t: times of the output rows [s], shape ``(n,)``; at an event two rows share a time
             (before and after).
         states: the states, shape ``(n, len(state_names))``.
-        outputs: the outputs (element forces, road heights; the paper's car: ground and
-            mass positions), shape ``(n, len(output_names))``.
+        outputs: the outputs (element forces, road heights, accelerations), shape
+            ``(n, len(output_names))``.
         state_names, output_names: column names; ``units`` maps every name to its unit.
         modes: the mode of each row (strings).
         events: the event table: ``t`` [s], ``element`` (what switched), ``from``, ``to``,
@@ -319,7 +319,8 @@ def simulate(
         max_steps: step budget (default the integrator's).
         max_rows: most rows kept, output rows and events together (memory is also capped at
             1e8 numbers).
-        amplitude: road amplitude [m] (vehicle models; the paper's car is in its units).
+        amplitude: road amplitude [m] (default: the model's, 1 for the paper's car, which is in
+            units of it; required for other models).
 
     Raises:
         InvalidInputError: an option out of range (the message names the keyword) or a bad

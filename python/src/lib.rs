@@ -11,10 +11,10 @@ use pyo3::types::PyDict;
 
 use jounce::Error;
 use jounce::model::vehicle::file::to_toml;
+use jounce::study::Model;
 use jounce::study::ride::{RideRequest, prepare};
 use jounce::study::simulate::{DEFAULT_MAX_MEMORY_ROWS, MAX_MEMORY_VALUES, SimulateRequest};
 use jounce::study::sweep::{SweepPlan, SweepRequest};
-use jounce::study::{Model, vehicle_and_amplitude};
 
 create_exception!(
     _jounce,
@@ -154,7 +154,7 @@ fn check_model(json: &str) -> PyResult<String> {
 /// The model as a TOML model file (the paper's car in its model-file form).
 #[pyfunction]
 fn model_toml(json: &str) -> PyResult<String> {
-    to_toml(&model(json)?.spec()).map_err(err)
+    to_toml(&model(json)?.spec).map_err(err)
 }
 
 /// The modes of vibration of a model in the regimes `regime` names, as JSON (see
@@ -234,9 +234,9 @@ fn steady_state<'py>(
     jounce::study::check_freq("--freq-hz", freq_hz).map_err(err)?;
     let method = jounce::study::method(method, rtol, atol).map_err(err)?;
     let r = interruptible(py, || {
-        let (spec, amplitude) = vehicle_and_amplitude(&m, amplitude)?;
+        let amplitude = m.amplitude(amplitude)?;
         jounce::study::steady::steady(
-            &spec,
+            &m.spec,
             jounce::model::vehicle::HarmonicRoad { amplitude, freq_hz },
             method,
         )

@@ -54,16 +54,20 @@ def test_presets_load_and_round_trip_through_toml(tmp_path):
     for name in names:
         m = jounce.preset(name)
         assert isinstance(m, jounce.Model)
-        if m.kind == "vehicle":
-            assert m.name == name
-            f = tmp_path / f"{name}.toml"
-            f.write_text(m.to_toml())
-            assert jounce.load_model(f) == m
-            # the command line prints the same model file
-            assert cli("preset", name).stdout == m.to_toml()
+        assert m.name == name
+        f = tmp_path / f"{name}.toml"
+        f.write_text(m.to_toml())
+        back = jounce.load_model(f)
+        assert back.to_dict()["spec"] == m.to_dict()["spec"]
+        # the paper's car is in units of its road amplitude; a model file needs --amplitude
+        assert m.default_amplitude == (1.0 if name.startswith("paper") else None)
+        assert back.default_amplitude is None
+        if m.default_amplitude is None:
+            assert back == m
+        # the command line prints the same model file
+        assert cli("preset", name).stdout == m.to_toml()
     p = jounce.preset("paper")
-    assert p.kind == "quarter_car"
-    assert p.to_dict()["params"]["k1"] > 0
+    assert [b["name"] for b in p.to_dict()["spec"]["bodies"]] == ["wheel", "body"]
 
 
 def test_parameter_files_and_model_errors(tmp_path):
@@ -79,7 +83,9 @@ def test_parameter_files_and_model_errors(tmp_path):
     with pytest.raises(jounce.InvalidInputError, match="one of preset=, model=, config="):
         jounce.simulate("paper", model=bad, freq_hz=1.0, t_end=1.0)
     with pytest.raises(jounce.InvalidInputError):
-        jounce.Model('{"kind": "vehicle", "spec": {"name": "x"}}')
+        jounce.Model('{"spec": {"name": "x"}}')
+    with pytest.raises(jounce.InvalidInputError, match="kind"):
+        jounce.Model('{"kind": "vehicle", "spec": ' + json.dumps(jounce.preset("half-car").to_dict()["spec"]) + "}")
     with pytest.raises(jounce.JounceError):
         jounce.load_model(tmp_path / "missing.toml")
 
@@ -91,18 +97,20 @@ def test_simulate_returns_arrays_and_an_event_table():
     s = jounce.simulate(preset="paper", freq_hz=2.0, t_end=3.0, method="exact")
     assert isinstance(s.t, np.ndarray) and isinstance(s.states, np.ndarray)
     assert s.states.shape == (len(s.t), 4)
-    assert s.state_names == ["y1", "y2", "y3", "y4"]
+    assert s.state_names == ["wheel.z", "body.z", "wheel.vz", "body.vz"]
     assert isinstance(s.events, pd.DataFrame)
     assert list(s.events.columns[:4]) == ["t", "element", "from", "to"]
     assert len(s.events) == s.stats["events"] > 0
     assert s.complete and s.stop["reason"] == "finished" and s.t_final == 3.0
-    # closed form: the ground output is sin(omega t), in units of the road amplitude
-    x0 = s.outputs[:, s.output_names.index("x0")]
-    np.testing.assert_allclose(x0, np.sin(2 * math.pi * 2.0 * s.t), rtol=0, atol=1e-14)
-    # a switch is where the damper velocity y4 crosses zero
-    assert np.all(np.abs(s.events["y4"].to_numpy()) < 1e-12)
+    # closed form: the road is sin(omega t), in units of the road amplitude (1 by default)
+    road = s.outputs[:, s.output_names.index("road.road")]
+    np.testing.assert_allclose(road, np.sin(2 * math.pi * 2.0 * s.t), rtol=0, atol=1e-14)
+    # a switch is where the damper's relative velocity body.vz - wheel.vz crosses zero
+    rel = s.events["body.vz"].to_numpy() - s.events["wheel.vz"].to_numpy()
+    assert np.all(np.abs(rel) < 1e-12)
+    assert set(s.events["element"]) == {"damper"}
     traj = s.trajectory()
-    assert list(traj.columns) == ["t", "y1", "y2", "y3", "y4", "x0", "x1", "x2", "mode"]
+    assert list(traj.columns) == ["t"] + s.state_names + s.output_names + ["mode"]
 
 
 def test_simulate_exact_agrees_with_rk45_on_a_vehicle():
@@ -153,8 +161,10 @@ def test_simulate_errors_name_the_keyword():
 
 def test_a_long_run_obeys_the_mean_force_balance_of_eq15():
     # Eq. (15) of the paper: on the periodic orbit mean(y2) / half-peak-to-peak(y2)
-    # = -2 (c+ - c-) f / k2 exactly (the mean force balance of the body).
-    p = jounce.preset("paper").to_dict()["params"]
+    # = -2 (c+ - c-) f / k2 exactly (the mean force balance of the body), with y2 the
+    # suspension's extension body.z - wheel.z. The paper's values come from its parameter file.
+    text = cli("preset", "paper", "--params").stdout
+    p = {k.strip(): float(v) for k, v in (l.split("=") for l in text.splitlines() if "=" in l and not l.startswith("#"))}
     f = 5.0
     dt = 1.0 / (f * 4096)
     s = jounce.simulate(preset="paper", freq_hz=f, t_end=60.0, dt=dt)
@@ -163,7 +173,8 @@ def test_a_long_run_obeys_the_mean_force_balance_of_eq15():
     k = s.t / dt
     grid = np.abs(k - np.round(k)) < 1e-6
     t = s.t[grid]
-    y2 = s.states[grid, 1][(t >= 60.0 - 1.0 / f - 0.5 * dt) & (t < 60.0 - 0.5 * dt)]
+    ext = s.states[:, s.state_names.index("body.z")] - s.states[:, s.state_names.index("wheel.z")]
+    y2 = ext[grid][(t >= 60.0 - 1.0 / f - 0.5 * dt) & (t < 60.0 - 0.5 * dt)]
     assert len(y2) == 4096
     slope = -2 * (p["c2_rebound"] - p["c2_compression"]) * f / p["k2"]
     ratio = np.mean(y2) / (0.5 * (y2.max() - y2.min()))
@@ -440,7 +451,7 @@ def test_hostile_models_and_plans_are_refused(tmp_path):
     for a, b in [(2, 1), (0, 10)]:
         with pytest.raises(jounce.InvalidInputError, match="range"):
             plan.rows(a, b)
-    tampered = plan.json.replace('"freqs":[1.0', '"freqs":[-1.0')
+    tampered = plan.json.replace('"values":[1.0', '"values":[-1.0')
     assert tampered != plan.json
     with pytest.raises(jounce.InvalidInputError, match="f_min"):
         jounce._jounce.sweep_rows(tampered, 0, 1)

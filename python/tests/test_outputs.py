@@ -100,7 +100,8 @@ def test_text_with_commas_is_quoted_and_counts_are_integers(folders):
     fl = pd.read_csv(folders["steady"] / "floquet.csv")
     assert fl["index"].dtype.kind == "i" and list(fl["index"]) == list(range(len(fl)))
     sw = pd.read_csv(folders["sweep_paper"] / "sweep.csv")
-    assert sw["switches_per_period"].dtype.kind == "i" and sw["periods"].dtype.kind == "i"
+    assert sw["events_per_period"].dtype.kind == "i" and sw["periods"].dtype.kind == "i"
+    assert sw["stable"].dtype.kind == "i"
 
 
 def test_the_units_in_columns_csv_are_the_models(folders):

@@ -49,17 +49,15 @@ use jounce::integrators::Method;
 use jounce::io::SystemCsv;
 use jounce::model::vehicle::file::to_toml;
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
+use jounce::model::{Described, PARAM_PRESETS, QuarterCarParams, State, load_params};
 use jounce::model::{HybridSystem, PiecewiseLinear};
-use jounce::model::{PARAM_PRESETS, QuarterCarParams, State};
+use jounce::paper::SteadyStateOptions;
 use jounce::paper::reproduce::{ReproduceOptions, reproduce};
-use jounce::paper::{
-    COLUMNS, DamperMode, QuarterCar, QuarterCarCsv, SteadyStateOptions, characteristic_roots,
-};
+use jounce::study::Model;
 use jounce::study::simulate::{SimulateRequest, check_times};
 use jounce::study::sweep::{
     SWEEP_FILE, Shard, SweepPlan, SweepRequest, frequency_range, merge, write_part,
 };
-use jounce::study::{Model, road_amplitude, vehicle_and_amplitude};
 use jounce::{Error, Event};
 
 use out::OutDir;
@@ -75,12 +73,21 @@ const EXIT_EARLY: u8 = 3;
 /// Most rows `simulate` writes (trajectory.csv and events.csv together) unless `--max-rows`.
 const DEFAULT_MAX_ROWS: u64 = 50_000_000;
 
+/// What `--help` says about the files' units.
+const UNITS: &str = "\
+Units: SI (m, m/s, m/s^2, N, s, Hz). The paper's car (--preset paper|paper-as-printed, --config) \
+is in units of its road amplitude: --amplitude defaults to 1 there, so its lengths are in road \
+amplitudes. Every output folder has columns.csv (file, column, unit, meaning) documenting every \
+column of its CSV files; headers carry names only, and text fields with commas are quoted. \
+`reproduce` writes the paper's own quantities (delta0, omega delta0, omega t); its summary.md \
+says which.";
+
 #[derive(Parser, Debug)]
 #[command(
     name = "jounce",
     version,
     about = "Hybrid-system simulation of piecewise-linear vehicles (the paper's asymmetric-damper quarter car, quarter, half and full cars, model files), exact and RK45",
-    after_help = COLUMNS
+    after_help = UNITS
 )]
 struct Cli {
     #[command(subcommand)]
@@ -362,22 +369,30 @@ impl CarArgs {
         Model::preset(&self.preset)
     }
 
-    /// The quarter car's parameters, for the commands that only the paper's car has so far.
+    /// The paper's car's parameters, for `reproduce` (the paper's own study): a parameter
+    /// preset (`paper`, `paper-as-printed`) or a parameter file.
     fn params(&self) -> Result<QuarterCarParams, Error> {
-        match self.car()? {
-            Model::QuarterCar { params } => Ok(params),
-            Model::Vehicle { spec } => Err(Error::InvalidModel {
-                field: if self.model.is_some() {
-                    "--model".into()
-                } else {
-                    "--preset".into()
-                },
-                why: format!(
-                    "`{}`: `reproduce` runs on the paper's quarter car only (--preset paper|paper-as-printed or --config); `simulate`, `roots`, `steady`, `sweep` and `ride` take any model",
-                    clip(&spec.name)
-                ),
-            }),
+        let not_paper = |field: &str, name: &str| Error::InvalidModel {
+            field: field.into(),
+            why: format!(
+                "`{}`: `reproduce` runs on the paper's quarter car only (--preset paper|paper-as-printed or --config); `simulate`, `modes`, `steady`, `sweep` and `ride` take any model",
+                clip(name)
+            ),
+        };
+        if let Some(path) = &self.model {
+            return Err(not_paper("--model", &path.display().to_string()));
         }
+        let params = match &self.config {
+            Some(path) => load_params(path)?,
+            None => QuarterCarParams::preset(&self.preset).map_err(|_| {
+                match Model::preset(&self.preset) {
+                    Ok(_) => not_paper("--preset", &self.preset),
+                    Err(e) => e,
+                }
+            })?,
+        };
+        params.validate()?;
+        Ok(params)
     }
 }
 
@@ -458,10 +473,7 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> Result<Outcome, Error> {
     match cli.command {
-        Command::Roots { car, json } => match car.car()? {
-            Model::QuarterCar { params } => roots(&params, json).map(|_| Outcome::Done),
-            Model::Vehicle { spec } => model_roots(&spec, json).map(|_| Outcome::Done),
-        },
+        Command::Roots { car, json } => model_roots(&car.car()?.spec, json).map(|_| Outcome::Done),
         Command::Modes { car, regime, json } => {
             modes::run(&car, &regime, json).map(|_| Outcome::Done)
         }
@@ -472,13 +484,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             out,
         } => {
             let method = method.method()?;
-            match car.car()? {
-                Model::QuarterCar { params } => {
-                    jounce::study::paper_amplitude(sim.amplitude)?;
-                    simulate(&params, &sim, method, &out)
-                }
-                Model::Vehicle { spec } => simulate_model(&spec, &sim, method, &out),
-            }
+            simulate(&car.car()?, &sim, method, &out)
         }
         Command::Sweep {
             car,
@@ -620,14 +626,14 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                     say!("{n:<20} {states:<8} {d}")?;
                 }
                 say!(
-                    "{:<20} {:<8} the paper's car with the values printed in its text (parameter preset; --params)",
+                    "{:<20} {:<8} the paper's car with the values printed in its text (m1 = 40 kg, k2 = 160 kN/m)",
                     "paper-as-printed",
                     4
                 )?;
                 return Ok(Outcome::Done);
             }
             let name = name.unwrap_or_default();
-            if params || name == "paper-as-printed" {
+            if params {
                 let p = QuarterCarParams::preset(&name).map_err(|_| Error::InvalidOption {
                     name: "NAME",
                     value: clip(&name),
@@ -644,12 +650,12 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 )?;
                 return Ok(Outcome::Done);
             }
-            let spec = presets::preset(&name).map_err(|_| Error::InvalidOption {
+            let model = Model::preset(&name).map_err(|_| Error::InvalidOption {
                 name: "NAME",
                 value: clip(&name),
                 why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car; see --list)",
             })?;
-            say_raw!("{}", to_toml(&spec)?)?;
+            say_raw!("{}", to_toml(&model.spec)?)?;
             Ok(Outcome::Done)
         }
         Command::Compare(args) => compare::run(args).map(|_| Outcome::Done),
@@ -663,9 +669,12 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
         } => {
             freq_flag("--freq-hz", freq_hz)?;
             let method = method.method()?;
-            let (spec, amplitude) = vehicle_and_amplitude(&car.car()?, amplitude)?;
-            let road = HarmonicRoad { amplitude, freq_hz };
-            steady(&spec, road, method, require_stable, &out).map(|_| Outcome::Done)
+            let model = car.car()?;
+            let road = HarmonicRoad {
+                amplitude: model.amplitude(amplitude)?,
+                freq_hz,
+            };
+            steady(&model.spec, road, method, require_stable, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
@@ -674,43 +683,6 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             json,
         } => weighting(&filter, freq_hz.as_deref(), json).map(|_| Outcome::Done),
     }
-}
-
-fn roots(params: &QuarterCarParams, json: bool) -> Result<(), Error> {
-    if json {
-        let modes: Vec<serde_json::Value> = DamperMode::ALL
-            .iter()
-            .map(|&m| {
-                let r = characteristic_roots(params, m);
-                serde_json::json!({
-                    "mode": m.name(),
-                    "c2": params.c2(m),
-                    "roots": r.iter().map(|z| [z.re, z.im]).collect::<Vec<_>>(),
-                })
-            })
-            .collect();
-        say!("{}", serde_json::json!({ "modes": modes }))?;
-    } else {
-        say!(
-            "{:<12} {:>10} {:>18} {:>18}",
-            "mode",
-            "c2 [Ns/m]",
-            "real [1/s]",
-            "imag [rad/s]"
-        )?;
-        for m in DamperMode::ALL {
-            for z in characteristic_roots(params, m) {
-                say!(
-                    "{:<12} {:>10} {:>18.10} {:>18.10}",
-                    m.name(),
-                    params.c2(m),
-                    z.re,
-                    z.im
-                )?;
-            }
-        }
-    }
-    Ok(())
 }
 
 /// What `simulate` runs and how much it may write.
@@ -734,37 +706,6 @@ struct SimulateArgs {
     /// Road amplitude \[m\] (model files and the presets other than paper; required there).
     #[arg(long, allow_hyphen_values = true, value_name = "M")]
     amplitude: Option<f64>,
-}
-
-/// A CSV writer that `simulate` streams into.
-trait Sink<M, const N: usize>: Observer<M, N> {
-    fn rows(&self) -> (u64, u64);
-    fn t_written(&self) -> f64;
-    fn finish(self) -> Result<(), Error>;
-}
-
-impl Sink<DamperMode, 4> for QuarterCarCsv<'_> {
-    fn rows(&self) -> (u64, u64) {
-        QuarterCarCsv::rows(self)
-    }
-    fn t_written(&self) -> f64 {
-        self.t_written
-    }
-    fn finish(self) -> Result<(), Error> {
-        QuarterCarCsv::finish(self)
-    }
-}
-
-impl<S: jounce::model::Described<N>, const N: usize> Sink<S::Mode, N> for SystemCsv<'_, S, N> {
-    fn rows(&self) -> (u64, u64) {
-        SystemCsv::rows(self)
-    }
-    fn t_written(&self) -> f64 {
-        self.t_written
-    }
-    fn finish(self) -> Result<(), Error> {
-        SystemCsv::finish(self)
-    }
 }
 
 /// Streams rows to the files, counts them against the cap and shows progress.
@@ -818,76 +759,39 @@ fn time_flags(a: &SimulateArgs, method: Method) -> Result<(f64, f64), Error> {
 }
 
 fn simulate(
-    params: &QuarterCarParams,
-    a: &SimulateArgs,
-    method: Method,
-    out: &OutArgs,
-) -> Result<Outcome, Error> {
-    let (_, dt) = time_flags(a, method)?;
-    let car = QuarterCar::new(*params, a.freq_hz)?;
-    let ivp = car.ivp_from_rest(a.t_end);
-    run_streamed(
-        &car,
-        &ivp,
-        a,
-        dt,
-        method,
-        out,
-        |t, e| QuarterCarCsv::create(&car, t, e),
-        |m| m.name().to_string(),
-        |dir| jounce::paper::paper_columns(&car).write(dir),
-    )
-}
-
-fn simulate_model(
-    spec: &VehicleSpec,
+    model: &Model,
     a: &SimulateArgs,
     method: Method,
     out: &OutArgs,
 ) -> Result<Outcome, Error> {
     let (t_end, dt) = time_flags(a, method)?;
     let road = HarmonicRoad {
-        amplitude: road_amplitude(a.amplitude)?,
+        amplitude: model.amplitude(a.amplitude)?,
         freq_hz: a.freq_hz,
     };
-    jounce::with_vehicle!(spec, road, |car, N| {
+    jounce::with_vehicle!(&model.spec, road, |car, N| {
         let ivp = car.description().ivp_at_rest(t_end);
-        run_streamed(
-            &car,
-            &ivp,
-            a,
-            dt,
-            method,
-            out,
-            |t, e| SystemCsv::create(&car, t, e),
-            |m| car.description().mode_label(m),
-            |dir| jounce::io::system_columns(&car).write(dir),
-        )
+        run_streamed(&car, &ivp, a, dt, method, out)
     })
 }
 
-/// Run `sys` from `ivp`, streaming into the files that `make` creates; `extra` writes further
-/// files into the output folder before it is committed.
-#[allow(clippy::too_many_arguments)]
-fn run_streamed<S, C, const N: usize>(
+/// Run `sys` from `ivp`, streaming `trajectory.csv` and `events.csv` (documented in
+/// `columns.csv`) into the output folder.
+fn run_streamed<S, const N: usize>(
     sys: &S,
     ivp: &jounce::Ivp<S::Mode, N>,
     a: &SimulateArgs,
     dt: f64,
     method: Method,
     out: &OutArgs,
-    make: impl FnOnce(&std::path::Path, &std::path::Path) -> Result<C, Error>,
-    mode_name: impl Fn(S::Mode) -> String,
-    extra: impl FnOnce(&std::path::Path) -> Result<(), Error>,
 ) -> Result<Outcome, Error>
 where
-    S: PiecewiseLinear<N> + HybridSystem<N>,
-    C: Sink<S::Mode, N>,
+    S: PiecewiseLinear<N> + HybridSystem<N> + Described<N>,
 {
     let dir = OutDir::create(&out.out, out.force)?;
     let traj = dir.path().join("trajectory.csv");
     let events = dir.path().join("events.csv");
-    extra(dir.path())?;
+    jounce::io::system_columns(sys).write(dir.path())?;
     let pb = ProgressBar::new(1000);
     pb.set_style(
         ProgressStyle::with_template(
@@ -897,7 +801,7 @@ where
         .progress_chars("=> "),
     );
     let mut obs = Streamer {
-        csv: make(&traj, &events)?,
+        csv: SystemCsv::create(sys, &traj, &events)?,
         rows: 0,
         max_rows: a.max_rows,
         t_end: a.t_end,
@@ -908,7 +812,7 @@ where
     let seconds = start.elapsed().as_secs_f64();
     obs.pb.finish_and_clear();
     let (rows_traj, rows_events) = obs.csv.rows();
-    let t_written = obs.csv.t_written();
+    let t_written = obs.csv.t_written;
     match result {
         // A failed write leaves nothing behind (the temporary folder is removed).
         Err(e @ Error::Io { .. }) => Err(e),
@@ -945,7 +849,7 @@ where
                 "stats": sol.stats,
                 "switches": sol.stats.events,
                 "final_state": sol.x_final.as_slice(),
-                "final_mode": mode_name(sol.mode_final),
+                "final_mode": sys.mode_name(sol.mode_final),
                 "wall_time_s": seconds,
                 "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
             });

@@ -103,11 +103,13 @@ impl Default for ScanStep {
 /// ```
 /// use jounce::{solve, SolveOptions};
 /// use jounce::exact::Exact;
-/// use jounce::model::QuarterCarParams;
-/// use jounce::paper::QuarterCar;
+/// use jounce::model::vehicle::{HarmonicRoad, Vehicle, presets};
 ///
-/// let car = QuarterCar::new(QuarterCarParams::paper(), 2.0)?;
-/// let sol = solve(&car, &mut Exact::new(), &car.ivp_from_rest(1.0), &SolveOptions::default())?;
+/// // The paper's quarter car (the `paper` preset), 2 Hz road of unit amplitude.
+/// let road = HarmonicRoad { amplitude: 1.0, freq_hz: 2.0 };
+/// let car = Vehicle::<4>::system(&presets::preset("paper")?, road)?;
+/// let ivp = car.description().ivp_at_rest(1.0);
+/// let sol = solve(&car, &mut Exact::new(), &ivp, &SolveOptions::default())?;
 /// assert!(sol.events.len() >= 3);
 /// # Ok::<(), jounce::Error>(())
 /// ```

@@ -19,14 +19,10 @@ mod steady;
 mod sweep;
 
 pub use files::{
-    COLUMNS, EVENTS_HEADER, PAPER_SWEEP_QUANTITIES, QuarterCarCsv, TRAJECTORY_HEADER,
-    paper_columns, paper_sweep_columns, paper_sweep_header, write_events, write_sweep,
-    write_trajectory,
+    COLUMNS, PAPER_SWEEP_QUANTITIES, paper_sweep_columns, paper_sweep_header, write_sweep,
 };
 pub use linear::{LinearResponse, linear_response};
 pub use quarter_car::{DamperMode, QuarterCar, characteristic_roots, quartic_roots};
 pub use stats::{PeriodStats, Quantity};
 pub use steady::{SteadyState, SteadyStateOptions, eq15_mean, eq15_slope, run, steady_state};
-pub use sweep::{
-    Fig13, LineFit, MAX_SWEEP_POINTS, SweepOptions, SweepPoint, fig13, frequency_grid, sweep,
-};
+pub use sweep::{Fig13, LineFit, SweepOptions, SweepPoint, fig13, sweep};

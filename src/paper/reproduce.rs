@@ -6,14 +6,15 @@ use std::time::Instant;
 
 use super::{
     COLUMNS, DamperMode, Fig13, Quantity, QuarterCar, SteadyStateOptions, SweepOptions, SweepPoint,
-    characteristic_roots, fig13, frequency_grid, linear_response, paper_sweep_columns, run,
-    steady_state, sweep, write_sweep,
+    characteristic_roots, fig13, linear_response, paper_sweep_columns, run, steady_state, sweep,
+    write_sweep,
 };
 use crate::error::{Error, Result};
 use crate::io::{ColumnDocs, num, write_table, write_text};
 use crate::model::{Ivp, QuarterCarParams};
 use crate::plot::{Chart, Series, colors, render};
 use crate::solve::SolveOptions;
+use crate::study::sweep::frequency_grid;
 
 /// Table 1 as printed in the paper: (mode, pair, real, imaginary).
 pub const PAPER_TABLE1: [(DamperMode, usize, &str, &str); 4] = [

@@ -6,7 +6,7 @@ use rayon::prelude::*;
 use super::linear::linear_response;
 use super::stats::Quantity;
 use super::steady::{SteadyStateOptions, eq15_slope, steady_state};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::model::QuarterCarParams;
 
 /// Options of a sweep.
@@ -44,44 +44,6 @@ impl SweepPoint {
     pub fn linear(&self, q: Quantity) -> (f64, f64, f64) {
         self.linear[Quantity::ALL.iter().position(|&k| k == q).expect("known")]
     }
-}
-
-/// Most points of one sweep (some minutes of work at the paper's scan step).
-pub const MAX_SWEEP_POINTS: usize = 100_000;
-
-/// `n` linearly spaced frequencies from `f_min` to `f_max`, both included
-/// (`2 <= n <=` [`MAX_SWEEP_POINTS`]).
-pub fn frequency_grid(f_min: f64, f_max: f64, n: usize) -> Result<Vec<f64>> {
-    if !(f_min.is_finite() && f_min > 0.0) {
-        return Err(Error::InvalidOption {
-            name: "f_min",
-            value: format!("{f_min}"),
-            why: "must be finite and > 0",
-        });
-    }
-    if !(f_max.is_finite() && f_max > f_min) {
-        return Err(Error::InvalidOption {
-            name: "f_max",
-            value: format!("{f_max}"),
-            why: "must be finite and greater than f_min (the range is empty or inverted)",
-        });
-    }
-    if !(2..=MAX_SWEEP_POINTS).contains(&n) {
-        return Err(Error::InvalidOption {
-            name: "points",
-            value: format!("{n}"),
-            why: "a sweep needs at least 2 points and at most 100000",
-        });
-    }
-    Ok((0..n)
-        .map(|i| {
-            if i == n - 1 {
-                f_max
-            } else {
-                f_min + (f_max - f_min) * i as f64 / (n - 1) as f64
-            }
-        })
-        .collect())
 }
 
 /// Steady states at every frequency of `freqs`, in parallel. `progress` is called once per

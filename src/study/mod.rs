@@ -7,7 +7,7 @@
 //! are spelled as command-line flags (`--freq-hz`); the Python package respells them as its
 //! keyword arguments (`freq_hz`).
 //!
-//! - [`Model`]: a preset, a model file or a quarter-car parameter file.
+//! - [`Model`]: a preset, a model file or a quarter-car parameter file, as a vehicle.
 //! - [`simulate`]: a run from rest kept in memory, with a row cap.
 //! - [`steady`]: the periodic steady state of any model: statistics and Floquet multipliers.
 //! - [`sweep`]: steady-state sweeps over frequency or any model parameter, split into shards
@@ -47,56 +47,62 @@ pub const MAX_T_END: f64 = 1e9;
 /// Largest road amplitude accepted \[m\].
 pub const MAX_AMPLITUDE: f64 = 1e6;
 
-/// What a study runs on: the paper's quarter car (its own code, columns and analyses) or a
-/// vehicle model.
+/// What a study runs on: a vehicle model, with the road amplitude it takes when none is
+/// given.
+///
+/// The paper's car is the `paper` vehicle preset like any other model (`presets::paper` of
+/// its parameters); it works in units of its road amplitude, so its amplitude defaults to 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum Model {
-    /// The paper's quarter car, in units of the road amplitude.
-    QuarterCar {
-        /// Its parameters.
-        params: QuarterCarParams,
-    },
-    /// A vehicle model (bodies, elements, tracks).
-    Vehicle {
-        /// Its description.
-        spec: VehicleSpec,
-    },
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// The vehicle.
+    pub spec: VehicleSpec,
+    /// The road amplitude of a harmonic study when none is given \[m\] (`None`: it must be
+    /// given). 1 for the paper's car and quarter-car parameter files.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub default_amplitude: Option<f64>,
 }
 
 impl Model {
-    /// A built-in model: `paper`, `paper-as-printed` (the quarter car's parameter presets),
-    /// `quarter-car-stops`, `half-car`, `full-car`.
+    /// A built-in model: `paper`, `paper-as-printed` (the paper's car with the values of the
+    /// paper's text), `quarter-car-stops`, `half-car`, `full-car`.
     pub fn preset(name: &str) -> Result<Model> {
-        match name {
-            "paper" | "paper-as-printed" => {
-                let params = QuarterCarParams::preset(name)?;
-                params.validate()?;
-                Ok(Model::QuarterCar { params })
-            }
-            _ => presets::preset(name)
-                .map(|spec| Model::Vehicle { spec })
-                .map_err(|_| Error::InvalidOption {
-                    name: "--preset",
-                    value: clip(name),
-                    why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
-                }),
+        if name == "paper-as-printed" {
+            let mut spec = presets::paper(&QuarterCarParams::paper_as_printed());
+            spec.name = name.into();
+            return Ok(Model::paper_units(spec));
+        }
+        let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
+            name: "--preset",
+            value: clip(name),
+            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
+        })?;
+        Ok(if name == "paper" {
+            Model::paper_units(spec)
+        } else {
+            Model::from(spec)
+        })
+    }
+
+    /// The paper's car (or another quarter car of its form) in units of its road amplitude.
+    fn paper_units(spec: VehicleSpec) -> Model {
+        Model {
+            spec,
+            default_amplitude: Some(1.0),
         }
     }
 
     /// A model file (TOML, or JSON by a `.json` extension); errors name the field and line.
     pub fn load(path: &Path) -> Result<Model> {
-        Ok(Model::Vehicle {
-            spec: file::load_model(path)?,
-        })
+        Ok(Model::from(file::load_model(path)?))
     }
 
     /// A quarter-car parameter file (`m1`, `m2`, `c1`, `k1`, `k2`, `c2_compression`,
-    /// `c2_rebound`).
+    /// `c2_rebound`): the `paper` preset with these values, in units of its road amplitude.
     pub fn load_params(path: &Path) -> Result<Model> {
         let params = load_params(path)?;
         params.validate()?;
-        Ok(Model::QuarterCar { params })
+        Ok(Model::paper_units(presets::paper(&params)))
     }
 
     /// A model given as the JSON of [`Model::to_json`], checked as a file would be.
@@ -109,9 +115,9 @@ impl Model {
             return Err(bad("the model's JSON is larger than 1 MiB".into()));
         }
         let m: Model = serde_json::from_str(text).map_err(|e| bad(clip(&e.to_string())))?;
-        match &m {
-            Model::QuarterCar { params } => params.validate()?,
-            Model::Vehicle { spec } => file::check(spec)?,
+        file::check(&m.spec)?;
+        if let Some(a) = m.default_amplitude {
+            road_amplitude(Some(a))?;
         }
         Ok(m)
     }
@@ -124,20 +130,25 @@ impl Model {
         })
     }
 
-    /// The model as a vehicle description: the paper's car becomes its model-file form
-    /// (the same car, with a physical road amplitude).
-    pub fn spec(&self) -> VehicleSpec {
-        match self {
-            Model::QuarterCar { params } => presets::paper(params),
-            Model::Vehicle { spec } => spec.clone(),
-        }
+    /// The model's name.
+    pub fn name(&self) -> &str {
+        &self.spec.name
     }
 
-    /// The model's name.
-    pub fn name(&self) -> String {
-        match self {
-            Model::QuarterCar { .. } => "paper".into(),
-            Model::Vehicle { spec } => spec.name.clone(),
+    /// The road amplitude of a harmonic study \[m\]: `given`, else the model's default, checked
+    /// (finite, >= 0, at most [`MAX_AMPLITUDE`]); an error naming `--amplitude` when neither
+    /// is there.
+    pub fn amplitude(&self, given: Option<f64>) -> Result<f64> {
+        road_amplitude(given.or(self.default_amplitude))
+    }
+}
+
+impl From<VehicleSpec> for Model {
+    /// A vehicle whose studies must be given their road amplitude.
+    fn from(spec: VehicleSpec) -> Model {
+        Model {
+            spec,
+            default_amplitude: None,
         }
     }
 }
@@ -193,30 +204,6 @@ pub fn road_amplitude(amplitude: Option<f64>) -> Result<f64> {
         MAX_AMPLITUDE,
         "must be finite, >= 0 and at most 1e6 m",
     )
-}
-
-/// The paper's car works in units of the road amplitude: only `None` or 1 is accepted.
-pub fn paper_amplitude(amplitude: Option<f64>) -> Result<()> {
-    match amplitude {
-        Some(a) if a != 1.0 => Err(Error::InvalidOption {
-            name: "--amplitude",
-            value: clip(&format!("{a}")),
-            why: "the paper's car (--preset paper, --config) works in units of the road amplitude; for a physical amplitude run its model file: `jounce preset paper > paper.toml`, then --model paper.toml",
-        }),
-        _ => Ok(()),
-    }
-}
-
-/// The vehicle description and road amplitude a study of `model` runs on: the paper's car
-/// at unit amplitude (its own units), any other model at the checked `amplitude`.
-pub fn vehicle_and_amplitude(model: &Model, amplitude: Option<f64>) -> Result<(VehicleSpec, f64)> {
-    match model {
-        Model::QuarterCar { params } => {
-            paper_amplitude(amplitude)?;
-            Ok((presets::paper(params), 1.0))
-        }
-        Model::Vehicle { spec } => Ok((spec.clone(), road_amplitude(amplitude)?)),
-    }
 }
 
 /// Names and units of a model's states, then its outputs.

@@ -21,7 +21,7 @@ pub struct ModesReport {
 /// The modes of `model` in the regimes `regime` names (`rest`, `nominal`, `all` or
 /// `ELEMENT=REGIME,...`, see [`Regimes::parse`]); the paper's car as its vehicle preset.
 pub fn modes(model: &Model, regime: &str) -> Result<ModesReport> {
-    let spec = model.spec();
+    let spec = &model.spec;
     let which = Regimes::parse(regime)?;
     let road = HarmonicRoad {
         amplitude: 0.0,

@@ -362,7 +362,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         1e5,
         "must be finite, >= 0 and at most 1e5 m",
     )?;
-    let mut spec = model.spec();
+    let mut spec = model.spec.clone();
     spec.speed = Some(speed);
     // With a lead-in every track starts on level ground: the road proper starts where the
     // rearmost track stood at the start of a ride without one, `behind` metres back.

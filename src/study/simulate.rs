@@ -11,10 +11,9 @@ use crate::integrators::Method;
 use crate::model::Described;
 use crate::model::vehicle::HarmonicRoad;
 use crate::model::{PiecewiseLinear, State};
-use crate::paper::QuarterCar;
 use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
 
-use super::{MAX_T_END, Model, check, check_freq, paper_amplitude, road_amplitude};
+use super::{MAX_T_END, Model, check, check_freq};
 
 /// Most rows (grid rows and events together) a run keeps in memory unless asked otherwise.
 pub const DEFAULT_MAX_MEMORY_ROWS: u64 = 5_000_000;
@@ -34,7 +33,7 @@ pub struct SimulateRequest {
     pub max_steps: Option<usize>,
     /// Most rows, grid rows and events together.
     pub max_rows: u64,
-    /// Road amplitude \[m\] (vehicle models; the paper's car is in units of it).
+    /// Road amplitude \[m\] (`None`: the model's default, 1 for the paper's car).
     pub amplitude: Option<f64>,
     /// The integrator.
     pub method: Method,
@@ -287,21 +286,13 @@ where
 /// Simulate `model` from rest as `r` asks (checked first).
 pub fn simulate(model: &Model, r: &SimulateRequest) -> Result<Run> {
     let (t_end, dt) = check_times(r)?;
-    match model {
-        Model::QuarterCar { params } => {
-            paper_amplitude(r.amplitude)?;
-            let car = QuarterCar::new(*params, r.freq_hz)?;
-            run_in_memory(&car, "paper", &car.ivp_from_rest(t_end), r, dt)
-        }
-        Model::Vehicle { spec } => {
-            let road = HarmonicRoad {
-                amplitude: road_amplitude(r.amplitude)?,
-                freq_hz: r.freq_hz,
-            };
-            crate::with_vehicle!(spec, road, |car, N| {
-                let ivp = car.description().ivp_at_rest(t_end);
-                run_in_memory(&car, &spec.name, &ivp, r, dt)
-            })
-        }
-    }
+    let road = HarmonicRoad {
+        amplitude: model.amplitude(r.amplitude)?,
+        freq_hz: r.freq_hz,
+    };
+    let spec = &model.spec;
+    crate::with_vehicle!(spec, road, |car, N| {
+        let ivp = car.description().ivp_at_rest(t_end);
+        run_in_memory(&car, &spec.name, &ivp, r, dt)
+    })
 }

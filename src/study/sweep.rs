@@ -19,16 +19,11 @@ use serde::{Deserialize, Serialize};
 use crate::error::clip;
 use crate::integrators::Method;
 use crate::io::{create, sweep_stat_meaning};
-use crate::model::QuarterCarParams;
-use crate::model::vehicle::{HarmonicRoad, VehicleSpec, presets};
-use crate::paper::{
-    MAX_SWEEP_POINTS, PAPER_SWEEP_QUANTITIES, SteadyStateOptions, SweepOptions, SweepPoint,
-    frequency_grid,
-};
+use crate::model::vehicle::{HarmonicRoad, VehicleSpec};
 use crate::{Error, Result};
 
 use super::steady::{orbit_from_rest_with, orbit_statistics};
-use super::{Model, check, check_freq, columns, road_amplitude};
+use super::{Model, check, check_freq, columns};
 use crate::exact::EigenCache;
 
 /// The file a sweep (or each of its parts) writes.
@@ -44,37 +39,63 @@ const MAX_MANIFEST: u64 = 1 << 16;
 /// What a manifest says it is.
 const MANIFEST_FORMAT: &str = "jounce-sweep-shard";
 
-/// A sweep: every point it computes and how.
+/// A sweep: every point it computes and how. A vehicle model over frequency or over one of
+/// its parameters; each point is the periodic steady state with its Floquet multipliers.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
-pub enum SweepPlan {
-    /// The paper's own frequency sweep of its quarter car: the non-linear steady state and
-    /// the linearised model's response side by side (the columns of `reproduce`).
-    Paper {
-        /// The car.
-        params: QuarterCarParams,
-        /// The integrator of the steady states.
-        method: Method,
-        /// The frequencies \[Hz\].
-        freqs: Vec<f64>,
-    },
-    /// Any vehicle model over frequency or over one of its parameters.
-    Model {
-        /// The model.
-        spec: VehicleSpec,
-        /// Road amplitude \[m\] (unless `param` is `amplitude`).
-        amplitude: f64,
-        /// `f_hz` (a frequency sweep), `amplitude`, or a path in the model file
-        /// (`elements[1].stiffness`).
-        param: String,
-        /// Excitation frequency of a parameter sweep \[Hz\] (`None`: a frequency sweep).
-        freq_hz: Option<f64>,
-        /// The swept values.
-        values: Vec<f64>,
-        /// The integrator of the steady states.
-        #[serde(default)]
-        method: Method,
-    },
+#[serde(deny_unknown_fields)]
+pub struct SweepPlan {
+    /// The model.
+    pub spec: VehicleSpec,
+    /// Road amplitude \[m\] (unless `param` is `amplitude`).
+    pub amplitude: f64,
+    /// `f_hz` (a frequency sweep), `amplitude`, or a path in the model file
+    /// (`elements[1].stiffness`).
+    pub param: String,
+    /// Excitation frequency of a parameter sweep \[Hz\] (`None`: a frequency sweep).
+    pub freq_hz: Option<f64>,
+    /// The swept values.
+    pub values: Vec<f64>,
+    /// The integrator of the steady states.
+    #[serde(default)]
+    pub method: Method,
+}
+
+/// Most points of one sweep (some minutes of work at the paper's scan step).
+pub const MAX_SWEEP_POINTS: usize = 100_000;
+
+/// `n` linearly spaced frequencies from `f_min` to `f_max`, both included
+/// (`2 <= n <=` [`MAX_SWEEP_POINTS`]).
+pub fn frequency_grid(f_min: f64, f_max: f64, n: usize) -> Result<Vec<f64>> {
+    if !(f_min.is_finite() && f_min > 0.0) {
+        return Err(Error::InvalidOption {
+            name: "f_min",
+            value: format!("{f_min}"),
+            why: "must be finite and > 0",
+        });
+    }
+    if !(f_max.is_finite() && f_max > f_min) {
+        return Err(Error::InvalidOption {
+            name: "f_max",
+            value: format!("{f_max}"),
+            why: "must be finite and greater than f_min (the range is empty or inverted)",
+        });
+    }
+    if !(2..=MAX_SWEEP_POINTS).contains(&n) {
+        return Err(Error::InvalidOption {
+            name: "points",
+            value: format!("{n}"),
+            why: "a sweep needs at least 2 points and at most 100000",
+        });
+    }
+    Ok((0..n)
+        .map(|i| {
+            if i == n - 1 {
+                f_max
+            } else {
+                f_min + (f_max - f_min) * i as f64 / (n - 1) as f64
+            }
+        })
+        .collect())
 }
 
 fn need(name: &'static str, v: Option<f64>) -> Result<f64> {
@@ -137,31 +158,12 @@ pub struct SweepRequest {
 }
 
 impl SweepPlan {
-    /// The plan of `request` on `model`, every point checked before any work: the paper's
-    /// car over frequency (without an amplitude) runs the paper's own sweep, everything else
-    /// the generic one.
+    /// The plan of `request` on `model`, every point checked before any work.
     pub fn new(model: &Model, r: &SweepRequest) -> Result<SweepPlan> {
-        let (spec, amplitude) = match model {
-            Model::QuarterCar { params } if r.param.is_none() && r.amplitude.is_none() => {
-                let freqs = frequency_range(
-                    need("--f-min", r.f_min)?,
-                    need("--f-max", r.f_max)?,
-                    r.points,
-                )?;
-                return Ok(SweepPlan::Paper {
-                    params: *params,
-                    method: r.method,
-                    freqs,
-                });
-            }
-            Model::QuarterCar { params } => (
-                presets::paper(params),
-                road_amplitude(Some(r.amplitude.unwrap_or(1.0)))?,
-            ),
-            Model::Vehicle { spec } => (spec.clone(), road_amplitude(r.amplitude)?),
-        };
+        let spec = model.spec.clone();
+        let amplitude = model.amplitude(r.amplitude)?;
         let plan = match &r.param {
-            None => SweepPlan::Model {
+            None => SweepPlan {
                 spec,
                 amplitude,
                 param: "f_hz".into(),
@@ -190,7 +192,7 @@ impl SweepPlan {
                 let values = (0..n)
                     .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
                     .collect();
-                SweepPlan::Model {
+                SweepPlan {
                     spec,
                     amplitude,
                     param: p.clone(),
@@ -209,10 +211,7 @@ impl SweepPlan {
 
     /// Number of points.
     pub fn len(&self) -> usize {
-        match self {
-            SweepPlan::Paper { freqs, .. } => freqs.len(),
-            SweepPlan::Model { values, .. } => values.len(),
-        }
+        self.values.len()
     }
 
     /// Whether the plan has no point.
@@ -222,25 +221,19 @@ impl SweepPlan {
 
     /// The swept values (the first column).
     pub fn values(&self) -> &[f64] {
-        match self {
-            SweepPlan::Paper { freqs, .. } => freqs,
-            SweepPlan::Model { values, .. } => values,
-        }
+        &self.values
     }
 
     /// The model and road of point `i` of a generic plan.
     fn point(&self, i: usize) -> Result<(VehicleSpec, HarmonicRoad)> {
-        let SweepPlan::Model {
+        let SweepPlan {
             spec,
             amplitude,
             param,
             freq_hz,
             values,
             ..
-        } = self
-        else {
-            unreachable!("only generic plans have model points")
-        };
+        } = self;
         let v = values[i];
         Ok(match *freq_hz {
             None => (
@@ -279,34 +272,27 @@ impl SweepPlan {
 
     /// The column names of `sweep.csv`.
     pub fn columns(&self) -> Result<Vec<String>> {
-        match self {
-            SweepPlan::Paper { .. } => Ok(crate::paper::paper_sweep_header()),
-            SweepPlan::Model { spec, param, .. } => {
-                let road = HarmonicRoad {
-                    amplitude: 0.0,
-                    freq_hz: 1.0,
-                };
-                let names = crate::with_vehicle!(spec, road, |car, N| columns(&car).0);
-                let mut header = vec![param.clone()];
-                for n in &names {
-                    for stat in ["mean", "rms", "amp"] {
-                        header.push(format!("{stat}_{n}"));
-                    }
-                }
-                header.extend(
-                    ["spectral_radius", "stable", "events_per_period", "periods"].map(String::from),
-                );
-                Ok(header)
+        let road = HarmonicRoad {
+            amplitude: 0.0,
+            freq_hz: 1.0,
+        };
+        let names = crate::with_vehicle!(&self.spec, road, |car, N| columns(&car).0);
+        let mut header = vec![self.param.clone()];
+        for n in &names {
+            for stat in ["mean", "rms", "amp"] {
+                header.push(format!("{stat}_{n}"));
             }
         }
+        header.extend(
+            ["spectral_radius", "stable", "events_per_period", "periods"].map(String::from),
+        );
+        Ok(header)
     }
 
     /// What every column of `sweep.csv` means, with its unit ([`SweepPlan::columns`]'s
     /// order), for the folder's `columns.csv`.
     pub fn column_docs(&self) -> Result<crate::io::ColumnDocs> {
-        let SweepPlan::Model { spec, param, .. } = self else {
-            return Ok(crate::paper::paper_sweep_columns());
-        };
+        let SweepPlan { spec, param, .. } = self;
         let road = HarmonicRoad {
             amplitude: 0.0,
             freq_hz: 1.0,
@@ -362,58 +348,38 @@ impl SweepPlan {
                 why: "must lie inside the plan's points",
             });
         }
-        match self {
-            SweepPlan::Paper {
-                params,
-                method,
-                freqs,
-            } => {
-                let opts = SweepOptions {
-                    steady: SteadyStateOptions {
-                        method: *method,
-                        ..Default::default()
-                    },
-                };
-                let pts = crate::paper::sweep(params, &freqs[range], &opts, progress)?;
-                Ok(pts.iter().map(paper_row).collect())
-            }
-            SweepPlan::Model { values, method, .. } => {
-                // The points share their modes' eigendecompositions (a frequency sweep keeps
-                // every matrix; the rows are bit for bit those without sharing).
-                let eigen = Arc::new(EigenCache::new());
-                range
-                    .into_par_iter()
-                    .map(|i| -> Result<Vec<f64>> {
-                        let (spec, road) = self.point(i)?;
-                        let period = 1.0 / road.freq_hz;
-                        let mut row = vec![values[i]];
-                        crate::with_vehicle!(&spec, road, |car, N| {
-                            let orbit = orbit_from_rest_with(&car, period, Some(&eigen), *method)?;
-                            let stats = orbit_statistics(&car, &orbit.solution, period)?;
-                            for s in &stats {
-                                row.extend_from_slice(&s[..3]);
-                            }
-                            row.push(orbit.spectral_radius());
-                            row.push(f64::from(u8::from(orbit.spectral_radius() < 1.0)));
-                            row.push(orbit.solution.events.len() as f64);
-                            row.push(orbit.periods as f64);
-                        });
-                        progress();
-                        Ok(row)
-                    })
-                    .collect()
-            }
-        }
+        let SweepPlan { values, method, .. } = self;
+        // The points share their modes' eigendecompositions (a frequency sweep keeps
+        // every matrix; the rows are bit for bit those without sharing).
+        let eigen = Arc::new(EigenCache::new());
+        range
+            .into_par_iter()
+            .map(|i| -> Result<Vec<f64>> {
+                let (spec, road) = self.point(i)?;
+                let period = 1.0 / road.freq_hz;
+                let mut row = vec![values[i]];
+                crate::with_vehicle!(&spec, road, |car, N| {
+                    let orbit = orbit_from_rest_with(&car, period, Some(&eigen), *method)?;
+                    let stats = orbit_statistics(&car, &orbit.solution, period)?;
+                    for s in &stats {
+                        row.extend_from_slice(&s[..3]);
+                    }
+                    row.push(orbit.spectral_radius());
+                    row.push(f64::from(u8::from(orbit.spectral_radius() < 1.0)));
+                    row.push(orbit.solution.events.len() as f64);
+                    row.push(orbit.periods as f64);
+                });
+                progress();
+                Ok(row)
+            })
+            .collect()
     }
 
-    /// Append one row of `sweep.csv` (its line, newline included) to `line`. The paper's
-    /// sweep writes `{:e}` floats (as `reproduce` does), the generic one the shortest
-    /// round-trip floats; counts and flags (the last two columns of the paper's sweep, the last
-    /// three of the generic one) are written as integers.
+    /// Append one row of `sweep.csv` (its line, newline included) to `line`: the shortest
+    /// round-trip floats; the flag and the two counts (the last three columns) as integers.
     pub fn format_row(&self, row: &[f64], line: &mut String) {
         let mut fmt = ryu::Buffer::new();
-        let paper = matches!(self, SweepPlan::Paper { .. });
-        let ints = if paper { 2 } else { 3 };
+        let ints = 3;
         let n = row.len();
         for (k, &v) in row.iter().enumerate() {
             if k > 0 {
@@ -421,8 +387,6 @@ impl SweepPlan {
             }
             if k + ints >= n {
                 let _ = write!(line, "{}", v as u64);
-            } else if paper {
-                let _ = write!(line, "{v:e}");
             } else {
                 line.push_str(fmt.format(v));
             }
@@ -430,17 +394,12 @@ impl SweepPlan {
         line.push('\n');
     }
 
-    /// How many of `rows` are unstable orbits (their `stable` column 0; none for the
-    /// paper's sweep, whose rows carry no Floquet multipliers).
+    /// How many of `rows` are unstable orbits (their `stable` column 0).
     pub fn unstable(&self, rows: &[Vec<f64>]) -> usize {
-        match self {
-            SweepPlan::Paper { .. } => 0,
-            // `stable` is the third column from the end (before the two counts).
-            SweepPlan::Model { .. } => rows
-                .iter()
-                .filter(|r| r.len() >= 3 && r[r.len() - 3] == 0.0)
-                .count(),
-        }
+        // `stable` is the third column from the end (before the two counts).
+        rows.iter()
+            .filter(|r| r.len() >= 3 && r[r.len() - 3] == 0.0)
+            .count()
     }
 
     /// Write `rows` into the folder `dir`: `sweep.csv` ([`write_csv`](Self::write_csv)) and
@@ -490,43 +449,18 @@ impl SweepPlan {
         })
     }
 
-    /// A plan from its JSON, checked (its model, its point count; the paper's frequencies).
+    /// A plan from its JSON, checked (its model, its point count). Each point is checked
+    /// again when its row is computed (`rows` builds it), so a task that computes a few rows
+    /// does not check every point of the plan.
     pub fn from_json(text: &str) -> Result<SweepPlan> {
         let plan: SweepPlan = serde_json::from_str(text).map_err(|e| Error::InvalidModel {
             field: "plan".into(),
             why: clip(&e.to_string()),
         })?;
-        match &plan {
-            SweepPlan::Paper { params, freqs, .. } => {
-                params.validate()?;
-                check_points(freqs.len())?;
-                for &f in freqs {
-                    check_freq("--f-min/--f-max", f)?;
-                }
-            }
-            // Each point is checked again when its row is computed (`rows` builds it), so a
-            // task that computes a few rows does not check every point of the plan.
-            SweepPlan::Model { spec, values, .. } => {
-                crate::model::vehicle::file::check(spec)?;
-                check_points(values.len())?;
-            }
-        }
+        crate::model::vehicle::file::check(&plan.spec)?;
+        check_points(plan.values.len())?;
         Ok(plan)
     }
-}
-
-fn paper_row(p: &SweepPoint) -> Vec<f64> {
-    let mut r = vec![p.freq_hz];
-    for lin in [false, true] {
-        for q in PAPER_SWEEP_QUANTITIES {
-            let (m, s, a) = if lin { p.linear(q) } else { p.nonlinear(q) };
-            r.extend([m, s, a]);
-        }
-    }
-    r.push(p.eq15_mean_y2);
-    r.push(p.switches_per_period as f64);
-    r.push(p.periods as f64);
-    r
 }
 
 /// Set the number at `path` (`elements[1].stiffness`) in a model description.
@@ -940,11 +874,9 @@ mod tests {
     /// it came from: the rows a task computes are the rows the CLI computes.
     #[test]
     fn a_plan_through_json_keeps_every_value_bit_for_bit() {
-        let spec = presets::quarter_car_stops();
-        let model = Model::Vehicle { spec };
-        let paper = Model::QuarterCar {
-            params: QuarterCarParams::default(),
-        };
+        let spec = crate::model::vehicle::presets::quarter_car_stops();
+        let model = Model::from(spec);
+        let paper = Model::preset("paper").unwrap();
         let mut checked = 0;
         for (f_min, f_max, points) in [(0.5, 20.0, 80), (0.3, 17.7, 997), (1.1, 3.3, 61)] {
             for m in [&model, &paper] {
@@ -953,20 +885,15 @@ mod tests {
                     &SweepRequest {
                         f_min: Some(f_min),
                         f_max: Some(f_max),
-                        amplitude: matches!(m, Model::Vehicle { .. }).then_some(0.02),
+                        amplitude: m.default_amplitude.is_none().then_some(0.02),
                         points,
                         ..Default::default()
                     },
                 )
                 .unwrap();
                 let back = SweepPlan::from_json(&plan.to_json().unwrap()).unwrap();
-                let bits = |p: &SweepPlan| -> Vec<u64> {
-                    let v = match p {
-                        SweepPlan::Paper { freqs, .. } => freqs,
-                        SweepPlan::Model { values, .. } => values,
-                    };
-                    v.iter().map(|x| x.to_bits()).collect()
-                };
+                let bits =
+                    |p: &SweepPlan| -> Vec<u64> { p.values.iter().map(|x| x.to_bits()).collect() };
                 assert_eq!(bits(&plan), bits(&back), "{f_min}..{f_max} ({points})");
                 assert_eq!(plan, back);
                 checked += points;
@@ -999,35 +926,5 @@ mod tests {
             assert!(e.contains("--shard"), "{bad}: {e}");
         }
         assert!(Shard { index: 1, count: 5 }.check(4).is_err());
-    }
-
-    #[test]
-    fn the_paper_rows_are_written_as_reproduce_writes_them() {
-        let params = QuarterCarParams::paper();
-        let plan = SweepPlan::Paper {
-            params,
-            method: Method::Exact,
-            freqs: vec![1.0, 3.5, 7.25],
-        };
-        let dir = std::env::temp_dir().join(format!("jounce-sweep-fmt-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let rows = plan.rows(0..3, &|| {}).unwrap();
-        plan.write_csv(&dir.join("a.csv"), &rows).unwrap();
-        let pts = crate::paper::sweep(
-            &params,
-            plan.values(),
-            &SweepOptions {
-                steady: SteadyStateOptions::default(),
-            },
-            &|| {},
-        )
-        .unwrap();
-        crate::paper::write_sweep(&dir.join("b.csv"), &pts).unwrap();
-        let (a, b) = (
-            std::fs::read(dir.join("a.csv")).unwrap(),
-            std::fs::read(dir.join("b.csv")).unwrap(),
-        );
-        std::fs::remove_dir_all(&dir).unwrap();
-        assert_eq!(String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
     }
 }

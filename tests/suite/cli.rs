@@ -4,6 +4,8 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use jounce::model::QuarterCarParams;
+
 fn jounce(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_jounce"))
         .args(args)
@@ -36,9 +38,8 @@ fn roots_json_is_table1() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     let modes = v["modes"].as_array().unwrap();
     assert_eq!(modes.len(), 2);
-    assert_eq!(modes[0]["mode"], "compression");
-    assert_eq!(modes[0]["c2"], 515.0);
-    assert_eq!(modes[1]["c2"], 2750.0);
+    assert_eq!(modes[0]["mode"], "damper=compression");
+    assert_eq!(modes[1]["mode"], "damper=rebound");
     let roots = modes[0]["roots"].as_array().unwrap();
     assert_eq!(roots.len(), 4);
     let re = roots[0][0].as_f64().unwrap();
@@ -104,53 +105,92 @@ fn simulate_writes_trajectory_and_events() {
         assert!(switches >= 7, "{switches}");
         let traj = std::fs::read_to_string(dir.join("trajectory.csv")).unwrap();
         let header = traj.lines().next().unwrap();
-        assert!(header.starts_with("t,y1,y2,y3,y4,"), "{header}");
+        assert!(
+            header.starts_with("t,wheel.z,body.z,wheel.vz,body.vz,"),
+            "{header}"
+        );
         assert!(header.ends_with(",mode"));
         // Grid rows (2 s / (T/50) + 1) plus two rows per switch.
         assert_eq!(traj.lines().count() - 1, 201 + 2 * switches as usize);
         let events = std::fs::read_to_string(dir.join("events.csv")).unwrap();
         let mut lines = events.lines();
-        assert!(lines.next().unwrap().starts_with("t,from,to,y1,y2,y3,y4"));
-        assert_eq!(lines.count() as u64, switches);
-        assert!(events.contains("compression,rebound"));
+        assert!(
+            lines
+                .next()
+                .unwrap()
+                .starts_with("t,element,from,to,wheel.z,body.z,wheel.vz,body.vz,")
+        );
+        // The switching instants are the paper's own formulation's (its coordinates y1-y4,
+        // its Laplace-interval closed form): to 1e-12 s exact, to RK45's tolerance otherwise.
+        let tol = if method == "exact" { 1e-12 } else { 1e-8 };
+        let car = jounce::paper::QuarterCar::new(QuarterCarParams::paper(), 2.0).unwrap();
+        let reference = jounce::solve(
+            &car,
+            &mut jounce::exact::Exact::new(),
+            &car.ivp_from_rest(2.0),
+            &jounce::SolveOptions::default(),
+        )
+        .unwrap();
+        let times: Vec<f64> = lines
+            .map(|l| {
+                assert!(
+                    l.contains(",damper,compression,rebound,")
+                        || l.contains(",damper,rebound,compression,"),
+                    "{l}"
+                );
+                l.split(',').next().unwrap().parse().unwrap()
+            })
+            .collect();
+        assert_eq!(times.len() as u64, switches);
+        assert_eq!(times.len(), reference.events.len());
+        for (t, e) in times.iter().zip(&reference.events) {
+            assert!((t - e.t).abs() < tol, "{method}: {t} vs {}", e.t);
+        }
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
 
+/// The default sweep (the paper's car, in units of its road amplitude) writes the columns
+/// its columns.csv documents, and is the sweep at amplitude 1 byte for byte.
 #[test]
 fn sweep_writes_the_documented_columns() {
     let dir = scratch("sweep");
-    let o = jounce(&[
-        "sweep",
-        "--f-min",
-        "1",
-        "--f-max",
-        "5",
-        "--points",
-        "5",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let text = std::fs::read_to_string(dir.join("sweep.csv")).unwrap();
+    let run = |name: &str, extra: &[&str]| -> String {
+        let out = dir.join(name);
+        let mut args = vec!["sweep", "--f-min", "1", "--f-max", "5", "--points", "5"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let o = jounce(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let docs = std::fs::read_to_string(out.join("columns.csv")).unwrap();
+        let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+        let documented: Vec<&str> = docs
+            .lines()
+            .skip(1)
+            .filter_map(|l| l.strip_prefix("sweep.csv,"))
+            .map(|l| l.split(',').next().unwrap())
+            .collect();
+        assert_eq!(header, documented);
+        text
+    };
+    let text = run("default", &[]);
+    assert_eq!(text, run("unit", &["--amplitude", "1"]));
     let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
-    let mut want = vec!["f_hz".to_string()];
-    for prefix in ["", "lin_"] {
-        for q in ["x1", "x2", "y1", "y2"] {
-            for s in ["mean", "rms", "amp"] {
-                want.push(format!("{prefix}{s}_{q}"));
-            }
-        }
+    for w in [
+        "f_hz",
+        "mean_body.z",
+        "rms_body.z",
+        "amp_body.z",
+        "mean_damper.force",
+    ] {
+        assert!(header.contains(&w), "missing column {w}");
     }
-    want.push("eq15_mean_y2".into());
-    want.push("switches_per_period".into());
-    for w in &want {
-        assert!(header.contains(&w.as_str()), "missing column {w}");
-    }
+    assert!(header.ends_with(&["spectral_radius", "stable", "events_per_period", "periods"]));
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), 5);
-    assert!(rows[0].starts_with("1e0,"), "{}", rows[0]);
-    assert!(rows[4].starts_with("5e0,"), "{}", rows[4]);
+    assert!(rows[0].starts_with("1.0,"), "{}", rows[0]);
+    assert!(rows[4].starts_with("5.0,"), "{}", rows[4]);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -416,22 +456,6 @@ fn model_errors_name_the_flag_or_the_field() {
             vec![
                 "simulate",
                 "--preset",
-                "paper",
-                "--amplitude",
-                "0.01",
-                "--freq-hz",
-                "1",
-                "--t-end",
-                "1",
-                "--out",
-                o_,
-            ],
-            "--amplitude".into(),
-        ),
-        (
-            vec![
-                "simulate",
-                "--preset",
                 "half-car",
                 "--amplitude",
                 "-1",
@@ -598,26 +622,66 @@ fn steady_writes_statistics_and_floquet_multipliers() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The paper's car is in units of its road amplitude: its damper switches where the relative
+/// velocity vanishes and it has no other breakpoint, so the response is homogeneous of degree
+/// one in the amplitude. `--amplitude 0.01` gives the same switching instants and every
+/// length, velocity and force scaled by 0.01 (to rounding).
+#[test]
+fn the_paper_car_scales_with_its_amplitude() {
+    let dir = scratch("paper-amplitude");
+    let run = |name: &str, extra: &[&str]| -> Vec<Vec<String>> {
+        let out = dir.join(name);
+        let mut args = vec!["simulate", "--freq-hz", "3", "--t-end", "1.5"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        let o = jounce(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(out.join("trajectory.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect()
+    };
+    let unit = run("unit", &[]);
+    let small = run("small", &["--amplitude", "0.01"]);
+    assert_eq!(unit.len(), small.len());
+    assert_eq!(unit[0], small[0]);
+    let n = unit[0].len();
+    let mut largest = 0.0f64;
+    for (a, b) in unit.iter().zip(&small).skip(1) {
+        let (ta, tb): (f64, f64) = (a[0].parse().unwrap(), b[0].parse().unwrap());
+        assert!(
+            (ta - tb).abs() <= 1e-12,
+            "the grid and the switching instants: {ta} {tb}"
+        );
+        assert_eq!(a[n - 1], b[n - 1], "the regimes");
+        for k in 1..n - 1 {
+            let (x, y): (f64, f64) = (a[k].parse().unwrap(), b[k].parse().unwrap());
+            largest = largest.max(x.abs());
+            assert!(
+                (0.01 * x - y).abs() <= 1e-12 * (1.0 + x.abs()),
+                "{} {x} {y}",
+                unit[0][k]
+            );
+        }
+    }
+    assert!(largest > 1.0);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `jounce sweep` on any model: over frequency and over a model parameter; the paper's car
 /// through the generic path agrees with the paper's own sweep.
 #[test]
 fn sweep_runs_on_any_model_and_any_parameter() {
     let dir = scratch("model-sweep");
-    let legacy = dir.join("legacy");
-    let o = jounce(&[
-        "sweep",
-        "--preset",
-        "paper",
-        "--f-min",
-        "1",
-        "--f-max",
-        "4",
-        "--points",
-        "4",
-        "--out",
-        legacy.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let params = QuarterCarParams::paper();
+    let own = jounce::paper::sweep(
+        &params,
+        &[1.0, 2.0, 3.0, 4.0],
+        &jounce::paper::SweepOptions::default(),
+        &|| {},
+    )
+    .unwrap();
     let generic = dir.join("generic");
     let o = jounce(&[
         "sweep",
@@ -645,7 +709,6 @@ fn sweep_runs_on_any_model_and_any_parameter() {
                 .collect(),
         )
     };
-    let (lh, lr) = read(&legacy);
     let (gh, gr) = read(&generic);
     let col = |h: &[String], n: &str| {
         h.iter()
@@ -654,17 +717,15 @@ fn sweep_runs_on_any_model_and_any_parameter() {
     };
     // mean y2 = mean(body.z - wheel.z) = mean(spring.force) / k2
     let k2 = 16e3;
-    assert_eq!(lr.len(), 4);
-    for (l, g) in lr.iter().zip(&gr) {
-        let want = l[col(&lh, "mean_y2")];
+    assert_eq!(gr.len(), 4);
+    for (l, g) in own.iter().zip(&gr) {
+        let y2 = l.nonlinear(jounce::paper::Quantity::Y2);
+        let (want, amp) = (y2.0, y2.2);
         let got = g[col(&gh, "mean_spring.force")] / k2;
-        assert!(
-            (got - want).abs() < 1e-6 * l[col(&lh, "amp_y2")],
-            "mean y2 {got} vs {want}"
-        );
+        assert!((got - want).abs() < 1e-6 * amp, "mean y2 {got} vs {want}");
         assert_eq!(
             g[col(&gh, "events_per_period")],
-            l[col(&lh, "switches_per_period")]
+            l.switches_per_period as f64
         );
         assert!(g[col(&gh, "spectral_radius")] < 1.0);
     }

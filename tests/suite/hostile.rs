@@ -337,12 +337,20 @@ fn io_clip(a: &str) -> String {
     jounce::error::clip(a)
 }
 
-/// Lines of a CSV file, each with the header's number of fields, numbers parsing as f64.
-fn check_csv(path: &Path, text_cols: &[usize]) -> usize {
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
+/// Lines of a CSV file, each with the header's number of fields, numbers parsing as f64
+/// except in the columns named `text`.
+fn check_csv(path: &Path, text: &[&str]) -> usize {
+    let body = std::fs::read_to_string(path).unwrap();
+    let mut lines = body.lines();
     let header = lines.next().expect("header");
     let n = header.split(',').count();
+    let text_cols: Vec<usize> = header
+        .split(',')
+        .enumerate()
+        .filter(|(_, h)| text.contains(h))
+        .map(|(i, _)| i)
+        .collect();
+    assert_eq!(text_cols.len(), text.len(), "{}: {header}", path.display());
     let mut rows = 0;
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
@@ -354,7 +362,7 @@ fn check_csv(path: &Path, text_cols: &[usize]) -> usize {
         }
         rows += 1;
     }
-    assert!(text.ends_with('\n'));
+    assert!(body.ends_with('\n'));
     rows
 }
 
@@ -383,9 +391,9 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
         err.contains("--max-steps") && err.contains("complete"),
         "{err}"
     );
-    let rows = check_csv(&out.join("trajectory.csv"), &[8]);
+    let rows = check_csv(&out.join("trajectory.csv"), &["mode"]);
     assert!(rows > 10, "{rows}");
-    check_csv(&out.join("events.csv"), &[1, 2]);
+    check_csv(&out.join("events.csv"), &["element", "from", "to"]);
     // The row cap reached mid-run (the grid fits, the events do not).
     let out2 = dir.join("out2");
     let r = jounce(&s(&[
@@ -404,8 +412,8 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
     let err = String::from_utf8_lossy(&r.stderr);
     assert_eq!(r.status.code(), Some(3), "{err}");
     assert!(err.contains("--max-rows"), "{err}");
-    let total = check_csv(&out2.join("trajectory.csv"), &[8])
-        + check_csv(&out2.join("events.csv"), &[1, 2]);
+    let total = check_csv(&out2.join("trajectory.csv"), &["mode"])
+        + check_csv(&out2.join("events.csv"), &["element", "from", "to"]);
     assert_eq!(total, 50);
     // The exact integrator knows at once that its budget cannot reach t_end (10 s needs at
     // least 10 s / its longest certified step, 0.288 s here: 35 steps).
@@ -427,7 +435,7 @@ fn an_early_stop_keeps_complete_files_and_exits_3() {
         err.contains("--max-steps") && err.contains("headers only"),
         "{err}"
     );
-    assert_eq!(check_csv(&out3.join("trajectory.csv"), &[8]), 0);
+    assert_eq!(check_csv(&out3.join("trajectory.csv"), &["mode"]), 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -451,7 +459,7 @@ fn existing_output_is_refused_unless_forced() {
     let r = jounce(&forced);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert!(!out.join("keep.txt").exists());
-    check_csv(&out.join("trajectory.csv"), &[8]);
+    check_csv(&out.join("trajectory.csv"), &["mode"]);
     assert_eq!(entries(&dir), vec!["out".to_string()]);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1399,7 +1407,7 @@ fn twenty_runs_onto_one_folder() {
             assert!(summary.contains(&freq), "{summary}");
         }
         assert_eq!(entries(&dir), vec!["o".to_string()]);
-        let rows = check_csv(&out.join("trajectory.csv"), &[8]);
+        let rows = check_csv(&out.join("trajectory.csv"), &["mode"]);
         assert!(rows > 100, "{rows} rows");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -12,7 +12,7 @@ const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn report(toml: &str, regime: &str) -> ModesReport {
     let spec = parse_model(toml, false).unwrap();
-    modes(&Model::Vehicle { spec }, regime).unwrap()
+    modes(&Model::from(spec), regime).unwrap()
 }
 
 fn close(a: f64, b: f64, rel: f64) -> bool {

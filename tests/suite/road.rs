@@ -843,7 +843,7 @@ fn linear_half_car() -> jounce::study::Model {
         e.breakpoints = None;
         e.damping = Some(s.iter().sum::<f64>() / s.len() as f64);
     }
-    jounce::study::Model::Vehicle { spec }
+    jounce::study::Model::from(spec)
 }
 
 /// `lead_in` starts a ride at rest on level ground and eases the road in: the first row has
@@ -857,7 +857,7 @@ fn a_lead_in_starts_on_level_ground_and_meets_the_same_road() {
     use jounce::integrators::Method;
     use jounce::study::ride::prepare;
     let model = linear_half_car();
-    let spec = model.spec();
+    let spec = model.spec.clone();
     let xs: Vec<f64> = spec.tracks.iter().map(|t| t.x).collect();
     let behind =
         xs.iter().cloned().fold(f64::MIN, f64::max) - xs.iter().cloned().fold(f64::MAX, f64::min);

@@ -4,9 +4,9 @@
 use jounce::integrators::Method;
 use jounce::model::QuarterCarParams;
 use jounce::paper::{
-    Quantity, SteadyStateOptions, SweepOptions, eq15_slope, frequency_grid, linear_response,
-    steady_state, sweep,
+    Quantity, SteadyStateOptions, SweepOptions, eq15_slope, linear_response, steady_state, sweep,
 };
+use jounce::study::sweep::frequency_grid;
 
 #[test]
 fn mean_force_identities_hold_exactly() {
