@@ -9,14 +9,22 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum Error {
-    /// A solver or analysis option is out of its valid range.
-    #[error("invalid option `{name}` = {value}: {why}")]
+    /// A solver, analysis or study option is out of its valid range.
+    ///
+    /// `name` is the option's identifier, as the Rust API and the Python package spell it
+    /// (`freq_hz`, `f_min/f_max` for either of two); `why` names other options as `{t_end}`.
+    /// Each front end renders both with [`Error::render`]: the command line as its flags
+    /// (`--freq-hz`), Python as its keywords. This `Display` shows identifiers in backticks.
+    #[error(
+        "invalid option `{name}` = {value}: {}",
+        spell_text(why, Spelling::Api)
+    )]
     InvalidOption {
-        /// Name of the option, as spelled in the API.
+        /// The option's identifier (see above).
         name: &'static str,
         /// The offending value, formatted.
         value: String,
-        /// What the option must satisfy.
+        /// What the option must satisfy; other options as `{identifier}`.
         why: &'static str,
     },
 
@@ -108,6 +116,18 @@ pub enum Error {
         needed: f64,
         /// The budget.
         max_steps: usize,
+    },
+
+    /// A run whose result needs it in full stopped before its end time (at a Zeno point, in
+    /// chattering or on a sliding surface).
+    #[error("the {what} stopped before its end time, at t = {t} s: {reason}")]
+    RunStopped {
+        /// What ran (`ride`).
+        what: &'static str,
+        /// Where it stopped \[s\].
+        t: f64,
+        /// Why (the stop reason).
+        reason: String,
     },
 
     /// Resets kept landing on further switching surfaces at one instant.
@@ -227,6 +247,91 @@ pub(crate) fn positive(name: &'static str, value: f64) -> Result<f64> {
     }
 }
 
+/// How a front end spells the options an [`Error`] names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Spelling {
+    /// The library's own: the identifier (`freq_hz`), quoted in backticks inside a text.
+    Api,
+    /// The command line's flags: `--freq-hz`.
+    Flag,
+    /// Python keyword arguments: `freq_hz` (`from_` for `from`, a Python keyword).
+    Keyword,
+}
+
+/// An option identifier as `how` spells it. Identifiers are lower-case words joined by `_`;
+/// `a/b` names either of two. A name that is no identifier (`NAME`, a flag already,
+/// `scan_step.fraction`) is shown as it is.
+pub fn spell(name: &str, how: Spelling) -> String {
+    if !name.split('/').all(is_identifier) {
+        return name.to_string();
+    }
+    name.split('/')
+        .map(|w| match how {
+            Spelling::Api => w.to_string(),
+            Spelling::Flag => format!("--{}", w.replace('_', "-")),
+            Spelling::Keyword if w == "from" => "from_".to_string(),
+            Spelling::Keyword => w.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join("/")
+}
+
+/// Whether `w` is an option identifier: a lower-case letter, then lower-case letters, digits
+/// and `_`.
+fn is_identifier(w: &str) -> bool {
+    w.starts_with(|c: char| c.is_ascii_lowercase())
+        && w.chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+}
+
+/// A message text of the library's with every `{identifier}` spelled as `how` asks
+/// ([`spell`]; in backticks for [`Spelling::Api`]). Only the crate's own constant texts carry
+/// such markers; text quoted from the user never goes through here.
+fn spell_text(text: &str, how: Spelling) -> String {
+    let mut out = String::with_capacity(text.len() + 16);
+    let mut rest = text;
+    while let Some(open) = rest.find('{') {
+        out.push_str(&rest[..open]);
+        let tail = &rest[open + 1..];
+        match tail.find('}') {
+            Some(close) if tail[..close].split('/').all(is_identifier) => {
+                let word = &tail[..close];
+                match how {
+                    Spelling::Api => {
+                        out.push('`');
+                        out.push_str(word);
+                        out.push('`');
+                    }
+                    _ => out.push_str(&spell(word, how)),
+                }
+                rest = &tail[close + 1..];
+            }
+            _ => {
+                out.push('{');
+                rest = tail;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
+impl Error {
+    /// The message with the options it names spelled as a front end shows them: the
+    /// command line renders [`Spelling::Flag`] (`--freq-hz`), the Python package
+    /// [`Spelling::Keyword`]. Every other message is its `Display`.
+    pub fn render(&self, how: Spelling) -> String {
+        match self {
+            Error::InvalidOption { name, value, why } => format!(
+                "invalid option `{}` = {value}: {}",
+                spell(name, how),
+                spell_text(why, how)
+            ),
+            e => e.to_string(),
+        }
+    }
+}
+
 /// Check that a value is finite and non-negative.
 pub(crate) fn non_negative(name: &'static str, value: f64) -> Result<f64> {
     if value.is_finite() && value >= 0.0 {
@@ -339,4 +444,49 @@ pub fn shown_num(v: f64) -> String {
 /// At most about 200 characters of user input, for messages.
 pub fn clip(s: &str) -> String {
     cut(s, 200, false)
+}
+
+#[cfg(test)]
+mod spelling_tests {
+    use super::*;
+
+    #[test]
+    fn each_front_end_spells_the_identifiers_its_own_way() {
+        assert_eq!(spell("freq_hz", Spelling::Flag), "--freq-hz");
+        assert_eq!(spell("freq_hz", Spelling::Keyword), "freq_hz");
+        assert_eq!(spell("f_min/f_max", Spelling::Flag), "--f-min/--f-max");
+        assert_eq!(spell("from/to", Spelling::Keyword), "from_/to");
+        // Names that are no identifiers are shown as they are.
+        for other in ["NAME", "--out", "scan_step.fraction", "", "2x"] {
+            for how in [Spelling::Api, Spelling::Flag, Spelling::Keyword] {
+                assert_eq!(spell(other, how), other);
+            }
+        }
+        let why = "at most {t_end}; raise {max_rows} (not {NAME}, {} or {a b})";
+        assert_eq!(
+            spell_text(why, Spelling::Flag),
+            "at most --t-end; raise --max-rows (not {NAME}, {} or {a b})"
+        );
+        assert_eq!(
+            spell_text(why, Spelling::Api),
+            "at most `t_end`; raise `max_rows` (not {NAME}, {} or {a b})"
+        );
+        let e = Error::InvalidOption {
+            name: "dt",
+            value: "5".into(),
+            why: "must be at most {t_end}",
+        };
+        assert_eq!(
+            e.to_string(),
+            "invalid option `dt` = 5: must be at most `t_end`"
+        );
+        assert_eq!(
+            e.render(Spelling::Flag),
+            "invalid option `--dt` = 5: must be at most --t-end"
+        );
+        assert_eq!(
+            e.render(Spelling::Keyword),
+            "invalid option `dt` = 5: must be at most t_end"
+        );
+    }
 }

@@ -10,6 +10,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use jounce::Error;
+use jounce::error::Spelling;
 use jounce::model::vehicle::file::to_toml;
 use jounce::study::Model;
 use jounce::study::ride::{RideRequest, prepare};
@@ -62,40 +63,8 @@ fn interruptible<T: Send>(
     })
 }
 
-/// Respell command-line flags (`--freq-hz`) as the keyword arguments of the Python API
-/// (`freq_hz`; `--from` becomes `from_`).
-fn respell(msg: &str) -> String {
-    let b = msg.as_bytes();
-    let mut out = String::with_capacity(msg.len());
-    let mut i = 0;
-    while i < b.len() {
-        if b[i] == b'-'
-            && b.get(i + 1) == Some(&b'-')
-            && b.get(i + 2).is_some_and(|c| c.is_ascii_lowercase())
-            && (i == 0 || !b[i - 1].is_ascii_alphanumeric())
-        {
-            let start = i + 2;
-            let mut end = start;
-            while end < b.len() && (b[end].is_ascii_alphanumeric() || b[end] == b'-') {
-                end += 1;
-            }
-            let word = msg[start..end].replace('-', "_");
-            out.push_str(&word);
-            if word == "from" {
-                out.push('_');
-            }
-            i = end;
-        } else {
-            let ch = msg[i..].chars().next().unwrap_or(' ');
-            out.push(ch);
-            i += ch.len_utf8();
-        }
-    }
-    out
-}
-
 fn err(e: Error) -> PyErr {
-    let msg = respell(&e.to_string());
+    let msg = e.render(Spelling::Keyword);
     match e {
         Error::InvalidOption { .. }
         | Error::InvalidParameter { .. }
@@ -231,7 +200,7 @@ fn steady_state<'py>(
     atol: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
-    jounce::study::check_freq("--freq-hz", freq_hz).map_err(err)?;
+    jounce::study::check_freq("freq_hz", freq_hz).map_err(err)?;
     let method = jounce::study::method(method, rtol, atol).map_err(err)?;
     let r = interruptible(py, || {
         let amplitude = m.amplitude(amplitude)?;
@@ -396,7 +365,7 @@ fn ride<'py>(
         let width = names.len() as u64;
         if history && (setup.t_end / req.dt + 2.0) * width as f64 > MAX_MEMORY_VALUES as f64 {
             return Err(Error::InvalidOption {
-                name: "--length",
+                name: "length",
                 value: format!("{}", req.length),
                 why: "the time history would exceed 1e8 numbers in memory; pass history=False, a coarser dt or a shorter road",
             });

@@ -131,7 +131,7 @@ impl Regimes {
                 for part in list.split(',').map(str::trim) {
                     let Some((name, regime)) = part.split_once('=') else {
                         return Err(Error::InvalidOption {
-                            name: "--regime",
+                            name: "regime",
                             value: clip(text),
                             why: "expected rest, nominal, all or ELEMENT=REGIME[,ELEMENT=REGIME...]",
                         });
@@ -169,25 +169,27 @@ pub fn vehicle_modes<const N: usize>(
             for (name, regime) in list {
                 let Some(e) = names.iter().position(|n| n == name) else {
                     return Err(Error::InvalidOption {
-                        name: "--regime",
+                        name: "regime",
                         value: clip(name),
                         why: "no element of the model has this name (see `jounce preset NAME` for a model's elements)",
                     });
                 };
                 let known = v.regime_names(e);
                 let Some(r) = known.iter().position(|n| n == regime) else {
-                    return Err(Error::InvalidModel {
-                        field: "--regime".into(),
-                        why: format!(
-                            "element `{}` has no regime `{}`; its regimes: {}",
+                    return Err(Error::InvalidOption {
+                        name: "regime",
+                        value: format!(
+                            "{}={} (the regimes of `{}`: {})",
                             clip(name),
                             clip(regime),
+                            clip(name),
                             if known.len() > 1 {
                                 known.join(", ")
                             } else {
-                                "none (one law)".into()
+                                "none, it has one law".into()
                             }
                         ),
+                        why: "the element has no such regime",
                     });
                 };
                 regimes[e] = r;
@@ -206,7 +208,7 @@ pub fn vehicle_modes<const N: usize>(
     for _ in 0..total.min(MAX_REGIMES) {
         let regimes: Vec<usize> = pick.iter().zip(&choices).map(|(&i, c)| c[i]).collect();
         let mode = v.mode_of(&regimes).ok_or_else(|| Error::InvalidOption {
-            name: "--regime",
+            name: "regime",
             value: format!("{regimes:?}"),
             why: "not a regime of every element",
         })?;

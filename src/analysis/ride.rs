@@ -521,7 +521,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
     }
     if !(opts.settle.is_finite() && opts.settle >= 0.0 && opts.settle < t_end) {
         return Err(Error::InvalidOption {
-            name: "--settle",
+            name: "settle",
             value: format!("{}", opts.settle),
             why: "the settling time must be finite, >= 0 and shorter than the run [s]",
         });
@@ -607,10 +607,10 @@ pub fn ride<'h, const N: usize, const M: usize>(
         }
     };
     if !matches!(sol.stop, crate::StopReason::Finished) {
-        return Err(Error::InvalidOption {
-            name: "ride",
-            value: format!("{}", sol.stop),
-            why: "the run stopped before its end time",
+        return Err(Error::RunStopped {
+            what: "ride",
+            t: sol.t_final,
+            reason: format!("{}", sol.stop),
         });
     }
     let t_final = sol.t_final;
@@ -804,7 +804,7 @@ pub fn rest_on_road<const N: usize>(
         let a21 = DMatrix::<f64>::from_fn(n, n, |i, j| a[(n + i, j)]);
         let f2 = DVector::<f64>::from_fn(n, |i, _| -fs[n + i]);
         let p = a21.lu().solve(&f2).ok_or_else(|| Error::InvalidOption {
-            name: "--road",
+            name: "road",
             value: "the road's height at the start".into(),
             why: "the car cannot rest on it: a body is held by no spring",
         })?;
@@ -813,7 +813,7 @@ pub fn rest_on_road<const N: usize>(
         }
         if x.iter().any(|c| !c.is_finite()) {
             return Err(Error::InvalidOption {
-                name: "--road",
+                name: "road",
                 value: "the road's height at the start".into(),
                 why: "the car has no finite equilibrium on it",
             });
@@ -825,7 +825,7 @@ pub fn rest_on_road<const N: usize>(
         mode = next;
     }
     Err(Error::InvalidOption {
-        name: "--road",
+        name: "road",
         value: "the road's height at the start".into(),
         why: "the car's regimes at rest on it do not settle (a stop or a tyre on its edge)",
     })

@@ -87,7 +87,7 @@ impl Weighting {
             "wk" => Ok(Weighting::Wk),
             "wd" => Ok(Weighting::Wd),
             _ => Err(Error::InvalidOption {
-                name: "--filter",
+                name: "filter",
                 value: crate::error::clip(name),
                 why: "unknown weighting; known: wk, wd",
             }),

@@ -43,7 +43,7 @@ use std::process::ExitCode;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use jounce::error::clip;
+use jounce::error::{Spelling, clip};
 use jounce::events::Observer;
 use jounce::integrators::Method;
 use jounce::io::SystemCsv;
@@ -465,7 +465,7 @@ pub fn main() -> ExitCode {
         }
         Err(e) if closed_stdout(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", out::as_target(e));
+            eprintln!("error: {}", out::as_target(e).render(Spelling::Flag));
             ExitCode::from(EXIT_ERROR)
         }
     }
@@ -829,7 +829,8 @@ where
                 )
             };
             Ok(Outcome::Early(format!(
-                "error: the run stopped early: {e}\nthe files in {} hold {held}",
+                "error: the run stopped early: {}\nthe files in {} hold {held}",
+                e.render(Spelling::Flag),
                 target.display()
             )))
         }

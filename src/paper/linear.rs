@@ -1,10 +1,10 @@
-//! The linearised model (Eq. 13) in closed form: its steady state is a single harmonic.
+//! The linearised model (Eq. 13) in closed form, whose steady state is a single harmonic, and
+//! Eq. (15)'s estimate of the mean suspension extension from its amplitude.
 
 use nalgebra::{Complex, SMatrix, SVector};
 
 use super::quarter_car::DamperMode;
 use super::stats::Quantity;
-use super::steady::eq15_mean;
 use crate::model::{QuarterCarParams, State};
 
 type C = Complex<f64>;
@@ -82,4 +82,18 @@ impl LinearResponse {
     pub fn amplitude(&self, q: Quantity) -> f64 {
         self.quantity_phasor(q).norm()
     }
+}
+
+/// Eq. (15): the mean suspension extension that makes the mean damper force vanish, from an
+/// alternating amplitude `delta_2a` of y2: `-(c+ - c-) omega / (pi k2) delta_2a`.
+pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 {
+    let omega = 2.0 * std::f64::consts::PI * freq_hz;
+    -(params.c2_rebound - params.c2_compression) * omega / (std::f64::consts::PI * params.k2)
+        * delta_2a
+}
+
+/// The slope Eq. (15) predicts for mean(y2) / (alternating y2) against frequency:
+/// `-2 (c+ - c-) / k2` \[1/Hz\].
+pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
+    -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
 }

@@ -21,8 +21,8 @@ mod sweep;
 pub use files::{
     COLUMNS, PAPER_SWEEP_QUANTITIES, paper_sweep_columns, paper_sweep_header, write_sweep,
 };
-pub use linear::{LinearResponse, linear_response};
+pub use linear::{LinearResponse, eq15_mean, eq15_slope, linear_response};
 pub use quarter_car::{DamperMode, QuarterCar, characteristic_roots, quartic_roots};
 pub use stats::{PeriodStats, Quantity};
-pub use steady::{SteadyState, SteadyStateOptions, eq15_mean, eq15_slope, run, steady_state};
+pub use steady::{SteadyState, SteadyStateOptions, run, steady_state};
 pub use sweep::{Fig13, LineFit, SweepOptions, SweepPoint, fig13, sweep};

@@ -1,7 +1,7 @@
 //! The paper's periodic steady state: Newton's method on the period map of the quarter car,
 //! with its exact Jacobian (the vector field is continuous across the damper's switch, so the
 //! monodromy is the product of the modes' propagators), and the per-period statistics the
-//! paper reports. Eq. (15)'s zero-mean-force estimate is here too.
+//! paper reports.
 
 use nalgebra::SMatrix;
 
@@ -254,20 +254,6 @@ fn rebound_travel(sol: &Solution<DamperMode, 4>) -> f64 {
         }
     }
     travel
-}
-
-/// Eq. (15): the mean suspension extension that makes the mean damper force vanish, from an
-/// alternating amplitude `delta_2a` of y2: `-(c+ - c-) omega / (pi k2) delta_2a`.
-pub fn eq15_mean(params: &QuarterCarParams, freq_hz: f64, delta_2a: f64) -> f64 {
-    let omega = 2.0 * std::f64::consts::PI * freq_hz;
-    -(params.c2_rebound - params.c2_compression) * omega / (std::f64::consts::PI * params.k2)
-        * delta_2a
-}
-
-/// The slope Eq. (15) predicts for mean(y2) / (alternating y2) against frequency:
-/// `-2 (c+ - c-) / k2` \[1/Hz\].
-pub fn eq15_slope(params: &QuarterCarParams) -> f64 {
-    -2.0 * (params.c2_rebound - params.c2_compression) / params.k2
 }
 
 #[cfg(test)]

@@ -3,9 +3,10 @@
 
 use rayon::prelude::*;
 
+use super::linear::eq15_slope;
 use super::linear::linear_response;
 use super::stats::Quantity;
-use super::steady::{SteadyStateOptions, eq15_slope, steady_state};
+use super::steady::{SteadyStateOptions, steady_state};
 use crate::error::Result;
 use crate::model::QuarterCarParams;
 

@@ -3,9 +3,10 @@
 //!
 //! Each front end only parses its own input (flags, keyword arguments) and presents the
 //! result (files, NumPy arrays); the checks, the run and the layout of every table live here
-//! once, so the two give the same numbers and the same error messages. Option names in errors
-//! are spelled as command-line flags (`--freq-hz`); the Python package respells them as its
-//! keyword arguments (`freq_hz`).
+//! once, so the two give the same numbers and the same error messages. Errors name options by
+//! their identifiers (`freq_hz`); each front end spells them its own way
+//! ([`Error::render`](crate::Error::render): `--freq-hz` on the command line, `freq_hz` in
+//! Python).
 //!
 //! - [`Model`]: a preset, a model file or a quarter-car parameter file, as a vehicle.
 //! - [`simulate`]: a run from rest kept in memory, with a row cap.
@@ -73,7 +74,7 @@ impl Model {
             return Ok(Model::paper_units(spec));
         }
         let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
-            name: "--preset",
+            name: "preset",
             value: clip(name),
             why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
         })?;
@@ -191,13 +192,13 @@ pub fn check_freq(name: &'static str, v: f64) -> Result<f64> {
 pub fn road_amplitude(amplitude: Option<f64>) -> Result<f64> {
     let Some(a) = amplitude else {
         return Err(Error::InvalidOption {
-            name: "--amplitude",
+            name: "amplitude",
             value: "(missing)".into(),
             why: "required for this model: the road amplitude [m] (0 for a flat road)",
         });
     };
     check(
-        "--amplitude",
+        "amplitude",
         a,
         0.0,
         true,
@@ -224,18 +225,18 @@ pub fn method(name: &str, rtol: f64, atol: f64) -> Result<Method> {
         "exact" => Ok(Method::Exact),
         "rk45" => {
             check(
-                "--rtol",
+                "rtol",
                 rtol,
                 MIN_RTOL,
                 true,
                 1.0 - f64::EPSILON,
                 "must lie in [2.2e-14, 1)",
             )?;
-            check("--atol", atol, 0.0, true, 1e300, "must be finite and >= 0")?;
+            check("atol", atol, 0.0, true, 1e300, "must be finite and >= 0")?;
             Ok(Method::Rk45 { rtol, atol })
         }
         _ => Err(Error::InvalidOption {
-            name: "--method",
+            name: "method",
             value: clip(name),
             why: "the integrator is exact or rk45",
         }),

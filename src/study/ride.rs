@@ -119,7 +119,7 @@ fn num(field: &'static str, s: &str) -> Result<f64> {
 /// The surface named by `r.road` (and `seed` for an ISO road).
 pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
     let bad = |why: &'static str| Error::InvalidOption {
-        name: "--road",
+        name: "road",
         value: clip(&r.road),
         why,
     };
@@ -133,17 +133,17 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
                 "wrong number of fields for this shape (heights and lengths in metres, then an optional start)",
             ));
         }
-        let h = num("--road", parts[0])?;
-        let l = if n > 1 { num("--road", parts[1])? } else { 1.0 };
+        let h = num("road", parts[0])?;
+        let l = if n > 1 { num("road", parts[1])? } else { 1.0 };
         let at = parts
             .get(n)
-            .map(|s| num("--road", s))
+            .map(|s| num("road", s))
             .transpose()?
             .unwrap_or(5.0);
         Ok((h, l, at))
     };
     // A shape's own checks name its fields as the library does (`length`, `x0`): said here
-    // as fields of `--road`, not to be confused with `--length`.
+    // as fields of `road`, not to be confused with `length`.
     let shaped = |p: Result<Profile>| -> Result<Profile> {
         p.map_err(|e| match e {
             Error::InvalidParameter { name, .. } => bad(match name {
@@ -163,7 +163,7 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
             // Its checks name the library's parameters; said here as the flags.
             h.sampled(r.length, r.dx, r.cubic).map_err(|e| match e {
                 Error::InvalidParameter { name, value, why } => Error::InvalidOption {
-                    name: if name == "dx" { "--dx" } else { "--length" },
+                    name: if name == "dx" { "dx" } else { "length" },
                     value: format!("{value}"),
                     why,
                 },
@@ -196,9 +196,9 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
             let end = p.knots().last().copied().unwrap_or(0.0);
             if end < r.length {
                 return Err(Error::InvalidOption {
-                    name: "--road",
+                    name: "road",
                     value: clip(&format!("{rest}: ends at {end} m")),
-                    why: "the profile ends before the ride does (--length); beyond its last row the road would be held level: shorten --length or give the whole road",
+                    why: "the profile ends before the ride does ({length}); beyond its last row the road would be held level: shorten {length} or give the whole road",
                 });
             }
             p
@@ -213,9 +213,9 @@ pub fn surface(r: &RideRequest, seed: u64) -> Result<Surface> {
         && start >= r.length
     {
         return Err(Error::InvalidOption {
-            name: "--road",
+            name: "road",
             value: clip(&format!("{}: starts at {start} m", r.road)),
-            why: "the road's shape starts at or beyond the end of the ride (--length): it is never met",
+            why: "the road's shape starts at or beyond the end of the ride ({length}): it is never met",
         });
     }
     Ok(Surface::Profile(p))
@@ -245,14 +245,14 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     // reads for ever) or a FIFO (opening one waits for a writer), nor a file that grows.
     let text =
         crate::files::read_text(path, MAX_PROFILE_BYTES).map_err(|e| Error::InvalidOption {
-            name: "--road",
+            name: "road",
             value: clip(&format!("{}: {e}", path.display())),
             why: "cannot read the profile file (a regular CSV file of at most 64 MiB)",
         })?;
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let at = |what: String| clip(&format!("{}: {what}", path.display()));
     let header = rd.headers().map_err(|e| Error::InvalidOption {
-        name: "--road",
+        name: "road",
         value: at(e.to_string()),
         why: "malformed CSV (expected a header, then distance_m,height_m per row)",
     })?;
@@ -260,7 +260,7 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     for (k, s) in scale.iter_mut().enumerate() {
         let name = header.get(k).unwrap_or("").trim();
         *s = profile_unit(name).ok_or_else(|| Error::InvalidOption {
-            name: "--road",
+            name: "road",
             value: at(format!("header `{}`", header.iter().collect::<Vec<_>>().join(","))),
             why: if name.parse::<f64>().is_ok() {
                 "the first row holds numbers: a profile starts with a header naming its two columns with their unit (distance_m,height_m, or _mm)"
@@ -272,13 +272,13 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
     let (mut x, mut z) = (Vec::new(), Vec::new());
     for (i, rec) in rd.records().enumerate() {
         let rec = rec.map_err(|e| Error::InvalidOption {
-            name: "--road",
+            name: "road",
             value: clip(&format!("{}: {e}", path.display())),
             why: "malformed CSV (expected a header, then distance_m,height_m per row)",
         })?;
         if x.len() >= MAX_KNOTS {
             return Err(Error::InvalidOption {
-                name: "--road",
+                name: "road",
                 value: clip(&path.display().to_string()),
                 why: "the profile has more than 1,000,000 rows",
             });
@@ -288,7 +288,7 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
                 .and_then(|s| s.trim().parse::<f64>().ok())
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| Error::InvalidOption {
-                    name: "--road",
+                    name: "road",
                     value: clip(&format!("{}: row {}", path.display(), i + 2)),
                     why: "each row needs two finite numbers: distance_m, height_m",
                 })
@@ -296,7 +296,7 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
         let xi = field(0)? * scale[0];
         if x.last().is_some_and(|&prev| xi <= prev) {
             return Err(Error::InvalidOption {
-                name: "--road",
+                name: "road",
                 value: at(format!("row {}: distance {xi} m", i + 2)),
                 why: "the profile's distances must increase strictly from row to row",
             });
@@ -310,10 +310,10 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
         Profile::linear(&x, &z)
     };
     p.map_err(|_| Error::InvalidOption {
-        name: "--road",
+        name: "road",
         value: at(format!("{} rows", x.len())),
         why: if cubic {
-            "a profile needs at least 2 rows (3 for --interp cubic) and at most 1,000,000"
+            "a profile needs at least 2 rows (3 for {interp} cubic) and at most 1,000,000"
         } else {
             "a profile needs at least 2 rows and at most 1,000,000"
         },
@@ -323,7 +323,7 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
 /// Check `r` and build the vehicle's road: everything but the run.
 pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
     let speed = check(
-        "--speed",
+        "speed",
         r.speed,
         0.0,
         false,
@@ -331,7 +331,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         "must be finite, > 0 and at most 1000 m/s",
     )?;
     let length = check(
-        "--length",
+        "length",
         r.length,
         0.0,
         false,
@@ -339,7 +339,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         "must be finite, > 0 and at most 1e6 m",
     )?;
     check(
-        "--dx",
+        "dx",
         r.dx,
         0.0,
         false,
@@ -347,7 +347,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         "must be finite, > 0 and at most 1000 m",
     )?;
     check(
-        "--dt",
+        "dt",
         r.dt,
         1e-6,
         true,
@@ -355,7 +355,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         "must be finite and in [1e-6, 1] s",
     )?;
     let lead_in = check(
-        "--lead-in",
+        "lead_in",
         r.lead_in,
         0.0,
         true,
@@ -377,7 +377,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
             Surface::Profile(p) if lead_in > 0.0 => Ok(Surface::Profile(
                 p.after_lead_in(-behind, lead_in)
                     .map_err(|e| Error::InvalidOption {
-                        name: "--lead-in",
+                        name: "lead_in",
                         value: clip(&format!("{lead_in}")),
                         why: match e {
                             Error::InvalidParameter { why, .. } => why,
@@ -393,7 +393,7 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
         && !(st.is_finite() && st >= 0.0 && st < length / speed)
     {
         return Err(Error::InvalidOption {
-            name: "--settle",
+            name: "settle",
             value: clip(&format!("{st}")),
             why: "the settling time must be finite, >= 0 and shorter than the road's length / speed [s]",
         });
@@ -402,23 +402,23 @@ pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
     let t_end = road_start + length / speed;
     if t_end / r.dt > MAX_RIDE_SAMPLES {
         return Err(Error::InvalidOption {
-            name: "--length",
+            name: "length",
             value: clip(&format!("{length}")),
-            why: "length / speed / dt exceeds 1e7 grid rows; shorten the road or raise --dt",
+            why: "length / speed / dt exceeds 1e7 grid rows; shorten the road or raise {dt}",
         });
     }
     let mut road = Road::surface(lead(surface(r, r.seed)?)?);
     if let Some(seed) = r.right_seed {
         if !r.road.starts_with("iso8608:") {
             return Err(Error::InvalidOption {
-                name: "--right-seed",
+                name: "right_seed",
                 value: seed.to_string(),
                 why: "a second seed applies to a random road (iso8608:CLASS) only",
             });
         }
         if !spec.tracks.iter().any(|t| t.name.contains("right")) {
             return Err(Error::InvalidOption {
-                name: "--right-seed",
+                name: "right_seed",
                 value: seed.to_string(),
                 why: "the model has no track whose name contains `right` (it would change nothing)",
             });

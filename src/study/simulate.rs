@@ -41,9 +41,9 @@ pub struct SimulateRequest {
 
 /// The checked time options of a run: `(t_end, dt)`.
 pub fn check_times(r: &SimulateRequest) -> Result<(f64, f64)> {
-    let period = 1.0 / check_freq("--freq-hz", r.freq_hz)?;
+    let period = 1.0 / check_freq("freq_hz", r.freq_hz)?;
     check(
-        "--t-end",
+        "t_end",
         r.t_end,
         0.0,
         false,
@@ -52,25 +52,25 @@ pub fn check_times(r: &SimulateRequest) -> Result<(f64, f64)> {
     )?;
     let dt = match r.dt {
         Some(dt) => check(
-            "--dt",
+            "dt",
             dt,
             0.0,
             false,
             r.t_end,
-            "must be finite, > 0 and at most --t-end",
+            "must be finite, > 0 and at most {t_end}",
         )?,
         None => period / 50.0,
     };
     if r.t_end / dt + 2.0 > r.max_rows as f64 {
         return Err(Error::InvalidOption {
-            name: "--dt",
+            name: "dt",
             value: format!("{dt}"),
-            why: "gives more trajectory rows than --max-rows; choose a coarser --dt, a shorter --t-end, or raise --max-rows",
+            why: "gives more trajectory rows than {max_rows}; choose a coarser {dt}, a shorter {t_end}, or raise {max_rows}",
         });
     }
     if r.max_steps == Some(0) {
         return Err(Error::InvalidOption {
-            name: "--max-steps",
+            name: "max_steps",
             value: "0".into(),
             why: "must be >= 1",
         });
@@ -136,9 +136,9 @@ pub fn count_row(rows: &mut u64, max_rows: u64) -> Result<()> {
     *rows += 1;
     if *rows > max_rows {
         return Err(Error::InvalidOption {
-            name: "--max-rows",
+            name: "max_rows",
             value: format!("{max_rows}"),
-            why: "the output reached the row cap; raise --max-rows, choose a coarser --dt or a shorter --t-end",
+            why: "the output reached the row cap; raise {max_rows}, choose a coarser {dt} or a shorter {t_end}",
         });
     }
     Ok(())
@@ -149,9 +149,9 @@ impl<S> Collector<'_, S> {
         if self.rows >= self.max_rows && self.max_rows < self.asked_rows {
             // The cap is memory's, not the one the caller set: say so.
             return Err(Error::InvalidOption {
-                name: "--dt",
+                name: "dt",
                 value: format!("{} rows of grid and events", self.rows + 1),
-                why: "the output would exceed 1e8 numbers in memory (the events add rows to the grid); choose a coarser --dt or a shorter --t-end",
+                why: "the output would exceed 1e8 numbers in memory (the events add rows to the grid); choose a coarser {dt} or a shorter {t_end}",
             });
         }
         count_row(&mut self.rows, self.max_rows)
@@ -242,9 +242,9 @@ where
     let max_rows = r.max_rows.min(MAX_MEMORY_VALUES / width);
     if r.t_end / dt + 2.0 > max_rows as f64 {
         return Err(Error::InvalidOption {
-            name: "--dt",
+            name: "dt",
             value: format!("{dt}"),
-            why: "gives more rows than fit in memory (1e8 numbers); choose a coarser --dt or a shorter --t-end",
+            why: "gives more rows than fit in memory (1e8 numbers); choose a coarser {dt} or a shorter {t_end}",
         });
     }
     let mut obs = Collector {

@@ -159,9 +159,9 @@ where
 /// The periodic steady state of `spec` under `road` (checked: frequency and amplitude),
 /// integrated with `method`.
 pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<SteadyReport> {
-    super::check_freq("--freq-hz", road.freq_hz)?;
+    super::check_freq("freq_hz", road.freq_hz)?;
     super::check(
-        "--amplitude",
+        "amplitude",
         road.amplitude,
         0.0,
         true,

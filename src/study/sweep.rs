@@ -102,7 +102,7 @@ fn need(name: &'static str, v: Option<f64>) -> Result<f64> {
     v.ok_or(Error::InvalidOption {
         name,
         value: "(missing)".into(),
-        why: "required for a frequency sweep (or sweep a model parameter with --param)",
+        why: "required for a frequency sweep (or sweep a model parameter with {param})",
     })
 }
 
@@ -112,7 +112,7 @@ pub fn check_points(points: usize) -> Result<usize> {
         Ok(points)
     } else {
         Err(Error::InvalidOption {
-            name: "--points",
+            name: "points",
             value: format!("{points}"),
             why: "must be at least 2 and at most 100000",
         })
@@ -121,13 +121,13 @@ pub fn check_points(points: usize) -> Result<usize> {
 
 /// `points` frequencies from `f_min` to `f_max`, both included, checked.
 pub fn frequency_range(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>> {
-    check_freq("--f-min", f_min)?;
-    check_freq("--f-max", f_max)?;
+    check_freq("f_min", f_min)?;
+    check_freq("f_max", f_max)?;
     if f_max <= f_min {
         return Err(Error::InvalidOption {
-            name: "--f-max",
+            name: "f_max",
             value: format!("{f_max}"),
-            why: "must be greater than --f-min",
+            why: "must be greater than {f_min}",
         });
     }
     frequency_grid(f_min, f_max, check_points(points)?)
@@ -169,8 +169,8 @@ impl SweepPlan {
                 param: "f_hz".into(),
                 freq_hz: None,
                 values: frequency_range(
-                    need("--f-min", r.f_min)?,
-                    need("--f-max", r.f_max)?,
+                    need("f_min", r.f_min)?,
+                    need("f_max", r.f_max)?,
                     r.points,
                 )?,
                 method: r.method,
@@ -179,13 +179,13 @@ impl SweepPlan {
                 let x0 = spec.tracks.first().map_or(0.0, |t| t.x);
                 if p == "speed" && spec.tracks.iter().all(|t| t.x == x0) {
                     return Err(Error::InvalidOption {
-                        name: "--param",
+                        name: "param",
                         value: "speed".into(),
                         why: "under a harmonic road the speed only sets the delays between tracks at different x, and this model's tracks all lie at one x: every row would be the same",
                     });
                 }
-                let (a, b) = (need("--from", r.from)?, need("--to", r.to)?);
-                for (n, v) in [("--from", a), ("--to", b)] {
+                let (a, b) = (need("from", r.from)?, need("to", r.to)?);
+                for (n, v) in [("from", a), ("to", b)] {
                     check(n, v, -1e300, true, 1e300, "must be finite")?;
                 }
                 let n = check_points(r.points)?;
@@ -196,13 +196,13 @@ impl SweepPlan {
                     spec,
                     amplitude,
                     param: p.clone(),
-                    freq_hz: Some(check_freq("--freq-hz", need("--freq-hz", r.freq_hz)?)?),
+                    freq_hz: Some(check_freq("freq_hz", need("freq_hz", r.freq_hz)?)?),
                     values,
                     method: r.method,
                 }
             }
         };
-        // Every point's model is checked before any work (errors name --param and the value).
+        // Every point's model is checked before any work (errors name the parameter and the value).
         for i in 0..plan.len() {
             plan.point(i)?;
         }
@@ -240,17 +240,17 @@ impl SweepPlan {
                 spec.clone(),
                 HarmonicRoad {
                     amplitude: *amplitude,
-                    freq_hz: check_freq("--f-min/--f-max", v)?,
+                    freq_hz: check_freq("f_min/f_max", v)?,
                 },
             ),
             Some(f) if param == "amplitude" => {
                 check(
-                    "--from/--to (amplitude)",
+                    "from/to",
                     v,
                     0.0,
                     true,
                     super::MAX_AMPLITUDE,
-                    "the amplitude must be finite, >= 0 and at most 1e6 m",
+                    "the swept amplitude must be finite, >= 0 and at most 1e6 m",
                 )?;
                 (
                     spec.clone(),
@@ -466,7 +466,7 @@ impl SweepPlan {
 /// Set the number at `path` (`elements[1].stiffness`) in a model description.
 pub fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSpec> {
     let bad = |why: &'static str| Error::InvalidOption {
-        name: "--param",
+        name: "param",
         value: clip(path),
         why,
     };
@@ -511,7 +511,7 @@ pub fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSp
         bad("no such numeric field in the model (see `jounce preset NAME` for the names)")
     })?;
     crate::model::vehicle::file::check(&edited).map_err(|e| Error::InvalidModel {
-        field: format!("--param {} = {value}", clip(path)),
+        field: format!("{} = {value}", clip(path)),
         why: e.to_string(),
     })?;
     Ok(edited)
@@ -530,7 +530,7 @@ impl Shard {
     /// Parse `K/N` (1 <= K <= N <= [`MAX_SHARDS`]).
     pub fn parse(s: &str) -> Result<Shard> {
         let bad = |why: &'static str| Error::InvalidOption {
-            name: "--shard",
+            name: "shard",
             value: clip(s),
             why,
         };
@@ -565,9 +565,9 @@ impl Shard {
     pub fn check(&self, len: usize) -> Result<()> {
         if self.count > len {
             return Err(Error::InvalidOption {
-                name: "--shard",
+                name: "shard",
                 value: format!("{}/{}", self.index, self.count),
-                why: "more parts than sweep points; use at most --points parts",
+                why: "more parts than sweep points; use at most {points} parts",
             });
         }
         Ok(())
@@ -923,7 +923,7 @@ mod tests {
         assert_eq!(Shard::parse("2/4").unwrap(), Shard { index: 2, count: 4 });
         for bad in ["0/4", "5/4", "1/0", "x/2", "2", "1/100001", "-1/3", ""] {
             let e = Shard::parse(bad).unwrap_err().to_string();
-            assert!(e.contains("--shard"), "{bad}: {e}");
+            assert!(e.contains("shard"), "{bad}: {e}");
         }
         assert!(Shard { index: 1, count: 5 }.check(4).is_err());
     }

@@ -4,6 +4,7 @@
 //! the relative mode of the reduced mass); and the choice of regimes.
 
 use jounce::analysis::modes::{ModeKind, VibrationMode};
+use jounce::error::Spelling;
 use jounce::model::vehicle::file::parse_model;
 use jounce::study::Model;
 use jounce::study::modes::{ModesReport, modes};
@@ -206,7 +207,16 @@ fn the_regimes_at_rest_all_of_them_or_those_named() {
     assert_eq!(all.regimes[0], rest.regimes[0]);
     for bad in ["tyre=flying", "wheel=contact", "damper"] {
         let e = modes(&Model::preset("quarter-car-stops").unwrap(), bad).unwrap_err();
-        assert!(e.to_string().contains("--regime"), "{bad}: {e}");
+        // The error names the option; each front end spells it its own way.
+        assert!(e.to_string().contains("`regime`"), "{bad}: {e}");
+        assert!(
+            e.render(Spelling::Flag).contains("`--regime`"),
+            "{bad}: {e}"
+        );
+        assert!(
+            e.render(Spelling::Keyword).contains("`regime`"),
+            "{bad}: {e}"
+        );
     }
 }
 

@@ -3,6 +3,7 @@
 //! independent reference (a closed form derived by hand for a linear oscillator, Dopri5 at
 //! rtol 1e-12, the road itself under each track).
 
+use jounce::error::Spelling;
 use jounce::exact::Exact;
 use jounce::integrators::{Dopri5, Rk4};
 use jounce::model::input::{HarmonicProfile, Iso8608Class};
@@ -827,7 +828,8 @@ fn settle_leaves_the_start_out_of_the_metrics() {
         assert_eq!(get("settle"), s);
     }
     let e = prepare(&model, &iso_ride(60.0, 1, Some(3.0))).unwrap_err();
-    assert!(e.to_string().contains("--settle"), "{e}");
+    assert!(e.render(Spelling::Flag).contains("--settle"), "{e}");
+    assert!(e.render(Spelling::Keyword).contains("`settle`"), "{e}");
 }
 
 /// The half car with linear dampers (each at the mean of its two slopes): a linear model, for
@@ -959,6 +961,10 @@ fn a_lead_in_starts_on_level_ground_and_meets_the_same_road() {
             ..iso_ride(40.0, 1, None)
         };
         let e = prepare(&model, &req).unwrap_err();
-        assert!(e.to_string().contains("--lead-in"), "{bad}: {e}");
+        assert!(e.render(Spelling::Flag).contains("--lead-in"), "{bad}: {e}");
+        assert!(
+            e.render(Spelling::Keyword).contains("`lead_in`"),
+            "{bad}: {e}"
+        );
     }
 }
