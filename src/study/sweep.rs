@@ -680,11 +680,8 @@ pub fn read_manifest(part: &Path) -> Result<Manifest> {
             format!("no {SHARD_FILE}: not a part written by `jounce sweep --shard K/N`"),
         ));
     }
-    let f = open_regular(&path)?;
-    let mut text = String::new();
-    f.take(MAX_MANIFEST)
-        .read_to_string(&mut text)
-        .map_err(|e| shard_err(&path, format!("unreadable: {e}")))?;
+    // A regular file of bounded size in UTF-8, as every file the tool reads.
+    let text = crate::files::read_text(&path, MAX_MANIFEST).map_err(|why| shard_err(&path, why))?;
     let m: Manifest = serde_json::from_str(&text).map_err(|e| {
         shard_err(
             &path,

@@ -1128,6 +1128,7 @@ fn sharded_sweeps_merge_into_the_unsharded_file() {
             "\"jounce\": \"0.0.1\"",
         )
     };
+    let pad = |text: String| text + &" ".repeat(70_000);
     for (tag, file, f, why) in [
         (
             "scaled",
@@ -1137,6 +1138,9 @@ fn sharded_sweeps_merge_into_the_unsharded_file() {
         ),
         ("swapped", "sweep.csv", &swap, "altered"),
         ("relabelled", "shard.json", &relabel, "jounce 0.0.1"),
+        // valid JSON padded past the manifest's cap is refused by its size, not cut and
+        // then misread
+        ("padded", "shard.json", &pad, "at most 65536 bytes are read"),
     ] {
         let parts = copy(tag);
         edit(&parts[2], file, f);
