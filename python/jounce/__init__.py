@@ -354,7 +354,11 @@ class SteadyState:
     Attributes:
         statistics: a table with one row per state and output: ``name``, ``unit``, ``mean``,
             ``rms_alternating``, ``half_peak_to_peak``, ``min``, ``max`` (over 4096 points of
-            one period).
+            one period), then ``h1_amp``, ``h1_phase_deg`` ... ``h5_phase_deg``: the value is
+            ``mean + sum_k hk_amp cos(2 pi k f t + hk_phase_deg)`` from phase 0 (the columns of
+            statistics.csv).
+        period: one period of every state and output at 512 phases: ``phase`` (0 to 1),
+            ``t`` [s], every name, ``mode`` (the columns of period.csv).
         multipliers: the Floquet multipliers (complex), by decreasing magnitude.
         spectral_radius, stable, periods (searched), residual, events_per_period,
         mode_at_phase_0, model, freq_hz, amplitude.
@@ -366,6 +370,13 @@ class SteadyState:
         data: List[Any] = [list(d["names"]), list(d["units"])]
         data += [stats[:, k] for k in range(stats.shape[1])]
         self.statistics = _frame(cols, data)
+        period: np.ndarray = d["period"]
+        t: np.ndarray = d["period_t"]
+        pcols = ["phase", "t"] + list(d["names"]) + ["mode"]
+        pdata: List[Any] = [np.arange(len(t)) / len(t), t]
+        pdata += [period[:, k] for k in range(period.shape[1])]
+        pdata.append(list(d["period_modes"]))
+        self.period = _frame(pcols, pdata)
         self.multipliers: np.ndarray = d["multipliers_re"] + 1j * d["multipliers_im"]
         self.spectral_radius: float = d["spectral_radius"]
         self.stable: bool = self.spectral_radius < 1.0

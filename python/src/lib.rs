@@ -211,14 +211,30 @@ fn steady_state<'py>(
         )
     })?;
     let d = PyDict::new(py);
-    let stats: Vec<f64> = r.stats.iter().flatten().copied().collect();
+    // Per name: the statistics, then the harmonics (the columns of statistics.csv).
+    let stats: Vec<f64> = r
+        .stats
+        .iter()
+        .zip(&r.harmonics)
+        .flat_map(|(s, h)| s.iter().chain(h).copied())
+        .collect();
+    let mut stat_names: Vec<String> = jounce::study::steady::STAT_NAMES
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    stat_names.extend(jounce::study::steady::harmonic_names());
+    let width = stat_names.len();
     d.set_item("model", &r.model)?;
     d.set_item("freq_hz", r.freq_hz)?;
     d.set_item("amplitude", r.amplitude)?;
     d.set_item("names", &r.names)?;
     d.set_item("units", &r.units)?;
-    d.set_item("stat_names", jounce::study::steady::STAT_NAMES.to_vec())?;
-    d.set_item("stats", matrix(py, stats, 5)?)?;
+    d.set_item("stat_names", stat_names)?;
+    d.set_item("stats", matrix(py, stats, width)?)?;
+    d.set_item("period_t", r.period_t.clone().into_pyarray(py))?;
+    let values: Vec<f64> = r.period.iter().flatten().copied().collect();
+    d.set_item("period", matrix(py, values, r.names.len())?)?;
+    d.set_item("period_modes", &r.period_modes)?;
     let (re, im): (Vec<f64>, Vec<f64>) = r.multipliers.iter().copied().unzip();
     d.set_item("multipliers_re", re.into_pyarray(py))?;
     d.set_item("multipliers_im", im.into_pyarray(py))?;

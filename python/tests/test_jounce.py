@@ -206,6 +206,17 @@ def test_steady_state_of_a_hopping_car_is_bounded_and_matches_the_cli(tmp_path):
     assert np.array_equal(bits(got), bits(want))
     _, frows = read_csv(out / "floquet.csv")
     assert np.array_equal(bits([float(r[1]) for r in frows]), bits(st.multipliers.real))
+    # one period of every state and output, as period.csv holds it
+    pheader, prows = read_csv(out / "period.csv")
+    assert pheader == list(st.period.columns) and len(prows) == len(st.period) == 512
+    want = np.array([[float(v) for v in r[:-1]] for r in prows])
+    assert np.array_equal(bits(st.period.iloc[:, :-1].to_numpy(dtype=float)), bits(want))
+    assert list(st.period["mode"]) == [r[-1] for r in prows]
+    # the statistics' range holds the waveform, and phase 0 is where the road crosses zero
+    for name in ("body.z", "wheel.z"):
+        assert st.period[name].max() <= stats.loc[name, "max"]
+        assert st.period[name].min() >= stats.loc[name, "min"]
+    assert st.period["road.road"].iloc[0] == 0.0
 
 
 def test_method_rk45_is_used_by_steady_ride_and_sweep_as_on_the_command_line(tmp_path):
@@ -216,9 +227,11 @@ def test_method_rk45_is_used_by_steady_ride_and_sweep_as_on_the_command_line(tmp
     a = ex.statistics.iloc[:, 2:].to_numpy(dtype=float)
     b = rk.statistics.iloc[:, 2:].to_numpy(dtype=float)
     assert not np.array_equal(bits(a), bits(b))
-    # each row is one variable: within 1e-8 of its size (Dopri5 at rtol 1e-10)
-    scale = np.max(np.abs(a), axis=1, keepdims=True)
-    assert np.all(np.abs(a - b) <= 1e-8 * scale)
+    # each row is one variable: its statistics within 1e-8 of its size (Dopri5 at rtol 1e-10;
+    # the harmonics' agreement is tested as complex amplitudes in tests/suite/cli.rs)
+    n = 5  # mean, rms_alternating, half_peak_to_peak, min, max
+    scale = np.max(np.abs(a[:, :n]), axis=1, keepdims=True)
+    assert np.all(np.abs(a[:, :n] - b[:, :n]) <= 1e-8 * scale)
     out = tmp_path / "steady"
     cli("steady", "--preset", "half-car", "--freq-hz", "1.5", "--amplitude", "0.02",
         "--method", "rk45", "--out", str(out))

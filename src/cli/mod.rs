@@ -1002,7 +1002,7 @@ fn steady(
     out: &OutArgs,
 ) -> Result<(), Error> {
     use jounce::io::CsvStream;
-    use jounce::study::steady::{STAT_MEANINGS, STAT_NAMES};
+    use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, harmonic_names};
     let dir = OutDir::create(&out.out, out.force)?;
     let r = jounce::study::steady::steady(spec, road, method)?;
     let stable = r.spectral_radius < 1.0;
@@ -1013,18 +1013,41 @@ fn steady(
             why: "the periodic orbit found is not stable (a Floquet multiplier on or outside the unit circle: it would not be reached from nearby starts); nothing written",
         });
     }
+    let harmonics = harmonic_names();
     let mut header = vec!["name", "unit"];
     header.extend(STAT_NAMES);
+    header.extend(harmonics.iter().map(String::as_str));
     let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
-    for ((name, unit), st) in r.names.iter().zip(&r.units).zip(&r.stats) {
+    for (((name, unit), st), h) in r.names.iter().zip(&r.units).zip(&r.stats).zip(&r.harmonics) {
         w.text(name);
         w.text(unit);
-        for v in st {
+        for v in st.iter().chain(h) {
             w.num(*v);
         }
         w.end_row()?;
     }
     w.finish()?;
+    let mut header = vec!["phase", "t"];
+    header.extend(r.names.iter().map(String::as_str));
+    header.push("mode");
+    let mut p = CsvStream::create(&dir.path().join("period.csv"), &header)?;
+    let n = r.period_t.len() as f64;
+    for (i, ((t, row), mode)) in r
+        .period_t
+        .iter()
+        .zip(&r.period)
+        .zip(&r.period_modes)
+        .enumerate()
+    {
+        p.num(i as f64 / n);
+        p.num(*t);
+        for v in row {
+            p.num(*v);
+        }
+        p.text(mode);
+        p.end_row()?;
+    }
+    p.finish()?;
     let mut f = CsvStream::create(
         &dir.path().join("floquet.csv"),
         &["index", "re", "im", "magnitude"],
@@ -1049,6 +1072,31 @@ fn steady(
     for (n, m) in STAT_NAMES.iter().zip(STAT_MEANINGS) {
         docs.add(st, n, "(unit column)", m);
     }
+    for k in 1..=HARMONICS {
+        docs.add(
+            st,
+            &format!("h{k}_amp"),
+            "(unit column)",
+            &format!("amplitude of harmonic {k} (frequency {k} f): the value is mean + sum_k hk_amp cos(2 pi k f t + hk_phase_deg)"),
+        );
+        docs.add(
+            st,
+            &format!("h{k}_phase_deg"),
+            "deg",
+            &format!("phase of harmonic {k} at t = 0, where the road is amplitude sin(2 pi f t)"),
+        );
+    }
+    docs.add(
+        "period.csv",
+        "phase",
+        "-",
+        "fraction of the period, from 0 (phase 0 of the road)",
+    );
+    docs.add("period.csv", "t", "s", "time from phase 0");
+    for (n, u) in r.names.iter().zip(&r.units) {
+        docs.add("period.csv", n, u, "its value on the periodic orbit");
+    }
+    docs.add("period.csv", "mode", "-", "every element's regime");
     docs.file(
         "floquet.csv",
         &[

@@ -31,6 +31,22 @@ pub const STAT_MEANINGS: [&str; 5] = [
     "largest value over the period",
 ];
 
+/// Harmonics of every state and output reported beside the statistics.
+pub const HARMONICS: usize = 5;
+
+/// Phases of the one-period waveform ([`SteadyReport::period`]): every 8th of the
+/// [`STEADY_SAMPLES`] points.
+pub const PERIOD_POINTS: usize = 512;
+
+/// The names of the harmonic columns of the statistics, `h1_amp`, `h1_phase_deg`, ...: the
+/// value over the period is `mean + sum_k hk_amp cos(2 pi k f t + hk_phase_deg)`, `t` from the
+/// orbit's phase 0 (where the road is `amplitude sin(2 pi f t)`).
+pub fn harmonic_names() -> Vec<String> {
+    (1..=HARMONICS)
+        .flat_map(|k| [format!("h{k}_amp"), format!("h{k}_phase_deg")])
+        .collect()
+}
+
 /// The periodic steady state of a vehicle under a harmonic road.
 #[derive(Debug, Clone, Serialize)]
 pub struct SteadyReport {
@@ -47,6 +63,16 @@ pub struct SteadyReport {
     /// Per name: mean, r.m.s. of the alternating part, half peak-to-peak, min, max
     /// ([`STAT_NAMES`]) over [`STEADY_SAMPLES`] points of one period.
     pub stats: Vec<[f64; 5]>,
+    /// Per name: amplitude and phase \[deg\] of harmonics 1 to [`HARMONICS`]
+    /// ([`harmonic_names`]), from the discrete Fourier transform of the same samples (exact for
+    /// a response that holds no higher harmonic than half their number).
+    pub harmonics: Vec<Vec<f64>>,
+    /// The times of the one-period waveform \[s\] ([`PERIOD_POINTS`] from phase 0).
+    pub period_t: Vec<f64>,
+    /// The one-period waveform: per time of `period_t`, every state and output (`names`).
+    pub period: Vec<Vec<f64>>,
+    /// The mode at each time of `period_t`.
+    pub period_modes: Vec<String>,
     /// Floquet multipliers (real, imaginary), by decreasing magnitude.
     pub multipliers: Vec<(f64, f64)>,
     /// Periods integrated in the search.
@@ -110,6 +136,22 @@ where
     S: crate::model::Described<N> + HybridSystem<N>,
     S::Mode: Copy,
 {
+    let (k, table) = orbit_table(car, sol, period, |_, _| {})?;
+    Ok(table_statistics(k, &table))
+}
+
+/// Every state and output at [`STEADY_SAMPLES`] points of one period of `sol`: the number
+/// of columns and the table (sample-major); `each` sees every sample's time and mode.
+fn orbit_table<S, const N: usize>(
+    car: &S,
+    sol: &Solution<S::Mode, N>,
+    period: f64,
+    mut each: impl FnMut(f64, S::Mode),
+) -> Result<(usize, Vec<f64>)>
+where
+    S: crate::model::Described<N> + HybridSystem<N>,
+    S::Mode: Copy,
+{
     // One flat table (sample-major) and one reused row buffer: no allocation per sample.
     let mut buf: Vec<f64> = Vec::new();
     let mut table: Vec<f64> = Vec::new();
@@ -124,11 +166,16 @@ where
             table.reserve_exact(buf.len() * STEADY_SAMPLES);
         }
         table.extend_from_slice(&buf);
+        each(t, mode);
     })?;
+    Ok((buf.len(), table))
+}
+
+/// The statistics of [`orbit_statistics`] from an [`orbit_table`].
+fn table_statistics(k: usize, table: &[f64]) -> Vec<[f64; 5]> {
     // Per column, in row order (so each sum is formed exactly as a column-wise pass would):
     // the sum, minimum and maximum in one pass over the table, the squared deviations from
     // the mean in a second.
-    let k = buf.len();
     let n = STEADY_SAMPLES as f64;
     // (Starting from -0.0 as `Iterator::sum` does, so that even the sign of a zero matches.)
     let mut sum = vec![-0.0; k];
@@ -148,12 +195,48 @@ where
             sq[j] += (v - mean[j]).powi(2);
         }
     }
-    Ok((0..k)
+    (0..k)
         .map(|j| {
             let sd = (sq[j] / n).sqrt();
             [mean[j], sd, 0.5 * (max[j] - min[j]), min[j], max[j]]
         })
-        .collect())
+        .collect()
+}
+
+/// Per column of an [`orbit_table`]: amplitude and phase \[deg\] of harmonics 1 to
+/// [`HARMONICS`] (`c_k = 2/n sum_i x_i exp(-2 pi i k i/n)`, amplitude `|c_k|`, phase
+/// `arg c_k`).
+fn table_harmonics(k: usize, table: &[f64]) -> Vec<Vec<f64>> {
+    let n = STEADY_SAMPLES;
+    // The twiddle factors once: exp(-2 pi i m / n) for m in 0..n.
+    let twiddle: Vec<(f64, f64)> = (0..n)
+        .map(|m| {
+            let a = -2.0 * std::f64::consts::PI * m as f64 / n as f64;
+            (a.cos(), a.sin())
+        })
+        .collect();
+    let mut acc = vec![(0.0f64, 0.0f64); k * HARMONICS];
+    for (i, row) in table.chunks_exact(k.max(1)).enumerate() {
+        for h in 0..HARMONICS {
+            let (c, s) = twiddle[(i * (h + 1)) % n];
+            for (j, &v) in row.iter().enumerate() {
+                let a = &mut acc[j * HARMONICS + h];
+                a.0 += v * c;
+                a.1 += v * s;
+            }
+        }
+    }
+    (0..k)
+        .map(|j| {
+            (0..HARMONICS)
+                .flat_map(|h| {
+                    let (re, im) = acc[j * HARMONICS + h];
+                    let (re, im) = (2.0 * re / n as f64, 2.0 * im / n as f64);
+                    [re.hypot(im), im.atan2(re).to_degrees()]
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// The periodic steady state of `spec` under `road` (checked: frequency and amplitude),
@@ -173,7 +256,16 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
         let v = car.description();
         let orbit = orbit_from_rest_with(&car, period, None, method)?;
         let (names, units) = columns(&car);
-        let stats = orbit_statistics(&car, &orbit.solution, period)?;
+        let mut times = Vec::with_capacity(STEADY_SAMPLES);
+        let mut modes = Vec::with_capacity(STEADY_SAMPLES);
+        let (k, table) = orbit_table(&car, &orbit.solution, period, |t, m| {
+            times.push(t);
+            modes.push(m);
+        })?;
+        let stats = table_statistics(k, &table);
+        let harmonics = table_harmonics(k, &table);
+        let every = STEADY_SAMPLES / PERIOD_POINTS;
+        let rows: Vec<usize> = (0..STEADY_SAMPLES).step_by(every).collect();
         Ok(SteadyReport {
             model: spec.name.clone(),
             freq_hz: road.freq_hz,
@@ -181,6 +273,13 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
             names,
             units,
             stats,
+            harmonics,
+            period_t: rows.iter().map(|&i| times[i]).collect(),
+            period: rows
+                .iter()
+                .map(|&i| table[i * k..(i + 1) * k].to_vec())
+                .collect(),
+            period_modes: rows.iter().map(|&i| v.mode_label(modes[i])).collect(),
             multipliers: orbit
                 .multipliers
                 .iter()

@@ -546,6 +546,97 @@ fn weighting_prints_the_iso_2631_magnitudes() {
 
 /// `jounce steady` on a model: statistics of every state and element force, and Floquet
 /// multipliers inside the unit circle; the paper's car's mean y2 agrees with `sweep`'s.
+/// `steady` on a linear car (the paper's car with both damping coefficients at Eq. 13's c_eq):
+/// the first harmonic of every coordinate is the closed-form frequency response of
+/// `paper::linear_response` (amplitude and phase), the higher harmonics vanish, and period.csv
+/// is the mean plus the harmonics at every phase.
+#[test]
+fn steady_harmonics_and_one_period_match_the_linear_closed_form() {
+    let dir = scratch("steady-linear");
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = QuarterCarParams::paper();
+    let c = p.c_eq();
+    let file = dir.join("linear.toml");
+    let o = jounce(&["preset", "paper"]);
+    let text = String::from_utf8(o.stdout).unwrap().replace(
+        "slopes = [515.0, 2750.0]",
+        &format!("slopes = [{c:?}, {c:?}]"),
+    );
+    assert!(text.contains(&format!("{c:?}, {c:?}")));
+    std::fs::write(&file, text).unwrap();
+    let f = 3.7;
+    let out = dir.join("out");
+    let o = jounce(&[
+        "steady",
+        "--model",
+        file.to_str().unwrap(),
+        "--amplitude",
+        "1",
+        "--freq-hz",
+        &f.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, cols) = numeric_csv(&out.join("statistics.csv"));
+    let stats_text = std::fs::read_to_string(out.join("statistics.csv")).unwrap();
+    let names: Vec<&str> = stats_text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    let at = |name: &str, col: &str| -> f64 {
+        let r = names.iter().position(|n| *n == name).unwrap();
+        cols[header.iter().position(|h| h == col).unwrap()][r]
+    };
+    // The paper's coordinates: y1 = wheel - road, y2 = body - wheel; x1 = wheel.z,
+    // x2 = body.z = y1 + y2 + road.
+    let lin = jounce::paper::linear_response(&p, f);
+    let road = nalgebra::Complex::new(0.0, -1.0); // sin(w t) = Re(-i e^{i w t})
+    let x1 = lin.phasor[0] + road;
+    let x2 = lin.phasor[0] + lin.phasor[1] + road;
+    for (name, want) in [("wheel.z", x1), ("body.z", x2)] {
+        let amp = at(name, "h1_amp");
+        assert!(
+            (amp - want.norm()).abs() < 1e-10 * want.norm(),
+            "{name}: {amp} vs {}",
+            want.norm()
+        );
+        let phase = at(name, "h1_phase_deg");
+        let dphase = (phase - want.arg().to_degrees() + 540.0) % 360.0 - 180.0;
+        assert!(
+            dphase.abs() < 1e-7,
+            "{name}: phase {phase} vs {}",
+            want.arg().to_degrees()
+        );
+        for k in 2..=5 {
+            assert!(
+                at(name, &format!("h{k}_amp")) < 1e-12 * amp,
+                "{name}: harmonic {k}"
+            );
+        }
+    }
+    // period.csv: the mean and the harmonics at every phase, and 512 rows from phase 0.
+    let (ph, pc) = numeric_csv(&out.join("period.csv"));
+    assert_eq!(pc[0].len(), 512);
+    assert_eq!(&ph[..2], &["phase", "t"]);
+    for name in ["wheel.z", "body.z", "damper.force"] {
+        let j = ph.iter().position(|h| h == name).unwrap();
+        for (i, &v) in pc[j].iter().enumerate() {
+            let t = pc[1][i];
+            let mut x = at(name, "mean");
+            for k in 1..=5 {
+                let w = 2.0 * std::f64::consts::PI * f * k as f64;
+                let phase = at(name, &format!("h{k}_phase_deg")).to_radians();
+                x += at(name, &format!("h{k}_amp")) * (w * t + phase).cos();
+            }
+            let scale = at(name, "h1_amp");
+            assert!((x - v).abs() < 1e-9 * scale, "{name} at {t}: {x} vs {v}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn steady_writes_statistics_and_floquet_multipliers() {
     let dir = scratch("steady");
@@ -565,7 +656,9 @@ fn steady_writes_statistics_and_floquet_multipliers() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["stable"], true, "{v}");
     let stats = std::fs::read_to_string(out.join("statistics.csv")).unwrap();
-    assert!(stats.starts_with("name,unit,mean,rms_alternating,half_peak_to_peak,min,max\n"));
+    assert!(stats.starts_with(
+        "name,unit,mean,rms_alternating,half_peak_to_peak,min,max,h1_amp,h1_phase_deg,h2_amp,"
+    ));
     assert!(stats.contains("\nfront_damper.force,N,"), "{stats}");
     assert!(stats.contains("\nbody.pitch,rad,"), "{stats}");
     assert!(stats.contains("\nbody.z.acc,m/s^2,"), "{stats}");
@@ -1277,6 +1370,25 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
                 if name == "periods" || p.is_nan() {
                     continue;
                 }
+                // A harmonic is compared as the complex amplitude hk_amp e^{i hk_phase}: the
+                // phase of a vanishing harmonic is rounding noise.
+                if let Some(k) = name.strip_suffix("_phase_deg") {
+                    let amp = ha.iter().position(|n| *n == format!("{k}_amp")).unwrap();
+                    let z = |a: f64, deg: f64| {
+                        let r = deg.to_radians();
+                        (a * r.cos(), a * r.sin())
+                    };
+                    let (za, zb) = (z(ca[amp][r], p), z(cb[amp][r], q));
+                    let scale = ca[amp][r].max(cb[amp][r]).max(1e-300);
+                    let row = ca
+                        .iter()
+                        .zip(ha.iter())
+                        .filter(|(_, n)| n.ends_with("_amp") || n.as_str() == "half_peak_to_peak")
+                        .map(|(col, _)| col[r].abs())
+                        .fold(scale, f64::max);
+                    worst = worst.max((za.0 - zb.0).hypot(za.1 - zb.1) / row);
+                    continue;
+                }
                 let scale = match cmd {
                     "sweep" => ha
                         .iter()
@@ -1286,7 +1398,9 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
                         .fold(1e-300f64, |m, v| m.max(v.abs())),
                     "steady" => ca
                         .iter()
-                        .map(|col| col[r])
+                        .zip(ha.iter())
+                        .filter(|(_, n)| !n.ends_with("_phase_deg"))
+                        .map(|(col, _)| col[r])
                         .filter(|v| !v.is_nan())
                         .fold(1e-300f64, |m, v| m.max(v.abs())),
                     _ => p.abs().max(1e-300),
