@@ -22,7 +22,9 @@ SCRIPT = textwrap.dedent(
         if call == "simulate":
             return jounce.simulate("paper", freq_hz=2.0, t_end=1e6, dt=100.0)
         if call == "sweep":
-            return jounce.sweep("half-car", f_min=0.5, f_max=20.0, points=2000, amplitude=0.02)
+            # (a sweep whose every point converges for seconds: the half car and the paper's
+            # car at 0.5-20 Hz have points whose orbit search fails within about a second)
+            return jounce.sweep("full-car", f_min=0.5, f_max=20.0, points=20000, amplitude=0.02)
         if call == "steady":
             return [jounce.steady_state("full-car", freq_hz=1.0 + k / 7, amplitude=0.02)
                     for k in range(10000)]
