@@ -181,7 +181,7 @@ pub enum Error {
 
     /// A steady-state computation did not settle.
     #[error(
-        "steady state not reached after {periods} periods (relative change {residual:e} > {tol:e}); raise `max_periods` or check that the system is damped"
+        "steady state not reached after {periods} periods (relative change {residual:e} > {tol:e}): the response may not repeat with the input's period (subharmonic, quasi-periodic or chaotic; a simulation of the point shows it), or the system may be undamped"
     )]
     SteadyStateNotConverged {
         /// Periods integrated.
@@ -190,6 +190,15 @@ pub enum Error {
         residual: f64,
         /// The requested tolerance.
         tol: f64,
+    },
+
+    /// A point of a sweep or study failed (which point, and why).
+    #[error("at {point}: {source}")]
+    AtPoint {
+        /// The point: its swept value and its place (`f_hz = 12.5 (point 3 of 100)`).
+        point: String,
+        /// What went wrong there.
+        source: Box<Error>,
     },
 
     /// Parts of a sharded study do not make one whole (missing, repeated or foreign parts,
@@ -327,6 +336,7 @@ impl Error {
                 spell(name, how),
                 spell_text(why, how)
             ),
+            Error::AtPoint { point, source } => format!("at {point}: {}", source.render(how)),
             e => e.to_string(),
         }
     }

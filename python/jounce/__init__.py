@@ -540,7 +540,9 @@ def sweep(
     (``param``, ``from_``, ``to`` at ``freq_hz``); ``jounce sweep``.
 
     Returns a table with the columns of the command's ``sweep.csv`` (the first is the swept
-    value: ``f_hz`` or the parameter's path).
+    value: ``f_hz`` or the parameter's path). A point whose orbit search finds no periodic
+    orbit keeps its row with ``converged`` 0 and NaN statistics, and a ``JounceWarning``
+    names it.
 
     Args:
         client: a ``dask.distributed.Client``: the points are split into ``tasks``
@@ -586,6 +588,16 @@ def sweep(
         if progress:
             _dask_progress(futures)
         rows = np.vstack(client.gather(futures))
+    failed = rows[rows[:, plan.columns.index("converged")] == 0, 0]
+    if len(failed):
+        shown = ", ".join(repr(float(v)) for v in failed[:8])
+        more = f" and {len(failed) - 8} more" if len(failed) > 8 else ""
+        warnings.warn(
+            f"{len(failed)} of {plan.points} points have no periodic orbit within the search's "
+            f"budget (converged is 0, their statistics NaN): {plan.columns[0]} = {shown}{more}",
+            JounceWarning,
+            stacklevel=2,
+        )
     return _frame(plan.columns, [rows[:, k] for k in range(rows.shape[1])])
 
 

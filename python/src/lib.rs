@@ -65,7 +65,11 @@ fn interruptible<T: Send>(
 
 fn err(e: Error) -> PyErr {
     let msg = e.render(Spelling::Keyword);
-    match e {
+    let mut cause = &e;
+    while let Error::AtPoint { source, .. } = cause {
+        cause = source;
+    }
+    match cause {
         Error::InvalidOption { .. }
         | Error::InvalidParameter { .. }
         | Error::InvalidModel { .. }

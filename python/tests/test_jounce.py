@@ -288,6 +288,30 @@ def test_sweep_progress_reports_and_changes_nothing(capsys):
     assert "sweep: 25/25 (100 %)" in err
 
 
+def test_a_point_without_a_periodic_orbit_keeps_its_row_with_a_warning(tmp_path):
+    # The paper's car without its spring: the asymmetric damper's mean force drives the body
+    # away at a steady mean velocity, so no state repeats.
+    d = jounce.preset("paper").to_dict()
+    d["spec"]["elements"] = [e for e in d["spec"]["elements"] if e["name"] != "spring"]
+    car = jounce.Model(json.dumps(d))
+    kw = dict(model=car, f_min=1, f_max=3, points=3, amplitude=0.01)
+    with pytest.warns(jounce.JounceWarning, match=r"3 of 3 points have no periodic orbit.*f_hz = 1\.0, 2\.0, 3\.0"):
+        df = jounce.sweep(**kw)
+    assert list(df["converged"]) == [0, 0, 0] and list(df["stable"]) == [0, 0, 0]
+    assert df["mean_body.z"].isna().all() and df["spectral_radius"].isna().all()
+    # the command line writes the same rows, and pandas reads its NaN as NaN
+    model_file = tmp_path / "no-spring.toml"
+    model_file.write_text(car.to_toml())
+    out = tmp_path / "sw"
+    cli("sweep", "--model", str(model_file), "--f-min", "1", "--f-max", "3", "--points", "3",
+        "--amplitude", "0.01", "--out", str(out))
+    frame = pd.read_csv(out / "sweep.csv")
+    assert list(frame.columns) == list(df.columns)
+    assert frame["mean_body.z"].isna().all() and list(frame["periods"]) == list(df["periods"])
+    with pytest.raises(jounce.JounceError, match="may not repeat with the input's period"):
+        jounce.steady_state(model=car, freq_hz=2, amplitude=0.01)
+
+
 def test_sweep_errors_name_the_keyword():
     with pytest.raises(jounce.InvalidInputError, match="`f_max`.*greater than f_min"):
         jounce.sweep(f_min=5, f_max=1)

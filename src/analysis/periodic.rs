@@ -17,9 +17,12 @@
 //! monodromy matrix at the converged orbit are its Floquet multipliers: the orbit is stable
 //! when all lie inside the unit circle.
 //!
-//! A Newton step that does not reduce the residual falls back to plain iteration `x <- P(x)`
-//! for a few periods; the whole search is bounded by [`PeriodicOptions::max_periods`] and
-//! ends in [`Error::SteadyStateNotConverged`].
+//! The period map is only piecewise smooth (an event appearing or vanishing between two
+//! points changes it), so a Newton step is accepted only when it reduces the residual: it is
+//! halved up to three times, and when no fraction of it helps, plain iteration `x <- P(x)`
+//! from the last accepted point runs for 8 periods (16, 32, ... after each further failure)
+//! before Newton is tried again. The whole search is bounded by
+//! [`PeriodicOptions::max_periods`] and ends in [`Error::SteadyStateNotConverged`].
 
 use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
@@ -169,6 +172,17 @@ fn reset_jacobian<S: HybridSystem<N>, const N: usize>(
 /// Largest Newton step accepted, relative to the size of the state it corrects.
 const MAX_NEWTON_GROWTH: f64 = 10.0;
 
+/// Trial steps of a Newton line search (full step, then halved), each one period.
+const LINE_SEARCH_STEPS: usize = 4;
+
+/// Periods of plain iteration after the first failed line search (doubled after each).
+const PLAIN_RUN: usize = 8;
+
+/// The relative change `|p - x|_inf / max(|x|_inf, |p|_inf)` of one period.
+fn relative_change<const N: usize>(x: &State<N>, p: &State<N>) -> f64 {
+    (p - x).amax() / p.amax().max(x.amax()).max(f64::MIN_POSITIVE)
+}
+
 /// The periodic orbit of `sys` under input of period `period`, searched from `x_guess` in
 /// `mode_guess` at phase 0.
 pub fn periodic_orbit<S: PiecewiseLinear<N>, const N: usize>(
@@ -232,35 +246,28 @@ where
         x = sol.x_final;
         mode = sol.mode_final;
     }
-    let mut residual = f64::INFINITY;
-    let mut newton = true;
-    let mut plain = 0;
-    loop {
+    let exhausted = |periods: usize, residual: f64| Error::SteadyStateNotConverged {
+        periods,
+        residual,
+        tol: opts.tol,
+    };
+    if periods >= opts.max_periods {
+        return Err(exhausted(periods, f64::INFINITY));
+    }
+    // The search holds a point `x`, its period `sol` = P(x) and its residual.
+    let mut sol = one(x, mode, &fast)?;
+    periods += 1;
+    let mut residual = relative_change(&x, &sol.x_final);
+    // Periods of plain iteration still to run before Newton is tried again, and the length
+    // of the next such run (doubled after every failed line search).
+    let (mut plain_left, mut plain_run) = (0, PLAIN_RUN);
+    while residual > opts.tol {
         if periods >= opts.max_periods {
-            return Err(Error::SteadyStateNotConverged {
-                periods,
-                residual,
-                tol: opts.tol,
-            });
+            return Err(exhausted(periods, residual));
         }
-        let sol = one(x, mode, &fast)?;
-        periods += 1;
-        let r = sol.x_final - x;
-        let new_residual = r.amax() / sol.x_final.amax().max(x.amax()).max(f64::MIN_POSITIVE);
-        if new_residual <= opts.tol {
-            residual = new_residual;
-            x = sol.x_final;
-            mode = sol.mode_final;
-            break;
-        }
-        if new_residual >= residual && newton {
-            newton = false;
-            plain = 0;
-        }
-        residual = new_residual;
-        let step = if newton {
+        let step = if plain_left == 0 {
             let m = monodromy(sys, &sol);
-            lu_solve(&(SMatrix::<f64, N, N>::identity() - m), &r)
+            lu_solve(&(SMatrix::<f64, N, N>::identity() - m), &(sol.x_final - x))
         } else {
             None
         };
@@ -269,22 +276,49 @@ where
         // whole period) I - M is near singular and the step would throw the state to a
         // spurious "orbit" thousands of km away whose relative residual looks small.
         let scale = x.amax().max(sol.x_final.amax()).max(f64::MIN_POSITIVE);
-        match step {
-            Some(dx)
-                if dx.iter().all(|v| v.is_finite()) && dx.amax() <= MAX_NEWTON_GROWTH * scale =>
-            {
-                x += dx
-            }
-            _ => {
-                x = sol.x_final;
-                plain += 1;
-                if plain >= 8 {
-                    newton = true;
+        let step = step.filter(|dx| {
+            dx.iter().all(|v| v.is_finite()) && dx.amax() <= MAX_NEWTON_GROWTH * scale
+        });
+        let mut accepted = false;
+        if let Some(dx) = step {
+            // Backtracking: the period map is only piecewise smooth (an event that appears or
+            // vanishes between x and x + dx changes it), so a full step may land where the
+            // residual is larger. The step is halved until the residual falls; when it never
+            // does, plain iteration from the last good point takes over for a while.
+            let trial_mode = sol.mode_final;
+            let mut lambda = 1.0;
+            for _ in 0..LINE_SEARCH_STEPS {
+                if periods >= opts.max_periods {
+                    return Err(exhausted(periods, residual));
                 }
+                let xt = x + dx * lambda;
+                let solt = one(xt, trial_mode, &fast)?;
+                periods += 1;
+                let rt = relative_change(&xt, &solt.x_final);
+                if rt < residual {
+                    (x, sol, residual, accepted) = (xt, solt, rt, true);
+                    break;
+                }
+                lambda *= 0.5;
+            }
+            if !accepted {
+                plain_left = plain_run;
+                plain_run = plain_run.saturating_mul(2);
             }
         }
-        mode = sol.mode_final;
+        if !accepted {
+            if periods >= opts.max_periods {
+                return Err(exhausted(periods, residual));
+            }
+            x = sol.x_final;
+            mode = sol.mode_final;
+            sol = one(x, mode, &fast)?;
+            periods += 1;
+            residual = relative_change(&x, &sol.x_final);
+            plain_left = plain_left.saturating_sub(1);
+        }
     }
+    let (x, mode) = (sol.x_final, sol.mode_final);
     let solution = one(x, mode, &SolveOptions::default())?;
     let monodromy = monodromy(sys, &solution);
     let mut multipliers: Vec<Complex<f64>> = dyn_of(&monodromy)

@@ -396,6 +396,15 @@ impl CarArgs {
     }
 }
 
+/// Up to eight of `values`, then how many more.
+fn shown_values(values: &[f64]) -> String {
+    let mut text: Vec<String> = values.iter().take(8).map(|v| v.to_string()).collect();
+    if values.len() > 8 {
+        text.push(format!("and {} more", values.len() - 8));
+    }
+    text.join(", ")
+}
+
 fn progress_bar(n: usize, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(n as u64);
     pb.set_style(
@@ -520,20 +529,31 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             let dir = OutDir::create(&out.out, out.force)?;
             let n = shard.map_or(plan.len(), |sh| sh.range(plan.len()).len());
             let pb = progress_bar(n, "sweep");
-            let unstable = match shard {
-                Some(sh) => write_part(&plan, sh, dir.path(), &|| pb.inc(1))?.unstable,
+            let (unstable, failed) = match shard {
+                Some(sh) => {
+                    let (m, rows) = write_part(&plan, sh, dir.path(), &|| pb.inc(1))?;
+                    (m.unstable, plan.not_converged(&rows))
+                }
                 None => {
                     let rows = plan.rows(0..plan.len(), &|| pb.inc(1))?;
                     plan.write_folder(dir.path(), &rows)?;
-                    plan.unstable(&rows)
+                    (plan.unstable(&rows), plan.not_converged(&rows))
                 }
             };
+            pb.finish_and_clear();
             if unstable > 0 {
                 eprintln!(
                     "warning: {unstable} of {n} points are unstable orbits (spectral radius >= 1; the `stable` column is 0): there the car does not settle to the row's response"
                 );
             }
-            pb.finish_and_clear();
+            if !failed.is_empty() {
+                eprintln!(
+                    "warning: {} of {n} points have no periodic orbit within the search's budget (the `converged` column is 0, their statistics NaN): {} = {}",
+                    failed.len(),
+                    plan.param,
+                    shown_values(&failed)
+                );
+            }
             let path = dir.final_path(SWEEP_FILE);
             dir.commit()?;
             match shard {
@@ -551,9 +571,22 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
         }
         Command::Merge { parts, out } => {
             let dir = OutDir::create(&out.out, out.force)?;
-            let rows = merge(&parts, &dir.path().join(SWEEP_FILE))?;
+            let merged = merge(&parts, &dir.path().join(SWEEP_FILE))?;
             let path = dir.final_path(SWEEP_FILE);
             dir.commit()?;
+            let rows = merged.rows;
+            if merged.unstable > 0 {
+                eprintln!(
+                    "warning: {} of {rows} points are unstable orbits (the `stable` column is 0)",
+                    merged.unstable
+                );
+            }
+            if merged.not_converged > 0 {
+                eprintln!(
+                    "warning: {} of {rows} points have no periodic orbit (the `converged` column is 0, their statistics NaN)",
+                    merged.not_converged
+                );
+            }
             say!(
                 "merged {} parts ({rows} rows) into {}",
                 parts.len(),

@@ -284,7 +284,14 @@ impl SweepPlan {
             }
         }
         header.extend(
-            ["spectral_radius", "stable", "events_per_period", "periods"].map(String::from),
+            [
+                "spectral_radius",
+                "converged",
+                "stable",
+                "events_per_period",
+                "periods",
+            ]
+            .map(String::from),
         );
         Ok(header)
     }
@@ -324,16 +331,27 @@ impl SweepPlan {
         );
         d.add(
             SWEEP_FILE,
+            "converged",
+            "-",
+            "1 when a periodic orbit was found; 0 when the search ended without one (the response may not repeat with the input's period): the statistics and the spectral radius are then NaN",
+        );
+        d.add(
+            SWEEP_FILE,
             "stable",
             "-",
-            "1 when the orbit is stable (spectral radius below 1), else 0: an unstable orbit is not the response the car settles to",
+            "1 when the orbit is stable (spectral radius below 1), else 0 (also when not converged): an unstable orbit is not the response the car settles to",
         );
-        d.add(SWEEP_FILE, "events_per_period", "-", "events in one period");
+        d.add(
+            SWEEP_FILE,
+            "events_per_period",
+            "-",
+            "events in one period (0 when not converged)",
+        );
         d.add(
             SWEEP_FILE,
             "periods",
             "-",
-            "periods integrated until periodic",
+            "periods integrated in the search for the orbit",
         );
         Ok(d)
     }
@@ -355,19 +373,47 @@ impl SweepPlan {
         range
             .into_par_iter()
             .map(|i| -> Result<Vec<f64>> {
-                let (spec, road) = self.point(i)?;
+                // Which point failed (a cancelled run is no point's failure).
+                let at = |e: Error| match e {
+                    Error::Cancelled => e,
+                    e => Error::AtPoint {
+                        point: format!(
+                            "{} = {} (point {} of {})",
+                            self.param,
+                            values[i],
+                            i + 1,
+                            self.len()
+                        ),
+                        source: Box::new(e),
+                    },
+                };
+                let (spec, road) = self.point(i).map_err(at)?;
                 let period = 1.0 / road.freq_hz;
                 let mut row = vec![values[i]];
                 crate::with_vehicle!(&spec, road, |car, N| {
-                    let orbit = orbit_from_rest_with(&car, period, Some(&eigen), *method)?;
-                    let stats = orbit_statistics(&car, &orbit.solution, period)?;
-                    for s in &stats {
-                        row.extend_from_slice(&s[..3]);
+                    match orbit_from_rest_with(&car, period, Some(&eigen), *method) {
+                        Ok(orbit) => {
+                            let stats =
+                                orbit_statistics(&car, &orbit.solution, period).map_err(at)?;
+                            for s in &stats {
+                                row.extend_from_slice(&s[..3]);
+                            }
+                            let radius = orbit.spectral_radius();
+                            row.push(radius);
+                            row.push(1.0);
+                            row.push(f64::from(u8::from(radius < 1.0)));
+                            row.push(orbit.solution.events.len() as f64);
+                            row.push(orbit.periods as f64);
+                        }
+                        // No periodic orbit found within the search's budget: the row says
+                        // so (statistics and radius NaN, `converged` 0) and the sweep goes on.
+                        Err(Error::SteadyStateNotConverged { periods, .. }) => {
+                            let n = columns(&car).0.len();
+                            row.extend(std::iter::repeat_n(f64::NAN, 3 * n + 1));
+                            row.extend([0.0, 0.0, 0.0, periods as f64]);
+                        }
+                        Err(e) => return Err(at(e)),
                     }
-                    row.push(orbit.spectral_radius());
-                    row.push(f64::from(u8::from(orbit.spectral_radius() < 1.0)));
-                    row.push(orbit.solution.events.len() as f64);
-                    row.push(orbit.periods as f64);
                 });
                 progress();
                 Ok(row)
@@ -376,10 +422,11 @@ impl SweepPlan {
     }
 
     /// Append one row of `sweep.csv` (its line, newline included) to `line`: the shortest
-    /// round-trip floats; the flag and the two counts (the last three columns) as integers.
+    /// round-trip floats; the two flags and the two counts (the last four columns) as
+    /// integers.
     pub fn format_row(&self, row: &[f64], line: &mut String) {
         let mut fmt = ryu::Buffer::new();
-        let ints = 3;
+        let ints = 4;
         let n = row.len();
         for (k, &v) in row.iter().enumerate() {
             if k > 0 {
@@ -394,12 +441,21 @@ impl SweepPlan {
         line.push('\n');
     }
 
-    /// How many of `rows` are unstable orbits (their `stable` column 0).
+    /// How many of `rows` are unstable orbits (`converged` 1, `stable` 0).
     pub fn unstable(&self, rows: &[Vec<f64>]) -> usize {
-        // `stable` is the third column from the end (before the two counts).
+        // `converged` and `stable` are the fourth and third columns from the end.
         rows.iter()
-            .filter(|r| r.len() >= 3 && r[r.len() - 3] == 0.0)
+            .filter(|r| r.len() >= 4 && r[r.len() - 4] == 1.0 && r[r.len() - 3] == 0.0)
             .count()
+    }
+
+    /// The swept values of the `rows` whose orbit search found no periodic orbit
+    /// (`converged` 0).
+    pub fn not_converged(&self, rows: &[Vec<f64>]) -> Vec<f64> {
+        rows.iter()
+            .filter(|r| r.len() >= 4 && r[r.len() - 4] == 0.0)
+            .map(|r| r[0])
+            .collect()
     }
 
     /// Write `rows` into the folder `dir`: `sweep.csv` ([`write_csv`](Self::write_csv)) and
@@ -598,20 +654,24 @@ pub struct Manifest {
     /// Rows of the part that are unstable orbits ([`SweepPlan::unstable`]).
     #[serde(default)]
     pub unstable: usize,
+    /// Rows of the part without a periodic orbit ([`SweepPlan::not_converged`]).
+    #[serde(default)]
+    pub not_converged: usize,
 }
 
 /// Compute part `shard` of `plan` and write it into `dir` as `sweep.csv` (with the full
-/// header) and `shard.json`.
+/// header) and `shard.json`; returns the manifest and the part's rows.
 pub fn write_part(
     plan: &SweepPlan,
     shard: Shard,
     dir: &Path,
     progress: &(dyn Fn() + Sync),
-) -> Result<Manifest> {
+) -> Result<(Manifest, Vec<Vec<f64>>)> {
     shard.check(plan.len())?;
     let range = shard.range(plan.len());
     let rows = plan.rows(range.clone(), progress)?;
     let unstable = plan.unstable(&rows);
+    let not_converged = plan.not_converged(&rows).len();
     let csv_path = dir.join(SWEEP_FILE);
     plan.write_folder(dir, &rows)?;
     let written = std::fs::read(&csv_path).map_err(io(&csv_path))?;
@@ -625,13 +685,14 @@ pub fn write_part(
         rows: rows.len(),
         crc32: format!("{:08x}", crc32fast::hash(&written)),
         unstable,
+        not_converged,
     };
     let text = serde_json::to_string_pretty(&m).map_err(|e| Error::InvalidModel {
         field: "shard.json".into(),
         why: e.to_string(),
     })?;
     crate::io::write_text(&dir.join(SHARD_FILE), &(text + "\n"))?;
-    Ok(m)
+    Ok((m, rows))
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -699,7 +760,7 @@ pub fn read_manifest(part: &Path) -> Result<Manifest> {
 /// the parts' `columns.csv` (which must be one file). Every part must come from the same plan,
 /// each exactly once, all of them, unaltered (row counts, header and checksum checked).
 /// Streams: memory does not grow with the sweep.
-pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
+pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
     let Some(first) = parts.first() else {
         return Err(Error::InvalidOption {
             name: "PART",
@@ -860,7 +921,22 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<usize> {
     c.write_all(docs.as_deref().unwrap_or_default())
         .and_then(|_| c.flush())
         .map_err(io(&cols))?;
-    Ok(total)
+    Ok(Merged {
+        rows: total,
+        unstable: manifests.iter().map(|(m, _)| m.unstable).sum(),
+        not_converged: manifests.iter().map(|(m, _)| m.not_converged).sum(),
+    })
+}
+
+/// What [`merge`] joined.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Merged {
+    /// Rows written.
+    pub rows: usize,
+    /// Of them, unstable orbits (the parts' manifests' sum).
+    pub unstable: usize,
+    /// Of them, points without a periodic orbit (the parts' manifests' sum).
+    pub not_converged: usize,
 }
 
 #[cfg(test)]

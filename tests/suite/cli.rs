@@ -186,11 +186,118 @@ fn sweep_writes_the_documented_columns() {
     ] {
         assert!(header.contains(&w), "missing column {w}");
     }
-    assert!(header.ends_with(&["spectral_radius", "stable", "events_per_period", "periods"]));
+    assert!(header.ends_with(&[
+        "spectral_radius",
+        "converged",
+        "stable",
+        "events_per_period",
+        "periods"
+    ]));
     let rows: Vec<&str> = text.lines().skip(1).collect();
     assert_eq!(rows.len(), 5);
     assert!(rows[0].starts_with("1.0,"), "{}", rows[0]);
     assert!(rows[4].starts_with("5.0,"), "{}", rows[4]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A point without a periodic orbit keeps its row (`converged` 0, NaN statistics) and the
+/// sweep goes on; the warning names the point. The model: the paper's car without its
+/// spring, so the asymmetric damper's mean force drives the body away at a steady mean
+/// velocity, and no state repeats.
+#[test]
+fn a_point_without_a_periodic_orbit_keeps_its_row_and_the_sweep_goes_on() {
+    let dir = scratch("no-orbit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let o = jounce(&["preset", "paper"]);
+    let text = stdout(&o);
+    let at = text.find("[[elements]]\nname = \"spring\"").unwrap();
+    let next = at + text[at + 5..].find("[[elements]]").unwrap() + 5;
+    let model = dir.join("no-spring.toml");
+    std::fs::write(&model, format!("{}{}", &text[..at], &text[next..])).unwrap();
+    let m = model.to_str().unwrap();
+    let run = |out: &std::path::Path, extra: &[&str]| -> Output {
+        let mut args = vec!["sweep", "--model", m, "--f-min", "1", "--f-max", "3"];
+        args.extend_from_slice(&["--points", "3", "--amplitude", "0.01"]);
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out.to_str().unwrap()]);
+        jounce(&args)
+    };
+    let whole = dir.join("whole");
+    let o = run(&whole, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("3 of 3 points have no periodic orbit")
+            && stderr(&o).contains("f_hz = 1, 2, 3"),
+        "{}",
+        stderr(&o)
+    );
+    let csv = std::fs::read_to_string(whole.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 3);
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    for (r, f) in rows.iter().zip(["1.0", "2.0", "3.0"]) {
+        assert_eq!(r[0], f);
+        assert_eq!(r[col("converged")], "0");
+        assert_eq!(r[col("stable")], "0");
+        assert_eq!(r[col("periods")], "400");
+        assert_eq!(r[col("mean_body.z")], "NaN");
+        assert_eq!(r[col("spectral_radius")], "NaN");
+    }
+    // Shards carry the count in their manifest and merge into the same bytes.
+    let mut parts = Vec::new();
+    for k in 1..=2 {
+        let part = dir.join(format!("part{k}"));
+        let o = run(&part, &["--shard", &format!("{k}/2")]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("have no periodic orbit"),
+            "{}",
+            stderr(&o)
+        );
+        let m: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(part.join("shard.json")).unwrap())
+                .unwrap();
+        assert_eq!(m["not_converged"], m["rows"]);
+        parts.push(part.to_str().unwrap().to_string());
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(String::as_str));
+    args.extend(["--out", merged.to_str().unwrap()]);
+    let o = jounce(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("3 of 3 points have no periodic orbit"),
+        "{}",
+        stderr(&o)
+    );
+    assert_eq!(
+        std::fs::read_to_string(merged.join("sweep.csv")).unwrap(),
+        csv
+    );
+    // `steady` at such a point is an error that says what may be going on.
+    let o = jounce(&[
+        "steady",
+        "--model",
+        m,
+        "--freq-hz",
+        "2",
+        "--amplitude",
+        "0.01",
+        "--out",
+        dir.join("steady").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("may not repeat with the input's period"),
+        "{}",
+        stderr(&o)
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

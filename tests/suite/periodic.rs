@@ -204,3 +204,88 @@ fn bad_input_and_no_convergence_are_errors() {
     let e = periodic_orbit(&car, period, x0, m, &tight).unwrap_err();
     assert!(e.to_string().contains("steady state not reached"), "{e}");
 }
+
+/// Orbits at points where a Newton step crosses a change of the event sequence: the search
+/// used to take such a step, land where the residual was larger, iterate from there, and
+/// cycle until its budget ran out (whole sweeps failed on one such point). Each orbit found
+/// now is checked against what a plain long simulation from rest settles to (a stable
+/// orbit), and its periodicity against one period of Dopri5 at rtol 1e-12 from its state (an
+/// independent integrator; an unstable orbit is found too, and flagged).
+#[test]
+fn orbits_behind_a_change_of_event_sequence_are_found_and_are_what_a_simulation_settles_to() {
+    fn check<const N: usize>(
+        spec: &jounce::model::vehicle::VehicleSpec,
+        amplitude: f64,
+        f: f64,
+        stable: bool,
+    ) {
+        let road = HarmonicRoad {
+            amplitude,
+            freq_hz: f,
+        };
+        let car = Vehicle::<N>::system(spec, road).unwrap();
+        let x0 = State::<N>::zeros();
+        let m0 = car.description().mode_at(0.0, &x0);
+        let period = 1.0 / f;
+        let orbit = periodic_orbit(&car, period, x0, m0, &PeriodicOptions::default())
+            .unwrap_or_else(|e| panic!("{} at {f} Hz: {e}", spec.name));
+        assert!(
+            orbit.residual <= 1e-11,
+            "{f} Hz: residual {:e}",
+            orbit.residual
+        );
+        let radius = orbit.spectral_radius();
+        assert_eq!(
+            radius < 1.0,
+            stable,
+            "{} at {f} Hz: radius {radius}",
+            spec.name
+        );
+        let scale = orbit.x0.amax();
+        let one = Ivp {
+            t0: 0.0,
+            t_end: period,
+            x0: orbit.x0,
+            mode: orbit.mode0,
+        };
+        let mut dopri = jounce::integrators::Dopri5::new().tolerances(1e-12, 1e-14);
+        let p = solve(&car, &mut dopri, &one, &SolveOptions::default()).unwrap();
+        let d = (p.x_final - orbit.x0).amax() / scale;
+        assert!(
+            d < 1e-8,
+            "{} at {f} Hz: Dopri5's period map moves the orbit by {d:e}",
+            spec.name
+        );
+        if stable {
+            // Periods for the slowest multiplier to shrink a unit transient below 1e-13.
+            let k = (1e-13f64.ln() / radius.ln()).ceil() as usize + 20;
+            let long = Ivp {
+                t0: 0.0,
+                t_end: k as f64 * period,
+                x0,
+                mode: m0,
+            };
+            let fast = SolveOptions {
+                dense: false,
+                ..SolveOptions::default()
+            };
+            let s = solve(&car, &mut Exact::new(), &long, &fast).unwrap();
+            let d = (s.x_final - orbit.x0).amax() / scale;
+            assert!(
+                d < 1e-9,
+                "{} at {f} Hz after {k} periods from rest: {d:e}",
+                spec.name
+            );
+        }
+    }
+    check::<8>(&presets::half_car(), 0.02, 16.81015507753877, true);
+    check::<4>(
+        &presets::preset("paper").unwrap(),
+        1.0,
+        10.723111555777889,
+        true,
+    );
+    check::<4>(&presets::quarter_car_stops(), 0.02, 9.79639819909955, true);
+    check::<4>(&presets::quarter_car_stops(), 0.02, 10.5, false);
+    check::<14>(&presets::full_car(), 0.02, 16.774436090225564, true);
+}

@@ -115,7 +115,17 @@ fn non_convergence_is_an_error() {
         ..Default::default()
     };
     let err = steady_state(&p, 2.0, &opts).unwrap_err();
-    assert!(err.to_string().contains("max_periods"), "{err}");
+    assert!(
+        matches!(
+            err,
+            jounce::Error::SteadyStateNotConverged { periods: 1, .. }
+        ),
+        "{err}"
+    );
+    assert!(
+        err.to_string().contains("steady state not reached"),
+        "{err}"
+    );
 }
 
 #[test]
