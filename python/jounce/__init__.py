@@ -40,11 +40,13 @@ __all__ = [
     "InvalidInputError",
     "JounceError",
     "JounceWarning",
+    "FrequencyResponse",
     "Model",
     "Ride",
     "Simulation",
     "SteadyState",
     "Table",
+    "frf",
     "load_model",
     "load_params",
     "modes",
@@ -420,6 +422,80 @@ def steady_state(
             method=str(method),
             rtol=_num("rtol", rtol),
             atol=_num("atol", atol),
+        )
+    )
+
+
+class FrequencyResponse:
+    """A frequency response to the road (``jounce frf``).
+
+    Attributes:
+        table: the columns of the command's ``frf.csv``: ``f_hz``, then ``<output>.mag``
+            (per metre of road) and ``<output>.phase_deg`` per output, ``<output>.psd`` on
+            a road, ``<damper>.c_eq`` with ``regime="equivalent"``.
+        units: column name to unit (as in ``columns.csv``).
+        rms: output name to its r.m.s. over the band on the road (``None`` without a road).
+        regime: the linear system (the regimes' label, or the equivalent dampers');
+        input: what drives it; model: the model's name.
+    """
+
+    def __init__(self, d: Dict[str, Any]):
+        cols = list(d["columns"])
+        t = d["table"]
+        self.table = _frame(cols, [t[:, k] for k in range(len(cols))])
+        self.units: Dict[str, str] = dict(zip(cols, d["units"]))
+        self.rms: Optional[Dict[str, float]] = (
+            None if d["rms"] is None else {n: float(v) for (n, _), v in zip(d["outputs"], d["rms"])}
+        )
+        self.regime: str = d["regime"]
+        self.input: str = d["input"]
+        self.model: str = d["model"]
+
+    def __repr__(self) -> str:
+        return f"FrequencyResponse({self.model}: {len(self.table)} frequencies; {self.regime})"
+
+
+def frf(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    outputs: Union[str, Sequence[str]],
+    f_min: float,
+    f_max: float,
+    points: int = 200,
+    linear: bool = False,
+    regime: str = "nominal",
+    track: Optional[str] = None,
+    amplitude: Optional[float] = None,
+    speed: Optional[float] = None,
+    road: Optional[str] = None,
+) -> FrequencyResponse:
+    """The frequency response of a model's linear system to the road (``jounce frf``).
+
+    outputs: names (a list, or one comma-separated string): a state (``body.z``), a degree of
+    freedom's acceleration (``body.z.acc``), a body point's ``z``/``vz``/``acc``, an
+    element's ``travel`` or ``force``. regime: ``"nominal"`` (the regime at rest),
+    ``"equivalent"`` (multi-slope dampers at their equivalent damping for the stroke under
+    ``amplitude`` [m]) or ``"ELEMENT=REGIME,..."``. track: drive one track only (default:
+    the road under every track at its delay at ``speed``, the model's by default). road:
+    ``"iso8608:C"`` adds the response PSD and its r.m.s. Frequencies are log-spaced unless
+    ``linear``.
+    """
+    names = [o.strip() for o in outputs.split(",")] if isinstance(outputs, str) else [str(o) for o in outputs]
+    return FrequencyResponse(
+        _jounce.frf(
+            _model_json(preset, model, config),
+            names,
+            _num("f_min", f_min),
+            _num("f_max", f_max),
+            points=_count("points", points),
+            linear=bool(linear),
+            regime=str(regime),
+            track=None if track is None else str(track),
+            amplitude=_opt_num("amplitude", amplitude),
+            speed=_opt_num("speed", speed),
+            road=None if road is None else str(road),
         )
     )
 

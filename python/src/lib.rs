@@ -191,6 +191,62 @@ fn simulate<'py>(
     Ok(d)
 }
 
+/// The frequency response to the road (see `jounce.frf`).
+#[pyfunction]
+#[pyo3(signature = (model_json, outputs, f_min, f_max, points=200, linear=false, regime="nominal", track=None, amplitude=None, speed=None, road=None))]
+#[allow(clippy::too_many_arguments)]
+fn frf<'py>(
+    py: Python<'py>,
+    model_json: &str,
+    outputs: Vec<String>,
+    f_min: f64,
+    f_max: f64,
+    points: usize,
+    linear: bool,
+    regime: &str,
+    track: Option<String>,
+    amplitude: Option<f64>,
+    speed: Option<f64>,
+    road: Option<String>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(model_json)?;
+    let request = jounce::study::frf::FrfRequest {
+        outputs,
+        track,
+        f_min,
+        f_max,
+        points,
+        linear,
+        regime: regime.to_string(),
+        amplitude,
+        speed,
+        road,
+    };
+    let r = interruptible(py, || jounce::study::frf::frf(&m, &request))?;
+    let d = PyDict::new(py);
+    let columns = r.columns();
+    let docs = r.column_docs();
+    let rows: Vec<f64> = r.rows().into_iter().flatten().collect();
+    d.set_item("model", &r.model)?;
+    d.set_item("regime", &r.regime)?;
+    d.set_item("input", &r.input)?;
+    d.set_item(
+        "units",
+        docs.iter().map(|u| u.0.clone()).collect::<Vec<_>>(),
+    )?;
+    d.set_item("table", matrix(py, rows, columns.len())?)?;
+    d.set_item("columns", columns)?;
+    d.set_item(
+        "outputs",
+        r.outputs
+            .iter()
+            .map(|o| (o.name.clone(), o.unit.clone()))
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("rms", r.rms.clone())?;
+    Ok(d)
+}
+
 /// The periodic steady state under a harmonic road (see `jounce.steady_state`).
 #[pyfunction]
 #[pyo3(signature = (model_json, freq_hz, amplitude=None, method="exact", rtol=1e-10, atol=1e-12))]
@@ -451,6 +507,7 @@ fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(modes, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(steady_state, m)?)?;
+    m.add_function(wrap_pyfunction!(frf, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_plan, m)?)?;
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(write_sweep_csv, m)?)?;

@@ -312,6 +312,36 @@ def test_a_point_without_a_periodic_orbit_keeps_its_row_with_a_warning(tmp_path)
         jounce.steady_state(model=car, freq_hz=2, amplitude=0.01)
 
 
+def test_frf_matches_the_command_line_file(tmp_path):
+    out = tmp_path / "frf"
+    cli("frf", "--preset", "half-car", "--outputs", "body.z.acc,front_damper.travel",
+        "--f-min", "0.5", "--f-max", "25", "--points", "40", "--road", "iso8608:C",
+        "--out", str(out))
+    r = jounce.frf("half-car", outputs="body.z.acc,front_damper.travel", f_min=0.5, f_max=25,
+                   points=40, road="iso8608:C")
+    header, rows = read_csv(out / "frf.csv")
+    assert list(r.table.columns) == header
+    want = np.array([[float(v) for v in row] for row in rows])
+    assert np.array_equal(bits(r.table.to_numpy(dtype=float)), bits(want))
+    docs = pd.read_csv(out / "columns.csv")
+    docs = docs[docs["file"] == "frf.csv"]
+    assert dict(zip(docs["column"], docs["unit"])) == r.units
+    rms = pd.read_csv(out / "rms.csv")
+    assert dict(zip(rms["output"], rms["rms"])) == r.rms
+    assert "20 m/s" in r.input
+    # a list of names is the same request; the equivalent damping adds its column
+    same = jounce.frf("half-car", outputs=["body.z.acc", "front_damper.travel"], f_min=0.5,
+                      f_max=25, points=40, road="iso8608:C")
+    assert same.table.equals(r.table)
+    eq = jounce.frf("half-car", outputs="body.z", f_min=1, f_max=10, points=5,
+                    regime="equivalent", amplitude=0.02)
+    assert "front_damper.c_eq" in eq.table.columns and eq.rms is None
+    with pytest.raises(jounce.InvalidInputError, match="`amplitude`"):
+        jounce.frf("half-car", outputs="body.z", f_min=1, f_max=10, regime="equivalent")
+    with pytest.raises(jounce.InvalidInputError, match="`outputs`"):
+        jounce.frf("half-car", outputs="nope", f_min=1, f_max=10)
+
+
 def test_sweep_errors_name_the_keyword():
     with pytest.raises(jounce.InvalidInputError, match="`f_max`.*greater than f_min"):
         jounce.sweep(f_min=5, f_max=1)

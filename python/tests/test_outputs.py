@@ -38,6 +38,11 @@ RUNS = [
               "--length", "100"]),
     ("ride_bump", ["ride", "--preset", "half-car", "--road", "bump:0.05:0.5", "--speed", "10",
                    "--length", "20"]),
+    ("frf", ["frf", "--preset", "half-car", "--outputs", "body.z.acc,front_tyre.force",
+             "--f-min", "0.5", "--f-max", "20", "--points", "20", "--road", "iso8608:C"]),
+    ("frf_equivalent", ["frf", "--preset", "quarter-car-stops", "--outputs", "body.z",
+                        "--regime", "equivalent", "--amplitude", "0.02", "--f-min", "0.5",
+                        "--f-max", "20", "--points", "20"]),
     ("reproduce", ["reproduce", "--points", "8"]),
     ("compare", ["compare", "--freq-hz", "2", "--t-end", "1", "--repeats", "1"]),
 ]

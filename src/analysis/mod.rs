@@ -1,7 +1,9 @@
 //! Analyses of any model: [`periodic`] (periodic orbits with saltation matrices and Floquet
-//! multipliers), [`modes`] (modes and natural frequencies per regime), [`ride`] (ISO 2631-1
-//! ride metrics on a road) and [`weighting`] (the ISO 2631-1 frequency weightings).
+//! multipliers), [`frf`] (frequency responses to the road and response PSDs), [`modes`]
+//! (modes and natural frequencies per regime), [`ride`] (ISO 2631-1 ride metrics on a road)
+//! and [`weighting`] (the ISO 2631-1 frequency weightings).
 
+pub mod frf;
 pub mod modes;
 pub mod periodic;
 pub mod ride;

@@ -144,6 +144,46 @@ impl Regimes {
     }
 }
 
+/// The regime of every element (indices into [`Vehicle::regime_names`]): the regime at rest
+/// with the elements of `list` (by name) in the regimes named there. Errors name the option
+/// `regime` and list the element's regimes.
+pub fn given_regimes<const N: usize>(
+    v: &Vehicle<N>,
+    list: &[(String, String)],
+) -> Result<Vec<usize>> {
+    let mut regimes = v.regimes(v.mode_at_rest());
+    let names = v.element_names();
+    for (name, regime) in list {
+        let Some(e) = names.iter().position(|n| n == name) else {
+            return Err(Error::InvalidOption {
+                name: "regime",
+                value: clip(name),
+                why: "no element of the model has this name (see `jounce preset NAME` for a model's elements)",
+            });
+        };
+        let known = v.regime_names(e);
+        let Some(r) = known.iter().position(|n| n == regime) else {
+            return Err(Error::InvalidOption {
+                name: "regime",
+                value: format!(
+                    "{}={} (the regimes of `{}`: {})",
+                    clip(name),
+                    clip(regime),
+                    clip(name),
+                    if known.len() > 1 {
+                        known.join(", ")
+                    } else {
+                        "none, it has one law".into()
+                    }
+                ),
+                why: "the element has no such regime",
+            });
+        };
+        regimes[e] = r;
+    }
+    Ok(regimes)
+}
+
 /// The modes of `car` in the regimes `which` selects, and how many regimes the selection
 /// holds (at most [`MAX_REGIMES`] are analysed).
 pub fn vehicle_modes<const N: usize>(
@@ -163,39 +203,10 @@ pub fn vehicle_modes<const N: usize>(
                 all
             })
             .collect(),
-        Regimes::Given(list) => {
-            let mut regimes = nominal.clone();
-            let names = v.element_names();
-            for (name, regime) in list {
-                let Some(e) = names.iter().position(|n| n == name) else {
-                    return Err(Error::InvalidOption {
-                        name: "regime",
-                        value: clip(name),
-                        why: "no element of the model has this name (see `jounce preset NAME` for a model's elements)",
-                    });
-                };
-                let known = v.regime_names(e);
-                let Some(r) = known.iter().position(|n| n == regime) else {
-                    return Err(Error::InvalidOption {
-                        name: "regime",
-                        value: format!(
-                            "{}={} (the regimes of `{}`: {})",
-                            clip(name),
-                            clip(regime),
-                            clip(name),
-                            if known.len() > 1 {
-                                known.join(", ")
-                            } else {
-                                "none, it has one law".into()
-                            }
-                        ),
-                        why: "the element has no such regime",
-                    });
-                };
-                regimes[e] = r;
-            }
-            regimes.into_iter().map(|r| vec![r]).collect()
-        }
+        Regimes::Given(list) => given_regimes(v, list)?
+            .into_iter()
+            .map(|r| vec![r])
+            .collect(),
     };
     let total = choices
         .iter()

@@ -18,6 +18,7 @@ macro_rules! say_raw {
 }
 
 mod compare;
+mod frf;
 mod modes;
 mod out;
 mod ride;
@@ -266,6 +267,10 @@ enum Command {
     /// writes DIR/metrics.csv and metrics.md (name, value, unit), psd.csv and psd.png/svg
     /// (Welch), history.csv and history.png/svg, columns.csv; prints a JSON summary.
     Ride(ride::RideArgs),
+    /// Frequency response of a model's linear system to the road: DIR/frf.csv (magnitude and
+    /// phase of every output per metre of road), a Bode figure per output, and with --road
+    /// iso8608:CLASS the response PSD and its r.m.s. (DIR/rms.csv).
+    Frf(frf::FrfArgs),
     /// ISO 2631-1 frequency weighting magnitudes (Wk vertical, Wd horizontal).
     Weighting {
         /// The weighting: wk or wd.
@@ -710,6 +715,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
             steady(&model.spec, road, method, require_stable, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
+        Command::Frf(args) => frf::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
             filter,
             freq_hz,

@@ -215,3 +215,163 @@ pub fn render(chart: &Chart, stem: &Path) -> Result<[PathBuf; 2]> {
     })?;
     Ok([png, svg])
 }
+
+/// One output's frequency response: magnitude on log-log axes above the phase on a log
+/// frequency axis.
+#[derive(Debug, Clone, Default)]
+pub struct Bode {
+    /// Title (top).
+    pub title: String,
+    /// A smaller second line under the title (what ran).
+    pub subtitle: String,
+    /// Magnitude axis label with unit.
+    pub mag_label: String,
+    /// (frequency \[Hz\], magnitude) points; non-positive magnitudes are left out.
+    pub magnitude: Vec<(f64, f64)>,
+    /// (frequency \[Hz\], phase \[deg\]) points.
+    pub phase: Vec<(f64, f64)>,
+}
+
+/// A tick label with at most three significant digits (`0.25`, `120`, `3e-5`).
+fn tick(v: &f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() {
+        return format!("{v}");
+    }
+    if !(1e-3..1e5).contains(&a) {
+        return format!("{v:.1e}");
+    }
+    let digits = (2 - a.log10().floor() as i32).max(0) as usize;
+    let text = format!("{v:.digits$}");
+    if text.contains('.') {
+        text.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        text
+    }
+}
+
+fn positive_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite() && *v > 0.0) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !lo.is_finite() {
+        return (1e-3, 1.0);
+    }
+    if hi <= lo * 1.0001 {
+        (lo / 2.0, hi * 2.0)
+    } else {
+        // a little room either side, in decades
+        (lo / (hi / lo).powf(0.04), hi * (hi / lo).powf(0.04))
+    }
+}
+
+fn draw_bode<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    b: &Bode,
+) -> std::result::Result<(), String> {
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    root.fill(&WHITE).map_err(e)?;
+    let root = root.titled(&b.title, ("sans-serif", 22)).map_err(e)?;
+    let root = root.titled(&b.subtitle, ("sans-serif", 15)).map_err(e)?;
+    let (top, bottom) = root.split_vertically((58).percent());
+    let freqs = || {
+        b.magnitude
+            .iter()
+            .chain(&b.phase)
+            .map(|p| p.0)
+            .filter(|f| f.is_finite() && *f > 0.0)
+    };
+    let (f0, f1) = (
+        freqs().fold(f64::INFINITY, f64::min),
+        freqs().fold(f64::NEG_INFINITY, f64::max),
+    );
+    let (f0, f1) = if f0.is_finite() && f1 > f0 {
+        (f0, f1)
+    } else {
+        positive_range(freqs())
+    };
+    let (m0, m1) = positive_range(b.magnitude.iter().map(|p| p.1));
+    let mut mag = ChartBuilder::on(&top)
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(86)
+        .build_cartesian_2d((f0..f1).log_scale(), (m0..m1).log_scale())
+        .map_err(e)?;
+    mag.configure_mesh()
+        .x_desc("frequency [Hz]")
+        .y_desc(&b.mag_label)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    mag.draw_series(LineSeries::new(
+        b.magnitude
+            .iter()
+            .copied()
+            .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.1.is_finite()),
+        colors::LINEAR.stroke_width(2),
+    ))
+    .map_err(e)?;
+    let mut ph = ChartBuilder::on(&bottom)
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(86)
+        .build_cartesian_2d((f0..f1).log_scale(), -180.0..180.0)
+        .map_err(e)?;
+    ph.configure_mesh()
+        .x_desc("frequency [Hz]")
+        .y_desc("phase [deg]")
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
+        .y_labels(9)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 16))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(e)?;
+    // A wrapped phase is drawn without the vertical jump at +-180 deg.
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    let mut runs = Vec::new();
+    for &(f, p) in b.phase.iter().filter(|p| p.0 > 0.0 && p.1.is_finite()) {
+        if let Some(&(_, q)) = run.last()
+            && (p - q).abs() > 180.0
+        {
+            runs.push(std::mem::take(&mut run));
+        }
+        run.push((f, p));
+    }
+    runs.push(run);
+    for r in runs {
+        ph.draw_series(LineSeries::new(r, colors::NONLINEAR.stroke_width(2)))
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Render `bode` to `<stem>.png` and `<stem>.svg` (1000 x 760). Returns both paths.
+pub fn render_bode(bode: &Bode, stem: &Path) -> Result<[PathBuf; 2]> {
+    register_fonts();
+    let png = stem.with_extension("png");
+    let svg = stem.with_extension("svg");
+    draw_bode(
+        BitMapBackend::new(&png, (1000, 760)).into_drawing_area(),
+        bode,
+    )
+    .map_err(|why| Error::Plot {
+        path: png.clone(),
+        why,
+    })?;
+    draw_bode(SVGBackend::new(&svg, (1000, 760)).into_drawing_area(), bode).map_err(|why| {
+        Error::Plot {
+            path: svg.clone(),
+            why,
+        }
+    })?;
+    Ok([png, svg])
+}

@@ -15,6 +15,7 @@
 //!   that run anywhere (batch jobs, Dask) and merge into the unsharded file byte for byte.
 //! - [`ride`]: a vehicle over a road at a speed (ISO 2631-1 metrics).
 
+pub mod frf;
 pub mod modes;
 pub mod ride;
 pub mod simulate;

@@ -1524,3 +1524,123 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
         }
     }
 }
+
+/// `jounce frf` writes frf.csv with the documented columns and units, the numbers of
+/// `study::frf` bit for bit, rms.csv on a road, and a Bode figure per output whose SVG holds
+/// its title as text; errors name the flag.
+#[test]
+fn frf_writes_the_documented_table_and_a_bode_figure_per_output() {
+    let dir = scratch("frf");
+    let out = dir.join("out");
+    let o = jounce(&[
+        "frf",
+        "--preset",
+        "half-car",
+        "--outputs",
+        "body.z.acc,front_damper.travel,rear_tyre.force",
+        "--f-min",
+        "0.5",
+        "--f-max",
+        "25",
+        "--points",
+        "50",
+        "--road",
+        "iso8608:C",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("rms body.z.acc = "), "{}", stdout(&o));
+    let text = std::fs::read_to_string(out.join("frf.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(
+        header,
+        [
+            "f_hz",
+            "body.z.acc.mag",
+            "body.z.acc.phase_deg",
+            "front_damper.travel.mag",
+            "front_damper.travel.phase_deg",
+            "rear_tyre.force.mag",
+            "rear_tyre.force.phase_deg",
+            "body.z.acc.psd",
+            "front_damper.travel.psd",
+            "rear_tyre.force.psd"
+        ]
+    );
+    let docs = std::fs::read_to_string(out.join("columns.csv")).unwrap();
+    let documented: Vec<&str> = docs
+        .lines()
+        .filter_map(|l| l.strip_prefix("frf.csv,"))
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(header, documented);
+    assert!(docs.contains("frf.csv,body.z.acc.mag,(m/s^2)/m,"), "{docs}");
+    assert!(
+        docs.contains("frf.csv,front_damper.travel.mag,m/m,"),
+        "{docs}"
+    );
+    assert!(
+        docs.contains("frf.csv,rear_tyre.force.psd,N^2/Hz,"),
+        "{docs}"
+    );
+    assert!(
+        docs.contains("frf.csv,body.z.acc.psd,(m/s^2)^2/Hz,"),
+        "{docs}"
+    );
+    let model = jounce::study::Model::preset("half-car").unwrap();
+    let want = jounce::study::frf::frf(
+        &model,
+        &jounce::study::frf::FrfRequest {
+            outputs: vec![
+                "body.z.acc".into(),
+                "front_damper.travel".into(),
+                "rear_tyre.force".into(),
+            ],
+            f_min: 0.5,
+            f_max: 25.0,
+            points: 50,
+            regime: "nominal".into(),
+            road: Some("iso8608:C".into()),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows, want.rows());
+    let rms = std::fs::read_to_string(out.join("rms.csv")).unwrap();
+    assert!(rms.starts_with("output,rms,unit\nbody.z.acc,"), "{rms}");
+    for stem in ["body_z_acc", "front_damper_travel", "rear_tyre_force"] {
+        let png = std::fs::metadata(out.join(format!("bode_{stem}.png"))).unwrap();
+        assert!(png.len() > 10_000, "{stem}.png");
+        let svg = std::fs::read_to_string(out.join(format!("bode_{stem}.svg"))).unwrap();
+        assert!(svg.contains("half-car: "), "{stem}.svg title");
+        assert!(svg.contains("per metre of road height"), "{stem}.svg title");
+        assert!(svg.contains("phase [deg]"), "{stem}.svg axis");
+    }
+    for (args, flag) in [
+        (vec!["--outputs", "nope"], "--outputs"),
+        (
+            vec!["--outputs", "body.z", "--regime", "equivalent"],
+            "--amplitude",
+        ),
+        (vec!["--outputs", "body.z", "--track", "middle"], "--track"),
+        (vec!["--outputs", "body.z", "--road", "iso8608:Z"], "class"),
+    ] {
+        let mut a = vec![
+            "frf", "--preset", "half-car", "--f-min", "1", "--f-max", "10",
+        ];
+        a.extend(args);
+        let bad = dir.join("bad");
+        a.extend(["--out", bad.to_str().unwrap()]);
+        let o = jounce(&a);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(flag), "{flag}: {}", stderr(&o));
+        assert!(!bad.exists(), "nothing is written on an error");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -322,7 +322,8 @@ fn per_track_surfaces_and_bad_track_names() {
 // ---------------------------------------------------------------------------------------
 // Ride metrics (ISO 2631-1 weighting in the state, r.m.s. against the analytic spectrum).
 
-use jounce::analysis::ride::{RideOptions, ride, road_frf};
+use jounce::analysis::frf::road_frf;
+use jounce::analysis::ride::{RideOptions, ride};
 use jounce::analysis::weighting::Weighting;
 use jounce::model::QuarterCarParams;
 use jounce::model::vehicle::HarmonicRoad;
@@ -521,13 +522,13 @@ fn rms_over_an_iso_road_matches_the_integral_of_h_squared_gd() {
     let fm = 20_000;
     let dfm = (f_hi - f_lo) / fm as f64;
     let fs: Vec<f64> = (0..=fm).map(|k| f_lo + k as f64 * dfm).collect();
-    let psd = jounce::analysis::ride::road_response_psd(
+    let psd = jounce::analysis::frf::road_response_psd(
         &car,
         mode,
         0,
         &row,
         true,
-        jounce::analysis::ride::IsoRoad {
+        jounce::analysis::frf::IsoRoad {
             class: Iso8608Class::C,
             speed: v,
         },

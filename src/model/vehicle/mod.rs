@@ -120,6 +120,19 @@ impl Element {
     }
 }
 
+/// An element's deflection and law as linear forms ([`Vehicle::element_form`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ElementForm {
+    /// The deflection's coefficients over the degrees of freedom.
+    pub j: Vec<f64>,
+    /// Its road terms: `(track, s)`, the deflection gaining `s` times the track's height.
+    pub road: Vec<(usize, f64)>,
+    /// Stiffness of the law \[N/m\].
+    pub stiffness: f64,
+    /// Damping of the law \[N s/m\].
+    pub damping: f64,
+}
+
 /// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
 /// dimension, twice the degrees of freedom ([`VehicleSpec::state_dim`]).
 #[derive(Debug, Clone)]
@@ -853,6 +866,21 @@ impl<const N: usize> Vehicle<N> {
             .iter()
             .map(|e| Self::force(e, mode, self.deflection(e, t, x)))
             .collect()
+    }
+
+    /// Element `element` as linear forms, for frequency responses: its deflection
+    /// `d = j . q + sum s z_track` and rate `v = j . dq/dt + sum s dz_track/dt` (`j` over the
+    /// degrees of freedom, `road` as `(track, s)`), and its law in `mode`, force
+    /// `stiffness d + damping v` plus a constant.
+    pub fn element_form(&self, element: usize, mode: VehicleMode) -> ElementForm {
+        let e = &self.elements[element];
+        let law = e.laws[regime_of(e, mode)];
+        ElementForm {
+            j: e.j.iter().copied().collect(),
+            road: e.road.clone(),
+            stiffness: law.k,
+            damping: law.c,
+        }
     }
 
     /// How the road under track `track` enters the flow in `mode`: `(b_z, b_zd)` with

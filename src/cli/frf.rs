@@ -1,0 +1,169 @@
+//! `jounce frf`: the frequency response of a model's linear system to the road; frf.csv,
+//! columns.csv, a Bode figure per output and, on an ISO 8608 road, the response PSD.
+
+use clap::Args;
+
+use jounce::Error;
+use jounce::io::{ColumnDocs, CsvStream};
+use jounce::plot::{Bode, render_bode};
+use jounce::study::frf::{FrfReport, FrfRequest, frf, per_metre};
+
+use super::out::OutDir;
+use super::{CarArgs, OutArgs};
+
+/// The `frf` command's flags.
+#[derive(Args, Debug, Clone)]
+pub struct FrfArgs {
+    #[command(flatten)]
+    car: CarArgs,
+    /// Outputs, comma-separated: a state (body.z, body.vz), a degree of freedom's
+    /// acceleration (body.z.acc, body.pitch.acc), a body point's vertical z, vz or acc
+    /// (body.front.acc), an element's travel or force (front_damper.travel, front_tyre.force).
+    #[arg(
+        long,
+        value_name = "NAME[,NAME...]",
+        value_delimiter = ',',
+        required = true
+    )]
+    outputs: Vec<String>,
+    /// Drive the road under this track only (the others flat); by default the road runs
+    /// under every track at its delay behind the front one.
+    #[arg(long, value_name = "NAME")]
+    track: Option<String>,
+    /// Lowest frequency \[Hz\] (> 0).
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    f_min: f64,
+    /// Highest frequency \[Hz\].
+    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
+    f_max: f64,
+    /// Number of frequencies, both ends included (logarithmically spaced).
+    #[arg(long, value_name = "N", default_value_t = 200)]
+    points: usize,
+    /// Space the frequencies linearly instead.
+    #[arg(long)]
+    linear: bool,
+    /// The linear system: nominal (the regime at rest), equivalent (every multi-slope damper
+    /// at its equivalent linear damping for the stroke under --amplitude, frequency by
+    /// frequency), or ELEMENT=REGIME[,ELEMENT=REGIME...] (the regime at rest with these
+    /// elements changed).
+    #[arg(long, value_name = "WHICH", default_value = "nominal")]
+    regime: String,
+    /// Road amplitude \[m\] of --regime equivalent.
+    #[arg(long, value_name = "M", allow_hyphen_values = true)]
+    amplitude: Option<f64>,
+    /// Forward speed \[m/s\] (replaces the model's): the delays between tracks and the ISO
+    /// road's spectrum in time.
+    #[arg(long, value_name = "M/S", allow_hyphen_values = true)]
+    speed: Option<f64>,
+    /// Add the response PSD on this road: iso8608:CLASS (A..H), with its r.m.s. over the
+    /// band in rms.csv.
+    #[arg(long, value_name = "ROAD")]
+    road: Option<String>,
+    #[command(flatten)]
+    out: OutArgs,
+}
+
+/// Run `jounce frf`.
+pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
+    let model = a.car.car()?;
+    let request = FrfRequest {
+        outputs: a.outputs.clone(),
+        track: a.track.clone(),
+        f_min: a.f_min,
+        f_max: a.f_max,
+        points: a.points,
+        linear: a.linear,
+        regime: a.regime.clone(),
+        amplitude: a.amplitude,
+        speed: a.speed,
+        road: a.road.clone(),
+    };
+    let report = frf(&model, &request)?;
+    let dir = OutDir::create(&a.out.out, a.out.force)?;
+    write(&report, dir.path())?;
+    let path = dir.final_path("frf.csv");
+    dir.commit()?;
+    if let Some(rms) = &report.rms {
+        for (o, r) in report.outputs.iter().zip(rms) {
+            say!(
+                "rms {} = {r} {} over {}..{} Hz",
+                o.name,
+                o.unit,
+                a.f_min,
+                a.f_max
+            )?;
+        }
+    }
+    say!("wrote {}", path.display())
+}
+
+/// Write frf.csv, rms.csv (with a road), columns.csv and the figures into `dir`.
+pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
+    let columns = r.columns();
+    let header: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let mut w = CsvStream::create(&dir.join("frf.csv"), &header)?;
+    for row in r.rows() {
+        for v in row {
+            w.num(v);
+        }
+        w.end_row()?;
+    }
+    w.finish()?;
+    let mut docs = ColumnDocs::new();
+    for (c, (unit, meaning)) in columns.iter().zip(r.column_docs()) {
+        docs.add("frf.csv", c, &unit, &meaning);
+    }
+    if let (Some(rms), Some((class, speed))) = (&r.rms, r.road) {
+        let mut w = CsvStream::create(&dir.join("rms.csv"), &["output", "rms", "unit"])?;
+        for (o, v) in r.outputs.iter().zip(rms) {
+            w.text(&o.name);
+            w.num(*v);
+            w.text(&o.unit);
+            w.end_row()?;
+        }
+        w.finish()?;
+        docs.add("rms.csv", "output", "-", "the output");
+        docs.add(
+            "rms.csv",
+            "rms",
+            "(unit column)",
+            &format!(
+                "r.m.s. on an ISO 8608 class {class:?} road at {speed} m/s: the square root of the PSD's integral over the frequencies of frf.csv (trapezoidal rule)"
+            ),
+        );
+        docs.add("rms.csv", "unit", "-", "the unit of rms");
+    }
+    docs.write(dir)?;
+    for (i, o) in r.outputs.iter().enumerate() {
+        let bode = Bode {
+            title: format!("{}: {} per metre of road height", r.model, o.name),
+            subtitle: format!("{}; {}", r.regime, r.input),
+            mag_label: format!("|{}| [{}]", o.name, per_metre(&o.unit)),
+            magnitude: r
+                .freqs
+                .iter()
+                .zip(&r.response)
+                .map(|(f, h)| (*f, h[i].norm()))
+                .collect(),
+            phase: r
+                .freqs
+                .iter()
+                .zip(r.rows())
+                .map(|(f, row)| (*f, row[2 + 2 * i]))
+                .collect(),
+        };
+        let stem: String = o
+            .name
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect();
+        render_bode(&bode, &dir.join(format!("bode_{stem}")))?;
+    }
+    Ok(())
+}

@@ -1,0 +1,524 @@
+//! Frequency responses to the road (`jounce frf`, `jounce.frf`): checked options, the run,
+//! and the table both front ends write.
+//!
+//! The response is that of one linear system: the regime the vehicle is in at rest
+//! (`nominal`), the regime at rest with named elements changed (`NAME=REGIME,...`), or every
+//! multi-slope damper replaced, frequency by frequency, by the linear damping that
+//! dissipates as much energy per cycle at the stroke it then makes under a road of the given
+//! amplitude (`equivalent`: the paper's Eq. 13 generalised, solved as a fixed point; stops
+//! and tyres keep their regimes at rest). With an ISO 8608 road and a speed the response PSD
+//! `|H|^2 Gd(f / v) / v` and its r.m.s. over the band are added.
+
+use nalgebra::Complex;
+
+use super::{Model, check, check_freq};
+use crate::analysis::frf::{
+    LinearOutput, RoadInput, equivalent_damping, frequency_response, linear_output,
+};
+use crate::analysis::modes::{Regimes, given_regimes};
+use crate::error::clip;
+use crate::model::input::Iso8608Class;
+use crate::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleSpec};
+use crate::{Error, Result};
+
+/// Most frequencies of one response.
+pub const MAX_FRF_POINTS: usize = 100_000;
+/// Most outputs of one response.
+pub const MAX_FRF_OUTPUTS: usize = 256;
+/// Most fixed-point iterations of the equivalent damping at one frequency.
+const MAX_EQUIVALENT_ITERATIONS: usize = 500;
+
+/// The options of a frequency response.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrfRequest {
+    /// Output names (see [`linear_output`]).
+    pub outputs: Vec<String>,
+    /// Drive only this track (by name); `None`: the road under every track at its delay.
+    pub track: Option<String>,
+    /// Lowest frequency \[Hz\] (> 0).
+    pub f_min: f64,
+    /// Highest frequency \[Hz\].
+    pub f_max: f64,
+    /// Number of frequencies, both ends included.
+    pub points: usize,
+    /// Linearly spaced frequencies instead of logarithmically.
+    pub linear: bool,
+    /// `nominal`, `equivalent` or `NAME=REGIME[,NAME=REGIME...]`.
+    pub regime: String,
+    /// Road amplitude \[m\] of `equivalent`.
+    pub amplitude: Option<f64>,
+    /// Speed \[m/s\]: the delays between tracks and the ISO road's temporal PSD (default the
+    /// model's).
+    pub speed: Option<f64>,
+    /// `iso8608:CLASS`: add the response PSD on this road.
+    pub road: Option<String>,
+}
+
+/// A frequency response.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrfReport {
+    /// The model's name.
+    pub model: String,
+    /// The frequencies \[Hz\].
+    pub freqs: Vec<f64>,
+    /// The outputs (names, units).
+    pub outputs: Vec<LinearOutput>,
+    /// `response[k][i]`: output `i` at `freqs[k]` per metre of road.
+    pub response: Vec<Vec<Complex<f64>>>,
+    /// The linear system: the regimes' label, or `equivalent at A m`.
+    pub regime: String,
+    /// What drives it (`the road under every track at 20 m/s`, `track front`).
+    pub input: String,
+    /// `equivalent`: per multi-slope damper its name and equivalent damping at every
+    /// frequency \[N s/m\].
+    pub equivalent: Vec<(String, Vec<f64>)>,
+    /// With a road: the response PSD per frequency and output (unit^2/Hz) ...
+    pub psd: Option<Vec<Vec<f64>>>,
+    /// ... and each output's r.m.s. over the band (trapezoidal rule over `freqs`).
+    pub rms: Option<Vec<f64>>,
+    /// The road class and speed of the PSD.
+    pub road: Option<(Iso8608Class, f64)>,
+}
+
+impl FrfReport {
+    /// The column names of `frf.csv`: `f_hz`, then `<output>.mag` and `<output>.phase_deg`
+    /// per output, then `<output>.psd` per output (with a road), then `<damper>.c_eq`
+    /// (`equivalent`).
+    pub fn columns(&self) -> Vec<String> {
+        let mut c = vec!["f_hz".to_string()];
+        for o in &self.outputs {
+            c.push(format!("{}.mag", o.name));
+            c.push(format!("{}.phase_deg", o.name));
+        }
+        if self.psd.is_some() {
+            c.extend(self.outputs.iter().map(|o| format!("{}.psd", o.name)));
+        }
+        c.extend(self.equivalent.iter().map(|(n, _)| format!("{n}.c_eq")));
+        c
+    }
+
+    /// Units and meanings of [`columns`](Self::columns), in order.
+    pub fn column_docs(&self) -> Vec<(String, String)> {
+        let mut d = vec![("Hz".to_string(), "frequency".to_string())];
+        for o in &self.outputs {
+            d.push((
+                per_metre(&o.unit),
+                format!(
+                    "magnitude of the response of `{}` per metre of road height",
+                    o.name
+                ),
+            ));
+            d.push((
+                "deg".into(),
+                format!(
+                    "phase of `{}` relative to the road height, in (-180, 180]",
+                    o.name
+                ),
+            ));
+        }
+        if self.psd.is_some() {
+            for o in &self.outputs {
+                let squared = if o.unit.contains('/') {
+                    format!("({})^2/Hz", o.unit)
+                } else {
+                    format!("{}^2/Hz", o.unit)
+                };
+                d.push((
+                    squared,
+                    format!("one-sided PSD of `{}` on the ISO 8608 road", o.name),
+                ));
+            }
+        }
+        for (n, _) in &self.equivalent {
+            d.push((
+                "N s/m".into(),
+                format!("equivalent linear damping of `{n}` at this frequency"),
+            ));
+        }
+        d
+    }
+
+    /// The rows of `frf.csv`, in [`columns`](Self::columns)' order.
+    pub fn rows(&self) -> Vec<Vec<f64>> {
+        (0..self.freqs.len())
+            .map(|k| {
+                let mut r = vec![self.freqs[k]];
+                for h in &self.response[k] {
+                    r.push(h.norm());
+                    r.push(phase_deg(*h));
+                }
+                if let Some(p) = &self.psd {
+                    r.extend_from_slice(&p[k]);
+                }
+                r.extend(self.equivalent.iter().map(|(_, c)| c[k]));
+                r
+            })
+            .collect()
+    }
+}
+
+/// The unit of a response per metre of road: `m/m`, `(m/s^2)/m`.
+pub fn per_metre(unit: &str) -> String {
+    if unit.contains('/') {
+        format!("({unit})/m")
+    } else {
+        format!("{unit}/m")
+    }
+}
+
+/// The phase of `h` in degrees, in (-180, 180].
+fn phase_deg(h: Complex<f64>) -> f64 {
+    let p = h.arg().to_degrees();
+    if p <= -180.0 { p + 360.0 } else { p }
+}
+
+/// `n` frequencies from `lo` to `hi`, both included, log- or linearly spaced.
+pub fn frf_grid(lo: f64, hi: f64, n: usize, linear: bool) -> Result<Vec<f64>> {
+    check_freq("f_min", lo)?;
+    check_freq("f_max", hi)?;
+    if hi <= lo {
+        return Err(Error::InvalidOption {
+            name: "f_max",
+            value: format!("{hi}"),
+            why: "must be greater than {f_min}",
+        });
+    }
+    if !(2..=MAX_FRF_POINTS).contains(&n) {
+        return Err(Error::InvalidOption {
+            name: "points",
+            value: format!("{n}"),
+            why: "a frequency response needs at least 2 points and at most 100000",
+        });
+    }
+    Ok((0..n)
+        .map(|i| {
+            let s = i as f64 / (n - 1) as f64;
+            if i == 0 {
+                lo
+            } else if i == n - 1 {
+                hi
+            } else if linear {
+                lo + (hi - lo) * s
+            } else {
+                lo * (hi / lo).powf(s)
+            }
+        })
+        .collect())
+}
+
+/// The frequency response `r` asks for on `model`.
+pub fn frf(model: &Model, r: &FrfRequest) -> Result<FrfReport> {
+    let freqs = frf_grid(r.f_min, r.f_max, r.points, r.linear)?;
+    if r.outputs.is_empty() || r.outputs.len() > MAX_FRF_OUTPUTS {
+        return Err(Error::InvalidOption {
+            name: "outputs",
+            value: format!("{} names", r.outputs.len()),
+            why: "name between 1 and 256 outputs",
+        });
+    }
+    let spec = &model.spec;
+    let placeholder = HarmonicRoad {
+        amplitude: 0.0,
+        freq_hz: 1.0,
+    };
+    crate::with_vehicle!(spec, placeholder, |car, N| frf_of::<N>(
+        model, &car, r, freqs
+    ))
+}
+
+fn frf_of<const N: usize>(
+    model: &Model,
+    car: &crate::model::declared::Declared<Vehicle<N>, N>,
+    r: &FrfRequest,
+    freqs: Vec<f64>,
+) -> Result<FrfReport> {
+    let spec = &model.spec;
+    let v = car.description();
+    let speed = match r.speed {
+        Some(s) => Some(check(
+            "speed",
+            s,
+            0.0,
+            false,
+            1e4,
+            "must be finite, > 0 and at most 1e4 m/s",
+        )?),
+        None => spec.speed,
+    };
+    // The input.
+    let (input, input_text) = match &r.track {
+        Some(name) => {
+            let Some(k) = spec.tracks.iter().position(|t| &t.name == name) else {
+                let names: Vec<&str> = spec.tracks.iter().map(|t| t.name.as_str()).collect();
+                return Err(Error::InvalidOption {
+                    name: "track",
+                    value: format!("{} (this model's tracks: {})", clip(name), names.join(", ")),
+                    why: "no such track",
+                });
+            };
+            (
+                RoadInput::Track(k),
+                format!("the road under track `{name}` alone"),
+            )
+        }
+        None => {
+            let front = spec
+                .tracks
+                .iter()
+                .map(|t| t.x)
+                .fold(f64::NEG_INFINITY, f64::max);
+            if spec.tracks.iter().all(|t| t.x == front) {
+                (
+                    RoadInput::Delayed(vec![0.0; spec.tracks.len()]),
+                    "the road under every track".to_string(),
+                )
+            } else {
+                let Some(s) = speed else {
+                    return Err(Error::InvalidOption {
+                        name: "speed",
+                        value: "(none)".into(),
+                        why: "the tracks lie at different x, so the road reaches them at delays that need a speed: give {speed}, or {track} to drive one track",
+                    });
+                };
+                (
+                    RoadInput::Delayed(spec.tracks.iter().map(|t| (front - t.x) / s).collect()),
+                    format!("the road under every track at {s} m/s"),
+                )
+            }
+        }
+    };
+    let road = match &r.road {
+        None => None,
+        Some(text) => {
+            let class = text
+                .strip_prefix("iso8608:")
+                .ok_or_else(|| Error::InvalidOption {
+                    name: "road",
+                    value: clip(text),
+                    why: "a frequency response's road is iso8608:CLASS (A..H)",
+                })
+                .and_then(Iso8608Class::from_name)?;
+            let Some(s) = speed else {
+                return Err(Error::InvalidOption {
+                    name: "speed",
+                    value: "(none)".into(),
+                    why: "an ISO 8608 road's PSD in time needs the speed: give {speed}",
+                });
+            };
+            Some((class, s))
+        }
+    };
+    let regime = r.regime.trim();
+    let (response, label, equivalent, outputs) = if regime == "equivalent" {
+        let a = r.amplitude.ok_or(Error::InvalidOption {
+            name: "amplitude",
+            value: "(none)".into(),
+            why: "the equivalent damping depends on the stroke: give the road amplitude {amplitude} [m]",
+        })?;
+        let a = check(
+            "amplitude",
+            a,
+            0.0,
+            false,
+            super::MAX_AMPLITUDE,
+            "must be finite, > 0 and at most 1e6 m",
+        )?;
+        let (resp, eq, outputs) = equivalent_response::<N>(spec, &r.outputs, &input, &freqs, a)?;
+        (
+            resp,
+            format!("equivalent linear dampers at a road amplitude of {a} m"),
+            eq,
+            outputs,
+        )
+    } else {
+        if r.amplitude.is_some() {
+            return Err(Error::InvalidOption {
+                name: "amplitude",
+                value: format!("{}", r.amplitude.unwrap_or_default()),
+                why: "a linear system's response does not depend on the amplitude: it applies with {regime} equivalent only",
+            });
+        }
+        let mode = match regime {
+            "nominal" => v.mode_at_rest(),
+            text => match Regimes::parse(text)? {
+                Regimes::Given(list) => {
+                    let regimes = given_regimes(v, &list)?;
+                    v.mode_of(&regimes).ok_or(Error::InvalidOption {
+                        name: "regime",
+                        value: clip(text),
+                        why: "no such combination of regimes",
+                    })?
+                }
+                _ => {
+                    return Err(Error::InvalidOption {
+                        name: "regime",
+                        value: clip(text),
+                        why: "expected nominal, equivalent or ELEMENT=REGIME[,ELEMENT=REGIME...]",
+                    });
+                }
+            },
+        };
+        let outputs = r
+            .outputs
+            .iter()
+            .map(|o| linear_output(car, mode, o.trim()))
+            .collect::<Result<Vec<_>>>()?;
+        let resp = frequency_response(car, mode, &input, &outputs, &freqs)?;
+        (resp, v.mode_label(mode), Vec::new(), outputs)
+    };
+    let (psd, rms) = match road {
+        None => (None, None),
+        Some((class, s)) => {
+            let psd: Vec<Vec<f64>> = freqs
+                .iter()
+                .zip(&response)
+                .map(|(&f, hs)| {
+                    hs.iter()
+                        .map(|h| h.norm_sqr() * class.gd(f / s) / s)
+                        .collect()
+                })
+                .collect();
+            let rms = (0..outputs.len())
+                .map(|i| {
+                    let mut var = 0.0;
+                    for k in 1..freqs.len() {
+                        var += 0.5 * (psd[k][i] + psd[k - 1][i]) * (freqs[k] - freqs[k - 1]);
+                    }
+                    var.sqrt()
+                })
+                .collect();
+            (Some(psd), Some(rms))
+        }
+    };
+    Ok(FrfReport {
+        model: spec.name.clone(),
+        freqs,
+        outputs,
+        response,
+        regime: label,
+        input: input_text,
+        equivalent,
+        psd,
+        rms,
+        road,
+    })
+}
+
+/// The multi-slope dampers of `spec`: index, slopes, breakpoints.
+fn multi_slope_dampers(spec: &VehicleSpec) -> Vec<(usize, Vec<f64>, Vec<f64>)> {
+    spec.elements
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| e.kind == ElementKind::Damper)
+        .filter_map(|(i, e)| match (&e.slopes, &e.breakpoints) {
+            (Some(s), Some(b)) if s.len() > 1 => Some((i, s.clone(), b.clone())),
+            _ => None,
+        })
+        .collect()
+}
+
+type Responses = (
+    Vec<Vec<Complex<f64>>>,
+    Vec<(String, Vec<f64>)>,
+    Vec<LinearOutput>,
+);
+
+/// The response with every multi-slope damper at its equivalent damping, frequency by
+/// frequency: `c = c_eq(V)` with `V` the damper's stroke-rate amplitude under a road of
+/// amplitude `a` when it has damping `c` (a fixed point, iterated from the stroke of a
+/// fixed body).
+fn equivalent_response<const N: usize>(
+    spec: &VehicleSpec,
+    names: &[String],
+    input: &RoadInput,
+    freqs: &[f64],
+    a: f64,
+) -> Result<Responses> {
+    let dampers = multi_slope_dampers(spec);
+    let placeholder = HarmonicRoad {
+        amplitude: 0.0,
+        freq_hz: 1.0,
+    };
+    let with = |c: &[f64]| -> Result<crate::model::declared::Declared<Vehicle<N>, N>> {
+        let mut s = spec.clone();
+        for ((i, _, _), &ci) in dampers.iter().zip(c) {
+            let e = &mut s.elements[*i];
+            e.slopes = None;
+            e.breakpoints = None;
+            e.damping = Some(ci);
+        }
+        Vehicle::<N>::system(&s, placeholder)
+    };
+    let mut response = Vec::with_capacity(freqs.len());
+    let mut eq: Vec<(String, Vec<f64>)> = dampers
+        .iter()
+        .map(|(i, _, _)| {
+            (
+                spec.elements[*i].name.clone(),
+                Vec::with_capacity(freqs.len()),
+            )
+        })
+        .collect();
+    let mut outputs = Vec::new();
+    for &f in freqs {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let mut c: Vec<f64> = dampers
+            .iter()
+            .map(|(_, s, b)| equivalent_damping(s, b, w * a))
+            .collect::<Result<_>>()?;
+        let mut done = dampers.is_empty();
+        for it in 0..MAX_EQUIVALENT_ITERATIONS {
+            if done {
+                break;
+            }
+            let car = with(&c)?;
+            let mode = car.description().mode_at_rest();
+            let travel: Vec<LinearOutput> = dampers
+                .iter()
+                .map(|(i, _, _)| {
+                    linear_output(&car, mode, &format!("{}.travel", spec.elements[*i].name))
+                })
+                .collect::<Result<_>>()?;
+            let h = frequency_response(&car, mode, input, &travel, &[f])?;
+            let next: Vec<f64> = dampers
+                .iter()
+                .zip(&h[0])
+                .map(|((_, s, b), hd)| {
+                    equivalent_damping(s, b, (w * a * hd.norm()).max(f64::MIN_POSITIVE))
+                })
+                .collect::<Result<_>>()?;
+            let change = c
+                .iter()
+                .zip(&next)
+                .map(|(x, y)| (x - y).abs() / y.abs().max(f64::MIN_POSITIVE))
+                .fold(0.0, f64::max);
+            // Plain iteration first; averaged steps after a while damp an oscillating one.
+            let relax = if it < 50 { 1.0 } else { 0.5 };
+            for (x, y) in c.iter_mut().zip(&next) {
+                *x += relax * (y - *x);
+            }
+            done = change <= 1e-13;
+        }
+        if !done {
+            return Err(Error::AtPoint {
+                point: format!("f_hz = {f}"),
+                source: Box::new(Error::InvalidOption {
+                    name: "regime",
+                    value: "equivalent".into(),
+                    why: "the equivalent damping did not settle within 500 iterations",
+                }),
+            });
+        }
+        let car = with(&c)?;
+        let mode = car.description().mode_at_rest();
+        outputs = names
+            .iter()
+            .map(|o| linear_output(&car, mode, o.trim()))
+            .collect::<Result<Vec<_>>>()?;
+        response.push(frequency_response(&car, mode, input, &outputs, &[f])?.remove(0));
+        for (slot, ci) in eq.iter_mut().zip(&c) {
+            slot.1.push(*ci);
+        }
+    }
+    Ok((response, eq, outputs))
+}
