@@ -401,6 +401,67 @@ impl CarArgs {
     }
 }
 
+/// `sweep.png` and `sweep.svg`: the steady-state amplitude (half peak-to-peak) of every
+/// vertical displacement over the swept value, unstable orbits marked, points without an
+/// orbit left out.
+fn sweep_figure(plan: &SweepPlan, rows: &[Vec<f64>], dir: &std::path::Path) -> Result<(), Error> {
+    use jounce::plot::{Chart, Series, render};
+    let columns = plan.columns()?;
+    let n = columns.len();
+    let palette = [
+        jounce::plot::colors::LINEAR,
+        jounce::plot::colors::NONLINEAR,
+        jounce::plot::colors::ESTIMATE,
+        jounce::plot::colors::OTHER,
+    ];
+    let mut series = Vec::new();
+    let mut unstable = Vec::new();
+    for (k, name) in columns.iter().enumerate() {
+        let Some(q) = name.strip_prefix("amp_").filter(|q| q.ends_with(".z")) else {
+            continue;
+        };
+        let points: Vec<(f64, f64)> = rows.iter().map(|r| (r[0], r[k])).collect();
+        unstable.extend(
+            rows.iter()
+                .filter(|r| r[n - 4] == 1.0 && r[n - 3] == 0.0)
+                .map(|r| (r[0], r[k])),
+        );
+        let color = palette[series.len() % palette.len()];
+        series.push(Series::line(format!("{q} [m]"), points, color));
+    }
+    if !unstable.is_empty() {
+        series.push(
+            Series::line(
+                "unstable orbit (not reached)",
+                unstable,
+                jounce::plot::colors::MARK,
+            )
+            .markers(),
+        );
+    }
+    let (x_label, over) = if plan.param == "f_hz" {
+        ("frequency [Hz]".to_string(), "frequency".to_string())
+    } else {
+        (plan.param.clone(), plan.param.clone())
+    };
+    let at = match plan.freq_hz {
+        Some(f) => format!(" at {f} Hz"),
+        None => String::new(),
+    };
+    let chart = Chart {
+        title: format!(
+            "{}: steady-state amplitude over {over}, road amplitude {} m{at}",
+            plan.spec.name, plan.amplitude
+        ),
+        x_label,
+        y_label: "amplitude (half peak-to-peak) [m]".into(),
+        series,
+        ..Chart::default()
+    };
+    render(&chart, &dir.join("sweep"))?;
+    Ok(())
+}
+
 /// Up to eight of `values`, then how many more.
 fn shown_values(values: &[f64]) -> String {
     let mut text: Vec<String> = values.iter().take(8).map(|v| v.to_string()).collect();
@@ -542,6 +603,7 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 None => {
                     let rows = plan.rows(0..plan.len(), &|| pb.inc(1))?;
                     plan.write_folder(dir.path(), &rows)?;
+                    sweep_figure(&plan, &rows, dir.path())?;
                     (plan.unstable(&rows), plan.not_converged(&rows))
                 }
             };

@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use jounce::Error;
 use jounce::io::{ColumnDocs, CsvStream};
 use jounce::model::vehicle::VehicleSpec;
-use jounce::plot::{Chart, Series, colors, render};
+use jounce::plot::{Chart, Envelope, Series, colors, render};
 use jounce::study::ride::{RideRequest, prepare};
 
 use super::out::OutDir;
@@ -147,17 +147,19 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    // Time histories for the figure: at most 5000 points.
-    let stride = ((t_end / a.dt) / 5000.0).ceil().max(1.0) as usize;
-    let mut fig_rows: Vec<(f64, f64, f64)> = Vec::new();
+    // Time histories for the figure: the envelope of at most 2000 runs of rows.
+    let stride = ((t_end / a.dt) / 2000.0).ceil().max(1.0) as usize;
+    let mut acc = Envelope::new(stride);
+    let mut weighted = Envelope::new(stride);
     let mut k = 0usize;
     let mut sink = |row: &[f64]| -> jounce::Result<()> {
         for &v in row {
             hist.num(v);
         }
         hist.end_row()?;
+        acc.push(row[0], row[1]);
+        weighted.push(row[0], row[2]);
         if k.is_multiple_of(stride) {
-            fig_rows.push((row[0], row[1], row[2]));
             pb.set_position((1000.0 * row[0] / t_end) as u64);
         }
         k += 1;
@@ -166,6 +168,17 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let report = setup.run(Some(&mut sink))?;
     pb.finish_and_clear();
     hist.finish()?;
+    let what = format!(
+        "{} on {} at {speed} m/s over {} m{}",
+        spec.name,
+        a.road,
+        a.length,
+        if a.road.starts_with("iso8608:") {
+            format!(" (seed {})", a.seed)
+        } else {
+            String::new()
+        }
+    );
     write_outputs(
         dir.path(),
         spec,
@@ -173,7 +186,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         a.length,
         &report,
         &names,
-        &fig_rows,
+        (&what, acc.finish(), weighted.finish()),
     )?;
     let summary = serde_json::json!({
         "model": spec.name,
@@ -194,6 +207,9 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// A figure's points.
+type Points = Vec<(f64, f64)>;
+
 fn write_outputs(
     dir: &Path,
     spec: &VehicleSpec,
@@ -201,7 +217,7 @@ fn write_outputs(
     length: f64,
     report: &jounce::analysis::ride::RideReport,
     names: &[(String, &'static str)],
-    fig_rows: &[(f64, f64, f64)],
+    (what, acc, weighted): (&str, Points, Points),
 ) -> Result<(), Error> {
     let mut m = CsvStream::create(
         &dir.join("metrics.csv"),
@@ -286,7 +302,8 @@ fn write_outputs(
                 .collect()
         };
         let chart = Chart {
-            title: format!("PSD of the vertical acceleration, {}", spec.name),
+            title: format!("PSD of the vertical acceleration: {what}"),
+            log_log: true,
             x_label: "frequency [Hz]".into(),
             y_label: "PSD [(m/s^2)^2/Hz]".into(),
             series: vec![
@@ -302,18 +319,14 @@ fn write_outputs(
         render(&chart, &dir.join("psd"))?;
     }
     let chart = Chart {
-        title: format!("Vertical acceleration, {}", spec.name),
+        title: format!("Vertical acceleration: {what}"),
         x_label: "time [s]".into(),
         y_label: "acceleration [m/s^2]".into(),
         series: vec![
+            Series::line(format!("{} (unweighted)", names[1].0), acc, colors::LINEAR),
             Series::line(
-                names[1].0.clone(),
-                fig_rows.iter().map(|r| (r.0, r.1)).collect(),
-                colors::LINEAR,
-            ),
-            Series::line(
-                names[2].0.clone(),
-                fig_rows.iter().map(|r| (r.0, r.2)).collect(),
+                format!("{} (ISO 2631-1 Wk)", names[2].0),
+                weighted,
                 colors::NONLINEAR,
             ),
         ],

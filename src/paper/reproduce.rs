@@ -321,6 +321,7 @@ fn time_histories(
             ],
             bands: bands.clone(),
             band_label: "damper in rebound (shaded)".into(),
+            log_log: false,
         };
         files.extend(render(&chart, &out.join(stem))?);
     }

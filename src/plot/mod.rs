@@ -47,6 +47,70 @@ impl Series {
     }
 }
 
+/// The minimum and the maximum of each run of `per` consecutive points of a long series, in
+/// time order: a line through them draws what a line through every point would at the
+/// figure's resolution (every peak kept, unlike taking every `per`-th point), with two
+/// points per run.
+#[derive(Debug, Clone)]
+pub struct Envelope {
+    per: usize,
+    count: usize,
+    lo: (f64, f64),
+    hi: (f64, f64),
+    points: Vec<(f64, f64)>,
+}
+
+impl Envelope {
+    /// Runs of `per` points (at least 1).
+    pub fn new(per: usize) -> Self {
+        Envelope {
+            per: per.max(1),
+            count: 0,
+            lo: (0.0, f64::INFINITY),
+            hi: (0.0, f64::NEG_INFINITY),
+            points: Vec::new(),
+        }
+    }
+
+    /// Add the point `(t, v)` (in increasing `t`).
+    pub fn push(&mut self, t: f64, v: f64) {
+        if v < self.lo.1 {
+            self.lo = (t, v);
+        }
+        if v > self.hi.1 {
+            self.hi = (t, v);
+        }
+        self.count += 1;
+        if self.count == self.per {
+            self.flush();
+        }
+    }
+
+    fn flush(&mut self) {
+        if self.count == 0 {
+            return;
+        }
+        let (a, b) = if self.lo.0 <= self.hi.0 {
+            (self.lo, self.hi)
+        } else {
+            (self.hi, self.lo)
+        };
+        self.points.push(a);
+        if b != a {
+            self.points.push(b);
+        }
+        self.count = 0;
+        self.lo = (0.0, f64::INFINITY);
+        self.hi = (0.0, f64::NEG_INFINITY);
+    }
+
+    /// The points.
+    pub fn finish(mut self) -> Vec<(f64, f64)> {
+        self.flush();
+        self.points
+    }
+}
+
 /// A chart: axes, series, optional shaded x-intervals.
 #[derive(Debug, Clone, Default)]
 pub struct Chart {
@@ -62,6 +126,8 @@ pub struct Chart {
     pub bands: Vec<(f64, f64)>,
     /// Legend entry of the bands.
     pub band_label: String,
+    /// Logarithmic x and y axes (a spectrum); points with a coordinate <= 0 are left out.
+    pub log_log: bool,
 }
 
 /// Colours used across the figures.
@@ -77,6 +143,8 @@ pub mod colors {
     pub const OTHER: RGBColor = RGBColor(120, 60, 160);
     /// Rebound shading.
     pub const BAND: RGBColor = RGBColor(255, 228, 196);
+    /// Marked points (unstable orbits).
+    pub const MARK: RGBColor = RGBColor(0, 0, 0);
 }
 
 fn register_fonts() {
@@ -129,17 +197,53 @@ fn draw<DB: DrawingBackend>(
     chart: &Chart,
 ) -> std::result::Result<(), String> {
     root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let ((x0, x1), (y0, y1)) = ranges(chart);
-    let mut ctx = ChartBuilder::on(&root)
-        .caption(&chart.title, ("sans-serif", 24))
+    let mut builder = ChartBuilder::on(&root);
+    builder
+        .caption(&chart.title, ("sans-serif", 20))
         .margin(16)
         .x_label_area_size(48)
-        .y_label_area_size(78)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .y_label_area_size(78);
+    if chart.log_log {
+        let points = || chart.series.iter().flat_map(|s| s.points.iter());
+        let (x0, x1) = positive_range(points().map(|p| p.0));
+        let (y0, y1) = positive_range(points().map(|p| p.1));
+        let entries = chart.series.iter().filter(|s| !s.name.is_empty()).count();
+        // headroom for the legend, in decades
+        let y1 = y1 * (y1 / y0).powf(0.08 * entries as f64);
+        let ctx = builder
+            .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+            .map_err(|e| e.to_string())?;
+        fill(ctx, chart, (y0, y1), true)?;
+    } else {
+        let ((x0, x1), (y0, y1)) = ranges(chart);
+        let ctx = builder
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        fill(ctx, chart, (y0, y1), false)?;
+    }
+    root.present().map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Draw the mesh, bands, series and legend of `chart` into `ctx`.
+fn fill<'a, DB, X, Y>(
+    mut ctx: ChartContext<'a, DB, Cartesian2d<X, Y>>,
+    chart: &Chart,
+    (y0, y1): (f64, f64),
+    log: bool,
+) -> std::result::Result<(), String>
+where
+    DB: DrawingBackend + 'a,
+    X: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+    Y: Ranged<ValueType = f64> + plotters::coord::ranged1d::ValueFormatter<f64>,
+{
+    let keep =
+        |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite() && (!log || (p.0 > 0.0 && p.1 > 0.0));
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
+        .x_label_formatter(&tick)
+        .y_label_formatter(&tick)
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
@@ -160,11 +264,7 @@ fn draw<DB: DrawingBackend>(
     for s in &chart.series {
         let color = s.color;
         let style = color.stroke_width(2);
-        let pts = s
-            .points
-            .iter()
-            .copied()
-            .filter(|p| p.0.is_finite() && p.1.is_finite());
+        let pts = s.points.iter().copied().filter(keep);
         let anno = if s.markers || s.points.len() == 1 {
             ctx.draw_series(pts.map(|p| Circle::new(p, 3, color.filled())))
                 .map_err(|e| e.to_string())?
@@ -188,7 +288,6 @@ fn draw<DB: DrawingBackend>(
         .label_font(("sans-serif", 15))
         .draw()
         .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())?;
     Ok(())
 }
 
@@ -239,7 +338,14 @@ fn tick(v: &f64) -> String {
         return format!("{v}");
     }
     if !(1e-3..1e5).contains(&a) {
-        return format!("{v:.1e}");
+        let text = format!("{v:.2e}");
+        let (m, e) = text.split_once('e').unwrap_or((&text, "0"));
+        let m = if m.contains('.') {
+            m.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            m
+        };
+        return format!("{m}e{e}");
     }
     let digits = (2 - a.log10().floor() as i32).max(0) as usize;
     let text = format!("{v:.digits$}");

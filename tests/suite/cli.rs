@@ -1644,3 +1644,61 @@ fn frf_writes_the_documented_table_and_a_bode_figure_per_output() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The figures say what ran: the ride's give the model, road, speed, length and seed (text
+/// in the SVG) and its PSD is on log-log axes; an unsharded sweep draws its amplitudes with
+/// the unstable orbits marked.
+#[test]
+fn figures_say_what_ran() {
+    let dir = scratch("figures");
+    let ride = dir.join("ride");
+    let o = jounce(&[
+        "ride",
+        "--preset",
+        "quarter-car-stops",
+        "--road",
+        "iso8608:D",
+        "--speed",
+        "15",
+        "--length",
+        "150",
+        "--seed",
+        "7",
+        "--out",
+        ride.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let what = "quarter-car-stops on iso8608:D at 15 m/s over 150 m (seed 7)";
+    for f in ["history.svg", "psd.svg"] {
+        let svg = std::fs::read_to_string(ride.join(f)).unwrap();
+        assert!(svg.contains(what), "{f} title");
+    }
+    let psd = std::fs::read_to_string(ride.join("psd.svg")).unwrap();
+    assert!(psd.contains("\n1e-"), "log axis ticks");
+    let sweep = dir.join("sweep");
+    let o = jounce(&[
+        "sweep",
+        "--preset",
+        "quarter-car-stops",
+        "--amplitude",
+        "0.02",
+        "--f-min",
+        "8",
+        "--f-max",
+        "12",
+        "--points",
+        "21",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("unstable orbits"), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(sweep.join("sweep.svg")).unwrap();
+    assert!(svg.contains(
+        "quarter-car-stops: steady-state amplitude over frequency, road amplitude 0.02 m"
+    ));
+    assert!(svg.contains("unstable orbit (not reached)"));
+    assert!(svg.contains("wheel.z [m]"));
+    assert!(std::fs::metadata(sweep.join("sweep.png")).unwrap().len() > 10_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
