@@ -101,10 +101,11 @@ pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
 pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
     let columns = r.columns();
     let header: Vec<&str> = columns.iter().map(String::as_str).collect();
+    let rows = r.rows();
     let mut w = CsvStream::create(&dir.join("frf.csv"), &header)?;
-    for row in r.rows() {
+    for row in &rows {
         for v in row {
-            w.num(v);
+            w.num(*v);
         }
         w.end_row()?;
     }
@@ -139,18 +140,8 @@ pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
             title: format!("{}: {} per metre of road height", r.model, o.name),
             subtitle: format!("{}; {}", r.regime, r.input),
             mag_label: format!("|{}| [{}]", o.name, per_metre(&o.unit)),
-            magnitude: r
-                .freqs
-                .iter()
-                .zip(&r.response)
-                .map(|(f, h)| (*f, h[i].norm()))
-                .collect(),
-            phase: r
-                .freqs
-                .iter()
-                .zip(r.rows())
-                .map(|(f, row)| (*f, row[2 + 2 * i]))
-                .collect(),
+            magnitude: rows.iter().map(|row| (row[0], row[1 + 2 * i])).collect(),
+            phase: rows.iter().map(|row| (row[0], row[2 + 2 * i])).collect(),
         };
         let stem: String = o
             .name

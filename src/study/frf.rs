@@ -25,6 +25,9 @@ use crate::{Error, Result};
 pub const MAX_FRF_POINTS: usize = 100_000;
 /// Most outputs of one response.
 pub const MAX_FRF_OUTPUTS: usize = 256;
+/// Most values (points times outputs) of one response: its table stays within some tens of
+/// MB.
+pub const MAX_FRF_VALUES: usize = 1_000_000;
 /// Most fixed-point iterations of the equivalent damping at one frequency.
 const MAX_EQUIVALENT_ITERATIONS: usize = 500;
 
@@ -214,6 +217,13 @@ pub fn frf(model: &Model, r: &FrfRequest) -> Result<FrfReport> {
             name: "outputs",
             value: format!("{} names", r.outputs.len()),
             why: "name between 1 and 256 outputs",
+        });
+    }
+    if r.outputs.len() * freqs.len() > MAX_FRF_VALUES {
+        return Err(Error::InvalidOption {
+            name: "points",
+            value: format!("{} points x {} outputs", freqs.len(), r.outputs.len()),
+            why: "a frequency response holds at most 1e6 values (points times outputs): ask for fewer points or outputs",
         });
     }
     let spec = &model.spec;

@@ -222,6 +222,9 @@ fn bad_requests_name_the_option() {
     let model = Model::preset("half-car").unwrap();
     let err = |r: FrfRequest| frf(&model, &r).unwrap_err().to_string();
     assert!(err(request(&["nope"], "nominal")).contains("`outputs`"));
+    let mut r = request(&["body.z"; 20], "nominal");
+    r.points = 100_000;
+    assert!(err(r).contains("`points`"));
     assert!(err(request(&[], "nominal")).contains("`outputs`"));
     let mut r = request(&["body.z"], "nominal");
     r.track = Some("middle".into());
