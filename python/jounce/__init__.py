@@ -27,7 +27,7 @@ import json
 import os
 import sys
 import warnings
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, Iterable, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
@@ -56,6 +56,7 @@ __all__ = [
     "ride_study",
     "simulate",
     "steady_state",
+    "study",
     "sweep",
     "sweep_plan",
     "SweepPlan",
@@ -361,6 +362,9 @@ class SteadyState:
             statistics.csv).
         period: one period of every state and output at 512 phases: ``phase`` (0 to 1),
             ``t`` [s], every name, ``mode`` (the columns of period.csv).
+        loops: the dampers' force–velocity loops at the same phases: ``phase``, ``t``, then
+            ``<damper>.velocity`` [m/s] (extension rate) and ``<damper>.force`` [N] per damper
+            (the columns of loops.csv).
         multipliers: the Floquet multipliers (complex), by decreasing magnitude.
         spectral_radius, stable, periods (searched), residual, events_per_period,
         mode_at_phase_0, model, freq_hz, amplitude.
@@ -379,6 +383,12 @@ class SteadyState:
         pdata += [period[:, k] for k in range(period.shape[1])]
         pdata.append(list(d["period_modes"]))
         self.period = _frame(pcols, pdata)
+        lcols = ["phase", "t"]
+        ldata: List[Any] = [np.arange(len(t)) / len(t), t]
+        for name, pts in d["loops"]:
+            lcols += [f"{name}.velocity", f"{name}.force"]
+            ldata += [np.array([p[0] for p in pts]), np.array([p[1] for p in pts])]
+        self.loops = _frame(lcols, ldata)
         self.multipliers: np.ndarray = d["multipliers_re"] + 1j * d["multipliers_im"]
         self.spectral_radius: float = d["spectral_radius"]
         self.stable: bool = self.spectral_radius < 1.0
@@ -592,6 +602,32 @@ def _tasks(client: Any, n: int, tasks: Optional[int]) -> int:
     return min(_count("tasks", tasks, 1), n)
 
 
+def _blocks(task: Any, plan_json: str, points: int, what: str, client: Any,
+            tasks: Optional[int], progress: bool) -> List[Any]:
+    """``task(plan_json, start, end)`` over contiguous blocks of a plan's points, in order:
+    one block locally, about 20 with ``progress`` (reported on standard error), or
+    ``tasks`` blocks on a Dask ``client``."""
+    if client is None and not progress:
+        return [task(plan_json, 0, points)]
+    if client is None:
+        out = []
+        for a, b in _split(points, min(points, 20)):
+            out.append(task(plan_json, a, b))
+            _report(what, b, points)
+        return out
+    parts = _split(points, _tasks(client, points, tasks))
+    futures = client.map(
+        task,
+        [plan_json] * len(parts),
+        [a for a, _ in parts],
+        [b for _, b in parts],
+        pure=True,
+    )
+    if progress:
+        _dask_progress(futures)
+    return client.gather(futures)
+
+
 def sweep(
     preset: Optional[str] = None,
     *,
@@ -644,26 +680,7 @@ def sweep(
         rtol=rtol,
         atol=atol,
     )
-    if client is None and not progress:
-        rows = plan.rows()
-    elif client is None:
-        blocks = []
-        for a, b in _split(plan.points, min(plan.points, 20)):
-            blocks.append(plan.rows(a, b))
-            _report("sweep", b, plan.points)
-        rows = np.vstack(blocks)
-    else:
-        parts = _split(plan.points, _tasks(client, plan.points, tasks))
-        futures = client.map(
-            _sweep_task,
-            [plan.json] * len(parts),
-            [a for a, _ in parts],
-            [b for _, b in parts],
-            pure=True,
-        )
-        if progress:
-            _dask_progress(futures)
-        rows = np.vstack(client.gather(futures))
+    rows = np.vstack(_blocks(_sweep_task, plan.json, plan.points, "sweep", client, tasks, progress))
     failed = rows[rows[:, plan.columns.index("converged")] == 0, 0]
     if len(failed):
         shown = ", ".join(repr(float(v)) for v in failed[:8])
@@ -870,3 +887,111 @@ def ride_study(
     data: List[Any] = [np.array([s for s, _ in results], dtype=np.int64)]
     data += [np.array([dict(r)[n] for _, r in results]) for n in names]
     return _frame(cols, data)
+
+
+def _study_task(plan_json: str, start: int, end: int) -> Tuple[List[str], List[str], np.ndarray]:
+    """One Dask task of a ride study: rows ``start..end`` with their columns and units."""
+    return _jounce.study_rows(plan_json, start, end)
+
+
+def _grid_axes(grid: Any) -> List[Tuple[str, List[float]]]:
+    """``grid`` as (path, values) pairs: a mapping path -> values, or ``PATH=FROM:TO:N``
+    strings as ``--grid`` takes them."""
+    if grid is None:
+        return []
+    if isinstance(grid, str):
+        grid = [grid]
+    axes: List[Tuple[str, List[float]]] = []
+    if isinstance(grid, Mapping):
+        for path, values in grid.items():
+            if isinstance(values, (str, bytes)) or not isinstance(values, Iterable):
+                values = [values]
+            axes.append((str(path), [_num(f"grid {path}", v) for v in values]))
+        return axes
+    for g in grid:
+        axes.append(_jounce.parse_axis(str(g)))
+    return axes
+
+
+def study(
+    preset: Optional[str] = None,
+    *,
+    model: Union[None, PathLike, Model] = None,
+    config: Optional[PathLike] = None,
+    road: str,
+    speed: Union[float, Sequence[float]],
+    length: float,
+    seeds: Union[int, str, Iterable[int]] = 1,
+    grid: Any = None,
+    dx: float = 0.05,
+    interp: str = "linear",
+    n_min: float = 0.011,
+    n_max: float = 2.83,
+    harmonics: int = 1000,
+    point: Optional[str] = None,
+    dt: float = 1e-3,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    settle: Optional[float] = None,
+    lead_in: float = 0.0,
+    client: Any = None,
+    tasks: Optional[int] = None,
+    progress: bool = False,
+):
+    """A ride study (``jounce study``): the metrics of :func:`ride` over a grid of model
+    fields and speeds, each the mean and the standard deviation over the seeds.
+
+    Returns a table with the columns of the command's ``study.csv``: one per grid axis (its
+    path), ``speed_m_s``, then ``<metric>.mean`` and ``<metric>.std`` for every metric; one
+    row per grid point and speed (the first axis varies slowest, the speed fastest). Its
+    ``attrs["units"]`` (pandas) maps every column to its unit.
+
+    Args:
+        grid: a mapping from a model field (by name, ``"damper.slopes[0]"``,
+            ``"body.mass"``, or by index path, ``"elements[1].stiffness"``) to its values, or
+            ``--grid`` strings (``"damper.slopes[0]=800:2400:5"``); every combination runs.
+        speed: a speed or a list of speeds [m/s].
+        seeds: a seed, a list of seeds, or ``"S1..S2"`` (both included).
+        client: a ``dask.distributed.Client``: the points are split into ``tasks``
+            contiguous blocks run on its workers; the numbers are identical, bit for bit,
+            to the local run.
+        The other keywords are those of :func:`ride`.
+    """
+    speeds = [_num("speed", v) for v in (speed if isinstance(speed, Iterable) and not isinstance(speed, (str, bytes)) else [speed])]
+    if isinstance(seeds, str):
+        seed_list = _jounce.parse_seeds(seeds)
+    elif isinstance(seeds, Iterable):
+        seed_list = [_count("seeds", s) for s in seeds]
+    else:
+        seed_list = [_count("seeds", seeds)]
+    plan, points = _jounce.study_plan(
+        _model_json(preset, model, config),
+        str(road),
+        speeds,
+        _num("length", length),
+        seed_list,
+        _grid_axes(grid),
+        dx=_num("dx", dx),
+        interp=str(interp),
+        n_min=_num("n_min", n_min),
+        n_max=_num("n_max", n_max),
+        harmonics=_count("harmonics", harmonics),
+        point=None if point is None else str(point),
+        dt=_num("dt", dt),
+        method=str(method),
+        rtol=_num("rtol", rtol),
+        atol=_num("atol", atol),
+        settle=_opt_num("settle", settle),
+        lead_in=_num("lead_in", lead_in),
+    )
+    results = _blocks(_study_task, plan, points, "study", client, tasks, progress)
+    columns, units = results[0][0], results[0][1]
+    for c, _, _ in results[1:]:
+        if c != columns:
+            raise JounceError("the study's parts report different metrics (a grid value changes which metrics exist)")
+    rows = np.vstack([r for _, _, r in results])
+    table = _frame(columns, [rows[:, k] for k in range(rows.shape[1])])
+    if hasattr(table, "attrs"):
+        table.attrs["units"] = dict(zip(columns, units))
+    return table

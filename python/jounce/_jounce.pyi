@@ -77,3 +77,28 @@ def ride(
     settle: Optional[float] = None,
     lead_in: float = 0.0,
 ) -> Dict[str, Any]: ...
+def study_plan(
+    model_json: str,
+    road: str,
+    speeds: List[float],
+    length: float,
+    seeds: List[int],
+    axes: List[Tuple[str, List[float]]],
+    dx: float = 0.05,
+    interp: str = "linear",
+    n_min: float = 0.011,
+    n_max: float = 2.83,
+    harmonics: int = 1000,
+    point: Optional[str] = None,
+    dt: float = 1e-3,
+    method: str = "exact",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+    settle: Optional[float] = None,
+    lead_in: float = 0.0,
+) -> Tuple[str, int]: ...
+def study_rows(
+    plan_json: str, start: int, end: int
+) -> Tuple[List[str], List[str], npt.NDArray[np.float64]]: ...
+def parse_axis(text: str) -> Tuple[str, List[float]]: ...
+def parse_seeds(text: str) -> List[int]: ...

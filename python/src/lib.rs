@@ -13,6 +13,7 @@ use jounce::Error;
 use jounce::error::Spelling;
 use jounce::model::vehicle::file::to_toml;
 use jounce::study::Model;
+use jounce::study::grid::{Axis, RideStudy, STUDY_FILE};
 use jounce::study::ride::{RideRequest, prepare};
 use jounce::study::simulate::{DEFAULT_MAX_MEMORY_ROWS, MAX_MEMORY_VALUES, SimulateRequest};
 use jounce::study::sweep::{SweepPlan, SweepRequest};
@@ -295,6 +296,7 @@ fn steady_state<'py>(
     let values: Vec<f64> = r.period.iter().flatten().copied().collect();
     d.set_item("period", matrix(py, values, r.names.len())?)?;
     d.set_item("period_modes", &r.period_modes)?;
+    d.set_item("loops", &r.loops)?;
     let (re, im): (Vec<f64>, Vec<f64>) = r.multipliers.iter().copied().unzip();
     d.set_item("multipliers_re", re.into_pyarray(py))?;
     d.set_item("multipliers_im", im.into_pyarray(py))?;
@@ -408,16 +410,7 @@ fn ride<'py>(
     lead_in: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
-    let cubic = match interp {
-        "linear" => false,
-        "cubic" => true,
-        _ => {
-            return Err(InvalidInputError::new_err(format!(
-                "invalid option `interp` = {}: linear or cubic",
-                jounce::error::clip(interp)
-            )));
-        }
-    };
+    let cubic = cubic(interp)?;
     let req = RideRequest {
         road,
         speed,
@@ -489,6 +482,118 @@ fn ride<'py>(
     Ok(d)
 }
 
+/// `interp` as a flag: `linear` (false) or `cubic` (true).
+fn cubic(interp: &str) -> PyResult<bool> {
+    match interp {
+        "linear" => Ok(false),
+        "cubic" => Ok(true),
+        _ => Err(InvalidInputError::new_err(format!(
+            "invalid option `interp` = {}: linear or cubic",
+            jounce::error::clip(interp)
+        ))),
+    }
+}
+
+/// Plan a ride study, every point checked: `(plan JSON, points)` (see `jounce.study`).
+#[pyfunction]
+#[pyo3(signature = (model_json, road, speeds, length, seeds, axes, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0))]
+#[allow(clippy::too_many_arguments)]
+fn study_plan(
+    py: Python<'_>,
+    model_json: &str,
+    road: String,
+    speeds: Vec<f64>,
+    length: f64,
+    seeds: Vec<u64>,
+    axes: Vec<(String, Vec<f64>)>,
+    dx: f64,
+    interp: &str,
+    n_min: f64,
+    n_max: f64,
+    harmonics: usize,
+    point: Option<String>,
+    dt: f64,
+    method: &str,
+    rtol: f64,
+    atol: f64,
+    settle: Option<f64>,
+    lead_in: f64,
+) -> PyResult<(String, usize)> {
+    let m = model(model_json)?;
+    let req = RideRequest {
+        road,
+        speed: 0.0,
+        length,
+        seed: 1,
+        right_seed: None,
+        dx,
+        cubic: cubic(interp)?,
+        n_min,
+        n_max,
+        harmonics,
+        point,
+        dt,
+        method: jounce::study::method(method, rtol, atol).map_err(err)?,
+        settle,
+        lead_in,
+    };
+    let axes = axes
+        .into_iter()
+        .map(|(path, values)| Axis { path, values })
+        .collect();
+    py.detach(|| {
+        let plan = RideStudy::new(&m, &req, axes, speeds, seeds)?;
+        Ok((plan.to_json()?, plan.len()))
+    })
+    .map_err(err)
+}
+
+/// A block of a study's rows: column names, units, the rows.
+type StudyBlock<'py> = (Vec<String>, Vec<String>, Bound<'py, PyArray2<f64>>);
+
+/// Rows `start..end` of a planned ride study: `(column names, units, 2-d array)` (the rides
+/// in parallel, GIL released).
+#[pyfunction]
+fn study_rows<'py>(
+    py: Python<'py>,
+    plan_json: &str,
+    start: usize,
+    end: usize,
+) -> PyResult<StudyBlock<'py>> {
+    let (columns, units, rows) = interruptible(py, || -> jounce::Result<_> {
+        let plan = RideStudy::from_json(plan_json)?;
+        let rows = plan.rows(start..end, &|| {})?;
+        let docs = plan.column_docs(&rows.metrics);
+        let columns = plan.columns(&rows.metrics);
+        let units = columns
+            .iter()
+            .map(|c| {
+                docs.rows()
+                    .iter()
+                    .find(|r| r[0] == STUDY_FILE && r[1] == *c)
+                    .map_or_else(|| "-".to_string(), |r| r[2].clone())
+            })
+            .collect();
+        Ok((columns, units, rows.rows))
+    })?;
+    let width = columns.len();
+    let flat: Vec<f64> = rows.into_iter().flatten().collect();
+    Ok((columns, units, matrix(py, flat, width)?))
+}
+
+/// A grid axis as `--grid` takes it (`PATH=FROM:TO:N` or `PATH=V1,V2,...`): `(path, values)`.
+#[pyfunction]
+fn parse_axis(text: &str) -> PyResult<(String, Vec<f64>)> {
+    let a = Axis::parse(text).map_err(err)?;
+    Ok((a.path, a.values))
+}
+
+/// Seeds as `--seeds` takes them (`S`, `S1..S2`, `S1,S2,...`).
+#[pyfunction]
+fn parse_seeds(text: &str) -> PyResult<Vec<u64>> {
+    jounce::study::grid::parse_seeds(text).map_err(err)
+}
+
 /// The compiled core of the `jounce` Python package.
 #[pymodule]
 fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -512,5 +617,9 @@ fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sweep_rows, m)?)?;
     m.add_function(wrap_pyfunction!(write_sweep_csv, m)?)?;
     m.add_function(wrap_pyfunction!(ride, m)?)?;
+    m.add_function(wrap_pyfunction!(study_plan, m)?)?;
+    m.add_function(wrap_pyfunction!(study_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_axis, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_seeds, m)?)?;
     Ok(())
 }

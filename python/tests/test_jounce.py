@@ -212,6 +212,13 @@ def test_steady_state_of_a_hopping_car_is_bounded_and_matches_the_cli(tmp_path):
     want = np.array([[float(v) for v in r[:-1]] for r in prows])
     assert np.array_equal(bits(st.period.iloc[:, :-1].to_numpy(dtype=float)), bits(want))
     assert list(st.period["mode"]) == [r[-1] for r in prows]
+    # the damper's force-velocity loop, as loops.csv holds it
+    lheader, lrows = read_csv(out / "loops.csv")
+    assert lheader == list(st.loops.columns) == ["phase", "t", "damper.velocity", "damper.force"]
+    want = np.array([[float(v) for v in r] for r in lrows])
+    assert np.array_equal(bits(st.loops.to_numpy(dtype=float)), bits(want))
+    assert np.allclose(st.loops["damper.velocity"], st.period["body.vz"] - st.period["wheel.vz"],
+                       rtol=0, atol=1e-12)
     # the statistics' range holds the waveform, and phase 0 is where the road crosses zero
     for name in ("body.z", "wheel.z"):
         assert st.period[name].max() <= stats.loc[name, "max"]
@@ -394,6 +401,62 @@ def test_dask_ride_study_is_identical_to_the_local_study(client):
     one = jounce.ride(road="iso8608:C", speed=20.0, length=100.0, harmonics=200, seed=3,
                       preset="half-car", history=False)
     assert one["body.acc.wk.rms"] == local.loc[2, "body.acc.wk.rms"]
+
+
+def test_study_is_the_command_line_file_bit_for_bit(tmp_path, client):
+    out = tmp_path / "study"
+    cli("study", "--preset", "half-car", "--road", "iso8608:C", "--length", "150",
+        "--speed", "15,25", "--seeds", "2..4", "--harmonics", "300",
+        "--grid", "front_damper.slopes[0]=900:1500:2", "--grid", "body.mass=700,800",
+        "--out", str(out))
+    kw = dict(preset="half-car", road="iso8608:C", length=150, speed=[15, 25], seeds="2..4",
+              harmonics=300, grid={"front_damper.slopes[0]": [900, 1500], "body.mass": [700, 800]})
+    df = jounce.study(**kw)
+    header, rows = read_csv(out / "study.csv")
+    assert list(df.columns) == header
+    want = np.array([[float(v) for v in r] for r in rows])
+    assert want.shape == (8, len(header))
+    assert np.array_equal(bits(df.to_numpy(dtype=float)), bits(want))
+    # pandas reads the file to the same numbers; the units are those of columns.csv
+    frame = pd.read_csv(out / "study.csv")
+    assert np.array_equal(bits(frame.to_numpy(dtype=float)), bits(want))
+    docs = pd.read_csv(out / "columns.csv")
+    docs = docs[docs["file"] == "study.csv"]
+    assert dict(zip(docs["column"], docs["unit"])) == df.attrs["units"]
+    assert df.attrs["units"]["body.acc.wk.rms.mean"] == "m/s^2"
+    # the same study stated as --grid strings, with seeds as a list, and on Dask
+    same = jounce.study(preset="half-car", road="iso8608:C", length=150, speed=[15, 25],
+                        seeds=[2, 3, 4], harmonics=300,
+                        grid=["front_damper.slopes[0]=900:1500:2", "bodies[0].mass=700,800"])
+    assert np.array_equal(bits(same.to_numpy(dtype=float)), bits(want))
+    remote = jounce.study(client=client, tasks=3, **kw)
+    assert np.array_equal(bits(remote.to_numpy(dtype=float)), bits(want))
+    # a row's means are the plain rides' (the model with the values written in)
+    car = jounce.preset("half-car").to_dict()
+    damper = next(e for e in car["spec"]["elements"] if e["name"] == "front_damper")
+    damper["slopes"][0] = 1500.0
+    car["spec"]["bodies"][0]["mass"] = 800.0
+    model = jounce.Model(json.dumps(car))
+    rides = [jounce.ride(model=model, road="iso8608:C", length=150, speed=25, seed=s,
+                         harmonics=300, history=False) for s in (2, 3, 4)]
+    last = df.iloc[-1]
+    assert (last["front_damper.slopes[0]"], last["body.mass"], last["speed_m_s"]) == (1500, 800, 25)
+    for name in ("body.acc.wk.rms", "front_tyre.dynamic_load.ratio", "front_spring.travel.rms"):
+        values = [r[name] for r in rides]
+        assert last[f"{name}.mean"] == sum(values) / 3
+        assert last[f"{name}.std"] == pytest.approx(float(np.std(values, ddof=1)), rel=1e-14)
+
+
+def test_study_errors_name_the_keyword():
+    kw = dict(preset="half-car", road="iso8608:C", length=100, speed=20)
+    with pytest.raises(jounce.InvalidInputError, match="`grid` = damper.mass: the model has no body, element or track"):
+        jounce.study(grid={"damper.mass": [1, 2]}, **kw)
+    with pytest.raises(jounce.InvalidInputError, match="`seeds`"):
+        jounce.study(seeds="5..1", **kw)
+    with pytest.raises(jounce.InvalidInputError, match="`speed`"):
+        jounce.study(**{**kw, "speed": [20, -1]})
+    with pytest.raises(jounce.InvalidInputError, match="`seeds`.*random road"):
+        jounce.study(**{**kw, "road": "bump:0.05:0.5"}, seeds=[1, 2])
 
 
 def test_shards_merge_into_the_unsharded_file(tmp_path):

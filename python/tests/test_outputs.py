@@ -43,6 +43,14 @@ RUNS = [
     ("frf_equivalent", ["frf", "--preset", "quarter-car-stops", "--outputs", "body.z",
                         "--regime", "equivalent", "--amplitude", "0.02", "--f-min", "0.5",
                         "--f-max", "20", "--points", "20"]),
+    ("study", ["study", "--preset", "half-car", "--road", "iso8608:C", "--length", "100",
+               "--speed", "15,25", "--seeds", "1..2", "--grid", "body.mass=700,800"]),
+    ("study1", ["study", "--preset", "half-car", "--road", "iso8608:C", "--length", "100",
+                "--speed", "15,25", "--seeds", "1..2", "--grid", "body.mass=700,800",
+                "--shard", "1/2"]),
+    ("study2", ["study", "--preset", "half-car", "--road", "iso8608:C", "--length", "100",
+                "--speed", "15,25", "--seeds", "1..2", "--grid", "body.mass=700,800",
+                "--shard", "2/2"]),
     ("reproduce", ["reproduce", "--points", "8"]),
     ("compare", ["compare", "--freq-hz", "2", "--t-end", "1", "--repeats", "1"]),
 ]
@@ -63,6 +71,8 @@ def folders(tmp_path_factory):
         out[name] = root / name
     run("merge", str(out["part1"]), str(out["part2"]), "--out", str(root / "merged"))
     out["merged"] = root / "merged"
+    run("merge", str(out["study2"]), str(out["study1"]), "--out", str(root / "merged_study"))
+    out["merged_study"] = root / "merged_study"
     return out
 
 
@@ -70,7 +80,7 @@ def csv_files(folder: Path):
     return sorted(p for p in folder.iterdir() if p.suffix == ".csv" and p.name != "columns.csv")
 
 
-@pytest.mark.parametrize("name", [r[0] for r in RUNS] + ["merged"])
+@pytest.mark.parametrize("name", [r[0] for r in RUNS] + ["merged", "merged_study"])
 def test_every_csv_parses_and_every_column_is_documented(folders, name):
     folder = folders[name]
     docs_path = folder / "columns.csv"
@@ -127,3 +137,16 @@ def test_the_units_in_columns_csv_are_the_models(folders):
     # The merged folder documents the unsharded sweep's columns.
     a = (folders["merged"] / "columns.csv").read_bytes()
     assert a == (folders["sweep_half"] / "columns.csv").read_bytes()
+
+
+def test_a_study_documents_its_fields_and_merges_to_the_unsharded_file(folders):
+    d = pd.read_csv(folders["study"] / "columns.csv")
+    unit = dict(zip(d["column"], d["unit"]))
+    assert unit["body.mass"] == "kg" and unit["speed_m_s"] == "m/s"
+    assert unit["body.acc.wk.rms.mean"] == "m/s^2" and unit["body.acc.wk.rms.std"] == "m/s^2"
+    d = pd.read_csv(folders["sweep_param"] / "columns.csv")
+    assert dict(zip(d["column"], d["unit"]))["bodies[0].mass"] == "kg"
+    for f in ("study.csv", "columns.csv"):
+        assert (folders["merged_study"] / f).read_bytes() == (folders["study"] / f).read_bytes()
+    s = pd.read_csv(folders["study"] / "study.csv")
+    assert list(s["body.mass"]) == [700, 700, 800, 800] and list(s["speed_m_s"]) == [15, 25, 15, 25]

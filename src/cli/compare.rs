@@ -11,10 +11,10 @@ use super::{OutArgs, flag, freq_flag};
 
 #[derive(Args, Debug)]
 pub struct CompareArgs {
-    /// Excitation frequencies \[Hz\], comma separated.
+    /// Excitation frequencies [Hz], comma separated.
     #[arg(long, value_name = "HZ,...", value_delimiter = ',', default_values_t = [2.0, 15.0])]
     freq_hz: Vec<f64>,
-    /// Simulated time from rest \[s\].
+    /// Simulated time from rest [s].
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     t_end: f64,
     /// Repeats per method (median wall time).

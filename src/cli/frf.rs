@@ -30,10 +30,10 @@ pub struct FrfArgs {
     /// under every track at its delay behind the front one.
     #[arg(long, value_name = "NAME")]
     track: Option<String>,
-    /// Lowest frequency \[Hz\] (> 0).
+    /// Lowest frequency [Hz] (> 0).
     #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     f_min: f64,
-    /// Highest frequency \[Hz\].
+    /// Highest frequency [Hz].
     #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
     f_max: f64,
     /// Number of frequencies, both ends included (logarithmically spaced).
@@ -48,10 +48,10 @@ pub struct FrfArgs {
     /// elements changed).
     #[arg(long, value_name = "WHICH", default_value = "nominal")]
     regime: String,
-    /// Road amplitude \[m\] of --regime equivalent.
+    /// Road amplitude [m] of --regime equivalent.
     #[arg(long, value_name = "M", allow_hyphen_values = true)]
     amplitude: Option<f64>,
-    /// Forward speed \[m/s\] (replaces the model's): the delays between tracks and the ISO
+    /// Forward speed [m/s] (replaces the model's): the delays between tracks and the ISO
     /// road's spectrum in time.
     #[arg(long, value_name = "M/S", allow_hyphen_values = true)]
     speed: Option<f64>,

@@ -22,6 +22,8 @@ mod frf;
 mod modes;
 mod out;
 mod ride;
+mod steady;
+mod study;
 
 /// A failed write to standard output, as an error that names it.
 pub(crate) fn stdout_error(source: std::io::Error) -> Error {
@@ -54,6 +56,7 @@ use jounce::model::{Described, PARAM_PRESETS, QuarterCarParams, State, load_para
 use jounce::model::{HybridSystem, PiecewiseLinear};
 use jounce::paper::SteadyStateOptions;
 use jounce::paper::reproduce::{ReproduceOptions, reproduce};
+use jounce::plot::{Chart, Envelope, Series, colors, render};
 use jounce::study::Model;
 use jounce::study::simulate::{SimulateRequest, check_times};
 use jounce::study::sweep::{
@@ -123,7 +126,9 @@ enum Command {
         json: bool,
     },
     /// Simulate a model from rest; writes DIR/trajectory.csv and DIR/events.csv (and, for
-    /// vehicle models, DIR/columns.csv with every column's unit) and prints a JSON summary.
+    /// vehicle models, DIR/columns.csv with every column's unit), trajectory.png/svg (the
+    /// vertical displacements, stops engaged and wheels in the air shaded) and prints a JSON
+    /// summary.
     Simulate {
         #[command(flatten)]
         car: CarArgs,
@@ -139,10 +144,10 @@ enum Command {
     Sweep {
         #[command(flatten)]
         car: CarArgs,
-        /// Lowest frequency \[Hz\].
+        /// Lowest frequency [Hz].
         #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         f_min: Option<f64>,
-        /// Highest frequency \[Hz\].
+        /// Highest frequency [Hz].
         #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         f_max: Option<f64>,
         /// A model parameter to sweep instead of the frequency, by its path in the model file:
@@ -156,10 +161,10 @@ enum Command {
         /// Last value of --param.
         #[arg(long, allow_hyphen_values = true, value_name = "Y")]
         to: Option<f64>,
-        /// Excitation frequency of a --param sweep \[Hz\].
+        /// Excitation frequency of a --param sweep [Hz].
         #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         freq_hz: Option<f64>,
-        /// Road amplitude \[m\] (models other than the paper's car).
+        /// Road amplitude [m] (models other than the paper's car).
         #[arg(long, allow_hyphen_values = true, value_name = "M")]
         amplitude: Option<f64>,
         /// Number of frequencies, both ends included.
@@ -180,9 +185,9 @@ enum Command {
         #[command(flatten)]
         out: OutArgs,
     },
-    /// Join the parts of a sharded sweep (`jounce sweep ... --shard K/N`) into DIR/sweep.csv,
-    /// byte for byte the file the unsharded sweep writes; checks that every part is there
-    /// once, from the same study, unaltered.
+    /// Join the parts of a sharded sweep or study (`jounce sweep|study ... --shard K/N`) into
+    /// DIR/sweep.csv or DIR/study.csv, byte for byte the file the unsharded run writes;
+    /// checks that every part is there once, from the same study, unaltered.
     Merge {
         /// The part folders, in any order.
         #[arg(value_name = "PART", required = true)]
@@ -196,7 +201,7 @@ enum Command {
         car: CarArgs,
         #[command(flatten)]
         out: OutArgs,
-        /// Lowest sweep frequency \[Hz\].
+        /// Lowest sweep frequency [Hz].
         #[arg(
             long,
             allow_hyphen_values = true,
@@ -204,7 +209,7 @@ enum Command {
             default_value_t = 0.5
         )]
         f_min: f64,
-        /// Highest sweep frequency \[Hz\].
+        /// Highest sweep frequency [Hz].
         #[arg(
             long,
             allow_hyphen_values = true,
@@ -240,15 +245,17 @@ enum Command {
     /// Work-precision comparison of the integrators on the quarter car; writes CSV and figures.
     Compare(compare::CompareArgs),
     /// Periodic steady state of any model under harmonic road input: writes DIR/statistics.csv
-    /// (every state and output: mean, r.m.s. of the alternating part, half peak-to-peak) and
-    /// DIR/floquet.csv (the Floquet multipliers), and prints a JSON summary.
+    /// (every state and output: mean, r.m.s. of the alternating part, half peak-to-peak,
+    /// harmonics), period.csv (one period), loops.csv (every damper's force and velocity),
+    /// floquet.csv (the Floquet multipliers), period.png and loops.png, and prints a JSON
+    /// summary.
     Steady {
         #[command(flatten)]
         car: CarArgs,
-        /// Excitation frequency \[Hz\].
+        /// Excitation frequency [Hz].
         #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
         freq_hz: f64,
-        /// Road amplitude \[m\] (required except for the paper's car, which is in units of
+        /// Road amplitude [m] (required except for the paper's car, which is in units of
         /// the road amplitude).
         #[arg(long, allow_hyphen_values = true, value_name = "M")]
         amplitude: Option<f64>,
@@ -271,12 +278,17 @@ enum Command {
     /// phase of every output per metre of road), a Bode figure per output, and with --road
     /// iso8608:CLASS the response PSD and its r.m.s. (DIR/rms.csv).
     Frf(frf::FrfArgs),
+    /// Ride study: the ride metrics of `ride` over a grid of model fields (--grid
+    /// PATH=FROM:TO:N, by name: damper.slopes[0], body.mass) and speeds, each the mean and
+    /// standard deviation over --seeds of the random road; writes DIR/study.csv, columns.csv
+    /// and carpet.png/svg (comfort against road holding).
+    Study(study::StudyArgs),
     /// ISO 2631-1 frequency weighting magnitudes (Wk vertical, Wd horizontal).
     Weighting {
         /// The weighting: wk or wd.
         #[arg(long, value_name = "NAME")]
         filter: String,
-        /// Frequencies \[Hz\], comma-separated (default: the one-third-octave bands of
+        /// Frequencies [Hz], comma-separated (default: the one-third-octave bands of
         /// ISO 2631-1 Table 3, 0.1 to 400 Hz).
         #[arg(long, value_name = "F1,F2,...", allow_hyphen_values = true)]
         freq_hz: Option<String>,
@@ -405,15 +417,9 @@ impl CarArgs {
 /// vertical displacement over the swept value, unstable orbits marked, points without an
 /// orbit left out.
 fn sweep_figure(plan: &SweepPlan, rows: &[Vec<f64>], dir: &std::path::Path) -> Result<(), Error> {
-    use jounce::plot::{Chart, Series, render};
     let columns = plan.columns()?;
     let n = columns.len();
-    let palette = [
-        jounce::plot::colors::LINEAR,
-        jounce::plot::colors::NONLINEAR,
-        jounce::plot::colors::ESTIMATE,
-        jounce::plot::colors::OTHER,
-    ];
+    let palette = colors::CYCLE;
     let mut series = Vec::new();
     let mut unstable = Vec::new();
     for (k, name) in columns.iter().enumerate() {
@@ -471,7 +477,13 @@ fn shown_values(values: &[f64]) -> String {
     text.join(", ")
 }
 
-fn progress_bar(n: usize, what: &str) -> ProgressBar {
+/// Whether a mode, by its label (`damper=rebound bump_stop=engaged ...`), has a stop
+/// engaged or a wheel in the air: the spans the figures shade.
+pub(crate) fn shaded(label: &str) -> bool {
+    label.contains("=engaged") || label.contains("=airborne")
+}
+
+pub(crate) fn progress_bar(n: usize, what: &str) -> ProgressBar {
     let pb = ProgressBar::new(n as u64);
     pb.set_style(
         ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})")
@@ -638,8 +650,8 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
         }
         Command::Merge { parts, out } => {
             let dir = OutDir::create(&out.out, out.force)?;
-            let merged = merge(&parts, &dir.path().join(SWEEP_FILE))?;
-            let path = dir.final_path(SWEEP_FILE);
+            let merged = merge(&parts, dir.path())?;
+            let path = dir.final_path(&merged.file);
             dir.commit()?;
             let rows = merged.rows;
             if merged.unstable > 0 {
@@ -774,9 +786,10 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
                 amplitude: model.amplitude(amplitude)?,
                 freq_hz,
             };
-            steady(&model.spec, road, method, require_stable, &out).map(|_| Outcome::Done)
+            steady::run(&model.spec, road, method, require_stable, &out).map(|_| Outcome::Done)
         }
         Command::Ride(args) => ride::run(&args).map(|_| Outcome::Done),
+        Command::Study(args) => study::run(&args).map(|_| Outcome::Done),
         Command::Frf(args) => frf::run(&args).map(|_| Outcome::Done),
         Command::Weighting {
             filter,
@@ -789,13 +802,13 @@ fn run(cli: Cli) -> Result<Outcome, Error> {
 /// What `simulate` runs and how much it may write.
 #[derive(Args, Debug, Clone)]
 struct SimulateArgs {
-    /// Excitation frequency \[Hz\].
+    /// Excitation frequency [Hz].
     #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
     freq_hz: f64,
-    /// End time \[s\].
+    /// End time [s].
     #[arg(long, allow_hyphen_values = true, value_name = "S")]
     t_end: f64,
-    /// Output interval of trajectory.csv \[s\] (default: 1/50 of the excitation period).
+    /// Output interval of trajectory.csv [s] (default: 1/50 of the excitation period).
     #[arg(long, allow_hyphen_values = true, value_name = "S")]
     dt: Option<f64>,
     /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
@@ -804,30 +817,76 @@ struct SimulateArgs {
     /// Most rows written, trajectory.csv and events.csv together.
     #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
     max_rows: u64,
-    /// Road amplitude \[m\] (model files and the presets other than paper; required there).
+    /// Road amplitude [m] (model files and the presets other than paper; required there).
     #[arg(long, allow_hyphen_values = true, value_name = "M")]
     amplitude: Option<f64>,
 }
 
-/// Streams rows to the files, counts them against the cap and shows progress.
-struct Streamer<C> {
+/// Streams rows to the files, counts them against the cap, shows progress, and keeps what
+/// the figure draws ([`Trace`]).
+struct Streamer<C, T> {
     csv: C,
     rows: u64,
     max_rows: u64,
     t_end: f64,
     pb: ProgressBar,
+    trace: T,
 }
 
-impl<C> Streamer<C> {
+impl<C, T> Streamer<C, T> {
     fn count(&mut self) -> Result<(), Error> {
         jounce::study::simulate::count_row(&mut self.rows, self.max_rows)
     }
 }
 
-impl<M, const N: usize, C: Observer<M, N>> Observer<M, N> for Streamer<C> {
+/// What the trajectory figure draws, gathered as the rows stream: the envelope of each
+/// vertical displacement (per-run minimum and maximum, so no peak is lost) and the spans
+/// where a stop is engaged or a wheel is in the air.
+struct Trace<M, F> {
+    /// State index, legend, envelope.
+    lines: Vec<(usize, String, Envelope)>,
+    /// Shaded spans `[from, to]`.
+    bands: Vec<(f64, f64)>,
+    /// Spans closer than this are joined (a pixel of the figure): their number stays
+    /// bounded however often the regimes switch.
+    gap: f64,
+    /// The last mode seen, whether it is shaded, and since when.
+    last: Option<(M, bool, f64)>,
+    /// Whether a mode is shaded.
+    shaded: F,
+}
+
+impl<M: Copy + PartialEq, F: Fn(M) -> bool> Trace<M, F> {
+    fn push<const N: usize>(&mut self, t: f64, x: &State<N>, mode: M) {
+        for (i, _, env) in &mut self.lines {
+            env.push(t, x[*i]);
+        }
+        match self.last {
+            Some((m, _, _)) if m == mode => {}
+            Some((_, on, since)) => {
+                if on {
+                    match self.bands.last_mut() {
+                        Some(b) if since - b.1 <= self.gap => b.1 = t,
+                        _ => self.bands.push((since, t)),
+                    }
+                }
+                self.last = Some((mode, (self.shaded)(mode), t));
+            }
+            None => self.last = Some((mode, (self.shaded)(mode), t)),
+        }
+    }
+}
+
+impl<M, const N: usize, C, F> Observer<M, N> for Streamer<C, Trace<M, F>>
+where
+    M: Copy + PartialEq,
+    C: Observer<M, N>,
+    F: Fn(M) -> bool,
+{
     fn sample(&mut self, t: f64, x: &State<N>, mode: M) -> Result<(), Error> {
         self.count()?;
         self.csv.sample(t, x, mode)?;
+        self.trace.push(t, x, mode);
         self.pb.set_position((1000.0 * t / self.t_end) as u64);
         Ok(())
     }
@@ -872,7 +931,11 @@ fn simulate(
     };
     jounce::with_vehicle!(&model.spec, road, |car, N| {
         let ivp = car.description().ivp_at_rest(t_end);
-        run_streamed(&car, &ivp, a, dt, method, out)
+        let what = format!(
+            "{} at {} Hz, road amplitude {} m",
+            model.spec.name, road.freq_hz, road.amplitude
+        );
+        run_streamed(&car, &ivp, a, dt, method, out, &what)
     })
 }
 
@@ -885,6 +948,7 @@ fn run_streamed<S, const N: usize>(
     dt: f64,
     method: Method,
     out: &OutArgs,
+    what: &str,
 ) -> Result<Outcome, Error>
 where
     S: PiecewiseLinear<N> + HybridSystem<N> + Described<N>,
@@ -901,12 +965,37 @@ where
         .unwrap_or_else(|_| ProgressStyle::default_bar())
         .progress_chars("=> "),
     );
+    // The figure: every vertical displacement (a body's or a wheel's `.z`), or, in a model
+    // without them, its first position state; as envelopes of at most 2000 runs of rows.
+    let names = sys.state_names();
+    let mut picked: Vec<usize> = (0..N / 2).filter(|&i| names[i].ends_with(".z")).collect();
+    if picked.is_empty() {
+        picked.push(0);
+    }
+    let units = sys.state_units();
+    let trace = Trace {
+        lines: picked
+            .iter()
+            .map(|&i| {
+                (
+                    i,
+                    format!("{} [{}]", names[i], units[i]),
+                    Envelope::over(a.t_end, 2000),
+                )
+            })
+            .collect(),
+        bands: Vec::new(),
+        gap: a.t_end / 2000.0,
+        last: None,
+        shaded: |m: S::Mode| shaded(&sys.mode_name(m)),
+    };
     let mut obs = Streamer {
         csv: SystemCsv::create(sys, &traj, &events)?,
         rows: 0,
         max_rows: a.max_rows,
         t_end: a.t_end,
         pb,
+        trace,
     };
     let start = std::time::Instant::now();
     let result = jounce::study::simulate::stream(sys, ivp, method, a.max_steps, dt, &mut obs);
@@ -937,6 +1026,33 @@ where
         }
         Ok(sol) => {
             obs.csv.finish()?;
+            let trace = obs.trace;
+            let palette = colors::CYCLE;
+            let series = trace
+                .lines
+                .into_iter()
+                .enumerate()
+                .map(|(k, (_, name, env))| Series::line(name, env.finish(), palette[k % 4]))
+                .collect();
+            let bands = {
+                let mut b = trace.bands.clone();
+                if let Some((_, true, since)) = trace.last {
+                    b.push((since, sol.t_final));
+                }
+                b
+            };
+            render(
+                &Chart {
+                    title: format!("{what}: from rest to t = {} s", sol.t_final),
+                    x_label: "time [s]".into(),
+                    y_label: format!("displacement from static [{}]", units[picked[0]]),
+                    series,
+                    bands,
+                    band_label: "a stop engaged or a wheel in the air".into(),
+                    ..Chart::default()
+                },
+                &dir.path().join("trajectory"),
+            )?;
             let files = [
                 dir.final_path("trajectory.csv"),
                 dir.final_path("events.csv"),
@@ -1092,146 +1208,5 @@ fn weighting(filter: &str, freqs: Option<&str>, json: bool) -> Result<(), Error>
             say!("{f:>12} {m:>14.6} {:>10.3}", 20.0 * m.log10())?;
         }
     }
-    Ok(())
-}
-
-fn steady(
-    spec: &VehicleSpec,
-    road: HarmonicRoad,
-    method: Method,
-    require_stable: bool,
-    out: &OutArgs,
-) -> Result<(), Error> {
-    use jounce::io::CsvStream;
-    use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, harmonic_names};
-    let dir = OutDir::create(&out.out, out.force)?;
-    let r = jounce::study::steady::steady(spec, road, method)?;
-    let stable = r.spectral_radius < 1.0;
-    if !stable && require_stable {
-        return Err(Error::InvalidOption {
-            name: "--require-stable",
-            value: format!("spectral radius {}", r.spectral_radius),
-            why: "the periodic orbit found is not stable (a Floquet multiplier on or outside the unit circle: it would not be reached from nearby starts); nothing written",
-        });
-    }
-    let harmonics = harmonic_names();
-    let mut header = vec!["name", "unit"];
-    header.extend(STAT_NAMES);
-    header.extend(harmonics.iter().map(String::as_str));
-    let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
-    for (((name, unit), st), h) in r.names.iter().zip(&r.units).zip(&r.stats).zip(&r.harmonics) {
-        w.text(name);
-        w.text(unit);
-        for v in st.iter().chain(h) {
-            w.num(*v);
-        }
-        w.end_row()?;
-    }
-    w.finish()?;
-    let mut header = vec!["phase", "t"];
-    header.extend(r.names.iter().map(String::as_str));
-    header.push("mode");
-    let mut p = CsvStream::create(&dir.path().join("period.csv"), &header)?;
-    let n = r.period_t.len() as f64;
-    for (i, ((t, row), mode)) in r
-        .period_t
-        .iter()
-        .zip(&r.period)
-        .zip(&r.period_modes)
-        .enumerate()
-    {
-        p.num(i as f64 / n);
-        p.num(*t);
-        for v in row {
-            p.num(*v);
-        }
-        p.text(mode);
-        p.end_row()?;
-    }
-    p.finish()?;
-    let mut f = CsvStream::create(
-        &dir.path().join("floquet.csv"),
-        &["index", "re", "im", "magnitude"],
-    )?;
-    for (i, &(re, im)) in r.multipliers.iter().enumerate() {
-        f.int(i as u64);
-        f.num(re);
-        f.num(im);
-        f.num(re.hypot(im));
-        f.end_row()?;
-    }
-    f.finish()?;
-    let mut docs = jounce::io::ColumnDocs::new();
-    let st = "statistics.csv";
-    docs.add(st, "name", "-", "the state or output");
-    docs.add(
-        st,
-        "unit",
-        "-",
-        "its unit (the unit of the statistics on its row)",
-    );
-    for (n, m) in STAT_NAMES.iter().zip(STAT_MEANINGS) {
-        docs.add(st, n, "(unit column)", m);
-    }
-    for k in 1..=HARMONICS {
-        docs.add(
-            st,
-            &format!("h{k}_amp"),
-            "(unit column)",
-            &format!("amplitude of harmonic {k} (frequency {k} f): the value is mean + sum_k hk_amp cos(2 pi k f t + hk_phase_deg)"),
-        );
-        docs.add(
-            st,
-            &format!("h{k}_phase_deg"),
-            "deg",
-            &format!("phase of harmonic {k} at t = 0, where the road is amplitude sin(2 pi f t)"),
-        );
-    }
-    docs.add(
-        "period.csv",
-        "phase",
-        "-",
-        "fraction of the period, from 0 (phase 0 of the road)",
-    );
-    docs.add("period.csv", "t", "s", "time from phase 0");
-    for (n, u) in r.names.iter().zip(&r.units) {
-        docs.add("period.csv", n, u, "its value on the periodic orbit");
-    }
-    docs.add("period.csv", "mode", "-", "every element's regime");
-    docs.file(
-        "floquet.csv",
-        &[
-            ("index", "-", "multiplier number, by decreasing magnitude"),
-            ("re", "-", "real part of the Floquet multiplier"),
-            ("im", "-", "imaginary part"),
-            (
-                "magnitude",
-                "-",
-                "its magnitude (the orbit is stable when all are below 1)",
-            ),
-        ],
-    );
-    docs.write(dir.path())?;
-    let summary = serde_json::json!({
-        "model": r.model,
-        "freq_hz": r.freq_hz,
-        "amplitude": r.amplitude,
-        "periods_searched": r.periods,
-        "residual": r.residual,
-        "events_per_period": r.events_per_period,
-        "spectral_radius": r.spectral_radius,
-        "stable": stable,
-        "mode_at_phase_0": r.mode_at_phase_0,
-        "method": r.method,
-    });
-    let target = dir.commit()?;
-    say!("{summary}")?;
-    if !stable {
-        eprintln!(
-            "warning: the periodic orbit is not stable (spectral radius {} >= 1): it is not the response the car settles to from nearby starts (floquet.csv; --require-stable makes this an error)",
-            r.spectral_radius
-        );
-    }
-    eprintln!("wrote {}", target.display());
     Ok(())
 }

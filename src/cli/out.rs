@@ -37,7 +37,7 @@ pub fn as_target(e: Error) -> Error {
     }
 }
 
-/// Longest file name most file systems take \[bytes\].
+/// Longest file name most file systems take [bytes].
 const NAME_MAX: usize = 255;
 
 /// The name of a hidden folder beside the target `name`, tagged `tag` (`partial`, `old`) and

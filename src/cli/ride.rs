@@ -15,30 +15,18 @@ use jounce::study::ride::{RideRequest, prepare};
 use super::out::OutDir;
 use super::{CarArgs, MethodArgs, OutArgs};
 
-/// The `ride` command's flags.
+/// The road and the ride's options, shared by `ride` and `study`.
 #[derive(Args, Debug, Clone)]
-pub struct RideArgs {
-    #[command(flatten)]
-    car: CarArgs,
+pub struct RoadArgs {
     /// The road: iso8608:CLASS (A..H, a random road of that class), bump:HEIGHT:LENGTH[:AT],
     /// pothole:DEPTH:LENGTH[:AT], ramp:HEIGHT:LENGTH[:AT], step:HEIGHT[:AT] (metres; AT is
     /// where the shape starts, default 5 m), or profile:FILE (a CSV of distance_m,height_m).
     #[arg(long, value_name = "ROAD")]
-    road: String,
-    /// Forward speed \[m/s\] (replaces the model's).
-    #[arg(long, allow_hyphen_values = true, value_name = "M/S")]
-    speed: f64,
-    /// Road length driven \[m\] (the run lasts length / speed).
+    pub(super) road: String,
+    /// Road length driven [m] (the run lasts length / speed).
     #[arg(long, allow_hyphen_values = true, value_name = "M")]
     length: f64,
-    /// Seed of the random road (iso8608).
-    #[arg(long, default_value_t = 1, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
-    seed: u64,
-    /// A second seed for tracks whose name contains `right` (an independent right wheel
-    /// path); by default every track runs in the same path.
-    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
-    right_seed: Option<u64>,
-    /// Sample spacing of the random road's profile \[m\].
+    /// Sample spacing of the random road's profile [m].
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -49,7 +37,7 @@ pub struct RideArgs {
     /// Interpolation of sampled profiles (iso8608, profile:FILE).
     #[arg(long, value_enum, default_value_t = Interp::Linear)]
     interp: Interp,
-    /// Spatial band of the random road \[cycles/m\]: lowest, highest (ISO 8608's 0.011 to
+    /// Spatial band of the random road [cycles/m]: lowest, highest (ISO 8608's 0.011 to
     /// 2.83 by default).
     #[arg(
         long,
@@ -58,7 +46,7 @@ pub struct RideArgs {
         value_name = "N"
     )]
     n_min: f64,
-    /// Highest spatial frequency of the random road \[cycles/m\].
+    /// Highest spatial frequency of the random road [cycles/m].
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -73,7 +61,7 @@ pub struct RideArgs {
     /// the heaviest body, the sprung mass).
     #[arg(long, value_name = "POINT")]
     point: Option<String>,
-    /// Output grid spacing \[s\] (metrics, spectra, time histories).
+    /// Output grid spacing [s] (metrics, spectra, time histories).
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -97,6 +85,30 @@ pub struct RideArgs {
         value_name = "M"
     )]
     lead_in: f64,
+}
+
+/// The `ride` command's flags.
+#[derive(Args, Debug, Clone)]
+pub struct RideArgs {
+    #[command(flatten)]
+    car: CarArgs,
+    #[command(flatten)]
+    road: RoadArgs,
+    /// Forward speed [m/s] (replaces the model's).
+    #[arg(long, allow_hyphen_values = true, value_name = "M/S")]
+    speed: f64,
+    /// Seed of the random road (iso8608).
+    #[arg(long, default_value_t = 1, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
+    seed: u64,
+    /// A second seed for tracks whose name contains `right` (an independent right wheel
+    /// path); by default every track runs in the same path.
+    #[arg(long, value_name = "N", allow_hyphen_values = true, value_parser = seed)]
+    right_seed: Option<u64>,
+    /// Columns of history.csv to draw, each in its own figure plot_<name>.png/svg with the
+    /// time a stop is engaged or a wheel is in the air shaded: names (front_tyre.force,
+    /// road.front, body.acc.wk), `forces` (every element force) or `road` (every track).
+    #[arg(long, value_name = "NAME[,NAME...]", value_delimiter = ',')]
+    plot: Vec<String>,
     #[command(flatten)]
     method: MethodArgs,
     #[command(flatten)]
@@ -111,14 +123,15 @@ enum Interp {
     Cubic,
 }
 
-impl RideArgs {
-    fn request(&self) -> Result<RideRequest, Error> {
-        Ok(RideRequest {
+impl RoadArgs {
+    /// The ride these flags ask for, at speed 0 and seed 1 (the caller sets both).
+    pub(super) fn request(&self, method: jounce::integrators::Method) -> RideRequest {
+        RideRequest {
             road: self.road.clone(),
-            speed: self.speed,
+            speed: 0.0,
             length: self.length,
-            seed: self.seed,
-            right_seed: self.right_seed,
+            seed: 1,
+            right_seed: None,
             dx: self.dx,
             cubic: self.interp == Interp::Cubic,
             n_min: self.n_min,
@@ -126,9 +139,20 @@ impl RideArgs {
             harmonics: self.harmonics,
             point: self.point.clone(),
             dt: self.dt,
-            method: self.method.method()?,
+            method,
             settle: self.settle,
             lead_in: self.lead_in,
+        }
+    }
+}
+
+impl RideArgs {
+    fn request(&self) -> Result<RideRequest, Error> {
+        Ok(RideRequest {
+            speed: self.speed,
+            seed: self.seed,
+            right_seed: self.right_seed,
+            ..self.road.request(self.method.method()?)
         })
     }
 }
@@ -138,6 +162,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let (spec, t_end) = (&setup.spec, setup.t_end);
     let speed = spec.speed.unwrap_or(a.speed);
     let names = setup.history_names()?;
+    let picked = plotted(&a.plot, &names)?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
     let header_refs: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
     let mut hist = CsvStream::create(&dir.path().join("history.csv"), &header_refs)?;
@@ -147,10 +172,12 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    // Time histories for the figure: the envelope of at most 2000 runs of rows.
-    let stride = ((t_end / a.dt) / 2000.0).ceil().max(1.0) as usize;
+    // Time histories for the figures: the envelope of at most 2000 runs of rows.
+    let stride = ((t_end / a.road.dt) / 2000.0).ceil().max(1.0) as usize;
     let mut acc = Envelope::new(stride);
     let mut weighted = Envelope::new(stride);
+    let mut chosen: Vec<Envelope> = picked.iter().map(|_| Envelope::new(stride)).collect();
+    let mut shade = Shading::new(spec, &names, t_end);
     let mut k = 0usize;
     let mut sink = |row: &[f64]| -> jounce::Result<()> {
         for &v in row {
@@ -159,6 +186,10 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         hist.end_row()?;
         acc.push(row[0], row[1]);
         weighted.push(row[0], row[2]);
+        for (env, &c) in chosen.iter_mut().zip(&picked) {
+            env.push(row[0], row[c]);
+        }
+        shade.push(row);
         if k.is_multiple_of(stride) {
             pb.set_position((1000.0 * row[0] / t_end) as u64);
         }
@@ -171,29 +202,51 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let what = format!(
         "{} on {} at {speed} m/s over {} m{}",
         spec.name,
-        a.road,
-        a.length,
-        if a.road.starts_with("iso8608:") {
+        a.road.road,
+        a.road.length,
+        if a.road.road.starts_with("iso8608:") {
             format!(" (seed {})", a.seed)
         } else {
             String::new()
         }
     );
+    let bands = shade.finish(t_end);
     write_outputs(
         dir.path(),
         spec,
         speed,
-        a.length,
+        a.road.length,
         &report,
         &names,
         (&what, acc.finish(), weighted.finish()),
+        &bands,
     )?;
+    for (env, &c) in chosen.into_iter().zip(&picked) {
+        let (name, unit) = &names[c];
+        let chart = Chart {
+            title: format!("{name}: {what}"),
+            x_label: "time [s]".into(),
+            y_label: format!("{name} [{unit}]"),
+            series: vec![Series::line(
+                format!("{name} [{unit}]"),
+                env.finish(),
+                colors::LINEAR,
+            )],
+            bands: bands.clone(),
+            band_label: BAND_LABEL.into(),
+            ..Chart::default()
+        };
+        render(
+            &chart,
+            &dir.path().join(format!("plot_{}", file_stem(name))),
+        )?;
+    }
     let summary = serde_json::json!({
         "model": spec.name,
-        "road": a.road,
+        "road": a.road.road,
         "speed_m_s": speed,
-        "length_m": a.length,
-        "lead_in_m": a.lead_in,
+        "length_m": a.road.length,
+        "lead_in_m": a.road.lead_in,
         "road_start_s": setup.road_start,
         "duration_s": t_end,
         "method": setup.opts.method.name(),
@@ -210,6 +263,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
 /// A figure's points.
 type Points = Vec<(f64, f64)>;
 
+#[allow(clippy::too_many_arguments)]
 fn write_outputs(
     dir: &Path,
     spec: &VehicleSpec,
@@ -218,6 +272,7 @@ fn write_outputs(
     report: &jounce::analysis::ride::RideReport,
     names: &[(String, &'static str)],
     (what, acc, weighted): (&str, Points, Points),
+    bands: &[(f64, f64)],
 ) -> Result<(), Error> {
     let mut m = CsvStream::create(
         &dir.join("metrics.csv"),
@@ -330,6 +385,8 @@ fn write_outputs(
                 colors::NONLINEAR,
             ),
         ],
+        bands: bands.to_vec(),
+        band_label: BAND_LABEL.into(),
         ..Chart::default()
     };
     render(&chart, &dir.join("history"))?;
@@ -375,4 +432,122 @@ fn seed(s: &str) -> Result<u64, String> {
             u64::MAX
         )
     })
+}
+
+/// The legend of the shaded spans.
+const BAND_LABEL: &str = "a stop engaged or a wheel in the air";
+
+/// The history columns `--plot` names, as indices into `names` (`forces`: every element
+/// force; `road`: every track's height); an unknown name is refused with the known ones.
+fn plotted(asked: &[String], names: &[(String, &'static str)]) -> Result<Vec<usize>, Error> {
+    let mut picked = Vec::new();
+    for a in asked.iter().map(|a| a.trim()) {
+        let found: Vec<usize> = match a {
+            "forces" => (0..names.len())
+                .filter(|&i| names[i].0.ends_with(".force"))
+                .collect(),
+            "road" => (0..names.len())
+                .filter(|&i| names[i].0.starts_with("road."))
+                .collect(),
+            _ => (1..names.len()).filter(|&i| names[i].0 == a).collect(),
+        };
+        if found.is_empty() {
+            let known: Vec<&str> = names[1..].iter().map(|(n, _)| n.as_str()).collect();
+            return Err(Error::InvalidModel {
+                field: format!("--plot {}", jounce::error::clip(a)),
+                why: format!(
+                    "no such column of history.csv (known: {}; or forces, road)",
+                    known.join(", ")
+                ),
+            });
+        }
+        for i in found {
+            if !picked.contains(&i) {
+                picked.push(i);
+            }
+        }
+    }
+    if picked.len() > 64 {
+        return Err(Error::InvalidModel {
+            field: "--plot".into(),
+            why: format!("{} figures asked for; at most 64", picked.len()),
+        });
+    }
+    Ok(picked)
+}
+
+/// A name as a file stem: letters, digits, `-` and `_` kept, anything else `_`.
+fn file_stem(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// The spans of a ride where a stop is engaged (its force is not zero: a free stop's force
+/// is exactly zero) or a wheel is in the air (a tyre that may lift off carries exactly zero
+/// force), from the history's rows.
+struct Shading {
+    /// History columns of the stops' forces.
+    stops: Vec<usize>,
+    /// History columns of the forces of the tyres that may lift off.
+    tyres: Vec<usize>,
+    bands: Vec<(f64, f64)>,
+    since: Option<f64>,
+    /// Spans closer than this are joined \[s\].
+    gap: f64,
+}
+
+impl Shading {
+    fn new(spec: &VehicleSpec, names: &[(String, &'static str)], t_end: f64) -> Self {
+        use jounce::model::vehicle::ElementKind;
+        let col = |e: &str| names.iter().position(|(n, _)| *n == format!("{e}.force"));
+        let mut stops = Vec::new();
+        let mut tyres = Vec::new();
+        for e in &spec.elements {
+            match e.kind {
+                ElementKind::BumpStop | ElementKind::ReboundStop => stops.extend(col(&e.name)),
+                ElementKind::Tyre if e.lift_off != Some(false) => tyres.extend(col(&e.name)),
+                _ => {}
+            }
+        }
+        Shading {
+            stops,
+            tyres,
+            bands: Vec::new(),
+            since: None,
+            gap: 1e-3 * t_end,
+        }
+    }
+
+    fn push(&mut self, row: &[f64]) {
+        let on =
+            self.stops.iter().any(|&c| row[c] != 0.0) || self.tyres.iter().any(|&c| row[c] == 0.0);
+        match (on, self.since) {
+            (true, None) => self.since = Some(row[0]),
+            (false, Some(t0)) => {
+                // joined to the last span when closer than a thousandth of the run (a pixel):
+                // the number of spans stays bounded however often the regimes switch
+                match self.bands.last_mut() {
+                    Some(b) if t0 - b.1 <= self.gap => b.1 = row[0],
+                    _ => self.bands.push((t0, row[0])),
+                }
+                self.since = None;
+            }
+            _ => {}
+        }
+    }
+
+    /// Every span, the last closed at `t_end`.
+    fn finish(mut self, t_end: f64) -> Vec<(f64, f64)> {
+        if let Some(t0) = self.since {
+            self.bands.push((t0, t_end));
+        }
+        self.bands
+    }
 }

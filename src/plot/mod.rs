@@ -54,6 +54,8 @@ impl Series {
 #[derive(Debug, Clone)]
 pub struct Envelope {
     per: usize,
+    /// Runs by time instead of by count: the width of a run and the current run's number.
+    width: Option<(f64, f64)>,
     count: usize,
     lo: (f64, f64),
     hi: (f64, f64),
@@ -65,6 +67,7 @@ impl Envelope {
     pub fn new(per: usize) -> Self {
         Envelope {
             per: per.max(1),
+            width: None,
             count: 0,
             lo: (0.0, f64::INFINITY),
             hi: (0.0, f64::NEG_INFINITY),
@@ -72,8 +75,25 @@ impl Envelope {
         }
     }
 
+    /// Runs of equal duration, `runs` of them over `[0, t_end]`: at most two points per run
+    /// however many are pushed (a run with its events, where rows come at every event, stays
+    /// bounded).
+    pub fn over(t_end: f64, runs: usize) -> Self {
+        let mut e = Envelope::new(usize::MAX);
+        let w = t_end / runs.max(1) as f64;
+        e.width = (w.is_finite() && w > 0.0).then_some((w, f64::NAN));
+        e
+    }
+
     /// Add the point `(t, v)` (in increasing `t`).
     pub fn push(&mut self, t: f64, v: f64) {
+        if let Some((w, run)) = self.width {
+            let now = (t / w).floor();
+            if now != run {
+                self.flush();
+                self.width = Some((w, now));
+            }
+        }
         if v < self.lo.1 {
             self.lo = (t, v);
         }
@@ -145,6 +165,8 @@ pub mod colors {
     pub const BAND: RGBColor = RGBColor(255, 228, 196);
     /// Marked points (unstable orbits).
     pub const MARK: RGBColor = RGBColor(0, 0, 0);
+    /// The colours of a figure's lines, taken in turn.
+    pub const CYCLE: [RGBColor; 4] = [LINEAR, NONLINEAR, ESTIMATE, OTHER];
 }
 
 fn register_fonts() {
@@ -337,6 +359,11 @@ fn tick(v: &f64) -> String {
     if a == 0.0 || !a.is_finite() {
         return format!("{v}");
     }
+    // A tick meant to be zero, off by rounding in the axis' arithmetic (6.9e-18 on an axis
+    // of centimetres): no figure here has data on the scale of 1e-15.
+    if a < 1e-15 {
+        return "0".into();
+    }
     if !(1e-3..1e5).contains(&a) {
         let text = format!("{v:.2e}");
         let (m, e) = text.split_once('e').unwrap_or((&text, "0"));
@@ -480,4 +507,31 @@ pub fn render_bode(bode: &Bode, stem: &Path) -> Result<[PathBuf; 2]> {
         }
     })?;
     Ok([png, svg])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Envelope;
+
+    /// A run by time holds at most two points however many come in it, and keeps every
+    /// run's extremes.
+    #[test]
+    fn an_envelope_by_time_is_bounded_and_keeps_the_peaks() {
+        let mut e = Envelope::over(10.0, 100);
+        let n = 1_000_000;
+        let mut top = f64::NEG_INFINITY;
+        for i in 0..n {
+            let t = 10.0 * i as f64 / n as f64;
+            let v = (37.0 * t).sin() + if i == 123_457 { 5.0 } else { 0.0 };
+            top = top.max(v);
+            e.push(t, v);
+        }
+        let pts = e.finish();
+        assert!(pts.len() <= 2 * 101, "{}", pts.len());
+        assert_eq!(
+            pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max),
+            top
+        );
+        assert!(pts.windows(2).all(|w| w[0].0 <= w[1].0), "in time order");
+    }
 }

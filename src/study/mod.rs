@@ -14,8 +14,11 @@
 //! - [`sweep`]: steady-state sweeps over frequency or any model parameter, split into shards
 //!   that run anywhere (batch jobs, Dask) and merge into the unsharded file byte for byte.
 //! - [`ride`]: a vehicle over a road at a speed (ISO 2631-1 metrics).
+//! - [`grid`]: ride studies, the ride metrics over a grid of model fields and speeds,
+//!   averaged over seeds.
 
 pub mod frf;
+pub mod grid;
 pub mod modes;
 pub mod ride;
 pub mod simulate;

@@ -17,7 +17,8 @@ use super::{Model, check};
 pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
 
 /// What a ride is asked for (the `jounce ride` flags).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RideRequest {
     /// The road: `iso8608:CLASS`, `bump:HEIGHT:LENGTH[:AT]`, `pothole:DEPTH:LENGTH[:AT]`,
     /// `ramp:HEIGHT:LENGTH[:AT]`, `step:HEIGHT[:AT]` (metres; `AT` where the shape starts,

@@ -9,9 +9,9 @@ use crate::exact::{EigenCache, Exact};
 use crate::integrators::Dopri5;
 use crate::integrators::Method;
 use crate::model::State;
-use crate::model::vehicle::{HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
+use crate::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
 use crate::model::{Declared, HybridSystem};
-use crate::{Result, Solution};
+use crate::{Error, Result, Solution};
 use std::sync::Arc;
 
 use super::columns;
@@ -73,6 +73,10 @@ pub struct SteadyReport {
     pub period: Vec<Vec<f64>>,
     /// The mode at each time of `period_t`.
     pub period_modes: Vec<String>,
+    /// The force–velocity loops of the dampers over the period: per damper its name, and
+    /// per time of `period_t` its velocity (extension rate, m/s: positive in rebound) and its
+    /// force \[N\].
+    pub loops: Vec<(String, Vec<(f64, f64)>)>,
     /// Floquet multipliers (real, imaginary), by decreasing magnitude.
     pub multipliers: Vec<(f64, f64)>,
     /// Periods integrated in the search.
@@ -266,6 +270,32 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
         let harmonics = table_harmonics(k, &table);
         let every = STEADY_SAMPLES / PERIOD_POINTS;
         let rows: Vec<usize> = (0..STEADY_SAMPLES).step_by(every).collect();
+        // Each damper's velocity from the states of a row (its first N values), its force
+        // from the row's `<name>.force`.
+        let loops =
+            v.element_names()
+                .iter()
+                .enumerate()
+                .filter(|&(e, _)| v.element_kind(e) == ElementKind::Damper)
+                .map(|(e, name)| -> Result<(String, Vec<(f64, f64)>)> {
+                    let force = format!("{name}.force");
+                    let col = names.iter().position(|n| *n == force).ok_or_else(|| {
+                        Error::InvalidModel {
+                            field: force.clone(),
+                            why: "a damper without its force output".into(),
+                        }
+                    })?;
+                    let points = rows
+                        .iter()
+                        .map(|&i| {
+                            let row = &table[i * k..(i + 1) * k];
+                            let x = State::<N>::from_column_slice(&row[..N]);
+                            (v.deflections(times[i], &x)[e].1, row[col])
+                        })
+                        .collect();
+                    Ok((name.to_string(), points))
+                })
+                .collect::<Result<Vec<_>>>()?;
         Ok(SteadyReport {
             model: spec.name.clone(),
             freq_hz: road.freq_hz,
@@ -280,6 +310,7 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
                 .map(|&i| table[i * k..(i + 1) * k].to_vec())
                 .collect(),
             period_modes: rows.iter().map(|&i| v.mode_label(modes[i])).collect(),
+            loops,
             multipliers: orbit
                 .multipliers
                 .iter()

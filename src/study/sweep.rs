@@ -37,7 +37,7 @@ const MAX_LINE: u64 = 1 << 20;
 /// Largest manifest read \[bytes\].
 const MAX_MANIFEST: u64 = 1 << 16;
 /// What a manifest says it is.
-const MANIFEST_FORMAT: &str = "jounce-sweep-shard";
+pub const MANIFEST_FORMAT: &str = "jounce-sweep-shard";
 
 /// A sweep: every point it computes and how. A vehicle model over frequency or over one of
 /// its parameters; each point is the periodic steady state with its Floquet multipliers.
@@ -309,8 +309,8 @@ impl SweepPlan {
         if param == "f_hz" {
             d.add(SWEEP_FILE, param, "Hz", "excitation frequency");
         } else {
-            let m = format!("the swept model field {param} (in the model file's unit)");
-            d.add(SWEEP_FILE, param, "SI", &m);
+            let m = format!("the swept model field {param}");
+            d.add(SWEEP_FILE, param, field_unit(param), &m);
         }
         for (q, u) in qs.iter().zip(&units) {
             for stat in ["mean", "rms", "amp"] {
@@ -489,12 +489,7 @@ impl SweepPlan {
             field: "plan".into(),
             why: e.to_string(),
         })?;
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in env!("CARGO_PKG_VERSION").bytes().chain(json.bytes()) {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        Ok(format!("{h:016x}"))
+        Ok(fingerprint(&json))
     }
 
     /// The plan as JSON (what [`SweepPlan::from_json`] reads back; what Dask tasks carry).
@@ -519,16 +514,111 @@ impl SweepPlan {
     }
 }
 
-/// Set the number at `path` (`elements[1].stiffness`) in a model description.
-pub fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSpec> {
+/// Top-level fields of a model description (a path starting with one of these is taken as
+/// it stands; any other first name is looked up among the bodies, elements and tracks).
+const TOP_FIELDS: [&str; 7] = [
+    "name",
+    "description",
+    "gravity",
+    "speed",
+    "bodies",
+    "tracks",
+    "elements",
+];
+
+/// `path` with a leading body, element or track name (`damper.slopes[2]`, `body.mass`,
+/// `front.x`) written as its index path (`elements[1].slopes[2]`); index paths and top-level
+/// fields are returned as they are. `option` names the flag in errors.
+pub fn index_path(spec: &VehicleSpec, path: &str, option: &'static str) -> Result<String> {
+    let head_len = path.find(['.', '[']).unwrap_or(path.len());
+    let (head, rest) = path.split_at(head_len);
+    if TOP_FIELDS.contains(&head) {
+        return Ok(path.to_string());
+    }
     let bad = |why: &'static str| Error::InvalidOption {
-        name: "param",
+        name: option,
         value: clip(path),
         why,
     };
+    if !rest.starts_with('.') {
+        return Err(bad(
+            "expected a field of the model: NAME.FIELD (a body, element or track by name: damper.slopes[0], body.mass) or its index path (elements[1].stiffness, bodies[0].mass, gravity)",
+        ));
+    }
+    let mut found = Vec::new();
+    let lists: [(&str, Vec<&str>); 3] = [
+        (
+            "bodies",
+            spec.bodies.iter().map(|b| b.name.as_str()).collect(),
+        ),
+        (
+            "elements",
+            spec.elements.iter().map(|e| e.name.as_str()).collect(),
+        ),
+        (
+            "tracks",
+            spec.tracks.iter().map(|t| t.name.as_str()).collect(),
+        ),
+    ];
+    for (list, names) in &lists {
+        for (i, n) in names.iter().enumerate() {
+            if *n == head {
+                found.push(format!("{list}[{i}]{rest}"));
+            }
+        }
+    }
+    match found.len() {
+        1 => Ok(found.remove(0)),
+        0 => Err(bad(
+            "the model has no body, element or track of this name (see `jounce preset NAME` or the model file for the names)",
+        )),
+        _ => Err(bad(
+            "this name is both a body's and an element's or a track's; give the index path (elements[1].stiffness, bodies[0].mass)",
+        )),
+    }
+}
+
+/// The unit of a model field by its last name (`front_damper.slopes[0]`: N s/m), as the
+/// model file takes it; `-` for a name without one.
+pub fn field_unit(path: &str) -> &'static str {
+    let last = path.rsplit('.').next().unwrap_or(path);
+    let key = last.split('[').next().unwrap_or(last);
+    match key {
+        "mass" => "kg",
+        "pitch_inertia" | "roll_inertia" => "kg m^2",
+        "stiffness" => "N/m",
+        "damping" | "slopes" => "N s/m",
+        "breakpoints" => "m/s",
+        "clearance" | "x" | "y" | "points" => "m",
+        "gravity" => "m/s^2",
+        "speed" => "m/s",
+        "amplitude" => "m",
+        _ => "-",
+    }
+}
+
+/// Set the number at `path` (`elements[1].stiffness`, or by name `damper.slopes[2]`,
+/// `body.mass`) in a model description; errors name `--param`.
+pub fn set_param(spec: &VehicleSpec, path: &str, value: f64) -> Result<VehicleSpec> {
+    set_field(spec, path, value, "param")
+}
+
+/// [`set_param`] with errors naming `option` (`grid` for a study).
+pub fn set_field(
+    spec: &VehicleSpec,
+    path: &str,
+    value: f64,
+    option: &'static str,
+) -> Result<VehicleSpec> {
+    let bad = |why: &'static str| Error::InvalidOption {
+        name: option,
+        value: clip(path),
+        why,
+    };
+    let resolved = index_path(spec, path, option)?;
     let mut root = serde_json::to_value(spec).map_err(|_| bad("the model cannot be edited"))?;
     let mut node = &mut root;
-    let parts: Vec<&str> = path.split('.').collect();
+    let parts: Vec<&str> = resolved.split('.').collect();
     for (k, part) in parts.iter().enumerate() {
         let (key, index) = match part.split_once('[') {
             Some((key, rest)) => (
@@ -636,6 +726,9 @@ impl Shard {
 pub struct Manifest {
     /// Always `jounce-sweep-shard`.
     pub format: String,
+    /// The table of the part: `sweep.csv` (a sweep's) or `study.csv` (a ride study's).
+    #[serde(default = "sweep_file")]
+    pub file: String,
     /// The version of jounce that wrote the part.
     pub jounce: String,
     /// The plan's [`SweepPlan::fingerprint`].
@@ -672,27 +765,56 @@ pub fn write_part(
     let rows = plan.rows(range.clone(), progress)?;
     let unstable = plan.unstable(&rows);
     let not_converged = plan.not_converged(&rows).len();
-    let csv_path = dir.join(SWEEP_FILE);
     plan.write_folder(dir, &rows)?;
+    let m = seal(
+        dir,
+        Manifest {
+            format: MANIFEST_FORMAT.into(),
+            file: SWEEP_FILE.into(),
+            jounce: env!("CARGO_PKG_VERSION").into(),
+            plan: plan.fingerprint()?,
+            shard,
+            points: plan.len(),
+            first: range.start,
+            rows: rows.len(),
+            crc32: String::new(),
+            unstable,
+            not_converged,
+        },
+    )?;
+    Ok((m, rows))
+}
+
+fn sweep_file() -> String {
+    SWEEP_FILE.into()
+}
+
+/// The tables a part may hold ([`Manifest::file`]).
+const PART_FILES: [&str; 2] = [SWEEP_FILE, super::grid::STUDY_FILE];
+
+/// A new part's manifest `m`, completed with the checksum of the table `m.file` written
+/// into `dir`, written as `dir/shard.json`.
+pub fn seal(dir: &Path, mut m: Manifest) -> Result<Manifest> {
+    let csv_path = dir.join(&m.file);
     let written = std::fs::read(&csv_path).map_err(io(&csv_path))?;
-    let m = Manifest {
-        format: MANIFEST_FORMAT.into(),
-        jounce: env!("CARGO_PKG_VERSION").into(),
-        plan: plan.fingerprint()?,
-        shard,
-        points: plan.len(),
-        first: range.start,
-        rows: rows.len(),
-        crc32: format!("{:08x}", crc32fast::hash(&written)),
-        unstable,
-        not_converged,
-    };
+    m.crc32 = format!("{:08x}", crc32fast::hash(&written));
     let text = serde_json::to_string_pretty(&m).map_err(|e| Error::InvalidModel {
         field: "shard.json".into(),
         why: e.to_string(),
     })?;
     crate::io::write_text(&dir.join(SHARD_FILE), &(text + "\n"))?;
-    Ok((m, rows))
+    Ok(m)
+}
+
+/// A fingerprint of a plan's JSON (FNV-1a, 64 bits, of the crate version and the JSON):
+/// parts of one study carry the same one.
+pub fn fingerprint(json: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in env!("CARGO_PKG_VERSION").bytes().chain(json.bytes()) {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
@@ -738,7 +860,7 @@ pub fn read_manifest(part: &Path) -> Result<Manifest> {
     if !path.exists() {
         return Err(shard_err(
             part,
-            format!("no {SHARD_FILE}: not a part written by `jounce sweep --shard K/N`"),
+            format!("no {SHARD_FILE}: not a part written by `jounce sweep|study --shard K/N`"),
         ));
     }
     // A regular file of bounded size in UTF-8, as every file the tool reads.
@@ -750,17 +872,24 @@ pub fn read_manifest(part: &Path) -> Result<Manifest> {
         )
     })?;
     if m.format != MANIFEST_FORMAT {
-        return Err(shard_err(&path, "not a jounce sweep shard manifest"));
+        return Err(shard_err(&path, "not a jounce shard manifest"));
+    }
+    if !PART_FILES.contains(&m.file.as_str()) {
+        return Err(shard_err(
+            &path,
+            "names a table other than sweep.csv or study.csv",
+        ));
     }
     Ok(m)
 }
 
-/// Join parts written by [`write_part`] (given in any order) into `out`: the header once,
-/// then every part's rows in part order — the bytes the unsharded run writes — and, beside it,
-/// the parts' `columns.csv` (which must be one file). Every part must come from the same plan,
+/// Join parts written by [`write_part`] or [`grid::write_part`](super::grid::write_part)
+/// (given in any order) into the folder `dir`: their table (`sweep.csv` or `study.csv`) with
+/// the header once, then every part's rows in part order — the bytes the unsharded run
+/// writes — and the parts' `columns.csv` (which must be one file). Every part must come from the same plan,
 /// each exactly once, all of them, unaltered (row counts, header and checksum checked).
 /// Streams: memory does not grow with the sweep.
-pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
+pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
     let Some(first) = parts.first() else {
         return Err(Error::InvalidOption {
             name: "PART",
@@ -808,7 +937,8 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
                 ),
             ));
         }
-        if m.plan != m0.plan || m.jounce != m0.jounce || m.points != m0.points {
+        if m.plan != m0.plan || m.jounce != m0.jounce || m.points != m0.points || m.file != m0.file
+        {
             return Err(shard_err(
                 p,
                 format!(
@@ -838,12 +968,13 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
         }
     }
     manifests.sort_by_key(|(m, _)| m.shard.index);
+    let out = &dir.join(&m0.file);
     let mut w = create(out)?;
     let mut header: Option<Vec<u8>> = None;
     let mut line = Vec::new();
     let mut total = 0usize;
     for (m, p) in &manifests {
-        let path = p.join(SWEEP_FILE);
+        let path = p.join(&m.file);
         let f = open_regular(&path)?;
         let mut r = BufReader::new(f);
         let mut crc = crc32fast::Hasher::new();
@@ -916,12 +1047,13 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
             Some(_) => {}
         }
     }
-    let cols = out.with_file_name(crate::io::COLUMNS_FILE);
+    let cols = dir.join(crate::io::COLUMNS_FILE);
     let mut c = create(&cols)?;
     c.write_all(docs.as_deref().unwrap_or_default())
         .and_then(|_| c.flush())
         .map_err(io(&cols))?;
     Ok(Merged {
+        file: m0.file.clone(),
         rows: total,
         unstable: manifests.iter().map(|(m, _)| m.unstable).sum(),
         not_converged: manifests.iter().map(|(m, _)| m.not_converged).sum(),
@@ -929,8 +1061,10 @@ pub fn merge(parts: &[PathBuf], out: &Path) -> Result<Merged> {
 }
 
 /// What [`merge`] joined.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Merged {
+    /// The table written (`sweep.csv` or `study.csv`).
+    pub file: String,
     /// Rows written.
     pub rows: usize,
     /// Of them, unstable orbits (the parts' manifests' sum).

@@ -1702,3 +1702,621 @@ fn figures_say_what_ran() {
     assert!(std::fs::metadata(sweep.join("sweep.png")).unwrap().len() > 10_000);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A CSV file as its header and its rows of cells.
+fn cells(path: &std::path::Path) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn a_study_row_is_the_plain_rides_of_the_model_with_the_values_written_in() {
+    let dir = scratch("study");
+    let out = dir.join("study");
+    let run_study = |grid: &str, out: &std::path::Path| {
+        let o = jounce(&[
+            "study",
+            "--preset",
+            "half-car",
+            "--road",
+            "iso8608:C",
+            "--length",
+            "200",
+            "--speed",
+            "15,25",
+            "--seeds",
+            "4..5",
+            "--grid",
+            grid,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    run_study("front_damper.slopes[0]=900:1500:2", &out);
+    let (header, rows) = cells(&out.join("study.csv"));
+    assert_eq!(header[..2], ["front_damper.slopes[0]", "speed_m_s"]);
+    assert_eq!(rows.len(), 4, "two values times two speeds");
+    // the first axis slowest, the speed fastest
+    let keys: Vec<(&str, &str)> = rows
+        .iter()
+        .map(|r| (r[0].as_str(), r[1].as_str()))
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            ("900.0", "15.0"),
+            ("900.0", "25.0"),
+            ("1500.0", "15.0"),
+            ("1500.0", "25.0")
+        ]
+    );
+    // Every column documented with a unit, in order.
+    let docs = std::fs::read_to_string(out.join("columns.csv")).unwrap();
+    let documented: Vec<&str> = docs
+        .lines()
+        .filter_map(|l| l.strip_prefix("study.csv,"))
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(header, documented);
+    assert!(
+        docs.contains("study.csv,body.acc.wk.rms.mean,m/s^2,"),
+        "{docs}"
+    );
+    // The last row by hand: the preset's file with the front damper's first slope written
+    // in, one `jounce ride` per seed, then the mean and the sample standard deviation.
+    let toml = stdout(&jounce(&["preset", "half-car"]));
+    assert_eq!(toml.matches("slopes = [1200.0, 3000.0]").count(), 1);
+    let edited = toml.replace("slopes = [1200.0, 3000.0]", "slopes = [1500.0, 3000.0]");
+    let model = dir.join("edited.toml");
+    std::fs::write(&model, edited).unwrap();
+    let mut per_seed: Vec<Vec<(String, f64)>> = Vec::new();
+    for seed in ["4", "5"] {
+        let ride = dir.join(format!("ride{seed}"));
+        let o = jounce(&[
+            "ride",
+            "--model",
+            model.to_str().unwrap(),
+            "--road",
+            "iso8608:C",
+            "--length",
+            "200",
+            "--speed",
+            "25",
+            "--seed",
+            seed,
+            "--out",
+            ride.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (_, m) = cells(&ride.join("metrics.csv"));
+        per_seed.push(
+            m.iter()
+                .map(|r| (r[0].clone(), r[1].parse::<f64>().unwrap()))
+                .collect(),
+        );
+    }
+    let row = &rows[3];
+    assert_eq!(header.len(), 2 + 2 * per_seed[0].len());
+    for (k, (name, a)) in per_seed[0].iter().enumerate() {
+        let b = per_seed[1][k].1;
+        let mean = (a + b) / 2.0;
+        let std = (((a - mean) * (a - mean) + (b - mean) * (b - mean)) / 1.0).sqrt();
+        assert_eq!(header[2 + 2 * k], format!("{name}.mean"));
+        let got_mean: f64 = row[2 + 2 * k].parse().unwrap();
+        let got_std: f64 = row[3 + 2 * k].parse().unwrap();
+        assert_eq!(got_mean.to_bits(), mean.to_bits(), "{name}.mean");
+        assert_eq!(got_std.to_bits(), std.to_bits(), "{name}.std");
+    }
+    // The seeds matter on a random road (the spread is not zero).
+    let wk = header
+        .iter()
+        .position(|h| h == "body.acc.wk.rms.std")
+        .unwrap();
+    assert!(row[wk].parse::<f64>().unwrap() > 0.0);
+    // The field by its index path gives the very file.
+    let by_index = dir.join("by-index");
+    run_study("elements[1].slopes[0]=900,1500", &by_index);
+    let a = std::fs::read_to_string(out.join("study.csv")).unwrap();
+    let b = std::fs::read_to_string(by_index.join("study.csv")).unwrap();
+    assert_eq!(
+        a.split_once('\n').unwrap().1,
+        b.split_once('\n').unwrap().1,
+        "rows by name and by index"
+    );
+    // The carpet figure says what ran.
+    let svg = std::fs::read_to_string(out.join("carpet.svg")).unwrap();
+    for want in [
+        "Comfort vs road holding: half-car on iso8608:C, 200 m, 2 seed(s)",
+        "front_tyre.dynamic_load.ratio (mean)",
+        "body.acc.wk.rms (mean)",
+        "15 m/s",
+        "25 m/s",
+    ] {
+        assert!(svg.contains(want), "{want}");
+    }
+    assert!(std::fs::metadata(out.join("carpet.png")).unwrap().len() > 10_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn study_flags_are_checked_and_errors_name_them() {
+    let dir = scratch("study-bad");
+    let out = dir.join("out");
+    let o = out.to_str().unwrap();
+    for (extra, want) in [
+        (
+            vec!["--road", "iso8608:C", "--grid", "damper.slopes[0]=1,2"],
+            "invalid option `--grid` = damper.slopes[0]: the model has no body, element or track of this name",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--grid",
+                "front_damper.slopes[0]=1:2",
+            ],
+            "`--grid`",
+        ),
+        (
+            vec!["--road", "iso8608:C", "--grid", "body.mass=-5,300"],
+            "body.mass = -5",
+        ),
+        (
+            vec!["--road", "bump:0.05:0.5", "--seeds", "1..3"],
+            "invalid option `--seeds`",
+        ),
+        (vec!["--road", "iso8608:C", "--seeds", "3..1"], "`--seeds`"),
+        (
+            vec!["--road", "iso8608:C", "--grid", "gravity=9.81,0"],
+            "at gravity = 0, speed 20 m/s (point 2 of 2): invalid model: `grid`: this point's ride reports other metrics",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--grid",
+                "body.mass=1:2:400",
+                "--grid",
+                "front_spring.stiffness=1:2:400",
+            ],
+            "at most 100000 rides",
+        ),
+    ] {
+        let mut args = vec![
+            "study", "--preset", "half-car", "--length", "100", "--speed", "20", "--out", o,
+        ];
+        args.extend(extra);
+        let r = jounce(&args);
+        assert!(!r.status.success(), "{args:?}");
+        assert!(stderr(&r).contains(want), "{args:?}: {}", stderr(&r));
+        assert!(!out.exists(), "nothing written on an error");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_param_takes_a_field_by_name_as_by_index() {
+    let dir = scratch("param-name");
+    let run = |param: &str, out: &std::path::Path| {
+        let o = jounce(&[
+            "sweep",
+            "--preset",
+            "half-car",
+            "--amplitude",
+            "0.02",
+            "--param",
+            param,
+            "--from",
+            "2000",
+            "--to",
+            "4000",
+            "--points",
+            "3",
+            "--freq-hz",
+            "1.5",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{param}: {}", stderr(&o));
+        std::fs::read_to_string(out.join("sweep.csv")).unwrap()
+    };
+    let by_name = run("front_damper.slopes[1]", &dir.join("a"));
+    let by_index = run("elements[1].slopes[1]", &dir.join("b"));
+    assert!(by_name.starts_with("front_damper.slopes[1],"));
+    assert_eq!(
+        by_name.split_once('\n').unwrap().1,
+        by_index.split_once('\n').unwrap().1
+    );
+    // a body by name
+    let mass = run("body.mass", &dir.join("c"));
+    let idx = run("bodies[0].mass", &dir.join("d"));
+    assert_eq!(
+        mass.split_once('\n').unwrap().1,
+        idx.split_once('\n').unwrap().1
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Every command's help shows units as they are typed (`[m/s]`), never the escapes of the
+/// doc comments it is written in (`\[m/s\]`).
+#[test]
+fn help_texts_show_brackets_as_typed() {
+    let top = stdout(&jounce(&["--help"]));
+    let commands: Vec<String> = top
+        .lines()
+        .skip_while(|l| !l.starts_with("Commands:"))
+        .skip(1)
+        .take_while(|l| l.starts_with("  "))
+        .filter_map(|l| l.split_whitespace().next().map(String::from))
+        .filter(|c| c != "help")
+        .collect();
+    assert!(commands.len() >= 12, "{commands:?}");
+    assert!(commands.iter().any(|c| c == "study"));
+    for c in &commands {
+        let help = stdout(&jounce(&[c, "--help"]));
+        assert!(!help.is_empty(), "{c}");
+        assert!(
+            !help.contains("\\[") && !help.contains("\\]"),
+            "{c} --help shows an escaped bracket"
+        );
+    }
+    let ride = stdout(&jounce(&["ride", "--help"]));
+    assert!(ride.contains("Road length driven [m]"), "{ride}");
+}
+
+#[test]
+fn study_parts_merge_into_the_unsharded_file() {
+    let dir = scratch("study-shards");
+    let run = |extra: &[&str], out: &std::path::Path| {
+        let mut args = vec![
+            "study",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            "iso8608:D",
+            "--length",
+            "100",
+            "--speed",
+            "10,20",
+            "--seeds",
+            "1,7",
+            "--grid",
+            "damper.slopes[1]=1200:2400:3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = jounce(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    let whole = dir.join("whole");
+    run(&[], &whole);
+    let mut parts = Vec::new();
+    for k in [2, 4, 1, 3] {
+        let p = dir.join(format!("part{k}"));
+        run(&["--shard", &format!("{k}/4")], &p);
+        assert!(!p.join("carpet.png").exists());
+        parts.push(p);
+    }
+    let merged = dir.join("merged");
+    let mut args = vec!["merge", "--out", merged.to_str().unwrap()];
+    args.extend(parts.iter().map(|p| p.to_str().unwrap()));
+    let o = jounce(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("study.csv"), "{}", stdout(&o));
+    for f in ["study.csv", "columns.csv"] {
+        assert_eq!(
+            std::fs::read(whole.join(f)).unwrap(),
+            std::fs::read(merged.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // A sweep's part does not join a study's.
+    let sweep = dir.join("sweep");
+    let o = jounce(&[
+        "sweep",
+        "--preset",
+        "quarter-car-stops",
+        "--amplitude",
+        "0.02",
+        "--f-min",
+        "1",
+        "--f-max",
+        "3",
+        "--points",
+        "4",
+        "--shard",
+        "1/4",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let bad = dir.join("bad");
+    let o = jounce(&[
+        "merge",
+        "--out",
+        bad.to_str().unwrap(),
+        sweep.to_str().unwrap(),
+        parts[0].to_str().unwrap(),
+        parts[2].to_str().unwrap(),
+        parts[3].to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("another study"), "{}", stderr(&o));
+    assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A command line as a shell splits it: words separated by spaces, single quotes kept
+/// together (enough for the tutorial's commands).
+fn shell_words(line: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut word = String::new();
+    let mut quoted = false;
+    let mut any = false;
+    for c in line.chars() {
+        match c {
+            '\'' => {
+                quoted = !quoted;
+                any = true;
+            }
+            ' ' if !quoted => {
+                if any {
+                    words.push(std::mem::take(&mut word));
+                    any = false;
+                }
+            }
+            c => {
+                word.push(c);
+                any = true;
+            }
+        }
+    }
+    if any {
+        words.push(word);
+    }
+    words
+}
+
+/// docs/tutorial.md runs as written: every `jounce` command of its shell blocks succeeds in
+/// one folder, in order; what it says a command prints (`# expect:`) is in its output, and
+/// the files it names (`# files:`) are written and not empty.
+#[test]
+fn the_tutorial_runs_as_written() {
+    let doc =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/tutorial.md")).unwrap();
+    let dir = scratch("tutorial");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (mut commands, mut expects, mut files) = (0, 0, 0);
+    for block in doc.split("```sh\n").skip(1) {
+        let text = block.split("```").next().unwrap().replace("\\\n", " ");
+        let mut last = String::new();
+        for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+            if let Some(want) = line.strip_prefix("# expect: ") {
+                assert!(last.contains(want), "`{want}` not in the output:\n{last}");
+                expects += 1;
+            } else if let Some(list) = line.strip_prefix("# files: ") {
+                for f in list.split_whitespace() {
+                    let len = std::fs::metadata(dir.join(f)).map(|m| m.len()).unwrap_or(0);
+                    assert!(len > 0, "{f} is missing or empty");
+                    files += 1;
+                }
+            } else {
+                let (cmd, to) = match line.split_once(" > ") {
+                    Some((c, f)) => (c, Some(f.trim())),
+                    None => (line, None),
+                };
+                let words = shell_words(cmd);
+                assert_eq!(words[0], "jounce", "{line}");
+                let o = Command::new(env!("CARGO_BIN_EXE_jounce"))
+                    .args(&words[1..])
+                    .current_dir(&dir)
+                    .output()
+                    .unwrap();
+                assert!(o.status.success(), "{line}: {}", stderr(&o));
+                last = stdout(&o);
+                if let Some(f) = to {
+                    std::fs::write(dir.join(f), &o.stdout).unwrap();
+                }
+                commands += 1;
+            }
+        }
+    }
+    assert!(
+        commands >= 7 && expects >= 8 && files >= 20,
+        "{commands} {expects} {files}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn steady_writes_one_period_the_damper_loops_and_their_figures() {
+    let dir = scratch("steady-figures");
+    let out = dir.join("ss");
+    let o = jounce(&[
+        "steady",
+        "--preset",
+        "quarter-car-stops",
+        "--freq-hz",
+        "10",
+        "--amplitude",
+        "0.04",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (ph, period) = cells(&out.join("period.csv"));
+    let (lh, loops) = cells(&out.join("loops.csv"));
+    assert_eq!(lh, ["phase", "t", "damper.velocity", "damper.force"]);
+    assert_eq!(loops.len(), period.len());
+    let col = |h: &[String], n: &str| h.iter().position(|c| c == n).unwrap();
+    let (bvz, wvz, df) = (
+        col(&ph, "body.vz"),
+        col(&ph, "wheel.vz"),
+        col(&ph, "damper.force"),
+    );
+    for (p, l) in period.iter().zip(&loops) {
+        assert_eq!(p[0], l[0]);
+        assert_eq!(p[1], l[1]);
+        // The damper stands between body and wheel: its extension rate is body.vz - wheel.vz.
+        let v: f64 = l[2].parse().unwrap();
+        let want = p[bvz].parse::<f64>().unwrap() - p[wvz].parse::<f64>().unwrap();
+        assert!(
+            (v - want).abs() <= 1e-12 * want.abs().max(1.0),
+            "{v} {want}"
+        );
+        assert_eq!(l[3], p[df]);
+    }
+    let docs = std::fs::read_to_string(out.join("columns.csv")).unwrap();
+    assert!(docs.contains("loops.csv,damper.velocity,m/s,"), "{docs}");
+    let svg = std::fs::read_to_string(out.join("period.svg")).unwrap();
+    for want in [
+        "One period of the steady state: quarter-car-stops at 10 Hz, road amplitude 0.04 m (an unstable orbit)",
+        "a stop engaged or a wheel in the air",
+        "wheel.z [m]",
+    ] {
+        assert!(svg.contains(want), "{want}");
+    }
+    let svg = std::fs::read_to_string(out.join("loops.svg")).unwrap();
+    assert!(svg.contains("Damper force against velocity over one period"));
+    for f in ["period.png", "loops.png"] {
+        assert!(
+            std::fs::metadata(out.join(f)).unwrap().len() > 10_000,
+            "{f}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_draws_the_displacements_with_the_regimes_shaded() {
+    let dir = scratch("simulate-figure");
+    let out = dir.join("sim");
+    let o = jounce(&[
+        "simulate",
+        "--preset",
+        "quarter-car-stops",
+        "--freq-hz",
+        "10",
+        "--amplitude",
+        "0.04",
+        "--t-end",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(out.join("trajectory.svg")).unwrap();
+    for want in [
+        "quarter-car-stops at 10 Hz, road amplitude 0.04 m: from rest to t = 2 s",
+        "body.z [m]",
+        "wheel.z [m]",
+        // the wheel leaves the road at 10 Hz and 4 cm (the events say so)
+        "a stop engaged or a wheel in the air",
+    ] {
+        assert!(svg.contains(want), "{want}");
+    }
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    assert!(events.contains("airborne"), "the test needs a lift-off");
+    assert!(std::fs::metadata(out.join("trajectory.png")).unwrap().len() > 10_000);
+    // a linear run has nothing to shade
+    let lin = dir.join("lin");
+    let o = jounce(&[
+        "simulate",
+        "--preset",
+        "quarter-car-stops",
+        "--freq-hz",
+        "1",
+        "--amplitude",
+        "0.001",
+        "--t-end",
+        "2",
+        "--out",
+        lin.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let svg = std::fs::read_to_string(lin.join("trajectory.svg")).unwrap();
+    assert!(!svg.contains("a stop engaged"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn ride_plots_the_columns_asked_for_with_lift_off_shaded() {
+    let dir = scratch("ride-plot");
+    let out = dir.join("bump");
+    let o = jounce(&[
+        "ride",
+        "--preset",
+        "quarter-car-stops",
+        "--road",
+        "bump:0.05:0.5",
+        "--speed",
+        "10",
+        "--length",
+        "30",
+        "--plot",
+        "tyre.force,road",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The wheel leaves the road: rows where the tyre carries exactly nothing.
+    let (h, rows) = cells(&out.join("history.csv"));
+    let c = h.iter().position(|n| n == "tyre.force").unwrap();
+    assert!(rows.iter().any(|r| r[c].parse::<f64>().unwrap() == 0.0));
+    for (file, title) in [
+        (
+            "plot_tyre_force.svg",
+            "tyre.force: quarter-car-stops on bump:0.05:0.5",
+        ),
+        (
+            "plot_road_road.svg",
+            "road.road: quarter-car-stops on bump:0.05:0.5",
+        ),
+        ("history.svg", "Vertical acceleration: quarter-car-stops"),
+    ] {
+        let svg = std::fs::read_to_string(out.join(file)).unwrap();
+        assert!(svg.contains(title), "{file}");
+        assert!(
+            svg.contains("a stop engaged or a wheel in the air"),
+            "{file}"
+        );
+    }
+    assert!(
+        std::fs::metadata(out.join("plot_tyre_force.png"))
+            .unwrap()
+            .len()
+            > 10_000
+    );
+    // An unknown column is refused before the run, naming the known ones.
+    let bad = dir.join("bad");
+    let o = jounce(&[
+        "ride",
+        "--preset",
+        "quarter-car-stops",
+        "--road",
+        "bump:0.05:0.5",
+        "--speed",
+        "10",
+        "--length",
+        "30",
+        "--plot",
+        "tyre.travel",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("--plot tyre.travel") && e.contains("tyre.force"),
+        "{e}"
+    );
+    assert!(!bad.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -1036,3 +1036,149 @@ fn stiffnesses_beyond_f64_are_refused_naming_the_elements() {
     );
     assert!(e.contains("5.3e12 times stiffer"), "{e}");
 }
+
+/// A model field by the name of its body, element or track is the field at its index path;
+/// a name that is no one's, or two things', is refused by name.
+#[test]
+fn fields_by_name_are_fields_by_index() {
+    use jounce::study::sweep::{index_path, set_param};
+    let spec = jounce::model::vehicle::presets::preset("half-car").unwrap();
+    let at = |name: &str| spec.elements.iter().position(|e| e.name == name).unwrap();
+    for (by_name, by_index) in [
+        (
+            "front_damper.slopes[1]".to_string(),
+            format!("elements[{}].slopes[1]", at("front_damper")),
+        ),
+        (
+            "rear_spring.stiffness".to_string(),
+            format!("elements[{}].stiffness", at("rear_spring")),
+        ),
+        ("body.mass".to_string(), "bodies[0].mass".to_string()),
+        ("front.x".to_string(), "tracks[0].x".to_string()),
+        ("gravity".to_string(), "gravity".to_string()),
+        (
+            "elements[2].stiffness".to_string(),
+            "elements[2].stiffness".to_string(),
+        ),
+    ] {
+        assert_eq!(index_path(&spec, &by_name, "param").unwrap(), by_index);
+        let a = set_param(&spec, &by_name, 2.5).unwrap();
+        let b = set_param(&spec, &by_index, 2.5).unwrap();
+        assert_eq!(a, b, "{by_name}");
+        assert_ne!(a, spec, "{by_name} changes the model");
+    }
+    let e = set_param(&spec, "damper.slopes[0]", 1.0)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("`param` = damper.slopes[0]")
+            && e.contains("no body, element or track of this name"),
+        "{e}"
+    );
+    let e = set_param(&spec, "front_damper", 1.0)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("NAME.FIELD"), "{e}");
+    let mut twice = spec.clone();
+    twice.elements[0].name = "body".into();
+    let e = set_param(&twice, "body.mass", 1.0).unwrap_err().to_string();
+    assert!(e.contains("both a body's and an element's"), "{e}");
+}
+
+/// The fields of the table under the heading `heading` of the model-file reference (the
+/// first cell of each row, without its backticks).
+fn documented_fields(doc: &str, heading: &str) -> Vec<String> {
+    let start = doc
+        .find(&format!("\n{heading}\n"))
+        .unwrap_or_else(|| panic!("docs/model-file.md has no heading `{heading}`"));
+    let rest = &doc[start + heading.len() + 2..];
+    let end = rest.find("\n#").unwrap_or(rest.len());
+    rest[..end]
+        .lines()
+        .filter_map(|l| l.strip_prefix("| `"))
+        .filter_map(|l| l.split('`').next())
+        .map(String::from)
+        .collect()
+}
+
+/// The keys a value serialises to: the fields of a description with every option given.
+fn keys(v: serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+    k.sort();
+    k
+}
+
+/// docs/model-file.md is the reference of the model file: every example in it parses and
+/// builds a vehicle, and every field the parser takes (of the model, a body, a track, and
+/// each element type) is in its tables, and no other.
+#[test]
+fn the_model_file_reference_holds_every_field_and_its_examples_build() {
+    let doc = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/model-file.md"))
+        .unwrap();
+    let mut examples = 0;
+    for block in doc.split("```toml\n").skip(1) {
+        let text = block.split("```").next().unwrap();
+        let spec = parse_model(text, false)
+            .unwrap_or_else(|e| panic!("an example does not parse: {e}\n{text}"));
+        jounce::model::vehicle::file::check(&spec)
+            .unwrap_or_else(|e| panic!("an example is refused: {e}\n{text}"));
+        examples += 1;
+    }
+    assert!(examples >= 9, "{examples} examples");
+    let sorted = |mut v: Vec<String>| {
+        v.sort();
+        v
+    };
+    // The model, a body, a track: every field serialised when given.
+    let mut full = presets::preset("half-car").unwrap();
+    full.description = "d".into();
+    full.speed = Some(20.0);
+    full.tracks[0].phase = 0.5;
+    let mut body = full.bodies[0].clone();
+    body.roll_inertia = Some(1.0);
+    let value = serde_json::to_value(&full).unwrap();
+    assert_eq!(
+        sorted(documented_fields(&doc, "## The model")),
+        keys(value.clone())
+    );
+    assert_eq!(
+        sorted(documented_fields(&doc, "## Bodies: `[[bodies]]`")),
+        keys(serde_json::to_value(&body).unwrap())
+    );
+    assert_eq!(
+        sorted(documented_fields(&doc, "## Tracks: `[[tracks]]`")),
+        keys(value["tracks"][0].clone())
+    );
+    // Every element type, with the fields the parser accepts for it.
+    for kind in ElementKind::ALL {
+        let mut want: Vec<String> = kind.fields().iter().map(|f| f.to_string()).collect();
+        want.extend(["name".to_string(), "type".to_string()]);
+        let heading = format!("### `{}`", kind.name());
+        assert_eq!(
+            sorted(documented_fields(&doc, &heading)),
+            sorted(want),
+            "{heading}"
+        );
+    }
+    // and each type's fields are all the element's fields, given once somewhere
+    let mut any: Vec<String> = ElementKind::ALL
+        .iter()
+        .flat_map(|k| k.fields().iter().map(|f| f.to_string()))
+        .collect();
+    any.extend(["name".to_string(), "type".to_string()]);
+    any.sort();
+    any.dedup();
+    let mut e = ElementSpec::new("e", ElementKind::Damper);
+    e.top = Some("a".into());
+    e.bottom = Some("b".into());
+    e.road = Some("r".into());
+    e.left = Some("l".into());
+    e.right = Some("r".into());
+    e.stiffness = Some(1.0);
+    e.damping = Some(1.0);
+    e.slopes = Some(vec![1.0]);
+    e.breakpoints = Some(vec![]);
+    e.clearance = Some(1.0);
+    e.lift_off = Some(true);
+    assert_eq!(any, keys(serde_json::to_value(&e).unwrap()));
+}

@@ -440,17 +440,7 @@ impl<const N: usize> Vehicle<N> {
                 return Err(bad(f("name"), format!("`{}` names two elements", e.name)));
             }
             let kind = e.kind;
-            let allowed: &[&str] = match kind {
-                ElementKind::Spring => &["top", "bottom", "road", "stiffness"],
-                ElementKind::Damper => {
-                    &["top", "bottom", "road", "damping", "slopes", "breakpoints"]
-                }
-                ElementKind::BumpStop | ElementKind::ReboundStop => {
-                    &["top", "bottom", "road", "stiffness", "damping", "clearance"]
-                }
-                ElementKind::Tyre => &["top", "bottom", "road", "stiffness", "damping", "lift_off"],
-                ElementKind::AntiRollBar => &["left", "right", "stiffness"],
-            };
+            let allowed = kind.fields();
             let given = [
                 ("top", e.top.is_some()),
                 ("bottom", e.bottom.is_some()),

@@ -102,6 +102,30 @@ pub enum ElementKind {
 }
 
 impl ElementKind {
+    /// Every kind, in the order the model-file reference gives them.
+    pub const ALL: [ElementKind; 6] = [
+        ElementKind::Spring,
+        ElementKind::Damper,
+        ElementKind::BumpStop,
+        ElementKind::ReboundStop,
+        ElementKind::Tyre,
+        ElementKind::AntiRollBar,
+    ];
+
+    /// The fields an element of this kind takes besides `name` and `type` (any other is
+    /// refused by name).
+    pub fn fields(self) -> &'static [&'static str] {
+        match self {
+            ElementKind::Spring => &["top", "bottom", "road", "stiffness"],
+            ElementKind::Damper => &["top", "bottom", "road", "damping", "slopes", "breakpoints"],
+            ElementKind::BumpStop | ElementKind::ReboundStop => {
+                &["top", "bottom", "road", "stiffness", "damping", "clearance"]
+            }
+            ElementKind::Tyre => &["top", "bottom", "road", "stiffness", "damping", "lift_off"],
+            ElementKind::AntiRollBar => &["left", "right", "stiffness"],
+        }
+    }
+
     /// The name in files.
     pub fn name(self) -> &'static str {
         match self {
