@@ -57,6 +57,7 @@ __all__ = [
     "simulate",
     "steady_state",
     "study",
+    "third_octave",
     "sweep",
     "sweep_plan",
     "SweepPlan",
@@ -712,8 +713,8 @@ class Ride:
         psd: the Welch PSD table (``freq_hz`` then one column per signal) or None when the
             run is shorter than one segment; psd_units maps its columns to units.
         history: the time history table (``t`` [s], the point's acceleration and weighted
-            acceleration, element forces, road heights) or None with ``history=False``;
-            history_units maps its columns to units.
+            acceleration, element forces, road heights, element travels and their rates) or
+            None with ``history=False``; history_units maps its columns to units.
         events, psd_segments; method: the integrator (``exact`` or ``rk45``).
         road_start: when the road proper starts [s] (0 without a lead-in); the metrics
             start there.
@@ -913,6 +914,51 @@ def _grid_axes(grid: Any) -> List[Tuple[str, List[float]]]:
     return axes
 
 
+def third_octave(psd: Any, columns: Optional[Sequence[str]] = None):
+    """The one-third-octave view of a PSD table (a :class:`Ride` or its ``psd``, a
+    :class:`FrequencyResponse` on a road or its ``table``), as ``--third-octave`` writes
+    ``third_octave.csv``.
+
+    The frequency column is ``freq_hz`` (or ``f_hz``); ``columns`` are the PSD columns
+    (default: those ending ``.psd``, else every other column). Returns a table
+    ``band_hz`` (ISO 266 nominal centre), ``f_centre_hz``, ``f_lower_hz``, ``f_upper_hz``
+    (IEC 61260-1, base ten) and ``<signal>.rms``: the square root of the PSD's integral
+    over the band, the PSD straight between its frequencies. Only whole bands inside the
+    table's frequencies are given.
+    """
+    if isinstance(psd, FrequencyResponse):
+        psd = psd.table
+    elif isinstance(psd, Ride):
+        if psd.psd is None:
+            raise InvalidInputError("third_octave: the ride is shorter than one Welch segment and has no PSD")
+        psd = psd.psd
+    names = list(psd.columns) if hasattr(psd, "columns") else list(psd.keys())
+    fcol = "freq_hz" if "freq_hz" in names else "f_hz" if "f_hz" in names else None
+    if fcol is None:
+        raise InvalidInputError("third_octave: the table has no freq_hz or f_hz column")
+    if columns is None:
+        columns = [c for c in names if c.endswith(".psd")] or [c for c in names if c != fcol]
+    missing = [c for c in columns if c not in names]
+    if missing:
+        raise InvalidInputError(f"third_octave: no column {', '.join(missing)} (known: {', '.join(names)})")
+    freqs = [float(v) for v in np.asarray(psd[fcol], dtype=float)]
+    bands, ms = _jounce.third_octave(freqs, [[float(v) for v in np.asarray(psd[c], dtype=float)] for c in columns])
+    b = np.array(bands, dtype=float).reshape(-1, 4)
+    m = np.sqrt(np.array(ms, dtype=float).reshape(len(bands), len(columns)))
+    out = ["band_hz", "f_centre_hz", "f_lower_hz", "f_upper_hz"]
+    out += [f"{c[:-4] if c.endswith('.psd') else c}.rms" for c in columns]
+    return _frame(out, [b[:, k] for k in range(4)] + [m[:, k] for k in range(len(columns))])
+
+
+def _seeds(name: str, seeds: Any) -> List[int]:
+    """Seeds given as one, a list, or ``"S1..S2"`` / ``"S1,S2"`` (errors name ``name``)."""
+    if isinstance(seeds, str):
+        return _jounce.parse_seeds(seeds, name)
+    if isinstance(seeds, Iterable):
+        return [_count(name, s) for s in seeds]
+    return [_count(name, seeds)]
+
+
 def study(
     preset: Optional[str] = None,
     *,
@@ -922,6 +968,7 @@ def study(
     speed: Union[float, Sequence[float]],
     length: float,
     seeds: Union[int, str, Iterable[int]] = 1,
+    right_seeds: Union[None, int, str, Iterable[int]] = None,
     grid: Any = None,
     dx: float = 0.05,
     interp: str = "linear",
@@ -953,18 +1000,16 @@ def study(
             ``--grid`` strings (``"damper.slopes[0]=800:2400:5"``); every combination runs.
         speed: a speed or a list of speeds [m/s].
         seeds: a seed, a list of seeds, or ``"S1..S2"`` (both included).
+        right_seeds: the seeds of the right-hand tracks (tracks whose name contains
+            ``right``), one per seed and paired with ``seeds`` in order, each ride as
+            :func:`ride` with ``right_seed``; by default every track runs in the same path.
         client: a ``dask.distributed.Client``: the points are split into ``tasks``
             contiguous blocks run on its workers; the numbers are identical, bit for bit,
             to the local run.
         The other keywords are those of :func:`ride`.
     """
     speeds = [_num("speed", v) for v in (speed if isinstance(speed, Iterable) and not isinstance(speed, (str, bytes)) else [speed])]
-    if isinstance(seeds, str):
-        seed_list = _jounce.parse_seeds(seeds)
-    elif isinstance(seeds, Iterable):
-        seed_list = [_count("seeds", s) for s in seeds]
-    else:
-        seed_list = [_count("seeds", seeds)]
+    seed_list = _seeds("seeds", seeds)
     plan, points = _jounce.study_plan(
         _model_json(preset, model, config),
         str(road),
@@ -972,6 +1017,7 @@ def study(
         _num("length", length),
         seed_list,
         _grid_axes(grid),
+        right_seeds=None if right_seeds is None else _seeds("right_seeds", right_seeds),
         dx=_num("dx", dx),
         interp=str(interp),
         n_min=_num("n_min", n_min),

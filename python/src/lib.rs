@@ -496,7 +496,7 @@ fn cubic(interp: &str) -> PyResult<bool> {
 
 /// Plan a ride study, every point checked: `(plan JSON, points)` (see `jounce.study`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speeds, length, seeds, axes, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0))]
+#[pyo3(signature = (model_json, road, speeds, length, seeds, axes, right_seeds=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn study_plan(
     py: Python<'_>,
@@ -506,6 +506,7 @@ fn study_plan(
     length: f64,
     seeds: Vec<u64>,
     axes: Vec<(String, Vec<f64>)>,
+    right_seeds: Option<Vec<u64>>,
     dx: f64,
     interp: &str,
     n_min: f64,
@@ -543,6 +544,10 @@ fn study_plan(
         .collect();
     py.detach(|| {
         let plan = RideStudy::new(&m, &req, axes, speeds, seeds)?;
+        let plan = match right_seeds {
+            Some(r) => plan.with_right_seeds(&m, r)?,
+            None => plan,
+        };
         Ok((plan.to_json()?, plan.len()))
     })
     .map_err(err)
@@ -588,10 +593,32 @@ fn parse_axis(text: &str) -> PyResult<(String, Vec<f64>)> {
     Ok((a.path, a.values))
 }
 
+/// The one-third-octave bands inside `freqs` and each PSD's mean square in them:
+/// `(bands as [nominal, centre, lower, upper] in Hz, mean squares per band and PSD)`.
+#[pyfunction]
+fn third_octave(freqs: Vec<f64>, psds: Vec<Vec<f64>>) -> PyResult<ThirdOctave> {
+    let refs: Vec<&[f64]> = psds.iter().map(Vec::as_slice).collect();
+    let (bands, ms) = jounce::analysis::bands::third_octave(&freqs, &refs).map_err(err)?;
+    let bands = bands
+        .iter()
+        .map(|b| [b.nominal_hz, b.centre_hz, b.lower_hz, b.upper_hz])
+        .collect();
+    Ok((bands, ms))
+}
+
+/// Bands and mean squares of [`third_octave`].
+type ThirdOctave = (Vec<[f64; 4]>, Vec<Vec<f64>>);
+
 /// Seeds as `--seeds` takes them (`S`, `S1..S2`, `S1,S2,...`).
 #[pyfunction]
-fn parse_seeds(text: &str) -> PyResult<Vec<u64>> {
-    jounce::study::grid::parse_seeds(text).map_err(err)
+#[pyo3(signature = (text, name="seeds"))]
+fn parse_seeds(text: &str, name: &str) -> PyResult<Vec<u64>> {
+    let name = if name == "right_seeds" {
+        "right_seeds"
+    } else {
+        "seeds"
+    };
+    jounce::study::grid::parse_seeds(text, name).map_err(err)
 }
 
 /// The compiled core of the `jounce` Python package.
@@ -620,6 +647,7 @@ fn _jounce(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study_plan, m)?)?;
     m.add_function(wrap_pyfunction!(study_rows, m)?)?;
     m.add_function(wrap_pyfunction!(parse_axis, m)?)?;
+    m.add_function(wrap_pyfunction!(third_octave, m)?)?;
     m.add_function(wrap_pyfunction!(parse_seeds, m)?)?;
     Ok(())
 }

@@ -457,6 +457,24 @@ def test_study_errors_name_the_keyword():
         jounce.study(**{**kw, "speed": [20, -1]})
     with pytest.raises(jounce.InvalidInputError, match="`seeds`.*random road"):
         jounce.study(**{**kw, "road": "bump:0.05:0.5"}, seeds=[1, 2])
+    with pytest.raises(jounce.InvalidInputError, match="`right_seeds`.*one right-hand seed per seed"):
+        jounce.study(**{**kw, "preset": "full-car"}, seeds=[1, 2], right_seeds=[3])
+    with pytest.raises(jounce.InvalidInputError, match="`right_seeds`.*given twice"):
+        jounce.study(**{**kw, "preset": "full-car"}, seeds="1..2", right_seeds="3,3")
+    with pytest.raises(jounce.InvalidInputError, match="`right_seeds`.*no track whose name contains"):
+        jounce.study(**kw, seeds=[1, 2], right_seeds=[3, 4])
+
+
+def test_study_right_seeds_are_the_rides_right_seed():
+    kw = dict(preset="full-car", road="iso8608:C", length=60, speed=20, harmonics=300)
+    df = jounce.study(seeds=[4, 5], right_seeds=[9, 10], **kw)
+    rides = [jounce.ride(seed=s, right_seed=r, history=False, **kw) for s, r in ((4, 9), (5, 10))]
+    names = list(rides[0].metrics["name"])
+    assert len(df.columns) == 1 + 2 * len(names)
+    for name in names:
+        assert df.iloc[0][f"{name}.mean"] == (rides[0][name] + rides[1][name]) / 2, name
+    same = jounce.study(seeds=[4, 5], **kw)
+    assert not np.array_equal(same.to_numpy(), df.to_numpy())
 
 
 def test_shards_merge_into_the_unsharded_file(tmp_path):
@@ -520,6 +538,35 @@ def test_ride_over_a_bump_follows_the_bump_and_matches_the_cli(tmp_path):
         jounce.ride(road="cobbles", speed=10.0, length=10.0)
     with pytest.raises(jounce.InvalidInputError, match="`interp`"):
         jounce.ride(road="iso8608:C", speed=10.0, length=10.0, interp="spline")
+
+
+def test_third_octave_is_the_command_lines_file_bit_for_bit(tmp_path):
+    # ride: the Welch PSD's bands; frf: the response PSD's bands (`.psd` columns found).
+    r = jounce.ride(preset="quarter-car-stops", road="iso8608:C", speed=20.0, length=100.0,
+                    seed=3, history=False)
+    out = tmp_path / "ride"
+    cli("ride", "--preset", "quarter-car-stops", "--road", "iso8608:C", "--speed", "20",
+        "--length", "100", "--seed", "3", "--third-octave", "--out", str(out))
+    f = pd.read_csv(out / "third_octave.csv")
+    t = jounce.third_octave(r.psd)
+    assert list(t.columns) == list(f.columns)
+    for c in f.columns:
+        assert np.array_equal(bits(t[c]), bits(f[c])), c
+    kw = dict(preset="half-car", outputs=["body.z.acc", "front_tyre.force"], f_min=0.5, f_max=20.0,
+              points=40, road="iso8608:C")
+    fr = jounce.frf(**kw)
+    out = tmp_path / "frf"
+    cli("frf", "--preset", "half-car", "--outputs", "body.z.acc,front_tyre.force", "--f-min", "0.5",
+        "--f-max", "20", "--points", "40", "--road", "iso8608:C", "--third-octave", "--out", str(out))
+    f = pd.read_csv(out / "third_octave.csv")
+    t = jounce.third_octave(fr)
+    assert t.equals(jounce.third_octave(fr.table))
+    assert list(t.columns) == list(f.columns) == ["band_hz", "f_centre_hz", "f_lower_hz", "f_upper_hz",
+                                                  "body.z.acc.rms", "front_tyre.force.rms"]
+    for c in f.columns:
+        assert np.array_equal(bits(t[c]), bits(f[c])), c
+    with pytest.raises(jounce.InvalidInputError, match="no column nope"):
+        jounce.third_octave(r.psd, columns=["nope"])
 
 
 def test_a_ride_with_a_lead_in_matches_the_cli_and_starts_level(tmp_path):

@@ -1,8 +1,10 @@
 //! Analyses of any model: [`periodic`] (periodic orbits with saltation matrices and Floquet
 //! multipliers), [`frf`] (frequency responses to the road and response PSDs), [`modes`]
 //! (modes and natural frequencies per regime), [`ride`] (ISO 2631-1 ride metrics on a road)
-//! and [`weighting`] (the ISO 2631-1 frequency weightings).
+//! [`weighting`] (the ISO 2631-1 frequency weightings) and [`bands`] (one-third-octave bands
+//! of a PSD).
 
+pub mod bands;
 pub mod frf;
 pub mod modes;
 pub mod periodic;

@@ -832,8 +832,9 @@ pub fn rest_on_road<const N: usize>(
 }
 
 /// The columns `history` receives from [`ride`] after the time: the point's acceleration,
-/// its weighted acceleration, then every element's force \[N\] and every track's road height
-/// \[m\], with units.
+/// its weighted acceleration, then every element's force \[N\], every track's road height
+/// \[m\], every element's travel (extension from static, \[m\]) and its rate \[m/s\], with
+/// units.
 pub fn ride_history_names<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
     opts: &RideOptions,
@@ -855,6 +856,16 @@ pub fn ride_history_names<const N: usize>(
             .tracks
             .iter()
             .map(|t| (format!("road.{}", t.name), "m")),
+    );
+    names.extend(
+        v.element_names()
+            .iter()
+            .map(|e| (format!("{e}.travel"), "m")),
+    );
+    names.extend(
+        v.element_names()
+            .iter()
+            .map(|e| (format!("{e}.velocity"), "m/s")),
     );
     names
 }
@@ -1090,10 +1101,11 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         let aw = self.w.weighted(x);
         let forces = v.forces(mode, t, &xh);
         let heights: Vec<f64> = (0..self.road.len()).map(|i| v.track(i, t).0).collect();
+        let deflections = v.deflections(t, &xh);
         if t >= self.settle - 1e-9 * self.dt {
             self.acc.push(a);
             self.accw.push(aw);
-            for (e, (d, _)) in v.deflections(t, &xh).iter().enumerate() {
+            for (e, (d, _)) in deflections.iter().enumerate() {
                 self.travel[e].push(*d);
                 self.load[e].push(forces[e] - self.static_f[e]);
             }
@@ -1107,6 +1119,8 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
             self.row_buf.extend([t, a, aw]);
             self.row_buf.extend(&forces);
             self.row_buf.extend(&heights);
+            self.row_buf.extend(deflections.iter().map(|d| d.0));
+            self.row_buf.extend(deflections.iter().map(|d| d.1));
             h(&self.row_buf)?;
         }
         Ok(())

@@ -5,7 +5,7 @@ use clap::Args;
 
 use jounce::Error;
 use jounce::io::{ColumnDocs, CsvStream};
-use jounce::plot::{Bode, render_bode};
+use jounce::plot::{Bode, Chart, Series, colors, render, render_bode};
 use jounce::study::frf::{FrfReport, FrfRequest, frf, per_metre};
 
 use super::out::OutDir;
@@ -59,6 +59,12 @@ pub struct FrfArgs {
     /// band in rms.csv.
     #[arg(long, value_name = "ROAD")]
     road: Option<String>,
+    /// With --road, also write the one-third-octave view of the response PSDs:
+    /// third_octave.csv (each band's nominal, centre and edge frequencies, then every
+    /// output's r.m.s. in it) and third_octave.png/svg; bands lie wholly within
+    /// --f-min..--f-max.
+    #[arg(long)]
+    third_octave: bool,
     #[command(flatten)]
     out: OutArgs,
 }
@@ -66,6 +72,13 @@ pub struct FrfArgs {
 /// Run `jounce frf`.
 pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
     let model = a.car.car()?;
+    if a.third_octave && a.road.is_none() {
+        return Err(Error::InvalidOption {
+            name: "third_octave",
+            value: "(set)".into(),
+            why: "the one-third-octave view is of the response PSD: give --road iso8608:CLASS",
+        });
+    }
     let request = FrfRequest {
         outputs: a.outputs.clone(),
         track: a.track.clone(),
@@ -80,7 +93,7 @@ pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
     };
     let report = frf(&model, &request)?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
-    write(&report, dir.path())?;
+    write(&report, dir.path(), a.third_octave)?;
     let path = dir.final_path("frf.csv");
     dir.commit()?;
     if let Some(rms) = &report.rms {
@@ -98,7 +111,7 @@ pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
 }
 
 /// Write frf.csv, rms.csv (with a road), columns.csv and the figures into `dir`.
-pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
+pub(crate) fn write(r: &FrfReport, dir: &std::path::Path, third_octave: bool) -> Result<(), Error> {
     let columns = r.columns();
     let header: Vec<&str> = columns.iter().map(String::as_str).collect();
     let rows = r.rows();
@@ -133,11 +146,32 @@ pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
             ),
         );
         docs.add("rms.csv", "unit", "-", "the unit of rms");
+        if third_octave && let Some(p) = &r.psd {
+            let columns: Vec<Vec<f64>> = (0..r.outputs.len())
+                .map(|i| p.iter().map(|row| row[i]).collect())
+                .collect();
+            let signals: Vec<super::bands::Signal> = r
+                .outputs
+                .iter()
+                .zip(&columns)
+                .map(|(o, psd)| super::bands::Signal {
+                    name: &o.name,
+                    unit: &o.unit,
+                    psd,
+                })
+                .collect();
+            let what = format!("{} on ISO 8608 class {class:?} at {speed} m/s", r.model);
+            super::bands::write(dir, &r.freqs, &signals, &what, &mut docs, "third_octave")?;
+        }
     }
     docs.write(dir)?;
     for (i, o) in r.outputs.iter().enumerate() {
         let bode = Bode {
-            title: format!("{}: {} per metre of road height", r.model, o.name),
+            title: format!(
+                "{}: {} per metre of road height",
+                r.model,
+                jounce::plot::readable(&o.name)
+            ),
             subtitle: format!("{}; {}", r.regime, r.input),
             mag_label: format!("|{}| [{}]", o.name, per_metre(&o.unit)),
             magnitude: rows.iter().map(|row| (row[0], row[1 + 2 * i])).collect(),
@@ -155,6 +189,31 @@ pub(crate) fn write(r: &FrfReport, dir: &std::path::Path) -> Result<(), Error> {
             })
             .collect();
         render_bode(&bode, &dir.join(format!("bode_{stem}")))?;
+        if let (Some(p), Some((class, speed))) = (&r.psd, r.road) {
+            let unit = format!("({})^2/Hz", o.unit);
+            let rms = r.rms.as_ref().map_or(f64::NAN, |v| v[i]);
+            let chart = Chart {
+                title: format!(
+                    "PSD of {}: {} on ISO 8608 class {class:?} at {speed} m/s",
+                    jounce::plot::readable(&o.name),
+                    r.model
+                ),
+                log_log: true,
+                x_label: "frequency [Hz]".into(),
+                y_label: format!("PSD [{unit}]"),
+                series: vec![Series::line(
+                    format!(
+                        "{} (r.m.s. {rms:.4e} {})",
+                        jounce::plot::legend(&o.name, &unit),
+                        o.unit
+                    ),
+                    r.freqs.iter().zip(p).map(|(f, row)| (*f, row[i])).collect(),
+                    colors::LINEAR,
+                )],
+                ..Chart::default()
+            };
+            render(&chart, &dir.join(format!("psd_{stem}")))?;
+        }
     }
     Ok(())
 }

@@ -17,6 +17,7 @@ macro_rules! say_raw {
     }};
 }
 
+mod bands;
 mod compare;
 mod frf;
 mod modes;
@@ -433,7 +434,7 @@ fn sweep_figure(plan: &SweepPlan, rows: &[Vec<f64>], dir: &std::path::Path) -> R
                 .map(|r| (r[0], r[k])),
         );
         let color = palette[series.len() % palette.len()];
-        series.push(Series::line(format!("{q} [m]"), points, color));
+        series.push(Series::line(jounce::plot::legend(q, "m"), points, color));
     }
     if !unstable.is_empty() {
         series.push(
@@ -979,7 +980,7 @@ where
             .map(|&i| {
                 (
                     i,
-                    format!("{} [{}]", names[i], units[i]),
+                    jounce::plot::legend(&names[i], &units[i]),
                     Envelope::over(a.t_end, 2000),
                 )
             })

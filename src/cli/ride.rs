@@ -106,9 +106,16 @@ pub struct RideArgs {
     right_seed: Option<u64>,
     /// Columns of history.csv to draw, each in its own figure plot_<name>.png/svg with the
     /// time a stop is engaged or a wheel is in the air shaded: names (front_tyre.force,
-    /// road.front, body.acc.wk), `forces` (every element force) or `road` (every track).
+    /// road.front, body.acc.wk, front_damper.travel, front_damper.velocity), `forces` (every
+    /// element force), `travel` (every element's travel), `velocity` (every element's
+    /// extension rate) or `road` (every track).
     #[arg(long, value_name = "NAME[,NAME...]", value_delimiter = ',')]
     plot: Vec<String>,
+    /// Also write the one-third-octave view of the PSDs: third_octave.csv (each band's
+    /// nominal, centre and edge frequencies, then every signal's r.m.s. in it) and
+    /// third_octave.png/svg.
+    #[arg(long)]
+    third_octave: bool,
     #[command(flatten)]
     method: MethodArgs,
     #[command(flatten)]
@@ -220,15 +227,16 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         &names,
         (&what, acc.finish(), weighted.finish()),
         &bands,
+        a.third_octave,
     )?;
     for (env, &c) in chosen.into_iter().zip(&picked) {
         let (name, unit) = &names[c];
         let chart = Chart {
-            title: format!("{name}: {what}"),
+            title: format!("{}: {what}", jounce::plot::readable(name)),
             x_label: "time [s]".into(),
-            y_label: format!("{name} [{unit}]"),
+            y_label: jounce::plot::legend(name, unit),
             series: vec![Series::line(
-                format!("{name} [{unit}]"),
+                jounce::plot::legend(name, unit),
                 env.finish(),
                 colors::LINEAR,
             )],
@@ -273,6 +281,7 @@ fn write_outputs(
     names: &[(String, &'static str)],
     (what, acc, weighted): (&str, Points, Points),
     bands: &[(f64, f64)],
+    third_octave: bool,
 ) -> Result<(), Error> {
     let mut m = CsvStream::create(
         &dir.join("metrics.csv"),
@@ -324,6 +333,25 @@ fn write_outputs(
     docs.add(mc, "value", "(unit column)", "its value");
     docs.add(mc, "unit", "-", "the unit of the value");
     docs.add(mc, "description", "-", "what the metric is");
+    match &report.psd {
+        Some((f, p)) if third_octave => {
+            let signals: Vec<super::bands::Signal> = report
+                .psd_signals
+                .iter()
+                .zip(p)
+                .map(|((name, _), psd)| super::bands::Signal {
+                    name,
+                    unit: "m/s^2",
+                    psd,
+                })
+                .collect();
+            super::bands::write(dir, f, &signals, what, &mut docs, "third_octave")?;
+        }
+        None if third_octave => eprintln!(
+            "warning: no one-third-octave view (--third-octave): the record is shorter than one Welch segment"
+        ),
+        _ => {}
+    }
     docs.write(dir)?;
     if let Some((f, p)) = &report.psd {
         let mut header = vec!["freq_hz"];
@@ -362,9 +390,13 @@ fn write_outputs(
             x_label: "frequency [Hz]".into(),
             y_label: "PSD [(m/s^2)^2/Hz]".into(),
             series: vec![
-                Series::line(report.psd_signals[0].0.clone(), pick(&p[0]), colors::LINEAR),
                 Series::line(
-                    report.psd_signals[1].0.clone(),
+                    jounce::plot::readable(&report.psd_signals[0].0),
+                    pick(&p[0]),
+                    colors::LINEAR,
+                ),
+                Series::line(
+                    jounce::plot::readable(&report.psd_signals[1].0),
                     pick(&p[1]),
                     colors::NONLINEAR,
                 ),
@@ -378,9 +410,13 @@ fn write_outputs(
         x_label: "time [s]".into(),
         y_label: "acceleration [m/s^2]".into(),
         series: vec![
-            Series::line(format!("{} (unweighted)", names[1].0), acc, colors::LINEAR),
             Series::line(
-                format!("{} (ISO 2631-1 Wk)", names[2].0),
+                format!("{}, unweighted", jounce::plot::readable(&names[1].0)),
+                acc,
+                colors::LINEAR,
+            ),
+            Series::line(
+                format!("{} (ISO 2631-1)", jounce::plot::readable(&names[2].0)),
                 weighted,
                 colors::NONLINEAR,
             ),
@@ -413,6 +449,10 @@ fn history_meaning(name: &str) -> String {
         format!("road height under track {track}")
     } else if let Some(e) = name.strip_suffix(".force") {
         format!("force of element {e}")
+    } else if let Some(e) = name.strip_suffix(".travel") {
+        format!("travel of element {e} (extension from static)")
+    } else if let Some(e) = name.strip_suffix(".velocity") {
+        format!("extension rate of element {e}")
     } else if let Some(p) = name.strip_suffix(".acc") {
         format!("vertical acceleration of {p}, unweighted")
     } else if let Some((p, w)) = name.rsplit_once(".acc.") {
@@ -446,6 +486,9 @@ fn plotted(asked: &[String], names: &[(String, &'static str)]) -> Result<Vec<usi
             "forces" => (0..names.len())
                 .filter(|&i| names[i].0.ends_with(".force"))
                 .collect(),
+            "travel" | "velocity" => (0..names.len())
+                .filter(|&i| names[i].0.ends_with(&format!(".{a}")))
+                .collect(),
             "road" => (0..names.len())
                 .filter(|&i| names[i].0.starts_with("road."))
                 .collect(),
@@ -456,7 +499,7 @@ fn plotted(asked: &[String], names: &[(String, &'static str)]) -> Result<Vec<usi
             return Err(Error::InvalidModel {
                 field: format!("--plot {}", jounce::error::clip(a)),
                 why: format!(
-                    "no such column of history.csv (known: {}; or forces, road)",
+                    "no such column of history.csv (known: {}; or forces, travel, velocity, road)",
                     known.join(", ")
                 ),
             });

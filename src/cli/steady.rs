@@ -221,7 +221,7 @@ fn figures(dir: &Path, r: &SteadyReport) -> Result<(), Error> {
             .map(|(t, row)| (*t, row[j]))
             .collect();
         let color = colors::CYCLE[series.len() % colors::CYCLE.len()];
-        let s = Series::line(format!("{name} [m]"), pts, color);
+        let s = Series::line(jounce::plot::legend(name, "m"), pts, color);
         series.push(if name.starts_with("road.") {
             s.dashed()
         } else {
@@ -262,7 +262,11 @@ fn figures(dir: &Path, r: &SteadyReport) -> Result<(), Error> {
                 if let Some(&p0) = pts.first() {
                     pts.push(p0);
                 }
-                Series::line(d.clone(), pts, colors::CYCLE[k % colors::CYCLE.len()])
+                Series::line(
+                    jounce::plot::readable(d),
+                    pts,
+                    colors::CYCLE[k % colors::CYCLE.len()],
+                )
             })
             .collect();
         render(

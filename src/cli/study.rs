@@ -30,6 +30,11 @@ pub struct StudyArgs {
         allow_hyphen_values = true
     )]
     seeds: String,
+    /// Seeds of the right-hand tracks (tracks whose name contains `right`), one per seed and
+    /// paired with --seeds in order (S, S1..S2 or S1,S2,...): each ride as `ride --seed S
+    /// --right-seed R`. By default every track runs in the same path.
+    #[arg(long, value_name = "SEEDS", allow_hyphen_values = true)]
+    right_seeds: Option<String>,
     /// A grid axis: a model field by name or index path and its values, FROM:TO:N (N values,
     /// both ends included) or V1,V2,... (e.g. damper.slopes[0]=800:2400:5,
     /// body.mass=250,300); repeat for more axes (every combination runs).
@@ -63,8 +68,12 @@ pub(super) fn run(a: &StudyArgs) -> Result<(), Error> {
         &request,
         axes,
         parse_speeds(&a.speed)?,
-        parse_seeds(&a.seeds)?,
+        parse_seeds(&a.seeds, "seeds")?,
     )?;
+    let study = match &a.right_seeds {
+        Some(r) => study.with_right_seeds(&model, parse_seeds(r, "right_seeds")?)?,
+        None => study,
+    };
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
     if let Some(sh) = shard {
         sh.check(study.len())?;

@@ -150,6 +150,40 @@ pub struct Chart {
     pub log_log: bool,
 }
 
+/// A column name as a reader says it: `front_damper.travel` is "front damper travel",
+/// `road.rear` "road under rear", `body.front.acc.wk` "body front acceleration, weighted wk",
+/// `body.z` "body displacement"; a name of no known form is kept, underscores as spaces.
+pub fn readable(name: &str) -> String {
+    let words = |s: &str| s.replace(['_', '.'], " ");
+    if let Some(track) = name.strip_prefix("road.") {
+        return format!("road under {}", words(track));
+    }
+    if let Some((point, w)) = name.rsplit_once(".acc.") {
+        return format!("{} acceleration, weighted {w}", words(point));
+    }
+    let suffixes = [
+        (".acc", "acceleration"),
+        (".force", "force"),
+        (".travel", "travel"),
+        (".velocity", "extension rate"),
+        (".vz", "vertical velocity"),
+        (".z", "displacement"),
+        (".pitch_rate", "pitch rate"),
+        (".roll_rate", "roll rate"),
+    ];
+    for (suffix, what) in suffixes {
+        if let Some(who) = name.strip_suffix(suffix) {
+            return format!("{} {what}", words(who));
+        }
+    }
+    words(name)
+}
+
+/// A legend entry: [`readable`] name and unit, `front damper travel [m]`.
+pub fn legend(name: &str, unit: &str) -> String {
+    format!("{} [{unit}]", readable(name))
+}
+
 /// Colours used across the figures.
 pub mod colors {
     use plotters::style::RGBColor;
@@ -511,6 +545,25 @@ pub fn render_bode(bode: &Bode, stem: &Path) -> Result<[PathBuf; 2]> {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn names_read_as_words() {
+        for (name, said) in [
+            ("front_damper.travel", "front damper travel"),
+            ("front_damper.velocity", "front damper extension rate"),
+            ("tyre.force", "tyre force"),
+            ("road.rear_left", "road under rear left"),
+            ("body.front.acc.wk", "body front acceleration, weighted wk"),
+            ("body.acc", "body acceleration"),
+            ("body.z", "body displacement"),
+            ("body.pitch", "body pitch"),
+            ("wheel.vz", "wheel vertical velocity"),
+            ("t", "t"),
+        ] {
+            assert_eq!(super::readable(name), said);
+        }
+        assert_eq!(super::legend("tyre.force", "N"), "tyre force [N]");
+    }
+
     use super::Envelope;
 
     /// A run by time holds at most two points however many come in it, and keeps every

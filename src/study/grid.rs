@@ -113,10 +113,10 @@ impl Axis {
 }
 
 /// Seeds as typed: `S` (one), `S1..S2` (every seed from `S1` to `S2`, both included) or
-/// `S1,S2,...`.
-pub fn parse_seeds(s: &str) -> Result<Vec<u64>> {
+/// `S1,S2,...`; errors name the option `name` (`seeds`, `right_seeds`).
+pub fn parse_seeds(s: &str, name: &'static str) -> Result<Vec<u64>> {
     let bad = |why: &'static str| Error::InvalidOption {
-        name: "seeds",
+        name,
         value: clip(s),
         why,
     };
@@ -185,6 +185,10 @@ pub struct RideStudy {
     pub speeds: Vec<f64>,
     /// The seeds of the random road.
     pub seeds: Vec<u64>,
+    /// The seeds of the right-hand tracks (tracks whose name contains `right`), one per
+    /// seed and paired with it in order; `None`: every track runs in the seed's path.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub right_seeds: Option<Vec<u64>>,
 }
 
 /// Rows of a study ([`RideStudy::rows`]) with the metrics they hold.
@@ -254,7 +258,7 @@ impl RideStudy {
             return Err(Error::InvalidOption {
                 name: "right_seed",
                 value: format!("{:?}", ride.right_seed),
-                why: "a study runs every track in the same random path (a second seed per seed is not supported)",
+                why: "a study takes one right-hand seed per seed: give {right_seeds}",
             });
         }
         let study = RideStudy {
@@ -263,7 +267,52 @@ impl RideStudy {
             axes,
             speeds,
             seeds,
+            right_seeds: None,
         };
+        study.checked(model)
+    }
+
+    /// The study with the right-hand tracks in paths of their own: `right_seeds[k]` is the
+    /// seed of the tracks whose name contains `right` in the ride of `seeds[k]` (as `ride
+    /// --right-seed`). As many as the seeds; a random road and a right-hand track needed.
+    pub fn with_right_seeds(self, model: &Model, right_seeds: Vec<u64>) -> Result<RideStudy> {
+        if right_seeds.len() != self.seeds.len() {
+            return Err(Error::InvalidOption {
+                name: "right_seeds",
+                value: format!(
+                    "{} right-hand seed(s) for {} seed(s)",
+                    right_seeds.len(),
+                    self.seeds.len()
+                ),
+                why: "give one right-hand seed per seed (paired in order)",
+            });
+        }
+        let bad = |why| Error::InvalidOption {
+            name: "right_seeds",
+            value: clip(&format!("{right_seeds:?}")),
+            why,
+        };
+        if !self.ride.road.starts_with("iso8608:") {
+            return Err(bad(
+                "right-hand seeds apply to a random road (iso8608:CLASS) only",
+            ));
+        }
+        if !self.spec.tracks.iter().any(|t| t.name.contains("right")) {
+            return Err(bad(
+                "the model has no track whose name contains `right` (they would change nothing)",
+            ));
+        }
+        RideStudy {
+            right_seeds: Some(right_seeds),
+            ..self
+        }
+        .checked(model)
+    }
+
+    /// `self` once its size, budget and every point's model are checked.
+    fn checked(self, model: &Model) -> Result<RideStudy> {
+        let study = self;
+        let ride = &study.ride;
         let points = study
             .axes
             .iter()
@@ -283,7 +332,7 @@ impl RideStudy {
         // spacing), and its share of the budget of output rows.
         let mut samples = 0.0;
         for &v in &study.speeds {
-            let setup = prepare(model, &study.request(v, study.seeds[0]))?;
+            let setup = prepare(model, &study.request(v, 0))?;
             samples += setup.t_end / ride.dt;
         }
         let per_speed = (study.len() / study.speeds.len()) as f64 * study.seeds.len() as f64;
@@ -336,11 +385,12 @@ impl RideStudy {
         Ok(spec)
     }
 
-    /// The ride of one speed and seed.
-    fn request(&self, speed: f64, seed: u64) -> RideRequest {
+    /// The ride of one speed and the `k`-th seed (with its right-hand seed).
+    fn request(&self, speed: f64, k: usize) -> RideRequest {
         RideRequest {
             speed,
-            seed,
+            seed: self.seeds[k],
+            right_seed: self.right_seeds.as_ref().map(|r| r[k]),
             ..self.ride.clone()
         }
     }
@@ -364,9 +414,9 @@ impl RideStudy {
             });
         }
         let seeds = self.seeds.len();
-        let runs: Vec<(usize, u64)> = range
+        let runs: Vec<(usize, usize)> = range
             .clone()
-            .flat_map(|i| self.seeds.iter().map(move |&s| (i, s)))
+            .flat_map(|i| (0..seeds).map(move |k| (i, k)))
             .collect();
         let at = |i: usize, e: Error| match e {
             Error::Cancelled => e,
@@ -390,25 +440,22 @@ impl RideStudy {
         let reports = runs
             .par_iter()
             .enumerate()
-            .map(
-                |(r, &(i, seed))| -> Result<(Vec<f64>, u64, Option<Named>)> {
-                    let (_, speed) = self.point(i);
-                    let model = Model::from(self.point_spec(i).map_err(|e| at(i, e))?);
-                    let setup =
-                        prepare(&model, &self.request(speed, seed)).map_err(|e| at(i, e))?;
-                    let report = setup.run(None).map_err(|e| at(i, e))?;
-                    progress();
-                    let named = (r == 0).then(|| {
-                        report
-                            .metrics
-                            .iter()
-                            .map(|m| (m.name.clone(), m.unit, m.description.clone()))
-                            .collect()
-                    });
-                    let values = report.metrics.iter().map(|m| m.value).collect();
-                    Ok((values, names_hash(&report.metrics), named))
-                },
-            )
+            .map(|(r, &(i, k))| -> Result<(Vec<f64>, u64, Option<Named>)> {
+                let (_, speed) = self.point(i);
+                let model = Model::from(self.point_spec(i).map_err(|e| at(i, e))?);
+                let setup = prepare(&model, &self.request(speed, k)).map_err(|e| at(i, e))?;
+                let report = setup.run(None).map_err(|e| at(i, e))?;
+                progress();
+                let named = (r == 0).then(|| {
+                    report
+                        .metrics
+                        .iter()
+                        .map(|m| (m.name.clone(), m.unit, m.description.clone()))
+                        .collect()
+                });
+                let values = report.metrics.iter().map(|m| m.value).collect();
+                Ok((values, names_hash(&report.metrics), named))
+            })
             .collect::<Result<Vec<_>>>()?;
         let Some((_, hash0, Some(metrics))) = reports.first().cloned() else {
             return Ok(StudyRows {
@@ -532,10 +579,18 @@ impl RideStudy {
             why: clip(&e.to_string()),
         })?;
         crate::model::vehicle::file::check(&s.spec)?;
-        if s.speeds.is_empty() || s.seeds.is_empty() || s.len() * s.seeds.len() > MAX_RUNS {
+        if s.speeds.is_empty()
+            || s.seeds.is_empty()
+            || s.len() * s.seeds.len() > MAX_RUNS
+            || s.right_seeds
+                .as_ref()
+                .is_some_and(|r| r.len() != s.seeds.len())
+        {
             return Err(Error::InvalidModel {
                 field: "study".into(),
-                why: "no speed, no seed, or more than 100000 rides".into(),
+                why:
+                    "no speed, no seed, more than 100000 rides, or not one right-hand seed per seed"
+                        .into(),
             });
         }
         Ok(s)
@@ -603,11 +658,11 @@ mod tests {
             let e = Axis::parse(bad).unwrap_err().to_string();
             assert!(e.contains("grid"), "{bad}: {e}");
         }
-        assert_eq!(parse_seeds("3..6").unwrap(), [3, 4, 5, 6]);
-        assert_eq!(parse_seeds("7").unwrap(), [7]);
-        assert_eq!(parse_seeds("9,2").unwrap(), [9, 2]);
+        assert_eq!(parse_seeds("3..6", "seeds").unwrap(), [3, 4, 5, 6]);
+        assert_eq!(parse_seeds("7", "seeds").unwrap(), [7]);
+        assert_eq!(parse_seeds("9,2", "seeds").unwrap(), [9, 2]);
         for bad in ["6..3", "-1", "1,1", "0..20000", "x"] {
-            assert!(parse_seeds(bad).is_err(), "{bad}");
+            assert!(parse_seeds(bad, "seeds").is_err(), "{bad}");
         }
         assert_eq!(parse_speeds("10, 20").unwrap(), [10.0, 20.0]);
         assert!(parse_speeds("10,x").is_err());
@@ -630,6 +685,7 @@ mod tests {
             ],
             speeds: vec![5.0, 6.0],
             seeds: vec![1],
+            right_seeds: None,
         };
         assert_eq!(s.len(), 12);
         assert_eq!(s.point(0), (vec![1.0, 10.0], 5.0));

@@ -1032,9 +1032,9 @@ fn sweep_runs_on_any_model_and_any_parameter() {
 
 #[test]
 fn ride_writes_metrics_spectra_and_histories() {
-    let half_car_c = |seed: u64, out: &str| {
+    let half_car_c_with = |seed: u64, out: &str, extra: &[&str]| {
         let seed = seed.to_string();
-        jounce(&[
+        let mut args = vec![
             "ride",
             "--preset",
             "half-car",
@@ -1048,8 +1048,11 @@ fn ride_writes_metrics_spectra_and_histories() {
             &seed,
             "--out",
             out,
-        ])
+        ];
+        args.extend(extra);
+        jounce(&args)
     };
+    let half_car_c = |seed: u64, out: &str| half_car_c_with(seed, out, &[]);
     let dir = scratch("ride");
     let d = dir.to_str().unwrap();
     let o = half_car_c(3, d);
@@ -1080,9 +1083,55 @@ fn ride_writes_metrics_spectra_and_histories() {
     assert!(hist.starts_with("t,body.acc,body.acc.wk,"));
     assert_eq!(hist.lines().count(), 1 + 10_001);
     // The same seed gives the same road and the same numbers; another seed does not.
+    // (the one-third-octave view asked for changes no number)
     let dir2 = scratch("ride2");
-    let o2 = half_car_c(3, dir2.to_str().unwrap());
+    let o2 = half_car_c_with(3, dir2.to_str().unwrap(), &["--third-octave"]);
     assert_eq!(stdout(&o), stdout(&o2));
+    // Each band's r.m.s. is the square root of the Welch PSD's integral over the band (the
+    // PSD straight between the rows of psd.csv), integrated here on its own.
+    let (ph, psd) = cells(&dir2.join("psd.csv"));
+    let psd: Vec<Vec<f64>> = psd
+        .iter()
+        .map(|r| r.iter().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (bh, bands) = cells(&dir2.join("third_octave.csv"));
+    assert_eq!(
+        bh[..4],
+        ["band_hz", "f_centre_hz", "f_lower_hz", "f_upper_hz"]
+    );
+    assert_eq!(
+        bh[4..],
+        [format!("{}.rms", ph[1]), format!("{}.rms", ph[2])]
+    );
+    let mut total = 0.0;
+    for b in &bands {
+        let v: Vec<f64> = b.iter().map(|x| x.parse().unwrap()).collect();
+        for col in [1, 2] {
+            let mut ms = 0.0;
+            for w in psd.windows(2) {
+                let (f0, f1) = (w[0][0], w[1][0]);
+                let (lo, hi) = (f0.max(v[2]), f1.min(v[3]));
+                if hi > lo {
+                    let p = |f: f64| w[0][col] + (w[1][col] - w[0][col]) * (f - f0) / (f1 - f0);
+                    ms += 0.5 * (p(lo) + p(hi)) * (hi - lo);
+                }
+            }
+            assert!((v[3 + col] - ms.sqrt()).abs() <= 1e-12 * ms.sqrt(), "{b:?}");
+            if col == 1 {
+                total += ms;
+            }
+        }
+    }
+    // 0.5 Hz and up hold nearly all of a car's acceleration on a class C road at 20 m/s.
+    assert!(bands.len() > 20, "{}", bands.len());
+    let var: f64 = psd
+        .windows(2)
+        .map(|w| 0.5 * (w[0][1] + w[1][1]) * (w[1][0] - w[0][0]))
+        .sum();
+    assert!(
+        total <= var * (1.0 + 1e-12) && total > 0.8 * var,
+        "{total} {var}"
+    );
     let dir3 = scratch("ride3");
     let o3 = half_car_c(4, dir3.to_str().unwrap());
     assert_ne!(stdout(&o), stdout(&o3));
@@ -1546,6 +1595,7 @@ fn frf_writes_the_documented_table_and_a_bode_figure_per_output() {
         "50",
         "--road",
         "iso8608:C",
+        "--third-octave",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -1622,7 +1672,70 @@ fn frf_writes_the_documented_table_and_a_bode_figure_per_output() {
         assert!(svg.contains("per metre of road height"), "{stem}.svg title");
         assert!(svg.contains("phase [deg]"), "{stem}.svg axis");
     }
+    // The one-third-octave view: the whole bands inside 0.5..25 Hz (IEC 61260-1 base ten,
+    // ISO 266 nominal centres), each output's r.m.s. the square root of its PSD's integral
+    // over the band, the PSD taken straight between the rows of frf.csv.
+    let (bh, bands) = cells(&out.join("third_octave.csv"));
+    assert_eq!(
+        bh,
+        [
+            "band_hz",
+            "f_centre_hz",
+            "f_lower_hz",
+            "f_upper_hz",
+            "body.z.acc.rms",
+            "front_damper.travel.rms",
+            "rear_tyre.force.rms"
+        ]
+    );
+    let nominal: Vec<f64> = bands.iter().map(|b| b[0].parse().unwrap()).collect();
+    assert_eq!(
+        nominal,
+        [
+            0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0
+        ]
+    );
+    let integral = |col: usize, a: f64, b: f64| -> f64 {
+        let mut sum = 0.0;
+        for w in rows.windows(2) {
+            let (f0, f1, p0, p1) = (w[0][0], w[1][0], w[0][col], w[1][col]);
+            let (lo, hi) = (f0.max(a), f1.min(b));
+            if hi > lo {
+                let p = |f: f64| p0 + (p1 - p0) * (f - f0) / (f1 - f0);
+                sum += 0.5 * (p(lo) + p(hi)) * (hi - lo);
+            }
+        }
+        sum
+    };
+    for (k, b) in bands.iter().enumerate() {
+        let v: Vec<f64> = b.iter().map(|x| x.parse().unwrap()).collect();
+        let n = -32.0 + k as f64;
+        assert!((v[1] - 1000.0 * 10f64.powf(n / 10.0)).abs() < 1e-12 * v[1]);
+        assert!((v[2] * 10f64.powf(0.05) - v[1]).abs() < 1e-12 * v[1]);
+        assert!((v[3] / 10f64.powf(0.05) - v[1]).abs() < 1e-12 * v[1]);
+        for o in 0..3 {
+            let want = integral(7 + o, v[2], v[3]).sqrt();
+            assert!(
+                (v[4 + o] - want).abs() <= 1e-12 * want,
+                "band {k} output {o}"
+            );
+        }
+    }
+    let docs = std::fs::read_to_string(out.join("columns.csv")).unwrap();
+    assert_eq!(docs.matches("\nthird_octave.csv,").count(), 7, "{docs}");
+    let svg = std::fs::read_to_string(out.join("third_octave.svg")).unwrap();
+    assert!(svg.contains("One-third-octave band r.m.s.: half-car on ISO 8608 class C"));
+    assert!(svg.contains("front damper travel [m]"), "legend");
+    let svg = std::fs::read_to_string(out.join("psd_body_z_acc.svg")).unwrap();
+    assert!(
+        svg.contains("PSD of body z acceleration: half-car on ISO 8608 class C"),
+        "psd title"
+    );
     for (args, flag) in [
+        (
+            vec!["--outputs", "body.z", "--third-octave"],
+            "--third-octave",
+        ),
         (vec!["--outputs", "nope"], "--outputs"),
         (
             vec!["--outputs", "body.z", "--regime", "equivalent"],
@@ -1698,7 +1811,7 @@ fn figures_say_what_ran() {
         "quarter-car-stops: steady-state amplitude over frequency, road amplitude 0.02 m"
     ));
     assert!(svg.contains("unstable orbit (not reached)"));
-    assert!(svg.contains("wheel.z [m]"));
+    assert!(svg.contains("wheel displacement [m]"));
     assert!(std::fs::metadata(sweep.join("sweep.png")).unwrap().len() > 10_000);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -1841,6 +1954,101 @@ fn a_study_row_is_the_plain_rides_of_the_model_with_the_values_written_in() {
         assert!(svg.contains(want), "{want}");
     }
     assert!(std::fs::metadata(out.join("carpet.png")).unwrap().len() > 10_000);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_study_with_right_hand_seeds_is_the_plain_rides_with_right_seed() {
+    // The full car's right-hand tracks in paths of their own: study row = the mean and the
+    // sample standard deviation of `ride --seed S --right-seed R` over the pairs, bit for bit.
+    let dir = scratch("study-right");
+    let out = dir.join("study");
+    let base = [
+        "--preset",
+        "full-car",
+        "--road",
+        "iso8608:C",
+        "--length",
+        "60",
+        "--speed",
+        "20",
+    ];
+    let mut args = vec!["study"];
+    args.extend(base);
+    args.extend(["--seeds", "4,5", "--right-seeds", "9..10", "--out"]);
+    args.push(out.to_str().unwrap());
+    let o = jounce(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (header, rows) = cells(&out.join("study.csv"));
+    assert_eq!(rows.len(), 1);
+    let mut per_seed: Vec<Vec<f64>> = Vec::new();
+    for (seed, right) in [("4", "9"), ("5", "10")] {
+        let ride = dir.join(format!("ride{seed}"));
+        let mut args = vec!["ride"];
+        args.extend(base);
+        args.extend(["--seed", seed, "--right-seed", right, "--out"]);
+        args.push(ride.to_str().unwrap());
+        let o = jounce(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let (_, m) = cells(&ride.join("metrics.csv"));
+        per_seed.push(m.iter().map(|r| r[1].parse::<f64>().unwrap()).collect());
+    }
+    assert_eq!(header.len(), 1 + 2 * per_seed[0].len());
+    for k in 0..per_seed[0].len() {
+        let (a, b) = (per_seed[0][k], per_seed[1][k]);
+        let mean = (a + b) / 2.0;
+        let std = ((a - mean) * (a - mean) + (b - mean) * (b - mean)).sqrt();
+        let got: f64 = rows[0][1 + 2 * k].parse().unwrap();
+        let got_std: f64 = rows[0][2 + 2 * k].parse().unwrap();
+        assert_eq!(got.to_bits(), mean.to_bits(), "{}", header[1 + 2 * k]);
+        assert_eq!(got_std.to_bits(), std.to_bits(), "{}", header[2 + 2 * k]);
+    }
+    // The right-hand paths change the roll response: the same seeds in one path differ.
+    let same = dir.join("same");
+    let mut args = vec!["study"];
+    args.extend(base);
+    args.extend(["--seeds", "4,5", "--out"]);
+    args.push(same.to_str().unwrap());
+    assert!(jounce(&args).status.success());
+    let (h2, r2) = cells(&same.join("study.csv"));
+    assert_eq!(h2, header);
+    assert_ne!(r2[0], rows[0]);
+    // One right-hand seed per seed, a random road and a right-hand track, said of the flag.
+    for (preset, road, left, seeds, want) in [
+        ("full-car", "iso8608:C", "4,5", "9", "`--right-seeds`"),
+        ("full-car", "bump:0.05:0.5", "4", "9", "random road"),
+        (
+            "half-car",
+            "iso8608:C",
+            "4,5",
+            "9,10",
+            "no track whose name contains `right`",
+        ),
+        ("full-car", "iso8608:C", "4,5", "9,9", "given twice"),
+    ] {
+        let bad = dir.join("bad");
+        let o = jounce(&[
+            "study",
+            "--preset",
+            preset,
+            "--road",
+            road,
+            "--length",
+            "60",
+            "--speed",
+            "20",
+            "--seeds",
+            left,
+            "--right-seeds",
+            seeds,
+            "--out",
+            bad.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{seeds}");
+        let e = stderr(&o);
+        assert!(e.contains("--right-seeds") && e.contains(want), "{e}");
+        assert!(!bad.exists());
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -2179,7 +2387,7 @@ fn steady_writes_one_period_the_damper_loops_and_their_figures() {
     for want in [
         "One period of the steady state: quarter-car-stops at 10 Hz, road amplitude 0.04 m (an unstable orbit)",
         "a stop engaged or a wheel in the air",
-        "wheel.z [m]",
+        "wheel displacement [m]",
     ] {
         assert!(svg.contains(want), "{want}");
     }
@@ -2215,8 +2423,8 @@ fn simulate_draws_the_displacements_with_the_regimes_shaded() {
     let svg = std::fs::read_to_string(out.join("trajectory.svg")).unwrap();
     for want in [
         "quarter-car-stops at 10 Hz, road amplitude 0.04 m: from rest to t = 2 s",
-        "body.z [m]",
-        "wheel.z [m]",
+        "body displacement [m]",
+        "wheel displacement [m]",
         // the wheel leaves the road at 10 Hz and 4 cm (the events say so)
         "a stop engaged or a wheel in the air",
     ] {
@@ -2261,7 +2469,7 @@ fn ride_plots_the_columns_asked_for_with_lift_off_shaded() {
         "--length",
         "30",
         "--plot",
-        "tyre.force,road",
+        "tyre.force,road,travel",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -2270,15 +2478,56 @@ fn ride_plots_the_columns_asked_for_with_lift_off_shaded() {
     let (h, rows) = cells(&out.join("history.csv"));
     let c = h.iter().position(|n| n == "tyre.force").unwrap();
     assert!(rows.iter().any(|r| r[c].parse::<f64>().unwrap() == 0.0));
+    // The travel and velocity columns against the elements' laws as the preset states them:
+    // spring 22 kN/m and tyre 190 kN/m about their static loads (the tyre carrying nothing
+    // exactly when its law would pull), the damper's four slopes 600/1800/4500/1500 N s/m
+    // with breakpoints -0.1, 0, 0.15 m/s.
+    let col = |n: &str| {
+        h.iter()
+            .position(|x| x == n)
+            .unwrap_or_else(|| panic!("{n}"))
+    };
+    let at = |r: &Vec<String>, n: &str| r[col(n)].parse::<f64>().unwrap();
+    let (f_spring0, f_tyre0) = (at(&rows[0], "spring.force"), at(&rows[0], "tyre.force"));
+    assert_eq!(at(&rows[0], "spring.travel"), 0.0);
+    assert_eq!(at(&rows[0], "damper.velocity"), 0.0);
+    let damper = |v: f64| -> f64 {
+        if v < -0.1 {
+            -180.0 + 600.0 * (v + 0.1)
+        } else if v < 0.0 {
+            1800.0 * v
+        } else if v < 0.15 {
+            4500.0 * v
+        } else {
+            675.0 + 1500.0 * (v - 0.15)
+        }
+    };
+    let (mut lifted, mut fast) = (0, 0);
+    for r in &rows {
+        let spring = f_spring0 + 22e3 * at(r, "spring.travel");
+        assert!((at(r, "spring.force") - spring).abs() <= 1e-9 * f_spring0.abs());
+        let tyre = f_tyre0 + 190e3 * at(r, "tyre.travel");
+        if at(r, "tyre.force") == 0.0 {
+            assert!(tyre * f_tyre0 <= 0.0, "lifted off under load: {tyre}");
+            lifted += 1;
+        } else {
+            assert!((at(r, "tyre.force") - tyre).abs() <= 1e-9 * f_tyre0.abs());
+        }
+        let v = at(r, "damper.velocity");
+        assert!((at(r, "damper.force") - damper(v)).abs() <= 1e-9 * (1.0 + damper(v).abs()));
+        fast += usize::from(!(-0.1..0.15).contains(&v));
+    }
+    assert!(lifted > 0 && fast > 0, "lifted {lifted}, fast {fast}");
     for (file, title) in [
         (
             "plot_tyre_force.svg",
-            "tyre.force: quarter-car-stops on bump:0.05:0.5",
+            "tyre force: quarter-car-stops on bump:0.05:0.5",
         ),
         (
             "plot_road_road.svg",
-            "road.road: quarter-car-stops on bump:0.05:0.5",
+            "road under road: quarter-car-stops on bump:0.05:0.5",
         ),
+        ("plot_damper_travel.svg", "damper travel [m]"),
         ("history.svg", "Vertical acceleration: quarter-car-stops"),
     ] {
         let svg = std::fs::read_to_string(out.join(file)).unwrap();
@@ -2307,14 +2556,14 @@ fn ride_plots_the_columns_asked_for_with_lift_off_shaded() {
         "--length",
         "30",
         "--plot",
-        "tyre.travel",
+        "tyre.stroke",
         "--out",
         bad.to_str().unwrap(),
     ]);
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(
-        e.contains("--plot tyre.travel") && e.contains("tyre.force"),
+        e.contains("--plot tyre.stroke") && e.contains("tyre.travel"),
         "{e}"
     );
     assert!(!bad.exists());
