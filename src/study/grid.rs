@@ -18,11 +18,11 @@ use crate::model::vehicle::VehicleSpec;
 use crate::{Error, Result};
 
 use super::Model;
+use super::fields::{field_unit, set_field};
 use super::ride::{RideRequest, prepare};
-use super::sweep::{MANIFEST_FORMAT, Manifest, Shard, field_unit, fingerprint, seal, set_field};
+pub use super::shard::STUDY_FILE;
+use super::shard::{MANIFEST_FORMAT, Manifest, Shard, fingerprint, seal};
 
-/// The file a study writes.
-pub const STUDY_FILE: &str = "study.csv";
 /// Most grid axes of one study.
 pub const MAX_AXES: usize = 8;
 /// Most values on one axis, speeds and seeds each.
@@ -36,7 +36,7 @@ pub const MAX_STUDY_SAMPLES: f64 = 1e9;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Axis {
-    /// The field, as [`set_param`](super::sweep::set_param) takes it (`damper.slopes[2]`, `elements[1].stiffness`,
+    /// The field, as [`set_param`](super::fields::set_param) takes it (`damper.slopes[2]`, `elements[1].stiffness`,
     /// `body.mass`).
     pub path: String,
     /// Its values, in order.
@@ -598,7 +598,7 @@ impl RideStudy {
 }
 
 /// Compute part `shard` of `study` and write it into `dir` as `study.csv` (with the full
-/// header), `columns.csv` and `shard.json`, for [`merge`](super::sweep::merge); returns the
+/// header), `columns.csv` and `shard.json`, for [`merge`](super::shard::merge); returns the
 /// manifest and the part's rows.
 pub fn write_part(
     study: &RideStudy,

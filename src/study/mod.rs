@@ -17,10 +17,12 @@
 //! - [`grid`]: ride studies, the ride metrics over a grid of model fields and speeds,
 //!   averaged over seeds.
 
+pub mod fields;
 pub mod frf;
 pub mod grid;
 pub mod modes;
 pub mod ride;
+pub mod shard;
 pub mod simulate;
 pub mod steady;
 pub mod sweep;

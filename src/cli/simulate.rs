@@ -1,0 +1,308 @@
+//! `jounce simulate`: one run of a model from rest under harmonic road input, streamed into
+//! trajectory.csv and events.csv with its figure.
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+
+use jounce::error::Spelling;
+use jounce::events::Observer;
+use jounce::integrators::Method;
+use jounce::io::SystemCsv;
+use jounce::model::vehicle::HarmonicRoad;
+use jounce::model::{Described, State};
+use jounce::model::{HybridSystem, PiecewiseLinear};
+use jounce::plot::{Chart, Envelope, Series, colors, render};
+use jounce::study::Model;
+use jounce::study::simulate::{SimulateRequest, check_times};
+use jounce::{Error, Event};
+
+use super::out::OutDir;
+use super::{DEFAULT_MAX_ROWS, OutArgs, Outcome, shaded};
+
+/// What `simulate` runs and how much it may write.
+#[derive(Args, Debug, Clone)]
+pub(crate) struct SimulateArgs {
+    /// Excitation frequency [Hz].
+    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
+    freq_hz: f64,
+    /// End time [s].
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    t_end: f64,
+    /// Output interval of trajectory.csv [s] (default: 1/50 of the excitation period).
+    #[arg(long, allow_hyphen_values = true, value_name = "S")]
+    dt: Option<f64>,
+    /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
+    #[arg(long, allow_hyphen_values = true, value_name = "N")]
+    max_steps: Option<usize>,
+    /// Most rows written, trajectory.csv and events.csv together.
+    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
+    max_rows: u64,
+    /// Road amplitude [m] (model files and the presets other than paper; required there).
+    #[arg(long, allow_hyphen_values = true, value_name = "M")]
+    amplitude: Option<f64>,
+}
+
+/// Streams rows to the files, counts them against the cap, shows progress, and keeps what
+/// the figure draws ([`Trace`]).
+struct Streamer<C, T> {
+    csv: C,
+    rows: u64,
+    max_rows: u64,
+    t_end: f64,
+    pb: ProgressBar,
+    trace: T,
+}
+
+impl<C, T> Streamer<C, T> {
+    fn count(&mut self) -> Result<(), Error> {
+        jounce::study::simulate::count_row(&mut self.rows, self.max_rows)
+    }
+}
+
+/// What the trajectory figure draws, gathered as the rows stream: the envelope of each
+/// vertical displacement (per-run minimum and maximum, so no peak is lost) and the spans
+/// where a stop is engaged or a wheel is in the air.
+struct Trace<M, F> {
+    /// State index, legend, envelope.
+    lines: Vec<(usize, String, Envelope)>,
+    /// Shaded spans `[from, to]`.
+    bands: Vec<(f64, f64)>,
+    /// Spans closer than this are joined (a pixel of the figure): their number stays
+    /// bounded however often the regimes switch.
+    gap: f64,
+    /// The last mode seen, whether it is shaded, and since when.
+    last: Option<(M, bool, f64)>,
+    /// Whether a mode is shaded.
+    shaded: F,
+}
+
+impl<M: Copy + PartialEq, F: Fn(M) -> bool> Trace<M, F> {
+    fn push<const N: usize>(&mut self, t: f64, x: &State<N>, mode: M) {
+        for (i, _, env) in &mut self.lines {
+            env.push(t, x[*i]);
+        }
+        match self.last {
+            Some((m, _, _)) if m == mode => {}
+            Some((_, on, since)) => {
+                if on {
+                    match self.bands.last_mut() {
+                        Some(b) if since - b.1 <= self.gap => b.1 = t,
+                        _ => self.bands.push((since, t)),
+                    }
+                }
+                self.last = Some((mode, (self.shaded)(mode), t));
+            }
+            None => self.last = Some((mode, (self.shaded)(mode), t)),
+        }
+    }
+}
+
+impl<M, const N: usize, C, F> Observer<M, N> for Streamer<C, Trace<M, F>>
+where
+    M: Copy + PartialEq,
+    C: Observer<M, N>,
+    F: Fn(M) -> bool,
+{
+    fn sample(&mut self, t: f64, x: &State<N>, mode: M) -> Result<(), Error> {
+        self.count()?;
+        self.csv.sample(t, x, mode)?;
+        self.trace.push(t, x, mode);
+        self.pb.set_position((1000.0 * t / self.t_end) as u64);
+        Ok(())
+    }
+    fn event(&mut self, e: &Event<M, N>) -> Result<(), Error> {
+        self.count()?;
+        self.csv.event(e)
+    }
+    fn span<D: jounce::integrators::DenseOutput<N> + ?Sized>(
+        &mut self,
+        dense: &D,
+        t_a: f64,
+        t_b: f64,
+        mode: M,
+    ) -> Result<(), Error> {
+        self.csv.span(dense, t_a, t_b, mode)
+    }
+}
+
+/// The checked time flags of `simulate`: (t_end, dt).
+fn time_flags(a: &SimulateArgs, method: Method) -> Result<(f64, f64), Error> {
+    check_times(&SimulateRequest {
+        freq_hz: a.freq_hz,
+        t_end: a.t_end,
+        dt: a.dt,
+        max_steps: a.max_steps,
+        max_rows: a.max_rows,
+        amplitude: a.amplitude,
+        method,
+    })
+}
+
+pub(crate) fn simulate(
+    model: &Model,
+    a: &SimulateArgs,
+    method: Method,
+    out: &OutArgs,
+) -> Result<Outcome, Error> {
+    let (t_end, dt) = time_flags(a, method)?;
+    let road = HarmonicRoad {
+        amplitude: model.amplitude(a.amplitude)?,
+        freq_hz: a.freq_hz,
+    };
+    jounce::with_vehicle!(&model.spec, road, |car, N| {
+        let ivp = car.description().ivp_at_rest(t_end);
+        let what = format!(
+            "{} at {} Hz, road amplitude {} m",
+            model.spec.name, road.freq_hz, road.amplitude
+        );
+        run_streamed(&car, &ivp, a, dt, method, out, &what)
+    })
+}
+
+/// Run `sys` from `ivp`, streaming `trajectory.csv` and `events.csv` (documented in
+/// `columns.csv`) into the output folder.
+fn run_streamed<S, const N: usize>(
+    sys: &S,
+    ivp: &jounce::Ivp<S::Mode, N>,
+    a: &SimulateArgs,
+    dt: f64,
+    method: Method,
+    out: &OutArgs,
+    what: &str,
+) -> Result<Outcome, Error>
+where
+    S: PiecewiseLinear<N> + HybridSystem<N> + Described<N>,
+{
+    let dir = OutDir::create(&out.out, out.force)?;
+    let traj = dir.path().join("trajectory.csv");
+    let events = dir.path().join("events.csv");
+    jounce::io::system_columns(sys).write(dir.path())?;
+    let pb = ProgressBar::new(1000);
+    pb.set_style(
+        ProgressStyle::with_template(
+            "simulate [{bar:40}] {percent}% of t_end ({elapsed}, eta {eta})",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    // The figure: every vertical displacement (a body's or a wheel's `.z`), or, in a model
+    // without them, its first position state; as envelopes of at most 2000 runs of rows.
+    let names = sys.state_names();
+    let mut picked: Vec<usize> = (0..N / 2).filter(|&i| names[i].ends_with(".z")).collect();
+    if picked.is_empty() {
+        picked.push(0);
+    }
+    let units = sys.state_units();
+    let trace = Trace {
+        lines: picked
+            .iter()
+            .map(|&i| {
+                (
+                    i,
+                    jounce::plot::legend(&names[i], &units[i]),
+                    Envelope::over(a.t_end, 2000),
+                )
+            })
+            .collect(),
+        bands: Vec::new(),
+        gap: a.t_end / 2000.0,
+        last: None,
+        shaded: |m: S::Mode| shaded(&sys.mode_name(m)),
+    };
+    let mut obs = Streamer {
+        csv: SystemCsv::create(sys, &traj, &events)?,
+        rows: 0,
+        max_rows: a.max_rows,
+        t_end: a.t_end,
+        pb,
+        trace,
+    };
+    let start = std::time::Instant::now();
+    let result = jounce::study::simulate::stream(sys, ivp, method, a.max_steps, dt, &mut obs);
+    let seconds = start.elapsed().as_secs_f64();
+    obs.pb.finish_and_clear();
+    let (rows_traj, rows_events) = obs.csv.rows();
+    let t_written = obs.csv.t_written;
+    match result {
+        // A failed write leaves nothing behind (the temporary folder is removed).
+        Err(e @ Error::Io { .. }) => Err(e),
+        Err(e) => {
+            // The run failed part-way (a budget, the row cap, a numerical failure): keep the
+            // complete rows written so far, and say so.
+            obs.csv.finish()?;
+            let target = dir.commit()?;
+            let held = if rows_traj == 0 {
+                "no rows (headers only)".to_string()
+            } else {
+                format!(
+                    "the run up to t = {t_written} s ({rows_traj} trajectory rows, {rows_events} events); every row is complete"
+                )
+            };
+            Ok(Outcome::Early(format!(
+                "error: the run stopped early: {}\nthe files in {} hold {held}",
+                e.render(Spelling::Flag),
+                target.display()
+            )))
+        }
+        Ok(sol) => {
+            obs.csv.finish()?;
+            let trace = obs.trace;
+            let palette = colors::CYCLE;
+            let series = trace
+                .lines
+                .into_iter()
+                .enumerate()
+                .map(|(k, (_, name, env))| Series::line(name, env.finish(), palette[k % 4]))
+                .collect();
+            let bands = {
+                let mut b = trace.bands.clone();
+                if let Some((_, true, since)) = trace.last {
+                    b.push((since, sol.t_final));
+                }
+                b
+            };
+            render(
+                &Chart {
+                    title: format!("{what}: from rest to t = {} s", sol.t_final),
+                    x_label: "time [s]".into(),
+                    y_label: format!("displacement from static [{}]", units[picked[0]]),
+                    series,
+                    bands,
+                    band_label: "a stop engaged or a wheel in the air".into(),
+                    ..Chart::default()
+                },
+                &dir.path().join("trajectory"),
+            )?;
+            let files = [
+                dir.final_path("trajectory.csv"),
+                dir.final_path("events.csv"),
+            ];
+            let target = dir.commit()?;
+            let summary = serde_json::json!({
+                "method": method.name(),
+                "freq_hz": a.freq_hz,
+                "t_end_s": a.t_end,
+                "t_final_s": sol.t_final,
+                "stop": sol.stop,
+                "stats": sol.stats,
+                "switches": sol.stats.events,
+                "final_state": sol.x_final.as_slice(),
+                "final_mode": sys.mode_name(sol.mode_final),
+                "wall_time_s": seconds,
+                "files": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+            });
+            say!("{summary}")?;
+            if sol.stop.is_requested() {
+                Ok(Outcome::Done)
+            } else {
+                Ok(Outcome::Early(format!(
+                    "warning: the run stopped early at t = {} s of {} s: {}\nthe files in {} hold the run up to that instant ({rows_traj} trajectory rows, {rows_events} events); every row is complete",
+                    sol.t_final,
+                    a.t_end,
+                    sol.stop,
+                    target.display()
+                )))
+            }
+        }
+    }
+}
