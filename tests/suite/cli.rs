@@ -1434,12 +1434,14 @@ fn numeric_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
     (header, cols)
 }
 
-/// `--method rk45` really runs Dopri5 in `sweep`, `steady` and `ride`: the files differ from
-/// the exact integrator's in their last digits and agree to Dopri5's tolerance (rtol 1e-10:
-/// every value within 1e-8 of its variable's size; the worst measured is 2.6e-10).
+/// `--method rk45` really runs Dopri5 in `sweep`, `steady`, `ride` and `study`: every file
+/// differs from the exact integrator's in its last digits and agrees to Dopri5's tolerance
+/// (rtol 1e-10: every value within 1e-8 of its variable's size), steady's one period and
+/// force-velocity loops included (worst measured: 2.2e-9 in period.csv, 2.4e-11 in
+/// study.csv).
 #[test]
-fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
-    let cases: [(&str, Vec<&str>, &str); 3] = [
+fn method_rk45_is_honoured_by_sweep_steady_ride_and_study() {
+    let cases: [(&str, Vec<&str>, Vec<&str>); 4] = [
         (
             "sweep",
             vec![
@@ -1454,7 +1456,7 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
                 "--points",
                 "5",
             ],
-            "sweep.csv",
+            vec!["sweep.csv"],
         ),
         (
             "steady",
@@ -1466,7 +1468,7 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
                 "--freq-hz",
                 "1.5",
             ],
-            "statistics.csv",
+            vec!["statistics.csv", "period.csv", "loops.csv"],
         ),
         (
             "ride",
@@ -1480,10 +1482,28 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
                 "--length",
                 "20",
             ],
-            "metrics.csv",
+            vec!["metrics.csv"],
+        ),
+        (
+            "study",
+            vec![
+                "--preset",
+                "quarter-car-stops",
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "100",
+                "--seeds",
+                "1..2",
+                "--grid",
+                "damper.slopes[0]=1000,2000",
+            ],
+            vec!["study.csv"],
         ),
     ];
-    for (cmd, args, file) in cases {
+    for (cmd, args, names) in cases {
         let mut files = Vec::new();
         for method in ["exact", "rk45"] {
             let dir = scratch(&format!("{cmd}-{method}"));
@@ -1497,77 +1517,88 @@ fn method_rk45_is_honoured_by_sweep_steady_and_ride() {
             }
             files.push(dir);
         }
-        let (a, b) = (files[0].join(file), files[1].join(file));
-        assert_ne!(
-            std::fs::read(&a).unwrap(),
-            std::fs::read(&b).unwrap(),
-            "{cmd}: rk45 wrote the exact integrator's bytes"
-        );
-        let (ha, ca) = numeric_csv(&a);
-        let (hb, cb) = numeric_csv(&b);
-        assert_eq!(ha, hb);
-        // Each value against the size of its variable: a sweep's `mean_X`, `rms_X` and
-        // `amp_X` columns together, a statistics row (one variable) together, a metric by
-        // itself; quantities zero in exact arithmetic (a mean velocity) are rounding noise
-        // of that size.
-        let rows = ca[0].len();
-        let variable = |name: &str| -> String {
-            match cmd {
-                "sweep" => name
-                    .split_once('_')
-                    .map_or(name.to_string(), |(_, v)| v.to_string()),
-                _ => String::new(),
-            }
-        };
-        let mut worst: f64 = 0.0;
-        for r in 0..rows {
-            for (c, name) in ha.iter().enumerate() {
-                let (p, q) = (ca[c][r], cb[c][r]);
-                if name == "periods" || p.is_nan() {
-                    continue;
+        for file in names {
+            let (a, b) = (files[0].join(file), files[1].join(file));
+            assert_ne!(
+                std::fs::read(&a).unwrap(),
+                std::fs::read(&b).unwrap(),
+                "{cmd} {file}: rk45 wrote the exact integrator's bytes"
+            );
+            let (ha, ca) = numeric_csv(&a);
+            let (hb, cb) = numeric_csv(&b);
+            assert_eq!(ha, hb);
+            // Each value against the size of its variable: a sweep's `mean_X`, `rms_X` and
+            // `amp_X` columns together, a statistics row (one variable) together, a metric by
+            // itself; quantities zero in exact arithmetic (a mean velocity) are rounding noise
+            // of that size.
+            let rows = ca[0].len();
+            let variable = |name: &str| -> String {
+                match file {
+                    "sweep.csv" => name
+                        .split_once('_')
+                        .map_or(name.to_string(), |(_, v)| v.to_string()),
+                    "study.csv" => name
+                        .trim_end_matches(".mean")
+                        .trim_end_matches(".std")
+                        .to_string(),
+                    _ => name.to_string(),
                 }
-                // A harmonic is compared as the complex amplitude hk_amp e^{i hk_phase}: the
-                // phase of a vanishing harmonic is rounding noise.
-                if let Some(k) = name.strip_suffix("_phase_deg") {
-                    let amp = ha.iter().position(|n| *n == format!("{k}_amp")).unwrap();
-                    let z = |a: f64, deg: f64| {
-                        let r = deg.to_radians();
-                        (a * r.cos(), a * r.sin())
+            };
+            let mut worst: f64 = 0.0;
+            for r in 0..rows {
+                for (c, name) in ha.iter().enumerate() {
+                    let (p, q) = (ca[c][r], cb[c][r]);
+                    if name == "periods" || p.is_nan() {
+                        continue;
+                    }
+                    // A harmonic is compared as the complex amplitude hk_amp e^{i hk_phase}: the
+                    // phase of a vanishing harmonic is rounding noise.
+                    if let Some(k) = name.strip_suffix("_phase_deg") {
+                        let amp = ha.iter().position(|n| *n == format!("{k}_amp")).unwrap();
+                        let z = |a: f64, deg: f64| {
+                            let r = deg.to_radians();
+                            (a * r.cos(), a * r.sin())
+                        };
+                        let (za, zb) = (z(ca[amp][r], p), z(cb[amp][r], q));
+                        let scale = ca[amp][r].max(cb[amp][r]).max(1e-300);
+                        let row = ca
+                            .iter()
+                            .zip(ha.iter())
+                            .filter(|(_, n)| {
+                                n.ends_with("_amp") || n.as_str() == "half_peak_to_peak"
+                            })
+                            .map(|(col, _)| col[r].abs())
+                            .fold(scale, f64::max);
+                        worst = worst.max((za.0 - zb.0).hypot(za.1 - zb.1) / row);
+                        continue;
+                    }
+                    let scale = match file {
+                        "sweep.csv" | "study.csv" | "period.csv" | "loops.csv" => ha
+                            .iter()
+                            .enumerate()
+                            .filter(|(_, n)| variable(n) == variable(name))
+                            .flat_map(|(k, _)| ca[k].iter())
+                            .fold(1e-300f64, |m, v| m.max(v.abs())),
+                        "statistics.csv" => ca
+                            .iter()
+                            .zip(ha.iter())
+                            .filter(|(_, n)| !n.ends_with("_phase_deg"))
+                            .map(|(col, _)| col[r])
+                            .filter(|v| !v.is_nan())
+                            .fold(1e-300f64, |m, v| m.max(v.abs())),
+                        _ => p.abs().max(1e-300),
                     };
-                    let (za, zb) = (z(ca[amp][r], p), z(cb[amp][r], q));
-                    let scale = ca[amp][r].max(cb[amp][r]).max(1e-300);
-                    let row = ca
-                        .iter()
-                        .zip(ha.iter())
-                        .filter(|(_, n)| n.ends_with("_amp") || n.as_str() == "half_peak_to_peak")
-                        .map(|(col, _)| col[r].abs())
-                        .fold(scale, f64::max);
-                    worst = worst.max((za.0 - zb.0).hypot(za.1 - zb.1) / row);
-                    continue;
-                }
-                let scale = match cmd {
-                    "sweep" => ha
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, n)| variable(n) == variable(name))
-                        .flat_map(|(k, _)| ca[k].iter())
-                        .fold(1e-300f64, |m, v| m.max(v.abs())),
-                    "steady" => ca
-                        .iter()
-                        .zip(ha.iter())
-                        .filter(|(_, n)| !n.ends_with("_phase_deg"))
-                        .map(|(col, _)| col[r])
-                        .filter(|v| !v.is_nan())
-                        .fold(1e-300f64, |m, v| m.max(v.abs())),
-                    _ => p.abs().max(1e-300),
-                };
-                if p != q {
-                    worst = worst.max((p - q).abs() / scale);
+                    if p != q {
+                        worst = worst.max((p - q).abs() / scale);
+                    }
                 }
             }
+            assert!(
+                worst < 1e-8,
+                "{cmd} {file}: rk45 and exact differ by {worst:e}"
+            );
+            println!("{cmd} {file}: worst relative difference {worst:e}");
         }
-        assert!(worst < 1e-8, "{cmd}: rk45 and exact differ by {worst:e}");
-        println!("{cmd}: worst relative difference {worst:e}");
         for d in files {
             let _ = std::fs::remove_dir_all(d);
         }
