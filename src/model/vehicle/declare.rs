@@ -1,0 +1,236 @@
+//! The vehicle as a piecewise-linear description: each mode's matrix, forcing and guards
+//! ([`Declare`]), and its named states and outputs (element forces, travels, body points;
+//! [`Described`](crate::model::Described)).
+
+use super::*;
+
+impl<const N: usize> Declare<N> for Vehicle<N> {
+    type Mode = VehicleMode;
+
+    fn mode_count(&self) -> usize {
+        self.modes
+    }
+
+    fn mode_index(&self, mode: VehicleMode) -> usize {
+        mode.0 as usize
+    }
+
+    fn guard_count(&self) -> usize {
+        self.guards.len()
+    }
+
+    fn guard_name(&self, guard: usize) -> String {
+        let (e, l) = self.guards[guard];
+        self.elements[e].guards[l].name.clone()
+    }
+
+    fn declare(&self, mode: VehicleMode) -> ModeSpec<VehicleMode, N> {
+        let n = N / 2;
+        let mut k = DMatrix::<f64>::zeros(n, n);
+        let mut c = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
+        // Road terms: per angular frequency, the generalised force's complex amplitude; per
+        // profile and derivative order, its coefficient vector.
+        let mut road: Vec<(f64, DVector<Complex<f64>>)> = Vec::new();
+        let mut profile: Vec<(
+            std::sync::Arc<crate::model::profile::Profile>,
+            u32,
+            DVector<f64>,
+        )> = Vec::new();
+        let mut guards = Vec::new();
+        for e in &self.elements {
+            let r = regime_of(e, mode);
+            let law = e.laws[r];
+            let jj = &e.j * e.j.transpose();
+            k += law.k * &jj;
+            c += law.c * &jj;
+            // Generalised force -j F; the static loads cancel gravity, so only the
+            // difference from the element's static force remains.
+            b -= (law.f - e.f0) * &e.j;
+            for &(tr, s) in &e.road {
+                let ti = &self.tracks[tr];
+                for &(p, w) in &ti.harmonics {
+                    let amp = Complex::new(0.0, -1.0) * p * law.k + p * (w * law.c);
+                    let slot = match road.iter().position(|(rw, _)| *rw == w) {
+                        Some(i) => i,
+                        None => {
+                            road.push((w, DVector::zeros(n)));
+                            road.len() - 1
+                        }
+                    };
+                    for i in 0..n {
+                        road[slot].1[i] -= amp * (s * e.j[i]);
+                    }
+                }
+                if let Some(pr) = &ti.profile {
+                    for (order, coef) in [(0u32, law.k), (1, law.c)] {
+                        if coef == 0.0 {
+                            continue;
+                        }
+                        let slot = match profile
+                            .iter()
+                            .position(|(q, o, _)| std::sync::Arc::ptr_eq(q, pr) && *o == order)
+                        {
+                            Some(i) => i,
+                            None => {
+                                profile.push((pr.clone(), order, DVector::zeros(n)));
+                                profile.len() - 1
+                            }
+                        };
+                        for i in 0..n {
+                            profile[slot].2[i] -= coef * s * e.j[i];
+                        }
+                    }
+                }
+            }
+            for &(l, dir, next) in &e.watch[r] {
+                let lg = &e.guards[l];
+                let mut cv = State::<N>::zeros();
+                for i in 0..n {
+                    cv[if lg.on_rate { n + i } else { i }] = lg.sign * e.j[i];
+                }
+                let guard = LinearGuard::affine(cv, lg.offset)
+                    .plus_time(self.time_terms(e, lg.on_rate, lg.sign));
+                let next_mode = VehicleMode(mode.0 - r as u32 * e.stride + next as u32 * e.stride);
+                guards.push((
+                    e.first_guard + l,
+                    GuardSpec {
+                        guard,
+                        direction: dir,
+                        action: Transition::to(next_mode),
+                    },
+                ));
+            }
+        }
+        let mut a = SMatrix::<f64, N, N>::zeros();
+        let mut fconst = State::<N>::zeros();
+        for i in 0..n {
+            a[(i, n + i)] = 1.0;
+            let m = self.mass[i];
+            for j in 0..n {
+                a[(n + i, j)] = -k[(i, j)] / m;
+                a[(n + i, n + j)] = -c[(i, j)] / m;
+            }
+            fconst[n + i] = b[i] / m;
+        }
+        let mut forcing = Forcing::none();
+        if fconst.iter().any(|&v| v != 0.0) {
+            forcing = forcing.with(ExpPolyTerm::constant(fconst));
+        }
+        for (w, amp) in &road {
+            let mut froad = CVector::<N>::zeros();
+            for i in 0..n {
+                froad[n + i] = amp[i] / self.mass[i];
+            }
+            if froad.iter().any(|v| v.re != 0.0 || v.im != 0.0) {
+                forcing = forcing.with(ExpPolyTerm {
+                    coeff: froad,
+                    rate: Complex::new(0.0, *w),
+                    power: 0,
+                });
+            }
+        }
+        for (pr, order, coef) in profile {
+            let mut v = State::<N>::zeros();
+            for i in 0..n {
+                v[n + i] = coef[i] / self.mass[i];
+            }
+            if v.iter().any(|&c| c != 0.0) {
+                forcing = forcing.with_input(pr, order, v);
+            }
+        }
+        ModeSpec {
+            matrix: a,
+            forcing,
+            guards,
+        }
+    }
+
+    fn coordinates(&self, mode: VehicleMode) -> Option<Coordinates<N>> {
+        let rel = self.relative.as_ref()?;
+        Some(rel.coordinates(&self.elements, &self.mass, mode))
+    }
+}
+
+impl<const N: usize> crate::model::Described<N> for Declared<Vehicle<N>, N> {
+    fn state_names(&self) -> Vec<String> {
+        self.description().state_names.clone()
+    }
+    fn state_units(&self) -> Vec<String> {
+        self.description()
+            .state_units
+            .iter()
+            .map(|u| u.to_string())
+            .collect()
+    }
+    fn output_names(&self) -> Vec<String> {
+        let v = self.description();
+        let mut names: Vec<String> = v
+            .elements
+            .iter()
+            .map(|e| format!("{}.force", e.name))
+            .collect();
+        names.extend(v.spec.tracks.iter().map(|t| format!("road.{}", t.name)));
+        names.extend(v.dof_names.iter().map(|d| format!("{d}.acc")));
+        names
+    }
+    fn output_docs(&self) -> Vec<(String, String)> {
+        let v = self.description();
+        let mut docs: Vec<(String, String)> = v
+            .elements
+            .iter()
+            .map(|e| {
+                ("N".to_string(), format!("force of {} `{}`; positive in tension (a damper's in extension; a loaded tyre's is negative); static load included", e.kind.name(), e.name))
+            })
+            .collect();
+        docs.extend(v.spec.tracks.iter().map(|t| {
+            (
+                "m".to_string(),
+                format!("road height under track `{}`", t.name),
+            )
+        }));
+        docs.extend(v.dof_names.iter().map(|d| {
+            let unit = if d.ends_with(".z") {
+                "m/s^2"
+            } else {
+                "rad/s^2"
+            };
+            (unit.to_string(), format!("acceleration of `{d}`"))
+        }));
+        docs
+    }
+    fn outputs(&self, mode: VehicleMode, t: f64, x: &State<N>, out: &mut Vec<f64>) {
+        let v = self.description();
+        // Each track's road once per sample (the forces of the tyres on it and its column).
+        let roads: smallvec::SmallVec<[(f64, f64); 4]> =
+            (0..v.tracks.len()).map(|i| v.track(i, t)).collect();
+        out.extend(
+            v.elements
+                .iter()
+                .map(|e| Vehicle::<N>::force(e, mode, v.deflection_on(e, x, |tr| roads[tr]))),
+        );
+        out.extend(roads.iter().map(|r| r.0));
+        let dx = crate::model::HybridSystem::flow(self, mode, t, x);
+        out.extend(dx.iter().skip(N / 2).copied());
+    }
+    fn mode_name(&self, mode: VehicleMode) -> String {
+        self.description().mode_label(mode)
+    }
+    fn event_names(
+        &self,
+        guards: &[usize],
+        before: VehicleMode,
+        after: VehicleMode,
+    ) -> (String, String, String) {
+        let v = self.description();
+        let mut els: Vec<usize> = guards.iter().filter_map(|&g| v.guard_element(g)).collect();
+        els.dedup();
+        let join =
+            |f: &dyn Fn(usize) -> String| els.iter().map(|&i| f(i)).collect::<Vec<_>>().join("+");
+        (
+            join(&|i| v.elements[i].name.clone()),
+            join(&|i| v.regime_name(i, before).to_string()),
+            join(&|i| v.regime_name(i, after).to_string()),
+        )
+    }
+}
