@@ -1,0 +1,292 @@
+//! The certificate of one linear guard over a step: the guard as a scalar exponential sum ([`ExpSum`]) and the bounds that prove it has at most one root there.
+//!
+//! Over a step of a piecewise-linear system in modal form, a linear guard
+//! `g = c · x(t0 + s) + d + e (t0 + s)` is a scalar exponential sum in the offset `s`:
+//!
+//! `g(s) = Re Σ_i a_i exp(rho_i s) + b0 + b1 s`,
+//!
+//! with one term per (non-conjugate) eigenvalue of the mode and one per harmonic or
+//! exponential forcing term. Its derivatives at `s = 0` cost a few complex products, and
+//! `M_k = Σ |a_i| |rho_i|^k max(1, exp(Re rho_i H))` bounds `|g^(k)|` over `[0, H]`. Taylor's
+//! theorem with that bound gives the certificate ([`ExpSum::certify`]):
+//!
+//! - *level 0*: `sigma g(u) >= sigma g0 + sigma g1 u - M2 u^2 / 2 > 0` up to the first positive
+//!   root of the right side: no root of `g` there;
+//! - *level 1*: the same for `g'` with `M3`: `g` is strictly monotone there, so it has at most
+//!   one root, and the signs at the two ends of the step decide whether it crosses;
+//! - *level 1, past the extremum*: when `g` starts on the near side of zero (within rounding of
+//!   a root, as after every switch, or moving towards zero), `sigma g` with `sigma` the sign of
+//!   `g'` is bounded below by `sigma g0 + sigma g1 u - M2 u^2 / 2`, positive between the
+//!   parabola's two roots `ua < ub`; with `g` monotone on `[0, ua]`, `[0, ub]` holds at most
+//!   one root, and `ub` lies beyond `g`'s extremum (a sinusoid starting on a root: 2 rad of
+//!   phase instead of the monotone stretch's 1.4);
+//! - *level 2*: near a tangency (`g` and `g'` both small), `g''` keeps its sign over
+//!   `[0, |g''(0)| / M3)`, so `g'` has at most one root there; the step is cut at that turning
+//!   point (found by safeguarded Newton on `g'`) and each part is monotone.
+//!
+//! Each value at `s = 0` is taken `16 eps Σ |terms|` closer to zero than computed, to cover its
+//! rounding. The step the driver receives is therefore one in which every watched guard has
+//! at most one root: the end-point sign test is complete, and a pair of crossings, however
+//! close, is never stepped over (it is split by the turning point between them).
+
+use super::*;
+
+/// Relative rounding allowance of a value at `s = 0`, times the sum of the magnitudes of its
+/// terms.
+pub(super) const ROUND: f64 = 16.0 * f64::EPSILON;
+
+/// Inflation of the derivative bounds for their own rounding.
+pub(super) const BOUND_SLACK: f64 = 1.0 + 1e-12;
+
+/// One term `Re(a exp(rho s))`, with `w[k] = |rho|^k max(1, exp(Re rho H))` for the bounds.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct Term {
+    pub a: C,
+    pub rho: C,
+    pub w: [f64; 4],
+}
+
+impl Term {
+    #[inline]
+    pub(super) fn new(a: C, rho: C, w: [f64; 4]) -> Self {
+        Term { a, rho, w }
+    }
+}
+
+/// From the terms `(a, rho, w)` of `g = b0 + b1 s + Re Σ a e^{rho s}`: `g, g', g''` at
+/// `s = 0`, the sums of magnitudes of their terms (rounding scale), and the bounds on `|g''|`
+/// and `|g'''|` over `[0, H]`.
+#[inline]
+pub(super) fn start_data(
+    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    b0: f64,
+    b1: f64,
+) -> ([f64; 3], [f64; 3], f64, f64) {
+    let mut g = [b0, b1, 0.0];
+    let mut m = [b0.abs(), b1.abs(), 0.0];
+    let (mut m2, mut m3) = (0.0, 0.0);
+    add_terms(terms, &mut g, &mut m, (&mut m2, &mut m3));
+    (g, m, m2 * BOUND_SLACK, m3 * BOUND_SLACK)
+}
+
+/// Add the terms `(a, rho, w)` (`Re a e^{rho s}`, bound weights `w`) to the derivatives `g` at
+/// `s = 0`, their magnitude sums `m` and the bounds `m2`, `m3` (see [`start_data`]).
+#[inline]
+pub(super) fn add_terms(
+    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    g: &mut [f64; 3],
+    m: &mut [f64; 3],
+    (m2, m3): (&mut f64, &mut f64),
+) {
+    for (a, rho, w) in terms {
+        let a1 = a * rho;
+        let a2 = a1 * rho;
+        g[0] += a.re;
+        g[1] += a1.re;
+        g[2] += a2.re;
+        let am = abs(a);
+        m[0] += am;
+        m[1] += am * w[1];
+        m[2] += am * w[2];
+        *m2 += am * w[2];
+        *m3 += am * w[3];
+    }
+}
+
+/// `g`, `g'` and the rounding level of `g` (`4 eps Σ |terms|`) at offset `s`, from the terms
+/// `(a, rho)` of `g = b0 + b1 s + Re Σ a e^{rho s}`. At `s = 0` no exponential is evaluated.
+#[inline]
+pub(super) fn value_at(
+    terms: impl Iterator<Item = (C, C)>,
+    b0: f64,
+    b1: f64,
+    s: f64,
+) -> (f64, f64, f64) {
+    let lin = b0 + b1 * s;
+    let (mut v, mut d, mut mag) = (lin, b1, lin.abs());
+    for (a, rho) in terms {
+        let ae = if s == 0.0 { a } else { a * cexp(rho * s) };
+        v += ae.re;
+        d += (ae * rho).re;
+        mag += abs(ae);
+    }
+    (v, d, 4.0 * f64::EPSILON * mag)
+}
+
+/// `Re Σ a_i exp(rho_i s) + b0 + b1 s` over a step; terms stored inline (`N` homogeneous plus
+/// at most [`MAX_FAST_TERMS`] forced).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ExpSum<const N: usize> {
+    pub hom: [Term; N],
+    pub n_hom: usize,
+    pub forced: [Term; MAX_FAST_TERMS],
+    pub n_forced: usize,
+    pub b0: f64,
+    pub b1: f64,
+}
+
+/// What [`ExpSum::certify`] proves over `[0, length]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Certificate {
+    /// `g` has at most one root in `[0, length]` (it keeps its sign, or is strictly monotone).
+    AtMostOne(f64),
+    /// `g'` keeps its sign on `[0, length)` except for at most one root: the caller finds the
+    /// turning point with [`ExpSum::turning_point`] and cuts the step there.
+    Turning(f64),
+    /// Nothing could be proved (`g`, `g'` and `g''` all within rounding of zero at `s = 0`).
+    None,
+}
+
+/// Smallest positive root of `p0 + p1 u - m u^2 / 2` with `p0 > 0` (infinite if none).
+#[inline]
+pub(super) fn concave_root(p0: f64, p1: f64, m: f64) -> f64 {
+    if m <= 0.0 {
+        return if p1 >= 0.0 { f64::INFINITY } else { p0 / -p1 };
+    }
+    let disc = (p1 * p1 + 2.0 * m * p0).sqrt();
+    if p1 >= 0.0 {
+        (p1 + disc) / m
+    } else {
+        2.0 * p0 / (disc - p1)
+    }
+}
+
+#[inline]
+pub(super) fn abs(z: C) -> f64 {
+    (z.re * z.re + z.im * z.im).sqrt()
+}
+
+impl<const N: usize> ExpSum<N> {
+    pub(super) fn terms(&self) -> impl Iterator<Item = &Term> {
+        self.hom[..self.n_hom]
+            .iter()
+            .chain(&self.forced[..self.n_forced])
+    }
+
+    pub(super) fn start(&self) -> ([f64; 3], [f64; 3], f64, f64) {
+        start_data(self.terms().map(|t| (t.a, t.rho, t.w)), self.b0, self.b1)
+    }
+
+    /// The longest stretch from `s = 0` (at most `h_max`, the `H` of the bounds) over which
+    /// `g` provably has at most one root; `floor` is the length below which level 2 is tried.
+    /// (The scan itself goes through [`FastMode::certified_length`], on the same functions.)
+    #[cfg(test)]
+    pub fn certify(&self, h_max: f64, floor: f64) -> Certificate {
+        let (g, m, m2, m3) = self.start();
+        certify_from(g, m, m2, m3, h_max, floor)
+    }
+
+    /// `g` and `g'` at offset `s`, and the rounding level of `g` there.
+    #[cfg(test)]
+    pub fn eval(&self, s: f64) -> (f64, f64, f64) {
+        value_at(self.terms().map(|t| (t.a, t.rho)), self.b0, self.b1, s)
+    }
+
+    /// `g'` and `g''` at offset `s`.
+    #[inline]
+    pub(super) fn eval_rate(&self, s: f64) -> (f64, f64) {
+        let mut d = self.b1;
+        let mut dd = 0.0;
+        for t in self.terms() {
+            let ae = t.a * t.rho * cexp(t.rho * s);
+            d += ae.re;
+            dd += (ae * t.rho).re;
+        }
+        (d, dd)
+    }
+
+    /// After [`Certificate::Turning`]`(u)`: the length of the first monotone piece of
+    /// `[0, u]`. `g''` keeps its sign on `[0, u]`, so `g'` has at most one root there: if `g'`
+    /// changes sign, the piece ends at that root (safeguarded Newton on `g'`), otherwise the
+    /// whole of `[0, u]` is monotone. A root of `g'` within rounding of `0` does not cut.
+    pub fn turning_point(&self, u: f64) -> f64 {
+        let (d0, _) = self.eval_rate(0.0);
+        let (_, m, _, _) = self.start();
+        cut_at_turning(|x| self.eval_rate(x), d0, ROUND * m[1], u)
+    }
+}
+
+/// The length of the first monotone piece of `[0, u]`, on which `g''` keeps its sign (so `g'`
+/// has at most one root there), given `rate(s) = (g'(s), g''(s))`, `g'(0) = d0` and the
+/// rounding level `round` of `d0`: if `g'` changes sign, the piece ends at that root
+/// (safeguarded Newton on `g'`), otherwise it is the whole of `[0, u]`. A root of `g'` within
+/// rounding of `0` does not cut; a rate that is not finite gives no piece (`0`).
+pub(super) fn cut_at_turning(rate: impl Fn(f64) -> (f64, f64), d0: f64, round: f64, u: f64) -> f64 {
+    let (du, _) = rate(u);
+    if !du.is_finite() {
+        // No rate to go by: nothing is certified.
+        return 0.0;
+    }
+    if d0.abs() <= round || du == 0.0 || d0.signum() == du.signum() {
+        return u;
+    }
+    let rate = |x: f64| {
+        let (d, dd) = rate(x);
+        (d, dd, 0.0)
+    };
+    // The piece ends on the far side of the turning point's bracket; g is monotone on
+    // [0, lo] and at most one root of g lies in [lo, hi], so either end is safe.
+    let (_, hi, _) = newton_bracket(rate, 0.0, u, d0.signum(), 4.0 * f64::EPSILON * u, 0.5 * u);
+    hi
+}
+
+/// The certificate from the derivatives `g` at `s = 0`, the magnitude sums `m` of their terms
+/// (rounding scale) and the bounds `m2`, `m3` on `|g''|`, `|g'''|` over `[0, h_max]`.
+#[inline]
+pub(super) fn certify_from(
+    g: [f64; 3],
+    m: [f64; 3],
+    m2: f64,
+    m3: f64,
+    h_max: f64,
+    floor: f64,
+) -> Certificate {
+    let e = [ROUND * m[0], ROUND * m[1], ROUND * m[2]];
+    let mut best: f64 = 0.0;
+    if g[0].abs() > e[0] {
+        let s = g[0].signum();
+        best = concave_root(s * g[0] - e[0], s * g[1] - e[1], m2);
+    }
+    if g[1].abs() > e[1] {
+        let s = g[1].signum();
+        let (p0, p1) = (s * g[0] - e[0], s * g[1] - e[1]);
+        let mono = concave_root(p1, s * g[2] - e[2], m3);
+        best = best.max(mono);
+        if p0 <= 0.0 && m2 > 0.0 {
+            // Past the monotone stretch: `s g` is bounded below by `p0 + p1 u - m2 u^2 / 2`,
+            // positive between its roots `ua < ub`; with `g` monotone on `[0, ua]`, at most
+            // one root lies in `[0, ub]` (and it lies in `[0, ua]`).
+            let disc = p1 * p1 + 2.0 * m2 * p0;
+            if disc > 0.0 {
+                let sq = disc.sqrt();
+                let (ua, ub) = (-2.0 * p0 / (p1 + sq), (p1 + sq) / m2);
+                if mono >= ua {
+                    best = best.max(ub);
+                }
+            }
+        }
+    }
+    if best >= floor.min(h_max) {
+        return Certificate::AtMostOne(best.min(h_max));
+    }
+    if g[2].abs() > e[2] && m3 > 0.0 {
+        let u2 = (g[2].abs() - e[2]) / m3;
+        return Certificate::Turning(u2.min(h_max));
+    }
+    if m3 == 0.0 {
+        // An affine guard: at most one root on any interval.
+        return Certificate::AtMostOne(h_max);
+    }
+    Certificate::None
+}
+
+/// `exp(z)`, without the real exponential when `z` is purely imaginary.
+#[inline]
+pub(crate) fn cexp(z: C) -> C {
+    if z.re == 0.0 {
+        let (s, c) = z.im.sin_cos();
+        C::new(c, s)
+    } else {
+        z.exp()
+    }
+}
