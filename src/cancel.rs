@@ -1,7 +1,7 @@
 //! Interrupting runs from outside them: a Python `KeyboardInterrupt`, a stop button.
 //!
 //! [`request`] makes every run of this process that is inside the step loop end at its next
-//! step with [`Error::Cancelled`](crate::Error::Cancelled) (each point of a parallel sweep
+//! step with [`Error::Cancelled`](crate::error::Error::Cancelled) (each point of a parallel sweep
 //! included), so the caller gets control back within one step. The flag is one for the whole
 //! process: [`Guard`] clears it when the first of several concurrent callers starts, and a
 //! request stops every run then in flight.

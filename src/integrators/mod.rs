@@ -188,7 +188,7 @@ impl<const N: usize> Tolerances<N> {
         for i in 0..N {
             let r = self.rtol[i];
             if !(r.is_finite() && (MIN_RTOL..1.0).contains(&r)) {
-                return Err(crate::Error::InvalidOption {
+                return Err(crate::error::Error::InvalidOption {
                     name: "rtol",
                     value: format!("{r} (component {i})"),
                     why: "must lie in [2.2e-14, 1): below 100 machine epsilons the error \
@@ -197,7 +197,7 @@ impl<const N: usize> Tolerances<N> {
             }
             let a = self.atol[i];
             if !(a.is_finite() && a >= 0.0) {
-                return Err(crate::Error::InvalidOption {
+                return Err(crate::error::Error::InvalidOption {
                     name: "atol",
                     value: format!("{a} (component {i})"),
                     why: "must be finite and >= 0",
@@ -249,7 +249,7 @@ impl<const N: usize> Tolerances<N> {
 pub(crate) fn check_finite<const N: usize>(t: f64, x: &State<N>) -> Result<()> {
     for (index, &value) in x.iter().enumerate() {
         if !value.is_finite() {
-            return Err(crate::Error::NonFiniteState { t, index, value });
+            return Err(crate::error::Error::NonFiniteState { t, index, value });
         }
     }
     Ok(())
@@ -288,7 +288,7 @@ impl Budget {
     #[inline]
     pub(crate) fn take(&mut self, t: f64) -> Result<()> {
         if self.used >= self.max_steps {
-            return Err(crate::Error::MaxStepsReached {
+            return Err(crate::error::Error::MaxStepsReached {
                 t,
                 max_steps: self.max_steps,
             });
@@ -309,7 +309,7 @@ impl Budget {
         let needed = ((t_stop - t) / h).ceil();
         let left = (self.max_steps - self.used.min(self.max_steps)) as f64;
         if needed > left {
-            return Err(crate::Error::StepBudget {
+            return Err(crate::error::Error::StepBudget {
                 t,
                 t_stop,
                 h,
