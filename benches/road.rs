@@ -10,7 +10,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
-use jounce::model::input::{HarmonicProfile, Iso8608Class};
+use jounce::model::iso8608::{HarmonicProfile, Iso8608Class};
 use jounce::model::vehicle::{Road, Surface, Vehicle, presets};
 use jounce::{SolveOptions, solve};
 

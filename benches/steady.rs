@@ -6,7 +6,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use jounce::model::vehicle::{HarmonicRoad, presets};
 use jounce::study::sweep::{SweepPlan, SweepRequest};
-use jounce::study::{Model, steady::steady};
+use jounce::study::{ModelSource, steady::steady};
 
 fn orbits(c: &mut Criterion) {
     let mut g = c.benchmark_group("vehicle steady state");
@@ -26,7 +26,7 @@ fn orbits(c: &mut Criterion) {
         });
     }
     let plan = SweepPlan::new(
-        &Model::preset("quarter-car-stops").unwrap(),
+        &ModelSource::preset("quarter-car-stops").unwrap(),
         &SweepRequest {
             f_min: Some(0.8),
             f_max: Some(3.0),

@@ -3,8 +3,8 @@
 
 use crate::error::{Error, Result};
 use crate::events::{
-    Crossing, EventOptions, Observer, Recorder, Resolution, Terminal, Tracks, ZenoMonitor, locate,
-    resolve,
+    Crossing, EventOptions, GuardWatch, Observer, Recorder, Resolution, Terminal, ZenoMonitor,
+    locate, resolve,
 };
 use crate::integrators::{DenseOutput, Integrator, Restart, check_finite};
 use crate::model::HybridSystem;
@@ -93,7 +93,7 @@ where
     let mode0 = mode;
     integrator.restart(sys, mode, t0, ivp.x0, Restart::Initial)?;
     let mut stats = Stats::default();
-    let mut tracks = Tracks::<N>::new(sys.guard_count());
+    let mut tracks = GuardWatch::<N>::new(sys.guard_count());
     tracks.init(sys, mode, t0, &ivp.x0, &[], &mut stats);
     let mut rec = Recorder::new(
         opts.save_at.as_ref(),
@@ -232,7 +232,7 @@ where
 fn restart_after<S, I, const N: usize>(
     sys: &S,
     integrator: &mut I,
-    tracks: &mut Tracks<N>,
+    tracks: &mut GuardWatch<N>,
     res: &Resolution<S::Mode, N>,
     cx: &Crossing<N>,
     t: f64,

@@ -17,7 +17,7 @@ fn a_request_stops_a_run_and_a_new_claim_clears_it() {
     // A parallel sweep stops too: every point's run ends at its first step.
     let spec = jounce::model::vehicle::presets::quarter_car_stops();
     let plan = jounce::study::sweep::SweepPlan::new(
-        &jounce::study::Model::from(spec),
+        &jounce::study::ModelSource::from(spec),
         &jounce::study::sweep::SweepRequest {
             f_min: Some(1.0),
             f_max: Some(5.0),

@@ -12,7 +12,7 @@ use pyo3::types::PyDict;
 use jounce::Error;
 use jounce::error::Spelling;
 use jounce::model::vehicle::file::to_toml;
-use jounce::study::Model;
+use jounce::study::ModelSource;
 use jounce::study::grid::{Axis, RideStudy, STUDY_FILE};
 use jounce::study::ride::{RideRequest, prepare};
 use jounce::study::simulate::{DEFAULT_MAX_MEMORY_ROWS, MAX_MEMORY_VALUES, SimulateRequest};
@@ -80,8 +80,8 @@ fn err(e: Error) -> PyErr {
     }
 }
 
-fn model(json: &str) -> PyResult<Model> {
-    Model::from_json(json).map_err(err)
+fn model(json: &str) -> PyResult<ModelSource> {
+    ModelSource::from_json(json).map_err(err)
 }
 
 fn json_value<T: serde::Serialize>(v: &T) -> PyResult<String> {
@@ -102,19 +102,23 @@ fn preset_names() -> Vec<&'static str> {
 /// A built-in model, as JSON.
 #[pyfunction]
 fn preset(name: &str) -> PyResult<String> {
-    Model::preset(name).and_then(|m| m.to_json()).map_err(err)
+    ModelSource::preset(name)
+        .and_then(|m| m.to_json())
+        .map_err(err)
 }
 
 /// A model file (TOML, or JSON by a .json extension), checked, as JSON.
 #[pyfunction]
 fn load_model(path: PathBuf) -> PyResult<String> {
-    Model::load(&path).and_then(|m| m.to_json()).map_err(err)
+    ModelSource::load(&path)
+        .and_then(|m| m.to_json())
+        .map_err(err)
 }
 
 /// A quarter-car parameter file, checked, as model JSON.
 #[pyfunction]
 fn load_params(path: PathBuf) -> PyResult<String> {
-    Model::load_params(&path)
+    ModelSource::load_params(&path)
         .and_then(|m| m.to_json())
         .map_err(err)
 }

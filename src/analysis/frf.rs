@@ -336,7 +336,7 @@ pub fn equivalent_damping(slopes: &[f64], breakpoints: &[f64], amplitude: f64) -
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct IsoRoad {
     /// The class.
-    pub class: crate::model::input::Iso8608Class,
+    pub class: crate::model::iso8608::Iso8608Class,
     /// The speed \[m/s\].
     pub speed: f64,
 }

@@ -118,7 +118,7 @@ mod tests {
         let (a, f) = (2.0, 12.5);
         let mut w = Welch::new(2, 1024, dt).unwrap();
         let mut planner = FftPlanner::new();
-        let mut rng = crate::model::input::SplitMix64::new(5);
+        let mut rng = crate::model::iso8608::SplitMix64::new(5);
         let mut noise_var = 0.0;
         let n = 200_000;
         for k in 0..n {

@@ -9,7 +9,7 @@ use jounce::Error;
 use jounce::error::clip;
 use jounce::integrators::Method;
 use jounce::model::{QuarterCarParams, load_params};
-use jounce::study::Model;
+use jounce::study::ModelSource;
 
 /// Where a command writes.
 #[derive(Args, Debug, Clone)]
@@ -86,14 +86,14 @@ impl MethodArgs {
 }
 
 impl CarArgs {
-    pub(crate) fn car(&self) -> Result<Model, Error> {
+    pub(crate) fn car(&self) -> Result<ModelSource, Error> {
         if let Some(path) = &self.model {
-            return Model::load(path);
+            return ModelSource::load(path);
         }
         if let Some(path) = &self.config {
-            return Model::load_params(path);
+            return ModelSource::load_params(path);
         }
-        Model::preset(&self.preset)
+        ModelSource::preset(&self.preset)
     }
 
     /// The paper's car's parameters, for `reproduce` (the paper's own study): a parameter
@@ -111,12 +111,14 @@ impl CarArgs {
         }
         let params = match &self.config {
             Some(path) => load_params(path)?,
-            None => QuarterCarParams::preset(&self.preset).map_err(|_| {
-                match Model::preset(&self.preset) {
-                    Ok(_) => not_paper("--preset", &self.preset),
-                    Err(e) => e,
-                }
-            })?,
+            None => {
+                QuarterCarParams::preset(&self.preset).map_err(|_| {
+                    match ModelSource::preset(&self.preset) {
+                        Ok(_) => not_paper("--preset", &self.preset),
+                        Err(e) => e,
+                    }
+                })?
+            }
         };
         params.validate()?;
         Ok(params)

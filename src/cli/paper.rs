@@ -12,7 +12,7 @@ use jounce::model::vehicle::presets;
 use jounce::model::{PARAM_PRESETS, QuarterCarParams};
 use jounce::paper::SteadyStateOptions;
 use jounce::paper::reproduce::{ReproduceOptions, reproduce};
-use jounce::study::Model;
+use jounce::study::ModelSource;
 use jounce::study::sweep::frequency_range;
 
 use super::Outcome;
@@ -108,7 +108,7 @@ pub(crate) fn preset(name: Option<String>, list: bool, params: bool) -> Result<O
         )?;
         return Ok(Outcome::Done);
     }
-    let model = Model::preset(&name).map_err(|_| Error::InvalidOption {
+    let model = ModelSource::preset(&name).map_err(|_| Error::InvalidOption {
         name: "NAME",
         value: clip(&name),
         why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car; see --list)",

@@ -12,7 +12,7 @@ use jounce::model::vehicle::HarmonicRoad;
 use jounce::model::{Described, State};
 use jounce::model::{HybridSystem, PiecewiseLinear};
 use jounce::plot::{Chart, Envelope, Series, colors, render};
-use jounce::study::Model;
+use jounce::study::ModelSource;
 use jounce::study::simulate::{SimulateRequest, check_times};
 use jounce::{Error, Event};
 
@@ -139,7 +139,7 @@ fn time_flags(a: &SimulateArgs, method: Method) -> Result<(f64, f64), Error> {
 }
 
 pub(crate) fn simulate(
-    model: &Model,
+    model: &ModelSource,
     a: &SimulateArgs,
     method: Method,
     out: &OutArgs,

@@ -15,7 +15,7 @@ pub const AUTO_INTERIOR_SAMPLES: usize = 8;
 
 /// What the driver remembers of one guard between scans.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Track {
+pub(crate) struct GuardState {
     /// Crossing direction in the current mode (`None`: not watched).
     pub dir: Option<Direction>,
     /// Guard value at the current point.
@@ -44,8 +44,8 @@ pub(crate) struct Candidate {
 
 /// The memory of every guard, and the scratch buffers of the scan (allocated once per run).
 #[derive(Debug)]
-pub(crate) struct Tracks<const N: usize> {
-    pub g: Vec<Track>,
+pub(crate) struct GuardWatch<const N: usize> {
+    pub g: Vec<GuardState>,
     s_pts: Vec<f64>,
     x_pts: Vec<State<N>>,
     dx_pts: Vec<Option<State<N>>>,
@@ -54,10 +54,10 @@ pub(crate) struct Tracks<const N: usize> {
     pub candidates: Vec<Candidate>,
 }
 
-impl<const N: usize> Tracks<N> {
+impl<const N: usize> GuardWatch<N> {
     pub fn new(n_guards: usize) -> Self {
-        Tracks {
-            g: vec![Track::default(); n_guards],
+        GuardWatch {
+            g: vec![GuardState::default(); n_guards],
             s_pts: Vec::new(),
             x_pts: Vec::new(),
             dx_pts: Vec::new(),
@@ -332,7 +332,7 @@ impl<const N: usize> Tracks<N> {
     }
 }
 
-impl<const N: usize> Tracks<N> {
+impl<const N: usize> GuardWatch<N> {
     /// [`detect`](Self::detect) for the common case of a whole step scanned at its two ends
     /// only: no sample vectors, one derivative at the end shared by every guard.
     #[allow(clippy::too_many_arguments)]
@@ -611,8 +611,8 @@ pub(crate) mod tests {
         }
     }
 
-    fn scan(sys: &Levels, step: SinStep, opts: &EventOptions) -> Tracks<1> {
-        let mut tr = Tracks::<1>::new(sys.guard_count());
+    fn scan(sys: &Levels, step: SinStep, opts: &EventOptions) -> GuardWatch<1> {
+        let mut tr = GuardWatch::<1>::new(sys.guard_count());
         let mut stats = Stats::default();
         let x0 = step.eval(0.0);
         tr.init(sys, (), step.t0, &x0, &[], &mut stats);
@@ -692,7 +692,7 @@ pub(crate) mod tests {
             rate: true,
         };
         let step = SinStep { t0: 1.0, h: 1.0 };
-        let mut tr = Tracks::<1>::new(1);
+        let mut tr = GuardWatch::<1>::new(1);
         let mut stats = Stats::default();
         let opts = EventOptions::default();
         tr.init(&sys, (), 1.0, &step.eval(0.0), &[], &mut stats);

@@ -172,7 +172,7 @@ fn closed_form_root<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: usi
 mod tests {
     use super::*;
     use crate::events::EventOptions;
-    use crate::events::detect::Tracks;
+    use crate::events::detect::GuardWatch;
     use crate::events::detect::tests::{Levels, SinStep};
     use crate::model::Direction;
 
@@ -188,7 +188,7 @@ mod tests {
             rate: true,
         };
         let step = SinStep { t0: 0.0, h: 1.2 };
-        let mut tr = Tracks::<1>::new(3);
+        let mut tr = GuardWatch::<1>::new(3);
         let mut stats = Stats::default();
         tr.init(&sys, (), 0.0, &step.eval(0.0), &[], &mut stats);
         let opts = EventOptions::default();

@@ -67,7 +67,7 @@ mod resolve;
 mod zeno;
 
 pub use detect::AUTO_INTERIOR_SAMPLES;
-pub(crate) use detect::Tracks;
+pub(crate) use detect::GuardWatch;
 pub(crate) use locate::{Crossing, locate};
 pub use record::Observer;
 pub(crate) use record::Recorder;

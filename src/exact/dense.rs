@@ -30,9 +30,9 @@ pub(super) fn input_guard_rates<const N: usize>(
 /// A step of the certified scan: its mode's data, the point at its start, and whether it is
 /// certified.
 #[derive(Debug, Clone)]
-pub(super) struct FastStep<const N: usize> {
-    pub(super) mode: Arc<FastMode<N>>,
-    pub(super) p0: FastPoint<N>,
+pub(super) struct CertifiedStep<const N: usize> {
+    pub(super) mode: Arc<CertifiedMode<N>>,
+    pub(super) p0: CertifiedPoint<N>,
     pub(super) certified: bool,
 }
 
@@ -50,7 +50,7 @@ pub struct ExactDense<const N: usize> {
     /// The modal form's per-step data, computed on the first interior evaluation.
     pub(super) cache: OnceLock<Option<Box<ModalCache<N>>>>,
     /// A certified-scan step.
-    pub(super) fast: Option<FastStep<N>>,
+    pub(super) scan_step: Option<CertifiedStep<N>>,
     /// The mode's linear guards (steps of modes with a piecewise-polynomial forcing).
     pub(super) guards: Option<Arc<GuardTable<N>>>,
     /// A closed-form step whose watched guards each provably have at most one root on it.
@@ -70,18 +70,18 @@ impl<const N: usize> ExactDense<N> {
             f0: self.f0,
             f1: self.f1,
             cache: OnceLock::new(),
-            fast: self.fast.clone(),
+            scan_step: self.scan_step.clone(),
             guards: self.guards.clone(),
             input_certified: self.input_certified,
         }
     }
 
-    pub(super) fn fast(
-        fm: Arc<FastMode<N>>,
+    pub(super) fn certified_step(
+        fm: Arc<CertifiedMode<N>>,
         t0: f64,
         h: f64,
         (x0, x1): (State<N>, State<N>),
-        p0: FastPoint<N>,
+        p0: CertifiedPoint<N>,
         certified: bool,
     ) -> Self {
         let z = State::<N>::zeros();
@@ -94,7 +94,7 @@ impl<const N: usize> ExactDense<N> {
             f0: z,
             f1: z,
             cache: OnceLock::new(),
-            fast: Some(FastStep {
+            scan_step: Some(CertifiedStep {
                 mode: fm,
                 p0,
                 certified,
@@ -115,7 +115,7 @@ impl<const N: usize> ExactDense<N> {
             f0: z,
             f1: z,
             cache: OnceLock::new(),
-            fast: None,
+            scan_step: None,
             guards: None,
             input_certified: false,
         }
@@ -136,7 +136,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         if s == self.h {
             return self.x1;
         }
-        if let Some(f) = &self.fast {
+        if let Some(f) = &self.scan_step {
             return f.mode.state(&f.mode.advance(&f.p0, s));
         }
         let Some(m) = &self.mode else {
@@ -151,7 +151,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_derivative(&self, s: f64) -> State<N> {
-        if let Some(f) = &self.fast {
+        if let Some(f) = &self.scan_step {
             return f.mode.derivative(&f.mode.advance(&f.p0, s));
         }
         let Some(m) = &self.mode else {
@@ -166,7 +166,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_with_derivative(&self, s: f64) -> (State<N>, State<N>) {
-        if self.fast.is_some() || s == 0.0 || s == self.h {
+        if self.scan_step.is_some() || s == 0.0 || s == self.h {
             return (self.eval(s), self.eval_derivative(s));
         }
         let x = self.eval(s);
@@ -176,10 +176,10 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         }
     }
     fn eval_each(&self, offsets: &[f64], f: &mut dyn FnMut(usize, &State<N>)) {
-        let Some(FastStep { mode: fm, p0, .. }) = &self.fast else {
+        let Some(CertifiedStep { mode: fm, p0, .. }) = &self.scan_step else {
             return crate::integrators::eval_pointwise(self, offsets, f);
         };
-        // Successive offsets' exponentials by rotation (see `FastMode::rotate_on`): those of
+        // Successive offsets' exponentials by rotation (see `CertifiedMode::rotate_on`): those of
         // the previous offset times those of the first spacing; afresh every `ROTATIONS`
         // offsets, so that rounding cannot accumulate.
         const ROTATIONS: usize = 16;
@@ -212,7 +212,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         Box::new(self.without_cache())
     }
     fn certified_guards(&self) -> bool {
-        self.input_certified || self.fast.as_ref().is_some_and(|f| f.certified)
+        self.input_certified || self.scan_step.as_ref().is_some_and(|f| f.certified)
     }
     fn guard_rate_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64)> {
         let lg = self.guards.as_ref()?.get(guard)?.as_ref()?;
@@ -235,7 +235,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         start: f64,
         system_guard: &mut dyn FnMut(f64, &State<N>) -> f64,
     ) -> Option<crate::numeric::GuardRoot<N>> {
-        let FastStep { mode: fm, p0, .. } = self.fast.as_ref()?;
+        let CertifiedStep { mode: fm, p0, .. } = self.scan_step.as_ref()?;
         let mut near = Shift::unset();
         let (lo, hi, evals) = fm.refine(guard, self.t0, p0, bracket, (tol, start), &mut near)?;
         // States near the root from the last probe's exponentials; the ends of the step hold
@@ -261,7 +261,7 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
         Some(r)
     }
     fn guard_closed_form(&self, guard: usize, s: f64) -> Option<(f64, f64, f64)> {
-        if let Some(f) = self.fast.as_ref() {
+        if let Some(f) = self.scan_step.as_ref() {
             return f.mode.guard_at(guard, self.t0, &f.p0, s);
         }
         // A mode with a piecewise-polynomial forcing: the guard on the closed-form state, its

@@ -8,22 +8,22 @@
 //! This module owns the stepping ([`Exact`], its certified and generic paths) and the step's
 //! solution ([`ExactDense`]); `modal` the closed forms and eigendecompositions; `scan` the
 //! certified scan, whose steps each hold at most one root of every watched guard, so the
-//! end-point signs decide and two crossings however close are never stepped over; `input`
-//! the response to a road profile. Modes the certified scan does not cover fall back to the
+//! end-point signs decide and two crossings however close are never stepped over;
+//! `profile_response` the response to a road profile. Modes the certified scan does not cover fall back to the
 //! driver's generic scan at the nominal step `t_n = 0.1 pi / max(highest natural frequency,
 //! forcing frequency)`, and are counted ([`Exact::uncertified_steps`]). Grazing is not a
 //! crossing. The derivations (the certificate's levels, the ladder of step lengths, Halley
 //! refinement, tolerances) are in `docs/exact-integrator.md` in the repository.
 
 mod dense;
-mod input;
 pub(crate) mod matrix;
 mod modal;
+mod profile_response;
 mod scan;
 
-pub use scan::{LADDER, MAX_FAST_TERMS, REFRESH};
+pub use scan::{LADDER, MAX_CERTIFIED_TERMS, REFRESH};
 
-use scan::{FastMode, FastPoint, InputCert, Shift};
+use scan::{CertifiedMode, CertifiedPoint, InputCert, Shift};
 
 pub use dense::ExactDense;
 use dense::input_guard_rates;
@@ -87,11 +87,11 @@ pub struct Exact<M, const N: usize> {
     /// The current mode's nominal step (`None` before the first restart).
     h_nominal: Option<f64>,
     /// Whether the current mode has the certified scan (its data are in `dense`).
-    fast: bool,
+    on_certified: bool,
     /// Modal coordinates and phases at `t` (certified scan).
-    point: FastPoint<N>,
+    point: CertifiedPoint<N>,
     /// The point of the last restart: the modal coordinates are refreshed from it.
-    anchor: (f64, FastPoint<N>),
+    anchor: (f64, CertifiedPoint<N>),
     age: usize,
     uncertified: usize,
     certified_count: usize,
@@ -138,9 +138,9 @@ impl<M, const N: usize> Exact<M, N> {
             modes: Vec::new(),
             current: None,
             h_nominal: None,
-            fast: false,
-            point: FastPoint::zero(),
-            anchor: (0.0, FastPoint::zero()),
+            on_certified: false,
+            point: CertifiedPoint::zero(),
+            anchor: (0.0, CertifiedPoint::zero()),
             age: 0,
             uncertified: 0,
             certified_count: 0,
@@ -189,7 +189,7 @@ impl<M, const N: usize> Exact<M, N> {
 
     /// Use the certified linear-guard scan (the default) or, with `false`, the paper's fixed
     /// scan with the driver's generic guard detection. The certified scan applies to modes in
-    /// modal form whose forcing has at most [`MAX_FAST_TERMS`] harmonic or exponential terms,
+    /// modal form whose forcing has at most [`MAX_CERTIFIED_TERMS`] harmonic or exponential terms,
     /// and a piecewise-polynomial part (road profiles: certified closed-form steps, see the
     /// module documentation); other modes always use the fixed scan.
     pub fn certified(mut self, on: bool) -> Self {
@@ -231,7 +231,7 @@ impl<M, const N: usize> Exact<M, N> {
 struct Prepared<M, const N: usize> {
     mode: M,
     sol: Arc<ModeSolution<N>>,
-    fast: Option<Arc<FastMode<N>>>,
+    certified_mode: Option<Arc<CertifiedMode<N>>>,
     /// The watched guards by id, for modes with a piecewise-polynomial forcing (their
     /// crossings are refined by Newton on the closed form).
     guards: Option<Arc<GuardTable<N>>>,
@@ -246,7 +246,7 @@ type GuardTable<const N: usize> = Vec<Option<crate::model::LinearGuard<N>>>;
 /// What a restart takes from a prepared mode.
 enum Next<const N: usize> {
     /// The certified scan's data.
-    Fast(Arc<FastMode<N>>),
+    Fast(Arc<CertifiedMode<N>>),
     /// The closed form and, with a piecewise-polynomial forcing, the guard table and (in
     /// modal form) the certificate's data.
     Closed(
@@ -314,13 +314,13 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             &label,
             self.eigen.as_deref(),
         )?;
-        let (fast, cert) = if self.certified {
+        let (certified_mode, cert) = if self.certified {
             let guards: Vec<_> = (0..sys.guard_count())
                 .filter(|&g| sys.guard_direction(mode, g).is_some())
                 .map(|g| (g, sys.linear_guard(mode, g)))
                 .collect();
             (
-                ms.fast_mode(&guards).map(Arc::new),
+                ms.certified_mode(&guards).map(Arc::new),
                 ms.input_cert(&guards).map(Arc::new),
             )
         } else {
@@ -339,7 +339,7 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
         self.modes.push(Prepared {
             mode,
             sol: Arc::new(ms),
-            fast,
+            certified_mode,
             guards,
             cert,
         });
@@ -476,7 +476,7 @@ where
         let h_nominal = prepared.sol.h_nominal;
         // A mode with the certified scan: one reference count taken, and the old step's one
         // given back: the mode's data are held by the dense output alone.
-        let next = match &prepared.fast {
+        let next = match &prepared.certified_mode {
             Some(fm) => Next::Fast(fm.clone()),
             None => Next::Closed(
                 prepared.sol.clone(),
@@ -500,15 +500,15 @@ where
                 };
                 self.anchor = (t, self.point);
                 self.age = 0;
-                self.dense = ExactDense::fast(fm, t, 0.0, (x, x), self.point, true);
-                self.fast = true;
+                self.dense = ExactDense::certified_step(fm, t, 0.0, (x, x), self.point, true);
+                self.on_certified = true;
                 (self.current, self.guards, self.cert) = (None, None, None);
                 return Ok(());
             }
         };
         self.guards = guards;
         self.cert = cert;
-        self.fast = false;
+        self.on_certified = false;
         let f = ms.forcing_at(t);
         self.dense = ExactDense {
             mode: Some(ms.clone()),
@@ -519,7 +519,7 @@ where
             f0: f,
             f1: f,
             cache: OnceLock::new(),
-            fast: None,
+            scan_step: None,
             guards: None,
             input_certified: false,
         };
@@ -529,7 +529,7 @@ where
     }
 
     fn step(&mut self, sys: &S, mode: S::Mode, t_stop: f64) -> Result<()> {
-        if self.fast {
+        if self.on_certified {
             return self.step_certified(t_stop);
         }
         let ms = self.current.clone().ok_or_else(|| Error::InvalidOption {
@@ -605,13 +605,19 @@ impl<M, const N: usize> Exact<M, N> {
     /// displacement, about 1e-13 m/s of the relative velocity of a 1e12 N/m spring through
     /// its mode) into every mode switch. `None` (start from `x`) for another restart, other
     /// coordinates, or a state that is not the step's at `t` (to `1e-12` of its size).
-    fn carried(&self, fm: &FastMode<N>, t: f64, x: &State<N>, why: Restart) -> Option<State<N>> {
+    fn carried(
+        &self,
+        fm: &CertifiedMode<N>,
+        t: f64,
+        x: &State<N>,
+        why: Restart,
+    ) -> Option<State<N>> {
         let (tm, _) = fm.coordinates()?;
         let step = self
             .dense
-            .fast
+            .scan_step
             .as_ref()
-            .filter(|_| why == Restart::Switch && self.fast)?;
+            .filter(|_| why == Restart::Switch && self.on_certified)?;
         let (t_old, _) = step.mode.coordinates().filter(|(t_old, _)| t_old == tm)?;
         let (t0, h) = (self.dense.t0, self.dense.h);
         let p = if t == self.t {
@@ -701,7 +707,7 @@ impl<M, const N: usize> Exact<M, N> {
             f0,
             f1,
             cache: OnceLock::new(),
-            fast: None,
+            scan_step: None,
             guards: self.guards.clone(),
             input_certified,
         };
@@ -732,7 +738,7 @@ impl<M, const N: usize> Exact<M, N> {
             h: d_h,
             x0: d_x0,
             x1: d_x1,
-            fast: Some(held),
+            scan_step: Some(held),
             ..
         } = dense
         else {
@@ -742,7 +748,7 @@ impl<M, const N: usize> Exact<M, N> {
                 why: "restart the integrator before stepping",
             });
         };
-        let fm: &FastMode<N> = &held.mode;
+        let fm: &CertifiedMode<N> = &held.mode;
         budget.check_reach(*t, t_stop, fm.h_max)?;
         budget.take(*t)?;
         let (len, certified) = fm.certified_length(*t, point);

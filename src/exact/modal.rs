@@ -5,9 +5,11 @@
 use nalgebra::{Complex, DMatrix, DVector, SMatrix, SVector};
 use std::sync::Arc;
 
-use super::input::InputForm;
 use super::matrix::{balance, expm};
-use super::scan::{FastGuard, FastMode, InputCert, LADDER, MAX_FAST_TERMS, cexp, weights};
+use super::profile_response::InputForm;
+use super::scan::{
+    CertifiedGuard, CertifiedMode, InputCert, LADDER, MAX_CERTIFIED_TERMS, cexp, weights,
+};
 use crate::error::{Error, Result};
 use crate::model::{Coordinates, Forcing, LinearGuard, State};
 
@@ -55,7 +57,7 @@ pub const MIN_RESONANCE_DISTANCE: f64 = 1e-3;
 /// One forcing term with its particular solution, split into real and imaginary parts so that
 /// `Re(c e)` costs two real vector operations.
 #[derive(Debug, Clone)]
-struct Term<const N: usize> {
+struct ForcedResponse<const N: usize> {
     mu: C,
     /// exp(mu h_nominal).
     rot_h: C,
@@ -71,7 +73,7 @@ struct Term<const N: usize> {
     y0: Option<(State<N>, State<N>)>,
 }
 
-impl<const N: usize> Term<N> {
+impl<const N: usize> ForcedResponse<N> {
     /// Particular solution at `t`, given `e = exp(mu t)`.
     #[inline]
     fn particular(&self, e: C, t: f64) -> State<N> {
@@ -99,7 +101,7 @@ struct Modal<const N: usize> {
     v_re: SMatrix<f64, N, N>,
     v_im: SMatrix<f64, N, N>,
     vinv: SMatrix<C, N, N>,
-    terms: Vec<Term<N>>,
+    terms: Vec<ForcedResponse<N>>,
     /// The eigenvectors in the model's coordinates, when it gave them.
     y: Option<ModalY<N>>,
 }
@@ -312,7 +314,7 @@ impl<const N: usize> ModeSolution<N> {
                         y0 = Some((c.map(|z| z.re), c.map(|z| z.im)));
                     }
                 }
-                terms.push(Term {
+                terms.push(ForcedResponse {
                     mu,
                     rot_h: (mu * h_nominal).exp(),
                     power: term.power,

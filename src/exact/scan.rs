@@ -1,4 +1,4 @@
-//! The certified linear-guard scan of a mode in modal form ([`FastMode`]): the step is cut
+//! The certified linear-guard scan of a mode in modal form ([`CertifiedMode`]): the step is cut
 //! where every watched guard is certified to hold at most one root (see [`certificate`] for the
 //! bounds, [`input_cert`] for a road profile's share), on a ladder of step lengths whose
 //! rotations are precomputed, with the modal coordinates refreshed from their closed form
@@ -17,7 +17,7 @@ pub(crate) use certificate::*;
 pub(crate) use input_cert::*;
 
 /// At most this many forcing terms for the certified scan (more: the generic scan).
-pub const MAX_FAST_TERMS: usize = 4;
+pub const MAX_CERTIFIED_TERMS: usize = 4;
 
 /// Ladder of step lengths of the certified scan: `h_nominal * sqrt(2)^(k - 6)`, from an eighth
 /// of the paper's scan step to sixty-four times it. A certified stretch is cut to the longest
@@ -37,18 +37,18 @@ pub const REFRESH: usize = 8;
 /// A guard of a mode, projected on the modal basis: `g = Re Σ cv_k z_k e^{lambda_k s} +
 /// Re Σ cc_j p_j e^{mu_j s} + d + e t` (conjugate eigenvalues folded into their partner).
 #[derive(Debug, Clone)]
-pub(crate) struct FastGuard<const N: usize> {
+pub(crate) struct CertifiedGuard<const N: usize> {
     pub id: usize,
     pub cv: [C; N],
-    pub cc: [C; MAX_FAST_TERMS],
+    pub cc: [C; MAX_CERTIFIED_TERMS],
     pub d: f64,
     pub e: f64,
 }
 
 /// Everything the certified scan needs of one mode in modal form with at most
-/// [`MAX_FAST_TERMS`] harmonic or exponential forcing terms (no powers of t).
+/// [`MAX_CERTIFIED_TERMS`] harmonic or exponential forcing terms (no powers of t).
 #[derive(Debug, Clone)]
-pub(crate) struct FastMode<const N: usize> {
+pub(crate) struct CertifiedMode<const N: usize> {
     pub(crate) lambda: [C; N],
     /// 2 for the first of a conjugate pair, 0 for its partner, 1 for a real eigenvalue.
     pub(crate) mult: [f64; N],
@@ -64,15 +64,15 @@ pub(crate) struct FastMode<const N: usize> {
     /// [`ModalY`](crate::exact::modal::ModalY)), and a state is `T` times their sum.
     pub(crate) coords: Option<(nalgebra::SMatrix<f64, N, N>, nalgebra::SMatrix<f64, N, N>)>,
     pub(crate) n_terms: usize,
-    pub(crate) mu: [C; MAX_FAST_TERMS],
+    pub(crate) mu: [C; MAX_CERTIFIED_TERMS],
     /// Particular solution `Re(c_j e^{mu_j t})`, split.
-    pub(crate) c_re: [crate::model::State<N>; MAX_FAST_TERMS],
-    pub(crate) c_im: [crate::model::State<N>; MAX_FAST_TERMS],
+    pub(crate) c_re: [crate::model::State<N>; MAX_CERTIFIED_TERMS],
+    pub(crate) c_im: [crate::model::State<N>; MAX_CERTIFIED_TERMS],
     pub(crate) w_hom: [[f64; 4]; N],
-    pub(crate) w_forced: [[f64; 4]; MAX_FAST_TERMS],
-    pub(crate) guards: Vec<FastGuard<N>>,
+    pub(crate) w_forced: [[f64; 4]; MAX_CERTIFIED_TERMS],
+    pub(crate) guards: Vec<CertifiedGuard<N>>,
     /// Rungs: (length, exp(lambda h), exp(mu h)).
-    pub(crate) ladder: [(f64, [C; N], [C; MAX_FAST_TERMS]); LADDER],
+    pub(crate) ladder: [(f64, [C; N], [C; MAX_CERTIFIED_TERMS]); LADDER],
     /// Top rung (the `H` of the derivative bounds).
     pub(crate) h_max: f64,
     /// Stretches certified shorter than this try level 2.
@@ -90,7 +90,7 @@ pub(crate) struct FastMode<const N: usize> {
 pub(crate) struct Shift<const N: usize> {
     s: f64,
     hom: [C; N],
-    forced: [C; MAX_FAST_TERMS],
+    forced: [C; MAX_CERTIFIED_TERMS],
 }
 
 /// Largest `|rho d|` of a Taylor shift; beyond it a shift is evaluated afresh (where the
@@ -103,7 +103,7 @@ impl<const N: usize> Shift<N> {
         Shift {
             s: f64::NAN,
             hom: [C::new(1.0, 0.0); N],
-            forced: [C::new(1.0, 0.0); MAX_FAST_TERMS],
+            forced: [C::new(1.0, 0.0); MAX_CERTIFIED_TERMS],
         }
     }
 }
@@ -144,25 +144,25 @@ pub(crate) fn weights(rho: C, h: f64) -> [f64; 4] {
     [g, r * g, r * r * g, r * r * r * g]
 }
 
-/// Modal coordinates and forcing phases at a point of a fast step.
+/// Modal coordinates and forcing phases at a point of a certified step.
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct FastPoint<const N: usize> {
+pub(crate) struct CertifiedPoint<const N: usize> {
     /// `V^-1 (x - x_p(t))`.
     pub(crate) z: nalgebra::SVector<C, N>,
     /// `exp(mu_j t)`.
-    pub(crate) ph: [C; MAX_FAST_TERMS],
+    pub(crate) ph: [C; MAX_CERTIFIED_TERMS],
 }
 
-impl<const N: usize> FastPoint<N> {
+impl<const N: usize> CertifiedPoint<N> {
     pub(crate) fn zero() -> Self {
-        FastPoint {
+        CertifiedPoint {
             z: nalgebra::SVector::<C, N>::zeros(),
-            ph: [C::new(0.0, 0.0); MAX_FAST_TERMS],
+            ph: [C::new(0.0, 0.0); MAX_CERTIFIED_TERMS],
         }
     }
 }
 
-impl<const N: usize> FastMode<N> {
+impl<const N: usize> CertifiedMode<N> {
     /// Rung `k`'s length: `h_nominal * sqrt(2)^(k - 6)`, from `h_nominal / 8`.
     pub(crate) fn rung(h_nominal: f64, k: usize) -> f64 {
         h_nominal * std::f64::consts::SQRT_2.powi(k as i32 - LADDER_BELOW)
@@ -170,7 +170,7 @@ impl<const N: usize> FastMode<N> {
 
     /// The point `dt` after the restart point `p_r`, at absolute time `t`, from the closed
     /// form: `z = z_r exp(lambda dt)`, `ph = exp(mu t)`.
-    pub(crate) fn refreshed(&self, p_r: &FastPoint<N>, dt: f64, t: f64) -> FastPoint<N> {
+    pub(crate) fn refreshed(&self, p_r: &CertifiedPoint<N>, dt: f64, t: f64) -> CertifiedPoint<N> {
         let mut q = *p_r;
         for k in 0..N {
             if self.mult[k] != 0.0 {
@@ -188,8 +188,8 @@ impl<const N: usize> FastMode<N> {
     #[inline]
     fn terms_of<'a>(
         &'a self,
-        g: &'a FastGuard<N>,
-        p: &'a FastPoint<N>,
+        g: &'a CertifiedGuard<N>,
+        p: &'a CertifiedPoint<N>,
     ) -> impl Iterator<Item = (C, C, [f64; 4])> + 'a {
         (0..N)
             .filter(|&k| self.mult[k] != 0.0)
@@ -200,28 +200,33 @@ impl<const N: usize> FastMode<N> {
     }
 
     /// The scalar guard sum of `guard` over a step starting at `(t, p)`.
-    pub(crate) fn guard_sum(&self, guard: &FastGuard<N>, t: f64, p: &FastPoint<N>) -> ExpSum<N> {
+    pub(crate) fn guard_sum(
+        &self,
+        guard: &CertifiedGuard<N>,
+        t: f64,
+        p: &CertifiedPoint<N>,
+    ) -> ExpSum<N> {
         let n_hom = self.mult.iter().filter(|&&m| m != 0.0).count();
         let mut s = ExpSum {
-            hom: [Term::default(); N],
+            hom: [ExpTerm::default(); N],
             n_hom,
-            forced: [Term::default(); MAX_FAST_TERMS],
+            forced: [ExpTerm::default(); MAX_CERTIFIED_TERMS],
             n_forced: self.n_terms,
             b0: guard.d + guard.e * t,
             b1: guard.e,
         };
         for (i, (a, rho, w)) in self.terms_of(guard, p).enumerate() {
             if i < n_hom {
-                s.hom[i] = Term::new(a, rho, w);
+                s.hom[i] = ExpTerm::new(a, rho, w);
             } else {
-                s.forced[i - n_hom] = Term::new(a, rho, w);
+                s.forced[i - n_hom] = ExpTerm::new(a, rho, w);
             }
         }
         s
     }
 
     /// The point at `(t, x)`.
-    pub(crate) fn point(&self, t: f64, x: &crate::model::State<N>) -> FastPoint<N> {
+    pub(crate) fn point(&self, t: f64, x: &crate::model::State<N>) -> CertifiedPoint<N> {
         match &self.coords {
             Some((_, t_inv)) => self.point_y(t, &(t_inv * x)),
             None => self.point_y(t, x),
@@ -245,8 +250,8 @@ impl<const N: usize> FastMode<N> {
 
     /// The point at `(t, y)`, `y` in the points' coordinates (the state itself when the model
     /// gave none).
-    pub(crate) fn point_y(&self, t: f64, x: &crate::model::State<N>) -> FastPoint<N> {
-        let mut ph = [C::new(0.0, 0.0); MAX_FAST_TERMS];
+    pub(crate) fn point_y(&self, t: f64, x: &crate::model::State<N>) -> CertifiedPoint<N> {
+        let mut ph = [C::new(0.0, 0.0); MAX_CERTIFIED_TERMS];
         let mut xp = crate::model::State::<N>::zeros();
         for (j, e) in ph.iter_mut().enumerate().take(self.n_terms) {
             *e = cexp(self.mu[j] * t);
@@ -255,7 +260,7 @@ impl<const N: usize> FastMode<N> {
         let r = x - xp;
         let (z_re, z_im) = (self.vinv_re * r, self.vinv_im * r);
         let z = nalgebra::SVector::<C, N>::from_fn(|k, _| C::new(z_re[k], z_im[k]));
-        FastPoint { z, ph }
+        CertifiedPoint { z, ph }
     }
 
     /// `T (Re Σ_j c_j e_j + Re(V w))` (no `T` without coordinates): a state (or its time
@@ -284,18 +289,18 @@ impl<const N: usize> FastMode<N> {
 
     /// The state at a point.
     #[inline]
-    pub(crate) fn state(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+    pub(crate) fn state(&self, p: &CertifiedPoint<N>) -> crate::model::State<N> {
         self.combine(|j| p.ph[j], |k| p.z[k] * self.mult[k])
     }
 
     /// The state at a point in the points' coordinates (`T^-1 x`, formed without `T^-1`; the
     /// state itself when the model gave no coordinates).
-    pub(crate) fn state_y(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+    pub(crate) fn state_y(&self, p: &CertifiedPoint<N>) -> crate::model::State<N> {
         self.combine_y(|j| p.ph[j], |k| p.z[k] * self.mult[k])
     }
 
     /// The time derivative of the state at a point.
-    pub(crate) fn derivative(&self, p: &FastPoint<N>) -> crate::model::State<N> {
+    pub(crate) fn derivative(&self, p: &CertifiedPoint<N>) -> crate::model::State<N> {
         self.combine(
             |j| p.ph[j] * self.mu[j],
             |k| p.z[k] * self.lambda[k] * self.mult[k],
@@ -304,13 +309,13 @@ impl<const N: usize> FastMode<N> {
 
     /// The point `s` after `p`, from the closed form.
     #[inline]
-    pub(crate) fn advance(&self, p: &FastPoint<N>, s: f64) -> FastPoint<N> {
+    pub(crate) fn advance(&self, p: &CertifiedPoint<N>, s: f64) -> CertifiedPoint<N> {
         self.shifted(p, &self.shift(s))
     }
 
     /// The point one rung `k` after `p` (precomputed rotations).
     #[inline]
-    pub(crate) fn advance_rung(&self, p: &FastPoint<N>, k: usize) -> FastPoint<N> {
+    pub(crate) fn advance_rung(&self, p: &CertifiedPoint<N>, k: usize) -> CertifiedPoint<N> {
         let (_, rl, rm) = &self.ladder[k];
         self.rotated(p, rl, rm)
     }
@@ -319,10 +324,10 @@ impl<const N: usize> FastMode<N> {
     #[inline]
     fn rotated(
         &self,
-        p: &FastPoint<N>,
+        p: &CertifiedPoint<N>,
         hom: &[C; N],
-        forced: &[C; MAX_FAST_TERMS],
-    ) -> FastPoint<N> {
+        forced: &[C; MAX_CERTIFIED_TERMS],
+    ) -> CertifiedPoint<N> {
         let mut q = *p;
         for (z, r) in q.z.iter_mut().zip(hom) {
             *z *= r;
@@ -352,7 +357,7 @@ impl<const N: usize> FastMode<N> {
                 C::new(1.0, 0.0)
             };
         }
-        for j in 0..MAX_FAST_TERMS {
+        for j in 0..MAX_CERTIFIED_TERMS {
             sh.forced[j] = if j < self.n_terms {
                 cexp(self.mu[j] * s)
             } else {
@@ -410,14 +415,20 @@ impl<const N: usize> FastMode<N> {
 
     /// The point at a shift's offset from `p`.
     #[inline]
-    pub(crate) fn shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> FastPoint<N> {
+    pub(crate) fn shifted(&self, p: &CertifiedPoint<N>, sh: &Shift<N>) -> CertifiedPoint<N> {
         self.rotated(p, &sh.hom, &sh.forced)
     }
 
     /// Guard `g`'s value, first and second derivatives, a bound on the third derivative and
     /// the rounding level at a shift's offset of a step from `(t, p)`.
     #[inline]
-    fn guard_shifted(&self, g: &FastGuard<N>, t: f64, p: &FastPoint<N>, sh: &Shift<N>) -> Probe {
+    fn guard_shifted(
+        &self,
+        g: &CertifiedGuard<N>,
+        t: f64,
+        p: &CertifiedPoint<N>,
+        sh: &Shift<N>,
+    ) -> Probe {
         // (Products formed as (c p) e, the association of the scan's own terms, so that the
         // value's rounding is that of `guard_at` at the shift's offset.)
         let lin = (g.d + g.e * t) + g.e * sh.s;
@@ -457,7 +468,7 @@ impl<const N: usize> FastMode<N> {
         &self,
         id: usize,
         t: f64,
-        p: &FastPoint<N>,
+        p: &CertifiedPoint<N>,
         (lo, hi, pre): (f64, f64, f64),
         (tol, start): (f64, f64),
         near: &mut Shift<N>,
@@ -479,7 +490,11 @@ impl<const N: usize> FastMode<N> {
     /// The state at a shift's offset from `p` (what `state(&shifted(p, sh))` gives, without
     /// forming the point).
     #[inline]
-    pub(crate) fn state_shifted(&self, p: &FastPoint<N>, sh: &Shift<N>) -> crate::model::State<N> {
+    pub(crate) fn state_shifted(
+        &self,
+        p: &CertifiedPoint<N>,
+        sh: &Shift<N>,
+    ) -> crate::model::State<N> {
         self.combine(
             |j| p.ph[j] * sh.forced[j],
             |k| p.z[k] * sh.hom[k] * self.mult[k],
@@ -492,7 +507,7 @@ impl<const N: usize> FastMode<N> {
         &self,
         id: usize,
         t: f64,
-        p: &FastPoint<N>,
+        p: &CertifiedPoint<N>,
         s: f64,
     ) -> Option<(f64, f64, f64)> {
         let g = self.guards.iter().find(|g| g.id == id)?;
@@ -503,7 +518,13 @@ impl<const N: usize> FastMode<N> {
     /// The certified stretch of guard `g` from `(t, p)`, at most `h_max` (0: none); the
     /// exponential sum itself is built only for the rare turning-point cut.
     #[inline]
-    fn certify_guard(&self, g: &FastGuard<N>, t: f64, p: &FastPoint<N>, h_max: f64) -> f64 {
+    fn certify_guard(
+        &self,
+        g: &CertifiedGuard<N>,
+        t: f64,
+        p: &CertifiedPoint<N>,
+        h_max: f64,
+    ) -> f64 {
         let (d, m, m2, m3) = start_data(self.terms_of(g, p), g.d + g.e * t, g.e);
         match certify_from(d, m, m2, m3, h_max, self.floor) {
             Certificate::AtMostOne(u) => u,
@@ -514,7 +535,7 @@ impl<const N: usize> FastMode<N> {
 
     /// The certified length of the next step from `(t, p)` over all watched guards, at most
     /// `h_max`: `(length, certified)`.
-    pub(crate) fn certified_length(&self, t: f64, p: &FastPoint<N>) -> (f64, bool) {
+    pub(crate) fn certified_length(&self, t: f64, p: &CertifiedPoint<N>) -> (f64, bool) {
         let mut len = self.h_max;
         let mut certified = true;
         for g in &self.guards {
@@ -546,9 +567,9 @@ mod tests {
 
     fn sum(hom: &[(C, C)], b0: f64, b1: f64, h: f64) -> ExpSum<4> {
         let mut s = ExpSum::<4> {
-            hom: [Term::default(); 4],
+            hom: [ExpTerm::default(); 4],
             n_hom: hom.len(),
-            forced: [Term::default(); MAX_FAST_TERMS],
+            forced: [ExpTerm::default(); MAX_CERTIFIED_TERMS],
             n_forced: 0,
             b0,
             b1,
@@ -556,7 +577,7 @@ mod tests {
         for (i, &(a, rho)) in hom.iter().enumerate() {
             let r = abs(rho);
             let grow = (rho.re * h).exp().max(1.0);
-            s.hom[i] = Term::new(a, rho, [grow, r * grow, r * r * grow, r * r * r * grow]);
+            s.hom[i] = ExpTerm::new(a, rho, [grow, r * grow, r * r * grow, r * r * r * grow]);
         }
         s
     }

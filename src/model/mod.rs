@@ -14,7 +14,7 @@
 
 pub mod declared;
 mod described;
-pub mod input;
+pub mod iso8608;
 mod ivp;
 pub mod profile;
 pub mod pwl;

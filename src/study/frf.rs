@@ -11,13 +11,13 @@
 
 use nalgebra::Complex;
 
-use super::{Model, check, check_freq};
+use super::{ModelSource, check, check_freq};
 use crate::analysis::frf::{
     LinearOutput, RoadInput, equivalent_damping, frequency_response, linear_output,
 };
 use crate::analysis::modes::{Regimes, given_regimes};
 use crate::error::clip;
-use crate::model::input::Iso8608Class;
+use crate::model::iso8608::Iso8608Class;
 use crate::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleSpec};
 use crate::{Error, Result};
 
@@ -210,7 +210,7 @@ pub fn frf_grid(lo: f64, hi: f64, n: usize, linear: bool) -> Result<Vec<f64>> {
 }
 
 /// The frequency response `r` asks for on `model`.
-pub fn frf(model: &Model, r: &FrfRequest) -> Result<FrfReport> {
+pub fn frf(model: &ModelSource, r: &FrfRequest) -> Result<FrfReport> {
     let freqs = frf_grid(r.f_min, r.f_max, r.points, r.linear)?;
     if r.outputs.is_empty() || r.outputs.len() > MAX_FRF_OUTPUTS {
         return Err(Error::InvalidOption {
@@ -237,7 +237,7 @@ pub fn frf(model: &Model, r: &FrfRequest) -> Result<FrfReport> {
 }
 
 fn frf_of<const N: usize>(
-    model: &Model,
+    model: &ModelSource,
     car: &crate::model::declared::Declared<Vehicle<N>, N>,
     r: &FrfRequest,
     freqs: Vec<f64>,

@@ -17,7 +17,7 @@ use crate::error::clip;
 use crate::model::vehicle::VehicleSpec;
 use crate::{Error, Result};
 
-use super::Model;
+use super::ModelSource;
 use super::fields::{field_unit, set_field};
 use super::ride::{RideRequest, prepare};
 pub use super::shard::STUDY_FILE;
@@ -206,7 +206,7 @@ impl RideStudy {
     /// the speeds and the seeds. Every point's model and every speed's ride are checked
     /// before any ride runs (errors name the field and the value).
     pub fn new(
-        model: &Model,
+        model: &ModelSource,
         ride: &RideRequest,
         axes: Vec<Axis>,
         speeds: Vec<f64>,
@@ -275,7 +275,7 @@ impl RideStudy {
     /// The study with the right-hand tracks in paths of their own: `right_seeds[k]` is the
     /// seed of the tracks whose name contains `right` in the ride of `seeds[k]` (as `ride
     /// --right-seed`). As many as the seeds; a random road and a right-hand track needed.
-    pub fn with_right_seeds(self, model: &Model, right_seeds: Vec<u64>) -> Result<RideStudy> {
+    pub fn with_right_seeds(self, model: &ModelSource, right_seeds: Vec<u64>) -> Result<RideStudy> {
         if right_seeds.len() != self.seeds.len() {
             return Err(Error::InvalidOption {
                 name: "right_seeds",
@@ -310,7 +310,7 @@ impl RideStudy {
     }
 
     /// `self` once its size, budget and every point's model are checked.
-    fn checked(self, model: &Model) -> Result<RideStudy> {
+    fn checked(self, model: &ModelSource) -> Result<RideStudy> {
         let study = self;
         let ride = &study.ride;
         let points = study
@@ -442,7 +442,7 @@ impl RideStudy {
             .enumerate()
             .map(|(r, &(i, k))| -> Result<(Vec<f64>, u64, Option<Named>)> {
                 let (_, speed) = self.point(i);
-                let model = Model::from(self.point_spec(i).map_err(|e| at(i, e))?);
+                let model = ModelSource::from(self.point_spec(i).map_err(|e| at(i, e))?);
                 let setup = prepare(&model, &self.request(speed, k)).map_err(|e| at(i, e))?;
                 let report = setup.run(None).map_err(|e| at(i, e))?;
                 progress();

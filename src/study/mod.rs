@@ -8,7 +8,7 @@
 //! ([`Error::render`](crate::Error::render): `--freq-hz` on the command line, `freq_hz` in
 //! Python).
 //!
-//! - [`Model`]: a preset, a model file or a quarter-car parameter file, as a vehicle.
+//! - [`ModelSource`]: a preset, a model file or a quarter-car parameter file, as a vehicle.
 //! - [`simulate`]: a run from rest kept in memory, with a row cap.
 //! - [`steady`]: the periodic steady state of any model: statistics and Floquet multipliers.
 //! - [`sweep`]: steady-state sweeps over frequency or any model parameter, split into shards
@@ -61,7 +61,7 @@ pub const MAX_AMPLITUDE: f64 = 1e6;
 /// its parameters); it works in units of its road amplitude, so its amplitude defaults to 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Model {
+pub struct ModelSource {
     /// The vehicle.
     pub spec: VehicleSpec,
     /// The road amplitude of a harmonic study when none is given \[m\] (`None`: it must be
@@ -70,14 +70,14 @@ pub struct Model {
     pub default_amplitude: Option<f64>,
 }
 
-impl Model {
+impl ModelSource {
     /// A built-in model: `paper`, `paper-as-printed` (the paper's car with the values of the
     /// paper's text), `quarter-car-stops`, `half-car`, `full-car`.
-    pub fn preset(name: &str) -> Result<Model> {
+    pub fn preset(name: &str) -> Result<ModelSource> {
         if name == "paper-as-printed" {
             let mut spec = presets::paper(&QuarterCarParams::paper_as_printed());
             spec.name = name.into();
-            return Ok(Model::paper_units(spec));
+            return Ok(ModelSource::paper_units(spec));
         }
         let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
             name: "preset",
@@ -85,35 +85,35 @@ impl Model {
             why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car)",
         })?;
         Ok(if name == "paper" {
-            Model::paper_units(spec)
+            ModelSource::paper_units(spec)
         } else {
-            Model::from(spec)
+            ModelSource::from(spec)
         })
     }
 
     /// The paper's car (or another quarter car of its form) in units of its road amplitude.
-    fn paper_units(spec: VehicleSpec) -> Model {
-        Model {
+    fn paper_units(spec: VehicleSpec) -> ModelSource {
+        ModelSource {
             spec,
             default_amplitude: Some(1.0),
         }
     }
 
     /// A model file (TOML, or JSON by a `.json` extension); errors name the field and line.
-    pub fn load(path: &Path) -> Result<Model> {
-        Ok(Model::from(file::load_model(path)?))
+    pub fn load(path: &Path) -> Result<ModelSource> {
+        Ok(ModelSource::from(file::load_model(path)?))
     }
 
     /// A quarter-car parameter file (`m1`, `m2`, `c1`, `k1`, `k2`, `c2_compression`,
     /// `c2_rebound`): the `paper` preset with these values, in units of its road amplitude.
-    pub fn load_params(path: &Path) -> Result<Model> {
+    pub fn load_params(path: &Path) -> Result<ModelSource> {
         let params = load_params(path)?;
         params.validate()?;
-        Ok(Model::paper_units(presets::paper(&params)))
+        Ok(ModelSource::paper_units(presets::paper(&params)))
     }
 
-    /// A model given as the JSON of [`Model::to_json`], checked as a file would be.
-    pub fn from_json(text: &str) -> Result<Model> {
+    /// A model given as the JSON of [`ModelSource::to_json`], checked as a file would be.
+    pub fn from_json(text: &str) -> Result<ModelSource> {
         let bad = |why: String| Error::InvalidModel {
             field: "model".into(),
             why,
@@ -121,7 +121,7 @@ impl Model {
         if text.len() as u64 > file::MAX_MODEL_BYTES {
             return Err(bad("the model's JSON is larger than 1 MiB".into()));
         }
-        let m: Model = serde_json::from_str(text).map_err(|e| bad(clip(&e.to_string())))?;
+        let m: ModelSource = serde_json::from_str(text).map_err(|e| bad(clip(&e.to_string())))?;
         file::check(&m.spec)?;
         if let Some(a) = m.default_amplitude {
             road_amplitude(Some(a))?;
@@ -129,7 +129,7 @@ impl Model {
         Ok(m)
     }
 
-    /// The model as JSON (what [`Model::from_json`] reads back).
+    /// The model as JSON (what [`ModelSource::from_json`] reads back).
     pub fn to_json(&self) -> Result<String> {
         serde_json::to_string(self).map_err(|e| Error::InvalidModel {
             field: "model".into(),
@@ -150,10 +150,10 @@ impl Model {
     }
 }
 
-impl From<VehicleSpec> for Model {
+impl From<VehicleSpec> for ModelSource {
     /// A vehicle whose studies must be given their road amplitude.
-    fn from(spec: VehicleSpec) -> Model {
-        Model {
+    fn from(spec: VehicleSpec) -> ModelSource {
+        ModelSource {
             spec,
             default_amplitude: None,
         }

@@ -4,7 +4,7 @@
 use crate::analysis::modes::{RegimeModes, Regimes, vehicle_modes};
 use crate::error::Result;
 use crate::model::vehicle::HarmonicRoad;
-use crate::study::Model;
+use crate::study::ModelSource;
 
 /// The modes of a model, as both front ends report them.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -20,7 +20,7 @@ pub struct ModesReport {
 
 /// The modes of `model` in the regimes `regime` names (`rest`, `nominal`, `all` or
 /// `ELEMENT=REGIME,...`, see [`Regimes::parse`]); the paper's car as its vehicle preset.
-pub fn modes(model: &Model, regime: &str) -> Result<ModesReport> {
+pub fn modes(model: &ModelSource, regime: &str) -> Result<ModesReport> {
     let spec = &model.spec;
     let which = Regimes::parse(regime)?;
     let road = HarmonicRoad {

@@ -6,12 +6,12 @@ use std::path::Path;
 use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
 use crate::error::clip;
 use crate::integrators::Method;
-use crate::model::input::{HarmonicProfile, Iso8608Class};
+use crate::model::iso8608::{HarmonicProfile, Iso8608Class};
 use crate::model::profile::{MAX_KNOTS, Profile};
 use crate::model::vehicle::{Road, Surface, VehicleSpec};
 use crate::{Error, Result};
 
-use super::{Model, check};
+use super::{ModelSource, check};
 
 /// Longest CSV profile read \[bytes\].
 pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
@@ -322,7 +322,7 @@ pub fn read_profile(path: &Path, cubic: bool) -> Result<Profile> {
 }
 
 /// Check `r` and build the vehicle's road: everything but the run.
-pub fn prepare(model: &Model, r: &RideRequest) -> Result<RideSetup> {
+pub fn prepare(model: &ModelSource, r: &RideRequest) -> Result<RideSetup> {
     let speed = check(
         "speed",
         r.speed,

@@ -13,7 +13,7 @@ use crate::model::vehicle::HarmonicRoad;
 use crate::model::{PiecewiseLinear, State};
 use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
 
-use super::{MAX_T_END, Model, check, check_freq};
+use super::{MAX_T_END, ModelSource, check, check_freq};
 
 /// Most rows (grid rows and events together) a run keeps in memory unless asked otherwise.
 pub const DEFAULT_MAX_MEMORY_ROWS: u64 = 5_000_000;
@@ -284,7 +284,7 @@ where
 }
 
 /// Simulate `model` from rest as `r` asks (checked first).
-pub fn simulate(model: &Model, r: &SimulateRequest) -> Result<Run> {
+pub fn simulate(model: &ModelSource, r: &SimulateRequest) -> Result<Run> {
     let (t_end, dt) = check_times(r)?;
     let road = HarmonicRoad {
         amplitude: model.amplitude(r.amplitude)?,

@@ -24,7 +24,7 @@ use crate::{Error, Result};
 
 use super::shard::io;
 use super::steady::{orbit_from_rest_with, orbit_statistics};
-use super::{Model, check, check_freq, columns};
+use super::{ModelSource, check, check_freq, columns};
 use crate::exact::EigenCache;
 
 pub use super::fields::{field_unit, index_path, set_field, set_param};
@@ -153,7 +153,7 @@ pub struct SweepRequest {
 
 impl SweepPlan {
     /// The plan of `request` on `model`, every point checked before any work.
-    pub fn new(model: &Model, r: &SweepRequest) -> Result<SweepPlan> {
+    pub fn new(model: &ModelSource, r: &SweepRequest) -> Result<SweepPlan> {
         let spec = model.spec.clone();
         let amplitude = model.amplitude(r.amplitude)?;
         let plan = match &r.param {
@@ -550,8 +550,8 @@ mod tests {
     #[test]
     fn a_plan_through_json_keeps_every_value_bit_for_bit() {
         let spec = crate::model::vehicle::presets::quarter_car_stops();
-        let model = Model::from(spec);
-        let paper = Model::preset("paper").unwrap();
+        let model = ModelSource::from(spec);
+        let paper = ModelSource::preset("paper").unwrap();
         let mut checked = 0;
         for (f_min, f_max, points) in [(0.5, 20.0, 80), (0.3, 17.7, 997), (1.1, 3.3, 61)] {
             for m in [&model, &paper] {

@@ -1669,7 +1669,7 @@ fn frf_writes_the_documented_table_and_a_bode_figure_per_output() {
         docs.contains("frf.csv,body.z.acc.psd,(m/s^2)^2/Hz,"),
         "{docs}"
     );
-    let model = jounce::study::Model::preset("half-car").unwrap();
+    let model = jounce::study::ModelSource::preset("half-car").unwrap();
     let want = jounce::study::frf::frf(
         &model,
         &jounce::study::frf::FrfRequest {

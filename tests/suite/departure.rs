@@ -320,7 +320,7 @@ fn a_symmetric_car_stays_symmetric() {
 /// grid) fall short of it by far more than the tolerance.
 #[test]
 fn ride_peaks_are_the_continuous_extrema() {
-    use jounce::study::Model;
+    use jounce::study::ModelSource;
     use jounce::study::ride::{RideRequest, prepare};
     const G: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
     let (lead, after) = (5.0, 0.6);
@@ -355,7 +355,7 @@ fn ride_peaks_are_the_continuous_extrema() {
         "the stroke reaches the bump stop: {}",
         peak[0]
     );
-    let model = Model::preset("quarter-car-stops").unwrap();
+    let model = ModelSource::preset("quarter-car-stops").unwrap();
     for method in ["exact", "rk45"] {
         let req = RideRequest {
             road: format!("bump:0.08:0.5:{lead}"),

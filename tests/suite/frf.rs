@@ -7,7 +7,7 @@ use jounce::analysis::frf::equivalent_damping;
 use jounce::integrators::Method;
 use jounce::model::vehicle::{HarmonicRoad, presets};
 use jounce::nalgebra::Complex;
-use jounce::study::Model;
+use jounce::study::ModelSource;
 use jounce::study::frf::{FrfRequest, frf};
 
 type C = Complex<f64>;
@@ -37,7 +37,7 @@ fn close(got: C, want: C, tol: f64, what: &str) {
 /// 1e-9 relative.
 #[test]
 fn a_quarter_cars_response_is_its_closed_form_transfer_function() {
-    let model = Model::preset("paper").unwrap();
+    let model = ModelSource::preset("paper").unwrap();
     let spec = &model.spec;
     let el = |n: &str| spec.elements.iter().find(|e| e.name == n).unwrap().clone();
     let mass = |n: &str| spec.bodies.iter().find(|b| b.name == n).unwrap().mass;
@@ -110,7 +110,7 @@ fn a_half_cars_response_is_the_first_harmonic_of_its_steady_state() {
             e.damping = Some(s.iter().sum::<f64>() / s.len() as f64);
         }
     }
-    let model = Model::from(spec.clone());
+    let model = ModelSource::from(spec.clone());
     let a = 0.01;
     for f in [0.7, 1.3, 3.1, 8.0, 12.5] {
         let st = jounce::study::steady::steady(
@@ -165,7 +165,7 @@ fn equivalent_damping_is_the_fixed_point_at_the_stroke() {
         damper.slopes.clone().unwrap(),
         damper.breakpoints.clone().unwrap(),
     );
-    let model = Model::from(spec);
+    let model = ModelSource::from(spec);
     let travel = format!("{name}.travel");
     let mut by_amplitude = Vec::new();
     for a in [0.005, 0.05] {
@@ -195,7 +195,7 @@ fn equivalent_damping_is_the_fixed_point_at_the_stroke() {
 /// Table 1's geometric mean); the r.m.s. is the trapezoidal integral.
 #[test]
 fn the_response_psd_is_the_squared_response_times_the_road_spectrum() {
-    let model = Model::preset("half-car").unwrap();
+    let model = ModelSource::preset("half-car").unwrap();
     let mut r = request(&["body.z.acc", "front_tyre.force"], "nominal");
     r.road = Some("iso8608:C".into());
     r.speed = Some(25.0);
@@ -219,7 +219,7 @@ fn the_response_psd_is_the_squared_response_times_the_road_spectrum() {
 
 #[test]
 fn bad_requests_name_the_option() {
-    let model = Model::preset("half-car").unwrap();
+    let model = ModelSource::preset("half-car").unwrap();
     let err = |r: FrfRequest| frf(&model, &r).unwrap_err().to_string();
     assert!(err(request(&["nope"], "nominal")).contains("`outputs`"));
     let mut r = request(&["body.z"; 20], "nominal");
@@ -248,7 +248,7 @@ fn bad_requests_name_the_option() {
     let mut spec = presets::half_car();
     spec.speed = Some(10.0);
     let own = frf(
-        &Model::from(spec),
+        &ModelSource::from(spec),
         &request(&["body.z", "rear_tyre.force"], "nominal"),
     )
     .unwrap();
@@ -277,7 +277,7 @@ fn the_psd_rms_is_what_a_long_ride_measures() {
             e.damping = Some(s.iter().sum::<f64>() / s.len() as f64);
         }
     }
-    let model = Model::from(spec);
+    let model = ModelSource::from(spec);
     let v = 20.0;
     let ride = jounce::study::ride::RideRequest {
         road: "iso8608:C".into(),

@@ -6,14 +6,14 @@
 use jounce::analysis::modes::{ModeKind, VibrationMode};
 use jounce::error::Spelling;
 use jounce::model::vehicle::file::parse_model;
-use jounce::study::Model;
+use jounce::study::ModelSource;
 use jounce::study::modes::{ModesReport, modes};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 fn report(toml: &str, regime: &str) -> ModesReport {
     let spec = parse_model(toml, false).unwrap();
-    modes(&Model::from(spec), regime).unwrap()
+    modes(&ModelSource::from(spec), regime).unwrap()
 }
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -191,7 +191,7 @@ lift_off = false
 
 #[test]
 fn the_regimes_at_rest_all_of_them_or_those_named() {
-    let rest = modes(&Model::preset("quarter-car-stops").unwrap(), "rest").unwrap();
+    let rest = modes(&ModelSource::preset("quarter-car-stops").unwrap(), "rest").unwrap();
     // The damper sits at zero velocity on its zero breakpoint: either neighbouring regime.
     let names: Vec<&str> = rest.regimes.iter().map(|r| r.regime.as_str()).collect();
     assert_eq!(
@@ -202,11 +202,11 @@ fn the_regimes_at_rest_all_of_them_or_those_named() {
         ]
     );
     assert!(rest.regimes[0].nominal && !rest.regimes[1].nominal);
-    let all = modes(&Model::preset("quarter-car-stops").unwrap(), "all").unwrap();
+    let all = modes(&ModelSource::preset("quarter-car-stops").unwrap(), "all").unwrap();
     assert_eq!((all.regime_count, all.regimes.len()), (4 * 2 * 2 * 2, 32));
     assert_eq!(all.regimes[0], rest.regimes[0]);
     for bad in ["tyre=flying", "wheel=contact", "damper"] {
-        let e = modes(&Model::preset("quarter-car-stops").unwrap(), bad).unwrap_err();
+        let e = modes(&ModelSource::preset("quarter-car-stops").unwrap(), bad).unwrap_err();
         // The error names the option; each front end spells it its own way.
         assert!(e.to_string().contains("`regime`"), "{bad}: {e}");
         assert!(
@@ -228,7 +228,7 @@ fn the_car_in_the_air_has_a_rigid_mode_and_the_reduced_mass_on_the_suspension() 
     // (damping ratio 2.4), and underdamped at the compression1 slope of 1800 N s/m.
     let (mb, mw, k) = (400.0f64, 45.0f64, 22000.0f64);
     let mu = mb * mw / (mb + mw);
-    let car = Model::preset("quarter-car-stops").unwrap();
+    let car = ModelSource::preset("quarter-car-stops").unwrap();
     let r = modes(&car, "tyre=airborne").unwrap();
     let ms = &r.regimes[0].modes;
     assert_eq!(ms.len(), 3, "{ms:?}");

@@ -2,7 +2,7 @@
 //! the standard's tabulated factors, ISO 8608 roads against their closed-form variance.
 
 use jounce::analysis::weighting::{Weighting, third_octave_bands};
-use jounce::model::input::{HarmonicProfile, Iso8608Class};
+use jounce::model::iso8608::{HarmonicProfile, Iso8608Class};
 
 /// ISO 2631-1:1997 Table 3: the principal weightings Wk and Wd, factors x 1000, at the
 /// one-third-octave bands 0.1 .. 400 Hz (in the order of `third_octave_bands`). Wk at 6.3 Hz

@@ -6,7 +6,7 @@
 use jounce::error::Spelling;
 use jounce::exact::Exact;
 use jounce::integrators::{Dopri5, Rk4};
-use jounce::model::input::{HarmonicProfile, Iso8608Class};
+use jounce::model::iso8608::{HarmonicProfile, Iso8608Class};
 use jounce::model::profile::Profile;
 use jounce::model::vehicle::{
     BodySpec, ElementKind, ElementSpec, Road, Surface, TrackSpec, Vehicle, VehicleSpec, presets,
@@ -732,10 +732,10 @@ fn static_loads(setup: &jounce::study::ride::RideSetup) -> jounce::Result<Vec<(S
 /// 4365 N and seed 2 began 15 ms in the air.
 #[test]
 fn a_ride_starts_at_rest_on_the_road() {
-    use jounce::study::Model;
+    use jounce::study::ModelSource;
     use jounce::study::ride::prepare;
     for preset in ["quarter-car-stops", "half-car"] {
-        let model = Model::preset(preset).unwrap();
+        let model = ModelSource::preset(preset).unwrap();
         for seed in 1..=3 {
             let setup = prepare(&model, &iso_ride(40.0, seed, None)).unwrap();
             let names = setup.history_names().unwrap();
@@ -785,9 +785,9 @@ fn a_ride_starts_at_rest_on_the_road() {
 /// the run, and a settling time as long as the run is refused naming `--settle`.
 #[test]
 fn settle_leaves_the_start_out_of_the_metrics() {
-    use jounce::study::Model;
+    use jounce::study::ModelSource;
     use jounce::study::ride::prepare;
-    let model = Model::preset("half-car").unwrap();
+    let model = ModelSource::preset("half-car").unwrap();
     for settle in [None, Some(0.0), Some(0.75)] {
         let setup = prepare(&model, &iso_ride(60.0, 1, settle)).unwrap();
         let s = setup.opts.settle;
@@ -835,7 +835,7 @@ fn settle_leaves_the_start_out_of_the_metrics() {
 
 /// The half car with linear dampers (each at the mean of its two slopes): a linear model, for
 /// which two runs over one road differ by a free response only.
-fn linear_half_car() -> jounce::study::Model {
+fn linear_half_car() -> jounce::study::ModelSource {
     let mut spec = jounce::model::vehicle::presets::half_car();
     for e in spec
         .elements
@@ -846,7 +846,7 @@ fn linear_half_car() -> jounce::study::Model {
         e.breakpoints = None;
         e.damping = Some(s.iter().sum::<f64>() / s.len() as f64);
     }
-    jounce::study::Model::from(spec)
+    jounce::study::ModelSource::from(spec)
 }
 
 /// `lead_in` starts a ride at rest on level ground and eases the road in: the first row has

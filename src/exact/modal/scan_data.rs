@@ -1,5 +1,5 @@
 //! What the certified scan takes from a mode: its modal data for the watched guards
-//! ([`FastMode`]) and the certificate data of its piecewise-polynomial input
+//! ([`CertifiedMode`]) and the certificate data of its piecewise-polynomial input
 //! ([`InputCert`]).
 
 use super::*;
@@ -7,8 +7,11 @@ use super::*;
 impl<const N: usize> ModeSolution<N> {
     /// The certified scan's data for this mode and its watched `guards` (id, guard), or `None`
     /// when the mode is not in modal form or its forcing has powers of t or more than
-    /// [`MAX_FAST_TERMS`] terms (the generic scan is used then).
-    pub(crate) fn fast_mode(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<FastMode<N>> {
+    /// [`MAX_CERTIFIED_TERMS`] terms (the generic scan is used then).
+    pub(crate) fn certified_mode(
+        &self,
+        guards: &[(usize, LinearGuard<N>)],
+    ) -> Option<CertifiedMode<N>> {
         if self.input.is_some() || guards.iter().any(|(_, g)| !g.time.input.is_empty()) {
             return None;
         }
@@ -59,11 +62,11 @@ impl<const N: usize> ModeSolution<N> {
 
     /// The modal data, exponential forcing terms and watched guards of the certified scan
     /// (a guard's piecewise-polynomial time terms, and the forcing's, are left to the caller).
-    fn modal_scan_data(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<FastMode<N>> {
+    fn modal_scan_data(&self, guards: &[(usize, LinearGuard<N>)]) -> Option<CertifiedMode<N>> {
         let Form::Modal(m) = &self.form else {
             return None;
         };
-        if m.terms.len() > MAX_FAST_TERMS || m.terms.iter().any(|t| t.power != 0) {
+        if m.terms.len() > MAX_CERTIFIED_TERMS || m.terms.iter().any(|t| t.power != 0) {
             return None;
         }
         let zero = C::new(0.0, 0.0);
@@ -77,9 +80,9 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         let mut n_terms = m.terms.len();
-        let mut mu = [zero; MAX_FAST_TERMS];
-        let mut c_re = [State::<N>::zeros(); MAX_FAST_TERMS];
-        let mut c_im = [State::<N>::zeros(); MAX_FAST_TERMS];
+        let mut mu = [zero; MAX_CERTIFIED_TERMS];
+        let mut c_re = [State::<N>::zeros(); MAX_CERTIFIED_TERMS];
+        let mut c_im = [State::<N>::zeros(); MAX_CERTIFIED_TERMS];
         // In the model's coordinates when it gave them (see `ModalY`): the points, the
         // particular solution and the guards' projections are all taken there.
         let y =
@@ -98,14 +101,14 @@ impl<const N: usize> ModeSolution<N> {
         };
         // A guard's own time terms (a road height under a tyre) join the forcing term of the
         // same rate, or come in as terms with no particular solution of their own.
-        let mut fast_guards = Vec::with_capacity(guards.len());
+        let mut watched = Vec::with_capacity(guards.len());
         for (id, g) in guards {
             // The guard's row in the points' coordinates: c^T T.
             let gc = match y {
                 Some(y) => y.t.transpose() * g.c,
                 None => g.c,
             };
-            let mut cc = [zero; MAX_FAST_TERMS];
+            let mut cc = [zero; MAX_CERTIFIED_TERMS];
             for j in 0..n_terms {
                 cc[j] = C::new(c_re[j].dot(&gc), c_im[j].dot(&gc));
             }
@@ -125,7 +128,7 @@ impl<const N: usize> ModeSolution<N> {
                 }
                 let j = match mu[..n_terms].iter().position(|&r| r == term.rate) {
                     Some(j) => j,
-                    None if n_terms < MAX_FAST_TERMS => {
+                    None if n_terms < MAX_CERTIFIED_TERMS => {
                         mu[n_terms] = term.rate;
                         n_terms += 1;
                         n_terms - 1
@@ -140,7 +143,7 @@ impl<const N: usize> ModeSolution<N> {
                 let col_im = v_im.column(k).dot(&gc);
                 cv[k] = C::new(col_re, col_im) * mult[k];
             }
-            fast_guards.push(FastGuard {
+            watched.push(CertifiedGuard {
                 id: *id,
                 cv,
                 cc,
@@ -149,25 +152,25 @@ impl<const N: usize> ModeSolution<N> {
             });
         }
         let h_nominal = self.h_nominal;
-        let h_max = FastMode::<N>::rung(h_nominal, LADDER - 1);
+        let h_max = CertifiedMode::<N>::rung(h_nominal, LADDER - 1);
         let mut w_hom = [[0.0; 4]; N];
         for k in 0..N {
             w_hom[k] = weights(lambda[k], h_max);
         }
-        let mut w_forced = [[0.0; 4]; MAX_FAST_TERMS];
+        let mut w_forced = [[0.0; 4]; MAX_CERTIFIED_TERMS];
         for j in 0..n_terms {
             w_forced[j] = weights(mu[j], h_max);
         }
         let ladder = std::array::from_fn(|r| {
-            let h = FastMode::<N>::rung(h_nominal, r);
+            let h = CertifiedMode::<N>::rung(h_nominal, r);
             let rl = std::array::from_fn(|k| cexp(lambda[k] * h));
-            let mut rm = [zero; MAX_FAST_TERMS];
+            let mut rm = [zero; MAX_CERTIFIED_TERMS];
             for j in 0..n_terms {
                 rm[j] = cexp(mu[j] * h);
             }
             (h, rl, rm)
         });
-        Some(FastMode {
+        Some(CertifiedMode {
             lambda,
             mult,
             v_re,
@@ -182,10 +185,10 @@ impl<const N: usize> ModeSolution<N> {
             c_im,
             w_hom,
             w_forced,
-            guards: fast_guards,
+            guards: watched,
             ladder,
             h_max,
-            floor: FastMode::<N>::rung(h_nominal, 0) / 8.0,
+            floor: CertifiedMode::<N>::rung(h_nominal, 0) / 8.0,
             rho_max: lambda
                 .iter()
                 .chain(&mu[..n_terms])

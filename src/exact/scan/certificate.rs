@@ -40,16 +40,16 @@ pub(super) const BOUND_SLACK: f64 = 1.0 + 1e-12;
 
 /// One term `Re(a exp(rho s))`, with `w[k] = |rho|^k max(1, exp(Re rho H))` for the bounds.
 #[derive(Debug, Clone, Copy, Default)]
-pub(crate) struct Term {
+pub(crate) struct ExpTerm {
     pub a: C,
     pub rho: C,
     pub w: [f64; 4],
 }
 
-impl Term {
+impl ExpTerm {
     #[inline]
     pub(super) fn new(a: C, rho: C, w: [f64; 4]) -> Self {
-        Term { a, rho, w }
+        ExpTerm { a, rho, w }
     }
 }
 
@@ -114,12 +114,12 @@ pub(super) fn value_at(
 }
 
 /// `Re Σ a_i exp(rho_i s) + b0 + b1 s` over a step; terms stored inline (`N` homogeneous plus
-/// at most [`MAX_FAST_TERMS`] forced).
+/// at most [`MAX_CERTIFIED_TERMS`] forced).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ExpSum<const N: usize> {
-    pub hom: [Term; N],
+    pub hom: [ExpTerm; N],
     pub n_hom: usize,
-    pub forced: [Term; MAX_FAST_TERMS],
+    pub forced: [ExpTerm; MAX_CERTIFIED_TERMS],
     pub n_forced: usize,
     pub b0: f64,
     pub b1: f64,
@@ -157,7 +157,7 @@ pub(super) fn abs(z: C) -> f64 {
 }
 
 impl<const N: usize> ExpSum<N> {
-    pub(super) fn terms(&self) -> impl Iterator<Item = &Term> {
+    pub(super) fn terms(&self) -> impl Iterator<Item = &ExpTerm> {
         self.hom[..self.n_hom]
             .iter()
             .chain(&self.forced[..self.n_forced])
@@ -169,7 +169,7 @@ impl<const N: usize> ExpSum<N> {
 
     /// The longest stretch from `s = 0` (at most `h_max`, the `H` of the bounds) over which
     /// `g` provably has at most one root; `floor` is the length below which level 2 is tried.
-    /// (The scan itself goes through [`FastMode::certified_length`], on the same functions.)
+    /// (The scan itself goes through [`CertifiedMode::certified_length`], on the same functions.)
     #[cfg(test)]
     pub fn certify(&self, h_max: f64, floor: f64) -> Certificate {
         let (g, m, m2, m3) = self.start();

@@ -12,7 +12,7 @@ use super::*;
 pub(crate) struct InputCert<const N: usize> {
     /// The mode's modal data, exponential forcing terms and watched guards (their constant,
     /// linear and exponential time terms folded in).
-    pub(crate) fm: FastMode<N>,
+    pub(crate) fm: CertifiedMode<N>,
     /// The piecewise-polynomial part of each watched guard's time term (aligned with
     /// `fm.guards`; no terms when the guard has none).
     pub(crate) guard_input: Vec<crate::model::Forcing<1>>,
@@ -90,7 +90,7 @@ impl<const N: usize> InputCert<N> {
     /// derivatives over `[0, h]` (see [`InputCert`]): shared by every guard.
     pub(super) fn coordinates(
         &self,
-        p: &FastPoint<N>,
+        p: &CertifiedPoint<N>,
         gam: &[nalgebra::SVector<C, N>; 4],
         h: f64,
     ) -> [Coordinate; N] {
@@ -125,11 +125,11 @@ impl<const N: usize> InputCert<N> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn start(
         &self,
-        g: &FastGuard<N>,
+        g: &CertifiedGuard<N>,
         gi: &crate::model::Forcing<1>,
         acv: &[f64; N],
         t: f64,
-        p: &FastPoint<N>,
+        p: &CertifiedPoint<N>,
         coords: &[Coordinate; N],
         h: f64,
     ) -> ([f64; 3], [f64; 3], f64, f64) {

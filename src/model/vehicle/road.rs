@@ -11,7 +11,7 @@ use std::sync::Arc;
 use nalgebra::Complex;
 
 use crate::error::{Error, Result};
-use crate::model::input::HarmonicProfile;
+use crate::model::iso8608::HarmonicProfile;
 use crate::model::profile::Profile;
 
 /// Most harmonics a surface under one track may have in a vehicle (every harmonic is a

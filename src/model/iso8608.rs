@@ -1,4 +1,4 @@
-//! Road inputs: ISO 8608 random roads as sums of harmonics in distance.
+//! ISO 8608 random roads as sums of harmonics in distance.
 //!
 //! ISO 8608 classifies roads by the displacement power spectral density
 //! `Gd(n) = Gd(n0) (n / n0)^-2` (`n` the spatial frequency in cycles/m, `n0 = 0.1` cycle/m),
