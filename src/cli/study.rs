@@ -203,13 +203,25 @@ fn carpet(study: &RideStudy, rows: &StudyRows, road: &str) -> Option<Chart> {
             }
         ),
         x_label: format!(
-            "{} (mean) [-]; each line runs along {along}",
-            rows.metrics[ratio].0
+            "{} dynamic load ratio, mean [-]; each line runs along {along}",
+            words(
+                rows.metrics[ratio]
+                    .0
+                    .trim_end_matches(".dynamic_load.ratio")
+            ),
         ),
-        y_label: format!("{} (mean) [m/s^2]", rows.metrics[wk].0),
+        y_label: format!(
+            "{} Wk-weighted r.m.s. acceleration, mean [m/s^2]",
+            words(rows.metrics[wk].0.trim_end_matches(".acc.wk.rms")),
+        ),
         series,
         ..Chart::default()
     })
+}
+
+/// A model name (`front_tyre`, `body.front`) as words: `front tyre`, `body front`.
+fn words(name: &str) -> String {
+    name.replace(['_', '.'], " ")
 }
 
 fn join(v: &[f64]) -> String {

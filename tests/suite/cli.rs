@@ -1977,8 +1977,8 @@ fn a_study_row_is_the_plain_rides_of_the_model_with_the_values_written_in() {
     let svg = std::fs::read_to_string(out.join("carpet.svg")).unwrap();
     for want in [
         "Comfort vs road holding: half-car on iso8608:C, 200 m, 2 seed(s)",
-        "front_tyre.dynamic_load.ratio (mean)",
-        "body.acc.wk.rms (mean)",
+        "front tyre dynamic load ratio, mean [-]; each line runs along front_damper.slopes[0]",
+        "body Wk-weighted r.m.s. acceleration, mean [m/s^2]",
         "15 m/s",
         "25 m/s",
     ] {
