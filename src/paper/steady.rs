@@ -1,14 +1,13 @@
-//! The paper's periodic steady state: Newton's method on the period map of the quarter car,
-//! with its exact Jacobian (the vector field is continuous across the damper's switch, so the
-//! monodromy is the product of the modes' propagators), and the per-period statistics the
-//! paper reports.
-
-use nalgebra::SMatrix;
+//! The paper's periodic steady state: the generic periodic orbit of the quarter car
+//! ([`periodic_orbit_with`]: Newton on the period map with the exact monodromy, a line
+//! search, plain iteration as the fallback) from the paper's informed start (the linearised
+//! steady state shifted by Eq. 15), and the per-period statistics the paper reports.
 
 use super::linear::linear_response;
 use super::quarter_car::{DamperMode, QuarterCar};
 use super::stats::{self, PeriodStats, Quantity};
-use crate::error::{Error, Result, nonzero_count, positive_option};
+use crate::analysis::periodic::{PeriodicOptions, periodic_orbit_with};
+use crate::error::{Result, nonzero_count, positive_option};
 use crate::exact::Exact;
 use crate::integrators::{Dopri5, Method};
 use crate::model::{Ivp, QuarterCarParams, State};
@@ -127,75 +126,33 @@ pub fn steady_state(
     nonzero_count("max_periods", opts.max_periods)?;
     let car = QuarterCar::new(*params, freq_hz)?;
     let period = car.period();
-    let mut x = if opts.informed_start {
+    let x = if opts.informed_start {
         informed_start(&car)
     } else {
         car.rest_state()
     };
-    let mut mode = car_start_mode(&car, &x);
-    let fast = SolveOptions {
-        dense: false,
-        ..SolveOptions::default()
+    let mode = car_start_mode(&car, &x);
+    // The generic periodic orbit (Newton on the period map with a line search, plain
+    // iteration as the fallback): the vector field is continuous across dy2/dt = 0 (the
+    // damper force vanishes there), so its saltation matrices are the identity and the
+    // monodromy is the product of the modes' propagators, as the paper's own Newton had it.
+    let search = PeriodicOptions {
+        tol: opts.tol,
+        max_periods: opts.max_periods,
+        warmup: 0,
     };
-    let mut residual = f64::INFINITY;
-    let mut periods = 0;
-    // Newton's method on the period map P (one period from phase 0), with its exact Jacobian:
-    // the vector field is continuous across dy2/dt = 0 (the damper force vanishes there), so
-    // the saltation matrices are the identity and dP/dx is the product of the modes'
-    // propagators exp(A_m dt) between the switches. Plain iteration x <- P(x) is the fallback
-    // whenever a Newton step does not reduce the residual.
-    let mut newton = true;
-    let mut runner = Runner::new(opts.method);
-    while periods < opts.max_periods {
-        let ivp = Ivp {
-            t0: 0.0,
-            t_end: period,
-            x0: x,
+    let orbit = match opts.method {
+        Method::Exact => periodic_orbit_with(&car, period, x, mode, &search, Exact::new()),
+        Method::Rk45 { rtol, atol } => periodic_orbit_with(
+            &car,
+            period,
+            x,
             mode,
-        };
-        let sol = runner.run(&car, &ivp, &fast)?;
-        periods += 1;
-        let r = sol.x_final - x;
-        let new_residual = r.amax() / sol.x_final.amax().max(f64::MIN_POSITIVE);
-        if new_residual <= opts.tol {
-            residual = new_residual;
-            x = sol.x_final;
-            mode = sol.mode_final;
-            break;
-        }
-        if new_residual >= residual {
-            newton = false; // the last Newton step did not help: iterate plainly for a while
-        }
-        residual = new_residual;
-        let step = if newton {
-            let j = monodromy(params, &sol);
-            (SMatrix::<f64, 4, 4>::identity() - j).lu().solve(&r)
-        } else {
-            None
-        };
-        match step {
-            Some(dx) if dx.iter().all(|v| v.is_finite()) => x += dx,
-            _ => x = sol.x_final,
-        }
-        if !newton && periods % 8 == 0 {
-            newton = true;
-        }
-        mode = car_start_mode(&car, &x);
-    }
-    if residual > opts.tol {
-        return Err(Error::SteadyStateNotConverged {
-            periods,
-            residual,
-            tol: opts.tol,
-        });
-    }
-    let ivp = Ivp {
-        t0: 0.0,
-        t_end: period,
-        x0: x,
-        mode,
-    };
-    let sol = runner.run(&car, &ivp, &SolveOptions::default())?;
+            &search,
+            Dopri5::new().tolerances(rtol, atol),
+        ),
+    }?;
+    let (periods, residual, sol) = (orbit.periods, orbit.residual, orbit.solution);
     let stats = Quantity::ALL
         .iter()
         .map(|&q| (q, stats::period_stats(&car, &sol, q, opts.harmonics)))
@@ -215,19 +172,6 @@ pub fn steady_state(
 fn car_start_mode(car: &QuarterCar, x: &State<4>) -> DamperMode {
     use crate::model::HybridSystem;
     car.resolve_start_mode(DamperMode::Compression, 0.0, x)
-}
-
-/// d x(T) / d x(0) over one period: the product of exp(A_m dt) over the intervals between
-/// switches.
-fn monodromy(params: &QuarterCarParams, sol: &Solution<DamperMode, 4>) -> SMatrix<f64, 4, 4> {
-    let mut j = SMatrix::<f64, 4, 4>::identity();
-    let (mut t, mut mode) = (sol.t0, sol.mode0);
-    for e in &sol.events {
-        j = (params.matrix(mode) * (e.t - t)).exp() * j;
-        t = e.t;
-        mode = e.mode_after;
-    }
-    (params.matrix(mode) * (sol.t_final - t)).exp() * j
 }
 
 /// The linearised steady state at phase 0 with y2 shifted by Eq. (15).
