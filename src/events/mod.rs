@@ -1,64 +1,22 @@
 //! Event handling as a pipeline of four stages, run by the driver ([`solve`](crate::solve()))
-//! on every accepted step of any integrator:
+//! on every accepted step of any integrator, so that event semantics are the same for all:
 //!
 //! 1. **detect** — scan every watched guard over the step's dense output for sign changes
-//!    and turning points;
+//!    matching its [`Direction`](crate::model::Direction) (ends, interior samples, turning
+//!    points), trusting a certified step's end signs;
 //! 2. **locate** — refine the brackets to the time tolerance; the earliest crossing wins and
 //!    the guards crossing within the tolerance of it form a group;
 //! 3. **resolve** — run every member's action (lowest id first), follow resets that land on
-//!    further surfaces, drop null events (see the `resolve` rules below);
+//!    further surfaces (at most [`MAX_CHAIN`] links), drop null events and grazes;
 //! 4. **record** — grid samples, dense segments, the event log and the user's
 //!    [`Observer`], with the Zeno and chattering monitor ([`ZenoGuard`]).
 //!
-//! A record-only event leaves the integrator alone: the scan resumes inside the same step, so
-//! watching a guard never changes the trajectory. A mode switch restarts the integrator
-//! ([`Restart::Switch`]), a state reset restarts it with a fresh step size
-//! ([`Restart::Reset`]), as DifferentialEquations.jl re-initialises its controller only when the
-//! state was modified.
-//!
-//! Resolution rules (composition of simultaneous crossings, chains, null events):
-//! - every member of a simultaneous group gets its
-//!   [`on_event`](crate::model::HybridSystem::on_event), lowest guard id first, each on the mode
-//!   and state the previous members left; a member whose guard is no longer watched in the mode
-//!   an earlier member switched to is skipped;
-//! - a reset that lands exactly on another switching surface, with the new flow crossing it in
-//!   its direction, fires that guard at once as a chained event with its own reset (at most
-//!   [`MAX_CHAIN`] links);
-//! - switches that change neither mode nor state, and chains that return to the mode and
-//!   state they started from (grazes, near-tangent crossings), are not events;
-//! - a guard that touches zero and turns back within rounding of zero is a graze, not a pair of
-//!   crossings.
-//!
-//! Left and right limits: an event is located at the post-crossing end of its final bracket;
-//! the event log keeps the left limit (`state_before`) and the post-event state
-//! (`state_after`), and dense output is right-continuous at events. Where
-//! DifferentialEquations.jl ignores roots within a small "repeat nudge" after an event and
-//! SUNDIALS masks a root until its guard moves away from zero, jounce remembers each guard's
-//! post-crossing sign: a guard sitting exactly on zero after its event takes that sign, so it
-//! cannot fire again at the same instant, while a genuine second crossing an instant later
-//! (with no minimum time gap) is still found.
-//!
-//! Rounding near a crossing: the state kept at an event is the one whose guard value the root
-//! finder read on the post side; where the scan resumes after a record-only event, the guards are
-//! read on that same state, and a reading of the handled guard on the pre side (the step's end
-//! state, evaluated apart) is taken as zero (its post sign decides); a guard that
-//! starts within rounding of zero and reads on the crossing's side while its rate still points
-//! away is noise, not a crossing (the bracket's left end moves past it once two probes in a row
-//! grow as the rate predicts); and a sign change whose end rates say the guard turned inside the
-//! step is bracketed up to the turning point, since its right end may sit within rounding of a
-//! second root.
-//!
-//! [`Restart::Switch`]: crate::integrators::Restart::Switch
-//! [`Restart::Reset`]: crate::integrators::Restart::Reset
-//!
-//! On every accepted step the driver evaluates each guard watched in the current mode on the
-//! step's dense output: at both ends, at optional interior samples, and — when the system gives
-//! the guard's time derivative — at the guard's turning point, so that a pair of crossings inside
-//! one step is not missed. A sign change that matches the guard's [`Direction`] is refined by a
-//! bracketing root finder to the time tolerance; the earliest crossing over all guards wins and
-//! guards crossing at the same instant (within the tolerance) are reported together.
-//!
-//! [`Direction`]: crate::model::Direction
+//! A record-only event leaves the integrator alone; a mode switch restarts it, a state reset
+//! restarts it with a fresh step size. Each guard's post-crossing sign is remembered, so a
+//! guard left exactly on zero cannot fire again at the same instant while a genuine second
+//! crossing an instant later is still found. The rules in full (composition of simultaneous
+//! crossings, left and right limits, rounding near a crossing) are in
+//! `docs/event-semantics.md` in the repository.
 
 mod detect;
 mod locate;
