@@ -1159,6 +1159,7 @@ fn ride_writes_metrics_spectra_and_histories() {
             dir4.to_str().unwrap(),
         ]);
         assert!(o.status.success(), "{road}: {}", stderr(&o));
+        let _ = std::fs::remove_dir_all(&dir4);
     }
     for d in [&dir, &dir2, &dir3] {
         let _ = std::fs::remove_dir_all(d);
