@@ -3,10 +3,12 @@
 //!
 //! `cargo bench --bench vehicle`
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, criterion_group, criterion_main};
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
-use jounce::model::vehicle::{HarmonicRoad, presets};
+use jounce::model::Declared;
+use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, presets, with_vehicle};
 use jounce::{SolveOptions, solve};
 
 fn presets_side_by_side(c: &mut Criterion) {
@@ -28,33 +30,45 @@ fn presets_side_by_side(c: &mut Criterion) {
                 freq_hz: 1.5,
             },
         };
-        let mut run = || -> jounce::Result<()> {
-            jounce::with_vehicle!(&spec, road, |car, N| {
-                let ivp = car.description().ivp_at_rest(10.0);
-                let opts = SolveOptions {
-                    dense: false,
-                    ..SolveOptions::default()
-                };
-                g.bench_function(format!("{name}: exact"), |b| {
-                    b.iter(|| solve(&car, &mut Exact::new(), &ivp, &opts).unwrap())
-                });
-                g.bench_function(format!("{name}: dopri5 1e-10"), |b| {
-                    b.iter(|| {
-                        solve(
-                            &car,
-                            &mut Dopri5::new().tolerances(1e-10, 1e-12),
-                            &ivp,
-                            &opts,
-                        )
-                        .unwrap()
-                    })
-                });
-            });
-            Ok(())
-        };
-        run().unwrap();
+        with_vehicle(&spec, road, SideBySide { g: &mut g, name }).unwrap();
     }
     g.finish();
+}
+
+/// Ten seconds from rest, exact and Dopri5 (rtol 1e-10) benched one after the other.
+struct SideBySide<'a, 'b> {
+    g: &'a mut BenchmarkGroup<'b, WallTime>,
+    name: &'a str,
+}
+
+impl OnVehicle for SideBySide<'_, '_> {
+    type Output = ();
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> jounce::Result<()> {
+        let SideBySide { g, name } = self;
+        let ivp = car.description().ivp_at_rest(10.0);
+        let opts = SolveOptions {
+            dense: false,
+            ..SolveOptions::default()
+        };
+        g.bench_function(format!("{name}: exact"), |b| {
+            b.iter(|| solve(&car, &mut Exact::new(), &ivp, &opts).unwrap())
+        });
+        g.bench_function(format!("{name}: dopri5 1e-10"), |b| {
+            b.iter(|| {
+                solve(
+                    &car,
+                    &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                    &ivp,
+                    &opts,
+                )
+                .unwrap()
+            })
+        });
+        Ok(())
+    }
 }
 
 criterion_group!(benches, presets_side_by_side);

@@ -12,8 +12,9 @@ use std::time::Instant;
 use common::{running, start_watchdog};
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
+use jounce::model::Declared;
 use jounce::model::vehicle::file::{parse_model, to_toml};
-use jounce::model::vehicle::{HarmonicRoad, presets};
+use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, presets, with_vehicle};
 use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -77,6 +78,32 @@ fn model() -> impl Strategy<Value = String> {
         })
 }
 
+/// Half a second from rest under both integrators; either result is fine, a panic or a hang
+/// is not.
+struct BothIntegrators;
+
+impl OnVehicle for BothIntegrators {
+    type Output = ();
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> jounce::Result<()> {
+        let ivp = car.description().ivp_at_rest(0.5);
+        let opts = SolveOptions {
+            dense: false,
+            ..SolveOptions::default()
+        };
+        let _ = solve(&car, &mut Exact::new().max_steps(50_000), &ivp, &opts);
+        let _ = solve(
+            &car,
+            &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),
+            &ivp,
+            &opts,
+        );
+        Ok(())
+    }
+}
+
 fn case(text: &str, amplitude: f64, freq_hz: f64) -> Result<bool, TestCaseError> {
     let start = Instant::now();
     running(Some(format!(
@@ -87,25 +114,7 @@ fn case(text: &str, amplitude: f64, freq_hz: f64) -> Result<bool, TestCaseError>
         Err(msg) => prop_assert!(msg.chars().count() < 600, "{msg}"),
         Ok(spec) => {
             let road = HarmonicRoad { amplitude, freq_hz };
-            let run = || -> jounce::Result<()> {
-                jounce::with_vehicle!(&spec, road, |car, N| {
-                    let ivp = car.description().ivp_at_rest(0.5);
-                    let opts = SolveOptions {
-                        dense: false,
-                        ..SolveOptions::default()
-                    };
-                    // Either result is fine; a panic or a hang is not.
-                    let _ = solve(&car, &mut Exact::new().max_steps(50_000), &ivp, &opts);
-                    let _ = solve(
-                        &car,
-                        &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),
-                        &ivp,
-                        &opts,
-                    );
-                });
-                Ok(())
-            };
-            ran = run().is_ok();
+            ran = with_vehicle(&spec, road, BothIntegrators).is_ok();
         }
     }
     running(None);

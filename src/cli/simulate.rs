@@ -8,7 +8,8 @@ use jounce::error::Spelling;
 use jounce::events::Observer;
 use jounce::integrators::Method;
 use jounce::io::SystemCsv;
-use jounce::model::vehicle::HarmonicRoad;
+use jounce::model::declared::Declared;
+use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, with_vehicle};
 use jounce::model::{Described, State};
 use jounce::model::{HybridSystem, PiecewiseLinear};
 use jounce::plot::{Chart, Envelope, Series, colors, render};
@@ -149,14 +150,48 @@ pub(crate) fn simulate(
         amplitude: model.amplitude(a.amplitude)?,
         freq_hz: a.freq_hz,
     };
-    jounce::with_vehicle!(&model.spec, road, |car, N| {
-        let ivp = car.description().ivp_at_rest(t_end);
-        let what = format!(
-            "{} at {} Hz, road amplitude {} m",
-            model.spec.name, road.freq_hz, road.amplitude
-        );
-        run_streamed(&car, &ivp, a, dt, method, out, &what)
-    })
+    let what = format!(
+        "{} at {} Hz, road amplitude {} m",
+        model.spec.name, road.freq_hz, road.amplitude
+    );
+    let job = Streamed {
+        a,
+        method,
+        out,
+        t_end,
+        dt,
+        what,
+    };
+    with_vehicle(&model.spec, road, job)
+}
+
+/// [`run_streamed`] on a vehicle from rest.
+struct Streamed<'a> {
+    a: &'a SimulateArgs,
+    method: Method,
+    out: &'a OutArgs,
+    t_end: f64,
+    dt: f64,
+    what: String,
+}
+
+impl OnVehicle for Streamed<'_> {
+    type Output = Outcome;
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> Result<Outcome, Error> {
+        let ivp = car.description().ivp_at_rest(self.t_end);
+        run_streamed(
+            &car,
+            &ivp,
+            self.a,
+            self.dt,
+            self.method,
+            self.out,
+            &self.what,
+        )
+    }
 }
 
 /// Run `sys` from `ivp`, streaming `trajectory.csv` and `events.csv` (documented in

@@ -3,7 +3,8 @@
 use jounce::Error;
 use jounce::error::clip;
 use jounce::model::PiecewiseLinear;
-use jounce::model::vehicle::{HarmonicRoad, VehicleSpec};
+use jounce::model::declared::Declared;
+use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, VehicleSpec, with_vehicle};
 
 /// The eigenvalues of every mode of a model (its natural frequencies and damping ratios).
 pub(crate) fn model_roots(spec: &VehicleSpec, json: bool) -> Result<(), Error> {
@@ -11,31 +12,7 @@ pub(crate) fn model_roots(spec: &VehicleSpec, json: bool) -> Result<(), Error> {
         amplitude: 0.0,
         freq_hz: 1.0,
     };
-    let modes = jounce::with_vehicle!(spec, road, |car, N| {
-        let v = car.description();
-        let count = jounce::model::Declare::mode_count(v);
-        let mut rows = Vec::new();
-        for m in 0..count.min(MAX_ROOT_MODES) {
-            let mode = jounce::model::vehicle::VehicleMode(m as u32);
-            let a = car.matrix(mode);
-            let ev = a
-                .try_schur(1e-14, 100_000)
-                .map(|s| s.complex_eigenvalues())
-                .ok_or(Error::LinearAlgebra {
-                    mode: v.mode_label(mode),
-                    what: "the eigenvalue iteration did not converge",
-                })?;
-            let mut roots: Vec<(f64, f64)> = ev.iter().map(|z| (z.re, z.im)).collect();
-            roots.sort_by(|p, q| {
-                (p.0 * p.0 + p.1 * p.1)
-                    .total_cmp(&(q.0 * q.0 + q.1 * q.1))
-                    .then(q.1.total_cmp(&p.1))
-            });
-            rows.push((v.mode_label(mode), roots));
-        }
-        (rows, count)
-    });
-    let (rows, count) = modes;
+    let (rows, count) = with_vehicle(spec, road, Roots)?;
     if json {
         let modes: Vec<serde_json::Value> = rows
             .iter()
@@ -73,6 +50,44 @@ pub(crate) fn model_roots(spec: &VehicleSpec, json: bool) -> Result<(), Error> {
         }
     }
     Ok(())
+}
+
+/// Every mode's eigenvalues, by mode label, sorted by magnitude; and the number of modes.
+struct Roots;
+
+/// A mode's label and its eigenvalues as (real, imaginary).
+type ModeRoots = (String, Vec<(f64, f64)>);
+
+impl OnVehicle for Roots {
+    type Output = (Vec<ModeRoots>, usize);
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> Result<Self::Output, Error> {
+        let v = car.description();
+        let count = jounce::model::Declare::mode_count(v);
+        let mut rows = Vec::new();
+        for m in 0..count.min(MAX_ROOT_MODES) {
+            let mode = jounce::model::vehicle::VehicleMode(m as u32);
+            // Dynamically sized: the Schur form of a generic `SMatrix<N, N>` is not available.
+            let a = car.matrix(mode);
+            let ev = jounce::nalgebra::DMatrix::from_column_slice(N, N, a.as_slice())
+                .try_schur(1e-14, 100_000)
+                .map(|s| s.complex_eigenvalues())
+                .ok_or(Error::LinearAlgebra {
+                    mode: v.mode_label(mode),
+                    what: "the eigenvalue iteration did not converge",
+                })?;
+            let mut roots: Vec<(f64, f64)> = ev.iter().map(|z| (z.re, z.im)).collect();
+            roots.sort_by(|p, q| {
+                (p.0 * p.0 + p.1 * p.1)
+                    .total_cmp(&(q.0 * q.0 + q.1 * q.1))
+                    .then(q.1.total_cmp(&p.1))
+            });
+            rows.push((v.mode_label(mode), roots));
+        }
+        Ok((rows, count))
+    }
 }
 
 /// Most modes `roots` lists.

@@ -103,6 +103,20 @@ pub fn set_field(
     value: f64,
     option: &'static str,
 ) -> Result<VehicleSpec> {
+    let edited = edit_field(spec, path, value, option)?;
+    check_edited(&edited, &[(path, value)])?;
+    Ok(edited)
+}
+
+/// The model with `value` written into the field at `path` (errors name `option`), not yet
+/// checked as a model: [`check_edited`] checks it once all edits are made, and a run's
+/// assembly checks it anyway.
+pub fn edit_field(
+    spec: &VehicleSpec,
+    path: &str,
+    value: f64,
+    option: &'static str,
+) -> Result<VehicleSpec> {
     let bad = |why: &'static str| Error::InvalidOption {
         name: option,
         value: clip(path),
@@ -149,9 +163,18 @@ pub fn set_field(
     let edited: VehicleSpec = serde_json::from_value(root).map_err(|_| {
         bad("no such numeric field in the model (see `jounce preset NAME` for the names)")
     })?;
-    crate::model::vehicle::file::check(&edited).map_err(|e| Error::InvalidModel {
-        field: format!("{} = {value}", clip(path)),
-        why: e.to_string(),
-    })?;
     Ok(edited)
+}
+
+/// Check a model made by [`edit_field`]: an error names the edits (`path = value, ...`) and
+/// says what the model's check found.
+pub fn check_edited(edited: &VehicleSpec, edits: &[(&str, f64)]) -> Result<()> {
+    crate::model::vehicle::file::check(edited).map_err(|e| Error::InvalidModel {
+        field: edits
+            .iter()
+            .map(|(path, value)| format!("{} = {value}", clip(path)))
+            .collect::<Vec<_>>()
+            .join(", "),
+        why: e.to_string(),
+    })
 }

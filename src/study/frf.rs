@@ -17,8 +17,11 @@ use crate::analysis::frf::{
 };
 use crate::analysis::modes::{Regimes, given_regimes};
 use crate::error::clip;
+use crate::model::Declared;
 use crate::model::iso8608::Iso8608Class;
-use crate::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleSpec};
+use crate::model::vehicle::{
+    ElementKind, HarmonicRoad, OnVehicle, Vehicle, VehicleSpec, with_vehicle,
+};
 use crate::{Error, Result};
 
 /// Most frequencies of one response.
@@ -231,14 +234,29 @@ pub fn frf(model: &ModelSource, r: &FrfRequest) -> Result<FrfReport> {
         amplitude: 0.0,
         freq_hz: 1.0,
     };
-    crate::with_vehicle!(spec, placeholder, |car, N| frf_of::<N>(
-        model, &car, r, freqs
-    ))
+    with_vehicle(spec, placeholder, Frf { model, r, freqs })
+}
+
+/// [`frf_of`] on a vehicle.
+struct Frf<'a> {
+    model: &'a ModelSource,
+    r: &'a FrfRequest,
+    freqs: Vec<f64>,
+}
+
+impl OnVehicle for Frf<'_> {
+    type Output = FrfReport;
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> Result<FrfReport> {
+        frf_of::<N>(self.model, &car, self.r, self.freqs)
+    }
 }
 
 fn frf_of<const N: usize>(
     model: &ModelSource,
-    car: &crate::model::declared::Declared<Vehicle<N>, N>,
+    car: &Declared<Vehicle<N>, N>,
     r: &FrfRequest,
     freqs: Vec<f64>,
 ) -> Result<FrfReport> {

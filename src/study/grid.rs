@@ -18,7 +18,7 @@ use crate::model::vehicle::VehicleSpec;
 use crate::{Error, Result};
 
 use super::ModelSource;
-use super::fields::{field_unit, set_field};
+use super::fields::{check_edited, edit_field, field_unit};
 use super::ride::{RideRequest, prepare};
 pub use super::shard::STUDY_FILE;
 use super::shard::{MANIFEST_FORMAT, Manifest, Shard, fingerprint, seal};
@@ -343,7 +343,8 @@ impl RideStudy {
                 why: "the study's rides together exceed 1e9 output rows (length / speed / dt per ride); shorten the road, raise {dt}, or narrow the grid",
             });
         }
-        for i in 0..study.len() {
+        // Each grid point once (the speed varies fastest and does not change the model).
+        for i in (0..study.len()).step_by(study.speeds.len()) {
             study.point_spec(i)?;
         }
         Ok(study)
@@ -375,12 +376,27 @@ impl RideStudy {
         (values, speed)
     }
 
-    /// The model of point `i`: the grid's values written into the model, checked.
+    /// The model of point `i`: the grid's values written into the model, checked once all
+    /// are written (an error names every value).
     pub fn point_spec(&self, i: usize) -> Result<VehicleSpec> {
         let (values, _) = self.point(i);
+        let spec = self.edited_spec(&values)?;
+        let edits: Vec<(&str, f64)> = self
+            .axes
+            .iter()
+            .zip(&values)
+            .map(|(a, &v)| (a.path.as_str(), v))
+            .collect();
+        check_edited(&spec, &edits)?;
+        Ok(spec)
+    }
+
+    /// The model with the grid values `values` written in, unchecked (the ride's assembly
+    /// checks it).
+    fn edited_spec(&self, values: &[f64]) -> Result<VehicleSpec> {
         let mut spec = self.spec.clone();
-        for (a, v) in self.axes.iter().zip(values) {
-            spec = set_field(&spec, &a.path, v, "grid")?;
+        for (a, &v) in self.axes.iter().zip(values) {
+            spec = edit_field(&spec, &a.path, v, "grid")?;
         }
         Ok(spec)
     }
@@ -441,8 +457,8 @@ impl RideStudy {
             .par_iter()
             .enumerate()
             .map(|(r, &(i, k))| -> Result<(Vec<f64>, u64, Option<Named>)> {
-                let (_, speed) = self.point(i);
-                let model = ModelSource::from(self.point_spec(i).map_err(|e| at(i, e))?);
+                let (values, speed) = self.point(i);
+                let model = ModelSource::from(self.edited_spec(&values).map_err(|e| at(i, e))?);
                 let setup = prepare(&model, &self.request(speed, k)).map_err(|e| at(i, e))?;
                 let report = setup.run(None).map_err(|e| at(i, e))?;
                 progress();

@@ -34,7 +34,10 @@ use serde::{Deserialize, Serialize};
 use crate::error::clip;
 use crate::integrators::MIN_RTOL;
 use crate::integrators::Method;
-use crate::model::vehicle::{VehicleSpec, file, presets};
+use crate::model::Declared;
+use crate::model::vehicle::{
+    HarmonicRoad, OnVehicle, Vehicle, VehicleSpec, file, presets, with_vehicle,
+};
 use crate::model::{QuarterCarParams, load_params};
 use crate::{Error, Result};
 
@@ -222,6 +225,25 @@ pub fn columns<S: crate::model::Described<N>, const N: usize>(
     let mut units = car.state_units();
     units.extend(car.output_docs().into_iter().map(|d| d.0));
     (names, units)
+}
+
+/// [`columns`] of `spec`'s vehicle (assembled for a still road).
+pub fn model_columns(spec: &VehicleSpec) -> Result<(Vec<String>, Vec<String>)> {
+    struct Columns;
+    impl OnVehicle for Columns {
+        type Output = (Vec<String>, Vec<String>);
+        fn run<const N: usize, const W: usize>(
+            self,
+            car: Declared<Vehicle<N>, N>,
+        ) -> Result<Self::Output> {
+            Ok(columns(&car))
+        }
+    }
+    let still = HarmonicRoad {
+        amplitude: 0.0,
+        freq_hz: 1.0,
+    };
+    with_vehicle(spec, still, Columns)
 }
 
 /// The integrator named `name` (`exact` or `rk45`), with the tolerances checked where they

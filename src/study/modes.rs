@@ -3,7 +3,8 @@
 
 use crate::analysis::modes::{RegimeModes, Regimes, vehicle_modes};
 use crate::error::Result;
-use crate::model::vehicle::HarmonicRoad;
+use crate::model::Declared;
+use crate::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, with_vehicle};
 use crate::study::ModelSource;
 
 /// The modes of a model, as both front ends report them.
@@ -18,6 +19,19 @@ pub struct ModesReport {
     pub regime_count: usize,
 }
 
+/// [`vehicle_modes`] in the regimes it holds.
+struct Modes<'a>(&'a Regimes);
+
+impl OnVehicle for Modes<'_> {
+    type Output = (Vec<RegimeModes>, usize);
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> Result<Self::Output> {
+        vehicle_modes(&car, self.0)
+    }
+}
+
 /// The modes of `model` in the regimes `regime` names (`rest`, `nominal`, `all` or
 /// `ELEMENT=REGIME,...`, see [`Regimes::parse`]); the paper's car as its vehicle preset.
 pub fn modes(model: &ModelSource, regime: &str) -> Result<ModesReport> {
@@ -27,8 +41,7 @@ pub fn modes(model: &ModelSource, regime: &str) -> Result<ModesReport> {
         amplitude: 0.0,
         freq_hz: 1.0,
     };
-    let (regimes, regime_count) =
-        crate::with_vehicle!(&spec, road, |car, N| vehicle_modes(&car, &which)?);
+    let (regimes, regime_count) = with_vehicle(spec, road, Modes(&which))?;
     Ok(ModesReport {
         model: spec.name.clone(),
         regimes,

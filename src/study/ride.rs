@@ -3,12 +3,14 @@
 
 use std::path::Path;
 
+use crate::analysis::ride::HistorySink;
 use crate::analysis::ride::{MAX_RIDE_SAMPLES, RideOptions, RideReport, ride, ride_history_names};
 use crate::error::clip;
 use crate::integrators::Method;
+use crate::model::Declared;
 use crate::model::iso8608::{HarmonicProfile, Iso8608Class};
 use crate::model::profile::{MAX_KNOTS, Profile};
-use crate::model::vehicle::{Road, Surface, VehicleSpec};
+use crate::model::vehicle::{OnVehicle, Road, Surface, Vehicle, VehicleSpec, with_vehicle};
 use crate::{Error, Result};
 
 use super::{ModelSource, check};
@@ -461,18 +463,40 @@ impl RideSetup {
     /// Names and units of the columns `history` receives from [`RideSetup::run`]: time, the
     /// point's acceleration, its weighted acceleration, element forces, road heights.
     pub fn history_names(&self) -> Result<Vec<(String, &'static str)>> {
-        crate::with_vehicle!(&self.spec, self.road.clone(), |car, N| Ok(
-            ride_history_names(&car, &self.opts)
-        ))
+        struct Names<'a>(&'a RideOptions);
+        impl OnVehicle for Names<'_> {
+            type Output = Vec<(String, &'static str)>;
+            fn run<const N: usize, const W: usize>(
+                self,
+                car: Declared<Vehicle<N>, N>,
+            ) -> Result<Self::Output> {
+                Ok(ride_history_names(&car, self.0))
+            }
+        }
+        with_vehicle(&self.spec, self.road.clone(), Names(&self.opts))
     }
 
     /// Run the ride; `history`, when given, receives every grid row.
-    pub fn run<'h>(
-        &self,
-        history: Option<&'h mut crate::analysis::ride::HistorySink<'h>>,
-    ) -> Result<RideReport> {
-        crate::with_vehicle!(&self.spec, self.road.clone(), |car, N| {
-            ride::<N, { N + 8 }>(&car, self.t_end, &self.opts, history)
-        })
+    pub fn run<'h>(&self, history: Option<&'h mut HistorySink<'h>>) -> Result<RideReport> {
+        struct Ride<'a, 'h> {
+            t_end: f64,
+            opts: &'a RideOptions,
+            history: Option<&'h mut HistorySink<'h>>,
+        }
+        impl OnVehicle for Ride<'_, '_> {
+            type Output = RideReport;
+            fn run<const N: usize, const W: usize>(
+                self,
+                car: Declared<Vehicle<N>, N>,
+            ) -> Result<RideReport> {
+                ride::<N, W>(&car, self.t_end, self.opts, self.history)
+            }
+        }
+        let job = Ride {
+            t_end: self.t_end,
+            opts: &self.opts,
+            history,
+        };
+        with_vehicle(&self.spec, self.road.clone(), job)
     }
 }

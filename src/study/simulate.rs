@@ -8,8 +8,9 @@ use crate::events::Observer;
 use crate::exact::Exact;
 use crate::integrators::Dopri5;
 use crate::integrators::Method;
+use crate::model::Declared;
 use crate::model::Described;
-use crate::model::vehicle::HarmonicRoad;
+use crate::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, with_vehicle};
 use crate::model::{PiecewiseLinear, State};
 use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
 
@@ -291,8 +292,27 @@ pub fn simulate(model: &ModelSource, r: &SimulateRequest) -> Result<Run> {
         freq_hz: r.freq_hz,
     };
     let spec = &model.spec;
-    crate::with_vehicle!(spec, road, |car, N| {
-        let ivp = car.description().ivp_at_rest(t_end);
-        run_in_memory(&car, &spec.name, &ivp, r, dt)
-    })
+    let job = InMemory {
+        name: &spec.name,
+        r,
+        t_end,
+        dt,
+    };
+    with_vehicle(spec, road, job)
+}
+
+/// [`run_in_memory`] from rest.
+struct InMemory<'a> {
+    name: &'a str,
+    r: &'a SimulateRequest,
+    t_end: f64,
+    dt: f64,
+}
+
+impl OnVehicle for InMemory<'_> {
+    type Output = Run;
+    fn run<const N: usize, const W: usize>(self, car: Declared<Vehicle<N>, N>) -> Result<Run> {
+        let ivp = car.description().ivp_at_rest(self.t_end);
+        run_in_memory(&car, self.name, &ivp, self.r, self.dt)
+    }
 }

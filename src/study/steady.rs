@@ -9,7 +9,9 @@ use crate::exact::{EigenCache, Exact};
 use crate::integrators::Dopri5;
 use crate::integrators::Method;
 use crate::model::State;
-use crate::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleMode, VehicleSpec};
+use crate::model::vehicle::{
+    ElementKind, HarmonicRoad, OnVehicle, Vehicle, VehicleMode, VehicleSpec, with_vehicle,
+};
 use crate::model::{Declared, HybridSystem};
 use crate::{Error, Result, Solution};
 use std::sync::Arc;
@@ -256,7 +258,38 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
         "must be finite, >= 0 and at most 1e6 m",
     )?;
     let period = 1.0 / road.freq_hz;
-    crate::with_vehicle!(spec, road, |car, N| {
+    with_vehicle(
+        spec,
+        road,
+        Steady {
+            spec,
+            road,
+            period,
+            method,
+        },
+    )
+}
+
+/// The steady state of a vehicle and what `steady` reports of it.
+struct Steady<'a> {
+    spec: &'a VehicleSpec,
+    road: HarmonicRoad,
+    period: f64,
+    method: Method,
+}
+
+impl OnVehicle for Steady<'_> {
+    type Output = SteadyReport;
+    fn run<const N: usize, const W: usize>(
+        self,
+        car: Declared<Vehicle<N>, N>,
+    ) -> Result<SteadyReport> {
+        let Steady {
+            spec,
+            road,
+            period,
+            method,
+        } = self;
         let v = car.description();
         let orbit = orbit_from_rest_with(&car, period, None, method)?;
         let (names, units) = columns(&car);
@@ -323,5 +356,5 @@ pub fn steady(spec: &VehicleSpec, road: HarmonicRoad, method: Method) -> Result<
             mode_at_phase_0: v.mode_label(orbit.mode0),
             method: method.name(),
         })
-    })
+    }
 }

@@ -19,14 +19,16 @@ use serde::{Deserialize, Serialize};
 use crate::error::clip;
 use crate::integrators::Method;
 use crate::io::{create, sweep_stat_meaning};
-use crate::model::vehicle::{HarmonicRoad, VehicleSpec};
+use crate::model::Declared;
+use crate::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, VehicleSpec, with_vehicle};
 use crate::{Error, Result};
 
 use super::shard::io;
 use super::steady::{orbit_from_rest_with, orbit_statistics};
-use super::{ModelSource, check, check_freq, columns};
+use super::{ModelSource, check, check_freq, columns, model_columns};
 use crate::exact::EigenCache;
 
+use super::fields::{check_edited, edit_field};
 pub use super::fields::{field_unit, index_path, set_field, set_param};
 pub use super::shard::{
     MANIFEST_FORMAT, MAX_SHARDS, Manifest, Merged, SHARD_FILE, SWEEP_FILE, Shard, fingerprint,
@@ -196,9 +198,15 @@ impl SweepPlan {
                 }
             }
         };
-        // Every point's model is checked before any work (errors name the parameter and the value).
+        // Every point's model is checked before any work (errors name the parameter and the
+        // value); the model itself was checked when it was loaded, so only an edited one is
+        // assembled here.
+        let edits_model = plan.freq_hz.is_some() && plan.param != "amplitude";
         for i in 0..plan.len() {
-            plan.point(i)?;
+            let (spec, _) = plan.point(i)?;
+            if edits_model {
+                check_edited(&spec, &[(&plan.param, plan.values[i])])?;
+            }
         }
         Ok(plan)
     }
@@ -218,7 +226,8 @@ impl SweepPlan {
         &self.values
     }
 
-    /// The model and road of point `i` of a generic plan.
+    /// The model and road of point `i` of a generic plan; an edited model is not checked
+    /// here (the plan checks every point, a run's assembly checks its own).
     fn point(&self, i: usize) -> Result<(VehicleSpec, HarmonicRoad)> {
         let SweepPlan {
             spec,
@@ -255,7 +264,7 @@ impl SweepPlan {
                 )
             }
             Some(f) => (
-                set_param(spec, param, v)?,
+                edit_field(spec, param, v, "param")?,
                 HarmonicRoad {
                     amplitude: *amplitude,
                     freq_hz: f,
@@ -266,11 +275,7 @@ impl SweepPlan {
 
     /// The column names of `sweep.csv`.
     pub fn columns(&self) -> Result<Vec<String>> {
-        let road = HarmonicRoad {
-            amplitude: 0.0,
-            freq_hz: 1.0,
-        };
-        let names = crate::with_vehicle!(&self.spec, road, |car, N| columns(&car).0);
+        let names = model_columns(&self.spec)?.0;
         let mut header = vec![self.param.clone()];
         for n in &names {
             for stat in ["mean", "rms", "amp"] {
@@ -294,11 +299,7 @@ impl SweepPlan {
     /// order), for the folder's `columns.csv`.
     pub fn column_docs(&self) -> Result<crate::io::ColumnDocs> {
         let SweepPlan { spec, param, .. } = self;
-        let road = HarmonicRoad {
-            amplitude: 0.0,
-            freq_hz: 1.0,
-        };
-        let (qs, units) = crate::with_vehicle!(spec, road, |car, N| columns(&car));
+        let (qs, units) = model_columns(spec)?;
         let mut d = crate::io::ColumnDocs::new();
         if param == "f_hz" {
             d.add(SWEEP_FILE, param, "Hz", "excitation frequency");
@@ -384,31 +385,13 @@ impl SweepPlan {
                 let (spec, road) = self.point(i).map_err(at)?;
                 let period = 1.0 / road.freq_hz;
                 let mut row = vec![values[i]];
-                crate::with_vehicle!(&spec, road, |car, N| {
-                    match orbit_from_rest_with(&car, period, Some(&eigen), *method) {
-                        Ok(orbit) => {
-                            let stats =
-                                orbit_statistics(&car, &orbit.solution, period).map_err(at)?;
-                            for s in &stats {
-                                row.extend_from_slice(&s[..3]);
-                            }
-                            let radius = orbit.spectral_radius();
-                            row.push(radius);
-                            row.push(1.0);
-                            row.push(f64::from(u8::from(radius < 1.0)));
-                            row.push(orbit.solution.events.len() as f64);
-                            row.push(orbit.periods as f64);
-                        }
-                        // No periodic orbit found within the search's budget: the row says
-                        // so (statistics and radius NaN, `converged` 0) and the sweep goes on.
-                        Err(Error::SteadyStateNotConverged { periods, .. }) => {
-                            let n = columns(&car).0.len();
-                            row.extend(std::iter::repeat_n(f64::NAN, 3 * n + 1));
-                            row.extend([0.0, 0.0, 0.0, periods as f64]);
-                        }
-                        Err(e) => return Err(at(e)),
-                    }
-                });
+                let job = SweepRow {
+                    period,
+                    eigen: &eigen,
+                    method: *method,
+                    row: &mut row,
+                };
+                with_vehicle(&spec, road, job).map_err(at)?;
                 progress();
                 Ok(row)
             })
@@ -505,6 +488,48 @@ impl SweepPlan {
         crate::model::vehicle::file::check(&plan.spec)?;
         check_points(plan.values.len())?;
         Ok(plan)
+    }
+}
+
+/// The steady state of one sweep point, appended to its row (which holds the swept value).
+struct SweepRow<'a> {
+    period: f64,
+    eigen: &'a Arc<EigenCache>,
+    method: Method,
+    row: &'a mut Vec<f64>,
+}
+
+impl OnVehicle for SweepRow<'_> {
+    type Output = ();
+    fn run<const N: usize, const W: usize>(self, car: Declared<Vehicle<N>, N>) -> Result<()> {
+        let SweepRow {
+            period,
+            eigen,
+            method,
+            row,
+        } = self;
+        match orbit_from_rest_with(&car, period, Some(eigen), method) {
+            Ok(orbit) => {
+                for s in &orbit_statistics(&car, &orbit.solution, period)? {
+                    row.extend_from_slice(&s[..3]);
+                }
+                let radius = orbit.spectral_radius();
+                row.push(radius);
+                row.push(1.0);
+                row.push(f64::from(u8::from(radius < 1.0)));
+                row.push(orbit.solution.events.len() as f64);
+                row.push(orbit.periods as f64);
+            }
+            // No periodic orbit found within the search's budget: the row says so
+            // (statistics and radius NaN, `converged` 0) and the sweep goes on.
+            Err(Error::SteadyStateNotConverged { periods, .. }) => {
+                let n = columns(&car).0.len();
+                row.extend(std::iter::repeat_n(f64::NAN, 3 * n + 1));
+                row.extend([0.0, 0.0, 0.0, periods as f64]);
+            }
+            Err(e) => return Err(e),
+        }
+        Ok(())
     }
 }
 

@@ -15,7 +15,9 @@ use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
 use jounce::model::Declared;
 use jounce::model::profile::Profile;
-use jounce::model::vehicle::{Road, Surface, Vehicle, VehicleMode, VehicleSpec, presets};
+use jounce::model::vehicle::{
+    OnVehicle, Road, Surface, Vehicle, VehicleMode, VehicleSpec, presets, with_vehicle,
+};
 use jounce::solution::EventKind;
 use jounce::{Ivp, Solution, SolveOptions, solve};
 
@@ -158,13 +160,38 @@ fn shifted_case(preset: &str, shape_name: &str, rk45: bool) -> jounce::Result<()
     );
     let once = Road::surface(Surface::Profile(shape(shape_name, 0.0)));
     let later = Road::surface(Surface::Profile(shape(shape_name, LEAD)));
-    jounce::with_vehicle!(&spec, once, |car_a, N| {
-        let car_b = Vehicle::<N>::system(&spec, later.clone())?;
-        let a = run(&car_a, AFTER, rk45);
-        let b = run(&car_b, AFTER + t_d, rk45);
-        compare_shifted(&what, &a, &b, t_d);
+    let job = Shifted {
+        spec: &spec,
+        later,
+        t_d,
+        rk45,
+        what,
+    };
+    with_vehicle(&spec, once, job)
+}
+
+/// A run on the road met at once (the job's vehicle) beside the run on the same road met
+/// `t_d` later.
+struct Shifted<'a> {
+    spec: &'a VehicleSpec,
+    later: Road,
+    t_d: f64,
+    rk45: bool,
+    what: String,
+}
+
+impl OnVehicle for Shifted<'_> {
+    type Output = ();
+    fn run<const N: usize, const W: usize>(
+        self,
+        car_a: Declared<Vehicle<N>, N>,
+    ) -> jounce::Result<()> {
+        let car_b = Vehicle::<N>::system(self.spec, self.later)?;
+        let a = run(&car_a, AFTER, self.rk45);
+        let b = run(&car_b, AFTER + self.t_d, self.rk45);
+        compare_shifted(&self.what, &a, &b, self.t_d);
         Ok(())
-    })
+    }
 }
 
 #[test]

@@ -9,9 +9,10 @@ use jounce::integrators::{Dopri5, Rk4};
 use jounce::model::iso8608::{HarmonicProfile, Iso8608Class};
 use jounce::model::profile::Profile;
 use jounce::model::vehicle::{
-    BodySpec, ElementKind, ElementSpec, Road, Surface, TrackSpec, Vehicle, VehicleSpec, presets,
+    BodySpec, ElementKind, ElementSpec, OnVehicle, Road, Surface, TrackSpec, Vehicle, VehicleSpec,
+    presets, with_vehicle,
 };
-use jounce::model::{HybridSystem, State};
+use jounce::model::{Declared, HybridSystem, State};
 use jounce::{SolveOptions, solve};
 
 /// Dopri5 at rtol 1e-12, atol 1e-14: the reference integrator of these tests.
@@ -714,14 +715,22 @@ fn iso_ride(length: f64, seed: u64, settle: Option<f64>) -> jounce::study::ride:
 
 /// Every element's name and static force on a flat road.
 fn static_loads(setup: &jounce::study::ride::RideSetup) -> jounce::Result<Vec<(String, f64)>> {
-    jounce::with_vehicle!(&setup.spec, setup.road.clone(), |car, N| {
-        let v = car.description();
-        Ok(v.element_names()
-            .iter()
-            .map(|s| s.to_string())
-            .zip(v.static_forces())
-            .collect())
-    })
+    struct StaticLoads;
+    impl OnVehicle for StaticLoads {
+        type Output = Vec<(String, f64)>;
+        fn run<const N: usize, const W: usize>(
+            self,
+            car: Declared<Vehicle<N>, N>,
+        ) -> jounce::Result<Self::Output> {
+            let v = car.description();
+            Ok(v.element_names()
+                .iter()
+                .map(|s| s.to_string())
+                .zip(v.static_forces())
+                .collect())
+        }
+    }
+    with_vehicle(&setup.spec, setup.road.clone(), StaticLoads)
 }
 
 /// A ride starts at rest on the road as it is at the start (each track at its wheelbase

@@ -7,10 +7,12 @@ use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
 use jounce::model::vehicle::file::{parse_model, to_toml};
 use jounce::model::vehicle::{
-    BodySpec, ElementKind, ElementSpec, HarmonicRoad, Vehicle, VehicleMode, VehicleSpec, presets,
+    BodySpec, ElementKind, ElementSpec, HarmonicRoad, OnVehicle, Vehicle, VehicleMode, VehicleSpec,
+    presets, with_vehicle,
 };
 use jounce::model::{
-    Declare, Direction, EventAction, HybridSystem, PiecewiseLinear, QuarterCarParams, State,
+    Declare, Declared, Direction, EventAction, HybridSystem, PiecewiseLinear, QuarterCarParams,
+    State,
 };
 use jounce::paper::characteristic_roots;
 use jounce::paper::{DamperMode, QuarterCar};
@@ -119,16 +121,21 @@ fn every_preset_exact_agrees_with_dopri5() {
     for name in presets::NAMES {
         let spec = presets::preset(name).unwrap();
         let road = road_for(name);
-        let run = || -> jounce::Result<(f64, usize)> {
-            Ok(jounce::with_vehicle!(&spec, road, |car, N| {
+        struct Gap;
+        impl OnVehicle for Gap {
+            type Output = (f64, usize);
+            fn run<const N: usize, const W: usize>(
+                self,
+                car: Declared<Vehicle<N>, N>,
+            ) -> jounce::Result<(f64, usize)> {
                 let ivp = car.description().ivp_at_rest(3.0);
                 let opts = SolveOptions::default();
                 let a = solve(&car, &mut Exact::new(), &ivp, &opts)?;
                 let b = solve(&car, &mut dopri(), &ivp, &opts)?;
-                (worst_event_gap(&a, &b), a.events.len())
-            }))
-        };
-        let (gap, n) = run().unwrap();
+                Ok((worst_event_gap(&a, &b), a.events.len()))
+            }
+        }
+        let (gap, n) = with_vehicle(&spec, road, Gap).unwrap();
         assert!(n >= 10, "{name}: only {n} events");
         assert!(
             gap < 1e-11,

@@ -85,447 +85,575 @@ impl VehicleSpec {
 }
 
 impl<const N: usize> Vehicle<N> {
-    /// Assemble `spec` for the road input `road`. Every field is checked; an error names the
-    /// first bad one by its path (`elements[2].stiffness`).
+    /// Assemble `spec` for the road input `road` ([`assemble`]) as a vehicle of `N` states.
+    /// Every field is checked; an error names the first bad one by its path
+    /// (`elements[2].stiffness`).
     pub fn new(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Self> {
-        let road: Road = road.into();
-        let n = spec.dof();
-        if spec.bodies.is_empty() {
-            return Err(bad("bodies".into(), "a vehicle needs at least one body"));
-        }
-        if n > MAX_DOF {
-            return Err(bad(
-                "bodies".into(),
-                format!("{n} degrees of freedom; at most {MAX_DOF} are supported"),
-            ));
-        }
-        if 2 * n != N {
-            return Err(bad(
-                "bodies".into(),
-                format!(
-                    "this model has {n} degrees of freedom, so {} states; it was assembled as Vehicle::<{N}>",
-                    2 * n
-                ),
-            ));
-        }
-        if !(spec.gravity.is_finite() && spec.gravity >= 0.0) {
-            return Err(bad(
-                "gravity".into(),
-                format!("= {}: must be finite and >= 0 [m/s^2]", spec.gravity),
-            ));
-        }
-        let mut omega = 0.0;
-        match &road {
-            Road::Harmonic(h) => {
-                if !(h.amplitude.is_finite() && h.amplitude >= 0.0 && h.amplitude <= 1e6) {
-                    return Err(Error::InvalidParameter {
-                        name: "amplitude",
-                        value: h.amplitude,
-                        why: "the road amplitude must be finite, >= 0 and at most 1e6",
-                    });
-                }
-                if !(h.freq_hz.is_finite() && h.freq_hz > 0.0 && h.freq_hz <= 1e5) {
-                    return Err(Error::InvalidParameter {
-                        name: "freq_hz",
-                        value: h.freq_hz,
-                        why: "the excitation frequency must be finite, > 0 and at most 1e5 Hz",
-                    });
-                }
-                omega = 2.0 * std::f64::consts::PI * h.freq_hz;
-            }
-            Road::Surfaces { tracks, .. } => {
-                if let Some((name, _)) = tracks
-                    .iter()
-                    .find(|(name, _)| !spec.tracks.iter().any(|t| &t.name == name))
-                {
-                    return Err(bad(
-                        "tracks".into(),
-                        format!("the road names a track `{name}` the model does not have"),
-                    ));
-                }
-            }
-        }
-        // Degrees of freedom.
-        let mut dof_names = Vec::new();
-        let mut mass = Vec::new();
-        let mut body_dofs = Vec::new(); // (heave, pitch, roll) indices
-        let mut dof_fields = Vec::new(); // the field that sets each degree of freedom's mass
-        for (i, b) in spec.bodies.iter().enumerate() {
-            let f = |name: &str| format!("bodies[{i}].{name}");
-            check_name(&f("name"), &b.name)?;
-            if spec.bodies[..i].iter().any(|o| o.name == b.name) {
-                return Err(bad(f("name"), format!("`{}` names two bodies", b.name)));
-            }
-            let m = finite_positive(f("mass"), Some(b.mass), "mass [kg]")?;
-            let heave = dof_names.len();
-            dof_names.push(format!("{}.z", b.name));
-            dof_fields.push(f("mass"));
-            mass.push(m);
-            let mut rot = |v: Option<f64>, what: &str, dof: &str| -> Result<Option<usize>> {
-                match v {
-                    None => Ok(None),
-                    Some(_) => {
-                        let i = finite_positive(f(what), v, "moment of inertia [kg m^2]")?;
-                        dof_names.push(format!("{}.{dof}", b.name));
-                        dof_fields.push(f(what));
-                        mass.push(i);
-                        Ok(Some(dof_names.len() - 1))
-                    }
-                }
-            };
-            let pitch = rot(b.pitch_inertia, "pitch_inertia", "pitch")?;
-            let roll = rot(b.roll_inertia, "roll_inertia", "roll")?;
-            for (p, xy) in &b.points {
-                check_name(&f(&format!("points.{p}")), p)?;
-                if !xy.iter().all(|v| v.is_finite() && v.abs() <= 1e3) {
-                    return Err(bad(
-                        f(&format!("points.{p}")),
-                        "coordinates must be finite and within 1000 m",
-                    ));
-                }
-                if xy[0] != 0.0 && pitch.is_none() {
-                    return Err(bad(
-                        f(&format!("points.{p}")),
-                        format!(
-                            "x = {} off the reference point, but body `{}` has no pitch_inertia",
-                            xy[0], b.name
-                        ),
-                    ));
-                }
-                if xy[1] != 0.0 && roll.is_none() {
-                    return Err(bad(
-                        f(&format!("points.{p}")),
-                        format!(
-                            "y = {} off the reference point, but body `{}` has no roll_inertia",
-                            xy[1], b.name
-                        ),
-                    ));
-                }
-            }
-            body_dofs.push((heave, pitch, roll));
-        }
-        let mut state_names: Vec<String> = dof_names.clone();
-        let mut state_units: Vec<&'static str> = dof_names
-            .iter()
-            .map(|d| if d.ends_with(".z") { "m" } else { "rad" })
-            .collect();
-        for d in &dof_names {
-            let (b, k) = d.rsplit_once('.').expect("body.dof");
-            state_names.push(match k {
-                "z" => format!("{b}.vz"),
-                k => format!("{b}.{k}_rate"),
-            });
-            state_units.push(if k == "z" { "m/s" } else { "rad/s" });
-        }
-        if let Some(v) = spec.speed
-            && !(v.is_finite() && v > 0.0 && v <= 1e4)
-        {
-            return Err(bad(
-                "speed".into(),
-                format!("= {v}: must be finite, > 0 and at most 1e4 m/s"),
-            ));
-        }
-        // Tracks and their delays.
-        let x_front = spec
-            .tracks
-            .iter()
-            .map(|t| t.x)
-            .fold(f64::NEG_INFINITY, f64::max);
-        let mut tracks = Vec::new();
-        for (i, t) in spec.tracks.iter().enumerate() {
-            let f = |name: &str| format!("tracks[{i}].{name}");
-            check_name(&f("name"), &t.name)?;
-            if spec.tracks[..i].iter().any(|o| o.name == t.name) {
-                return Err(bad(f("name"), format!("`{}` names two tracks", t.name)));
-            }
-            if !(t.x.is_finite() && t.x.abs() <= 1e3) {
-                return Err(bad(f("x"), "must be finite and within 1000 m"));
-            }
-            if !(t.phase.is_finite() && t.phase.abs() <= 1e3) {
-                return Err(bad(f("phase"), "must be finite and within 1000 rad"));
-            }
-            let delay = if t.x == x_front {
-                0.0
-            } else {
-                match spec.speed {
-                    Some(v) if v.is_finite() && v > 0.0 => (x_front - t.x) / v,
-                    _ => {
-                        return Err(bad(
-                            "speed".into(),
-                            "tracks lie at different x, so the speed [m/s, finite and > 0] that sets their delays is required",
-                        ));
-                    }
-                }
-            };
-            tracks.push(TrackInput::new(&road, &t.name, t.phase, delay, spec.speed)?);
-        }
-        // Elements.
-        let point = |field: String, r: &str| point_row(spec, &body_dofs, field, r);
-        let mut elements: Vec<Element> = Vec::new();
-        for (i, e) in spec.elements.iter().enumerate() {
-            let f = |name: &str| format!("elements[{i}].{name}");
-            check_name(&f("name"), &e.name)?;
-            if spec.elements[..i].iter().any(|o| o.name == e.name) {
-                return Err(bad(f("name"), format!("`{}` names two elements", e.name)));
-            }
-            let kind = e.kind;
-            let allowed = kind.fields();
-            let given = [
-                ("top", e.top.is_some()),
-                ("bottom", e.bottom.is_some()),
-                ("road", e.road.is_some()),
-                ("left", e.left.is_some()),
-                ("right", e.right.is_some()),
-                ("stiffness", e.stiffness.is_some()),
-                ("damping", e.damping.is_some()),
-                ("slopes", e.slopes.is_some()),
-                ("breakpoints", e.breakpoints.is_some()),
-                ("clearance", e.clearance.is_some()),
-                ("lift_off", e.lift_off.is_some()),
-            ];
-            if let Some((field, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
-                return Err(bad(
-                    f(field),
-                    format!(
-                        "a {} has no `{field}` (its fields: {})",
-                        kind.name(),
-                        allowed.join(", ")
-                    ),
-                ));
-            }
-            // Kinematics.
-            let (j, road_terms) = if kind == ElementKind::AntiRollBar {
-                let side = |field: &str, r: &Option<String>| -> Result<&Element> {
-                    let Some(r) = r else {
-                        return Err(bad(
-                            f(field),
-                            "required: the name of an element defined above",
-                        ));
-                    };
-                    elements.iter().find(|o| &o.name == r).ok_or_else(|| {
-                        bad(f(field), format!("no element named `{r}` above this one"))
-                    })
-                };
-                let (l, r) = (side("left", &e.left)?, side("right", &e.right)?);
-                let mut road = l.road.clone();
-                road.extend(r.road.iter().map(|&(t, s)| (t, -s)));
-                (&l.j - &r.j, road)
-            } else {
-                let Some(top) = &e.top else {
-                    return Err(bad(f("top"), "required: `<body>` or `<body>.<point>`"));
-                };
-                let mut j = point(f("top"), top)?;
-                if let Some(b) = &e.bottom {
-                    if e.road.is_some() {
-                        return Err(bad(
-                            f("road"),
-                            "an element stands either on a body (`bottom`) or on the road, not both",
-                        ));
-                    }
-                    j -= point(f("bottom"), b)?;
-                }
-                let mut road = Vec::new();
-                if let Some(r) = &e.road {
-                    let Some(t) = spec.tracks.iter().position(|t| &t.name == r) else {
-                        return Err(bad(f("road"), format!("no track named `{r}`")));
-                    };
-                    road.push((t, -1.0));
-                }
-                (j, road)
-            };
-            if j.iter().all(|&v| v == 0.0) {
-                return Err(bad(
-                    f("top"),
-                    "the element's deflection does not depend on any degree of freedom (both ends on the same point?)",
-                ));
-            }
-            let (laws, names, nominal, guards, watch, breakpoints) = regimes(e, i)?;
-            elements.push(Element {
-                name: e.name.clone(),
-                kind,
-                j,
-                road: road_terms,
-                laws,
-                regime_names: names,
-                nominal,
-                f0: 0.0,
-                guards,
-                watch,
-                first_guard: 0,
-                stride: 0,
-                breakpoints,
-            });
-        }
-        // Stiffnesses so far apart that f64 cannot hold them in one state-space matrix:
-        // the soft element's rate is a small difference of the stiff one's entries.
-        let rate = Element::stiffness;
-        let stiff =
-            (0..elements.len()).max_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
-        let soft = (0..elements.len())
-            .filter(|&i| rate(&elements[i]) > 0.0)
-            .min_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
-        if let (Some(a), Some(b)) = (stiff, soft) {
-            let ratio = rate(&elements[a]) / rate(&elements[b]);
-            if ratio > MAX_STIFFNESS_RATIO {
-                return Err(bad(
-                    format!("elements[{a}]"),
-                    format!(
-                        "`{}` is {ratio:.1e} times stiffer than `{}` (at most {MAX_STIFFNESS_RATIO:.0e}): in f64 the state-space matrix holds the softer rate only to about {:.0e} of itself; soften the stiff element or join the bodies it connects",
-                        elements[a].name,
-                        elements[b].name,
-                        f64::EPSILON * ratio
-                    ),
-                ));
-            }
-        }
-        // Time scales no integrator can follow (a mass in grams typed as kilograms is fine; a
-        // denormal mass is not): refused here, naming the mass, not mid-run naming a mode.
-        for (ei, e) in elements.iter().enumerate() {
-            for l in &e.laws {
-                for (i, &ji) in e.j.iter().enumerate() {
-                    if ji == 0.0 {
-                        continue;
-                    }
-                    let stiff = (l.k.abs() * ji * ji / mass[i]).sqrt();
-                    let damp = l.c.abs() * ji * ji / mass[i];
-                    let by_stiffness = stiff.is_nan() || stiff >= damp || damp.is_nan();
-                    let rate = if by_stiffness { stiff } else { damp };
-                    if rate.is_nan() || rate > MAX_RATE {
-                        let (field, value) = if by_stiffness {
-                            ("stiffness", format!("{} N/m", num(l.k.abs())))
-                        } else if spec.elements[ei].slopes.is_some() {
-                            ("slopes", format!("{} N s/m", num(l.c.abs())))
-                        } else {
-                            ("damping", format!("{} N s/m", num(l.c.abs())))
-                        };
-                        // Name the value that is out of any vehicle's range: a mass below a
-                        // gram (or 1e-3 kg m^2), else the element's rate.
-                        let at = if mass[i] < 1e-3 {
-                            dof_fields[i].clone()
-                        } else {
-                            format!("elements[{ei}].{field}")
-                        };
-                        return Err(bad(
-                            at,
-                            format!(
-                                "`{}` ({value}) on {} (`{}` = {}) moves at a rate of {rate:.1e} 1/s (at most {MAX_RATE:.0e}); check the values and their units",
-                                e.name,
-                                dof_names[i],
-                                dof_fields[i],
-                                num(mass[i]),
-                            ),
-                        ));
-                    }
-                }
-            }
-        }
-        // Static equilibrium under gravity, all elements nominal: P^T K P r = P^T g in the
-        // stiff elements' relative coordinates (q = P r, each element's deflection w . r with
-        // w = P^T j), so that a stiff element's static deflection is not a difference of two
-        // nearly equal displacements; P = I without stiff elements.
-        let relative = relative::Relative::of(&elements, &mass);
-        let rows: Vec<DVector<f64>> = elements
-            .iter()
-            .map(|e| {
-                relative
-                    .as_ref()
-                    .map_or_else(|| e.j.clone(), |r| r.row(&e.j))
-            })
-            .collect();
-        let mut k = DMatrix::<f64>::zeros(n, n);
-        for (e, w) in elements.iter().zip(&rows) {
-            k += e.laws[e.nominal].k * w * w.transpose();
-        }
-        let mut g = DVector::<f64>::zeros(n);
-        for (i, d) in dof_names.iter().enumerate() {
-            if d.ends_with(".z") {
-                g[i] = -spec.gravity * mass[i];
-            }
-        }
-        if let Some(r) = &relative {
-            g = r.row(&g);
-        }
-        let r_static = if spec.gravity == 0.0 {
-            DVector::zeros(n)
-        } else {
-            k.clone().lu().solve(&g).filter(|q| q.iter().all(|v| v.is_finite())).ok_or_else(|| {
-                bad(
-                    "elements".into(),
-                    "the model has no static equilibrium under gravity: its stiffness matrix (springs, tyres and anti-roll bars) is singular; is every body held by a spring?",
-                )
-            })?
-        };
-        let q_static = relative
-            .as_ref()
-            .map_or_else(|| r_static.clone(), |r| r.state(&r_static));
-        for (i, (e, w)) in elements.iter_mut().zip(&rows).enumerate() {
-            let law = e.laws[e.nominal];
-            e.f0 = law.k * w.dot(&r_static) + law.f;
-            if e.kind == ElementKind::Tyre && e.laws.len() == 2 {
-                let kt = law.k;
-                let s0 = -e.f0 / kt;
-                if !(s0 > 0.0 && s0.is_finite()) {
-                    return Err(bad(
-                        format!("elements[{i}]"),
-                        format!(
-                            "tyre `{}` carries no load at rest (static compression {s0} m); a tyre that may lift off must be loaded",
-                            e.name
-                        ),
-                    ));
-                }
-                // The contact law carries the static load; the guard is s0 - d.
-                e.laws[0].f = e.f0;
-                e.guards[0].offset = s0;
-                e.breakpoints = vec![s0];
-            } else if matches!(
-                e.kind,
-                ElementKind::Spring | ElementKind::AntiRollBar | ElementKind::Tyre
-            ) {
-                e.laws[0].f = e.f0;
-            }
-        }
-        // Mixed-radix mode numbering and global guard ids.
-        let mut modes: usize = 1;
-        let mut guards = Vec::new();
-        for (ei, e) in elements.iter_mut().enumerate() {
-            e.first_guard = guards.len();
-            for l in 0..e.guards.len() {
-                guards.push((ei, l));
-            }
-            if e.laws.len() > 1 {
-                e.stride = modes as u32;
-                modes = modes.saturating_mul(e.laws.len());
-                if modes > crate::model::declared::MAX_DECLARED_MODES {
-                    return Err(bad(
-                        "elements".into(),
-                        format!(
-                            "the elements' regimes combine into more than {} modes",
-                            crate::model::declared::MAX_DECLARED_MODES
-                        ),
-                    ));
-                }
-            }
-        }
-        Ok(Vehicle {
-            relative,
-            spec: spec.clone(),
-            road,
-            dof_names,
-            state_names,
-            state_units,
-            mass,
-            elements,
-            guards,
-            tracks,
-            omega,
-            modes,
-            q_static: q_static.iter().copied().collect(),
-            body_dofs,
-        })
+        check_dimension(spec.dof(), N)?;
+        Self::from_assembly(assemble(spec, road)?)
+    }
+
+    /// The vehicle of an assembly whose state dimension is `N` (an error otherwise).
+    pub fn from_assembly(assembly: Assembly) -> Result<Self> {
+        check_dimension(assembly.dof_names.len(), N)?;
+        Ok(Vehicle { assembly })
     }
 
     /// Assemble and wrap as a runnable system.
     pub fn system(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Declared<Self, N>> {
         Declared::new(Self::new(spec, road)?)
     }
+}
+
+impl Assembly {
+    /// Degrees of freedom (half the state dimension).
+    pub fn dof(&self) -> usize {
+        self.dof_names.len()
+    }
+}
+
+/// `n` degrees of freedom assembled as a vehicle of `states` states.
+fn check_dimension(n: usize, states: usize) -> Result<()> {
+    if n == 0 {
+        return Err(bad("bodies".into(), "a vehicle needs at least one body"));
+    }
+    if n > MAX_DOF {
+        return Err(bad(
+            "bodies".into(),
+            format!("{n} degrees of freedom; at most {MAX_DOF} are supported"),
+        ));
+    }
+    if 2 * n != states {
+        return Err(bad(
+            "bodies".into(),
+            format!(
+                "this model has {n} degrees of freedom, so {} states; it was assembled as Vehicle::<{states}>",
+                2 * n
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Check `spec` completely and assemble it for the road input `road`: the degrees of
+/// freedom, the tracks and their delays, every element's regimes and guards, the static
+/// equilibrium under gravity, the numbering of modes and guards. An error names the first bad
+/// field by its path (`elements[2].stiffness`).
+pub fn assemble(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Assembly> {
+    let road: Road = road.into();
+    let n = spec.dof();
+    check_dimension(n, 2 * n)?;
+    let omega = check_road(spec, &road)?;
+    let dofs = degrees_of_freedom(spec)?;
+    let (state_names, state_units) = state_names(&dofs.names);
+    let tracks = tracks(spec, &road)?;
+    let mut elements: Vec<Element> = Vec::new();
+    for (i, e) in spec.elements.iter().enumerate() {
+        let element = element(spec, &dofs, &elements, i, e)?;
+        elements.push(element);
+    }
+    check_stiffness_ratio(&elements)?;
+    check_rates(spec, &dofs, &elements)?;
+    let (relative, q_static) = static_equilibrium(spec, &dofs, &mut elements)?;
+    let (modes, guards) = number_modes(&mut elements)?;
+    Ok(Assembly {
+        relative,
+        spec: spec.clone(),
+        road,
+        dof_names: dofs.names,
+        state_names,
+        state_units,
+        mass: dofs.mass,
+        elements,
+        guards,
+        tracks,
+        omega,
+        modes,
+        q_static,
+        body_dofs: dofs.body,
+    })
+}
+
+/// The degrees of freedom of a spec.
+struct Dofs {
+    /// `<body>.z`, `<body>.pitch`, `<body>.roll`.
+    names: Vec<String>,
+    /// Each one's mass or moment of inertia.
+    mass: Vec<f64>,
+    /// The field that sets each one's mass.
+    fields: Vec<String>,
+    /// Per body: its (heave, pitch, roll) indices.
+    body: Vec<(usize, Option<usize>, Option<usize>)>,
+}
+
+/// Gravity and the road; the angular frequency of a harmonic road (0 for others).
+fn check_road(spec: &VehicleSpec, road: &Road) -> Result<f64> {
+    if !(spec.gravity.is_finite() && spec.gravity >= 0.0) {
+        return Err(bad(
+            "gravity".into(),
+            format!("= {}: must be finite and >= 0 [m/s^2]", spec.gravity),
+        ));
+    }
+    let mut omega = 0.0;
+    match road {
+        Road::Harmonic(h) => {
+            if !(h.amplitude.is_finite() && h.amplitude >= 0.0 && h.amplitude <= 1e6) {
+                return Err(Error::InvalidParameter {
+                    name: "amplitude",
+                    value: h.amplitude,
+                    why: "the road amplitude must be finite, >= 0 and at most 1e6",
+                });
+            }
+            if !(h.freq_hz.is_finite() && h.freq_hz > 0.0 && h.freq_hz <= 1e5) {
+                return Err(Error::InvalidParameter {
+                    name: "freq_hz",
+                    value: h.freq_hz,
+                    why: "the excitation frequency must be finite, > 0 and at most 1e5 Hz",
+                });
+            }
+            omega = 2.0 * std::f64::consts::PI * h.freq_hz;
+        }
+        Road::Surfaces { tracks, .. } => {
+            if let Some((name, _)) = tracks
+                .iter()
+                .find(|(name, _)| !spec.tracks.iter().any(|t| &t.name == name))
+            {
+                return Err(bad(
+                    "tracks".into(),
+                    format!("the road names a track `{name}` the model does not have"),
+                ));
+            }
+        }
+    }
+    Ok(omega)
+}
+
+/// The degrees of freedom of the bodies, their masses, and the bodies' points checked.
+fn degrees_of_freedom(spec: &VehicleSpec) -> Result<Dofs> {
+    let mut dof_names = Vec::new();
+    let mut mass = Vec::new();
+    let mut body_dofs = Vec::new(); // (heave, pitch, roll) indices
+    let mut dof_fields = Vec::new(); // the field that sets each degree of freedom's mass
+    for (i, b) in spec.bodies.iter().enumerate() {
+        let f = |name: &str| format!("bodies[{i}].{name}");
+        check_name(&f("name"), &b.name)?;
+        if spec.bodies[..i].iter().any(|o| o.name == b.name) {
+            return Err(bad(f("name"), format!("`{}` names two bodies", b.name)));
+        }
+        let m = finite_positive(f("mass"), Some(b.mass), "mass [kg]")?;
+        let heave = dof_names.len();
+        dof_names.push(format!("{}.z", b.name));
+        dof_fields.push(f("mass"));
+        mass.push(m);
+        let mut rot = |v: Option<f64>, what: &str, dof: &str| -> Result<Option<usize>> {
+            match v {
+                None => Ok(None),
+                Some(_) => {
+                    let i = finite_positive(f(what), v, "moment of inertia [kg m^2]")?;
+                    dof_names.push(format!("{}.{dof}", b.name));
+                    dof_fields.push(f(what));
+                    mass.push(i);
+                    Ok(Some(dof_names.len() - 1))
+                }
+            }
+        };
+        let pitch = rot(b.pitch_inertia, "pitch_inertia", "pitch")?;
+        let roll = rot(b.roll_inertia, "roll_inertia", "roll")?;
+        for (p, xy) in &b.points {
+            check_name(&f(&format!("points.{p}")), p)?;
+            if !xy.iter().all(|v| v.is_finite() && v.abs() <= 1e3) {
+                return Err(bad(
+                    f(&format!("points.{p}")),
+                    "coordinates must be finite and within 1000 m",
+                ));
+            }
+            if xy[0] != 0.0 && pitch.is_none() {
+                return Err(bad(
+                    f(&format!("points.{p}")),
+                    format!(
+                        "x = {} off the reference point, but body `{}` has no pitch_inertia",
+                        xy[0], b.name
+                    ),
+                ));
+            }
+            if xy[1] != 0.0 && roll.is_none() {
+                return Err(bad(
+                    f(&format!("points.{p}")),
+                    format!(
+                        "y = {} off the reference point, but body `{}` has no roll_inertia",
+                        xy[1], b.name
+                    ),
+                ));
+            }
+        }
+        body_dofs.push((heave, pitch, roll));
+    }
+    Ok(Dofs {
+        names: dof_names,
+        mass,
+        fields: dof_fields,
+        body: body_dofs,
+    })
+}
+
+/// The state's names and units: the degrees of freedom, then their rates.
+fn state_names(dof_names: &[String]) -> (Vec<String>, Vec<&'static str>) {
+    let mut state_names: Vec<String> = dof_names.to_vec();
+    let mut state_units: Vec<&'static str> = dof_names
+        .iter()
+        .map(|d| if d.ends_with(".z") { "m" } else { "rad" })
+        .collect();
+    for d in dof_names {
+        let (b, k) = d.rsplit_once('.').expect("body.dof");
+        state_names.push(match k {
+            "z" => format!("{b}.vz"),
+            k => format!("{b}.{k}_rate"),
+        });
+        state_units.push(if k == "z" { "m/s" } else { "rad/s" });
+    }
+    (state_names, state_units)
+}
+
+/// The speed, and each track's road input in time, delayed by its distance behind the front
+/// track.
+fn tracks(spec: &VehicleSpec, road: &Road) -> Result<Vec<TrackInput>> {
+    if let Some(v) = spec.speed
+        && !(v.is_finite() && v > 0.0 && v <= 1e4)
+    {
+        return Err(bad(
+            "speed".into(),
+            format!("= {v}: must be finite, > 0 and at most 1e4 m/s"),
+        ));
+    }
+    let x_front = spec
+        .tracks
+        .iter()
+        .map(|t| t.x)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut tracks = Vec::new();
+    for (i, t) in spec.tracks.iter().enumerate() {
+        let f = |name: &str| format!("tracks[{i}].{name}");
+        check_name(&f("name"), &t.name)?;
+        if spec.tracks[..i].iter().any(|o| o.name == t.name) {
+            return Err(bad(f("name"), format!("`{}` names two tracks", t.name)));
+        }
+        if !(t.x.is_finite() && t.x.abs() <= 1e3) {
+            return Err(bad(f("x"), "must be finite and within 1000 m"));
+        }
+        if !(t.phase.is_finite() && t.phase.abs() <= 1e3) {
+            return Err(bad(f("phase"), "must be finite and within 1000 rad"));
+        }
+        let delay = if t.x == x_front {
+            0.0
+        } else {
+            match spec.speed {
+                Some(v) if v.is_finite() && v > 0.0 => (x_front - t.x) / v,
+                _ => {
+                    return Err(bad(
+                        "speed".into(),
+                        "tracks lie at different x, so the speed [m/s, finite and > 0] that sets their delays is required",
+                    ));
+                }
+            }
+        };
+        tracks.push(TrackInput::new(road, &t.name, t.phase, delay, spec.speed)?);
+    }
+    Ok(tracks)
+}
+
+/// Element `i` of `spec` (`e`), assembled: its deflection's row, road terms, regimes and
+/// guards; `elements` are those above it (an anti-roll bar names two of them).
+fn element(
+    spec: &VehicleSpec,
+    dofs: &Dofs,
+    elements: &[Element],
+    i: usize,
+    e: &ElementSpec,
+) -> Result<Element> {
+    let f = |name: &str| format!("elements[{i}].{name}");
+    check_name(&f("name"), &e.name)?;
+    if spec.elements[..i].iter().any(|o| o.name == e.name) {
+        return Err(bad(f("name"), format!("`{}` names two elements", e.name)));
+    }
+    let kind = e.kind;
+    let allowed = kind.fields();
+    let given = [
+        ("top", e.top.is_some()),
+        ("bottom", e.bottom.is_some()),
+        ("road", e.road.is_some()),
+        ("left", e.left.is_some()),
+        ("right", e.right.is_some()),
+        ("stiffness", e.stiffness.is_some()),
+        ("damping", e.damping.is_some()),
+        ("slopes", e.slopes.is_some()),
+        ("breakpoints", e.breakpoints.is_some()),
+        ("clearance", e.clearance.is_some()),
+        ("lift_off", e.lift_off.is_some()),
+    ];
+    if let Some((field, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
+        return Err(bad(
+            f(field),
+            format!(
+                "a {} has no `{field}` (its fields: {})",
+                kind.name(),
+                allowed.join(", ")
+            ),
+        ));
+    }
+    let (j, road_terms) = kinematics(spec, dofs, elements, i, e)?;
+    if j.iter().all(|&v| v == 0.0) {
+        return Err(bad(
+            f("top"),
+            "the element's deflection does not depend on any degree of freedom (both ends on the same point?)",
+        ));
+    }
+    let (laws, names, nominal, guards, watch, breakpoints) = regimes(e, i)?;
+    Ok(Element {
+        name: e.name.clone(),
+        kind,
+        j,
+        road: road_terms,
+        laws,
+        regime_names: names,
+        nominal,
+        f0: 0.0,
+        guards,
+        watch,
+        first_guard: 0,
+        stride: 0,
+        breakpoints,
+    })
+}
+
+/// `(track, s)` pairs: a deflection gains `s` times each track's height.
+type RoadTerms = Vec<(usize, f64)>;
+
+/// Element `i`'s deflection as `j . q` plus its road terms `(track, sign)`: between two body
+/// points (`top`, `bottom`), a point and the road, or for an anti-roll bar the difference of
+/// the `left` and `right` elements' (among `elements`, those above it).
+fn kinematics(
+    spec: &VehicleSpec,
+    dofs: &Dofs,
+    elements: &[Element],
+    i: usize,
+    e: &ElementSpec,
+) -> Result<(DVector<f64>, RoadTerms)> {
+    let point = |field: String, r: &str| point_row(spec, &dofs.body, field, r);
+    let f = |name: &str| format!("elements[{i}].{name}");
+    if e.kind == ElementKind::AntiRollBar {
+        let side = |field: &str, r: &Option<String>| -> Result<&Element> {
+            let Some(r) = r else {
+                return Err(bad(
+                    f(field),
+                    "required: the name of an element defined above",
+                ));
+            };
+            elements
+                .iter()
+                .find(|o| &o.name == r)
+                .ok_or_else(|| bad(f(field), format!("no element named `{r}` above this one")))
+        };
+        let (l, r) = (side("left", &e.left)?, side("right", &e.right)?);
+        let mut road = l.road.clone();
+        road.extend(r.road.iter().map(|&(t, s)| (t, -s)));
+        Ok((&l.j - &r.j, road))
+    } else {
+        let Some(top) = &e.top else {
+            return Err(bad(f("top"), "required: `<body>` or `<body>.<point>`"));
+        };
+        let mut j = point(f("top"), top)?;
+        if let Some(b) = &e.bottom {
+            if e.road.is_some() {
+                return Err(bad(
+                    f("road"),
+                    "an element stands either on a body (`bottom`) or on the road, not both",
+                ));
+            }
+            j -= point(f("bottom"), b)?;
+        }
+        let mut road = Vec::new();
+        if let Some(r) = &e.road {
+            let Some(t) = spec.tracks.iter().position(|t| &t.name == r) else {
+                return Err(bad(f("road"), format!("no track named `{r}`")));
+            };
+            road.push((t, -1.0));
+        }
+        Ok((j, road))
+    }
+}
+
+/// Stiffnesses so far apart that f64 cannot hold them in one state-space matrix: the soft
+/// element's rate is a small difference of the stiff one's entries.
+fn check_stiffness_ratio(elements: &[Element]) -> Result<()> {
+    let rate = Element::stiffness;
+    let stiff =
+        (0..elements.len()).max_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
+    let soft = (0..elements.len())
+        .filter(|&i| rate(&elements[i]) > 0.0)
+        .min_by(|&a, &b| rate(&elements[a]).total_cmp(&rate(&elements[b])));
+    if let (Some(a), Some(b)) = (stiff, soft) {
+        let ratio = rate(&elements[a]) / rate(&elements[b]);
+        if ratio > MAX_STIFFNESS_RATIO {
+            return Err(bad(
+                format!("elements[{a}]"),
+                format!(
+                    "`{}` is {ratio:.1e} times stiffer than `{}` (at most {MAX_STIFFNESS_RATIO:.0e}): in f64 the state-space matrix holds the softer rate only to about {:.0e} of itself; soften the stiff element or join the bodies it connects",
+                    elements[a].name,
+                    elements[b].name,
+                    f64::EPSILON * ratio
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Time scales no integrator can follow (a mass in grams typed as kilograms is fine; a
+/// denormal mass is not): refused here, naming the mass, not mid-run naming a mode.
+fn check_rates(spec: &VehicleSpec, dofs: &Dofs, elements: &[Element]) -> Result<()> {
+    let (mass, dof_names, dof_fields) = (&dofs.mass, &dofs.names, &dofs.fields);
+    for (ei, e) in elements.iter().enumerate() {
+        for l in &e.laws {
+            for (i, &ji) in e.j.iter().enumerate() {
+                if ji == 0.0 {
+                    continue;
+                }
+                let stiff = (l.k.abs() * ji * ji / mass[i]).sqrt();
+                let damp = l.c.abs() * ji * ji / mass[i];
+                let by_stiffness = stiff.is_nan() || stiff >= damp || damp.is_nan();
+                let rate = if by_stiffness { stiff } else { damp };
+                if rate.is_nan() || rate > MAX_RATE {
+                    let (field, value) = if by_stiffness {
+                        ("stiffness", format!("{} N/m", num(l.k.abs())))
+                    } else if spec.elements[ei].slopes.is_some() {
+                        ("slopes", format!("{} N s/m", num(l.c.abs())))
+                    } else {
+                        ("damping", format!("{} N s/m", num(l.c.abs())))
+                    };
+                    // Name the value that is out of any vehicle's range: a mass below a
+                    // gram (or 1e-3 kg m^2), else the element's rate.
+                    let at = if mass[i] < 1e-3 {
+                        dof_fields[i].clone()
+                    } else {
+                        format!("elements[{ei}].{field}")
+                    };
+                    return Err(bad(
+                        at,
+                        format!(
+                            "`{}` ({value}) on {} (`{}` = {}) moves at a rate of {rate:.1e} 1/s (at most {MAX_RATE:.0e}); check the values and their units",
+                            e.name,
+                            dof_names[i],
+                            dof_fields[i],
+                            num(mass[i]),
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Static equilibrium under gravity, all elements nominal: `P^T K P r = P^T g` in the stiff
+/// elements' relative coordinates (`q = P r`, each element's deflection `w . r` with
+/// `w = P^T j`), so that a stiff element's static deflection is not a difference of two
+/// nearly equal displacements; `P = I` without stiff elements. Sets each element's static
+/// force and a tyre's static compression; returns the relative coordinates and the static
+/// displacements.
+fn static_equilibrium(
+    spec: &VehicleSpec,
+    dofs: &Dofs,
+    elements: &mut [Element],
+) -> Result<(Option<relative::Relative>, Vec<f64>)> {
+    let n = dofs.names.len();
+    let (mass, dof_names) = (&dofs.mass, &dofs.names);
+    let relative = relative::Relative::of(elements, mass);
+    let rows: Vec<DVector<f64>> = elements
+        .iter()
+        .map(|e| {
+            relative
+                .as_ref()
+                .map_or_else(|| e.j.clone(), |r| r.row(&e.j))
+        })
+        .collect();
+    let mut k = DMatrix::<f64>::zeros(n, n);
+    for (e, w) in elements.iter().zip(&rows) {
+        k += e.laws[e.nominal].k * w * w.transpose();
+    }
+    let mut g = DVector::<f64>::zeros(n);
+    for (i, d) in dof_names.iter().enumerate() {
+        if d.ends_with(".z") {
+            g[i] = -spec.gravity * mass[i];
+        }
+    }
+    if let Some(r) = &relative {
+        g = r.row(&g);
+    }
+    let r_static = if spec.gravity == 0.0 {
+        DVector::zeros(n)
+    } else {
+        k.clone().lu().solve(&g).filter(|q| q.iter().all(|v| v.is_finite())).ok_or_else(|| {
+            bad(
+                "elements".into(),
+                "the model has no static equilibrium under gravity: its stiffness matrix (springs, tyres and anti-roll bars) is singular; is every body held by a spring?",
+            )
+        })?
+    };
+    let q_static = relative
+        .as_ref()
+        .map_or_else(|| r_static.clone(), |r| r.state(&r_static));
+    for (i, (e, w)) in elements.iter_mut().zip(&rows).enumerate() {
+        let law = e.laws[e.nominal];
+        e.f0 = law.k * w.dot(&r_static) + law.f;
+        if e.kind == ElementKind::Tyre && e.laws.len() == 2 {
+            let kt = law.k;
+            let s0 = -e.f0 / kt;
+            if !(s0 > 0.0 && s0.is_finite()) {
+                return Err(bad(
+                    format!("elements[{i}]"),
+                    format!(
+                        "tyre `{}` carries no load at rest (static compression {s0} m); a tyre that may lift off must be loaded",
+                        e.name
+                    ),
+                ));
+            }
+            // The contact law carries the static load; the guard is s0 - d.
+            e.laws[0].f = e.f0;
+            e.guards[0].offset = s0;
+            e.breakpoints = vec![s0];
+        } else if matches!(
+            e.kind,
+            ElementKind::Spring | ElementKind::AntiRollBar | ElementKind::Tyre
+        ) {
+            e.laws[0].f = e.f0;
+        }
+    }
+    Ok((relative, q_static.iter().copied().collect()))
+}
+
+/// Mixed-radix mode numbering and global guard ids: the number of modes, and each guard's
+/// (element, local guard).
+fn number_modes(elements: &mut [Element]) -> Result<(usize, Vec<(usize, usize)>)> {
+    let mut modes: usize = 1;
+    let mut guards = Vec::new();
+    for (ei, e) in elements.iter_mut().enumerate() {
+        e.first_guard = guards.len();
+        for l in 0..e.guards.len() {
+            guards.push((ei, l));
+        }
+        if e.laws.len() > 1 {
+            e.stride = modes as u32;
+            modes = modes.saturating_mul(e.laws.len());
+            if modes > crate::model::declared::MAX_DECLARED_MODES {
+                return Err(bad(
+                    "elements".into(),
+                    format!(
+                        "the elements' regimes combine into more than {} modes",
+                        crate::model::declared::MAX_DECLARED_MODES
+                    ),
+                ));
+            }
+        }
+    }
+    Ok((modes, guards))
 }

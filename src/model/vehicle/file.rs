@@ -82,7 +82,7 @@ pub fn check(spec: &VehicleSpec) -> Result<()> {
         amplitude: 0.0,
         freq_hz: 1.0,
     };
-    crate::with_vehicle!(spec, road, |_v, N| Ok(()))
+    super::assemble(spec, road).map(drop)
 }
 
 /// The 1-based line of `field` (`elements[2].stiffness`, `bodies[0]`) in a TOML text laid out

@@ -43,6 +43,7 @@
 
 mod assemble;
 mod declare;
+mod dispatch;
 mod elements;
 pub mod file;
 pub mod presets;
@@ -50,6 +51,8 @@ mod relative;
 pub mod road;
 pub mod spec;
 
+pub use assemble::assemble;
+pub use dispatch::{OnVehicle, with_vehicle};
 pub use relative::RELATIVE_STIFFNESS;
 
 use road::TrackInput;
@@ -139,10 +142,13 @@ pub struct ElementForm {
     pub damping: f64,
 }
 
-/// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
-/// dimension, twice the degrees of freedom ([`VehicleSpec::state_dim`]).
+/// A [`VehicleSpec`] checked and assembled for the road input of a run, before its state
+/// dimension is a type: [`assemble`] builds it (every check a model gets is made there, so
+/// validating a model is assembling it once), and [`Vehicle::from_assembly`] or
+/// [`with_vehicle`] make it a [`Vehicle`] of its dimension. Its methods are the
+/// [`Vehicle`]'s own (a vehicle dereferences to its assembly).
 #[derive(Debug, Clone)]
-pub struct Vehicle<const N: usize> {
+pub struct Assembly {
     spec: VehicleSpec,
     road: Road,
     dof_names: Vec<String>,
@@ -162,6 +168,20 @@ pub struct Vehicle<const N: usize> {
     body_dofs: Vec<(usize, Option<usize>, Option<usize>)>,
     /// Coordinates holding the stiff elements' extensions, when the vehicle has any.
     relative: Option<relative::Relative>,
+}
+
+/// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
+/// dimension, twice the degrees of freedom ([`VehicleSpec::state_dim`]).
+#[derive(Debug, Clone)]
+pub struct Vehicle<const N: usize> {
+    assembly: Assembly,
+}
+
+impl<const N: usize> std::ops::Deref for Vehicle<N> {
+    type Target = Assembly;
+    fn deref(&self) -> &Assembly {
+        &self.assembly
+    }
 }
 
 /// Largest ratio of two element stiffnesses in one vehicle. The state-space matrix holds a
@@ -514,45 +534,4 @@ impl<const N: usize> Vehicle<N> {
         }
         h.merged()
     }
-}
-
-/// Run `$body` with `$v` bound to the assembled [`Declared`] vehicle of the right state
-/// dimension for `$spec` (1 to [`MAX_DOF`] degrees of freedom), and `N` to that dimension.
-///
-/// ```
-/// use jounce::model::vehicle::{presets, HarmonicRoad, Vehicle};
-/// let spec = presets::preset("half-car")?;
-/// let road = HarmonicRoad { amplitude: 0.01, freq_hz: 1.5 };
-/// let states = jounce::with_vehicle!(&spec, road, |car, N| {
-///     car.description().state_names().len()
-/// });
-/// assert_eq!(states, 8);
-/// # Ok::<(), jounce::Error>(())
-/// ```
-#[macro_export]
-macro_rules! with_vehicle {
-    ($spec:expr, $road:expr, |$v:ident, $n:ident| $body:expr) => {{
-        let spec: &$crate::model::vehicle::VehicleSpec = $spec;
-        let road: $crate::model::vehicle::Road = ($road).into();
-        match spec.dof() {
-            1 => $crate::with_vehicle!(@run spec, road, $v, $n, 2, $body),
-            2 => $crate::with_vehicle!(@run spec, road, $v, $n, 4, $body),
-            3 => $crate::with_vehicle!(@run spec, road, $v, $n, 6, $body),
-            4 => $crate::with_vehicle!(@run spec, road, $v, $n, 8, $body),
-            5 => $crate::with_vehicle!(@run spec, road, $v, $n, 10, $body),
-            6 => $crate::with_vehicle!(@run spec, road, $v, $n, 12, $body),
-            7 => $crate::with_vehicle!(@run spec, road, $v, $n, 14, $body),
-            8 => $crate::with_vehicle!(@run spec, road, $v, $n, 16, $body),
-            d => {
-                let _ = $crate::model::vehicle::Vehicle::<2>::new(spec, road)?;
-                unreachable!("a vehicle of {d} degrees of freedom is refused by Vehicle::new")
-            }
-        }
-    }};
-    (@run $spec:ident, $road:ident, $v:ident, $n:ident, $dim:literal, $body:expr) => {{
-        #[allow(non_upper_case_globals, dead_code)]
-        const $n: usize = $dim;
-        let $v = $crate::model::vehicle::Vehicle::<$dim>::system($spec, $road.clone())?;
-        $body
-    }};
 }
