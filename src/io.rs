@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::events::Observer;
-use crate::model::{Described, State};
+use crate::model::{Labelled, State};
 use crate::solution::Event;
 
 /// Create `path` for buffered writing; the error names the file.
@@ -180,11 +180,11 @@ pub fn write_text(path: &Path, text: &str) -> Result<()> {
         })
 }
 
-/// Streams a run of any [`Described`] model into `trajectory.csv` (`t`, every state by name,
+/// Streams a run of any [`Labelled`] model into `trajectory.csv` (`t`, every state by name,
 /// every output by name, `mode`) and `events.csv` (`t`, `element`, `from`, `to`, the states
 /// before the event by name, `bracket_s`), row by row (an [`Observer`]).
 /// [`system_columns`] documents every column with its unit.
-pub struct SystemCsv<'a, S: Described<N>, const N: usize> {
+pub struct SystemCsv<'a, S: Labelled<N>, const N: usize> {
     sys: &'a S,
     trajectory: CsvStream,
     events: CsvStream,
@@ -193,7 +193,7 @@ pub struct SystemCsv<'a, S: Described<N>, const N: usize> {
     pub t_written: f64,
 }
 
-impl<'a, S: Described<N>, const N: usize> SystemCsv<'a, S, N> {
+impl<'a, S: Labelled<N>, const N: usize> SystemCsv<'a, S, N> {
     /// Create both files (headers written).
     pub fn create(sys: &'a S, trajectory: &Path, events: &Path) -> Result<Self> {
         let states = sys.state_names();
@@ -227,7 +227,7 @@ impl<'a, S: Described<N>, const N: usize> SystemCsv<'a, S, N> {
     }
 }
 
-impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for SystemCsv<'_, S, N> {
+impl<S: Labelled<N>, const N: usize> Observer<S::Mode, N> for SystemCsv<'_, S, N> {
     fn sample(&mut self, t: f64, x: &State<N>, mode: S::Mode) -> Result<()> {
         let w = &mut self.trajectory;
         w.num(t);
@@ -320,7 +320,7 @@ impl ColumnDocs {
 
 /// The columns of a [`SystemCsv`] run of `sys`: every column of `trajectory.csv` and
 /// `events.csv` with its unit and meaning.
-pub fn system_columns<S: Described<N>, const N: usize>(sys: &S) -> ColumnDocs {
+pub fn system_columns<S: Labelled<N>, const N: usize>(sys: &S) -> ColumnDocs {
     let mut d = ColumnDocs::new();
     let names = sys.state_names();
     let units = sys.state_units();

@@ -6,9 +6,10 @@ use crate::events::{
     Crossing, EventOptions, GuardWatch, Observer, Recorder, Resolution, Terminal, ZenoMonitor,
     locate, resolve,
 };
-use crate::integrators::{DenseOutput, Integrator, Restart, check_finite};
-use crate::model::HybridSystem;
+use crate::exact::Exact;
+use crate::integrators::{DenseOutput, Dopri5, Integrator, Method, Restart, check_finite};
 use crate::model::Ivp;
+use crate::model::{HybridSystem, PiecewiseLinear};
 use crate::solution::SaveAt;
 use crate::solution::{Event, Solution, Stats, StopReason};
 
@@ -65,6 +66,40 @@ where
     I: Integrator<S, N>,
 {
     solve_observed(sys, integrator, ivp, opts, &mut ())
+}
+
+/// [`solve_observed`] under the integrator `method` names: the exact integrator, or Dopri5 at
+/// the method's tolerances, each with its default settings and at most `max_steps` steps when
+/// given. A run that needs other settings (an eigendecomposition cache, a scan step) builds
+/// its integrator itself.
+pub fn solve_method<S, O, const N: usize>(
+    sys: &S,
+    method: Method,
+    max_steps: Option<usize>,
+    ivp: &Ivp<S::Mode, N>,
+    opts: &SolveOptions,
+    observer: &mut O,
+) -> Result<Solution<S::Mode, N>>
+where
+    S: PiecewiseLinear<N>,
+    O: Observer<S::Mode, N>,
+{
+    match method {
+        Method::Exact => {
+            let mut ex = Exact::new();
+            if let Some(n) = max_steps {
+                ex = ex.max_steps(n);
+            }
+            solve_observed(sys, &mut ex, ivp, opts, observer)
+        }
+        Method::Rk45 { rtol, atol } => {
+            let mut d = Dopri5::new().tolerances(rtol, atol);
+            if let Some(n) = max_steps {
+                d = d.max_steps(n);
+            }
+            solve_observed(sys, &mut d, ivp, opts, observer)
+        }
+    }
 }
 
 /// [`solve`], handing every grid sample and event to `observer` as it is produced (to stream

@@ -11,14 +11,13 @@
 //! point's displacement, velocity or acceleration, an element's travel or force (its dynamic
 //! part: the static load has no frequency response).
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result, clip};
 use crate::model::declared::Declared;
 use crate::model::vehicle::{Vehicle, VehicleMode};
 use crate::model::{PiecewiseLinear, State};
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// Which road input a frequency response is to.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,10 +31,10 @@ pub enum RoadInput {
 
 impl RoadInput {
     /// The multiplier of track `t`'s height at angular frequency `w`.
-    fn weight(&self, t: usize, w: f64) -> C {
+    fn weight(&self, t: usize, w: f64) -> Complex64 {
         match self {
-            RoadInput::Track(k) => C::new(f64::from(u8::from(*k == t)), 0.0),
-            RoadInput::Delayed(d) => C::from_polar(1.0, -w * d[t]),
+            RoadInput::Track(k) => Complex64::new(f64::from(u8::from(*k == t)), 0.0),
+            RoadInput::Delayed(d) => Complex64::from_polar(1.0, -w * d[t]),
         }
     }
 }
@@ -153,7 +152,7 @@ pub fn frequency_response<const N: usize>(
     input: &RoadInput,
     outputs: &[LinearOutput],
     freqs: &[f64],
-) -> Result<Vec<Vec<C>>> {
+) -> Result<Vec<Vec<Complex64>>> {
     let v = car.description();
     let tracks = v.spec().tracks.len();
     match input {
@@ -186,15 +185,15 @@ pub fn frequency_response<const N: usize>(
         .iter()
         .map(|&f| {
             let w = 2.0 * std::f64::consts::PI * f;
-            let iw = C::new(0.0, w);
-            let m = DMatrix::<C>::from_fn(N, N, |i, j| {
-                let aij = C::new(-a[(i, j)], 0.0);
+            let iw = Complex64::new(0.0, w);
+            let m = DMatrix::<Complex64>::from_fn(N, N, |i, j| {
+                let aij = Complex64::new(-a[(i, j)], 0.0);
                 if i == j { iw + aij } else { aij }
             });
-            let u: Vec<C> = (0..tracks).map(|t| input.weight(t, w)).collect();
-            let b = DVector::<C>::from_fn(N, |i, _| {
+            let u: Vec<Complex64> = (0..tracks).map(|t| input.weight(t, w)).collect();
+            let b = DVector::<Complex64>::from_fn(N, |i, _| {
                 (0..tracks)
-                    .map(|t| u[t] * (C::new(columns[t].0[i], 0.0) + iw * columns[t].1[i]))
+                    .map(|t| u[t] * (Complex64::new(columns[t].0[i], 0.0) + iw * columns[t].1[i]))
                     .sum()
             });
             let x = m.lu().solve(&b).ok_or_else(|| Error::InvalidOption {
@@ -205,9 +204,9 @@ pub fn frequency_response<const N: usize>(
             Ok(outputs
                 .iter()
                 .map(|o| {
-                    let mut y: C = o.row.iter().zip(x.iter()).map(|(r, xi)| xi * *r).sum();
+                    let mut y: Complex64 = o.row.iter().zip(x.iter()).map(|(r, xi)| xi * *r).sum();
                     for &(t, dz, dzd) in &o.road {
-                        y += u[t] * (C::new(dz, 0.0) + iw * dzd);
+                        y += u[t] * (Complex64::new(dz, 0.0) + iw * dzd);
                     }
                     if o.rate { y * iw } else { y }
                 })
@@ -225,7 +224,7 @@ pub fn road_frf<const N: usize>(
     mode: VehicleMode,
     track: usize,
     freqs: &[f64],
-) -> Result<Vec<nalgebra::SVector<C, N>>> {
+) -> Result<Vec<nalgebra::SVector<Complex64, N>>> {
     let v = car.description();
     if track >= v.spec().tracks.len() {
         return Err(Error::InvalidOption {
@@ -234,24 +233,21 @@ pub fn road_frf<const N: usize>(
             why: "no such track",
         });
     }
-    let a = car.matrix(mode).map(|x| C::new(x, 0.0));
+    let a = car.matrix(mode).map(|x| Complex64::new(x, 0.0));
     let (bz, bzd) = v.road_input(mode, track);
     freqs
         .iter()
         .map(|&f| {
             let w = 2.0 * std::f64::consts::PI * f;
-            let iw = C::new(0.0, w);
-            let m = DMatrix::<C>::from_fn(
-                N,
-                N,
-                |i, j| {
-                    if i == j { iw - a[(i, j)] } else { -a[(i, j)] }
-                },
-            );
-            let b = DVector::<C>::from_fn(N, |i, _| C::new(bz[i], 0.0) + iw * bzd[i]);
+            let iw = Complex64::new(0.0, w);
+            let m = DMatrix::<Complex64>::from_fn(N, N, |i, j| {
+                if i == j { iw - a[(i, j)] } else { -a[(i, j)] }
+            });
+            let b =
+                DVector::<Complex64>::from_fn(N, |i, _| Complex64::new(bz[i], 0.0) + iw * bzd[i]);
             m.lu()
                 .solve(&b)
-                .map(|x| nalgebra::SVector::<C, N>::from_fn(|i, _| x[i]))
+                .map(|x| nalgebra::SVector::<Complex64, N>::from_fn(|i, _| x[i]))
                 .ok_or_else(|| Error::InvalidOption {
                     name: "freq_hz",
                     value: format!("{f}"),
@@ -375,10 +371,10 @@ pub fn road_response_psd<const N: usize>(
         .iter()
         .zip(&h)
         .map(|(&f, x)| {
-            let mut y: C = (0..N).map(|i| x[i] * row[i]).sum();
+            let mut y: Complex64 = (0..N).map(|i| x[i] * row[i]).sum();
             if acceleration {
                 // d/dt of a velocity phasor: times i w
-                y *= C::new(0.0, 2.0 * std::f64::consts::PI * f);
+                y *= Complex64::new(0.0, 2.0 * std::f64::consts::PI * f);
             }
             y.norm_sqr() * class.gd(f / speed) / speed
         })

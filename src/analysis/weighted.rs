@@ -15,7 +15,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::{Complex, DMatrix, DVector, SMatrix};
+use nalgebra::{DMatrix, DVector, SMatrix};
 
 use super::weighting::Weighting;
 use crate::error::{Error, Result};
@@ -23,8 +23,7 @@ use crate::model::{
     Coordinates, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm,
     LinearGuard, PiecewiseLinear, State,
 };
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// A piecewise-linear system with a frequency weighting of one linear output's time
 /// derivative appended to its state: `N` the system's dimension, `M = N + 2 x sections` the
@@ -219,7 +218,7 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>
             let re = self.lift(&t.coeff.map(|c| c.re));
             let im = self.lift(&t.coeff.map(|c| c.im));
             out.terms.push(ExpPolyTerm {
-                coeff: re.zip_map(&im, C::new),
+                coeff: re.zip_map(&im, Complex64::new),
                 rate: t.rate,
                 power: t.power,
             });

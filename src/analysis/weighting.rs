@@ -13,11 +13,8 @@
 //! Each section is also given as a second-order state-space system ([`Weighting::sections`]),
 //! so that the weighting can be appended to a linear model's state and solved exactly.
 
-use nalgebra::Complex;
-
 use crate::error::{Error, Result};
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// A frequency weighting of ISO 2631-1.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -57,7 +54,7 @@ pub struct Section {
 
 impl Section {
     /// The value at `s`.
-    pub fn at(&self, s: C) -> C {
+    pub fn at(&self, s: Complex64) -> Complex64 {
         let [b2, b1, b0] = self.num;
         let [a1, a0] = self.den;
         (s * s * b2 + s * b1 + b0) / (s * s + s * a1 + a0)
@@ -155,15 +152,15 @@ impl Weighting {
     }
 
     /// The transfer function at the complex frequency `s` \[rad/s\].
-    pub fn transfer(self, s: C) -> C {
+    pub fn transfer(self, s: Complex64) -> Complex64 {
         self.sections()
             .iter()
-            .fold(C::new(1.0, 0.0), |acc, sec| acc * sec.at(s))
+            .fold(Complex64::new(1.0, 0.0), |acc, sec| acc * sec.at(s))
     }
 
     /// The magnitude `|W(i 2 pi f)|` at `f` \[Hz\].
     pub fn magnitude(self, f_hz: f64) -> f64 {
-        self.transfer(C::new(0.0, TWO_PI * f_hz)).norm()
+        self.transfer(Complex64::new(0.0, TWO_PI * f_hz)).norm()
     }
 }
 

@@ -16,49 +16,8 @@ use super::{CarArgs, OutArgs};
 pub struct FrfArgs {
     #[command(flatten)]
     car: CarArgs,
-    /// Outputs, comma-separated: a state (body.z, body.vz), a degree of freedom's
-    /// acceleration (body.z.acc, body.pitch.acc), a body point's vertical z, vz or acc
-    /// (body.front.acc), an element's travel or force (front_damper.travel, front_tyre.force).
-    #[arg(
-        long,
-        value_name = "NAME[,NAME...]",
-        value_delimiter = ',',
-        required = true
-    )]
-    outputs: Vec<String>,
-    /// Drive the road under this track only (the others flat); by default the road runs
-    /// under every track at its delay behind the front one.
-    #[arg(long, value_name = "NAME")]
-    track: Option<String>,
-    /// Lowest frequency [Hz] (> 0).
-    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
-    f_min: f64,
-    /// Highest frequency [Hz].
-    #[arg(long, value_name = "HZ", allow_hyphen_values = true)]
-    f_max: f64,
-    /// Number of frequencies, both ends included (logarithmically spaced).
-    #[arg(long, value_name = "N", default_value_t = 200)]
-    points: usize,
-    /// Space the frequencies linearly instead.
-    #[arg(long)]
-    linear: bool,
-    /// The linear system: nominal (the regime at rest), equivalent (every multi-slope damper
-    /// at its equivalent linear damping for the stroke under --amplitude, frequency by
-    /// frequency), or ELEMENT=REGIME[,ELEMENT=REGIME...] (the regime at rest with these
-    /// elements changed).
-    #[arg(long, value_name = "WHICH", default_value = "nominal")]
-    regime: String,
-    /// Road amplitude [m] of --regime equivalent.
-    #[arg(long, value_name = "M", allow_hyphen_values = true)]
-    amplitude: Option<f64>,
-    /// Forward speed [m/s] (replaces the model's): the delays between tracks and the ISO
-    /// road's spectrum in time.
-    #[arg(long, value_name = "M/S", allow_hyphen_values = true)]
-    speed: Option<f64>,
-    /// Add the response PSD on this road: iso8608:CLASS (A..H), with its r.m.s. over the
-    /// band in rms.csv.
-    #[arg(long, value_name = "ROAD")]
-    road: Option<String>,
+    #[command(flatten)]
+    pub(crate) request: FrfRequest,
     /// With --road, also write the one-third-octave view of the response PSDs:
     /// third_octave.csv (each band's nominal, centre and edge frequencies, then every
     /// output's r.m.s. in it) and third_octave.png/svg; bands lie wholly within
@@ -72,26 +31,14 @@ pub struct FrfArgs {
 /// Run `jounce frf`.
 pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
     let model = a.car.car()?;
-    if a.third_octave && a.road.is_none() {
+    if a.third_octave && a.request.road.is_none() {
         return Err(Error::InvalidOption {
             name: "third_octave",
             value: "(set)".into(),
             why: "the one-third-octave view is of the response PSD: give --road iso8608:CLASS",
         });
     }
-    let request = FrfRequest {
-        outputs: a.outputs.clone(),
-        track: a.track.clone(),
-        f_min: a.f_min,
-        f_max: a.f_max,
-        points: a.points,
-        linear: a.linear,
-        regime: a.regime.clone(),
-        amplitude: a.amplitude,
-        speed: a.speed,
-        road: a.road.clone(),
-    };
-    let report = frf(&model, &request)?;
+    let report = frf(&model, &a.request)?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
     write(&report, dir.path(), a.third_octave)?;
     let path = dir.final_path("frf.csv");
@@ -102,8 +49,8 @@ pub(crate) fn run(a: &FrfArgs) -> Result<(), Error> {
                 "rms {} = {r} {} over {}..{} Hz",
                 o.name,
                 o.unit,
-                a.f_min,
-                a.f_max
+                a.request.f_min,
+                a.request.f_max
             )?;
         }
     }

@@ -68,9 +68,6 @@ const EXIT_USAGE: u8 = 2;
 /// files written hold the run up to that point and are complete.
 const EXIT_EARLY: u8 = 3;
 
-/// Most rows `simulate` writes (trajectory.csv and events.csv together) unless `--max-rows`.
-const DEFAULT_MAX_ROWS: u64 = 50_000_000;
-
 /// What `--help` says about the files' units.
 const UNITS: &str = "\
 Units: SI (m, m/s, m/s^2, N, s, Hz). The paper's car (--preset paper|paper-as-printed, --config) \

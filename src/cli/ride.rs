@@ -18,73 +18,8 @@ use super::{CarArgs, MethodArgs, OutArgs};
 /// The road and the ride's options, shared by `ride` and `study`.
 #[derive(Args, Debug, Clone)]
 pub struct RoadArgs {
-    /// The road: iso8608:CLASS (A..H, a random road of that class), bump:HEIGHT:LENGTH[:AT],
-    /// pothole:DEPTH:LENGTH[:AT], ramp:HEIGHT:LENGTH[:AT], step:HEIGHT[:AT] (metres; AT is
-    /// where the shape starts, default 5 m), or profile:FILE (a CSV of distance_m,height_m).
-    #[arg(long, value_name = "ROAD")]
-    pub(super) road: String,
-    /// Road length driven [m] (the run lasts length / speed).
-    #[arg(long, allow_hyphen_values = true, value_name = "M")]
-    length: f64,
-    /// Sample spacing of the random road's profile [m].
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        default_value_t = 0.05,
-        value_name = "M"
-    )]
-    dx: f64,
-    /// Interpolation of sampled profiles (iso8608, profile:FILE).
-    #[arg(long, value_enum, default_value_t = Interp::Linear)]
-    interp: Interp,
-    /// Spatial band of the random road [cycles/m]: lowest, highest (ISO 8608's 0.011 to
-    /// 2.83 by default).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        default_value_t = 0.011,
-        value_name = "N"
-    )]
-    n_min: f64,
-    /// Highest spatial frequency of the random road [cycles/m].
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        default_value_t = 2.83,
-        value_name = "N"
-    )]
-    n_max: f64,
-    /// Harmonics the random road is built from (then sampled every --dx).
-    #[arg(long, default_value_t = 1000, value_name = "N")]
-    harmonics: usize,
-    /// Body point whose vertical acceleration is weighted (`body` or `body.point`; default
-    /// the heaviest body, the sprung mass).
-    #[arg(long, value_name = "POINT")]
-    point: Option<String>,
-    /// Output grid spacing [s] (metrics, spectra, time histories).
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        default_value_t = 1e-3,
-        value_name = "S"
-    )]
-    dt: f64,
-    /// Seconds at the start left out of every metric and spectrum (the history keeps them);
-    /// default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the
-    /// first second (at most a tenth of the run), counted from the start of the road proper.
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
-    settle: Option<f64>,
-    /// How the ride starts. 0 (default): at rest on the road as it is at the start (each track
-    /// at its wheelbase delay). M > 0: at rest on level ground, then M metres of lead-in that
-    /// ease the road in from height and slope 0 (a cubic) before the road proper; the history
-    /// includes the lead-in, and every metric starts where the road proper does.
-    #[arg(
-        long,
-        default_value_t = 0.0,
-        allow_hyphen_values = true,
-        value_name = "M"
-    )]
-    lead_in: f64,
+    #[command(flatten)]
+    pub(crate) request: RideRequest,
 }
 
 /// The `ride` command's flags.
@@ -122,33 +57,12 @@ pub struct RideArgs {
     out: OutArgs,
 }
 
-#[derive(clap::ValueEnum, Debug, Clone, Copy, PartialEq, Eq)]
-enum Interp {
-    /// Straight lines between samples.
-    Linear,
-    /// Natural cubic spline.
-    Cubic,
-}
-
 impl RoadArgs {
     /// The ride these flags ask for, at speed 0 and seed 1 (the caller sets both).
     pub(super) fn request(&self, method: jounce::integrators::Method) -> RideRequest {
         RideRequest {
-            road: self.road.clone(),
-            speed: 0.0,
-            length: self.length,
-            seed: 1,
-            right_seed: None,
-            dx: self.dx,
-            cubic: self.interp == Interp::Cubic,
-            n_min: self.n_min,
-            n_max: self.n_max,
-            harmonics: self.harmonics,
-            point: self.point.clone(),
-            dt: self.dt,
             method,
-            settle: self.settle,
-            lead_in: self.lead_in,
+            ..self.request.clone()
         }
     }
 }
@@ -180,7 +94,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
             .progress_chars("=> "),
     );
     // Time histories for the figures: the envelope of at most 2000 runs of rows.
-    let stride = ((t_end / a.road.dt) / 2000.0).ceil().max(1.0) as usize;
+    let stride = ((t_end / a.road.request.dt) / 2000.0).ceil().max(1.0) as usize;
     let mut acc = Envelope::new(stride);
     let mut weighted = Envelope::new(stride);
     let mut chosen: Vec<Envelope> = picked.iter().map(|_| Envelope::new(stride)).collect();
@@ -209,9 +123,9 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let what = format!(
         "{} on {} at {speed} m/s over {} m{}",
         spec.name,
-        a.road.road,
-        a.road.length,
-        if a.road.road.starts_with("iso8608:") {
+        a.road.request.road,
+        a.road.request.length,
+        if a.road.request.road.starts_with("iso8608:") {
             format!(" (seed {})", a.seed)
         } else {
             String::new()
@@ -222,7 +136,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
         dir.path(),
         spec,
         speed,
-        a.road.length,
+        a.road.request.length,
         &report,
         &names,
         (&what, acc.finish(), weighted.finish()),
@@ -251,10 +165,10 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     }
     let summary = serde_json::json!({
         "model": spec.name,
-        "road": a.road.road,
+        "road": a.road.request.road,
         "speed_m_s": speed,
-        "length_m": a.road.length,
-        "lead_in_m": a.road.lead_in,
+        "length_m": a.road.request.length,
+        "lead_in_m": a.road.request.lead_in,
         "road_start_s": setup.road_start,
         "duration_s": t_end,
         "method": setup.opts.method.name(),
@@ -283,40 +197,7 @@ fn write_outputs(
     bands: &[(f64, f64)],
     third_octave: bool,
 ) -> Result<(), Error> {
-    let mut m = CsvStream::create(
-        &dir.join("metrics.csv"),
-        &["name", "value", "unit", "description"],
-    )?;
-    for x in &report.metrics {
-        m.text(&x.name);
-        m.num(x.value);
-        m.text(x.unit);
-        m.text(&x.description);
-        m.end_row()?;
-    }
-    m.finish()?;
-    let mut md = format!(
-        "# Ride of `{}` at {speed} m/s over {length} m\n\n| metric | value | unit | meaning |\n|---|---|---|---|\n",
-        spec.name
-    );
-    for x in &report.metrics {
-        md.push_str(&format!(
-            "| `{}` | {} | {} | {} |\n",
-            x.name,
-            readable(x.value),
-            x.unit,
-            x.description
-        ));
-    }
-    md.push_str(&if report.psd_segments > 0 {
-        format!(
-            "\nSpectra: Welch, Hann window, {} half-overlapping segments averaged (psd.csv, psd.png).\n",
-            report.psd_segments
-        )
-    } else {
-        "\nNo spectra: the record is shorter than one Welch segment (64 samples).\n".to_string()
-    });
-    jounce::io::write_text(&dir.join("metrics.md"), &md)?;
+    write_metrics(dir, spec, speed, length, report)?;
     let mut docs = ColumnDocs::new();
     for (n, u) in names {
         docs.add("history.csv", n, u, &history_meaning(n));
@@ -354,57 +235,128 @@ fn write_outputs(
     }
     docs.write(dir)?;
     if let Some((f, p)) = &report.psd {
-        let mut header = vec!["freq_hz"];
-        header.extend(report.psd_signals.iter().map(|(n, _)| n.as_str()));
-        let mut w = CsvStream::create(&dir.join("psd.csv"), &header)?;
-        for (k, fk) in f.iter().enumerate() {
-            w.num(*fk);
-            for s in p {
-                w.num(s[k]);
-            }
-            w.end_row()?;
-        }
-        w.finish()?;
-        // Up to where 99.9 % of the unweighted power lies (no wasted range).
-        let total: f64 = p[0].iter().sum();
-        let mut acc = 0.0;
-        let f99 = f
-            .iter()
-            .zip(&p[0])
-            .find(|(_, v)| {
-                acc += **v;
-                acc >= 0.999 * total
-            })
-            .map_or(*f.last().unwrap_or(&50.0), |(fk, _)| *fk);
-        let f_top = (1.1 * f99).min(*f.last().unwrap_or(&50.0));
-        let pick = |s: &Vec<f64>| -> Vec<(f64, f64)> {
-            f.iter()
-                .zip(s)
-                .filter(|(fk, _)| **fk > 0.0 && **fk <= f_top)
-                .map(|(fk, v)| (*fk, *v))
-                .collect()
-        };
-        let chart = Chart {
-            title: format!("PSD of the vertical acceleration: {what}"),
-            log_log: true,
-            x_label: "frequency [Hz]".into(),
-            y_label: "PSD [(m/s^2)^2/Hz]".into(),
-            series: vec![
-                Series::line(
-                    jounce::plot::readable(&report.psd_signals[0].0),
-                    pick(&p[0]),
-                    colors::LINEAR,
-                ),
-                Series::line(
-                    jounce::plot::readable(&report.psd_signals[1].0),
-                    pick(&p[1]),
-                    colors::NONLINEAR,
-                ),
-            ],
-            ..Chart::default()
-        };
-        render(&chart, &dir.join("psd"))?;
+        write_psd(dir, report, f, p, what)?;
     }
+    acceleration_figure(dir, names, what, acc, weighted, bands)
+}
+
+/// metrics.csv and metrics.md: every metric with its unit and meaning.
+fn write_metrics(
+    dir: &Path,
+    spec: &VehicleSpec,
+    speed: f64,
+    length: f64,
+    report: &jounce::analysis::ride::RideReport,
+) -> Result<(), Error> {
+    let mut m = CsvStream::create(
+        &dir.join("metrics.csv"),
+        &["name", "value", "unit", "description"],
+    )?;
+    for x in &report.metrics {
+        m.text(&x.name);
+        m.num(x.value);
+        m.text(x.unit);
+        m.text(&x.description);
+        m.end_row()?;
+    }
+    m.finish()?;
+    let mut md = format!(
+        "# Ride of `{}` at {speed} m/s over {length} m\n\n| metric | value | unit | meaning |\n|---|---|---|---|\n",
+        spec.name
+    );
+    for x in &report.metrics {
+        md.push_str(&format!(
+            "| `{}` | {} | {} | {} |\n",
+            x.name,
+            readable(x.value),
+            x.unit,
+            x.description
+        ));
+    }
+    md.push_str(&if report.psd_segments > 0 {
+        format!(
+            "\nSpectra: Welch, Hann window, {} half-overlapping segments averaged (psd.csv, psd.png).\n",
+            report.psd_segments
+        )
+    } else {
+        "\nNo spectra: the record is shorter than one Welch segment (64 samples).\n".to_string()
+    });
+    jounce::io::write_text(&dir.join("metrics.md"), &md)?;
+    Ok(())
+}
+
+/// psd.csv and psd.png/svg: the spectra at frequencies `f`, drawn up to where 99.9 % of the
+/// unweighted power lies.
+fn write_psd(
+    dir: &Path,
+    report: &jounce::analysis::ride::RideReport,
+    f: &[f64],
+    p: &[Vec<f64>],
+    what: &str,
+) -> Result<(), Error> {
+    let mut header = vec!["freq_hz"];
+    header.extend(report.psd_signals.iter().map(|(n, _)| n.as_str()));
+    let mut w = CsvStream::create(&dir.join("psd.csv"), &header)?;
+    for (k, fk) in f.iter().enumerate() {
+        w.num(*fk);
+        for s in p {
+            w.num(s[k]);
+        }
+        w.end_row()?;
+    }
+    w.finish()?;
+    // Up to where 99.9 % of the unweighted power lies (no wasted range).
+    let total: f64 = p[0].iter().sum();
+    let mut acc = 0.0;
+    let f99 = f
+        .iter()
+        .zip(&p[0])
+        .find(|(_, v)| {
+            acc += **v;
+            acc >= 0.999 * total
+        })
+        .map_or(*f.last().unwrap_or(&50.0), |(fk, _)| *fk);
+    let f_top = (1.1 * f99).min(*f.last().unwrap_or(&50.0));
+    let pick = |s: &Vec<f64>| -> Vec<(f64, f64)> {
+        f.iter()
+            .zip(s)
+            .filter(|(fk, _)| **fk > 0.0 && **fk <= f_top)
+            .map(|(fk, v)| (*fk, *v))
+            .collect()
+    };
+    let chart = Chart {
+        title: format!("PSD of the vertical acceleration: {what}"),
+        log_log: true,
+        x_label: "frequency [Hz]".into(),
+        y_label: "PSD [(m/s^2)^2/Hz]".into(),
+        series: vec![
+            Series::line(
+                jounce::plot::readable(&report.psd_signals[0].0),
+                pick(&p[0]),
+                colors::LINEAR,
+            ),
+            Series::line(
+                jounce::plot::readable(&report.psd_signals[1].0),
+                pick(&p[1]),
+                colors::NONLINEAR,
+            ),
+        ],
+        ..Chart::default()
+    };
+    render(&chart, &dir.join("psd"))?;
+    Ok(())
+}
+
+/// history.png/svg: the point's acceleration, unweighted and weighted, over time with the
+/// regimes shaded.
+fn acceleration_figure(
+    dir: &Path,
+    names: &[(String, &'static str)],
+    what: &str,
+    acc: Points,
+    weighted: Points,
+    bands: &[(f64, f64)],
+) -> Result<(), Error> {
     let chart = Chart {
         title: format!("Vertical acceleration: {what}"),
         x_label: "time [s]".into(),

@@ -10,37 +10,21 @@ use jounce::integrators::Method;
 use jounce::io::SystemCsv;
 use jounce::model::declared::Declared;
 use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, with_vehicle};
-use jounce::model::{Described, State};
 use jounce::model::{HybridSystem, PiecewiseLinear};
+use jounce::model::{Labelled, State};
 use jounce::plot::{Chart, Envelope, Series, colors, render};
 use jounce::study::ModelSource;
 use jounce::study::simulate::{SimulateRequest, check_times};
 use jounce::{Error, Event};
 
 use super::out::OutDir;
-use super::{DEFAULT_MAX_ROWS, OutArgs, Outcome, shaded};
+use super::{OutArgs, Outcome, shaded};
 
 /// What `simulate` runs and how much it may write.
 #[derive(Args, Debug, Clone)]
 pub(crate) struct SimulateArgs {
-    /// Excitation frequency [Hz].
-    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
-    freq_hz: f64,
-    /// End time [s].
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
-    t_end: f64,
-    /// Output interval of trajectory.csv [s] (default: 1/50 of the excitation period).
-    #[arg(long, allow_hyphen_values = true, value_name = "S")]
-    dt: Option<f64>,
-    /// Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45).
-    #[arg(long, allow_hyphen_values = true, value_name = "N")]
-    max_steps: Option<usize>,
-    /// Most rows written, trajectory.csv and events.csv together.
-    #[arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS)]
-    max_rows: u64,
-    /// Road amplitude [m] (model files and the presets other than paper; required there).
-    #[arg(long, allow_hyphen_values = true, value_name = "M")]
-    amplitude: Option<f64>,
+    #[command(flatten)]
+    pub(crate) request: SimulateRequest,
 }
 
 /// Streams rows to the files, counts them against the cap, shows progress, and keeps what
@@ -96,6 +80,44 @@ impl<M: Copy + PartialEq, F: Fn(M) -> bool> Trace<M, F> {
             None => self.last = Some((mode, (self.shaded)(mode), t)),
         }
     }
+
+    /// The figure at `path` (PNG and SVG): every traced line, the shaded spans up to
+    /// `t_final`.
+    fn draw(
+        self,
+        path: &std::path::Path,
+        t_final: f64,
+        what: &str,
+        unit: &str,
+    ) -> Result<(), Error> {
+        let palette = colors::CYCLE;
+        let series = self
+            .lines
+            .into_iter()
+            .enumerate()
+            .map(|(k, (_, name, env))| Series::line(name, env.finish(), palette[k % 4]))
+            .collect();
+        let bands = {
+            let mut b = self.bands.clone();
+            if let Some((_, true, since)) = self.last {
+                b.push((since, t_final));
+            }
+            b
+        };
+        render(
+            &Chart {
+                title: format!("{what}: from rest to t = {} s", t_final),
+                x_label: "time [s]".into(),
+                y_label: format!("displacement from static [{}]", unit),
+                series,
+                bands,
+                band_label: "a stop engaged or a wheel in the air".into(),
+                ..Chart::default()
+            },
+            path,
+        )?;
+        Ok(())
+    }
 }
 
 impl<M, const N: usize, C, F> Observer<M, N> for Streamer<C, Trace<M, F>>
@@ -129,13 +151,8 @@ where
 /// The checked time flags of `simulate`: (t_end, dt).
 fn time_flags(a: &SimulateArgs, method: Method) -> Result<(f64, f64), Error> {
     check_times(&SimulateRequest {
-        freq_hz: a.freq_hz,
-        t_end: a.t_end,
-        dt: a.dt,
-        max_steps: a.max_steps,
-        max_rows: a.max_rows,
-        amplitude: a.amplitude,
         method,
+        ..a.request
     })
 }
 
@@ -147,8 +164,8 @@ pub(crate) fn simulate(
 ) -> Result<Outcome, Error> {
     let (t_end, dt) = time_flags(a, method)?;
     let road = HarmonicRoad {
-        amplitude: model.amplitude(a.amplitude)?,
-        freq_hz: a.freq_hz,
+        amplitude: model.amplitude(a.request.amplitude)?,
+        freq_hz: a.request.freq_hz,
     };
     let what = format!(
         "{} at {} Hz, road amplitude {} m",
@@ -206,7 +223,7 @@ fn run_streamed<S, const N: usize>(
     what: &str,
 ) -> Result<Outcome, Error>
 where
-    S: PiecewiseLinear<N> + HybridSystem<N> + Described<N>,
+    S: PiecewiseLinear<N> + HybridSystem<N> + Labelled<N>,
 {
     let dir = OutDir::create(&out.out, out.force)?;
     let traj = dir.path().join("trajectory.csv");
@@ -235,25 +252,26 @@ where
                 (
                     i,
                     jounce::plot::legend(&names[i], &units[i]),
-                    Envelope::over(a.t_end, 2000),
+                    Envelope::over(a.request.t_end, 2000),
                 )
             })
             .collect(),
         bands: Vec::new(),
-        gap: a.t_end / 2000.0,
+        gap: a.request.t_end / 2000.0,
         last: None,
         shaded: |m: S::Mode| shaded(&sys.mode_name(m)),
     };
     let mut obs = Streamer {
         csv: SystemCsv::create(sys, &traj, &events)?,
         rows: 0,
-        max_rows: a.max_rows,
-        t_end: a.t_end,
+        max_rows: a.request.max_rows,
+        t_end: a.request.t_end,
         pb,
         trace,
     };
     let start = std::time::Instant::now();
-    let result = jounce::study::simulate::stream(sys, ivp, method, a.max_steps, dt, &mut obs);
+    let result =
+        jounce::study::simulate::stream(sys, ivp, method, a.request.max_steps, dt, &mut obs);
     let seconds = start.elapsed().as_secs_f64();
     obs.pb.finish_and_clear();
     let (rows_traj, rows_events) = obs.csv.rows();
@@ -281,32 +299,11 @@ where
         }
         Ok(sol) => {
             obs.csv.finish()?;
-            let trace = obs.trace;
-            let palette = colors::CYCLE;
-            let series = trace
-                .lines
-                .into_iter()
-                .enumerate()
-                .map(|(k, (_, name, env))| Series::line(name, env.finish(), palette[k % 4]))
-                .collect();
-            let bands = {
-                let mut b = trace.bands.clone();
-                if let Some((_, true, since)) = trace.last {
-                    b.push((since, sol.t_final));
-                }
-                b
-            };
-            render(
-                &Chart {
-                    title: format!("{what}: from rest to t = {} s", sol.t_final),
-                    x_label: "time [s]".into(),
-                    y_label: format!("displacement from static [{}]", units[picked[0]]),
-                    series,
-                    bands,
-                    band_label: "a stop engaged or a wheel in the air".into(),
-                    ..Chart::default()
-                },
+            obs.trace.draw(
                 &dir.path().join("trajectory"),
+                sol.t_final,
+                what,
+                &units[picked[0]],
             )?;
             let files = [
                 dir.final_path("trajectory.csv"),
@@ -315,8 +312,8 @@ where
             let target = dir.commit()?;
             let summary = serde_json::json!({
                 "method": method.name(),
-                "freq_hz": a.freq_hz,
-                "t_end_s": a.t_end,
+                "freq_hz": a.request.freq_hz,
+                "t_end_s": a.request.t_end,
                 "t_final_s": sol.t_final,
                 "stop": sol.stop,
                 "stats": sol.stats,
@@ -333,7 +330,7 @@ where
                 Ok(Outcome::Early(format!(
                     "warning: the run stopped early at t = {} s of {} s: {}\nthe files in {} hold the run up to that instant ({rows_traj} trajectory rows, {rows_events} events); every row is complete",
                     sol.t_final,
-                    a.t_end,
+                    a.request.t_end,
                     sol.stop,
                     target.display()
                 )))

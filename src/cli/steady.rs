@@ -6,9 +6,10 @@ use std::path::Path;
 
 use jounce::Error;
 use jounce::integrators::Method;
+use jounce::io::{ColumnDocs, CsvStream};
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec};
 use jounce::plot::{Chart, Series, colors, render};
-use jounce::study::steady::SteadyReport;
+use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, SteadyReport, harmonic_names};
 
 use super::OutArgs;
 use super::out::OutDir;
@@ -20,8 +21,6 @@ pub(super) fn run(
     require_stable: bool,
     out: &OutArgs,
 ) -> Result<(), Error> {
-    use jounce::io::CsvStream;
-    use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, harmonic_names};
     let dir = OutDir::create(&out.out, out.force)?;
     let r = jounce::study::steady::steady(spec, road, method)?;
     let stable = r.spectral_radius < 1.0;
@@ -32,11 +31,44 @@ pub(super) fn run(
             why: "the periodic orbit found is not stable (a Floquet multiplier on or outside the unit circle: it would not be reached from nearby starts); nothing written",
         });
     }
+    let mut docs = ColumnDocs::new();
+    statistics(dir.path(), &r, &mut docs)?;
+    period(dir.path(), &r, &mut docs)?;
+    floquet(dir.path(), &r, &mut docs)?;
+    loops(dir.path(), &r, &mut docs)?;
+    docs.write(dir.path())?;
+    figures(dir.path(), &r)?;
+    let summary = serde_json::json!({
+        "model": r.model,
+        "freq_hz": r.freq_hz,
+        "amplitude": r.amplitude,
+        "periods_searched": r.periods,
+        "residual": r.residual,
+        "events_per_period": r.events_per_period,
+        "spectral_radius": r.spectral_radius,
+        "stable": stable,
+        "mode_at_phase_0": r.mode_at_phase_0,
+        "method": r.method,
+    });
+    let target = dir.commit()?;
+    say!("{summary}")?;
+    if !stable {
+        eprintln!(
+            "warning: the periodic orbit is not stable (spectral radius {} >= 1): it is not the response the car settles to from nearby starts (floquet.csv; --require-stable makes this an error)",
+            r.spectral_radius
+        );
+    }
+    eprintln!("wrote {}", target.display());
+    Ok(())
+}
+
+/// statistics.csv: every state's and output's statistics and harmonics over the period.
+fn statistics(dir: &Path, r: &SteadyReport, docs: &mut ColumnDocs) -> Result<(), Error> {
     let harmonics = harmonic_names();
     let mut header = vec!["name", "unit"];
     header.extend(STAT_NAMES);
     header.extend(harmonics.iter().map(String::as_str));
-    let mut w = CsvStream::create(&dir.path().join("statistics.csv"), &header)?;
+    let mut w = CsvStream::create(&dir.join("statistics.csv"), &header)?;
     for (((name, unit), st), h) in r.names.iter().zip(&r.units).zip(&r.stats).zip(&r.harmonics) {
         w.text(name);
         w.text(unit);
@@ -46,40 +78,6 @@ pub(super) fn run(
         w.end_row()?;
     }
     w.finish()?;
-    let mut header = vec!["phase", "t"];
-    header.extend(r.names.iter().map(String::as_str));
-    header.push("mode");
-    let mut p = CsvStream::create(&dir.path().join("period.csv"), &header)?;
-    let n = r.period_t.len() as f64;
-    for (i, ((t, row), mode)) in r
-        .period_t
-        .iter()
-        .zip(&r.period)
-        .zip(&r.period_modes)
-        .enumerate()
-    {
-        p.num(i as f64 / n);
-        p.num(*t);
-        for v in row {
-            p.num(*v);
-        }
-        p.text(mode);
-        p.end_row()?;
-    }
-    p.finish()?;
-    let mut f = CsvStream::create(
-        &dir.path().join("floquet.csv"),
-        &["index", "re", "im", "magnitude"],
-    )?;
-    for (i, &(re, im)) in r.multipliers.iter().enumerate() {
-        f.int(i as u64);
-        f.num(re);
-        f.num(im);
-        f.num(re.hypot(im));
-        f.end_row()?;
-    }
-    f.finish()?;
-    let mut docs = jounce::io::ColumnDocs::new();
     let st = "statistics.csv";
     docs.add(st, "name", "-", "the state or output");
     docs.add(
@@ -105,6 +103,32 @@ pub(super) fn run(
             &format!("phase of harmonic {k} at t = 0, where the road is amplitude sin(2 pi f t)"),
         );
     }
+    Ok(())
+}
+
+/// period.csv: one period of every state and output, with the mode.
+fn period(dir: &Path, r: &SteadyReport, docs: &mut ColumnDocs) -> Result<(), Error> {
+    let mut header = vec!["phase", "t"];
+    header.extend(r.names.iter().map(String::as_str));
+    header.push("mode");
+    let mut p = CsvStream::create(&dir.join("period.csv"), &header)?;
+    let n = r.period_t.len() as f64;
+    for (i, ((t, row), mode)) in r
+        .period_t
+        .iter()
+        .zip(&r.period)
+        .zip(&r.period_modes)
+        .enumerate()
+    {
+        p.num(i as f64 / n);
+        p.num(*t);
+        for v in row {
+            p.num(*v);
+        }
+        p.text(mode);
+        p.end_row()?;
+    }
+    p.finish()?;
     docs.add(
         "period.csv",
         "phase",
@@ -116,6 +140,23 @@ pub(super) fn run(
         docs.add("period.csv", n, u, "its value on the periodic orbit");
     }
     docs.add("period.csv", "mode", "-", "every element's regime");
+    Ok(())
+}
+
+/// floquet.csv: the Floquet multipliers.
+fn floquet(dir: &Path, r: &SteadyReport, docs: &mut ColumnDocs) -> Result<(), Error> {
+    let mut f = CsvStream::create(
+        &dir.join("floquet.csv"),
+        &["index", "re", "im", "magnitude"],
+    )?;
+    for (i, &(re, im)) in r.multipliers.iter().enumerate() {
+        f.int(i as u64);
+        f.num(re);
+        f.num(im);
+        f.num(re.hypot(im));
+        f.end_row()?;
+    }
+    f.finish()?;
     docs.file(
         "floquet.csv",
         &[
@@ -129,6 +170,12 @@ pub(super) fn run(
             ),
         ],
     );
+    Ok(())
+}
+
+/// loops.csv: each damper's velocity and force over the period (none without dampers).
+fn loops(dir: &Path, r: &SteadyReport, docs: &mut ColumnDocs) -> Result<(), Error> {
+    let n = r.period_t.len() as f64;
     if !r.loops.is_empty() {
         let mut header = vec!["phase".to_string(), "t".to_string()];
         for (d, _) in &r.loops {
@@ -136,7 +183,7 @@ pub(super) fn run(
             header.push(format!("{d}.force"));
         }
         let refs: Vec<&str> = header.iter().map(String::as_str).collect();
-        let mut l = CsvStream::create(&dir.path().join("loops.csv"), &refs)?;
+        let mut l = CsvStream::create(&dir.join("loops.csv"), &refs)?;
         for (i, t) in r.period_t.iter().enumerate() {
             l.num(i as f64 / n);
             l.num(*t);
@@ -169,29 +216,6 @@ pub(super) fn run(
             );
         }
     }
-    docs.write(dir.path())?;
-    figures(dir.path(), &r)?;
-    let summary = serde_json::json!({
-        "model": r.model,
-        "freq_hz": r.freq_hz,
-        "amplitude": r.amplitude,
-        "periods_searched": r.periods,
-        "residual": r.residual,
-        "events_per_period": r.events_per_period,
-        "spectral_radius": r.spectral_radius,
-        "stable": stable,
-        "mode_at_phase_0": r.mode_at_phase_0,
-        "method": r.method,
-    });
-    let target = dir.commit()?;
-    say!("{summary}")?;
-    if !stable {
-        eprintln!(
-            "warning: the periodic orbit is not stable (spectral radius {} >= 1): it is not the response the car settles to from nearby starts (floquet.csv; --require-stable makes this an error)",
-            r.spectral_radius
-        );
-    }
-    eprintln!("wrote {}", target.display());
     Ok(())
 }
 

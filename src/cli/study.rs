@@ -86,7 +86,7 @@ pub(super) fn run(a: &StudyArgs) -> Result<(), Error> {
         None => {
             let rows = study.rows(0..study.len(), &|| pb.inc(1))?;
             study.write_folder(dir.path(), &rows)?;
-            if let Some(chart) = carpet(&study, &rows, &a.road.road) {
+            if let Some(chart) = carpet(&study, &rows, &a.road.request.road) {
                 render(&chart, &dir.path().join("carpet"))?;
             }
             rows
@@ -96,7 +96,7 @@ pub(super) fn run(a: &StudyArgs) -> Result<(), Error> {
     let target = dir.commit()?;
     let summary = serde_json::json!({
         "model": study.spec.name,
-        "road": a.road.road,
+        "road": a.road.request.road,
         "length_m": request.length,
         "points": points,
         "part": shard.map(|sh| format!("{}/{}", sh.index, sh.count)),

@@ -18,37 +18,8 @@ use super::{Outcome, progress_bar};
 pub(crate) struct SweepArgs {
     #[command(flatten)]
     pub(crate) car: CarArgs,
-    /// Lowest frequency [Hz].
-    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
-    pub(crate) f_min: Option<f64>,
-    /// Highest frequency [Hz].
-    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
-    pub(crate) f_max: Option<f64>,
-    /// A model parameter to sweep instead of the frequency, by its path in the model file:
-    /// `elements[1].stiffness`, `bodies[0].mass`, `elements[1].slopes[0]`, `gravity`, or
-    /// `amplitude`.
-    #[arg(long, value_name = "PATH", requires_all = ["from", "to", "freq_hz"])]
-    pub(crate) param: Option<String>,
-    /// First value of --param.
-    #[arg(long, allow_hyphen_values = true, value_name = "X")]
-    pub(crate) from: Option<f64>,
-    /// Last value of --param.
-    #[arg(long, allow_hyphen_values = true, value_name = "Y")]
-    pub(crate) to: Option<f64>,
-    /// Excitation frequency of a --param sweep [Hz].
-    #[arg(long, allow_hyphen_values = true, value_name = "HZ")]
-    pub(crate) freq_hz: Option<f64>,
-    /// Road amplitude [m] (models other than the paper's car).
-    #[arg(long, allow_hyphen_values = true, value_name = "M")]
-    pub(crate) amplitude: Option<f64>,
-    /// Number of frequencies, both ends included.
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "N",
-        default_value_t = 100
-    )]
-    pub(crate) points: usize,
+    #[command(flatten)]
+    pub(crate) request: SweepRequest,
     /// Compute only part K of N disjoint parts of the sweep (K counted from 1) and write
     /// it with a manifest (DIR/sweep.csv, DIR/shard.json) for `jounce merge`; for batch
     /// systems (a Slurm array job runs one part per task).
@@ -64,15 +35,8 @@ pub(crate) struct SweepArgs {
 pub(crate) fn run(a: &SweepArgs) -> Result<Outcome, Error> {
     let model = a.car.car()?;
     let request = SweepRequest {
-        f_min: a.f_min,
-        f_max: a.f_max,
-        param: a.param.clone(),
-        from: a.from,
-        to: a.to,
-        freq_hz: a.freq_hz,
-        amplitude: a.amplitude,
-        points: a.points,
         method: a.method.method()?,
+        ..a.request.clone()
     };
     let plan = SweepPlan::new(&model, &request)?;
     let shard = a.shard.as_deref().map(Shard::parse).transpose()?;

@@ -18,11 +18,10 @@
 //! four `Psi_j(h)` are computed once per mode from one block exponential (Van Loan), so such
 //! a step costs a few real matrix-vector products.
 
-use nalgebra::{Complex, DMatrix, SMatrix, SVector};
+use nalgebra::{DMatrix, SMatrix, SVector};
 
 use crate::model::{Forcing, State};
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// Precomputed propagators of one step length `h`.
 #[derive(Debug, Clone)]
@@ -68,7 +67,7 @@ const PHI4_SERIES: [f64; SERIES] = {
 /// `phi_1(z) .. phi_4(z)`, given `e = exp(z)`. For `|z| < 1`, `phi_4` by its series (20
 /// terms: 1/24! < 1e-23) and the others by the stable backward recurrence
 /// `phi_k = z phi_(k+1) + 1/k!`; beyond, forward from `phi_1 = (e - 1)/z`.
-pub(crate) fn phis(z: C, e: C) -> [C; 4] {
+pub(crate) fn phis(z: Complex64, e: Complex64) -> [Complex64; 4] {
     let r2 = z.norm_sqr();
     if r2 < 1.0 {
         // Terms enough for |z|^n / (n + 4)! below 1e-18 / 24.
@@ -79,7 +78,7 @@ pub(crate) fn phis(z: C, e: C) -> [C; 4] {
         } else {
             SERIES
         };
-        let mut p4 = C::new(0.0, 0.0);
+        let mut p4 = Complex64::new(0.0, 0.0);
         for &c in PHI4_SERIES[..n].iter().rev() {
             p4 = p4 * z + c;
         }
@@ -103,7 +102,7 @@ impl<const N: usize> InputForm<N> {
         let mut rest = Forcing::none();
         let mut poly = Vec::new();
         for t in &forcing.terms {
-            if t.rate == C::new(0.0, 0.0) && t.power <= 3 {
+            if t.rate == Complex64::new(0.0, 0.0) && t.power <= 3 {
                 poly.push((t.power, t.coeff.map(|c| c.re)));
             } else {
                 rest.terms.push(*t);
@@ -177,14 +176,14 @@ impl<const N: usize> InputForm<N> {
     /// `conj_of[k]` names an earlier eigenvalue whose conjugate `lambda_k` is (its response
     /// is then that one's conjugate, as `G` is real), or is `usize::MAX`.
     pub fn modal_response(
-        lambda: &SVector<C, N>,
+        lambda: &SVector<Complex64, N>,
         conj_of: &[usize; N],
         v_re: &SMatrix<f64, N, N>,
         v_im: &SMatrix<f64, N, N>,
-        g: &[SVector<C, N>; 4],
+        g: &[SVector<Complex64, N>; 4],
         s: f64,
     ) -> State<N> {
-        let mut w = SVector::<C, N>::zeros();
+        let mut w = SVector::<Complex64, N>::zeros();
         for k in 0..N {
             if conj_of[k] != usize::MAX {
                 w[k] = w[conj_of[k]].conj();
@@ -195,7 +194,7 @@ impl<const N: usize> InputForm<N> {
             // j! s^(j+1) phi_(j+1)
             let mut sj = s;
             let mut jf = 1.0;
-            let mut acc = C::new(0.0, 0.0);
+            let mut acc = Complex64::new(0.0, 0.0);
             for j in 0..4 {
                 if j > 0 {
                     jf *= j as f64;
@@ -242,14 +241,14 @@ mod tests {
     #[test]
     fn phi_functions_match_their_definitions_on_both_branches() {
         for z in [
-            C::new(1e-9, 0.0),
-            C::new(-0.3, 1.1),
-            C::new(0.99, 0.0),
-            C::new(1.01, 0.0),
-            C::new(0.0, -0.999),
-            C::new(1.9, 0.0),
-            C::new(-40.0, 70.0),
-            C::new(0.0, 0.0),
+            Complex64::new(1e-9, 0.0),
+            Complex64::new(-0.3, 1.1),
+            Complex64::new(0.99, 0.0),
+            Complex64::new(1.01, 0.0),
+            Complex64::new(0.0, -0.999),
+            Complex64::new(1.9, 0.0),
+            Complex64::new(-40.0, 70.0),
+            Complex64::new(0.0, 0.0),
         ] {
             let p = phis(z, z.exp());
             // phi_1 by its integral definition int_0^1 e^{z(1-r)} dr, 2000-point Gauss-free

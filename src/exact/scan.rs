@@ -4,11 +4,8 @@
 //! rotations are precomputed, with the modal coordinates refreshed from their closed form
 //! every [`REFRESH`] steps.
 
-use nalgebra::Complex;
-
+use crate::numeric::Complex64;
 use crate::numeric::{Probe, halley_bracket, newton_bracket};
-
-type C = Complex<f64>;
 
 pub(crate) mod certificate;
 pub(crate) mod input_cert;
@@ -39,8 +36,8 @@ pub const REFRESH: usize = 8;
 #[derive(Debug, Clone)]
 pub(crate) struct CertifiedGuard<const N: usize> {
     pub id: usize,
-    pub cv: [C; N],
-    pub cc: [C; MAX_CERTIFIED_TERMS],
+    pub cv: [Complex64; N],
+    pub cc: [Complex64; MAX_CERTIFIED_TERMS],
     pub d: f64,
     pub e: f64,
 }
@@ -49,12 +46,12 @@ pub(crate) struct CertifiedGuard<const N: usize> {
 /// [`MAX_CERTIFIED_TERMS`] harmonic or exponential forcing terms (no powers of t).
 #[derive(Debug, Clone)]
 pub(crate) struct CertifiedMode<const N: usize> {
-    pub(crate) lambda: [C; N],
+    pub(crate) lambda: [Complex64; N],
     /// 2 for the first of a conjugate pair, 0 for its partner, 1 for a real eigenvalue.
     pub(crate) mult: [f64; N],
     pub(crate) v_re: nalgebra::SMatrix<f64, N, N>,
     pub(crate) v_im: nalgebra::SMatrix<f64, N, N>,
-    pub(crate) vinv: nalgebra::SMatrix<C, N, N>,
+    pub(crate) vinv: nalgebra::SMatrix<Complex64, N, N>,
     /// `V^-1` split into real and imaginary parts: the modal coordinates of a real vector
     /// from two real products.
     pub(crate) vinv_re: nalgebra::SMatrix<f64, N, N>,
@@ -64,7 +61,7 @@ pub(crate) struct CertifiedMode<const N: usize> {
     /// [`ModalY`](crate::exact::modal::ModalY)), and a state is `T` times their sum.
     pub(crate) coords: Option<(nalgebra::SMatrix<f64, N, N>, nalgebra::SMatrix<f64, N, N>)>,
     pub(crate) n_terms: usize,
-    pub(crate) mu: [C; MAX_CERTIFIED_TERMS],
+    pub(crate) mu: [Complex64; MAX_CERTIFIED_TERMS],
     /// Particular solution `Re(c_j e^{mu_j t})`, split.
     pub(crate) c_re: [crate::model::State<N>; MAX_CERTIFIED_TERMS],
     pub(crate) c_im: [crate::model::State<N>; MAX_CERTIFIED_TERMS],
@@ -72,7 +69,7 @@ pub(crate) struct CertifiedMode<const N: usize> {
     pub(crate) w_forced: [[f64; 4]; MAX_CERTIFIED_TERMS],
     pub(crate) guards: Vec<CertifiedGuard<N>>,
     /// Rungs: (length, exp(lambda h), exp(mu h)).
-    pub(crate) ladder: [(f64, [C; N], [C; MAX_CERTIFIED_TERMS]); LADDER],
+    pub(crate) ladder: [(f64, [Complex64; N], [Complex64; MAX_CERTIFIED_TERMS]); LADDER],
     /// Top rung (the `H` of the derivative bounds).
     pub(crate) h_max: f64,
     /// Stretches certified shorter than this try level 2.
@@ -89,8 +86,8 @@ pub(crate) struct CertifiedMode<const N: usize> {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Shift<const N: usize> {
     s: f64,
-    hom: [C; N],
-    forced: [C; MAX_CERTIFIED_TERMS],
+    hom: [Complex64; N],
+    forced: [Complex64; MAX_CERTIFIED_TERMS],
 }
 
 /// Largest `|rho d|` of a Taylor shift; beyond it a shift is evaluated afresh (where the
@@ -102,8 +99,8 @@ impl<const N: usize> Shift<N> {
     pub(crate) fn unset() -> Self {
         Shift {
             s: f64::NAN,
-            hom: [C::new(1.0, 0.0); N],
-            forced: [C::new(1.0, 0.0); MAX_CERTIFIED_TERMS],
+            hom: [Complex64::new(1.0, 0.0); N],
+            forced: [Complex64::new(1.0, 0.0); MAX_CERTIFIED_TERMS],
         }
     }
 }
@@ -128,8 +125,8 @@ fn taylor_terms(r: f64) -> usize {
 
 /// `exp(z)` by Horner's rule on the first `n` (2 to 6) terms of its Taylor series.
 #[inline]
-fn exp_taylor(z: C, n: usize) -> C {
-    let one = C::new(1.0, 0.0);
+fn exp_taylor(z: Complex64, n: usize) -> Complex64 {
+    let one = Complex64::new(1.0, 0.0);
     let mut acc = one;
     for inv in INV[1..n].iter().rev() {
         acc = one + z * acc * *inv;
@@ -138,7 +135,7 @@ fn exp_taylor(z: C, n: usize) -> C {
 }
 
 /// Bound weights `|rho|^k max(1, exp(Re rho H))`, `k = 0..4`.
-pub(crate) fn weights(rho: C, h: f64) -> [f64; 4] {
+pub(crate) fn weights(rho: Complex64, h: f64) -> [f64; 4] {
     let r = abs(rho);
     let g = (rho.re * h).exp().max(1.0);
     [g, r * g, r * r * g, r * r * r * g]
@@ -148,16 +145,16 @@ pub(crate) fn weights(rho: C, h: f64) -> [f64; 4] {
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CertifiedPoint<const N: usize> {
     /// `V^-1 (x - x_p(t))`.
-    pub(crate) z: nalgebra::SVector<C, N>,
+    pub(crate) z: nalgebra::SVector<Complex64, N>,
     /// `exp(mu_j t)`.
-    pub(crate) ph: [C; MAX_CERTIFIED_TERMS],
+    pub(crate) ph: [Complex64; MAX_CERTIFIED_TERMS],
 }
 
 impl<const N: usize> CertifiedPoint<N> {
     pub(crate) fn zero() -> Self {
         CertifiedPoint {
-            z: nalgebra::SVector::<C, N>::zeros(),
-            ph: [C::new(0.0, 0.0); MAX_CERTIFIED_TERMS],
+            z: nalgebra::SVector::<Complex64, N>::zeros(),
+            ph: [Complex64::new(0.0, 0.0); MAX_CERTIFIED_TERMS],
         }
     }
 }
@@ -190,7 +187,7 @@ impl<const N: usize> CertifiedMode<N> {
         &'a self,
         g: &'a CertifiedGuard<N>,
         p: &'a CertifiedPoint<N>,
-    ) -> impl Iterator<Item = (C, C, [f64; 4])> + 'a {
+    ) -> impl Iterator<Item = (Complex64, Complex64, [f64; 4])> + 'a {
         (0..N)
             .filter(|&k| self.mult[k] != 0.0)
             .map(move |k| (g.cv[k] * p.z[k], self.lambda[k], self.w_hom[k]))
@@ -234,10 +231,10 @@ impl<const N: usize> CertifiedMode<N> {
     }
 
     /// The modal coordinates of a vector of the state's space, `V^-1 b`.
-    pub(crate) fn modal_of(&self, b: &crate::model::State<N>) -> nalgebra::SVector<C, N> {
+    pub(crate) fn modal_of(&self, b: &crate::model::State<N>) -> nalgebra::SVector<Complex64, N> {
         match &self.coords {
-            Some((_, t_inv)) => self.vinv * (t_inv * b).map(|v| C::new(v, 0.0)),
-            None => self.vinv * b.map(|v| C::new(v, 0.0)),
+            Some((_, t_inv)) => self.vinv * (t_inv * b).map(|v| Complex64::new(v, 0.0)),
+            None => self.vinv * b.map(|v| Complex64::new(v, 0.0)),
         }
     }
 
@@ -251,7 +248,7 @@ impl<const N: usize> CertifiedMode<N> {
     /// The point at `(t, y)`, `y` in the points' coordinates (the state itself when the model
     /// gave none).
     pub(crate) fn point_y(&self, t: f64, x: &crate::model::State<N>) -> CertifiedPoint<N> {
-        let mut ph = [C::new(0.0, 0.0); MAX_CERTIFIED_TERMS];
+        let mut ph = [Complex64::new(0.0, 0.0); MAX_CERTIFIED_TERMS];
         let mut xp = crate::model::State::<N>::zeros();
         for (j, e) in ph.iter_mut().enumerate().take(self.n_terms) {
             *e = cexp(self.mu[j] * t);
@@ -259,7 +256,7 @@ impl<const N: usize> CertifiedMode<N> {
         }
         let r = x - xp;
         let (z_re, z_im) = (self.vinv_re * r, self.vinv_im * r);
-        let z = nalgebra::SVector::<C, N>::from_fn(|k, _| C::new(z_re[k], z_im[k]));
+        let z = nalgebra::SVector::<Complex64, N>::from_fn(|k, _| Complex64::new(z_re[k], z_im[k]));
         CertifiedPoint { z, ph }
     }
 
@@ -267,7 +264,11 @@ impl<const N: usize> CertifiedMode<N> {
     /// derivative) from the forcing terms' factors `e_j` (their phases, times whatever the
     /// caller applies) and the modal factors `w_k` (conjugate multiplicity included).
     #[inline]
-    fn combine(&self, e: impl Fn(usize) -> C, w: impl Fn(usize) -> C) -> crate::model::State<N> {
+    fn combine(
+        &self,
+        e: impl Fn(usize) -> Complex64,
+        w: impl Fn(usize) -> Complex64,
+    ) -> crate::model::State<N> {
         let y = self.combine_y(e, w);
         match &self.coords {
             Some((t, _)) => t * y,
@@ -277,13 +278,17 @@ impl<const N: usize> CertifiedMode<N> {
 
     /// [`combine`](Self::combine) in the points' coordinates (without `T`).
     #[inline]
-    fn combine_y(&self, e: impl Fn(usize) -> C, w: impl Fn(usize) -> C) -> crate::model::State<N> {
+    fn combine_y(
+        &self,
+        e: impl Fn(usize) -> Complex64,
+        w: impl Fn(usize) -> Complex64,
+    ) -> crate::model::State<N> {
         let mut x = crate::model::State::<N>::zeros();
         for j in 0..self.n_terms {
             let e = e(j);
             x += self.c_re[j] * e.re - self.c_im[j] * e.im;
         }
-        let w = nalgebra::SVector::<C, N>::from_fn(|k, _| w(k));
+        let w = nalgebra::SVector::<Complex64, N>::from_fn(|k, _| w(k));
         x + self.v_re * w.map(|c| c.re) - self.v_im * w.map(|c| c.im)
     }
 
@@ -325,8 +330,8 @@ impl<const N: usize> CertifiedMode<N> {
     fn rotated(
         &self,
         p: &CertifiedPoint<N>,
-        hom: &[C; N],
-        forced: &[C; MAX_CERTIFIED_TERMS],
+        hom: &[Complex64; N],
+        forced: &[Complex64; MAX_CERTIFIED_TERMS],
     ) -> CertifiedPoint<N> {
         let mut q = *p;
         for (z, r) in q.z.iter_mut().zip(hom) {
@@ -354,14 +359,14 @@ impl<const N: usize> CertifiedMode<N> {
             sh.hom[k] = if self.mult[k] != 0.0 {
                 cexp(self.lambda[k] * s)
             } else {
-                C::new(1.0, 0.0)
+                Complex64::new(1.0, 0.0)
             };
         }
         for j in 0..MAX_CERTIFIED_TERMS {
             sh.forced[j] = if j < self.n_terms {
                 cexp(self.mu[j] * s)
             } else {
-                C::new(1.0, 0.0)
+                Complex64::new(1.0, 0.0)
             };
         }
     }
@@ -433,7 +438,7 @@ impl<const N: usize> CertifiedMode<N> {
         // value's rounding is that of `guard_at` at the shift's offset.)
         let lin = (g.d + g.e * t) + g.e * sh.s;
         let (mut v, mut d, mut d2, mut mag) = (lin, g.e, 0.0, 0.0);
-        let mut term = |ae: C, rho: C| {
+        let mut term = |ae: Complex64, rho: Complex64| {
             let ae1 = ae * rho;
             v += ae.re;
             d += ae1.re;
@@ -565,7 +570,7 @@ impl<const N: usize> CertifiedMode<N> {
 mod tests {
     use super::*;
 
-    fn sum(hom: &[(C, C)], b0: f64, b1: f64, h: f64) -> ExpSum<4> {
+    fn sum(hom: &[(Complex64, Complex64)], b0: f64, b1: f64, h: f64) -> ExpSum<4> {
         let mut s = ExpSum::<4> {
             hom: [ExpTerm::default(); 4],
             n_hom: hom.len(),
@@ -590,7 +595,7 @@ mod tests {
         for i in 0..4000 {
             let r = TAYLOR_RADIUS * (1e-12f64).powf(i as f64 / 4000.0);
             let th = 0.37 + 2.3 * i as f64;
-            let z = C::new(r * th.cos(), r * th.sin());
+            let z = Complex64::new(r * th.cos(), r * th.sin());
             let e = z.exp();
             let t = exp_taylor(z, taylor_terms(z.norm()));
             worst = worst.max((t - e).norm() / e.norm());
@@ -627,12 +632,12 @@ mod tests {
     }
 
     /// Three random damped oscillations `(a, rho)`: `|Re rho| <= 2`, `|Im rho| <= 30`.
-    fn random_terms(rnd: &mut impl FnMut() -> f64) -> Vec<(C, C)> {
+    fn random_terms(rnd: &mut impl FnMut() -> f64) -> Vec<(Complex64, Complex64)> {
         (0..3)
             .map(|_| {
                 (
-                    C::new(rnd(), rnd()),
-                    C::new(-2.0 * rnd().abs(), 30.0 * rnd()),
+                    Complex64::new(rnd(), rnd()),
+                    Complex64::new(-2.0 * rnd().abs(), 30.0 * rnd()),
                 )
             })
             .collect()
@@ -711,10 +716,10 @@ mod tests {
         let eps = 1.0 - (w * d).cos();
         let (span, h) = (4e-4, 1e-4);
         // Re(a e^{i w s}) with a = -e^{-i w s0} is -cos(w (s - s0)).
-        let a = -C::new(0.0, -w * s0).exp();
+        let a = -Complex64::new(0.0, -w * s0).exp();
         let at = |t: f64| {
             sum(
-                &[(a * C::new(0.0, w * t).exp(), C::new(0.0, w))],
+                &[(a * Complex64::new(0.0, w * t).exp(), Complex64::new(0.0, w))],
                 1.0 - eps,
                 0.0,
                 h,

@@ -6,46 +6,12 @@
 //! system (for the exact integrator), derived from that single description, so the two can
 //! never disagree. Modes are built on first use and kept.
 //!
-//! A system with a handful of modes is most easily written with [`ModeTable`]:
+//! A system with a handful of modes is most easily written with [`ModeTable`] (an example
+//! there).
 //!
-//! ```
-//! use jounce::model::declared::{Declared, GuardSpec, ModeSpec, ModeTable, Transition};
-//! use jounce::model::{Direction, ExpPolyTerm, Forcing, LinearGuard, State};
-//! use jounce::nalgebra::{Matrix2, Vector2};
-//!
-//! // A ball falling under gravity onto the floor x = 0, bouncing with restitution 0.8.
-//! let fall = ModeSpec::new(
-//!     Matrix2::new(0.0, 1.0, 0.0, 0.0),
-//!     Forcing::none().with(ExpPolyTerm::constant(Vector2::new(0.0, -9.81))),
-//! )
-//! .guard(0, GuardSpec {
-//!     guard: LinearGuard::component(0),
-//!     direction: Direction::Falling,
-//!     action: Transition::switch_reset(0, Matrix2::new(1.0, 0.0, 0.0, -0.8), Vector2::zeros()),
-//! });
-//! let ball = Declared::new(ModeTable::new(vec![("fall".into(), fall)], vec!["floor".into()])?)?;
-//! // Free fall has no time scale of its own: give the exact integrator its scan step.
-//! let mut exact = jounce::exact::Exact::new().scan_step(jounce::exact::ScanStep::Fixed(0.1));
-//! let sol = jounce::solve(
-//!     &ball,
-//!     &mut exact,
-//!     &jounce::Ivp { t0: 0.0, t_end: 1.0, x0: State::<2>::new(1.0, 0.0), mode: 0 },
-//!     &jounce::SolveOptions::default(),
-//! )?;
-//! let t1 = (2.0f64 / 9.81).sqrt(); // the first impact, in closed form
-//! assert!((sol.events[0].t - t1).abs() < 1e-14);
-//! # Ok::<(), jounce::Error>(())
-//! ```
-//!
-//! **Starting on a switching surface.** When the initial state lies exactly on a watched
-//! guard (`g = 0`, as a damper at rest sits on its `v = 0` breakpoint), the first
-//! non-vanishing time derivative of the guard along the mode's flow decides: `g^(k)(t0)` for
-//! `k = 1, 2, ...` (at most [`MAX_START_ORDER`]) is computed exactly from `A`, the forcing and
-//! its derivatives (`x^(k+1) = A x^(k) + f^(k)(t)`), and a value within rounding of zero
-//! ([`START_ZERO`] times the magnitude of the terms summed) counts as zero. If the first
-//! non-zero derivative crosses in the guard's direction, the crossing's transition is applied
-//! before the run starts. This is the paper's Eq. (12) (`k = 2` for the quarter car from rest)
-//! generalised to any order; a guard whose derivatives all vanish (a true graze) keeps the mode.
+//! A run that starts exactly on a watched guard takes the regime the guard's first
+//! non-vanishing time derivative points to (at most [`MAX_START_ORDER`] derivatives, zero
+//! within [`START_ZERO`]; `docs/event-semantics.md`, *Starting on a switching surface*).
 
 use std::fmt::Debug;
 use std::sync::{Arc, OnceLock};
@@ -404,6 +370,35 @@ impl<D: Declare<N>, const N: usize> PiecewiseLinear<N> for Declared<D, N> {
 
 /// A [`Declare`] description given as a table of named modes (indexed `0..`), for systems
 /// with a handful of modes written by hand.
+///
+/// ```
+/// use jounce::model::declared::{Declared, GuardSpec, ModeSpec, ModeTable, Transition};
+/// use jounce::model::{Direction, ExpPolyTerm, Forcing, LinearGuard, State};
+/// use jounce::nalgebra::{Matrix2, Vector2};
+///
+/// // A ball falling under gravity onto the floor x = 0, bouncing with restitution 0.8.
+/// let fall = ModeSpec::new(
+///     Matrix2::new(0.0, 1.0, 0.0, 0.0),
+///     Forcing::none().with(ExpPolyTerm::constant(Vector2::new(0.0, -9.81))),
+/// )
+/// .guard(0, GuardSpec {
+///     guard: LinearGuard::component(0),
+///     direction: Direction::Falling,
+///     action: Transition::switch_reset(0, Matrix2::new(1.0, 0.0, 0.0, -0.8), Vector2::zeros()),
+/// });
+/// let ball = Declared::new(ModeTable::new(vec![("fall".into(), fall)], vec!["floor".into()])?)?;
+/// // Free fall has no time scale of its own: give the exact integrator its scan step.
+/// let mut exact = jounce::exact::Exact::new().scan_step(jounce::exact::ScanStep::Fixed(0.1));
+/// let sol = jounce::solve(
+///     &ball,
+///     &mut exact,
+///     &jounce::Ivp { t0: 0.0, t_end: 1.0, x0: State::<2>::new(1.0, 0.0), mode: 0 },
+///     &jounce::SolveOptions::default(),
+/// )?;
+/// let t1 = (2.0f64 / 9.81).sqrt(); // the first impact, in closed form
+/// assert!((sol.events[0].t - t1).abs() < 1e-14);
+/// # Ok::<(), jounce::Error>(())
+/// ```
 #[derive(Debug, Clone)]
 pub struct ModeTable<const N: usize> {
     modes: Vec<(String, ModeSpec<usize, N>)>,

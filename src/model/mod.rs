@@ -13,9 +13,9 @@
 //! [exact integrator](crate::exact) can solve them in closed form.
 
 pub mod declared;
-mod described;
 pub mod iso8608;
 mod ivp;
+mod labelled;
 pub mod profile;
 pub mod pwl;
 mod quarter_car_params;
@@ -23,8 +23,8 @@ pub mod testbed;
 pub mod vehicle;
 
 pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition};
-pub use described::Described;
 pub use ivp::Ivp;
+pub use labelled::Labelled;
 pub use profile::Profile;
 pub use pwl::{
     Coordinates, ExpPolyTerm, Forcing, InputTerm, LinearGuard, PiecewiseLinear, TimeFunction,

@@ -16,6 +16,9 @@ pub(crate) use root::{Probe, halley_bracket, newton_bracket};
 pub use settle::GuardRoot;
 pub(crate) use settle::settle;
 
+/// A complex number of two `f64` (nalgebra's `Complex<f64>`, num-complex's `Complex64`).
+pub type Complex64 = nalgebra::Complex<f64>;
+
 /// Sign of `v`: -1, 0 or +1.
 #[inline]
 pub(crate) fn sign(v: f64) -> f64 {

@@ -5,12 +5,11 @@
 //! This is an independent check of the general [modal](crate::exact) formulation, and the source of
 //! Table 1.
 
-use nalgebra::{Complex, SMatrix};
+use nalgebra::SMatrix;
 
 use super::quarter_car::{DamperMode, horner, horner_derivative, quartic_roots};
 use crate::model::{QuarterCarParams, State};
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// A real quadratic factor `s^2 + b s + c` of Delta(s)/(m1 m2).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,17 +22,20 @@ pub struct Quadratic {
 
 impl Quadratic {
     /// Its two roots, positive imaginary part first.
-    pub fn roots(&self) -> [C; 2] {
+    pub fn roots(&self) -> [Complex64; 2] {
         let disc = self.b * self.b - 4.0 * self.c;
         if disc < 0.0 {
             let re = -0.5 * self.b;
             let im = 0.5 * (-disc).sqrt();
-            [C::new(re, im), C::new(re, -im)]
+            [Complex64::new(re, im), Complex64::new(re, -im)]
         } else {
             // Stable real roots.
             let q = -0.5 * (self.b + self.b.signum() * disc.sqrt());
             let (r1, r2) = (q, self.c / q);
-            [C::new(r1.max(r2), 0.0), C::new(r1.min(r2), 0.0)]
+            [
+                Complex64::new(r1.max(r2), 0.0),
+                Complex64::new(r1.min(r2), 0.0),
+            ]
         }
     }
 }
@@ -46,15 +48,15 @@ pub struct LaplaceMode {
     /// Excitation angular frequency \[rad/s\].
     pub omega: f64,
     /// Roots of Delta(s), as from [`quartic_roots`].
-    pub roots: [C; 4],
+    pub roots: [Complex64; 4],
     /// Delta(s)/(m1 m2) as two real quadratics (the pairs of `roots`).
     pub factors: [Quadratic; 2],
     /// `alpha[i][j][k]`: residue of `A_ij` at root k (Eq. 8).
-    pub alpha: [[[C; 4]; 4]; 4],
+    pub alpha: [[[Complex64; 4]; 4]; 4],
     /// Residues of `P_i = A_i3 s/(s^2+w^2)` at the roots, and at `s = i w` (Eq. 9).
-    beta: [[C; 5]; 4],
+    beta: [[Complex64; 5]; 4],
     /// Residues of `Q_i = A_i3 w/(s^2+w^2)` at the roots, and at `s = i w` (Eq. 10).
-    gamma: [[C; 5]; 4],
+    gamma: [[Complex64; 5]; 4],
 }
 
 impl LaplaceMode {
@@ -99,9 +101,9 @@ impl LaplaceMode {
                 vec![mm, m2 * c1, m2 * k1, 0.0],
             ],
         ];
-        let zero = C::new(0.0, 0.0);
+        let zero = Complex64::new(0.0, 0.0);
         let mut alpha = [[[zero; 4]; 4]; 4];
-        let dd: [C; 4] = roots.map(|r| horner_derivative(&delta, r));
+        let dd: [Complex64; 4] = roots.map(|r| horner_derivative(&delta, r));
         for i in 0..4 {
             for j in 0..4 {
                 for k in 0..4 {
@@ -109,7 +111,7 @@ impl LaplaceMode {
                 }
             }
         }
-        let iw = C::new(0.0, omega);
+        let iw = Complex64::new(0.0, omega);
         let mut beta = [[zero; 5]; 4];
         let mut gamma = [[zero; 5]; 4];
         for i in 0..4 {
@@ -141,7 +143,10 @@ impl LaplaceMode {
     pub fn transition(&self, t: f64) -> SMatrix<f64, 4, 4> {
         let psi = self.roots.map(|l| (l * t).exp());
         SMatrix::<f64, 4, 4>::from_fn(|i, j| {
-            (0..4).map(|k| self.alpha[i][j][k] * psi[k]).sum::<C>().re
+            (0..4)
+                .map(|k| self.alpha[i][j][k] * psi[k])
+                .sum::<Complex64>()
+                .re
         })
     }
 
@@ -150,14 +155,20 @@ impl LaplaceMode {
     pub fn eval(&self, tau_in: f64, y0: &State<4>, t: f64) -> State<4> {
         let w = self.omega;
         let psi = self.roots.map(|l| (l * t).exp());
-        let e = C::new(0.0, w * t).exp();
+        let e = Complex64::new(0.0, w * t).exp();
         let (sn, cs) = (w * tau_in).sin_cos();
         let phi = self.transition(t);
         let mut y = phi * y0;
         for i in 0..4 {
-            let p: f64 = (0..4).map(|k| self.beta[i][k] * psi[k]).sum::<C>().re
+            let p: f64 = (0..4)
+                .map(|k| self.beta[i][k] * psi[k])
+                .sum::<Complex64>()
+                .re
                 + 2.0 * (self.beta[i][4] * e).re;
-            let q: f64 = (0..4).map(|k| self.gamma[i][k] * psi[k]).sum::<C>().re
+            let q: f64 = (0..4)
+                .map(|k| self.gamma[i][k] * psi[k])
+                .sum::<Complex64>()
+                .re
                 + 2.0 * (self.gamma[i][4] * e).re;
             y[i] += w * w * (sn * p + cs * q);
         }

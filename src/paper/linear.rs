@@ -1,13 +1,12 @@
 //! The linearised model (Eq. 13) in closed form, whose steady state is a single harmonic, and
 //! Eq. (15)'s estimate of the mean suspension extension from its amplitude.
 
-use nalgebra::{Complex, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 
 use super::quarter_car::DamperMode;
 use super::stats::Quantity;
 use crate::model::{QuarterCarParams, State};
-
-type C = Complex<f64>;
+use crate::numeric::Complex64;
 
 /// Steady-state response of the linearised car (`c2 = c_eq` in both directions) to
 /// `x0 = sin(omega t)`: every quantity is `Re(X e^{i omega t})` with a complex amplitude `X`.
@@ -18,7 +17,7 @@ pub struct LinearResponse {
     /// Angular frequency \[rad/s\].
     pub omega: f64,
     /// Complex amplitudes of the state y1..y4.
-    pub phasor: SVector<C, 4>,
+    pub phasor: SVector<Complex64, 4>,
     /// Eq. (15)'s estimate of mean(y2) from this response's alternating y2 amplitude and the
     /// non-linear car's damping asymmetry \[delta0\].
     pub eq15_mean_y2: f64,
@@ -28,19 +27,21 @@ pub struct LinearResponse {
 pub fn linear_response(params: &QuarterCarParams, freq_hz: f64) -> LinearResponse {
     let lin = params.linearised();
     let omega = 2.0 * std::f64::consts::PI * freq_hz;
-    let a = lin.matrix(DamperMode::Compression).map(|v| C::new(v, 0.0));
-    let iw = C::new(0.0, omega);
-    let m = SMatrix::<C, 4, 4>::identity() * iw - a;
-    let rhs = SVector::<C, 4>::new(
-        C::new(0.0, 0.0),
-        C::new(0.0, 0.0),
-        C::new(0.0, -omega * omega),
-        C::new(0.0, 0.0),
+    let a = lin
+        .matrix(DamperMode::Compression)
+        .map(|v| Complex64::new(v, 0.0));
+    let iw = Complex64::new(0.0, omega);
+    let m = SMatrix::<Complex64, 4, 4>::identity() * iw - a;
+    let rhs = SVector::<Complex64, 4>::new(
+        Complex64::new(0.0, 0.0),
+        Complex64::new(0.0, 0.0),
+        Complex64::new(0.0, -omega * omega),
+        Complex64::new(0.0, 0.0),
     );
     let phasor = m
         .lu()
         .solve(&rhs)
-        .unwrap_or_else(|| SVector::<C, 4>::repeat(C::new(f64::NAN, f64::NAN)));
+        .unwrap_or_else(|| SVector::<Complex64, 4>::repeat(Complex64::new(f64::NAN, f64::NAN)));
     let eq15_mean_y2 = eq15_mean(params, freq_hz, phasor[1].norm());
     LinearResponse {
         freq_hz,
@@ -53,28 +54,28 @@ pub fn linear_response(params: &QuarterCarParams, freq_hz: f64) -> LinearRespons
 impl LinearResponse {
     /// The state y1..y4 at `t`.
     pub fn state_at(&self, t: f64) -> State<4> {
-        let e = C::new(0.0, self.omega * t).exp();
+        let e = Complex64::new(0.0, self.omega * t).exp();
         (self.phasor * e).map(|c| c.re)
     }
 
     /// The complex amplitude of a quantity (normalised as in [`Quantity`]).
-    pub fn quantity_phasor(&self, q: Quantity) -> C {
+    pub fn quantity_phasor(&self, q: Quantity) -> Complex64 {
         let y = &self.phasor;
-        let x0 = C::new(0.0, -1.0); // sin = Re(-i e^{iwt})
+        let x0 = Complex64::new(0.0, -1.0); // sin = Re(-i e^{iwt})
         let w = self.omega;
         match q {
             Quantity::X1 => y[0] + x0,
             Quantity::X2 => y[1] + y[0] + x0,
             Quantity::Y1 => y[0],
             Quantity::Y2 => y[1],
-            Quantity::V1 => (y[2] + C::new(w, 0.0)) / w,
-            Quantity::V2 => (y[3] + y[2] + C::new(w, 0.0)) / w,
+            Quantity::V1 => (y[2] + Complex64::new(w, 0.0)) / w,
+            Quantity::V2 => (y[3] + y[2] + Complex64::new(w, 0.0)) / w,
         }
     }
 
     /// Value of a quantity at `t`.
     pub fn quantity_at(&self, q: Quantity, t: f64) -> f64 {
-        (self.quantity_phasor(q) * C::new(0.0, self.omega * t).exp()).re
+        (self.quantity_phasor(q) * Complex64::new(0.0, self.omega * t).exp()).re
     }
 
     /// Amplitude (= half peak-to-peak) of a quantity; its r.m.s. is this over sqrt(2) and its

@@ -19,6 +19,7 @@ use crate::model::{
     Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, Ivp, LinearGuard, PiecewiseLinear,
     QuarterCarParams, State, pwl_departure_sign,
 };
+use crate::numeric::Complex64;
 
 /// The damper's mode: which damping coefficient acts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -327,18 +328,17 @@ pub fn characteristic_roots(params: &QuarterCarParams, mode: DamperMode) -> [Com
     quartic_roots(&p)
 }
 
-type C = Complex<f64>;
-
-pub(crate) fn horner(p: &[f64], s: C) -> C {
-    p.iter().fold(C::new(0.0, 0.0), |acc, &c| acc * s + c)
+pub(crate) fn horner(p: &[f64], s: Complex64) -> Complex64 {
+    p.iter()
+        .fold(Complex64::new(0.0, 0.0), |acc, &c| acc * s + c)
 }
 
-pub(crate) fn horner_derivative(p: &[f64], s: C) -> C {
+pub(crate) fn horner_derivative(p: &[f64], s: Complex64) -> Complex64 {
     let n = p.len() - 1;
     p.iter()
         .take(n)
         .enumerate()
-        .fold(C::new(0.0, 0.0), |acc, (i, &c)| {
+        .fold(Complex64::new(0.0, 0.0), |acc, (i, &c)| {
             acc * s + c * (n - i) as f64
         })
 }
@@ -346,7 +346,7 @@ pub(crate) fn horner_derivative(p: &[f64], s: C) -> C {
 /// All four roots of the real quartic `p[0] s^4 + ... + p[4]` (`p[0] != 0`): eigenvalues of the
 /// companion matrix (faer), each polished by Newton's method on the polynomial. Ordered as two
 /// pairs by increasing magnitude, within a pair the root with positive imaginary part first.
-pub fn quartic_roots(p: &[f64; 5]) -> [C; 4] {
+pub fn quartic_roots(p: &[f64; 5]) -> [Complex64; 4] {
     let a0 = p[0];
     let comp = faer::Mat::<f64>::from_fn(4, 4, |i, j| {
         if i == 0 {
@@ -357,9 +357,9 @@ pub fn quartic_roots(p: &[f64; 5]) -> [C; 4] {
             0.0
         }
     });
-    let mut r: Vec<C> = match comp.eigenvalues() {
+    let mut r: Vec<Complex64> = match comp.eigenvalues() {
         Ok(v) => v,
-        Err(_) => vec![C::new(f64::NAN, f64::NAN); 4],
+        Err(_) => vec![Complex64::new(f64::NAN, f64::NAN); 4],
     };
     for z in r.iter_mut() {
         for _ in 0..4 {

@@ -12,7 +12,7 @@ use crate::exact::Exact;
 use crate::integrators::{Dopri5, Method};
 use crate::model::{Ivp, QuarterCarParams, State};
 use crate::solution::Solution;
-use crate::solve::{SolveOptions, solve};
+use crate::solve::{SolveOptions, solve_method};
 
 /// Run the quarter car with `method`.
 pub fn run(
@@ -21,38 +21,7 @@ pub fn run(
     ivp: &Ivp<DamperMode, 4>,
     opts: &SolveOptions,
 ) -> Result<Solution<DamperMode, 4>> {
-    Runner::new(method).run(car, ivp, opts)
-}
-
-/// One integrator kept across the runs of a computation, so that the exact integrator's
-/// per-mode closed forms (eigendecompositions, propagators) are built once, not once a period.
-#[derive(Debug)]
-pub(crate) enum Runner {
-    Exact(Box<Exact<DamperMode, 4>>),
-    Rk45(Box<Dopri5<4>>),
-}
-
-impl Runner {
-    pub(crate) fn new(method: Method) -> Self {
-        match method {
-            Method::Exact => Runner::Exact(Box::default()),
-            Method::Rk45 { rtol, atol } => {
-                Runner::Rk45(Box::new(Dopri5::new().tolerances(rtol, atol)))
-            }
-        }
-    }
-
-    pub(crate) fn run(
-        &mut self,
-        car: &QuarterCar,
-        ivp: &Ivp<DamperMode, 4>,
-        opts: &SolveOptions,
-    ) -> Result<Solution<DamperMode, 4>> {
-        match self {
-            Runner::Exact(e) => solve(car, e.as_mut(), ivp, opts),
-            Runner::Rk45(d) => solve(car, d.as_mut(), ivp, opts),
-        }
-    }
+    solve_method(car, method, None, ivp, opts, &mut ())
 }
 
 /// Options of a steady-state computation.
@@ -198,47 +167,4 @@ fn rebound_travel(sol: &Solution<DamperMode, 4>) -> f64 {
         }
     }
     travel
-}
-
-#[cfg(test)]
-mod runner_tests {
-    use super::*;
-
-    #[test]
-    fn one_integrator_across_periods_gives_bit_identical_periods_and_builds_each_mode_once() {
-        let car = QuarterCar::new(QuarterCarParams::paper(), 5.0).unwrap();
-        for method in [
-            Method::Exact,
-            Method::Rk45 {
-                rtol: 1e-10,
-                atol: 1e-12,
-            },
-        ] {
-            let mut runner = Runner::new(method);
-            let mut x = car.rest_state();
-            let mut mode = car_start_mode(&car, &x);
-            let opts = SolveOptions {
-                dense: false,
-                ..SolveOptions::default()
-            };
-            for _ in 0..6 {
-                let ivp = Ivp {
-                    t0: 0.0,
-                    t_end: car.period(),
-                    x0: x,
-                    mode,
-                };
-                let kept = runner.run(&car, &ivp, &opts).unwrap();
-                let fresh = run(&car, method, &ivp, &opts).unwrap();
-                assert_eq!(kept.x_final, fresh.x_final);
-                assert_eq!(kept.event_times(), fresh.event_times());
-                assert_eq!(kept.stats, fresh.stats);
-                x = kept.x_final;
-                mode = kept.mode_final;
-            }
-            if let Runner::Exact(e) = &runner {
-                assert_eq!(e.prepared_modes().count(), 2);
-            }
-        }
-    }
 }

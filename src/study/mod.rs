@@ -217,7 +217,7 @@ pub fn road_amplitude(amplitude: Option<f64>) -> Result<f64> {
 }
 
 /// Names and units of a model's states, then its outputs.
-pub fn columns<S: crate::model::Described<N>, const N: usize>(
+pub fn columns<S: crate::model::Labelled<N>, const N: usize>(
     car: &S,
 ) -> (Vec<String>, Vec<String>) {
     let mut names = car.state_names();

@@ -21,43 +21,163 @@ pub const MAX_PROFILE_BYTES: u64 = 64 << 20;
 /// What a ride is asked for (the `jounce ride` flags).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RideRequest {
     /// The road: `iso8608:CLASS`, `bump:HEIGHT:LENGTH[:AT]`, `pothole:DEPTH:LENGTH[:AT]`,
     /// `ramp:HEIGHT:LENGTH[:AT]`, `step:HEIGHT[:AT]` (metres; `AT` where the shape starts,
     /// default 5 m) or `profile:FILE` (a CSV of distance_m,height_m).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            value_name = "ROAD",
+            help = "The road: iso8608:CLASS (A..H, a random road of that class), bump:HEIGHT:LENGTH[:AT], pothole:DEPTH:LENGTH[:AT], ramp:HEIGHT:LENGTH[:AT], step:HEIGHT[:AT] (metres; AT is where the shape starts, default 5 m), or profile:FILE (a CSV of distance_m,height_m)."
+        )
+    )]
     pub road: String,
     /// Forward speed \[m/s\].
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub speed: f64,
     /// Road length driven \[m\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "M",
+            help = "Road length driven [m] (the run lasts length / speed)."
+        )
+    )]
     pub length: f64,
     /// Seed of the random road.
+    #[cfg_attr(feature = "cli", arg(skip = 1u64))]
     pub seed: u64,
     /// A second seed for tracks whose name contains `right`.
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub right_seed: Option<u64>,
     /// Sample spacing of the random road's profile \[m\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            default_value_t = 0.05,
+            value_name = "M",
+            help = "Sample spacing of the random road's profile [m]."
+        )
+    )]
     pub dx: f64,
     /// Natural cubic spline (else straight lines) between samples of sampled profiles.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long = "interp",
+            value_name = "INTERP",
+            action = clap::ArgAction::Set,
+            value_parser = interp_parser(),
+            default_value = "linear",
+            help = "Interpolation of sampled profiles (iso8608, profile:FILE)."
+        )
+    )]
     pub cubic: bool,
     /// Lowest spatial frequency of the random road \[cycles/m\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            default_value_t = 0.011,
+            value_name = "N",
+            help = "Spatial band of the random road [cycles/m]: lowest, highest (ISO 8608's 0.011 to 2.83 by default)."
+        )
+    )]
     pub n_min: f64,
     /// Highest spatial frequency of the random road \[cycles/m\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            default_value_t = 2.83,
+            value_name = "N",
+            help = "Highest spatial frequency of the random road [cycles/m]."
+        )
+    )]
     pub n_max: f64,
     /// Harmonics the random road is built from.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            default_value_t = 1000,
+            value_name = "N",
+            help = "Harmonics the random road is built from (then sampled every --dx)."
+        )
+    )]
     pub harmonics: usize,
     /// Body point whose vertical acceleration is weighted (default: the heaviest body).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            value_name = "POINT",
+            help = "Body point whose vertical acceleration is weighted (`body` or `body.point`; default the heaviest body, the sprung mass)."
+        )
+    )]
     pub point: Option<String>,
     /// Output grid spacing \[s\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            default_value_t = 1e-3,
+            value_name = "S",
+            help = "Output grid spacing [s] (metrics, spectra, time histories)."
+        )
+    )]
     pub dt: f64,
     /// The integrator.
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub method: Method,
     /// Seconds at the start left out of every metric (`None`: [`default_settle`]), counted
     /// from the start of the road proper (after any lead-in).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "S",
+            help = "Seconds at the start left out of every metric and spectrum (the history keeps them); default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the first second (at most a tenth of the run), counted from the start of the road proper."
+        )
+    )]
     pub settle: Option<f64>,
     /// How the ride starts: 0 (the default) at rest on the road as it is at the start (every
     /// track at its wheelbase delay); `L` > 0 at rest on level ground, with a lead-in of `L`
     /// metres that eases the road in from height and slope 0 (see
     /// [`Profile::after_lead_in`]) before the road proper begins \[m\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            default_value_t = 0.0,
+            allow_hyphen_values = true,
+            value_name = "M",
+            help = "How the ride starts. 0 (default): at rest on the road as it is at the start (each track at its wheelbase delay). M > 0: at rest on level ground, then M metres of lead-in that ease the road in from height and slope 0 (a cubic) before the road proper; the history includes the lead-in, and every metric starts where the road proper does."
+        )
+    )]
     pub lead_in: f64,
+}
+
+/// `--interp linear|cubic` as [`RideRequest::cubic`].
+#[cfg(feature = "cli")]
+fn interp_parser() -> impl clap::builder::TypedValueParser<Value = bool> {
+    use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
+    PossibleValuesParser::new([
+        PossibleValue::new("linear").help("Straight lines between samples"),
+        PossibleValue::new("cubic").help("Natural cubic spline"),
+    ])
+    .map(|s| s == "cubic")
 }
 
 /// The settling time of a ride when none is asked for \[s\]: none for a shape met from a

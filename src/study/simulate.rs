@@ -5,14 +5,12 @@
 use serde::Serialize;
 
 use crate::events::Observer;
-use crate::exact::Exact;
-use crate::integrators::Dopri5;
 use crate::integrators::Method;
 use crate::model::Declared;
-use crate::model::Described;
+use crate::model::Labelled;
 use crate::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, with_vehicle};
 use crate::model::{PiecewiseLinear, State};
-use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_observed};
+use crate::{Error, Event, Ivp, Result, SaveAt, SolveOptions, Stats, StopReason, solve_method};
 
 use super::{MAX_T_END, ModelSource, check, check_freq};
 
@@ -21,22 +19,74 @@ pub const DEFAULT_MAX_MEMORY_ROWS: u64 = 5_000_000;
 /// Most numbers a run keeps in memory (rows times columns): 800 MB of `f64`.
 pub const MAX_MEMORY_VALUES: u64 = 100_000_000;
 
+/// Most rows `jounce simulate` writes, trajectory.csv and events.csv together, unless told
+/// otherwise (`--max-rows`).
+pub const DEFAULT_MAX_ROWS: u64 = 50_000_000;
+
 /// What a run is asked for.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SimulateRequest {
     /// Excitation frequency \[Hz\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "HZ",
+            help = "Excitation frequency [Hz]."
+        )
+    )]
     pub freq_hz: f64,
     /// End time \[s\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "S",
+            help = "End time [s]."
+        )
+    )]
     pub t_end: f64,
     /// Output interval \[s\] (default: 1/50 of the excitation period).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "S",
+            help = "Output interval of trajectory.csv [s] (default: 1/50 of the excitation period)."
+        )
+    )]
     pub dt: Option<f64>,
     /// Step budget (default: the integrator's).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "N",
+            help = "Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45)."
+        )
+    )]
     pub max_steps: Option<usize>,
     /// Most rows, grid rows and events together.
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS, help = "Most rows written, trajectory.csv and events.csv together."))]
     pub max_rows: u64,
     /// Road amplitude \[m\] (`None`: the model's default, 1 for the paper's car).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "M",
+            help = "Road amplitude [m] (model files and the presets other than paper; required there)."
+        )
+    )]
     pub amplitude: Option<f64>,
     /// The integrator.
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub method: Method,
 }
 
@@ -159,7 +209,7 @@ impl<S> Collector<'_, S> {
     }
 }
 
-impl<S: Described<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> {
+impl<S: Labelled<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> {
     fn sample(&mut self, t: f64, x: &State<N>, mode: S::Mode) -> Result<()> {
         self.count()?;
         self.run.t.push(t);
@@ -206,22 +256,7 @@ where
         keep_events: false,
         ..SolveOptions::default()
     };
-    match method {
-        Method::Exact => {
-            let mut ex = Exact::new();
-            if let Some(n) = max_steps {
-                ex = ex.max_steps(n);
-            }
-            solve_observed(sys, &mut ex, ivp, &opts, obs)
-        }
-        Method::Rk45 { rtol, atol } => {
-            let mut d = Dopri5::new().tolerances(rtol, atol);
-            if let Some(n) = max_steps {
-                d = d.max_steps(n);
-            }
-            solve_observed(sys, &mut d, ivp, &opts, obs)
-        }
-    }
+    solve_method(sys, method, max_steps, ivp, &opts, obs)
 }
 
 /// Run `sys` from `ivp` on a grid of spacing `dt`, keeping everything in memory.
@@ -233,7 +268,7 @@ pub fn run_in_memory<S, const N: usize>(
     dt: f64,
 ) -> Result<Run>
 where
-    S: Described<N> + PiecewiseLinear<N>,
+    S: Labelled<N> + PiecewiseLinear<N>,
 {
     let mut columns = sys.state_names();
     columns.extend(sys.output_names());

@@ -139,7 +139,7 @@ pub fn orbit_statistics<S, const N: usize>(
     period: f64,
 ) -> Result<Vec<[f64; 5]>>
 where
-    S: crate::model::Described<N> + HybridSystem<N>,
+    S: crate::model::Labelled<N> + HybridSystem<N>,
     S::Mode: Copy,
 {
     let (k, table) = orbit_table(car, sol, period, |_, _| {})?;
@@ -155,7 +155,7 @@ fn orbit_table<S, const N: usize>(
     mut each: impl FnMut(f64, S::Mode),
 ) -> Result<(usize, Vec<f64>)>
 where
-    S: crate::model::Described<N> + HybridSystem<N>,
+    S: crate::model::Labelled<N> + HybridSystem<N>,
     S::Mode: Copy,
 {
     // One flat table (sample-major) and one reused row buffer: no allocation per sample.

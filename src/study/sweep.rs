@@ -131,25 +131,92 @@ pub fn frequency_range(f_min: f64, f_max: f64, points: usize) -> Result<Vec<f64>
 
 /// What a sweep is asked for, as the command line and the Python package take it.
 #[derive(Debug, Clone, Default, PartialEq)]
+#[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct SweepRequest {
     /// Lowest frequency of a frequency sweep \[Hz\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "HZ",
+            help = "Lowest frequency [Hz]."
+        )
+    )]
     pub f_min: Option<f64>,
     /// Highest frequency of a frequency sweep \[Hz\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "HZ",
+            help = "Highest frequency [Hz]."
+        )
+    )]
     pub f_max: Option<f64>,
     /// A model parameter to sweep instead of the frequency (`elements[1].stiffness`,
     /// `amplitude`, ...).
+    #[cfg_attr(feature = "cli", arg(long, value_name = "PATH", requires_all = ["from", "to", "freq_hz"], help = "A model parameter to sweep instead of the frequency, by its path in the model file: `elements[1].stiffness`, `bodies[0].mass`, `elements[1].slopes[0]`, `gravity`, or `amplitude`."))]
     pub param: Option<String>,
     /// First value of `param`.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "X",
+            help = "First value of --param."
+        )
+    )]
     pub from: Option<f64>,
     /// Last value of `param`.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "Y",
+            help = "Last value of --param."
+        )
+    )]
     pub to: Option<f64>,
     /// Excitation frequency of a parameter sweep \[Hz\].
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "HZ",
+            help = "Excitation frequency of a --param sweep [Hz]."
+        )
+    )]
     pub freq_hz: Option<f64>,
     /// Road amplitude \[m\] (models other than the paper's car).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "M",
+            help = "Road amplitude [m] (models other than the paper's car)."
+        )
+    )]
     pub amplitude: Option<f64>,
     /// Number of points, both ends included.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            allow_hyphen_values = true,
+            value_name = "N",
+            default_value_t = 100,
+            help = "Number of frequencies, both ends included."
+        )
+    )]
     pub points: usize,
     /// Integrator of the steady states.
+    #[cfg_attr(feature = "cli", arg(skip))]
     pub method: Method,
 }
 

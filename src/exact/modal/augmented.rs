@@ -23,7 +23,7 @@ pub(super) const AUG_TAYLOR_TERMS: usize = 30;
 pub(super) struct Augmented {
     pub(super) m: DMatrix<f64>,
     /// Per forcing term: (rate, power) of the exosystem chain u_{j,q} = t^q e^{mu t} / q!.
-    pub(super) chains: Vec<(C, u32)>,
+    pub(super) chains: Vec<(Complex64, u32)>,
 }
 
 impl Augmented {

@@ -101,18 +101,22 @@ pub(super) fn expm_mode<const N: usize>(
 pub(crate) struct ModalY<const N: usize> {
     pub(crate) t: SMatrix<f64, N, N>,
     pub(crate) t_inv: SMatrix<f64, N, N>,
-    pub(crate) v: SMatrix<C, N, N>,
-    pub(crate) vinv: SMatrix<C, N, N>,
+    pub(crate) v: SMatrix<Complex64, N, N>,
+    pub(crate) vinv: SMatrix<Complex64, N, N>,
 }
 
 /// What [`ModeSolution::new`] takes from a matrix's eigendecomposition.
 #[derive(Debug)]
 pub(super) struct Eigen<const N: usize> {
     /// The eigenvalues (from the Schur form when the decomposition failed).
-    pub(super) eigenvalues: Vec<C>,
+    pub(super) eigenvalues: Vec<Complex64>,
     /// Eigenvalues, eigenvectors and their inverse, when the decomposition succeeded and the
     /// eigenvector matrix is invertible.
-    pub(super) modal: Option<(SVector<C, N>, SMatrix<C, N, N>, SMatrix<C, N, N>)>,
+    pub(super) modal: Option<(
+        SVector<Complex64, N>,
+        SMatrix<Complex64, N, N>,
+        SMatrix<Complex64, N, N>,
+    )>,
     /// With the model's coordinates `x = T y`: the eigenvectors in them, `D W`, their
     /// inverse `W^-1 D^-1`, and `T`, `T^-1` (see [`ModalY`]).
     pub(super) modal_y: Option<ModalY<N>>,
@@ -143,12 +147,12 @@ impl<const N: usize> Eigen<N> {
         if let Some(eig) = &eig {
             let s = eig.S().column_vector();
             let u = eig.U();
-            let lambda = SVector::<C, N>::from_fn(|i, _| s[i]);
+            let lambda = SVector::<Complex64, N>::from_fn(|i, _| s[i]);
             eigenvalues = lambda.iter().copied().collect();
-            let w = SMatrix::<C, N, N>::from_fn(|i, j| u[(i, j)]);
+            let w = SMatrix::<Complex64, N, N>::from_fn(|i, j| u[(i, j)]);
             if let Some(winv) = w.try_inverse() {
-                let mut v = SMatrix::<C, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
-                let mut vinv = SMatrix::<C, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
+                let mut v = SMatrix::<Complex64, N, N>::from_fn(|i, j| w[(i, j)] * d[i]);
+                let mut vinv = SMatrix::<Complex64, N, N>::from_fn(|i, j| winv[(i, j)] / d[j]);
                 if let Some(c) = coords {
                     modal_y = Some(ModalY {
                         t: c.t,
@@ -156,8 +160,8 @@ impl<const N: usize> Eigen<N> {
                         v,
                         vinv,
                     });
-                    v = c.t.map(|x| C::new(x, 0.0)) * v;
-                    vinv *= c.t_inv.map(|x| C::new(x, 0.0));
+                    v = c.t.map(|x| Complex64::new(x, 0.0)) * v;
+                    vinv *= c.t_inv.map(|x| Complex64::new(x, 0.0));
                 }
                 // The condition of V itself, not of W: the modal sum is formed in the
                 // state's own coordinates, where nearly repeated eigenvalues make nearly

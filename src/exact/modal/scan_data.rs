@@ -37,7 +37,7 @@ impl<const N: usize> ModeSolution<N> {
             .collect();
         // The polynomial terms the piecewise part takes with it (see `InputForm::split`).
         let poly = (self.forcing.terms.iter())
-            .filter(|t| t.rate == C::new(0.0, 0.0) && t.power <= 3)
+            .filter(|t| t.rate == Complex64::new(0.0, 0.0) && t.power <= 3)
             .map(|t| (t.power, modal(&t.coeff.map(|c| c.re))))
             .collect();
         let cv_abs = (fm.guards.iter())
@@ -69,7 +69,7 @@ impl<const N: usize> ModeSolution<N> {
         if m.terms.len() > MAX_CERTIFIED_TERMS || m.terms.iter().any(|t| t.power != 0) {
             return None;
         }
-        let zero = C::new(0.0, 0.0);
+        let zero = Complex64::new(0.0, 0.0);
         let mut lambda = [zero; N];
         let mut mult = [1.0; N];
         for k in 0..N {
@@ -110,7 +110,7 @@ impl<const N: usize> ModeSolution<N> {
             };
             let mut cc = [zero; MAX_CERTIFIED_TERMS];
             for j in 0..n_terms {
-                cc[j] = C::new(c_re[j].dot(&gc), c_im[j].dot(&gc));
+                cc[j] = Complex64::new(c_re[j].dot(&gc), c_im[j].dot(&gc));
             }
             let (mut d, mut e) = (g.d, g.e);
             for term in &g.time.terms {
@@ -141,7 +141,7 @@ impl<const N: usize> ModeSolution<N> {
             for k in 0..N {
                 let col_re = v_re.column(k).dot(&gc);
                 let col_im = v_im.column(k).dot(&gc);
-                cv[k] = C::new(col_re, col_im) * mult[k];
+                cv[k] = Complex64::new(col_re, col_im) * mult[k];
             }
             watched.push(CertifiedGuard {
                 id: *id,

@@ -1,33 +1,14 @@
-//! The certificate of one linear guard over a step: the guard as a scalar exponential sum ([`ExpSum`]) and the bounds that prove it has at most one root there.
+//! The certificate of one linear guard over a step: the guard as a scalar exponential sum
+//! ([`ExpSum`]) and the bounds that prove it has at most one root there.
 //!
-//! Over a step of a piecewise-linear system in modal form, a linear guard
-//! `g = c · x(t0 + s) + d + e (t0 + s)` is a scalar exponential sum in the offset `s`:
-//!
-//! `g(s) = Re Σ_i a_i exp(rho_i s) + b0 + b1 s`,
-//!
-//! with one term per (non-conjugate) eigenvalue of the mode and one per harmonic or
-//! exponential forcing term. Its derivatives at `s = 0` cost a few complex products, and
-//! `M_k = Σ |a_i| |rho_i|^k max(1, exp(Re rho_i H))` bounds `|g^(k)|` over `[0, H]`. Taylor's
-//! theorem with that bound gives the certificate ([`ExpSum::certify`]):
-//!
-//! - *level 0*: `sigma g(u) >= sigma g0 + sigma g1 u - M2 u^2 / 2 > 0` up to the first positive
-//!   root of the right side: no root of `g` there;
-//! - *level 1*: the same for `g'` with `M3`: `g` is strictly monotone there, so it has at most
-//!   one root, and the signs at the two ends of the step decide whether it crosses;
-//! - *level 1, past the extremum*: when `g` starts on the near side of zero (within rounding of
-//!   a root, as after every switch, or moving towards zero), `sigma g` with `sigma` the sign of
-//!   `g'` is bounded below by `sigma g0 + sigma g1 u - M2 u^2 / 2`, positive between the
-//!   parabola's two roots `ua < ub`; with `g` monotone on `[0, ua]`, `[0, ub]` holds at most
-//!   one root, and `ub` lies beyond `g`'s extremum (a sinusoid starting on a root: 2 rad of
-//!   phase instead of the monotone stretch's 1.4);
-//! - *level 2*: near a tangency (`g` and `g'` both small), `g''` keeps its sign over
-//!   `[0, |g''(0)| / M3)`, so `g'` has at most one root there; the step is cut at that turning
-//!   point (found by safeguarded Newton on `g'`) and each part is monotone.
-//!
-//! Each value at `s = 0` is taken `16 eps Σ |terms|` closer to zero than computed, to cover its
-//! rounding. The step the driver receives is therefore one in which every watched guard has
-//! at most one root: the end-point sign test is complete, and a pair of crossings, however
-//! close, is never stepped over (it is split by the turning point between them).
+//! Over a step of a mode in modal form a linear guard is `g(s) = Re Σ a_i exp(rho_i s) + b0 +
+//! b1 s`; Taylor bounds on `g` and its derivatives over the step certify, in levels, that it
+//! has no root, is monotone (at most one root: the end signs decide), or turns once (the
+//! step is cut at the turning point). Values at `s = 0` are taken `16 eps Σ |terms|` closer to
+//! zero than computed, to cover their rounding. The invariant the driver relies on: in a step
+//! it receives every watched guard has at most one root, so the end-point sign test is
+//! complete and two crossings, however close, are never stepped over. The derivation, level by
+//! level: `docs/exact-integrator.md`, *The certificate of a linear guard over a step*.
 
 use super::*;
 
@@ -41,14 +22,14 @@ pub(super) const BOUND_SLACK: f64 = 1.0 + 1e-12;
 /// One term `Re(a exp(rho s))`, with `w[k] = |rho|^k max(1, exp(Re rho H))` for the bounds.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct ExpTerm {
-    pub a: C,
-    pub rho: C,
+    pub a: Complex64,
+    pub rho: Complex64,
     pub w: [f64; 4],
 }
 
 impl ExpTerm {
     #[inline]
-    pub(super) fn new(a: C, rho: C, w: [f64; 4]) -> Self {
+    pub(super) fn new(a: Complex64, rho: Complex64, w: [f64; 4]) -> Self {
         ExpTerm { a, rho, w }
     }
 }
@@ -58,7 +39,7 @@ impl ExpTerm {
 /// and `|g'''|` over `[0, H]`.
 #[inline]
 pub(super) fn start_data(
-    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    terms: impl Iterator<Item = (Complex64, Complex64, [f64; 4])>,
     b0: f64,
     b1: f64,
 ) -> ([f64; 3], [f64; 3], f64, f64) {
@@ -73,7 +54,7 @@ pub(super) fn start_data(
 /// `s = 0`, their magnitude sums `m` and the bounds `m2`, `m3` (see [`start_data`]).
 #[inline]
 pub(super) fn add_terms(
-    terms: impl Iterator<Item = (C, C, [f64; 4])>,
+    terms: impl Iterator<Item = (Complex64, Complex64, [f64; 4])>,
     g: &mut [f64; 3],
     m: &mut [f64; 3],
     (m2, m3): (&mut f64, &mut f64),
@@ -97,7 +78,7 @@ pub(super) fn add_terms(
 /// `(a, rho)` of `g = b0 + b1 s + Re Σ a e^{rho s}`. At `s = 0` no exponential is evaluated.
 #[inline]
 pub(super) fn value_at(
-    terms: impl Iterator<Item = (C, C)>,
+    terms: impl Iterator<Item = (Complex64, Complex64)>,
     b0: f64,
     b1: f64,
     s: f64,
@@ -152,7 +133,7 @@ pub(super) fn concave_root(p0: f64, p1: f64, m: f64) -> f64 {
 }
 
 #[inline]
-pub(super) fn abs(z: C) -> f64 {
+pub(super) fn abs(z: Complex64) -> f64 {
     (z.re * z.re + z.im * z.im).sqrt()
 }
 
@@ -282,10 +263,10 @@ pub(super) fn certify_from(
 
 /// `exp(z)`, without the real exponential when `z` is purely imaginary.
 #[inline]
-pub(crate) fn cexp(z: C) -> C {
+pub(crate) fn cexp(z: Complex64) -> Complex64 {
     if z.re == 0.0 {
         let (s, c) = z.im.sin_cos();
-        C::new(c, s)
+        Complex64::new(c, s)
     } else {
         z.exp()
     }

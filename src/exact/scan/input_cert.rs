@@ -21,10 +21,10 @@ pub(crate) struct InputCert<const N: usize> {
     pub(crate) inputs: Vec<(
         std::sync::Arc<crate::model::Profile>,
         u32,
-        nalgebra::SVector<C, N>,
+        nalgebra::SVector<Complex64, N>,
     )>,
     /// The forcing's polynomial terms `b t^p` (p <= 3): `p` and `V^-1 b`.
-    pub(crate) poly: Vec<(u32, nalgebra::SVector<C, N>)>,
+    pub(crate) poly: Vec<(u32, nalgebra::SVector<Complex64, N>)>,
     /// `|cv_k|` of each watched guard (aligned with `fm.guards`; zero for the partner of a
     /// conjugate pair).
     pub(crate) cv_abs: Vec<[f64; N]>,
@@ -33,13 +33,13 @@ pub(crate) struct InputCert<const N: usize> {
 impl<const N: usize> InputCert<N> {
     /// The modal coordinates `gamma_j = V^-1 G_j` of the piecewise-polynomial forcing's
     /// Taylor coefficients about `t` (valid up to the next knot).
-    pub(super) fn modal_input(&self, t: f64) -> [nalgebra::SVector<C, N>; 4] {
-        let mut gam = [nalgebra::SVector::<C, N>::zeros(); 4];
+    pub(super) fn modal_input(&self, t: f64) -> [nalgebra::SVector<Complex64, N>; 4] {
+        let mut gam = [nalgebra::SVector::<Complex64, N>::zeros(); 4];
         for (signal, order, vb) in &self.inputs {
             let c = crate::model::profile::differentiate(&signal.taylor(t), *order);
             for (gj, &cj) in gam.iter_mut().zip(&c) {
                 if cj != 0.0 {
-                    *gj += vb * C::new(cj, 0.0);
+                    *gj += vb * Complex64::new(cj, 0.0);
                 }
             }
         }
@@ -47,7 +47,7 @@ impl<const N: usize> InputCert<N> {
             // t^p = (t0 + s)^p = sum_j binom(p, j) t0^(p-j) s^j
             let mut binom = 1.0;
             for (j, gj) in gam.iter_mut().enumerate().take(p as usize + 1) {
-                *gj += vb * C::new(binom * t.powi(p as i32 - j as i32), 0.0);
+                *gj += vb * Complex64::new(binom * t.powi(p as i32 - j as i32), 0.0);
                 binom = binom * (p as usize - j) as f64 / (j + 1) as f64;
             }
         }
@@ -91,7 +91,7 @@ impl<const N: usize> InputCert<N> {
     pub(super) fn coordinates(
         &self,
         p: &CertifiedPoint<N>,
-        gam: &[nalgebra::SVector<C, N>; 4],
+        gam: &[nalgebra::SVector<Complex64, N>; 4],
         h: f64,
     ) -> [Coordinate; N] {
         let fm = &self.fm;
@@ -166,7 +166,7 @@ impl<const N: usize> InputCert<N> {
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Coordinate {
     /// The value and first two derivatives.
-    w: [C; 3],
+    w: [Complex64; 3],
     /// Their rounding scales.
     round: [f64; 3],
     /// Bounds on the second and third derivatives over the step.

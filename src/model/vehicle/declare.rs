@@ -1,6 +1,6 @@
 //! The vehicle as a piecewise-linear description: each mode's matrix, forcing and guards
 //! ([`Declare`]), and its named states and outputs (element forces, travels, body points;
-//! [`Described`](crate::model::Described)).
+//! [`Labelled`](crate::model::Labelled)).
 
 use super::*;
 
@@ -152,7 +152,7 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
     }
 }
 
-impl<const N: usize> crate::model::Described<N> for Declared<Vehicle<N>, N> {
+impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
     fn state_names(&self) -> Vec<String> {
         self.description().state_names.clone()
     }

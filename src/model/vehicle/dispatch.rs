@@ -27,7 +27,7 @@ pub trait OnVehicle {
 /// dimension; an error of the assembly (naming the field) or of the job.
 ///
 /// ```
-/// use jounce::model::Described;
+/// use jounce::model::Labelled;
 /// use jounce::model::declared::Declared;
 /// use jounce::model::vehicle::{presets, with_vehicle, HarmonicRoad, OnVehicle, Vehicle};
 ///

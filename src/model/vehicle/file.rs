@@ -1,36 +1,19 @@
-//! Model files: a [`VehicleSpec`] as TOML, or JSON by a `.json` extension.
+//! Model files: a [`VehicleSpec`] as TOML, or JSON by a `.json` extension; loading
+//! ([`load_model`], size-capped), parsing ([`parse_model`]), checking ([`check`]: the model is
+//! assembled once), the line of a field in a TOML text ([`locate`]) and writing ([`to_toml`]).
 //!
 //! ```toml
 //! name = "my-quarter-car"
-//! gravity = 9.81            # m/s^2
-//!
-//! [[bodies]]
-//! name = "body"
-//! mass = 400.0              # kg
-//!
-//! [[bodies]]
-//! name = "wheel"
-//! mass = 45.0
-//!
-//! [[tracks]]
-//! name = "road"
-//!
-//! [[elements]]
-//! name = "spring"
-//! type = "spring"
-//! top = "body"
-//! bottom = "wheel"
-//! stiffness = 22000.0       # N/m
-//!
-//! [[elements]]
-//! name = "tyre"
-//! type = "tyre"
-//! top = "wheel"
-//! road = "road"
-//! stiffness = 190000.0
+//! bodies = [{ name = "body", mass = 400.0 }, { name = "wheel", mass = 45.0 }]
+//! tracks = [{ name = "road" }]
+//! elements = [
+//!     { name = "spring", type = "spring", top = "body", bottom = "wheel", stiffness = 22000.0 },
+//!     { name = "tyre", type = "tyre", top = "wheel", road = "road", stiffness = 190000.0 },
+//! ]
 //! ```
 //!
-//! Errors name the field (`elements[1].stiffness`) and, in TOML, the line.
+//! Every element and field, with units and defaults: `docs/model-file.md`. Errors name the
+//! field (`elements[1].stiffness`) and, in TOML, the line.
 
 use std::path::Path;
 

@@ -5,41 +5,12 @@
 //! by [`mod@file`]) is assembled by [`Vehicle::new`] into a [`Declare`] description; wrapped in
 //! [`Declared`] (see [`Vehicle::system`]) it runs under every integrator.
 //!
-//! **Coordinates.** The state is the generalised displacements from static equilibrium
-//! (heave `z` of each body, and its pitch and roll where it has those inertias), then their
-//! rates. A point `[x, y]` of a body moves by `z + x pitch + y roll`. Gravity is accounted for
-//! exactly: the static loads are those of the linear elastic system under gravity (all
-//! elements in their nominal regime: springs, tyres in contact, stops free, dampers at zero
-//! velocity), and a regime that drops or adds force (a tyre off the road, a stop engaged)
-//! changes the constant forcing by the difference, so that the nominal regime's constant
-//! forcing is exactly zero.
-//!
-//! **Elements and their regimes.** Each element's force (positive in tension; a damper's
-//! positive in extension) is affine in its deflection `d` (extension, from static) and
-//! deflection rate `v` within a regime:
-//!
-//! | element | regimes | force | guards |
-//! |---|---|---|---|
-//! | spring | one | `F0 + k d` | – |
-//! | damper (linear) | one | `c v` | – |
-//! | damper (slopes `c_0..c_{n-1}`, breakpoints `v_1 < .. < v_{n-1}`) | `n` | `c_r v + f_r`, continuous, `F(0) = 0` | `v - v_i` |
-//! | bump stop (clearance `s`) | free, engaged (`d < -s`) | `0`, `k (d + s) + c v` | `d + s` |
-//! | rebound stop (clearance `s`) | free, engaged (`d > s`) | `0`, `k (d - s) + c v` | `d - s` |
-//! | tyre (static compression `s0`) | contact, airborne (`s0 - d < 0`) | `-k (s0 - d) + c v`, `0` | `s0 - d` |
-//! | anti-roll bar | one | `F0 + k (d_left - d_right)` | – |
-//!
-//! A tyre's deflection includes its road track, so its guard has a time term: the road
-//! height. Lift-off is geometric: the tyre leaves the road when its compression reaches zero;
-//! with tyre damping the contact force can turn slightly tensile just before that. Likewise a
-//! stop with damping can pull briefly as it disengages (its force is `k (d + s) + c v` until
-//! `d + s` changes sign). The vehicle's mode is the tuple of its elements' regimes; each element's guards
-//! change only its own regime, so crossings of different elements compose, and simultaneous
-//! crossings apply every element's transition. A mode's matrices are built on its first use.
-//!
-//! A regime is entered when its guard crosses zero in its direction (the breakpoints of a
-//! damper are half-open: regime `r` holds `v_r <= v < v_{r+1}`); a run that starts on a
-//! breakpoint takes the regime its first non-vanishing time derivative points to (see
-//! [`declared`](crate::model::declared)).
+//! The state is the displacements from static equilibrium under gravity (each body's heave
+//! `z`, and its pitch and roll where it has those inertias), then their rates. Each element's
+//! force is affine in its deflection and rate within a regime; the vehicle's mode is the tuple
+//! of its elements' regimes, each element's guards change only its own regime, and a mode's
+//! matrices are built on first use. Coordinates, the force law and guards of every element
+//! kind, and the conventions at a breakpoint: `docs/vehicle-model.md`.
 
 mod assemble;
 mod declare;

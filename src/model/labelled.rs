@@ -5,7 +5,7 @@ use super::{HybridSystem, State};
 
 /// What a model tells the generic writers ([`SystemCsv`](crate::io::SystemCsv)) about itself: names and units of
 /// its states and outputs, the outputs' values, and names for modes and events.
-pub trait Described<const N: usize>: HybridSystem<N> {
+pub trait Labelled<const N: usize>: HybridSystem<N> {
     /// Names of the state components (column names).
     fn state_names(&self) -> Vec<String>;
     /// Units of the state components.

@@ -1,0 +1,165 @@
+//! The ride report's metrics from what the observer recorded: the point's accelerations
+//! (unweighted and weighted r.m.s., VDV, peaks, crest factor), suspension travel, dynamic
+//! tyre loads, the fractions of time on the stops and in the air, the road's r.m.s.
+
+use super::observer::RideObserver;
+use super::*;
+
+/// The metrics of a ride of `v` (weighted at `point`) that ended at `t_final`.
+pub(super) fn metrics<const N: usize, const M: usize>(
+    v: &Vehicle<N>,
+    obs: &RideObserver<'_, '_, '_, N, M>,
+    point: &str,
+    opts: &RideOptions,
+    t_final: f64,
+) -> Vec<Metric> {
+    let kinds: Vec<ElementKind> = (0..v.element_names().len())
+        .map(|e| v.element_kind(e))
+        .collect();
+    let static_f = v.static_forces();
+    let dt = opts.dt;
+    let dur = t_final - opts.settle;
+    let wk = opts.weighting.name();
+    let mut metrics = vec![
+        metric(
+            "duration",
+            dur,
+            "s",
+            "time the metrics cover: the run after the settling time",
+        ),
+        metric(
+            "settle",
+            opts.settle,
+            "s",
+            "time at the start of the run (any lead-in included) left out of every metric and spectrum",
+        ),
+        metric(
+            &format!("{point}.acc.rms"),
+            obs.acc.rms(dt),
+            "m/s^2",
+            "r.m.s. vertical acceleration of the point, unweighted",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.rms"),
+            obs.accw.rms(dt),
+            "m/s^2",
+            "r.m.s. frequency-weighted vertical acceleration (ISO 2631-1)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.vdv"),
+            obs.accw.integrals(dt).1.max(0.0).powf(0.25),
+            "m/s^1.75",
+            "vibration dose value of the weighted acceleration, (integral a_w^4 dt)^(1/4)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.peak"),
+            obs.accw.cpeak,
+            "m/s^2",
+            "largest absolute weighted acceleration of the continuous solution (turning points located between the grid rows)",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.peak_grid"),
+            obs.accw.peak,
+            "m/s^2",
+            "largest absolute weighted acceleration on the output grid",
+        ),
+        metric(
+            &format!("{point}.acc.{wk}.crest"),
+            obs.accw.cpeak / obs.accw.rms(dt),
+            "-",
+            "crest factor: continuous peak over r.m.s. of the weighted acceleration",
+        ),
+    ];
+    for (e, name) in v.element_names().iter().enumerate() {
+        let time = &obs.regime_time[e];
+        let frac = |r: usize| time.get(r).copied().unwrap_or(0.0) / dur;
+        match kinds[e] {
+            ElementKind::Spring if v.between_bodies(e) => {
+                metrics.push(metric(
+                    &format!("{name}.travel.rms"),
+                    obs.travel[e].rms(dt),
+                    "m",
+                    "r.m.s. suspension travel (deflection from static)",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.travel.peak"),
+                    obs.travel[e].cpeak,
+                    "m",
+                    "largest absolute suspension travel of the continuous solution",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.travel.peak_grid"),
+                    obs.travel[e].peak,
+                    "m",
+                    "largest absolute suspension travel on the output grid",
+                ));
+            }
+            ElementKind::BumpStop | ElementKind::ReboundStop => {
+                metrics.push(metric(
+                    &format!("{name}.engaged_fraction"),
+                    frac(1),
+                    "-",
+                    "fraction of the time the stop is engaged (from the events)",
+                ));
+            }
+            ElementKind::Tyre => {
+                let s = static_f[e].abs();
+                let rms = obs.load[e].rms(dt);
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.rms"),
+                    rms,
+                    "N",
+                    "r.m.s. dynamic tyre load (contact force minus static load)",
+                ));
+                // A tyre without static load (a model without gravity) has no ratio.
+                if s > 0.0 {
+                    metrics.push(metric(
+                        &format!("{name}.dynamic_load.ratio"),
+                        rms / s,
+                        "-",
+                        "r.m.s. dynamic tyre load over the static load",
+                    ));
+                }
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.peak"),
+                    obs.load[e].cpeak,
+                    "N",
+                    "largest absolute dynamic tyre load of the continuous solution",
+                ));
+                metrics.push(metric(
+                    &format!("{name}.dynamic_load.peak_grid"),
+                    obs.load[e].peak,
+                    "N",
+                    "largest absolute dynamic tyre load on the output grid",
+                ));
+                if v.regime_names(e).len() > 1 {
+                    metrics.push(metric(
+                        &format!("{name}.airborne_fraction"),
+                        frac(1),
+                        "-",
+                        "fraction of the time the tyre is off the road (from the events)",
+                    ));
+                }
+            }
+            _ => {}
+        }
+    }
+    for (t, track) in v.spec().tracks.iter().enumerate() {
+        metrics.push(metric(
+            &format!("road.{}.rms", track.name),
+            obs.road[t].rms(dt),
+            "m",
+            "r.m.s. road height under the track",
+        ));
+    }
+    metrics
+}
+
+fn metric(name: &str, value: f64, unit: &'static str, description: &str) -> Metric {
+    Metric {
+        name: name.into(),
+        value,
+        unit,
+        description: description.into(),
+    }
+}

@@ -1,0 +1,330 @@
+//! What a ride records as it runs: running sums and peaks of every signal on the output
+//! grid, the continuous peaks between grid rows, the time in each regime from the events, the
+//! spectra and the history rows.
+
+use super::*;
+
+/// Running sums of a signal on a uniform grid (trapezoidal weights).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Accum {
+    sum2: f64,
+    sum4: f64,
+    /// Largest absolute value on the grid.
+    pub(super) peak: f64,
+    /// Largest absolute value of the continuous signal (step ends, turning points).
+    pub(super) cpeak: f64,
+    pub(super) first: Option<f64>,
+    pub(super) last: f64,
+    pub(super) n: usize,
+}
+
+impl Accum {
+    pub(super) fn push(&mut self, v: f64) {
+        if self.first.is_none() {
+            self.first = Some(v);
+        }
+        self.sum2 += v * v;
+        self.sum4 += v.powi(4);
+        self.peak = self.peak.max(v.abs());
+        self.cpeak = self.cpeak.max(v.abs());
+        self.last = v;
+        self.n += 1;
+    }
+    /// Trapezoidal `integral v^2 dt` and `integral v^4 dt`.
+    pub(super) fn integrals(&self, dt: f64) -> (f64, f64) {
+        let f = self.first.unwrap_or(0.0);
+        let l = self.last;
+        (
+            (self.sum2 - 0.5 * (f * f + l * l)) * dt,
+            (self.sum4 - 0.5 * (f.powi(4) + l.powi(4))) * dt,
+        )
+    }
+    /// `sqrt(integral v^2 dt / T)` over the grid's span `T = (n - 1) dt`.
+    pub(super) fn rms(&self, dt: f64) -> f64 {
+        if self.n < 2 {
+            return 0.0;
+        }
+        (self.integrals(dt).0 / ((self.n - 1) as f64 * dt))
+            .max(0.0)
+            .sqrt()
+    }
+}
+
+pub(super) struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
+    pub(super) w: &'b Weighted<'a, Declared<Vehicle<N>, N>, N, M>,
+    pub(super) dt: f64,
+    pub(super) next_k: u64,
+    pub(super) acc: Accum,
+    pub(super) accw: Accum,
+    pub(super) travel: Vec<Accum>,
+    pub(super) load: Vec<Accum>,
+    pub(super) road: Vec<Accum>,
+    pub(super) regime_time: Vec<Vec<f64>>,
+    pub(super) last_t: f64,
+    pub(super) last_mode: Option<VehicleMode>,
+    pub(super) static_f: Vec<f64>,
+    pub(super) welch: Welch,
+    pub(super) planner: FftPlanner<f64>,
+    pub(super) history: Option<&'c mut HistorySink<'c>>,
+    pub(super) row_buf: Vec<f64>,
+    pub(super) events: usize,
+    /// Grid rows before this time go to the history only \[s\].
+    pub(super) settle: f64,
+    /// Scratch of [`Observer::span`], kept between steps.
+    pub(super) span_buf: [Vec<f64>; 4],
+}
+
+impl<'a, 'b, 'c, const N: usize, const M: usize> RideObserver<'a, 'b, 'c, N, M> {
+    /// An observer of a ride of `w` (the weighted `v`) sampled as `opts` asks, passing rows to `history`.
+    pub(super) fn new(
+        w: &'b Weighted<'a, Declared<Vehicle<N>, N>, N, M>,
+        v: &Vehicle<N>,
+        opts: &RideOptions,
+        history: Option<&'c mut HistorySink<'c>>,
+    ) -> Result<Self> {
+        let kinds: Vec<ElementKind> = (0..v.element_names().len())
+            .map(|e| v.element_kind(e))
+            .collect();
+        let static_f = v.static_forces();
+        Ok(RideObserver {
+            w,
+            dt: opts.dt,
+            next_k: 0,
+            acc: Accum::default(),
+            accw: Accum::default(),
+            travel: vec![Accum::default(); kinds.len()],
+            load: vec![Accum::default(); kinds.len()],
+            road: vec![Accum::default(); v.spec().tracks.len()],
+            regime_time: (0..kinds.len())
+                .map(|e| vec![0.0; v.regime_names(e).len()])
+                .collect(),
+            last_t: 0.0,
+            last_mode: None,
+            static_f: static_f.clone(),
+            welch: Welch::new(2, opts.segment, opts.dt)?,
+            planner: FftPlanner::new(),
+            history,
+            row_buf: Vec::new(),
+            events: 0,
+            settle: opts.settle,
+            span_buf: Default::default(),
+        })
+    }
+}
+
+impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
+    pub(super) fn add_regime_time(&mut self, mode: VehicleMode, t: f64) {
+        let v = self.w.inner().description();
+        let from = self.last_t.max(self.settle);
+        if t > from {
+            for (e, r) in v.regimes(mode).into_iter().enumerate() {
+                self.regime_time[e][r] += t - from;
+            }
+        }
+        self.last_t = t;
+    }
+}
+
+impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
+    /// The signals whose continuous peaks are kept, at `(t, x)` in `mode`: the weighted
+    /// acceleration, then each element's travel and dynamic load (see [`Accum::cpeak`]).
+    fn peak_signals(&self, mode: VehicleMode, t: f64, x: &State<M>, out: &mut Vec<f64>) {
+        let v = self.w.inner().description();
+        let xh = head::<N, M>(x);
+        out.clear();
+        out.push(self.w.weighted(x));
+        out.extend(v.deflections(t, &xh).iter().map(|(d, _)| *d));
+        let forces = v.forces(mode, t, &xh);
+        out.extend(forces.iter().zip(&self.static_f).map(|(f, s)| f - s));
+    }
+
+    /// The continuous peak of signal `i` so far.
+    fn cpeak(&self, i: usize) -> f64 {
+        let e = self.travel.len();
+        match i {
+            0 => self.accw.cpeak,
+            i if i <= e => self.travel[i - 1].cpeak,
+            i => self.load[i - 1 - e].cpeak,
+        }
+    }
+
+    /// The accumulator of peak signal `i` (the order of [`Self::peak_signals`]).
+    fn peak_accum(&mut self, i: usize) -> &mut Accum {
+        let e = self.travel.len();
+        match i {
+            0 => &mut self.accw,
+            i if i <= e => &mut self.travel[i - 1],
+            i => &mut self.load[i - 1 - e],
+        }
+    }
+}
+
+/// Iterations of the turning-point search (each halves the bracket or better).
+const TURNING_ITERATIONS: usize = 80;
+
+/// The largest `|f|` over `[a, b]` of a signal that is smooth there, given `f` and its
+/// one-sided difference quotients at the two ends: the ends, and the turning point between
+/// them when the slope changes sign, located by the Illinois method on the centred difference
+/// quotient (a root of `f'` located on the step's continuous solution: its error in time
+/// changes the value only to second order).
+fn turning_peak(
+    f: &impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+    fa: f64,
+    fb: f64,
+    da: f64,
+    db: f64,
+) -> f64 {
+    let ends = fa.abs().max(fb.abs());
+    let opposite = |p: f64, q: f64| p * q < 0.0;
+    if !opposite(da, db) {
+        return ends;
+    }
+    let delta = 1e-7 * (b - a);
+    let slope = |t: f64| (f(t + delta) - f(t - delta)) / (2.0 * delta);
+    let (mut lo, mut hi) = (a + delta, b - delta);
+    if hi <= lo || hi.is_nan() || lo.is_nan() {
+        return ends;
+    }
+    let (mut slo, mut shi) = (slope(lo), slope(hi));
+    if !opposite(slo, shi) {
+        return ends;
+    }
+    let mut side = 0i8;
+    let mut best = ends;
+    for _ in 0..TURNING_ITERATIONS {
+        let mut t = (lo * shi - hi * slo) / (shi - slo);
+        if !(t > lo && t < hi) {
+            t = 0.5 * (lo + hi);
+        }
+        let st = slope(t);
+        best = best.max(f(t).abs());
+        if st == 0.0 || hi - lo <= 1e-12 * (b - a) {
+            break;
+        }
+        if (st < 0.0) == (slo < 0.0) {
+            (lo, slo) = (t, st);
+            if side == -1 {
+                shi *= 0.5;
+            }
+            side = -1;
+        } else {
+            (hi, shi) = (t, st);
+            if side == 1 {
+                slo *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    best
+}
+
+impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'_, '_, '_, N, M> {
+    fn span<D: crate::integrators::DenseOutput<M> + ?Sized>(
+        &mut self,
+        dense: &D,
+        t_a: f64,
+        t_b: f64,
+        mode: VehicleMode,
+    ) -> Result<()> {
+        // Continuous peaks: the signals at the piece's ends and, where a signal's slope
+        // changes sign inside the piece and the turning point could top the peak so far, at
+        // the turning point. The metrics cover the run after the settling time.
+        let a = t_a.max(self.settle);
+        if t_b < a {
+            return Ok(());
+        }
+        let t0 = dense.t_start();
+        // (buffers kept between steps: this runs once per step)
+        let [mut fa, mut fb, mut ga, mut gb] = std::mem::take(&mut self.span_buf);
+        let at = |t: f64, out: &mut Vec<f64>| {
+            self.peak_signals(mode, t, &dense.eval(t - t0), out);
+        };
+        at(a, &mut fa);
+        at(t_b, &mut fb);
+        let w = t_b - a;
+        let delta = 1e-6 * w;
+        let mut turning = Vec::new();
+        if delta > 4.0 * f64::EPSILON * t_b.abs() {
+            at(a + delta, &mut ga);
+            at(t_b - delta, &mut gb);
+            for i in 0..fa.len() {
+                let da = (ga[i] - fa[i]) / delta;
+                let db = (fb[i] - gb[i]) / delta;
+                // the excursion past the ends of a slope that changes sign once, with a
+                // factor 2 of margin
+                let bound = fa[i].abs().max(fb[i].abs()) + w * da.abs().max(db.abs());
+                if da * db < 0.0 && bound > self.cpeak(i) {
+                    turning.push((i, da, db));
+                }
+            }
+        }
+        // the ends' peaks, kept in `ga` (its difference quotients are used up)
+        ga.clear();
+        ga.extend(fa.iter().zip(&fb).map(|(x, y)| x.abs().max(y.abs())));
+
+        for (i, da, db) in turning {
+            let f = |t: f64| {
+                let mut out = Vec::new();
+                at(t, &mut out);
+                out[i]
+            };
+            ga[i] = ga[i].max(turning_peak(&f, a, t_b, fa[i], fb[i], da, db));
+        }
+        for (i, &p) in ga.iter().enumerate() {
+            let acc = self.peak_accum(i);
+            acc.cpeak = acc.cpeak.max(p);
+        }
+        self.span_buf = [fa, fb, ga, gb];
+        Ok(())
+    }
+
+    fn sample(&mut self, t: f64, x: &State<M>, mode: VehicleMode) -> Result<()> {
+        if self.last_mode.is_none() {
+            self.last_mode = Some(mode);
+        }
+        // Grid rows only (an event instant on the grid comes twice: keep the first).
+        // Rows in time order: the grid row k is the first at or after k dt; event rows in
+        // between come earlier and are skipped.
+        if t < self.next_k as f64 * self.dt - 1e-9 * self.dt {
+            return Ok(());
+        }
+        self.next_k += 1;
+        let v = self.w.inner().description();
+        let xh = head::<N, M>(x);
+        let a = self.w.output(mode, t, x);
+        let aw = self.w.weighted(x);
+        let forces = v.forces(mode, t, &xh);
+        let heights: Vec<f64> = (0..self.road.len()).map(|i| v.track(i, t).0).collect();
+        let deflections = v.deflections(t, &xh);
+        if t >= self.settle - 1e-9 * self.dt {
+            self.acc.push(a);
+            self.accw.push(aw);
+            for (e, (d, _)) in deflections.iter().enumerate() {
+                self.travel[e].push(*d);
+                self.load[e].push(forces[e] - self.static_f[e]);
+            }
+            for (acc, &z) in self.road.iter_mut().zip(&heights) {
+                acc.push(z);
+            }
+            self.welch.push(&[a, aw], &mut self.planner);
+        }
+        if let Some(h) = self.history.as_mut() {
+            self.row_buf.clear();
+            self.row_buf.extend([t, a, aw]);
+            self.row_buf.extend(&forces);
+            self.row_buf.extend(&heights);
+            self.row_buf.extend(deflections.iter().map(|d| d.0));
+            self.row_buf.extend(deflections.iter().map(|d| d.1));
+            h(&self.row_buf)?;
+        }
+        Ok(())
+    }
+    fn event(&mut self, event: &crate::Event<VehicleMode, M>) -> Result<()> {
+        self.add_regime_time(event.mode_before, event.t);
+        self.last_mode = Some(event.mode_after);
+        self.events += 1;
+        Ok(())
+    }
+}

@@ -1,0 +1,263 @@
+use super::*;
+
+fn prepare(a: SMatrix<f64, 2, 2>, forcing: Forcing<2>) -> Result<ModeSolution<2>> {
+    ModeSolution::new(a, forcing, FormulationChoice::Auto, |w| 1.0 / w, "m")
+}
+
+/// The certificate of a mode with a piecewise-polynomial forcing: a damped oscillator
+/// driven through its spring and damper by a cubic-spline road `r` (and a constant load),
+/// watched by `x - r(t) - c` (the road in the guard too) and by `v`. From random states at
+/// random times, near tangencies included, every certified stretch holds at most one sign
+/// change of each guard by an independent dense count on the closed form; nearly every
+/// start is certified, over stretches that are not negligible.
+#[test]
+fn input_certificates_hold_at_most_one_root() {
+    use crate::model::Profile;
+    let (w, zeta) = (40.0, 0.1);
+    let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -w * w, -2.0 * zeta * w);
+    let mut seed = 0x9e37_79b9_u64;
+    let mut rnd = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64) / ((1u64 << 53) as f64)
+    };
+    let knots: Vec<f64> = (0..=60).map(|i| i as f64 * 0.05).collect();
+    let heights: Vec<f64> = knots.iter().map(|_| 0.2 * (rnd() - 0.5)).collect();
+    let road = Arc::new(Profile::cubic(&knots, &heights).unwrap());
+    let forcing = Forcing::<2>::none()
+        .with_input(road.clone(), 0, State::<2>::new(0.0, w * w))
+        .with_input(road.clone(), 1, State::<2>::new(0.0, 2.0 * zeta * w))
+        .with(crate::model::ExpPolyTerm::constant(State::<2>::new(
+            0.0, -9.81,
+        )));
+    let ms = prepare(a, forcing).unwrap();
+    let mut ga = LinearGuard::affine(State::<2>::new(1.0, 0.0), 0.004);
+    ga.time = Forcing::none().with_input(road.clone(), 0, State::<1>::new(-1.0));
+    let guards = vec![(0, ga.clone()), (1, LinearGuard::component(1))];
+    let cert = ms.input_cert(&guards).expect("modal with input");
+    let guard_at = |id: usize, t: f64, x: &State<2>| {
+        if id == 0 { ga.eval(t, x) } else { x[1] }
+    };
+    let rate = |t0: f64, x0: State<2>, id: usize, s: f64| {
+        let t = t0 + s;
+        let x = ms.eval(t0, &x0, s);
+        let dx = ms.derivative(t, &x);
+        let ddx = a * dx + ms.forcing().derivative_value(t);
+        if id == 0 {
+            (
+                dx[0] - road.derivative(1, t),
+                ddx[0] - road.derivative(2, t),
+            )
+        } else {
+            (dx[1], ddx[1])
+        }
+    };
+    let (mut certified, mut total_len) = (0, 0.0);
+    let trials = 300;
+    for trial in 0..trials {
+        let t0 = 0.1 + 2.7 * rnd();
+        // Up to the next knot (a third of a period at most; longer than the nominal
+        // step, so that the bounds on the higher derivatives matter).
+        let h = road.next_knot(t0).unwrap() - t0;
+        // Random states, a third of them put on a tangency of one guard (value and rate
+        // near zero) at t0.
+        let mut x0 = State::<2>::new(0.001 * (rnd() - 0.5), 0.03 * (rnd() - 0.5));
+        if trial % 3 == 0 {
+            x0[0] = road.value(t0) - 0.004 + 1e-7 * (rnd() - 0.5);
+            x0[1] = road.derivative(1, t0) + 1e-5 * (rnd() - 0.5);
+        } else if trial % 3 == 1 {
+            x0[1] = 1e-6 * (rnd() - 0.5);
+        }
+        let (len, ok) = cert.certified_length(t0, &x0, h, |id, s| rate(t0, x0, id, s));
+        if !ok {
+            continue;
+        }
+        certified += 1;
+        total_len += len / h;
+        for id in 0..2 {
+            let n = 4000;
+            let mut prev = guard_at(id, t0, &x0);
+            let mut changes = 0;
+            for i in 1..=n {
+                let s = len * i as f64 / n as f64;
+                let v = guard_at(id, t0 + s, &ms.eval(t0, &x0, s));
+                if v != 0.0 && prev != 0.0 && v.signum() != prev.signum() {
+                    changes += 1;
+                }
+                if v != 0.0 {
+                    prev = v;
+                }
+            }
+            assert!(
+                changes <= 1,
+                "trial {trial}, guard {id}: {changes} roots in {len}"
+            );
+        }
+    }
+    assert!(
+        certified >= trials * 9 / 10,
+        "{certified} of {trials} certified"
+    );
+    assert!(
+        total_len / certified as f64 > 0.05,
+        "{}",
+        total_len / certified as f64
+    );
+}
+
+/// The eigendecomposition cache: a mode prepared with it evaluates bit for bit as one
+/// prepared without; a failed matrix (non-finite) is an error with or without it and is
+/// not kept; more distinct matrices than the capacity leave it at the capacity.
+#[test]
+fn the_eigen_cache_is_bounded_and_changes_no_bit() {
+    let cache = EigenCache::new();
+    let forcing = Forcing::<2>::default();
+    let m = |k: usize| SMatrix::<f64, 2, 2>::new(0.0, 1.0, -(1.0 + k as f64), -0.3);
+    for k in 0..EigenCache::CAPACITY + 10 {
+        let scan = |w: f64| 1.0 / w;
+        let a = ModeSolution::with_cache(
+            m(k),
+            forcing.clone(),
+            FormulationChoice::Auto,
+            scan,
+            "m",
+            Some(&cache),
+        )
+        .unwrap();
+        let b = prepare(m(k), forcing.clone()).unwrap();
+        let x0 = State::<2>::new(0.3, -0.7);
+        for s in [0.0, 0.37, 1.9] {
+            assert_eq!(
+                a.eval(0.0, &x0, s),
+                b.eval(0.0, &x0, s),
+                "matrix {k}, s = {s}"
+            );
+        }
+    }
+    assert_eq!(cache.len(), EigenCache::CAPACITY);
+    // Held matrices are found again (the same bits), not added twice.
+    let again = ModeSolution::with_cache(
+        m(3),
+        forcing.clone(),
+        FormulationChoice::Auto,
+        |w| 1.0 / w,
+        "m",
+        Some(&cache),
+    )
+    .unwrap();
+    assert_eq!(
+        again.eval(0.0, &State::<2>::new(1.0, 0.0), 0.5),
+        prepare(m(3), forcing.clone())
+            .unwrap()
+            .eval(0.0, &State::<2>::new(1.0, 0.0), 0.5)
+    );
+    assert_eq!(cache.len(), EigenCache::CAPACITY);
+    let small = EigenCache::new();
+    let bad = SMatrix::<f64, 2, 2>::new(f64::NAN, 1.0, 0.0, 0.0);
+    assert!(
+        ModeSolution::with_cache(
+            bad,
+            forcing,
+            FormulationChoice::Auto,
+            |w| 1.0 / w,
+            "m",
+            Some(&small)
+        )
+        .is_err()
+    );
+    assert!(small.is_empty());
+}
+
+/// Two masses joined by a spring and a damper in free fall (a wheel in the air under its
+/// body): a defective double eigenvalue 0 with gravity resonant with it, so the augmented
+/// form. Evaluations inside steps from the per-step grid (Taylor series from the grid
+/// point below) against an independent closed form: the centre of mass falls on a
+/// parabola and the stroke is a damped oscillator.
+#[test]
+fn augmented_evaluations_inside_a_step_match_the_free_fall_closed_form() {
+    let (m1, m2, k, c, g) = (400.0, 40.0, 2.0e4, 1.5e3, 9.81);
+    #[rustfmt::skip]
+    let a = SMatrix::<f64, 4, 4>::new(
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -k / m1, k / m1, -c / m1, c / m1,
+        k / m2, -k / m2, c / m2, -c / m2,
+    );
+    let forcing = Forcing::none().with(crate::model::ExpPolyTerm::constant(State::<4>::new(
+        0.0, 0.0, -g, -g,
+    )));
+    let ms = ModeSolution::new(
+        a,
+        forcing,
+        FormulationChoice::Auto,
+        |w| 0.1 * std::f64::consts::PI / w,
+        "air",
+    )
+    .expect("prepared");
+    assert_eq!(ms.formulation, Formulation::Augmented);
+    let (mt, mu) = (m1 + m2, m1 * m2 / (m1 + m2));
+    let (w0, zeta) = ((k / mu).sqrt(), c / (2.0 * (k * mu).sqrt()));
+    let wd = w0 * (1.0 - zeta * zeta).sqrt();
+    let x0 = State::<4>::new(0.31, 0.02, -0.7, 1.9);
+    let closed = |t: f64| {
+        let (zc0, vc0) = (
+            (m1 * x0[0] + m2 * x0[1]) / mt,
+            (m1 * x0[2] + m2 * x0[3]) / mt,
+        );
+        let (d0, dd0) = (x0[0] - x0[1], x0[2] - x0[3]);
+        let zc = zc0 + vc0 * t - 0.5 * g * t * t;
+        let d = (-zeta * w0 * t).exp()
+            * (d0 * (wd * t).cos() + (dd0 + zeta * w0 * d0) / wd * (wd * t).sin());
+        [zc + m2 / mt * d, zc - m1 / mt * d]
+    };
+    let mut worst: f64 = 0.0;
+    for (t0, h) in [
+        (0.0, ms.h_nominal),
+        (0.0, 0.37 * ms.h_nominal),
+        (0.0, 3.0 * ms.h_nominal),
+    ] {
+        // (The step starts at t0 = 0 so that the closed form's time is the offset.)
+        let cache = ms.step_cache(t0, &x0, h).expect("a grid");
+        for i in 0..=97 {
+            let s = h * i as f64 / 97.0;
+            let x = ms.eval_cached(&cache, t0, s);
+            let [z1, z2] = closed(s);
+            worst = worst.max((x[0] - z1).abs().max((x[1] - z2).abs()));
+            // Against the fresh matrix exponential.
+            let e = ms.eval(t0, &x0, s);
+            assert!(
+                (x - e).amax() <= 1e-14 * (1.0 + e.amax()),
+                "{s}: {x} vs {e}"
+            );
+        }
+    }
+    println!("augmented grid against the free-fall closed form: {worst:e} m");
+    assert!(
+        worst <= 1e-14,
+        "worst deviation from the closed form {worst:e} m"
+    );
+    // A step too long for the grid falls back to the matrix exponential.
+    assert!(ms.step_cache(0.0, &x0, 1e9 * ms.h_nominal).is_none());
+}
+
+/// Non-finite input is refused up front: it once sent nalgebra's unbounded Schur
+/// iteration (the fallback when faer fails) into an endless loop.
+#[test]
+fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
+    for bad in [f64::INFINITY, f64::NAN, f64::NEG_INFINITY] {
+        let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, bad, -1.0);
+        let e = prepare(a, Forcing::none()).expect_err("refused");
+        assert!(e.to_string().contains("non-finite"), "{e}");
+    }
+    let a = SMatrix::<f64, 2, 2>::new(0.0, 1.0, -1.0, -1.0);
+    let mut f = Forcing::none().with(crate::model::ExpPolyTerm::sin(
+        2.0,
+        State::<2>::new(0.0, 1.0),
+    ));
+    f.terms[0].power = MAX_FORCING_POWER + 1;
+    let e = prepare(a, f).expect_err("refused");
+    assert!(e.to_string().contains("MAX_FORCING_POWER"), "{e}");
+    // The good matrix itself is accepted.
+    assert!(prepare(a, Forcing::none()).is_ok());
+}
