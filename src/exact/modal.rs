@@ -11,7 +11,7 @@ use super::scan::{
     CertifiedGuard, CertifiedMode, InputCert, LADDER, MAX_CERTIFIED_TERMS, cexp, weights,
 };
 use crate::error::{Error, Result};
-use crate::model::{Coordinates, Forcing, LinearGuard, State};
+use crate::model::{Coordinates, ExpPolyTerm, Forcing, LinearGuard, State};
 
 mod augmented;
 mod eigen;
@@ -166,6 +166,117 @@ fn fact(q: u32) -> f64 {
 /// Largest power of t a forcing term may carry (t^p e^{mu t}); the particular solution
 /// holds p + 1 coefficient vectors, and beyond this the polynomial is ill-conditioned anyway.
 pub const MAX_FORCING_POWER: u32 = 32;
+
+/// A mode's matrix and forcing are finite, and no forcing term's power exceeds
+/// [`MAX_FORCING_POWER`].
+fn check_mode<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    forcing: &Forcing<N>,
+    label: &str,
+) -> Result<()> {
+    let forcing_finite = forcing.terms.iter().all(|t| {
+        t.rate.re.is_finite()
+            && t.rate.im.is_finite()
+            && t.coeff.iter().all(|c| c.re.is_finite() && c.im.is_finite())
+    });
+    if forcing.terms.iter().any(|t| t.power > MAX_FORCING_POWER) {
+        return Err(Error::LinearAlgebra {
+            mode: label.into(),
+            what: "a forcing term's power of t exceeds 32 (MAX_FORCING_POWER)",
+        });
+    }
+    if a.iter().any(|v| !v.is_finite()) || !forcing_finite {
+        return Err(Error::LinearAlgebra {
+            mode: label.into(),
+            what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
+        });
+    }
+    Ok(())
+}
+
+/// The particular solution of one forcing term `beta t^p e^(mu t)` in modal form: the
+/// coefficients `c_q` of `sum_q c_q t^q e^(mu t)` from `(mu I - A) c_q = beta delta_qp -
+/// (q + 1) c_(q+1)`, solved in the modal coordinates (`lambda`, `v`, `vinv`), with the start
+/// in the model's coordinates `modal_y` when it has them.
+fn forced_response<const N: usize>(
+    term: &ExpPolyTerm<N>,
+    lambda: &SVector<Complex64, N>,
+    v: &SMatrix<Complex64, N, N>,
+    vinv: &SMatrix<Complex64, N, N>,
+    modal_y: Option<&ModalY<N>>,
+    h_nominal: f64,
+    label: &str,
+) -> Result<ForcedResponse<N>> {
+    let mu = term.rate;
+    // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally (the modal
+    // coordinates of c_q).
+    let solve = |rhs: &SVector<Complex64, N>| -> Option<SVector<Complex64, N>> {
+        let y = vinv * rhs;
+        let mut z = y;
+        for k in 0..N {
+            let d = mu - lambda[k];
+            if d.norm() == 0.0 {
+                return None;
+            }
+            z[k] = y[k] / d;
+        }
+        Some(z)
+    };
+    let p = term.power as usize;
+    let mut cs = vec![SVector::<Complex64, N>::zeros(); p + 1];
+    let mut y0 = None;
+    for q in (0..=p).rev() {
+        let mut rhs = if q == p {
+            term.coeff
+        } else {
+            SVector::<Complex64, N>::zeros()
+        };
+        if q < p {
+            rhs -= cs[q + 1] * Complex64::new((q + 1) as f64, 0.0);
+        }
+        let z = solve(&rhs).ok_or_else(|| Error::LinearAlgebra {
+                mode: label.into(),
+                what: "the forcing is exactly resonant with an eigenvalue; use the augmented formulation",
+            })?;
+        cs[q] = v * z;
+        if q == 0
+            && let Some(my) = modal_y
+        {
+            let c = my.v * z;
+            y0 = Some((c.map(|z| z.re), c.map(|z| z.im)));
+        }
+    }
+    Ok(ForcedResponse {
+        mu,
+        rot_h: (mu * h_nominal).exp(),
+        power: term.power,
+        c_re: cs.iter().map(|c| c.map(|z| z.re)).collect(),
+        c_im: cs.iter().map(|c| c.map(|z| z.im)).collect(),
+        b_re: term.coeff.map(|z| z.re),
+        b_im: term.coeff.map(|z| z.im),
+        y0,
+    })
+}
+
+/// For each eigenvalue, the index of its complex conjugate among those before it
+/// (`usize::MAX` when it has none: real, or the first of its pair).
+fn conjugates<const N: usize>(lambda: &SVector<Complex64, N>) -> [usize; N] {
+    let mut conj_of = [usize::MAX; N];
+    for k in 0..N {
+        for j in 0..k {
+            let l = lambda[k];
+            if l.im != 0.0
+                && conj_of[j] == usize::MAX
+                && (lambda[j].conj() - l).norm() <= 4.0 * f64::EPSILON * l.norm()
+            {
+                conj_of[k] = j;
+                break;
+            }
+        }
+    }
+    conj_of
+}
+
 impl<const N: usize> ModeSolution<N> {
     /// Prepare mode `(a, forcing)`. `scan` maps the largest natural frequency of the mode and
     /// of the forcing \[rad/s\] to the nominal step. `label` names the mode in errors.
@@ -206,23 +317,7 @@ impl<const N: usize> ModeSolution<N> {
         label: &str,
         cache: Option<&EigenCache>,
     ) -> Result<Self> {
-        let forcing_finite = forcing.terms.iter().all(|t| {
-            t.rate.re.is_finite()
-                && t.rate.im.is_finite()
-                && t.coeff.iter().all(|c| c.re.is_finite() && c.im.is_finite())
-        });
-        if forcing.terms.iter().any(|t| t.power > MAX_FORCING_POWER) {
-            return Err(Error::LinearAlgebra {
-                mode: label.into(),
-                what: "a forcing term's power of t exceeds 32 (MAX_FORCING_POWER)",
-            });
-        }
-        if a.iter().any(|v| !v.is_finite()) || !forcing_finite {
-            return Err(Error::LinearAlgebra {
-                mode: label.into(),
-                what: "the flow matrix or the forcing has a non-finite entry (check the magnitudes of the parameters)",
-            });
-        }
+        check_mode(&a, &forcing, label)?;
         // A piecewise-polynomial forcing takes the mode's polynomial terms with it; the
         // other terms stay with the modal or augmented formulation (superposition).
         let (input, rest) = if forcing.input.is_empty() {
@@ -272,71 +367,14 @@ impl<const N: usize> ModeSolution<N> {
                     what: "the eigenvector matrix is singular (defective matrix); use the augmented formulation",
                 });
             };
-            let mut terms = Vec::new();
-            for term in &rest.terms {
-                let mu = term.rate;
-                // (mu I - A) c_q = beta delta_{qp} - (q+1) c_{q+1}, solved modally (the modal
-                // coordinates of c_q).
-                let solve = |rhs: &SVector<Complex64, N>| -> Option<SVector<Complex64, N>> {
-                    let y = vinv * rhs;
-                    let mut z = y;
-                    for k in 0..N {
-                        let d = mu - lambda[k];
-                        if d.norm() == 0.0 {
-                            return None;
-                        }
-                        z[k] = y[k] / d;
-                    }
-                    Some(z)
-                };
-                let p = term.power as usize;
-                let mut cs = vec![SVector::<Complex64, N>::zeros(); p + 1];
-                let mut y0 = None;
-                for q in (0..=p).rev() {
-                    let mut rhs = if q == p {
-                        term.coeff
-                    } else {
-                        SVector::<Complex64, N>::zeros()
-                    };
-                    if q < p {
-                        rhs -= cs[q + 1] * Complex64::new((q + 1) as f64, 0.0);
-                    }
-                    let z = solve(&rhs).ok_or_else(|| Error::LinearAlgebra {
-                        mode: label.into(),
-                        what: "the forcing is exactly resonant with an eigenvalue; use the augmented formulation",
-                    })?;
-                    cs[q] = v * z;
-                    if q == 0
-                        && let Some(my) = &modal_y
-                    {
-                        let c = my.v * z;
-                        y0 = Some((c.map(|z| z.re), c.map(|z| z.im)));
-                    }
-                }
-                terms.push(ForcedResponse {
-                    mu,
-                    rot_h: (mu * h_nominal).exp(),
-                    power: term.power,
-                    c_re: cs.iter().map(|c| c.map(|z| z.re)).collect(),
-                    c_im: cs.iter().map(|c| c.map(|z| z.im)).collect(),
-                    b_re: term.coeff.map(|z| z.re),
-                    b_im: term.coeff.map(|z| z.im),
-                    y0,
-                });
-            }
-            let mut conj_of = [usize::MAX; N];
-            for k in 0..N {
-                for j in 0..k {
-                    let l = lambda[k];
-                    if l.im != 0.0
-                        && conj_of[j] == usize::MAX
-                        && (lambda[j].conj() - l).norm() <= 4.0 * f64::EPSILON * l.norm()
-                    {
-                        conj_of[k] = j;
-                        break;
-                    }
-                }
-            }
+            let terms = rest
+                .terms
+                .iter()
+                .map(|term| {
+                    forced_response(term, &lambda, &v, &vinv, modal_y.as_ref(), h_nominal, label)
+                })
+                .collect::<Result<Vec<_>>>()?;
+            let conj_of = conjugates(&lambda);
             Form::Modal(Modal {
                 lambda,
                 conj_of,
@@ -372,27 +410,34 @@ impl<const N: usize> ModeSolution<N> {
                 inp.precompute(&a, i.signal.typical_spacing());
             }
         }
-        match &ms.form {
+        ms.propagators(coords, label)?;
+        Ok(ms)
+    }
+
+    /// The propagators over one nominal scan step: the balanced exponential of the modal
+    /// form (in `coords`), or the augmented system's exponential and its grid step.
+    fn propagators(&mut self, coords: Option<&Coordinates<N>>, label: &str) -> Result<()> {
+        match &self.form {
             Form::Modal(_) => {
                 // The uncertified scan iterates this propagator, so its rounding
                 // accumulates: take it from the balanced exponential, not from
                 // V exp(Lambda h) V^-1, whose rounding grows with the eigenvector matrix's
                 // condition (measured against a 40-digit exponential: 1.2e-13 relative per
                 // step for a quarter car with a 1e11 N/m spring).
-                ms.phi_h = expm_mode(&a, coords, h_nominal);
+                self.phi_h = expm_mode(&self.a, coords, self.h_nominal);
             }
             Form::Augmented(g) => {
-                ms.aug_h = Some(expm(&(&g.m * h_nominal)));
+                self.aug_h = Some(expm(&(&g.m * self.h_nominal)));
                 let norm = g.m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
                 let delta =
-                    (h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
+                    (self.h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
                 if delta > 0.0 && delta.is_finite() {
-                    ms.aug_grid = Some((expm(&(&g.m * delta)), delta, norm));
+                    self.aug_grid = Some((expm(&(&g.m * delta)), delta, norm));
                 }
             }
         }
-        if ms.phi_h.iter().any(|v| !v.is_finite())
-            || ms
+        if self.phi_h.iter().any(|v| !v.is_finite())
+            || self
                 .aug_h
                 .as_ref()
                 .is_some_and(|m| m.iter().any(|v| !v.is_finite()))
@@ -402,7 +447,7 @@ impl<const N: usize> ModeSolution<N> {
                 what: "the propagator over one scan step overflows; choose a smaller scan step",
             });
         }
-        Ok(ms)
+        Ok(())
     }
 
     /// The mode's matrix.

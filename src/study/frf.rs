@@ -20,7 +20,7 @@ use crate::error::clip;
 use crate::model::Declared;
 use crate::model::iso8608::Iso8608Class;
 use crate::model::vehicle::{
-    ElementKind, HarmonicRoad, OnVehicle, Vehicle, VehicleSpec, with_vehicle,
+    ElementKind, HarmonicRoad, OnVehicle, Vehicle, VehicleMode, VehicleSpec, with_vehicle,
 };
 use crate::{Error, Result};
 
@@ -358,10 +358,79 @@ fn frf_of<const N: usize>(
         )?),
         None => spec.speed,
     };
-    // The input.
-    let (input, input_text) = match &r.track {
+    let (input, input_text) = road_input(spec, r.track.as_deref(), speed)?;
+    let road = iso_road(r.road.as_deref(), speed)?;
+    let regime = r.regime.trim();
+    let (response, label, equivalent, outputs) = if regime == "equivalent" {
+        let a = r.amplitude.ok_or(Error::InvalidOption {
+            name: "amplitude",
+            value: "(none)".into(),
+            why: "the equivalent damping depends on the stroke: give the road amplitude {amplitude} [m]",
+        })?;
+        let a = check(
+            "amplitude",
+            a,
+            0.0,
+            false,
+            super::MAX_AMPLITUDE,
+            "must be finite, > 0 and at most 1e6 m",
+        )?;
+        let (resp, eq, outputs) = equivalent_response::<N>(spec, &r.outputs, &input, &freqs, a)?;
+        (
+            resp,
+            format!("equivalent linear dampers at a road amplitude of {a} m"),
+            eq,
+            outputs,
+        )
+    } else {
+        if r.amplitude.is_some() {
+            return Err(Error::InvalidOption {
+                name: "amplitude",
+                value: format!("{}", r.amplitude.unwrap_or_default()),
+                why: "a linear system's response does not depend on the amplitude: it applies with {regime} equivalent only",
+            });
+        }
+        let mode = linear_mode(v, regime)?;
+        let outputs = r
+            .outputs
+            .iter()
+            .map(|o| linear_output(car, mode, o.trim()))
+            .collect::<Result<Vec<_>>>()?;
+        let resp = frequency_response(car, mode, &input, &outputs, &freqs)?;
+        (resp, v.mode_label(mode), Vec::new(), outputs)
+    };
+    let (psd, rms) = match road {
+        None => (None, None),
+        Some((class, s)) => {
+            let (psd, rms) = response_psd(&freqs, &response, class, s);
+            (Some(psd), Some(rms))
+        }
+    };
+    Ok(FrfReport {
+        model: spec.name.clone(),
+        freqs,
+        outputs,
+        response,
+        regime: label,
+        input: input_text,
+        equivalent,
+        psd,
+        rms,
+        road,
+    })
+}
+
+/// What drives the response: the road under one named track, or under every track at its
+/// delay behind the front one (which needs the speed when the tracks lie at different x);
+/// with its description.
+fn road_input(
+    spec: &VehicleSpec,
+    track: Option<&str>,
+    speed: Option<f64>,
+) -> Result<(RoadInput, String)> {
+    Ok(match track {
         Some(name) => {
-            let Some(k) = spec.tracks.iter().position(|t| &t.name == name) else {
+            let Some(k) = spec.tracks.iter().position(|t| t.name == name) else {
                 let names: Vec<&str> = spec.tracks.iter().map(|t| t.name.as_str()).collect();
                 return Err(Error::InvalidOption {
                     name: "track",
@@ -399,8 +468,12 @@ fn frf_of<const N: usize>(
                 )
             }
         }
-    };
-    let road = match &r.road {
+    })
+}
+
+/// The ISO 8608 road of a response PSD (`iso8608:CLASS`) and the speed it is met at.
+fn iso_road(road: Option<&str>, speed: Option<f64>) -> Result<Option<(Iso8608Class, f64)>> {
+    Ok(match road {
         None => None,
         Some(text) => {
             let class = text
@@ -420,101 +493,61 @@ fn frf_of<const N: usize>(
             };
             Some((class, s))
         }
-    };
-    let regime = r.regime.trim();
-    let (response, label, equivalent, outputs) = if regime == "equivalent" {
-        let a = r.amplitude.ok_or(Error::InvalidOption {
-            name: "amplitude",
-            value: "(none)".into(),
-            why: "the equivalent damping depends on the stroke: give the road amplitude {amplitude} [m]",
-        })?;
-        let a = check(
-            "amplitude",
-            a,
-            0.0,
-            false,
-            super::MAX_AMPLITUDE,
-            "must be finite, > 0 and at most 1e6 m",
-        )?;
-        let (resp, eq, outputs) = equivalent_response::<N>(spec, &r.outputs, &input, &freqs, a)?;
-        (
-            resp,
-            format!("equivalent linear dampers at a road amplitude of {a} m"),
-            eq,
-            outputs,
-        )
-    } else {
-        if r.amplitude.is_some() {
-            return Err(Error::InvalidOption {
-                name: "amplitude",
-                value: format!("{}", r.amplitude.unwrap_or_default()),
-                why: "a linear system's response does not depend on the amplitude: it applies with {regime} equivalent only",
-            });
-        }
-        let mode = match regime {
-            "nominal" => v.mode_at_rest(),
-            text => match Regimes::parse(text)? {
-                Regimes::Given(list) => {
-                    let regimes = given_regimes(v, &list)?;
-                    v.mode_of(&regimes).ok_or(Error::InvalidOption {
-                        name: "regime",
-                        value: clip(text),
-                        why: "no such combination of regimes",
-                    })?
-                }
-                _ => {
-                    return Err(Error::InvalidOption {
-                        name: "regime",
-                        value: clip(text),
-                        why: "expected nominal, equivalent or ELEMENT=REGIME[,ELEMENT=REGIME...]",
-                    });
-                }
-            },
-        };
-        let outputs = r
-            .outputs
-            .iter()
-            .map(|o| linear_output(car, mode, o.trim()))
-            .collect::<Result<Vec<_>>>()?;
-        let resp = frequency_response(car, mode, &input, &outputs, &freqs)?;
-        (resp, v.mode_label(mode), Vec::new(), outputs)
-    };
-    let (psd, rms) = match road {
-        None => (None, None),
-        Some((class, s)) => {
-            let psd: Vec<Vec<f64>> = freqs
-                .iter()
-                .zip(&response)
-                .map(|(&f, hs)| {
-                    hs.iter()
-                        .map(|h| h.norm_sqr() * class.gd(f / s) / s)
-                        .collect()
-                })
-                .collect();
-            let rms = (0..outputs.len())
-                .map(|i| {
-                    let mut var = 0.0;
-                    for k in 1..freqs.len() {
-                        var += 0.5 * (psd[k][i] + psd[k - 1][i]) * (freqs[k] - freqs[k - 1]);
-                    }
-                    var.sqrt()
-                })
-                .collect();
-            (Some(psd), Some(rms))
-        }
-    };
-    Ok(FrfReport {
-        model: spec.name.clone(),
-        freqs,
-        outputs,
-        response,
-        regime: label,
-        input: input_text,
-        equivalent,
-        psd,
-        rms,
-        road,
     })
+}
+
+/// The mode of a linear system named `regime`: `nominal` (the regime at rest) or
+/// `ELEMENT=REGIME,...` (the regime at rest with these elements changed).
+fn linear_mode<const N: usize>(v: &Vehicle<N>, regime: &str) -> Result<VehicleMode> {
+    Ok(match regime {
+        "nominal" => v.mode_at_rest(),
+        text => match Regimes::parse(text)? {
+            Regimes::Given(list) => {
+                let regimes = given_regimes(v, &list)?;
+                v.mode_of(&regimes).ok_or(Error::InvalidOption {
+                    name: "regime",
+                    value: clip(text),
+                    why: "no such combination of regimes",
+                })?
+            }
+            _ => {
+                return Err(Error::InvalidOption {
+                    name: "regime",
+                    value: clip(text),
+                    why: "expected nominal, equivalent or ELEMENT=REGIME[,ELEMENT=REGIME...]",
+                });
+            }
+        },
+    })
+}
+
+/// The response PSD of every output, `|H|^2 Gd(f / s) / s`, on the ISO road `class` met at
+/// `s` m/s, and its r.m.s. over the band (trapezoidal).
+fn response_psd(
+    freqs: &[f64],
+    response: &[Vec<Complex<f64>>],
+    class: Iso8608Class,
+    s: f64,
+) -> (Vec<Vec<f64>>, Vec<f64>) {
+    let psd: Vec<Vec<f64>> = freqs
+        .iter()
+        .zip(response)
+        .map(|(&f, hs)| {
+            hs.iter()
+                .map(|h| h.norm_sqr() * class.gd(f / s) / s)
+                .collect()
+        })
+        .collect();
+    let rms = (0..response.first().map_or(0, Vec::len))
+        .map(|i| {
+            let mut var = 0.0;
+            for k in 1..freqs.len() {
+                var += 0.5 * (psd[k][i] + psd[k - 1][i]) * (freqs[k] - freqs[k - 1]);
+            }
+            var.sqrt()
+        })
+        .collect();
+    (psd, rms)
 }
 
 /// The multi-slope dampers of `spec`: index, slopes, breakpoints.

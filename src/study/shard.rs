@@ -234,8 +234,34 @@ pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
     for p in parts {
         manifests.push((read_manifest(p)?, p));
     }
+    check_parts(first, parts.len(), &manifests)?;
     let m0 = manifests[0].0.clone();
-    if m0.shard.count != parts.len() {
+    manifests.sort_by_key(|(m, _)| m.shard.index);
+    let out = &dir.join(&m0.file);
+    let mut w = create(out)?;
+    let mut header: Option<Vec<u8>> = None;
+    let mut line = Vec::new();
+    let mut total = 0usize;
+    for (m, p) in &manifests {
+        let rows = copy_part(&mut w, out, m, p, &mut header, &mut line)?;
+        total += rows;
+    }
+    w.flush().map_err(io(out))?;
+    w.get_ref().sync_all().map_err(io(out))?;
+    merge_columns(dir, &manifests)?;
+    Ok(Merged {
+        file: m0.file.clone(),
+        rows: total,
+        unstable: manifests.iter().map(|(m, _)| m.unstable).sum(),
+        not_converged: manifests.iter().map(|(m, _)| m.not_converged).sum(),
+    })
+}
+
+/// The parts' manifests (each with its folder) make one whole: all parts of one study, each
+/// once, written by this version, each holding the rows its part number says.
+fn check_parts(first: &Path, parts_len: usize, manifests: &[(Manifest, &PathBuf)]) -> Result<()> {
+    let m0 = manifests[0].0.clone();
+    if m0.shard.count != parts_len {
         let mut have: Vec<usize> = manifests.iter().map(|(m, _)| m.shard.index).collect();
         have.sort_unstable();
         have.dedup();
@@ -249,7 +275,7 @@ pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
             format!(
                 "the study has {} parts and {} were given{}",
                 m0.shard.count,
-                parts.len(),
+                parts_len,
                 if missing.is_empty() {
                     String::new()
                 } else {
@@ -260,7 +286,7 @@ pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
     }
     let mut seen = vec![false; m0.shard.count];
     let ours = env!("CARGO_PKG_VERSION");
-    for (m, p) in &manifests {
+    for (m, p) in manifests {
         if m.jounce != ours {
             return Err(shard_err(
                 p,
@@ -300,63 +326,70 @@ pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
             return Err(shard_err(p, "its manifest does not match its part number"));
         }
     }
-    manifests.sort_by_key(|(m, _)| m.shard.index);
-    let out = &dir.join(&m0.file);
-    let mut w = create(out)?;
-    let mut header: Option<Vec<u8>> = None;
-    let mut line = Vec::new();
-    let mut total = 0usize;
-    for (m, p) in &manifests {
-        let path = p.join(&m.file);
-        let f = open_regular(&path)?;
-        let mut r = BufReader::new(f);
-        let mut crc = crc32fast::Hasher::new();
-        if !read_line(&mut r, &mut line, &path)? {
-            return Err(shard_err(&path, "empty file"));
-        }
-        crc.update(&line);
-        match &header {
-            None => {
-                w.write_all(&line).map_err(io(out))?;
-                header = Some(line.clone());
-            }
-            Some(h) if *h != line => {
-                return Err(shard_err(&path, "its header differs from the first part's"));
-            }
-            Some(_) => {}
-        }
-        let mut rows = 0usize;
-        while read_line(&mut r, &mut line, &path)? {
-            rows += 1;
-            if rows > m.rows {
-                break;
-            }
-            crc.update(&line);
-            w.write_all(&line).map_err(io(out))?;
-        }
-        if rows != m.rows {
-            return Err(shard_err(
-                &path,
-                format!(
-                    "holds {rows}{} rows where its manifest says {}",
-                    if rows > m.rows { "+" } else { "" },
-                    m.rows
-                ),
-            ));
-        }
-        if format!("{:08x}", crc.finalize()) != m.crc32 {
-            return Err(shard_err(
-                &path,
-                "was altered after it was written: it no longer matches the checksum in its shard.json",
-            ));
-        }
-        total += rows;
+    Ok(())
+}
+
+/// Append part `m` (in folder `p`) to `w` (the merged file `out`): its header checked against
+/// the first part's (`header`, set by the first), its rows counted and checksummed against
+/// its manifest; the number of rows.
+fn copy_part(
+    w: &mut std::io::BufWriter<std::fs::File>,
+    out: &Path,
+    m: &Manifest,
+    p: &Path,
+    header: &mut Option<Vec<u8>>,
+    line: &mut Vec<u8>,
+) -> Result<usize> {
+    let path = p.join(&m.file);
+    let f = open_regular(&path)?;
+    let mut r = BufReader::new(f);
+    let mut crc = crc32fast::Hasher::new();
+    if !read_line(&mut r, line, &path)? {
+        return Err(shard_err(&path, "empty file"));
     }
-    w.flush().map_err(io(out))?;
-    w.get_ref().sync_all().map_err(io(out))?;
-    // The column documentation: every part's is the same file (one plan, one version).
+    crc.update(line);
+    match header {
+        None => {
+            w.write_all(line).map_err(io(out))?;
+            *header = Some(line.clone());
+        }
+        Some(h) if h != line => {
+            return Err(shard_err(&path, "its header differs from the first part's"));
+        }
+        Some(_) => {}
+    }
+    let mut rows = 0usize;
+    while read_line(&mut r, line, &path)? {
+        rows += 1;
+        if rows > m.rows {
+            break;
+        }
+        crc.update(line);
+        w.write_all(line).map_err(io(out))?;
+    }
+    if rows != m.rows {
+        return Err(shard_err(
+            &path,
+            format!(
+                "holds {rows}{} rows where its manifest says {}",
+                if rows > m.rows { "+" } else { "" },
+                m.rows
+            ),
+        ));
+    }
+    if format!("{:08x}", crc.finalize()) != m.crc32 {
+        return Err(shard_err(
+            &path,
+            "was altered after it was written: it no longer matches the checksum in its shard.json",
+        ));
+    }
+    Ok(rows)
+}
+
+/// The merged folder's columns.csv: every part's is the same file (one plan, one version).
+fn merge_columns(dir: &Path, manifests: &[(Manifest, &PathBuf)]) -> Result<()> {
     let mut docs: Option<Vec<u8>> = None;
-    for (_, p) in &manifests {
+    for (_, p) in manifests {
         let path = p.join(crate::io::COLUMNS_FILE);
         let mut bytes = Vec::new();
         open_regular(&path)?
@@ -385,12 +418,7 @@ pub fn merge(parts: &[PathBuf], dir: &Path) -> Result<Merged> {
     c.write_all(docs.as_deref().unwrap_or_default())
         .and_then(|_| c.flush())
         .map_err(io(&cols))?;
-    Ok(Merged {
-        file: m0.file.clone(),
-        rows: total,
-        unstable: manifests.iter().map(|(m, _)| m.unstable).sum(),
-        not_converged: manifests.iter().map(|(m, _)| m.not_converged).sum(),
-    })
+    Ok(())
 }
 
 /// What [`merge`] joined.
