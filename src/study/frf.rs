@@ -46,7 +46,7 @@ pub struct FrfRequest {
             value_name = "NAME[,NAME...]",
             value_delimiter = ',',
             required = true,
-            help = "Outputs, comma-separated: a state (body.z, body.vz), a degree of freedom's acceleration (body.z.acc, body.pitch.acc), a body point's vertical z, vz or acc (body.front.acc), an element's travel or force (front_damper.travel, front_tyre.force)."
+            help = "Outputs, comma-separated: a state (body.z, body.vz), a degree of freedom's acceleration (body.z.acc, body.pitch.acc), a body point's vertical z, vz or acc (body.front.acc), an element's travel or force (front_damper.travel, front_tyre.force)"
         )
     )]
     pub outputs: Vec<String>,
@@ -56,7 +56,7 @@ pub struct FrfRequest {
         arg(
             long,
             value_name = "NAME",
-            help = "Drive the road under this track only (the others flat); by default the road runs under every track at its delay behind the front one."
+            help = "Drive the road under this track only (the others flat); by default the road runs under every track at its delay behind the front one"
         )
     )]
     pub track: Option<String>,
@@ -67,7 +67,7 @@ pub struct FrfRequest {
             long,
             value_name = "HZ",
             allow_hyphen_values = true,
-            help = "Lowest frequency [Hz] (> 0)."
+            help = "Lowest frequency [Hz] (> 0)"
         )
     )]
     pub f_min: f64,
@@ -78,7 +78,7 @@ pub struct FrfRequest {
             long,
             value_name = "HZ",
             allow_hyphen_values = true,
-            help = "Highest frequency [Hz]."
+            help = "Highest frequency [Hz]"
         )
     )]
     pub f_max: f64,
@@ -89,14 +89,14 @@ pub struct FrfRequest {
             long,
             value_name = "N",
             default_value_t = 200,
-            help = "Number of frequencies, both ends included (logarithmically spaced)."
+            help = "Number of frequencies, both ends included (logarithmically spaced)"
         )
     )]
     pub points: usize,
     /// Linearly spaced frequencies instead of logarithmically.
     #[cfg_attr(
         feature = "cli",
-        arg(long, help = "Space the frequencies linearly instead.")
+        arg(long, help = "Space the frequencies linearly instead")
     )]
     pub linear: bool,
     /// `nominal`, `equivalent` or `NAME=REGIME[,NAME=REGIME...]`.
@@ -106,7 +106,7 @@ pub struct FrfRequest {
             long,
             value_name = "WHICH",
             default_value = "nominal",
-            help = "The linear system: nominal (the regime at rest), equivalent (every multi-slope damper at its equivalent linear damping for the stroke under --amplitude, frequency by frequency), or ELEMENT=REGIME[,ELEMENT=REGIME...] (the regime at rest with these elements changed)."
+            help = "The linear system: nominal (the regime at rest), equivalent (every multi-slope damper at its equivalent linear damping for the stroke under --amplitude, frequency by frequency), or ELEMENT=REGIME[,ELEMENT=REGIME...] (the regime at rest with these elements changed)"
         )
     )]
     pub regime: String,
@@ -117,7 +117,7 @@ pub struct FrfRequest {
             long,
             value_name = "M",
             allow_hyphen_values = true,
-            help = "Road amplitude [m] of --regime equivalent."
+            help = "Road amplitude [m] of --regime equivalent"
         )
     )]
     pub amplitude: Option<f64>,
@@ -129,7 +129,7 @@ pub struct FrfRequest {
             long,
             value_name = "M/S",
             allow_hyphen_values = true,
-            help = "Forward speed [m/s] (replaces the model's): the delays between tracks and the ISO road's spectrum in time."
+            help = "Forward speed [m/s] (replaces the model's): the delays between tracks and the ISO road's spectrum in time"
         )
     )]
     pub speed: Option<f64>,
@@ -139,7 +139,7 @@ pub struct FrfRequest {
         arg(
             long,
             value_name = "ROAD",
-            help = "Add the response PSD on this road: iso8608:CLASS (A..H), with its r.m.s. over the band in rms.csv."
+            help = "Add the response PSD on this road: iso8608:CLASS (A..H), with its r.m.s. over the band in rms.csv"
         )
     )]
     pub road: Option<String>,

@@ -31,7 +31,7 @@ pub struct RideRequest {
         arg(
             long,
             value_name = "ROAD",
-            help = "The road: iso8608:CLASS (A..H, a random road of that class), bump:HEIGHT:LENGTH[:AT], pothole:DEPTH:LENGTH[:AT], ramp:HEIGHT:LENGTH[:AT], step:HEIGHT[:AT] (metres; AT is where the shape starts, default 5 m), or profile:FILE (a CSV of distance_m,height_m)."
+            help = "The road: iso8608:CLASS (A..H, a random road of that class), bump:HEIGHT:LENGTH[:AT], pothole:DEPTH:LENGTH[:AT], ramp:HEIGHT:LENGTH[:AT], step:HEIGHT[:AT] (metres; AT is where the shape starts, default 5 m), or profile:FILE (a CSV of distance_m,height_m)"
         )
     )]
     pub road: String,
@@ -45,7 +45,7 @@ pub struct RideRequest {
             long,
             allow_hyphen_values = true,
             value_name = "M",
-            help = "Road length driven [m] (the run lasts length / speed)."
+            help = "Road length driven [m] (the run lasts length / speed)"
         )
     )]
     pub length: f64,
@@ -63,7 +63,7 @@ pub struct RideRequest {
             allow_hyphen_values = true,
             default_value_t = 0.05,
             value_name = "M",
-            help = "Sample spacing of the random road's profile [m]."
+            help = "Sample spacing of the random road's profile [m]"
         )
     )]
     pub dx: f64,
@@ -76,7 +76,7 @@ pub struct RideRequest {
             action = clap::ArgAction::Set,
             value_parser = interp_parser(),
             default_value = "linear",
-            help = "Interpolation of sampled profiles (iso8608, profile:FILE)."
+            help = "Interpolation of sampled profiles (iso8608, profile:FILE)"
         )
     )]
     pub cubic: bool,
@@ -88,7 +88,7 @@ pub struct RideRequest {
             allow_hyphen_values = true,
             default_value_t = 0.011,
             value_name = "N",
-            help = "Spatial band of the random road [cycles/m]: lowest, highest (ISO 8608's 0.011 to 2.83 by default)."
+            help = "Spatial band of the random road [cycles/m]: lowest, highest (ISO 8608's 0.011 to 2.83 by default)"
         )
     )]
     pub n_min: f64,
@@ -100,7 +100,7 @@ pub struct RideRequest {
             allow_hyphen_values = true,
             default_value_t = 2.83,
             value_name = "N",
-            help = "Highest spatial frequency of the random road [cycles/m]."
+            help = "Highest spatial frequency of the random road [cycles/m]"
         )
     )]
     pub n_max: f64,
@@ -111,7 +111,7 @@ pub struct RideRequest {
             long,
             default_value_t = 1000,
             value_name = "N",
-            help = "Harmonics the random road is built from (then sampled every --dx)."
+            help = "Harmonics the random road is built from (then sampled every --dx)"
         )
     )]
     pub harmonics: usize,
@@ -121,7 +121,7 @@ pub struct RideRequest {
         arg(
             long,
             value_name = "POINT",
-            help = "Body point whose vertical acceleration is weighted (`body` or `body.point`; default the heaviest body, the sprung mass)."
+            help = "Body point whose vertical acceleration is weighted (`body` or `body.point`; default the heaviest body, the sprung mass)"
         )
     )]
     pub point: Option<String>,
@@ -133,7 +133,7 @@ pub struct RideRequest {
             allow_hyphen_values = true,
             default_value_t = 1e-3,
             value_name = "S",
-            help = "Output grid spacing [s] (metrics, spectra, time histories)."
+            help = "Output grid spacing [s] (metrics, spectra, time histories)"
         )
     )]
     pub dt: f64,
@@ -148,7 +148,7 @@ pub struct RideRequest {
             long,
             allow_hyphen_values = true,
             value_name = "S",
-            help = "Seconds at the start left out of every metric and spectrum (the history keeps them); default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the first second (at most a tenth of the run), counted from the start of the road proper."
+            help = "Seconds at the start left out of every metric and spectrum (the history keeps them); default: 0 for a bump, pothole, ramp or step, and for iso8608 and profile roads the first second (at most a tenth of the run), counted from the start of the road proper"
         )
     )]
     pub settle: Option<f64>,
@@ -163,7 +163,7 @@ pub struct RideRequest {
             default_value_t = 0.0,
             allow_hyphen_values = true,
             value_name = "M",
-            help = "How the ride starts. 0 (default): at rest on the road as it is at the start (each track at its wheelbase delay). M > 0: at rest on level ground, then M metres of lead-in that ease the road in from height and slope 0 (a cubic) before the road proper; the history includes the lead-in, and every metric starts where the road proper does."
+            help = "How the ride starts. 0 (default): at rest on the road as it is at the start (each track at its wheelbase delay). M > 0: at rest on level ground, then M metres of lead-in that ease the road in from height and slope 0 (a cubic) before the road proper; the history includes the lead-in, and every metric starts where the road proper does"
         )
     )]
     pub lead_in: f64,

@@ -34,7 +34,7 @@ pub struct SimulateRequest {
             long,
             allow_hyphen_values = true,
             value_name = "HZ",
-            help = "Excitation frequency [Hz]."
+            help = "Excitation frequency [Hz]"
         )
     )]
     pub freq_hz: f64,
@@ -45,7 +45,7 @@ pub struct SimulateRequest {
             long,
             allow_hyphen_values = true,
             value_name = "S",
-            help = "End time [s]."
+            help = "End time [s]"
         )
     )]
     pub t_end: f64,
@@ -56,7 +56,7 @@ pub struct SimulateRequest {
             long,
             allow_hyphen_values = true,
             value_name = "S",
-            help = "Output interval of trajectory.csv [s] (default: 1/50 of the excitation period)."
+            help = "Output interval of trajectory.csv [s] (default: 1/50 of the excitation period)"
         )
     )]
     pub dt: Option<f64>,
@@ -67,12 +67,12 @@ pub struct SimulateRequest {
             long,
             allow_hyphen_values = true,
             value_name = "N",
-            help = "Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45)."
+            help = "Step budget of the run (default: 1e9 scan steps exact, 1e6 steps rk45)"
         )
     )]
     pub max_steps: Option<usize>,
     /// Most rows, grid rows and events together.
-    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS, help = "Most rows written, trajectory.csv and events.csv together."))]
+    #[cfg_attr(feature = "cli", arg(long, allow_hyphen_values = true, value_name = "N", default_value_t = DEFAULT_MAX_ROWS, help = "Most rows written, trajectory.csv and events.csv together"))]
     pub max_rows: u64,
     /// Road amplitude \[m\] (`None`: the model's default, 1 for the paper's car).
     #[cfg_attr(
@@ -81,7 +81,7 @@ pub struct SimulateRequest {
             long,
             allow_hyphen_values = true,
             value_name = "M",
-            help = "Road amplitude [m] (model files and the presets other than paper; required there)."
+            help = "Road amplitude [m] (model files and the presets other than paper; required there)"
         )
     )]
     pub amplitude: Option<f64>,

@@ -140,7 +140,7 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "HZ",
-            help = "Lowest frequency [Hz]."
+            help = "Lowest frequency [Hz]"
         )
     )]
     pub f_min: Option<f64>,
@@ -151,13 +151,13 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "HZ",
-            help = "Highest frequency [Hz]."
+            help = "Highest frequency [Hz]"
         )
     )]
     pub f_max: Option<f64>,
     /// A model parameter to sweep instead of the frequency (`elements[1].stiffness`,
     /// `amplitude`, ...).
-    #[cfg_attr(feature = "cli", arg(long, value_name = "PATH", requires_all = ["from", "to", "freq_hz"], help = "A model parameter to sweep instead of the frequency, by its path in the model file: `elements[1].stiffness`, `bodies[0].mass`, `elements[1].slopes[0]`, `gravity`, or `amplitude`."))]
+    #[cfg_attr(feature = "cli", arg(long, value_name = "PATH", requires_all = ["from", "to", "freq_hz"], help = "A model parameter to sweep instead of the frequency, by its path in the model file: `elements[1].stiffness`, `bodies[0].mass`, `elements[1].slopes[0]`, `gravity`, or `amplitude`"))]
     pub param: Option<String>,
     /// First value of `param`.
     #[cfg_attr(
@@ -166,7 +166,7 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "X",
-            help = "First value of --param."
+            help = "First value of --param"
         )
     )]
     pub from: Option<f64>,
@@ -177,7 +177,7 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "Y",
-            help = "Last value of --param."
+            help = "Last value of --param"
         )
     )]
     pub to: Option<f64>,
@@ -188,7 +188,7 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "HZ",
-            help = "Excitation frequency of a --param sweep [Hz]."
+            help = "Excitation frequency of a --param sweep [Hz]"
         )
     )]
     pub freq_hz: Option<f64>,
@@ -199,7 +199,7 @@ pub struct SweepRequest {
             long,
             allow_hyphen_values = true,
             value_name = "M",
-            help = "Road amplitude [m] (models other than the paper's car)."
+            help = "Road amplitude [m] (models other than the paper's car)"
         )
     )]
     pub amplitude: Option<f64>,
@@ -211,7 +211,7 @@ pub struct SweepRequest {
             allow_hyphen_values = true,
             value_name = "N",
             default_value_t = 100,
-            help = "Number of frequencies, both ends included."
+            help = "Number of frequencies, both ends included"
         )
     )]
     pub points: usize,
