@@ -336,7 +336,7 @@ pub fn system_columns<S: Labelled<N>, const N: usize>(sys: &S) -> ColumnDocs {
         tr,
         "mode",
         "-",
-        "every element's regime; at an event two rows share t: before and after",
+        "every element's regime; at an event two rows share t, before and after (unless the run leaves event rows out)",
     );
     d.add(ev, "t", "s", "time of the event");
     d.add(

@@ -20,8 +20,13 @@ pub struct SolveOptions {
     pub events: EventOptions,
     /// Keep the dense output of every step in the [`Solution`] (default: yes).
     pub dense: bool,
-    /// Record the state on this grid (event instants are added, two rows each).
+    /// Record the state on this grid (event instants are added, two rows each, unless
+    /// [`event_rows`](Self::event_rows) is off).
     pub save_at: Option<SaveAt>,
+    /// On a grid, add the two rows of every event: the left limit and the post-event state
+    /// at its instant (default: yes). Off, the grid holds its own instants only; the event
+    /// log is the same.
+    pub event_rows: bool,
     /// Keep the grid samples in [`Solution::samples`] (default: yes). Turn off when an
     /// [`Observer`] streams them ([`solve_observed`]).
     pub keep_samples: bool,
@@ -36,6 +41,7 @@ impl Default for SolveOptions {
             events: EventOptions::default(),
             dense: true,
             save_at: None,
+            event_rows: true,
             keep_samples: true,
             keep_events: true,
         }
@@ -132,6 +138,7 @@ where
     tracks.init(sys, mode, t0, &ivp.x0, &[], &mut stats);
     let mut rec = Recorder::new(
         opts.save_at.as_ref(),
+        opts.event_rows,
         t0,
         t_end,
         opts.keep_samples,

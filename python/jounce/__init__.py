@@ -182,6 +182,13 @@ def _num(name: str, v: Any) -> float:
         raise InvalidInputError(f"invalid option `{name}` = {v!r}: expected a number") from None
 
 
+def _flag(name: str, v: Any) -> bool:
+    """``v`` as a bool (``True`` or ``False`` only), or an error naming the keyword."""
+    if not isinstance(v, bool):
+        raise InvalidInputError(f"invalid option `{name}` = {v!r}: expected True or False")
+    return v
+
+
 def _opt_num(name: str, v: Any) -> Optional[float]:
     return None if v is None else _num(name, v)
 
@@ -310,6 +317,7 @@ def simulate(
     max_steps: Optional[int] = None,
     max_rows: int = 5_000_000,
     amplitude: Optional[float] = None,
+    event_rows: bool = True,
 ) -> Simulation:
     """Simulate a model from rest under a harmonic road (``jounce simulate``).
 
@@ -325,6 +333,9 @@ def simulate(
             1e8 numbers).
         amplitude: road amplitude [m] (default: the model's, 1 for the paper's car, which is in
             units of it; required for other models).
+        event_rows: add the two rows of every event (its left limit and the post-event state)
+            to the output rows (default); ``False`` keeps the grid's rows alone, every ``dt``
+            (``--no-event-rows``; the events are still listed with their states).
 
     Raises:
         InvalidInputError: an option out of range (the message names the keyword) or a bad
@@ -341,6 +352,7 @@ def simulate(
         max_steps=_opt_count("max_steps", max_steps, 1),
         max_rows=_count("max_rows", max_rows, 1),
         amplitude=_opt_num("amplitude", amplitude),
+        event_rows=_flag("event_rows", event_rows),
     )
     sim = Simulation(d)
     if not sim.complete:

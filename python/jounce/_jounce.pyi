@@ -31,6 +31,7 @@ def simulate(
     max_steps: Optional[int] = None,
     max_rows: int = 5_000_000,
     amplitude: Optional[float] = None,
+    event_rows: bool = True,
 ) -> Dict[str, Any]: ...
 def steady_state(
     model_json: str,

@@ -146,7 +146,7 @@ fn modes(model_json: &str, regime: &str) -> PyResult<String> {
 
 /// Simulate from rest under a harmonic road; a dict of arrays (see `jounce.simulate`).
 #[pyfunction]
-#[pyo3(signature = (model_json, freq_hz, t_end, method="exact", rtol=1e-10, atol=1e-12, dt=None, max_steps=None, max_rows=DEFAULT_MAX_MEMORY_ROWS, amplitude=None))]
+#[pyo3(signature = (model_json, freq_hz, t_end, method="exact", rtol=1e-10, atol=1e-12, dt=None, max_steps=None, max_rows=DEFAULT_MAX_MEMORY_ROWS, amplitude=None, event_rows=true))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -160,9 +160,11 @@ fn simulate<'py>(
     max_steps: Option<usize>,
     max_rows: u64,
     amplitude: Option<f64>,
+    event_rows: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let req = SimulateRequest {
+        event_rows,
         freq_hz,
         t_end,
         dt,

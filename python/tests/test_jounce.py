@@ -139,6 +139,28 @@ def test_simulate_matches_the_command_line(tmp_path):
     assert [r[1] for r in erows] == list(s.events["element"])
 
 
+def test_simulate_without_event_rows_keeps_the_grid_alone(tmp_path):
+    kw = dict(preset="quarter-car-stops", freq_hz=1.5, t_end=2.0, amplitude=0.04, dt=0.01)
+    full = jounce.simulate(**kw)
+    grid = jounce.simulate(event_rows=False, **kw)
+    # the grid's 201 instants, each row bit for bit the full run's row there (the full run
+    # adds two rows at every event instant)
+    assert len(grid.t) == 201 and len(full.t) == 201 + 2 * len(full.events)
+    at_event = np.isin(full.t, full.events["t"].to_numpy())
+    assert np.array_equal(bits(grid.t), bits(full.t[~at_event]))
+    assert np.array_equal(bits(grid.states), bits(full.states[~at_event]))
+    assert list(grid.events["t"]) == list(full.events["t"])
+    # the command line's --no-event-rows writes the same rows
+    out = tmp_path / "sim"
+    cli("simulate", "--preset", "quarter-car-stops", "--freq-hz", "1.5", "--t-end", "2",
+        "--amplitude", "0.04", "--dt", "0.01", "--no-event-rows", "--out", str(out))
+    header, rows = read_csv(out / "trajectory.csv")
+    want = np.array([[float(v) for v in r[:-1]] for r in rows])
+    assert np.array_equal(bits(np.column_stack([grid.t, grid.states, grid.outputs])), bits(want))
+    with pytest.raises(jounce.InvalidInputError, match="`event_rows`"):
+        jounce.simulate(event_rows=0, **kw)
+
+
 def test_simulate_errors_name_the_keyword():
     with pytest.raises(jounce.InvalidInputError, match="`freq_hz` = 0"):
         jounce.simulate(freq_hz=0.0, t_end=1.0)

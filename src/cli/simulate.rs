@@ -270,8 +270,15 @@ where
         trace,
     };
     let start = std::time::Instant::now();
-    let result =
-        jounce::study::simulate::stream(sys, ivp, method, a.request.max_steps, dt, &mut obs);
+    let result = jounce::study::simulate::stream(
+        sys,
+        ivp,
+        method,
+        a.request.max_steps,
+        dt,
+        a.request.event_rows,
+        &mut obs,
+    );
     let seconds = start.elapsed().as_secs_f64();
     obs.pb.finish_and_clear();
     let (rows_traj, rows_events) = obs.csv.rows();

@@ -111,6 +111,8 @@ impl GridCursor<'_> {
 /// What a run keeps and streams.
 pub(crate) struct Recorder<'a, M, O, const N: usize> {
     grid: GridCursor<'a>,
+    /// Add every event's two rows to the grid.
+    event_rows: bool,
     t_end: f64,
     keep_samples: bool,
     keep_events: bool,
@@ -127,6 +129,7 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         save_at: Option<&'a SaveAt>,
+        event_rows: bool,
         t0: f64,
         t_end: f64,
         keep_samples: bool,
@@ -150,6 +153,7 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
         };
         Recorder {
             grid,
+            event_rows,
             t_end,
             keep_samples,
             keep_events,
@@ -211,9 +215,10 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
         }
     }
 
-    /// Log an event (and, on a grid, its two rows: the left limit and the post-event state).
+    /// Log an event (and, on a grid with event rows, its two rows: the left limit and the
+    /// post-event state).
     pub fn event(&mut self, e: Event<M, N>) -> Result<()> {
-        if !matches!(self.grid, GridCursor::None) {
+        if self.event_rows && !matches!(self.grid, GridCursor::None) {
             self.sample(e.t, e.state_before, e.mode_before)?;
             self.sample(e.t, e.state_after, e.mode_after)?;
         }
@@ -252,7 +257,7 @@ mod tests {
     fn a_uniform_grid_streams_with_event_rows_and_the_end_time() {
         let grid = SaveAt::Every(0.3);
         let mut log = Log::default();
-        let mut rec = Recorder::new(Some(&grid), 0.0, 1.0, false, false, false, &mut log);
+        let mut rec = Recorder::new(Some(&grid), true, 0.0, 1.0, false, false, false, &mut log);
         let step = SinStep { t0: 0.0, h: 1.0 };
         rec.grid(&step, 0.5, ()).unwrap();
         let x = step.eval(0.5);

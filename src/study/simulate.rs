@@ -85,6 +85,17 @@ pub struct SimulateRequest {
         )
     )]
     pub amplitude: Option<f64>,
+    /// The two rows of every event (its left limit and the post-event state) among the
+    /// output rows (default: yes); without them the rows are the grid's alone.
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long = "no-event-rows",
+            action = clap::ArgAction::SetFalse,
+            help = "Leave the two rows of every event (its left limit and the post-event state) out of trajectory.csv: its rows are the grid's alone, every --dt (events.csv still lists every event with its state)"
+        )
+    )]
+    pub event_rows: bool,
     /// The integrator.
     #[cfg_attr(feature = "cli", arg(skip))]
     pub method: Method,
@@ -236,13 +247,15 @@ impl<S: Labelled<N>, const N: usize> Observer<S::Mode, N> for Collector<'_, S> {
 }
 
 /// Run `sys` from `ivp` with `method` (and a step budget), handing every row of a grid of
-/// spacing `dt` and every event to `obs` as they are produced; nothing else is kept.
+/// spacing `dt` (with the two rows of every event when `event_rows`) and every event to
+/// `obs` as they are produced; nothing else is kept.
 pub fn stream<S, O, const N: usize>(
     sys: &S,
     ivp: &Ivp<S::Mode, N>,
     method: Method,
     max_steps: Option<usize>,
     dt: f64,
+    event_rows: bool,
     obs: &mut O,
 ) -> Result<crate::Solution<S::Mode, N>>
 where
@@ -252,6 +265,7 @@ where
     let opts = SolveOptions {
         dense: false,
         save_at: Some(SaveAt::Every(dt)),
+        event_rows,
         keep_samples: false,
         keep_events: false,
         ..SolveOptions::default()
@@ -310,7 +324,7 @@ where
         asked_rows: r.max_rows,
         buf: Vec::new(),
     };
-    let sol = stream(sys, ivp, r.method, r.max_steps, dt, &mut obs)?;
+    let sol = stream(sys, ivp, r.method, r.max_steps, dt, r.event_rows, &mut obs)?;
     let mut run = obs.run;
     run.t_final = sol.t_final;
     run.stop = sol.stop;

@@ -77,6 +77,72 @@ fn preset_round_trips_through_config() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// `--no-event-rows`: trajectory.csv holds the grid's rows alone, each the same bytes as the
+/// default run's row at that instant (which adds two rows at every event); events.csv and
+/// columns.csv are the same files.
+#[test]
+fn simulate_without_event_rows_writes_the_grid_alone() {
+    for method in ["exact", "rk45"] {
+        let run = |extra: &[&str]| {
+            let dir = scratch("sim-rows");
+            let mut args = vec![
+                "simulate",
+                "--preset",
+                "quarter-car-stops",
+                "--freq-hz",
+                "1.5",
+                "--amplitude",
+                "0.04",
+                "--t-end",
+                "4",
+                "--dt",
+                "0.01",
+                "--method",
+                method,
+            ];
+            args.extend_from_slice(extra);
+            args.extend_from_slice(&["--out", dir.to_str().unwrap()]);
+            let o = jounce(&args);
+            assert!(o.status.success(), "{}", stderr(&o));
+            let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+            let files = (
+                read("trajectory.csv"),
+                read("events.csv"),
+                read("columns.csv"),
+            );
+            let _ = std::fs::remove_dir_all(&dir);
+            files
+        };
+        let (full, events, columns) = run(&[]);
+        let (grid, grid_events, grid_columns) = run(&["--no-event-rows"]);
+        assert_eq!(events, grid_events);
+        assert_eq!(columns, grid_columns);
+        let instants: std::collections::HashSet<&str> = events
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap())
+            .collect();
+        assert!(
+            instants.len() >= 10,
+            "{method}: {} event instants",
+            instants.len()
+        );
+        let kept: Vec<&str> = full
+            .lines()
+            .filter(|l| !instants.contains(l.split(',').next().unwrap()))
+            .collect();
+        let rows: Vec<&str> = grid.lines().collect();
+        assert_eq!(
+            rows.len(),
+            1 + 401,
+            "{method}: the grid of 4 s every 0.01 s"
+        );
+        let n_events = events.lines().count() - 1;
+        assert_eq!(full.lines().count(), rows.len() + 2 * n_events);
+        assert_eq!(rows, kept, "{method}");
+    }
+}
+
 #[test]
 fn simulate_writes_trajectory_and_events() {
     for method in ["exact", "rk45"] {
