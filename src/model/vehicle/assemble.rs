@@ -112,16 +112,21 @@ impl Assembly {
     }
 }
 
+/// The error of a spec with `n > MAX_DOF` degrees of freedom.
+pub(super) fn too_many_dof(n: usize) -> Error {
+    bad(
+        "bodies".into(),
+        format!("{n} degrees of freedom; at most {MAX_DOF} are supported"),
+    )
+}
+
 /// `n` degrees of freedom assembled as a vehicle of `states` states.
 fn check_dimension(n: usize, states: usize) -> Result<()> {
     if n == 0 {
         return Err(bad("bodies".into(), "a vehicle needs at least one body"));
     }
     if n > MAX_DOF {
-        return Err(bad(
-            "bodies".into(),
-            format!("{n} degrees of freedom; at most {MAX_DOF} are supported"),
-        ));
+        return Err(too_many_dof(n));
     }
     if 2 * n != states {
         return Err(bad(
@@ -194,8 +199,7 @@ fn check_road(spec: &VehicleSpec, road: &Road) -> Result<f64> {
             format!("= {}: must be finite and >= 0 [m/s^2]", spec.gravity),
         ));
     }
-    let mut omega = 0.0;
-    match road {
+    Ok(match road {
         Road::Harmonic(h) => {
             if !(h.amplitude.is_finite() && h.amplitude >= 0.0 && h.amplitude <= 1e6) {
                 return Err(Error::InvalidParameter {
@@ -211,7 +215,7 @@ fn check_road(spec: &VehicleSpec, road: &Road) -> Result<f64> {
                     why: "the excitation frequency must be finite, > 0 and at most 1e5 Hz",
                 });
             }
-            omega = 2.0 * std::f64::consts::PI * h.freq_hz;
+            2.0 * std::f64::consts::PI * h.freq_hz
         }
         Road::Surfaces { tracks, .. } => {
             if let Some((name, _)) = tracks
@@ -223,9 +227,9 @@ fn check_road(spec: &VehicleSpec, road: &Road) -> Result<f64> {
                     format!("the road names a track `{name}` the model does not have"),
                 ));
             }
+            0.0
         }
-    }
-    Ok(omega)
+    })
 }
 
 /// The degrees of freedom of the bodies, their masses, and the bodies' points checked.

@@ -68,10 +68,7 @@ pub fn with_vehicle<J: OnVehicle>(
         6 => go::<J, 12, 20>(assembly, job),
         7 => go::<J, 14, 22>(assembly, job),
         8 => go::<J, 16, 24>(assembly, job),
-        // `assemble` refuses more than MAX_DOF degrees of freedom; this names the field too.
-        n => Err(Error::InvalidModel {
-            field: "bodies".into(),
-            why: format!("{n} degrees of freedom; at most {MAX_DOF} are supported"),
-        }),
+        // `assemble` refuses more than MAX_DOF degrees of freedom already.
+        n => Err(super::assemble::too_many_dof(n)),
     }
 }
