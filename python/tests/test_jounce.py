@@ -50,7 +50,8 @@ def read_csv(path: Path):
 
 def test_presets_load_and_round_trip_through_toml(tmp_path):
     names = jounce.preset_names()
-    assert names == ["paper", "paper-as-printed", "quarter-car-stops", "half-car", "full-car", "half-car-seat"]
+    assert names == ["paper", "paper-as-printed", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
+                     "quarter-car-friction"]
     for name in names:
         m = jounce.preset(name)
         assert isinstance(m, jounce.Model)
@@ -137,6 +138,44 @@ def test_simulate_matches_the_command_line(tmp_path):
     eh, erows = read_csv(out / "events.csv")
     assert [float(r[0]) for r in erows] == list(s.events["t"])
     assert [r[1] for r in erows] == list(s.events["element"])
+
+
+def test_friction_sticks_and_slips_alike_in_python_the_cli_and_a_model_file(tmp_path):
+    """quarter-car-friction three ways (the preset in Python, the preset through the CLI, its
+    model file with the friction written out in Python): one run, bit for bit; exact and
+    RK45 agree on every stick and breakaway; the force column is the friction force, +-150 N
+    sliding and within the static band sticking."""
+    kw = dict(freq_hz=1.5, t_end=3.0, amplitude=0.04, dt=0.01)
+    s = jounce.simulate(preset="quarter-car-friction", **kw)
+    out = tmp_path / "sim"
+    cli("simulate", "--preset", "quarter-car-friction", "--freq-hz", "1.5", "--t-end", "3",
+        "--amplitude", "0.04", "--dt", "0.01", "--out", str(out))
+    header, rows = read_csv(out / "trajectory.csv")
+    want = np.array([[float(v) for v in r[:-1]] for r in rows])
+    assert np.array_equal(bits(np.column_stack([s.t, s.states, s.outputs])), bits(want))
+    events = pd.read_csv(out / "events.csv")
+    assert list(events["element"]) == list(s.events["element"])
+    sticks = events[events["to"].str.contains("stick")]
+    assert len(sticks) >= 4
+    f = s.outputs[:, s.output_names.index("strut_friction.force")]
+    modes = np.array(s.modes)
+    sliding = np.array(["strut_friction=slip" in m for m in modes])
+    assert np.all(np.abs(np.abs(f[sliding]) - 150.0) < 1e-9)
+    assert np.all(np.abs(f[~sliding]) <= 150.0 + 1e-9)
+    # the model written in Python: quarter-car-stops plus the element
+    m = jounce.preset("quarter-car-stops")
+    d = json.loads(m.to_json())["spec"]
+    d["name"] = "by-hand"
+    d["elements"].append({"name": "strut_friction", "type": "friction", "top": "body",
+                          "bottom": "wheel", "force": 150.0})
+    path = tmp_path / "by-hand.json"
+    path.write_text(json.dumps(d))
+    h = jounce.simulate(model=str(path), **kw)
+    assert np.array_equal(bits(h.states), bits(s.states))
+    # RK45 at a tight tolerance switches within 1e-9 s of the exact integrator
+    r = jounce.simulate(preset="quarter-car-friction", method="rk45", rtol=1e-12, atol=1e-14, **kw)
+    assert list(r.events["element"]) == list(s.events["element"])
+    assert np.max(np.abs(r.events["t"].to_numpy() - s.events["t"].to_numpy())) < 1e-9
 
 
 def test_simulate_without_event_rows_keeps_the_grid_alone(tmp_path):
@@ -672,7 +711,8 @@ def test_dir_lists_the_public_names_only():
         assert getattr(jounce, name) is not None
 
 
-@pytest.mark.parametrize("preset", ["paper", "quarter-car-stops", "half-car", "full-car", "half-car-seat"])
+@pytest.mark.parametrize("preset", ["paper", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
+                                    "quarter-car-friction"])
 def test_modes_match_the_command_line_number_for_number(preset):
     """`jounce.modes` and `jounce modes --json` are one computation: the same dict."""
     py = jounce.modes(preset)

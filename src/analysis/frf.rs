@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result, clip};
 use crate::model::declared::Declared;
-use crate::model::vehicle::{Vehicle, VehicleMode};
+use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
 use crate::model::{PiecewiseLinear, State};
 use crate::numeric::Complex64;
 
@@ -89,6 +89,13 @@ pub fn linear_output<const N: usize>(
                     row[..n].copy_from_slice(&f.j);
                     let road = f.road.iter().map(|&(t, s)| (t, s, 0.0)).collect();
                     return Ok(out("m", row, road, false));
+                }
+                "force" if v.element_kind(e) == ElementKind::Friction => {
+                    return Err(Error::InvalidOption {
+                        name: "outputs",
+                        value: clip(name),
+                        why: "a friction element's force has no frequency response (while it sticks it is the force that holds it, while it slides a constant); ask for its travel",
+                    });
                 }
                 "force" => {
                     for i in 0..n {

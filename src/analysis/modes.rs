@@ -42,6 +42,9 @@ pub enum ModeKind {
     Rigid,
     /// A real positive eigenvalue: the regime is unstable.
     Unstable,
+    /// The relative motion a sticking friction element holds (a double zero eigenvalue of
+    /// the constrained flow, one per sticking element): no vibration while it sticks.
+    Stuck,
 }
 
 impl ModeKind {
@@ -52,6 +55,7 @@ impl ModeKind {
             ModeKind::Overdamped => "overdamped",
             ModeKind::Rigid => "rigid",
             ModeKind::Unstable => "unstable",
+            ModeKind::Stuck => "stuck",
         }
     }
 }
@@ -270,8 +274,29 @@ fn regime_modes<const N: usize>(
     let units = v.state_units();
     let main = main_body(dofs, masses);
     let mut modes = Vec::new();
+    // A sticking friction element holds its relative motion: the constrained flow has a
+    // double zero eigenvalue for it (a defective one, which rounding scatters to about
+    // sqrt(eps) of the matrix), the smallest ones in modulus.
+    let held = 2 * v.sticking(mode).len();
+    let mut by_size: Vec<usize> = (0..N).collect();
+    by_size.sort_by(|&i, &j| lambdas[i].norm().total_cmp(&lambdas[j].norm()));
+    let stuck: Vec<usize> = by_size[..held.min(N)].to_vec();
     let mut rigid_seen = 0;
     for (k, &l) in lambdas.iter().enumerate() {
+        if let Some(pos) = stuck.iter().position(|&i| i == k) {
+            if pos % 2 == 0 {
+                let phi: Vec<Complex<f64>> = (0..n).map(|i| u[(i, k)] * d[i]).collect();
+                let shape = mode_shape(&phi, masses, dofs, units);
+                let zero = Complex::new(0.0, 0.0);
+                modes.push(vibration_mode(
+                    ModeKind::Stuck,
+                    zero,
+                    mode_label(&shape, &main),
+                    shape,
+                ));
+            }
+            continue;
+        }
         let w = l.norm();
         let real = l.im.abs() <= 1e-12 * w;
         let rigid = w <= RIGID_FRACTION * scale || scale == 0.0;
@@ -298,9 +323,10 @@ fn regime_modes<const N: usize>(
         };
         modes.push(vibration_mode(kind, l, mode_label(&shape, &main), shape));
     }
+    let zero = |k: ModeKind| !matches!(k, ModeKind::Rigid | ModeKind::Stuck);
     modes.sort_by(|p, q| {
-        (p.kind != ModeKind::Rigid)
-            .cmp(&(q.kind != ModeKind::Rigid))
+        zero(p.kind)
+            .cmp(&zero(q.kind))
             .then(p.undamped_hz.total_cmp(&q.undamped_hz))
     });
     Ok(RegimeModes {
@@ -362,7 +388,7 @@ fn vibration_mode(
         } else {
             0.0
         },
-        undamped_hz: if kind == ModeKind::Rigid {
+        undamped_hz: if matches!(kind, ModeKind::Rigid | ModeKind::Stuck) {
             0.0
         } else {
             w / two_pi

@@ -50,6 +50,16 @@ pub enum Transition<M, const N: usize> {
         /// The state reset (`None`: the identity).
         reset: Option<AffineReset<N>>,
     },
+    /// Continue in `mode`, the state unchanged: the guard bounds the region where the mode
+    /// that watches it holds. It fires on a crossing in its direction like a switch, and also
+    /// at once when its mode is entered (by a switch, or at the start of a run) with the guard
+    /// already beyond its surface (below zero for a falling guard, above for a rising one):
+    /// a sticking friction element whose holding force is already beyond the static force
+    /// slides on without sticking.
+    Exit {
+        /// The next mode.
+        mode: M,
+    },
     /// Record the crossing only.
     Record,
     /// Record the crossing and end the run.
@@ -139,6 +149,8 @@ struct Built<M, const N: usize> {
     matrix: SMatrix<f64, N, N>,
     forcing: Forcing<N>,
     guards: Vec<Option<GuardSpec<M, N>>>,
+    /// Whether a guard's action is [`Transition::Exit`].
+    exits: bool,
     /// The piecewise-polynomial signals of the forcing and the guards (each once).
     signals: Vec<Arc<super::profile::Profile>>,
 }
@@ -235,13 +247,48 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
                     signals.push(s.clone());
                 }
             }
+            let exits = guards
+                .iter()
+                .flatten()
+                .any(|g| matches!(g.action, Transition::Exit { .. }));
             Arc::new(Built {
                 matrix: spec.matrix,
                 forcing,
                 guards,
+                exits,
                 signals,
             })
         })
+    }
+
+    /// The mode a run entering `mode` at `(t, x)` continues in: `mode`, unless one of its
+    /// [`Transition::Exit`] guards is already beyond its surface, then (in guard order) that
+    /// guard's mode, and so on (at most one round per guard).
+    fn entered(&self, mode: D::Mode, t: f64, x: &State<N>) -> D::Mode {
+        let mut mode = mode;
+        for _ in 0..self.names.len() {
+            let b = self.built(mode);
+            if !b.exits {
+                break;
+            }
+            let beyond = b.guards.iter().flatten().find_map(|g| {
+                let Transition::Exit { mode: next } = g.action else {
+                    return None;
+                };
+                let v = g.guard.eval(t, x);
+                let past = match g.direction {
+                    Direction::Falling => v < 0.0,
+                    Direction::Rising => v > 0.0,
+                    Direction::Either => false,
+                };
+                past.then_some(next)
+            });
+            match beyond {
+                Some(next) if next != mode => mode = next,
+                _ => break,
+            }
+        }
+        mode
     }
 
     fn guard_spec(&self, mode: D::Mode, guard: usize) -> Option<&GuardSpec<D::Mode, N>> {
@@ -315,13 +362,20 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
         &self,
         mode: D::Mode,
         guard: usize,
-        _t: f64,
+        t: f64,
         x: &State<N>,
     ) -> EventAction<D::Mode, N> {
         match self.guard_spec(mode, guard).map(|g| g.action) {
-            Some(Transition::Switch { mode, reset }) => EventAction::Switch {
-                mode,
-                state: reset.map_or(*x, |r| r.matrix * x + r.offset),
+            Some(Transition::Switch { mode, reset }) => {
+                let state = reset.map_or(*x, |r| r.matrix * x + r.offset);
+                EventAction::Switch {
+                    mode: self.entered(mode, t, &state),
+                    state,
+                }
+            }
+            Some(Transition::Exit { mode }) => EventAction::Switch {
+                mode: self.entered(mode, t, x),
+                state: *x,
             },
             Some(Transition::Stop) => EventAction::Stop,
             Some(Transition::Record) | None => EventAction::Record,
@@ -339,6 +393,7 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
     /// derivative along the flow decides; chains of such switches settle within
     /// `guard_count + 4` rounds.
     fn resolve_start_mode(&self, mode: D::Mode, t: f64, x: &State<N>) -> D::Mode {
+        let mode = self.entered(mode, t, x);
         super::settle_start_mode(self, mode, t, x, self.names.len() + 4, |m, g| {
             self.start_sign(m, g, t, x)
         })
@@ -420,7 +475,7 @@ impl<const N: usize> ModeTable<N> {
                         ),
                     });
                 }
-                if let Transition::Switch { mode, .. } = g.action
+                if let Transition::Switch { mode, .. } | Transition::Exit { mode } = g.action
                     && mode >= modes.len()
                 {
                     return Err(Error::InvalidModel {

@@ -82,6 +82,7 @@ pub fn field_unit(path: &str) -> &'static str {
         "stiffness" => "N/m",
         "damping" | "slopes" => "N s/m",
         "breakpoints" => "m/s",
+        "force" | "static_force" => "N",
         "clearance" | "x" | "y" | "points" => "m",
         "gravity" => "m/s^2",
         "speed" => "m/s",

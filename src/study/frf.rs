@@ -550,17 +550,31 @@ fn response_psd(
     (psd, rms)
 }
 
-/// The multi-slope dampers of `spec`: index, slopes, breakpoints.
-fn multi_slope_dampers(spec: &VehicleSpec) -> Vec<MultiSlope> {
-    spec.elements
+/// The multi-slope dampers of `spec` (slopes and breakpoints given, or a table of points):
+/// index, slopes, breakpoints. A friction element is refused: it has no equivalent linear
+/// damping here (at rest it sticks, and a response of the car held stuck would be silently
+/// wrong for any stroke).
+fn multi_slope_dampers(spec: &VehicleSpec) -> Result<Vec<MultiSlope>> {
+    if let Some(e) = spec
+        .elements
         .iter()
-        .enumerate()
-        .filter(|(_, e)| e.kind == ElementKind::Damper)
-        .filter_map(|(i, e)| match (&e.slopes, &e.breakpoints) {
-            (Some(s), Some(b)) if s.len() > 1 => Some((i, s.clone(), b.clone())),
-            _ => None,
-        })
-        .collect()
+        .find(|e| e.kind == ElementKind::Friction)
+    {
+        return Err(Error::InvalidOption {
+            name: "regime",
+            value: format!("equivalent (friction `{}`)", clip(&e.name)),
+            why: "a friction element has no equivalent linear damping here; `steady` and `ride` give the car's response with its sticking",
+        });
+    }
+    let mut out = Vec::new();
+    for (i, e) in spec.elements.iter().enumerate() {
+        if let Some((s, b)) = crate::model::vehicle::damper_slopes(e, i)?
+            && s.len() > 1
+        {
+            out.push((i, s, b));
+        }
+    }
+    Ok(out)
 }
 
 type Responses = (
@@ -580,7 +594,7 @@ fn equivalent_response<const N: usize>(
     freqs: &[f64],
     a: f64,
 ) -> Result<Responses> {
-    let dampers = multi_slope_dampers(spec);
+    let dampers = multi_slope_dampers(spec)?;
     let mut response = Vec::with_capacity(freqs.len());
     let mut eq: Vec<(String, Vec<f64>)> = dampers
         .iter()
@@ -622,6 +636,7 @@ fn with_dampings<const N: usize>(
         let e = &mut s.elements[*i];
         e.slopes = None;
         e.breakpoints = None;
+        e.table = None;
         e.damping = Some(ci);
     }
     let placeholder = HarmonicRoad {

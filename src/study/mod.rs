@@ -42,13 +42,14 @@ use crate::model::{QuarterCarParams, load_params};
 use crate::{Error, Result};
 
 /// The presets, in the order `jounce preset --list` shows them.
-pub const PRESET_NAMES: [&str; 6] = [
+pub const PRESET_NAMES: [&str; 7] = [
     "paper",
     "paper-as-printed",
     "quarter-car-stops",
     "half-car",
     "full-car",
     "half-car-seat",
+    "quarter-car-friction",
 ];
 
 /// Highest excitation frequency accepted \[Hz\].
@@ -86,7 +87,7 @@ impl ModelSource {
         let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
             name: "preset",
             value: clip(name),
-            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat)",
+            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction)",
         })?;
         Ok(if name == "paper" {
             ModelSource::paper_units(spec)

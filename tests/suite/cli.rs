@@ -2841,6 +2841,35 @@ fn a_table_file_beside_the_model_is_its_rows() {
     let (a, b) = (run("rows.toml"), run("file.toml"));
     assert!(a.len() > 200);
     assert_eq!(a, b);
+    // The equivalent linear system takes a table's slopes as it takes slopes given (before,
+    // a table damper stayed in its regime at rest, silently).
+    std::fs::write(dir.join("slopes.toml"), &preset).unwrap();
+    let frf = |model: &str| {
+        let out = dir.join(format!("frf-{model}"));
+        let o = jounce(&[
+            "frf",
+            "--model",
+            dir.join(model).to_str().unwrap(),
+            "--outputs",
+            "body.z,damper.travel",
+            "--f-min",
+            "0.5",
+            "--f-max",
+            "20",
+            "--regime",
+            "equivalent",
+            "--amplitude",
+            "0.03",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{model}: {}", stderr(&o));
+        std::fs::read(out.join("frf.csv")).unwrap()
+    };
+    let (s, r, f) = (frf("slopes.toml"), frf("rows.toml"), frf("file.toml"));
+    assert!(s.len() > 1000);
+    assert_eq!(s, r);
+    assert_eq!(s, f);
     std::fs::write(dir.join("dyno/damper.csv"), "v,f\n-0.1,-180\n0,0,7\n").unwrap();
     let o = jounce(&["roots", "--model", dir.join("file.toml").to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));

@@ -1556,3 +1556,113 @@ fn twenty_runs_onto_one_folder() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A friction element's fields as a careless user types them, in `quarter-car-friction`'s
+/// model file: every error names the field (and its line) and says what it must be.
+#[test]
+fn friction_fields_are_refused_by_name() {
+    let dir = scratch("friction");
+    let preset = bin()
+        .args(["preset", "quarter-car-friction"])
+        .output()
+        .unwrap();
+    assert!(preset.status.success());
+    let good = String::from_utf8(preset.stdout).unwrap();
+    let from = "force = 150.0";
+    assert!(good.contains(from), "the preset has no `{from}`");
+    let line = good.lines().position(|l| l == from).unwrap() + 1;
+    let spring_line = good
+        .lines()
+        .position(|l| l == "stiffness = 22000.0")
+        .unwrap()
+        + 2;
+    let o = dir.join("out").to_str().unwrap().to_string();
+    let edits: Vec<(&str, String, String)> = vec![
+        ("neg", "force = -150.0".into(), "`elements[5].force`".into()),
+        ("zero", "force = 0.0".into(), "`elements[5].force`".into()),
+        ("nan", "force = nan".into(), "`elements[5].force`".into()),
+        (
+            "huge",
+            "force = 1e12".into(),
+            "a friction force is at most 1e9 N".into(),
+        ),
+        (
+            "below",
+            "force = 150.0\nstatic_force = 100.0".into(),
+            format!("`elements[5].static_force` (line {}): 100 N", line + 1),
+        ),
+        (
+            "staticnan",
+            "force = 150.0\nstatic_force = nan".into(),
+            "`elements[5].static_force`".into(),
+        ),
+        ("none", "".into(), "`elements[5].force`".into()),
+        (
+            "damping",
+            "force = 150.0\ndamping = 300.0".into(),
+            "a friction has no `damping`".into(),
+        ),
+        (
+            "road",
+            "force = 150.0\nroad = \"road\"".into(),
+            "a friction has no `road`".into(),
+        ),
+        (
+            "forceonspring",
+            // a force given to the spring (the first element) is refused, not ignored
+            "force = 150.0".into(),
+            format!("`elements[0].force` (line {spring_line}): a spring has no `force`"),
+        ),
+    ];
+    let mut cases = Vec::new();
+    for (name, to, want) in &edits {
+        let text = if *name == "forceonspring" {
+            good.replacen(
+                "stiffness = 22000.0",
+                "stiffness = 22000.0\nforce = 10.0",
+                1,
+            )
+        } else {
+            good.replacen(from, to, 1)
+        };
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let args = s(&[
+            "simulate",
+            "--model",
+            p.to_str().unwrap(),
+            "--freq-hz",
+            "1",
+            "--amplitude",
+            "0.01",
+            "--t-end",
+            "1",
+            "--out",
+            &o,
+        ]);
+        cases.push((args, 1u8, want.as_str()));
+    }
+    // Two friction elements between the same points: undetermined while both stick.
+    let twice = good.clone()
+        + "\n[[elements]]\nname = \"seal_friction\"\ntype = \"friction\"\ntop = \"wheel\"\nbottom = \"body\"\nforce = 40.0\n";
+    let p = dir.join("twice.toml");
+    std::fs::write(&p, twice).unwrap();
+    let args = s(&[
+        "steady",
+        "--model",
+        p.to_str().unwrap(),
+        "--freq-hz",
+        "1",
+        "--amplitude",
+        "0.01",
+        "--out",
+        &o,
+    ]);
+    cases.push((
+        args,
+        1,
+        "friction `seal_friction` acts along a motion the friction elements above it (`strut_friction`) already hold",
+    ));
+    assert_refused(&dir, &cases, 700);
+    let _ = std::fs::remove_dir_all(&dir);
+}

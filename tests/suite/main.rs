@@ -12,6 +12,7 @@ mod events;
 mod exact;
 mod fit;
 mod frf;
+mod friction;
 mod harness;
 mod hostile;
 mod modes;

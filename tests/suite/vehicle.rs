@@ -1190,6 +1190,8 @@ fn the_model_file_reference_holds_every_field_and_its_examples_build() {
     e.clearance = Some(1.0);
     e.stages = Some(vec![]);
     e.lift_off = Some(true);
+    e.force = Some(1.0);
+    e.static_force = Some(1.0);
     assert_eq!(any, keys(serde_json::to_value(&e).unwrap()));
 }
 

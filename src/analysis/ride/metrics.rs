@@ -136,6 +136,21 @@ fn element_metrics<const N: usize, const M: usize>(
                 "fraction of the time the stop is engaged (from the events)",
             ));
         }
+        ElementKind::Friction => {
+            let stick = v.regime_names(e).iter().position(|r| r == "stick");
+            metrics.push(metric(
+                &format!("{name}.stick_fraction"),
+                stick.map_or(0.0, frac),
+                "-",
+                "fraction of the time the friction element sticks (from the events)",
+            ));
+            metrics.push(metric(
+                &format!("{name}.force.rms"),
+                obs.load[e].rms(dt),
+                "N",
+                "r.m.s. friction force (the holding force while it sticks)",
+            ));
+        }
         ElementKind::Tyre => {
             let s = static_f.abs();
             let rms = obs.load[e].rms(dt);

@@ -228,6 +228,19 @@ pub fn rest_on_road<const N: usize>(
     t: f64,
 ) -> Result<(State<N>, VehicleMode)> {
     let v = car.description();
+    if v.spec()
+        .elements
+        .iter()
+        .any(|e| e.kind == ElementKind::Friction)
+    {
+        // Friction holds any state of its static band; the rest taken is the one without it
+        // (as the static equilibrium under gravity is), where it sticks with no force.
+        let mut spec = v.spec().clone();
+        spec.elements.retain(|e| e.kind != ElementKind::Friction);
+        let free = Vehicle::<N>::system(&spec, v.road().clone())?;
+        let (x, _) = rest_on_road(&free, t)?;
+        return Ok((x, v.mode_at(t, &x)));
+    }
     let n = N / 2;
     // First guess: every vertical degree of freedom at the tracks' mean height (the
     // equilibrium itself for a quarter car), so that the tyres start in contact.

@@ -175,6 +175,7 @@ pub fn assemble(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Assembly> {
     }
     check_stiffness_ratio(&elements)?;
     check_rates(spec, &dofs, &elements)?;
+    super::friction::check(&elements, &dofs.mass)?;
     let (relative, q_static) = static_equilibrium(spec, &dofs, &mut elements)?;
     let (modes, guards) = number_modes(&mut elements)?;
     Ok(Assembly {
@@ -454,6 +455,8 @@ fn element(
         ("clearance", e.clearance.is_some()),
         ("stages", e.stages.is_some()),
         ("lift_off", e.lift_off.is_some()),
+        ("force", e.force.is_some()),
+        ("static_force", e.static_force.is_some()),
     ];
     if let Some((field, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
         return Err(bad(

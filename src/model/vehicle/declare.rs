@@ -4,6 +4,7 @@
 
 use std::sync::Arc;
 
+use super::elements::{SLIP_UP, STICK};
 use super::*;
 use crate::model::profile::Profile;
 
@@ -28,12 +29,25 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
     }
 
     fn declare(&self, mode: VehicleMode) -> ModeSpec<VehicleMode, N> {
+        let stuck = friction::stuck(&self.elements, mode);
         let mut sum = SecondOrder::new(N / 2);
         let mut guards = Vec::new();
-        for e in &self.elements {
+        for (i, e) in self.elements.iter().enumerate() {
             let r = regime_of(e, mode);
             sum.add(e, e.laws[r], &self.tracks);
-            guards.extend(self.element_guards(e, r, mode));
+            if !stuck.contains(&i) {
+                let tied = |id: usize| {
+                    stuck.iter().any(|&f| {
+                        let l = id - e.first_guard;
+                        friction::tied(e, l, &self.elements[f])
+                    })
+                };
+                guards.extend(
+                    self.element_guards(e, r, mode)
+                        .into_iter()
+                        .filter(|(id, _)| !tied(*id)),
+                );
+            }
         }
         let n = N / 2;
         let mut a = SMatrix::<f64, N, N>::zeros();
@@ -47,20 +61,69 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
             }
             fconst[n + i] = sum.b[i] / m;
         }
+        let forcing = sum.forcing(fconst, &self.mass);
+        if stuck.is_empty() {
+            return ModeSpec {
+                matrix: a,
+                forcing,
+                guards,
+            };
+        }
+        let holding = friction::Holding::<N>::new(&self.elements, &stuck, &self.mass);
+        for (k, &i) in stuck.iter().enumerate() {
+            let e = &self.elements[i];
+            for &(l, dir, next) in &e.watch[STICK] {
+                let next_mode = self.breakaway(mode, i, next);
+                guards.push((
+                    e.first_guard + l,
+                    GuardSpec {
+                        guard: holding.guard(k, &a, &forcing, e.guards[l].offset),
+                        direction: dir,
+                        action: Transition::Exit { mode: next_mode },
+                    },
+                ));
+            }
+        }
+        let (matrix, forcing) = holding.project(&a, &forcing);
         ModeSpec {
-            matrix: a,
-            forcing: sum.forcing(fconst, &self.mass),
+            matrix,
+            forcing,
             guards,
         }
     }
 
+    /// The stiff elements' relative coordinates; none in a mode where friction sticks (its
+    /// projected matrix is formed in the state's own).
     fn coordinates(&self, mode: VehicleMode) -> Option<Coordinates<N>> {
+        if !friction::stuck(&self.elements, mode).is_empty() {
+            return None;
+        }
         let rel = self.relative.as_ref()?;
         Some(rel.coordinates(&self.elements, &self.mass, mode))
     }
 }
 
 impl<const N: usize> Vehicle<N> {
+    /// The mode after friction element `f` breaks away from sticking in `mode` into its
+    /// regime `next`: the elements beside it (a damper between the same points) take the
+    /// regime of the motion's new sign, their rate's zero having been held, not crossed.
+    fn breakaway(&self, mode: VehicleMode, f: usize, next: usize) -> VehicleMode {
+        let fe = &self.elements[f];
+        let mut id = mode.0 - STICK as u32 * fe.stride + next as u32 * fe.stride;
+        let dir = if next == SLIP_UP { 1.0 } else { -1.0 };
+        for e in &self.elements {
+            if e.laws.len() < 2 || e.kind != ElementKind::Damper {
+                continue;
+            }
+            if let Some(s) = friction::beside(e, fe) {
+                let r = regime_of(e, VehicleMode(id));
+                let r2 = regime_at(e, 0.0, s * dir * f64::MIN_POSITIVE);
+                id = id - r as u32 * e.stride + r2 as u32 * e.stride;
+            }
+        }
+        VehicleMode(id)
+    }
+
     /// The guards element `e` watches in its regime `r` of `mode`, each with the mode its
     /// crossing leads to.
     fn element_guards(
@@ -259,11 +322,13 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
         // Each track's road once per sample (the forces of the tyres on it and its column).
         let roads: smallvec::SmallVec<[(f64, f64); 4]> =
             (0..v.tracks.len()).map(|i| v.track(i, t)).collect();
+        let first = out.len();
         out.extend(
             v.elements
                 .iter()
                 .map(|e| Vehicle::<N>::force(e, mode, v.deflection_on(e, x, |tr| roads[tr]))),
         );
+        friction::hold(&v.elements, &v.mass, mode, &mut out[first..]);
         out.extend(roads.iter().map(|r| r.0));
         let dx = crate::model::HybridSystem::flow(self, mode, t, x);
         out.extend(dx.iter().skip(N / 2).copied());
@@ -278,7 +343,13 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
         after: VehicleMode,
     ) -> (String, String, String) {
         let v = self.description();
+        // the guards' elements, and any other whose regime the transition set (a damper
+        // beside a friction element that breaks away)
         let mut els: Vec<usize> = guards.iter().filter_map(|&g| v.guard_element(g)).collect();
+        els.extend(
+            (0..v.elements.len()).filter(|&i| v.regime_name(i, before) != v.regime_name(i, after)),
+        );
+        els.sort_unstable();
         els.dedup();
         let join =
             |f: &dyn Fn(usize) -> String| els.iter().map(|&i| f(i)).collect::<Vec<_>>().join("+");

@@ -12,6 +12,11 @@ pub(super) fn regime_at(e: &Element, d: f64, v: f64) -> usize {
         ElementKind::BumpStop => e.breakpoints.iter().filter(|&&s| d + s < 0.0).count(),
         ElementKind::ReboundStop => e.breakpoints.iter().filter(|&&s| d - s > 0.0).count(),
         ElementKind::Tyre => usize::from(e.breakpoints[0] - d < 0.0),
+        ElementKind::Friction => match v.partial_cmp(&0.0) {
+            Some(std::cmp::Ordering::Less) => SLIP_DOWN,
+            Some(std::cmp::Ordering::Greater) => SLIP_UP,
+            _ => STICK,
+        },
         _ => 0,
     }
 }
@@ -93,7 +98,86 @@ pub(super) fn regimes(e: &ElementSpec, i: usize) -> Result<Regimes> {
             finite_positive(f("stiffness"), e.stiffness, "the cushion's stiffness [N/m]")?,
             finite_non_negative(f("damping"), e.damping, "the cushion's damping [N s/m]")?,
         ))),
+        ElementKind::Friction => friction(e, i),
     }
+}
+
+/// A friction element's regime while its extension rate is negative (force `-force`).
+pub(super) const SLIP_DOWN: usize = 0;
+/// A friction element's regime while it sticks (the force that holds it, from the flow).
+pub(super) const STICK: usize = 1;
+/// A friction element's regime while its extension rate is positive (force `+force`).
+pub(super) const SLIP_UP: usize = 2;
+
+/// Coulomb friction: sliding either way against the motion, or sticking. It sticks when its
+/// rate reaches zero, unless the force that would hold it is already beyond `static_force`
+/// (then it slides on the other way; [`Transition::Exit`]); it breaks away when that force
+/// reaches `static_force` (guards `<name>#breakaway+` and `<name>#breakaway-`, on the holding
+/// force the assembly forms for each mode, `friction.rs`).
+fn friction(e: &ElementSpec, i: usize) -> Result<Regimes> {
+    let f = |name: &str| format!("elements[{i}].{name}");
+    let force = finite_positive(f("force"), e.force, "the sliding force [N]")?;
+    let hold = match e.static_force {
+        None => force,
+        Some(s) if s.is_finite() && s >= force => s,
+        Some(s) => {
+            return Err(bad(
+                f("static_force"),
+                format!(
+                    "{} N: the largest force a sticking element holds must be finite and at least `force` ({} N)",
+                    num(s),
+                    num(force)
+                ),
+            ));
+        }
+    };
+    if force > 1e9 || hold > 1e9 {
+        return Err(bad(
+            f(if force > 1e9 { "force" } else { "static_force" }),
+            format!(
+                "{} N: a friction force is at most 1e9 N",
+                num(force.max(hold))
+            ),
+        ));
+    }
+    let guard = |name: String, offset: f64| LocalGuard {
+        name,
+        on_rate: true,
+        sign: 1.0,
+        offset,
+    };
+    Ok(Regimes {
+        laws: vec![
+            Law {
+                k: 0.0,
+                c: 0.0,
+                f: -force,
+            },
+            linear(0.0, 0.0),
+            Law {
+                k: 0.0,
+                c: 0.0,
+                f: force,
+            },
+        ],
+        names: vec!["slip-".into(), "stick".into(), "slip+".into()],
+        nominal: STICK,
+        // the rate's zero; the holding force minus and plus the static force
+        guards: vec![
+            guard(e.name.clone(), 0.0),
+            guard(format!("{}#breakaway+", e.name), -hold),
+            guard(format!("{}#breakaway-", e.name), hold),
+        ],
+        watch: vec![
+            vec![(0, Direction::Rising, STICK)],
+            vec![
+                (1, Direction::Rising, SLIP_UP),
+                (2, Direction::Falling, SLIP_DOWN),
+            ],
+            vec![(0, Direction::Falling, STICK)],
+        ],
+        breakpoints: vec![0.0],
+    })
 }
 
 /// A damper's regimes: linear (`damping`), piecewise linear (`slopes` and `breakpoints`), or
@@ -488,6 +572,21 @@ fn check_pwl(slopes: &[f64], bps: &[f64], i: usize) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The slopes \[N s/m\] and breakpoints \[m/s\] of damper `e` (element `i` of its model):
+/// those it was given, or those of its `table` of points; `None` for a linear damper (or
+/// another kind). Errors as the model's check gives them (a table file not yet read is one).
+pub fn damper_slopes(e: &ElementSpec, i: usize) -> Result<Option<(Vec<f64>, Vec<f64>)>> {
+    if e.kind != ElementKind::Damper {
+        return Ok(None);
+    }
+    match (&e.table, &e.slopes, &e.breakpoints) {
+        (Some(TableSpec::Rows(rows)), _, _) => table_law(rows, i).map(Some),
+        (Some(TableSpec::File(_)), _, _) => damper(e, i).map(|_| None),
+        (None, Some(s), Some(b)) => Ok(Some((s.clone(), b.clone()))),
+        _ => Ok(None),
+    }
 }
 
 /// The force at extension rate `v` \[m/s\] of a damper with `slopes` between `breakpoints`

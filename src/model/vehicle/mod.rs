@@ -17,6 +17,7 @@ mod declare;
 mod dispatch;
 mod elements;
 pub mod file;
+mod friction;
 pub mod presets;
 mod relative;
 pub mod road;
@@ -24,7 +25,7 @@ pub mod spec;
 
 pub use assemble::assemble;
 pub use dispatch::{OnVehicle, with_vehicle};
-pub use elements::damper_force;
+pub use elements::{damper_force, damper_slopes};
 pub use relative::RELATIVE_STIFFNESS;
 
 use road::TrackInput;
@@ -333,10 +334,11 @@ impl<const N: usize> Vehicle<N> {
     /// The force of every element at `(t, x)` in `mode` \[N\] (positive in tension, static
     /// loads included).
     pub fn forces(&self, mode: VehicleMode, t: f64, x: &State<N>) -> Vec<f64> {
-        self.elements
-            .iter()
+        let mut forces: Vec<f64> = (self.elements.iter())
             .map(|e| Self::force(e, mode, self.deflection(e, t, x)))
-            .collect()
+            .collect();
+        friction::hold(&self.elements, &self.mass, mode, &mut forces);
+        forces
     }
 
     /// Element `element` as linear forms, for frequency responses: its deflection
@@ -372,7 +374,13 @@ impl<const N: usize> Vehicle<N> {
                 }
             }
         }
-        (bz, bzd)
+        let stuck = friction::stuck(&self.elements, mode);
+        if stuck.is_empty() {
+            (bz, bzd)
+        } else {
+            friction::Holding::<N>::new(&self.elements, &stuck, &self.mass)
+                .project_columns((bz, bzd))
+        }
     }
 
     /// The elements whose extension is a coordinate of its own in the matrices the exact
@@ -385,6 +393,12 @@ impl<const N: usize> Vehicle<N> {
         self.relative
             .as_ref()
             .map_or_else(Vec::new, |r| r.pivots.iter().map(|&(e, _)| e).collect())
+    }
+
+    /// The friction elements that stick in `mode`, by index (their points move together and
+    /// their force is the one that holds them).
+    pub fn sticking(&self, mode: VehicleMode) -> Vec<usize> {
+        friction::stuck(&self.elements, mode).to_vec()
     }
 
     /// The kind of element `element`.

@@ -8,6 +8,7 @@
 //! | `half-car` | heave and pitch of the body on two corners with asymmetric dampers; rear road delayed by the wheelbase | 4 |
 //! | `full-car` | heave, pitch and roll on four corners with anti-roll bars; right track a quarter period ahead | 7 |
 //! | `half-car-seat` | `half-car` with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass; ride metrics at the seat | 5 |
+//! | `quarter-car-friction` | `quarter-car-stops` with 150 N of Coulomb friction (static 150 N) between body and wheel, beside the damper | 2 |
 
 use std::collections::BTreeMap;
 
@@ -16,21 +17,23 @@ use crate::error::{Error, Result};
 use crate::model::QuarterCarParams;
 
 /// The names of the presets, in order.
-pub const NAMES: [&str; 5] = [
+pub const NAMES: [&str; 6] = [
     "paper",
     "quarter-car-stops",
     "half-car",
     "full-car",
     "half-car-seat",
+    "quarter-car-friction",
 ];
 
 /// A one-line description of each preset (same order as [`NAMES`]).
-pub const DESCRIPTIONS: [&str; 5] = [
+pub const DESCRIPTIONS: [&str; 6] = [
     "the paper's asymmetric-damper quarter car on elements (units of the road amplitude, no gravity)",
     "SI quarter car with a four-slope damper, bump and rebound stops and tyre lift-off",
     "half car (heave, pitch) with asymmetric dampers, rear road delayed by (a + b) / V",
     "full car (heave, pitch, roll) with anti-roll bars, right track a quarter period ahead",
     "half car with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass",
+    "quarter-car-stops with 150 N of Coulomb friction (static 150 N) between body and wheel",
 ];
 
 /// The preset named `name`.
@@ -41,10 +44,11 @@ pub fn preset(name: &str) -> Result<VehicleSpec> {
         "half-car" => Ok(half_car()),
         "full-car" => Ok(full_car()),
         "half-car-seat" => Ok(half_car_seat()),
+        "quarter-car-friction" => Ok(quarter_car_friction()),
         _ => Err(Error::InvalidOption {
             name: "preset",
             value: crate::error::clip(name),
-            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat",
+            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction",
         }),
     }
 }
@@ -206,6 +210,26 @@ pub fn half_car_seat() -> VehicleSpec {
     seat.bottom = Some("body.seat".into());
     seat.mass = Some(80.0);
     spec.elements.push(seat);
+    spec
+}
+
+/// The friction of `quarter-car-friction`, kinetic and static \[N\].
+pub const STRUT_FRICTION: f64 = 150.0;
+
+/// `quarter-car-stops` with Coulomb friction of [`STRUT_FRICTION`] (static the same, by default) between
+/// body and wheel, beside the damper: a strut's seal and bushing friction.
+pub fn quarter_car_friction() -> VehicleSpec {
+    let mut spec = quarter_car_stops();
+    spec.name = "quarter-car-friction".into();
+    spec.description = format!(
+        "{}; Coulomb friction 150 N (static 150 N) between body and wheel",
+        spec.description
+    );
+    let mut friction =
+        ElementSpec::new("strut_friction", ElementKind::Friction).between("body", Some("wheel"));
+    // static friction equal to the kinetic (the default), so that a sweep of `force` moves both
+    friction.force = Some(STRUT_FRICTION);
+    spec.elements.push(friction);
     spec
 }
 

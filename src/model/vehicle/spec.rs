@@ -103,11 +103,15 @@ pub enum ElementKind {
     /// A seat: a mass (`mass`, the occupant and the cushion frame) on a cushion (`stiffness`,
     /// `damping`) standing on the point `bottom`; the mass is a body of the seat's name.
     Seat,
+    /// Coulomb friction between two body points (`top`, `bottom`): a force of `force` against
+    /// the relative motion while they slide, and sticking (the points moving together) while
+    /// the force that holds them lies within `static_force` (default `force`).
+    Friction,
 }
 
 impl ElementKind {
     /// Every kind, in the order the model-file reference gives them.
-    pub const ALL: [ElementKind; 7] = [
+    pub const ALL: [ElementKind; 8] = [
         ElementKind::Spring,
         ElementKind::Damper,
         ElementKind::BumpStop,
@@ -115,6 +119,7 @@ impl ElementKind {
         ElementKind::Tyre,
         ElementKind::AntiRollBar,
         ElementKind::Seat,
+        ElementKind::Friction,
     ];
 
     /// The fields an element of this kind takes besides `name` and `type` (any other is
@@ -143,6 +148,7 @@ impl ElementKind {
             ElementKind::Tyre => &["top", "bottom", "road", "stiffness", "damping", "lift_off"],
             ElementKind::AntiRollBar => &["left", "right", "stiffness"],
             ElementKind::Seat => &["bottom", "mass", "stiffness", "damping"],
+            ElementKind::Friction => &["top", "bottom", "force", "static_force"],
         }
     }
 
@@ -156,6 +162,7 @@ impl ElementKind {
             ElementKind::Tyre => "tyre",
             ElementKind::AntiRollBar => "anti-roll-bar",
             ElementKind::Seat => "seat",
+            ElementKind::Friction => "friction",
         }
     }
 }
@@ -219,6 +226,13 @@ pub struct ElementSpec {
     /// Tyre: whether it may leave the road (default true).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lift_off: Option<bool>,
+    /// Friction: the sliding (kinetic) force \[N\], against the relative velocity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force: Option<f64>,
+    /// Friction: the largest force that holds the points together while they stick \[N\]
+    /// (at least `force`; default `force`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub static_force: Option<f64>,
 }
 
 /// A damper's measured points: the rows, or (in a model file) a CSV file holding them.
@@ -253,6 +267,8 @@ impl ElementSpec {
             clearance: None,
             stages: None,
             lift_off: None,
+            force: None,
+            static_force: None,
         }
     }
     /// Between `top` and `bottom` (`None`: the ground).
