@@ -18,7 +18,7 @@ use jounce::model::vehicle::{
     BodySpec, ElementKind, ElementSpec, HarmonicRoad, TrackSpec, Vehicle, VehicleMode, VehicleSpec,
     presets,
 };
-use jounce::model::{Declared, Labelled, State};
+use jounce::model::{Declared, HybridSystem, Labelled, State};
 use jounce::{Ivp, Solution, SolveOptions, solve};
 
 /// A mass `m` on a spring `k` (to the ground, or to the road when `road`) with Coulomb
@@ -536,5 +536,117 @@ fn floquet_multipliers_of_sticking_orbits_match_finite_differences() {
             orbit.monodromy,
             fd
         );
+    }
+}
+
+/// Two friction elements sticking at once (the half car's front and rear struts, coupled
+/// through the body's heave and pitch): the sticking flow keeps both relative rates constant
+/// (`c_a . x' = 0` for each), and the holding forces the breakaway guards are built from (the
+/// free flow, projected) equal those written out (from the other elements' forces, solved
+/// apart), at states away from any orbit.
+#[test]
+fn two_elements_sticking_together_hold_both_rates_and_agree_on_their_forces() {
+    use jounce::model::PiecewiseLinear;
+    let mut spec = presets::preset("half-car").unwrap();
+    for (corner, f) in [("front", 120.0), ("rear", 90.0)] {
+        let mut e = ElementSpec::new(&format!("{corner}_friction"), ElementKind::Friction)
+            .between(&format!("body.{corner}"), Some(&format!("{corner}_wheel")));
+        e.force = Some(f);
+        e.static_force = Some(1.5 * f);
+        spec.elements.push(e);
+    }
+    let car = Vehicle::<8>::system(
+        &spec,
+        HarmonicRoad {
+            amplitude: 0.02,
+            freq_hz: 2.0,
+        },
+    )
+    .unwrap();
+    let v = car.description();
+    let names = v.element_names();
+    let idx = |n: &str| names.iter().position(|x| *x == n).unwrap();
+    let (ff, fr) = (idx("front_friction"), idx("rear_friction"));
+    // every element at rest in its regime there, both frictions sticking
+    let mode = v.mode_at_rest();
+    assert_eq!(v.sticking(mode), vec![ff, fr]);
+    let rate_row = |e: usize| {
+        let (t, x0) = (0.0, State::<8>::zeros());
+        // the rate's row: the deflection rate's change per unit of each velocity state
+        let base = v.deflections(t, &x0)[e].1;
+        (0..8)
+            .map(|k| {
+                let mut x = x0;
+                x[k] = 1.0;
+                v.deflections(t, &x)[e].1 - base
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (cf, cr) = (rate_row(ff), rate_row(fr));
+    let first = car.guard_id("front_friction#breakaway+").unwrap();
+    let second = car.guard_id("rear_friction#breakaway+").unwrap();
+    let mut seed = 7u64;
+    let mut next = || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for _ in 0..20 {
+        let t = 0.5 * (next() + 1.0);
+        let mut x = State::<8>::zeros();
+        for k in 0..4 {
+            x[k] = 0.01 * next();
+        }
+        // the sticking elements' own rates at zero, the bodies moving
+        for k in 4..8 {
+            x[k] = 0.1 * next();
+        }
+        let dx = car.flow(mode, t, &x);
+        let scale = dx.amax();
+        for (name, c) in [("front", &cf), ("rear", &cr)] {
+            let along: f64 = (0..8).map(|k| c[k] * dx[k]).sum();
+            assert!(
+                along.abs() < 1e-12 * scale,
+                "{name}: rate changes by {along}"
+            );
+        }
+        let forces = v.forces(mode, t, &x);
+        let g1 = car.linear_guard(mode, first).eval(t, &x) + 180.0;
+        let g2 = car.linear_guard(mode, second).eval(t, &x) + 135.0;
+        for (name, a, b) in [("front", forces[ff], g1), ("rear", forces[fr], g2)] {
+            assert!(
+                (a - b).abs() < 1e-9 * a.abs().max(1.0),
+                "{name}: written {a} vs guard {b}"
+            );
+        }
+    }
+    // A run in which both stick together, and slip, under both integrators: one switch
+    // sequence, the instants within 1e-10 s.
+    // (a smaller road at 3 Hz: 18 switches into both sticking, 19 into neither, in 3 s)
+    let car = Vehicle::<8>::system(
+        &spec,
+        HarmonicRoad {
+            amplitude: 0.002,
+            freq_hz: 3.0,
+        },
+    )
+    .unwrap();
+    let ivp = car.description().ivp_at_rest(3.0);
+    let runs = both(&car, &ivp);
+    let log = |s: &Solution<VehicleMode, 8>| -> Vec<(f64, u32)> {
+        s.events.iter().map(|e| (e.t, e.mode_after.0)).collect()
+    };
+    let (a, b) = (log(&runs[0].1), log(&runs[1].1));
+    let together = (runs[0].1.events.iter()).any(|e| v.sticking(e.mode_after).len() == 2);
+    let slips = (runs[0].1.events.iter()).any(|e| v.sticking(e.mode_after).is_empty());
+    assert!(
+        together && slips,
+        "both stuck: {together}, both slipping: {slips}"
+    );
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x.1, y.1, "at t = {}", x.0);
+        assert!((x.0 - y.0).abs() < 1e-10, "{x:?} vs {y:?}");
     }
 }
