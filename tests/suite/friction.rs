@@ -417,6 +417,12 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
         .iter()
         .position(|n| *n == "strut_friction")
         .unwrap();
+    // The sticking mode's matrix is defective (the held relative motion, a double zero): the
+    // exact integrator takes the augmented exponential for it.
+    let rest = v.mode_at_rest();
+    assert_eq!(v.sticking(rest), vec![fe]);
+    let ms = Exact::new().mode_solution(&car, rest).unwrap();
+    assert_eq!(ms.formulation, jounce::exact::Formulation::Augmented);
     let ivp = v.ivp_at_rest(t_end);
     for (name, sol) in both(&car, &ivp) {
         let log: Vec<(f64, Phase)> = (sol.events.iter())
