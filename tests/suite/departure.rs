@@ -205,33 +205,16 @@ fn a_shape_met_after_rest_gives_the_response_met_at_once() {
     }
 }
 
-/// `quarter-car-stops` by hand, forces from the state (no modes): body 400 kg, wheel 45 kg,
-/// spring 22 kN/m, damper slopes 600 / 1800 / 4500 / 1500 N s/m with breakpoints -0.1, 0,
-/// 0.15 m/s (continuous, zero force at rest), bump stop 250 kN/m beyond 0.06 m of
-/// compression, rebound stop 250 kN/m beyond 0.09 m of extension, tyre 190 kN/m that lifts
-/// off. State (body z, wheel z, body vz, wheel vz) from static equilibrium; road `zr(t)`.
+/// `quarter-car-stops` by hand, forces from the state (no modes; the force law is
+/// [`hand_forces`](super::friction::hand_forces), the car of the friction tests without its
+/// friction). State (body z, wheel z, body vz, wheel vz) from static equilibrium; road `zr(t)`.
 fn hand_flow(zr: f64, x: [f64; 4]) -> [f64; 4] {
     const G: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
-    let (ms, mu, ks, kt, kstop) = (400.0, 45.0, 22e3, 190e3, 250e3);
-    let (zs, zu, vs, vu) = (x[0], x[1], x[2], x[3]);
-    let v = vs - vu; // extension rate
-    let damper = if v < -0.1 {
-        1800.0 * -0.1 + 600.0 * (v + 0.1)
-    } else if v < 0.0 {
-        1800.0 * v
-    } else if v < 0.15 {
-        4500.0 * v
-    } else {
-        4500.0 * 0.15 + 1500.0 * (v - 0.15)
-    };
-    let defl = zs - zu; // extension from static
-    let mut up_on_body = ks * (ms * G / ks - defl) - damper;
-    up_on_body += kstop * (-defl - 0.06).max(0.0);
-    up_on_body -= kstop * (defl - 0.09).max(0.0);
-    let tyre = (kt * ((ms + mu) * G / kt + zr - zu)).max(0.0);
+    let (ms, mu) = (400.0, 45.0);
+    let (up_on_body, tyre) = super::friction::hand_forces(zr, &x);
     [
-        vs,
-        vu,
+        x[2],
+        x[3],
         (up_on_body - ms * G) / ms,
         (tyre - up_on_body - mu * G) / mu,
     ]

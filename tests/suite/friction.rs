@@ -236,8 +236,8 @@ const FRICTION: f64 = 150.0;
 const GRAV: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
 
 /// The upward force on the body from everything but friction, and the tyre's upward force
-/// on the wheel.
-fn hand_forces(zr: f64, x: &[f64; 4]) -> (f64, f64) {
+/// on the wheel (also the force law of `departure`'s hand-written quarter car).
+pub(super) fn hand_forces(zr: f64, x: &[f64; 4]) -> (f64, f64) {
     let (ks, kt, kstop) = (22e3, 190e3, 250e3);
     let v = x[2] - x[3];
     let damper = if v < -0.1 {
@@ -262,6 +262,15 @@ enum Phase {
     Down,
     Stick,
     Up,
+}
+
+/// The phase of a friction element's regime name.
+fn phase_of(regime: &str) -> Phase {
+    match regime {
+        "stick" => Phase::Stick,
+        "slip+" => Phase::Up,
+        _ => Phase::Down,
+    }
 }
 
 /// The friction force on the body, upward, in `phase` (sticking: the force that holds the
@@ -427,14 +436,7 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
     for (name, sol) in both(&car, &ivp) {
         let log: Vec<(f64, Phase)> = (sol.events.iter())
             .filter(|e| v.regime_name(fe, e.mode_before) != v.regime_name(fe, e.mode_after))
-            .map(|e| {
-                let p = match v.regime_name(fe, e.mode_after) {
-                    "stick" => Phase::Stick,
-                    "slip+" => Phase::Up,
-                    _ => Phase::Down,
-                };
-                (e.t, p)
-            })
+            .map(|e| (e.t, phase_of(v.regime_name(fe, e.mode_after))))
             .collect();
         assert_eq!(
             log.iter().map(|l| l.1).collect::<Vec<_>>(),
@@ -462,11 +464,7 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
             let mut out = Vec::new();
             car.outputs(mode, tq, &x, &mut out);
             let xs = [x[0], x[1], x[2], x[3]];
-            let phase = match v.regime_name(fe, mode) {
-                "stick" => Phase::Stick,
-                "slip+" => Phase::Up,
-                _ => Phase::Down,
-            };
+            let phase = phase_of(v.regime_name(fe, mode));
             // the element's force is positive in extension: minus the upward force on the body
             let want = -hand_friction(phase, road(tq), &xs);
             assert!(
