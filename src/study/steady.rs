@@ -123,6 +123,36 @@ pub fn orbit_from_rest_with<const N: usize>(
     periodic_orbit_under(car, period, x0, mode, &opts, method, &settings)
 }
 
+/// The spectral radius of a vehicle's orbit that says whether it is stable: the largest
+/// multiplier magnitude, leaving out the two multipliers (a Jordan pair at 1) of each
+/// friction element that sticks the whole period. Such an element holds its deflection
+/// wherever it is, so each held deflection is an orbit of its own: those multipliers are 1
+/// by construction (a continuum of orbits, neutral) and say nothing of the stability of the
+/// rest of the motion.
+pub fn vehicle_radius<const N: usize>(
+    v: &Vehicle<N>,
+    orbit: &PeriodicOrbit<VehicleMode, N>,
+) -> f64 {
+    let events = &orbit.solution.events;
+    let held = (v.sticking(orbit.mode0).into_iter())
+        .filter(|e| {
+            events
+                .iter()
+                .all(|ev| v.sticking(ev.mode_after).contains(e))
+        })
+        .count();
+    let mut m = orbit.multipliers.clone();
+    for _ in 0..2 * held {
+        let one = Complex::new(1.0, 0.0);
+        if let Some(i) =
+            (0..m.len()).min_by(|&a, &b| (m[a] - one).norm().total_cmp(&(m[b] - one).norm()))
+        {
+            m.remove(i);
+        }
+    }
+    m.iter().map(|z| z.norm()).fold(0.0, f64::max)
+}
+
 /// Statistics of every state and output (mean, r.m.s. of the alternating part, half
 /// peak-to-peak, min, max) over [`STEADY_SAMPLES`] points of one period of `sol`.
 pub fn orbit_statistics<S, const N: usize>(
@@ -344,7 +374,7 @@ impl OnVehicle for Steady<'_> {
             periods: orbit.periods,
             residual: orbit.residual,
             events_per_period: orbit.solution.events.len(),
-            spectral_radius: orbit.spectral_radius(),
+            spectral_radius: vehicle_radius(v, &orbit),
             mode_at_phase_0: v.mode_label(orbit.mode0),
             method: method.name(),
         })

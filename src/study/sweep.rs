@@ -587,7 +587,7 @@ impl OnVehicle for SweepRow<'_> {
                 for s in &orbit_statistics(&car, &orbit.solution, period)? {
                     row.extend_from_slice(&s[..3]);
                 }
-                let radius = orbit.spectral_radius();
+                let radius = super::steady::vehicle_radius(car.description(), &orbit);
                 row.push(radius);
                 row.push(1.0);
                 row.push(f64::from(u8::from(radius < 1.0)));

@@ -654,3 +654,43 @@ fn two_elements_sticking_together_hold_both_rates_and_agree_on_their_forces() {
         assert!((x.0 - y.0).abs() < 1e-10, "{x:?} vs {y:?}");
     }
 }
+
+/// An orbit on which the friction never breaks away: body and wheel move as one 445 kg mass on
+/// the tyre, and the held deflection is an orbit of its own wherever it is (a Jordan pair of
+/// multipliers at 1, left out of the stability verdict). The radius reported is the locked
+/// oscillator's, `exp(-zeta w_n T)` in closed form.
+#[test]
+fn an_orbit_that_never_breaks_away_is_judged_by_the_locked_car() {
+    let mut spec = presets::preset("quarter-car-friction").unwrap();
+    let (kt, ct) = (190e3, 400.0);
+    for e in &mut spec.elements {
+        if e.kind == ElementKind::Tyre {
+            e.damping = Some(ct);
+        }
+    }
+    let road = HarmonicRoad {
+        amplitude: 0.0005,
+        freq_hz: 1.0,
+    };
+    let r = jounce::study::steady::steady(&spec, road, jounce::integrators::Method::Exact).unwrap();
+    assert!(
+        r.period_modes
+            .iter()
+            .all(|m| m.contains("strut_friction=stick")),
+        "the friction breaks away"
+    );
+    let m = MS + MU;
+    let wn = (kt / m).sqrt();
+    let zeta = ct / (2.0 * (kt * m).sqrt());
+    let want = (-zeta * wn / road.freq_hz).exp();
+    assert!(
+        (r.spectral_radius - want).abs() < 1e-9 * want,
+        "radius {} vs the locked car's {want}",
+        r.spectral_radius
+    );
+    // the held pair is there, at 1, in the multipliers written out
+    let near_one = (r.multipliers.iter())
+        .filter(|(re, im)| (re - 1.0).hypot(*im) < 1e-5)
+        .count();
+    assert_eq!(near_one, 2, "{:?}", r.multipliers);
+}

@@ -178,7 +178,11 @@ pub fn assemble(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Assembly> {
     super::friction::check(&elements, &dofs.mass)?;
     let (relative, q_static) = static_equilibrium(spec, &dofs, &mut elements)?;
     let (modes, guards) = number_modes(&mut elements)?;
+    let frictions = (0..elements.len())
+        .filter(|&i| elements[i].kind == ElementKind::Friction)
+        .collect();
     Ok(Assembly {
+        frictions,
         relative,
         spec: described.clone(),
         bodies: spec.bodies.clone(),

@@ -29,7 +29,7 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
     }
 
     fn declare(&self, mode: VehicleMode) -> ModeSpec<VehicleMode, N> {
-        let stuck = friction::stuck(&self.elements, mode);
+        let stuck = self.stuck(mode);
         let mut sum = SecondOrder::new(N / 2);
         let mut guards = Vec::new();
         for (i, e) in self.elements.iter().enumerate() {
@@ -95,7 +95,7 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
     /// The stiff elements' relative coordinates; none in a mode where friction sticks (its
     /// projected matrix is formed in the state's own).
     fn coordinates(&self, mode: VehicleMode) -> Option<Coordinates<N>> {
-        if !friction::stuck(&self.elements, mode).is_empty() {
+        if !self.stuck(mode).is_empty() {
             return None;
         }
         let rel = self.relative.as_ref()?;
@@ -328,7 +328,7 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
                 .iter()
                 .map(|e| Vehicle::<N>::force(e, mode, v.deflection_on(e, x, |tr| roads[tr]))),
         );
-        friction::hold(&v.elements, &v.mass, mode, &mut out[first..]);
+        v.hold(mode, &mut out[first..]);
         out.extend(roads.iter().map(|r| r.0));
         let dx = crate::model::HybridSystem::flow(self, mode, t, x);
         out.extend(dx.iter().skip(N / 2).copied());

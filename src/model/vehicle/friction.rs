@@ -16,12 +16,24 @@ use crate::error::{Error, Result};
 use crate::model::State;
 use crate::model::pwl::{Forcing, InputTerm, LinearGuard};
 
-/// The sticking friction elements of `mode`, by index.
-pub(super) fn stuck(elements: &[Element], mode: VehicleMode) -> smallvec::SmallVec<[usize; 4]> {
-    (elements.iter().enumerate())
-        .filter(|(_, e)| e.kind == ElementKind::Friction && regime_of(e, mode) == STICK)
-        .map(|(i, _)| i)
-        .collect()
+impl super::Assembly {
+    /// The sticking friction elements of `mode`, by index.
+    pub(super) fn stuck(&self, mode: VehicleMode) -> smallvec::SmallVec<[usize; 4]> {
+        (self.frictions.iter().copied())
+            .filter(|&i| regime_of(&self.elements[i], mode) == STICK)
+            .collect()
+    }
+
+    /// The holding forces of the elements sticking in `mode` from the forces of all the
+    /// others (`forces`, every element's, the sticking ones' entries overwritten): each
+    /// sticking element's force is the one that keeps its rate at zero against the others'
+    /// generalised forces, `G F = J M^-1 Q`. Nothing to do (and no work) without friction.
+    pub(super) fn hold(&self, mode: VehicleMode, forces: &mut [f64]) {
+        if self.frictions.is_empty() {
+            return;
+        }
+        hold(&self.elements, &self.mass, &self.stuck(mode), forces);
+    }
 }
 
 /// `G = J M^-1 J^T` of the elements `which` and its inverse (`None` when singular to
@@ -139,12 +151,8 @@ impl<const N: usize> Holding<N> {
     }
 }
 
-/// The holding forces of the elements sticking in `mode` from the forces of all the others
-/// (`forces`, every element's, the sticking ones' entries overwritten): each sticking
-/// element's force is the one that keeps its rate at zero against the others' generalised
-/// forces, `G F = J M^-1 Q`.
-pub(super) fn hold(elements: &[Element], mass: &[f64], mode: VehicleMode, forces: &mut [f64]) {
-    let stuck = stuck(elements, mode);
+/// [`Assembly::hold`](super::Assembly::hold) for the sticking elements `stuck`.
+fn hold(elements: &[Element], mass: &[f64], stuck: &[usize], forces: &mut [f64]) {
     if stuck.is_empty() {
         return;
     }
@@ -162,7 +170,7 @@ pub(super) fn hold(elements: &[Element], mass: &[f64], mode: VehicleMode, forces
     let rates: Vec<f64> = (stuck.iter())
         .map(|&s| (0..n).map(|k| elements[s].j[k] * acc[k]).sum())
         .collect();
-    let Some(s) = gram_inverse(elements, &stuck, mass) else {
+    let Some(s) = gram_inverse(elements, stuck, mass) else {
         return;
     };
     for (a, &ea) in stuck.iter().enumerate() {

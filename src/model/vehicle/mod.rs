@@ -148,6 +148,8 @@ pub struct Assembly {
     bodies: Vec<BodySpec>,
     /// Coordinates holding the stiff elements' extensions, when the vehicle has any.
     relative: Option<relative::Relative>,
+    /// The friction elements, by index.
+    frictions: Vec<usize>,
 }
 
 /// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
@@ -337,7 +339,7 @@ impl<const N: usize> Vehicle<N> {
         let mut forces: Vec<f64> = (self.elements.iter())
             .map(|e| Self::force(e, mode, self.deflection(e, t, x)))
             .collect();
-        friction::hold(&self.elements, &self.mass, mode, &mut forces);
+        self.hold(mode, &mut forces);
         forces
     }
 
@@ -374,7 +376,7 @@ impl<const N: usize> Vehicle<N> {
                 }
             }
         }
-        let stuck = friction::stuck(&self.elements, mode);
+        let stuck = self.stuck(mode);
         if stuck.is_empty() {
             (bz, bzd)
         } else {
@@ -398,7 +400,7 @@ impl<const N: usize> Vehicle<N> {
     /// The friction elements that stick in `mode`, by index (their points move together and
     /// their force is the one that holds them).
     pub fn sticking(&self, mode: VehicleMode) -> Vec<usize> {
-        friction::stuck(&self.elements, mode).to_vec()
+        self.stuck(mode).to_vec()
     }
 
     /// The kind of element `element`.
