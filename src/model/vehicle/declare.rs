@@ -345,10 +345,14 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
         let v = self.description();
         // the guards' elements, and any other whose regime the transition set (a damper
         // beside a friction element that breaks away)
-        let mut els: Vec<usize> = guards.iter().filter_map(|&g| v.guard_element(g)).collect();
-        els.extend(
-            (0..v.elements.len()).filter(|&i| v.regime_name(i, before) != v.regime_name(i, after)),
-        );
+        let mut els: smallvec::SmallVec<[usize; 8]> =
+            guards.iter().filter_map(|&g| v.guard_element(g)).collect();
+        for (i, e) in v.elements.iter().enumerate() {
+            if e.laws.len() > 1 && regime_of(e, before) != regime_of(e, after) && !els.contains(&i)
+            {
+                els.push(i);
+            }
+        }
         els.sort_unstable();
         els.dedup();
         let join =
