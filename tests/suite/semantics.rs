@@ -1155,3 +1155,117 @@ fn a_road_spike_under_a_body_in_free_flight_is_found_by_every_integrator() {
         }
     }
 }
+
+/// `x' = 1` until `x = 1`, then held (`x' = 0`) until the time `t_exit`, then `x' = -1`: the
+/// hold's exit guard `t - t_exit` is a `Transition::Exit`. Crossed, it fires like a switch;
+/// already beyond its surface when the hold is entered, it sends the switch on to its mode in
+/// the same event; at the start of a run in the hold it does the same. Under every integrator.
+fn exit_table(t_exit: f64) -> jounce::model::Declared<jounce::model::declared::ModeTable<1>, 1> {
+    use jounce::model::declared::{Declared, GuardSpec, ModeSpec, ModeTable, Transition};
+    use jounce::model::{ExpPolyTerm, Forcing, LinearGuard};
+    use jounce::nalgebra::Matrix1;
+    let rate = |r: f64| Forcing::none().with(ExpPolyTerm::constant(State::<1>::new(r)));
+    let up = ModeSpec::new(Matrix1::zeros(), rate(1.0)).guard(
+        0,
+        GuardSpec {
+            guard: LinearGuard::affine(State::<1>::new(1.0), -1.0),
+            direction: Direction::Rising,
+            action: Transition::to(1),
+        },
+    );
+    let hold = ModeSpec::new(Matrix1::zeros(), Forcing::none()).guard(
+        1,
+        GuardSpec {
+            guard: LinearGuard::at_time(t_exit),
+            direction: Direction::Rising,
+            action: Transition::Exit { mode: 2 },
+        },
+    );
+    let down = ModeSpec::new(Matrix1::zeros(), rate(-1.0));
+    let table = ModeTable::new(
+        vec![
+            ("up".into(), up),
+            ("hold".into(), hold),
+            ("down".into(), down),
+        ],
+        vec!["top".into(), "release".into()],
+    )
+    .unwrap();
+    Declared::new(table).unwrap()
+}
+
+#[test]
+fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
+    let opts = SolveOptions::default();
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 3.0,
+        x0: State::<1>::new(0.0),
+        mode: 0usize,
+    };
+    for name in ["exact", "rk45", "rk4"] {
+        let run = |sys: &jounce::model::Declared<jounce::model::declared::ModeTable<1>, 1>,
+                   ivp: &Ivp<usize, 1>| {
+            match name {
+                "exact" => solve(
+                    sys,
+                    &mut Exact::new().scan_step(ScanStep::Fixed(0.1)),
+                    ivp,
+                    &opts,
+                ),
+                "rk45" => solve(sys, &mut Dopri5::new(), ivp, &opts),
+                _ => solve(sys, &mut Rk4::new(0.01), ivp, &opts),
+            }
+            .unwrap()
+        };
+        // crossed: up until t = 1, held until t = 2, then down (x = 1 - (t - 2))
+        let s = run(&exit_table(2.0), &ivp);
+        let log: Vec<(f64, usize, usize)> = s
+            .events
+            .iter()
+            .map(|e| (e.t, e.mode_before, e.mode_after))
+            .collect();
+        assert_eq!(log.len(), 2, "{name}: {log:?}");
+        assert!(
+            (log[0].0 - 1.0).abs() < 1e-9 && (log[0].1, log[0].2) == (0, 1),
+            "{name}: {log:?}"
+        );
+        assert!(
+            (log[1].0 - 2.0).abs() < 1e-9 && (log[1].1, log[1].2) == (1, 2),
+            "{name}: {log:?}"
+        );
+        assert!(
+            (s.x_final[0] - 0.0).abs() < 1e-9,
+            "{name}: {}",
+            s.x_final[0]
+        );
+        // entered beyond: the hold's exit time has passed when x reaches 1, so the switch at
+        // t = 1 goes on to `down` in one event, and x falls from 1 at once
+        let s = run(&exit_table(0.5), &ivp);
+        let log: Vec<(f64, usize, usize)> = s
+            .events
+            .iter()
+            .map(|e| (e.t, e.mode_before, e.mode_after))
+            .collect();
+        assert_eq!(log.len(), 1, "{name}: {log:?}");
+        assert!(
+            (log[0].0 - 1.0).abs() < 1e-9 && (log[0].1, log[0].2) == (0, 2),
+            "{name}: {log:?}"
+        );
+        assert!(
+            (s.x_final[0] + 1.0).abs() < 1e-9,
+            "{name}: {}",
+            s.x_final[0]
+        );
+        // a run started in the hold after its exit time starts in `down`
+        let late = Ivp {
+            t0: 1.0,
+            mode: 1usize,
+            x0: State::<1>::new(1.0),
+            ..ivp
+        };
+        let s = run(&exit_table(0.5), &late);
+        assert_eq!(s.mode0, 2, "{name}");
+        assert!(s.events.is_empty(), "{name}");
+    }
+}
