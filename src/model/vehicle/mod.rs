@@ -1,5 +1,6 @@
 //! Vehicles assembled from bodies and elements: springs, dampers with piecewise-linear
-//! characteristics, bump and rebound stops, tyres that lift off, anti-roll bars.
+//! characteristics, bump and rebound stops, tyres that lift off, anti-roll bars, seats, and
+//! Coulomb friction that sticks exactly.
 //!
 //! A [`VehicleSpec`] (a Rust value, a preset from [`presets`], or a TOML/JSON model file read
 //! by [`mod@file`]) is assembled by [`Vehicle::new`] into a [`Declare`] description; wrapped in
