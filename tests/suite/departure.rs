@@ -196,7 +196,13 @@ impl OnVehicle for Shifted<'_> {
 
 #[test]
 fn a_shape_met_after_rest_gives_the_response_met_at_once() {
-    for preset in ["quarter-car-stops", "half-car", "full-car", "paper"] {
+    for preset in [
+        "quarter-car-stops",
+        "half-car",
+        "full-car",
+        "paper",
+        "quarter-car-friction",
+    ] {
         for shape_name in SHAPES {
             for rk45 in [false, true] {
                 shifted_case(preset, shape_name, rk45).unwrap();
