@@ -264,6 +264,12 @@ enum Phase {
     Up,
 }
 
+/// The index of `quarter-car-friction`'s friction element.
+fn strut(v: &Vehicle<4>) -> usize {
+    let names = v.element_names();
+    names.iter().position(|n| *n == "strut_friction").unwrap()
+}
+
 /// The phase of a friction element's regime name.
 fn phase_of(regime: &str) -> Phase {
     match regime {
@@ -421,11 +427,7 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
     let spec = presets::preset("quarter-car-friction").unwrap();
     let car = Vehicle::<4>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
     let v = car.description();
-    let fe = v
-        .element_names()
-        .iter()
-        .position(|n| *n == "strut_friction")
-        .unwrap();
+    let fe = strut(v);
     // The sticking mode's matrix is defective (the held relative motion, a double zero): the
     // exact integrator takes the augmented exponential for it.
     let rest = v.mode_at_rest();
@@ -486,11 +488,7 @@ fn floquet_multipliers_of_sticking_orbits_match_finite_differences() {
     for (freq_hz, amplitude) in [(1.5, 0.04), (9.727272727272727, 0.03), (4.0, 0.004)] {
         let car = Vehicle::<4>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
         let v = car.description();
-        let fe = v
-            .element_names()
-            .iter()
-            .position(|n| *n == "strut_friction")
-            .unwrap();
+        let fe = strut(v);
         let period = 1.0 / freq_hz;
         let x0 = State::<4>::zeros();
         let orbit = periodic_orbit(

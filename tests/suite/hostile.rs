@@ -318,6 +318,13 @@ fn assert_refused(dir: &Path, cases: &[(Vec<String>, u8, &str)], max_len: usize)
     }
 }
 
+/// The model file `jounce preset NAME` prints.
+fn preset_file(name: &str) -> String {
+    let o = bin().args(["preset", name]).output().unwrap();
+    assert!(o.status.success(), "preset {name}");
+    String::from_utf8(o.stdout).unwrap()
+}
+
 /// `simulate --preset paper --freq-hz FREQ --t-end T_END --out OUT`.
 fn paper_sim(freq: &str, t_end: &str, out: &str) -> Vec<String> {
     s(&[
@@ -1044,12 +1051,7 @@ fn a_255_byte_output_name_is_taken() {
 #[test]
 fn model_file_errors_are_one_line_and_name_the_field() {
     let dir = scratch("model");
-    let preset = bin()
-        .args(["preset", "quarter-car-stops"])
-        .output()
-        .unwrap();
-    assert!(preset.status.success());
-    let good = String::from_utf8(preset.stdout).unwrap();
+    let good = preset_file("quarter-car-stops");
     let w = |name: &str, text: &str| {
         let p = dir.join(name);
         std::fs::write(&p, text).unwrap();
@@ -1562,12 +1564,7 @@ fn twenty_runs_onto_one_folder() {
 #[test]
 fn friction_fields_are_refused_by_name() {
     let dir = scratch("friction");
-    let preset = bin()
-        .args(["preset", "quarter-car-friction"])
-        .output()
-        .unwrap();
-    assert!(preset.status.success());
-    let good = String::from_utf8(preset.stdout).unwrap();
+    let good = preset_file("quarter-car-friction");
     let from = "force = 150.0";
     assert!(good.contains(from), "the preset has no `{from}`");
     let line = good.lines().position(|l| l == from).unwrap() + 1;

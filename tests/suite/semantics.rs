@@ -1194,6 +1194,20 @@ fn exit_table(t_exit: f64) -> jounce::model::Declared<jounce::model::declared::M
     Declared::new(table).unwrap()
 }
 
+/// The run's events are the switches `want` (instant within 1e-9 s, mode before, mode after).
+fn switches_are(name: &str, s: &jounce::Solution<usize, 1>, want: &[(f64, usize, usize)]) {
+    let log: Vec<(f64, usize, usize)> = (s.events.iter())
+        .map(|e| (e.t, e.mode_before, e.mode_after))
+        .collect();
+    assert_eq!(log.len(), want.len(), "{name}: {log:?}");
+    for (got, w) in log.iter().zip(want) {
+        assert!(
+            (got.0 - w.0).abs() < 1e-9 && (got.1, got.2) == (w.1, w.2),
+            "{name}: {log:?}"
+        );
+    }
+}
+
 #[test]
 fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
     let opts = SolveOptions::default();
@@ -1220,20 +1234,7 @@ fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
         };
         // crossed: up until t = 1, held until t = 2, then down (x = 1 - (t - 2))
         let s = run(&exit_table(2.0), &ivp);
-        let log: Vec<(f64, usize, usize)> = s
-            .events
-            .iter()
-            .map(|e| (e.t, e.mode_before, e.mode_after))
-            .collect();
-        assert_eq!(log.len(), 2, "{name}: {log:?}");
-        assert!(
-            (log[0].0 - 1.0).abs() < 1e-9 && (log[0].1, log[0].2) == (0, 1),
-            "{name}: {log:?}"
-        );
-        assert!(
-            (log[1].0 - 2.0).abs() < 1e-9 && (log[1].1, log[1].2) == (1, 2),
-            "{name}: {log:?}"
-        );
+        switches_are(name, &s, &[(1.0, 0, 1), (2.0, 1, 2)]);
         assert!(
             (s.x_final[0] - 0.0).abs() < 1e-9,
             "{name}: {}",
@@ -1242,16 +1243,7 @@ fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
         // entered beyond: the hold's exit time has passed when x reaches 1, so the switch at
         // t = 1 goes on to `down` in one event, and x falls from 1 at once
         let s = run(&exit_table(0.5), &ivp);
-        let log: Vec<(f64, usize, usize)> = s
-            .events
-            .iter()
-            .map(|e| (e.t, e.mode_before, e.mode_after))
-            .collect();
-        assert_eq!(log.len(), 1, "{name}: {log:?}");
-        assert!(
-            (log[0].0 - 1.0).abs() < 1e-9 && (log[0].1, log[0].2) == (0, 2),
-            "{name}: {log:?}"
-        );
+        switches_are(name, &s, &[(1.0, 0, 2)]);
         assert!(
             (s.x_final[0] + 1.0).abs() < 1e-9,
             "{name}: {}",

@@ -36,15 +36,18 @@ impl super::Assembly {
     }
 }
 
-/// `G = J M^-1 J^T` of the elements `which` and its inverse (`None` when singular to
-/// rounding).
-fn gram_inverse(elements: &[Element], which: &[usize], mass: &[f64]) -> Option<DMatrix<f64>> {
+/// `G = J M^-1 J^T` of the elements `which`.
+fn gram(elements: &[Element], which: &[usize], mass: &[f64]) -> DMatrix<f64> {
     let k = which.len();
-    let g = DMatrix::<f64>::from_fn(k, k, |a, b| {
+    DMatrix::<f64>::from_fn(k, k, |a, b| {
         let (ja, jb) = (&elements[which[a]].j, &elements[which[b]].j);
         (0..mass.len()).map(|i| ja[i] * jb[i] / mass[i]).sum()
-    });
-    g.try_inverse()
+    })
+}
+
+/// The inverse of [`gram`] (`None` when singular to rounding).
+fn gram_inverse(elements: &[Element], which: &[usize], mass: &[f64]) -> Option<DMatrix<f64>> {
+    gram(elements, which, mass).try_inverse()
 }
 
 /// The holding forces of the sticking elements of one mode as linear forms of the free flow.
@@ -190,10 +193,7 @@ pub(super) fn check(elements: &[Element], mass: &[f64]) -> Result<()> {
         seen.push(i);
         // independent in the M^-1 metric: G's smallest pivot well above rounding of its
         // diagonal
-        let g = DMatrix::<f64>::from_fn(seen.len(), seen.len(), |a, b| {
-            let (ja, jb) = (&elements[seen[a]].j, &elements[seen[b]].j);
-            (0..mass.len()).map(|k| ja[k] * jb[k] / mass[k]).sum()
-        });
+        let g = gram(elements, &seen, mass);
         let scale = g.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let smallest = g
             .symmetric_eigenvalues()
