@@ -51,7 +51,7 @@ def read_csv(path: Path):
 def test_presets_load_and_round_trip_through_toml(tmp_path):
     names = jounce.preset_names()
     assert names == ["paper", "paper-as-printed", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
-                     "quarter-car-friction"]
+                     "quarter-car-friction", "quarter-car-skyhook"]
     for name in names:
         m = jounce.preset(name)
         assert isinstance(m, jounce.Model)
@@ -175,6 +175,51 @@ def test_friction_sticks_and_slips_alike_in_python_the_cli_and_a_model_file(tmp_
     # RK45 at a tight tolerance switches within 1e-9 s of the exact integrator
     r = jounce.simulate(preset="quarter-car-friction", method="rk45", rtol=1e-12, atol=1e-14, **kw)
     assert list(r.events["element"]) == list(s.events["element"])
+    assert np.max(np.abs(r.events["t"].to_numpy() - s.events["t"].to_numpy())) < 1e-9
+
+
+def test_skyhook_switches_and_holds_alike_in_python_the_cli_and_a_model_file(tmp_path):
+    """quarter-car-skyhook three ways (the preset in Python, the preset through the CLI, its
+    model file with the damper written out in Python): one run, bit for bit; exact and RK45
+    agree on every switch and hold; the force column is the law's while free (c_on or c_off
+    times the rate) and the holding force while held."""
+    kw = dict(freq_hz=5.0, t_end=1.5, amplitude=0.04, dt=0.001)
+    s = jounce.simulate(preset="quarter-car-skyhook", **kw)
+    out = tmp_path / "sim"
+    cli("simulate", "--preset", "quarter-car-skyhook", "--freq-hz", "5", "--t-end", "1.5",
+        "--amplitude", "0.04", "--dt", "0.001", "--out", str(out))
+    header, rows = read_csv(out / "trajectory.csv")
+    want = np.array([[float(v) for v in r[:-1]] for r in rows])
+    assert np.array_equal(bits(np.column_stack([s.t, s.states, s.outputs])), bits(want))
+    events = pd.read_csv(out / "events.csv")
+    assert list(events["to"]) == list(s.events["to"])
+    assert (events["to"].str.startswith("held")).sum() >= 3
+    f = s.outputs[:, s.output_names.index("damper.force")]
+    rate = s.states[:, s.state_names.index("body.vz")] - s.states[:, s.state_names.index("wheel.vz")]
+    modes = np.array(s.modes)
+    on = np.array(["damper=on" in m for m in modes])
+    off = np.array(["damper=off" in m for m in modes])
+    held = ~(on | off)
+    assert on.any() and off.any() and held.any()
+    assert np.allclose(f[on], 4000.0 * rate[on], rtol=1e-12, atol=1e-9)
+    assert np.allclose(f[off], 600.0 * rate[off], rtol=1e-12, atol=1e-9)
+    # held: the body is still, and the force lies between the two laws'
+    assert np.all(np.abs(s.states[held, s.state_names.index("body.vz")]) < 1e-12)
+    lo = np.minimum(4000.0 * rate[held], 600.0 * rate[held])
+    hi = np.maximum(4000.0 * rate[held], 600.0 * rate[held])
+    assert np.all((f[held] >= lo - 1e-6) & (f[held] <= hi + 1e-6))
+    # the model written in Python: quarter-car-stops with the damper replaced
+    m = jounce.preset("quarter-car-stops")
+    d = json.loads(m.to_json())["spec"]
+    d["name"] = "by-hand"
+    d["elements"][1] = {"name": "damper", "type": "skyhook", "top": "body", "bottom": "wheel",
+                        "c_on": 4000.0, "c_off": 600.0}
+    path = tmp_path / "by-hand.json"
+    path.write_text(json.dumps(d))
+    h = jounce.simulate(model=str(path), **kw)
+    assert np.array_equal(bits(h.states), bits(s.states))
+    r = jounce.simulate(preset="quarter-car-skyhook", method="rk45", rtol=1e-12, atol=1e-14, **kw)
+    assert list(r.events["to"]) == list(s.events["to"])
     assert np.max(np.abs(r.events["t"].to_numpy() - s.events["t"].to_numpy())) < 1e-9
 
 
@@ -712,7 +757,7 @@ def test_dir_lists_the_public_names_only():
 
 
 @pytest.mark.parametrize("preset", ["paper", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
-                                    "quarter-car-friction"])
+                                    "quarter-car-friction", "quarter-car-skyhook"])
 def test_modes_match_the_command_line_number_for_number(preset):
     """`jounce.modes` and `jounce modes --json` are one computation: the same dict."""
     py = jounce.modes(preset)

@@ -97,6 +97,13 @@ pub fn linear_output<const N: usize>(
                         why: "a friction element's force has no frequency response (while it sticks it is the force that holds it, while it slides a constant); ask for its travel",
                     });
                 }
+                "force" if v.sticking(mode).contains(&e) => {
+                    return Err(Error::InvalidOption {
+                        name: "outputs",
+                        value: clip(name),
+                        why: "in this regime the element holds its point still, and its force is the one that holds it, not a law of its travel; ask for another regime or its travel",
+                    });
+                }
                 "force" => {
                     for i in 0..n {
                         row[i] = f.stiffness * f.j[i];

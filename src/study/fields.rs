@@ -80,7 +80,7 @@ pub fn field_unit(path: &str) -> &'static str {
         "mass" => "kg",
         "pitch_inertia" | "roll_inertia" => "kg m^2",
         "stiffness" => "N/m",
-        "damping" | "slopes" => "N s/m",
+        "damping" | "slopes" | "c_on" | "c_off" => "N s/m",
         "breakpoints" => "m/s",
         "force" | "static_force" => "N",
         "clearance" | "x" | "y" | "points" => "m",

@@ -500,7 +500,23 @@ fn iso_road(road: Option<&str>, speed: Option<f64>) -> Result<Option<(Iso8608Cla
 /// `ELEMENT=REGIME,...` (the regime at rest with these elements changed).
 fn linear_mode<const N: usize>(v: &Vehicle<N>, regime: &str) -> Result<VehicleMode> {
     Ok(match regime {
-        "nominal" => v.mode_at_rest(),
+        "nominal" => {
+            let mode = v.mode_at_rest();
+            if let Some(&e) = v.sticking(mode).iter().find(|&&e| {
+                matches!(
+                    v.element_kind(e),
+                    ElementKind::Skyhook | ElementKind::Groundhook
+                )
+            }) {
+                let name = v.element_names()[e];
+                return Err(Error::InvalidOption {
+                    name: "regime",
+                    value: format!("nominal (`{}` holds its point at rest)", clip(name)),
+                    why: "an on-off skyhook or groundhook at rest holds its hook point still, so the regime at rest is no linear car's; give the damper's regime (ELEMENT=on++ or ELEMENT=off++, say), or use `steady` and `ride` for the switching car",
+                });
+            }
+            mode
+        }
         text => match Regimes::parse(text)? {
             Regimes::Given(list) => {
                 let regimes = given_regimes(v, &list)?;

@@ -42,7 +42,7 @@ use crate::model::{QuarterCarParams, load_params};
 use crate::{Error, Result};
 
 /// The presets, in the order `jounce preset --list` shows them.
-pub const PRESET_NAMES: [&str; 7] = [
+pub const PRESET_NAMES: [&str; 8] = [
     "paper",
     "paper-as-printed",
     "quarter-car-stops",
@@ -50,6 +50,7 @@ pub const PRESET_NAMES: [&str; 7] = [
     "full-car",
     "half-car-seat",
     "quarter-car-friction",
+    "quarter-car-skyhook",
 ];
 
 /// Highest excitation frequency accepted \[Hz\].
@@ -87,7 +88,7 @@ impl ModelSource {
         let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
             name: "preset",
             value: clip(name),
-            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction)",
+            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook)",
         })?;
         Ok(if name == "paper" {
             ModelSource::paper_units(spec)

@@ -202,6 +202,7 @@ fn a_shape_met_after_rest_gives_the_response_met_at_once() {
         "full-car",
         "paper",
         "quarter-car-friction",
+        "quarter-car-skyhook",
     ] {
         for shape_name in SHAPES {
             for rk45 in [false, true] {

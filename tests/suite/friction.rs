@@ -230,15 +230,14 @@ fn den_hartogs_stick_slip_boundary_separates_sticking_orbits() {
 /// rebound stop 250 kN/m beyond 0.09 m of extension, tyre 190 kN/m that lifts off, and
 /// 150 N of friction between body and wheel (static 150 N). State (body z, wheel z, body vz,
 /// wheel vz) from static equilibrium; road `zr`.
-const MS: f64 = 400.0;
-const MU: f64 = 45.0;
+pub(super) const MS: f64 = 400.0;
+pub(super) const MU: f64 = 45.0;
 const FRICTION: f64 = 150.0;
-const GRAV: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
+pub(super) const GRAV: f64 = jounce::model::vehicle::STANDARD_GRAVITY;
 
 /// The upward force on the body from everything but friction, and the tyre's upward force
 /// on the wheel (also the force law of `departure`'s hand-written quarter car).
 pub(super) fn hand_forces(zr: f64, x: &[f64; 4]) -> (f64, f64) {
-    let (ks, kt, kstop) = (22e3, 190e3, 250e3);
     let v = x[2] - x[3];
     let damper = if v < -0.1 {
         1800.0 * -0.1 + 600.0 * (v + 0.1)
@@ -249,8 +248,16 @@ pub(super) fn hand_forces(zr: f64, x: &[f64; 4]) -> (f64, f64) {
     } else {
         4500.0 * 0.15 + 1500.0 * (v - 0.15)
     };
+    let (up, tyre) = hand_springs(zr, x);
+    (up - damper, tyre)
+}
+
+/// [`hand_forces`] without the damper: the upward force on the body of the spring and the
+/// stops, and the tyre's on the wheel (the skyhook tests' car, whose damper is switched).
+pub(super) fn hand_springs(zr: f64, x: &[f64; 4]) -> (f64, f64) {
+    let (ks, kt, kstop) = (22e3, 190e3, 250e3);
     let defl = x[0] - x[1];
-    let mut up = ks * (MS * GRAV / ks - defl) - damper;
+    let mut up = ks * (MS * GRAV / ks - defl);
     up += kstop * (-defl - 0.06).max(0.0);
     up -= kstop * (defl - 0.09).max(0.0);
     let tyre = (190e3 * ((MS + MU) * GRAV / kt + zr - x[1])).max(0.0);
@@ -486,59 +493,74 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
 fn floquet_multipliers_of_sticking_orbits_match_finite_differences() {
     let spec = presets::preset("quarter-car-friction").unwrap();
     for (freq_hz, amplitude) in [(1.5, 0.04), (9.727272727272727, 0.03), (4.0, 0.004)] {
-        let car = Vehicle::<4>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
+        let (err, orbit, car) = monodromy_against_differences(&spec, freq_hz, amplitude);
         let v = car.description();
         let fe = strut(v);
-        let period = 1.0 / freq_hz;
-        let x0 = State::<4>::zeros();
-        let orbit = periodic_orbit(
-            &car,
-            period,
-            x0,
-            v.mode_at(0.0, &x0),
-            &PeriodicOptions::default(),
-        )
-        .unwrap();
         let sticks =
             (orbit.solution.events.iter()).any(|e| v.regime_name(fe, e.mode_after) == "stick");
-        let opts = SolveOptions {
-            dense: false,
-            ..SolveOptions::default()
-        };
-        let p = |x: State<4>| {
-            let ivp = Ivp {
-                t0: 0.0,
-                t_end: period,
-                x0: x,
-                mode: orbit.mode0,
-            };
-            let s = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();
-            (s.x_final, s.events.len())
-        };
-        let mut fd = jounce::nalgebra::SMatrix::<f64, 4, 4>::zeros();
-        let n_events = orbit.solution.events.len();
-        for k in 0..4 {
-            let h = 1e-7 * orbit.x0.amax();
-            let (mut a, mut b) = (orbit.x0, orbit.x0);
-            a[k] += h;
-            b[k] -= h;
-            let (pa, na) = p(a);
-            let (pb, nb) = p(b);
-            assert_eq!(
-                (na, nb),
-                (n_events, n_events),
-                "{freq_hz} Hz: the events changed"
-            );
-            fd.set_column(k, &((pa - pb) / (2.0 * h)));
-        }
-        let err = (orbit.monodromy - fd).amax() / fd.amax();
         assert!(
             err < 1e-6,
-            "{freq_hz} Hz (sticks: {sticks}): monodromy vs finite differences {err:e}\n{}\n{}",
-            orbit.monodromy,
-            fd
+            "{freq_hz} Hz (sticks: {sticks}): monodromy vs finite differences {err:e}"
         );
     }
+}
+
+/// The periodic orbit of the quarter car `spec` under the harmonic road, and the largest
+/// difference of its monodromy matrix from central differences of its period map (each
+/// perturbed run with the orbit's events), relative to the largest entry.
+pub(super) fn monodromy_against_differences(
+    spec: &VehicleSpec,
+    freq_hz: f64,
+    amplitude: f64,
+) -> (
+    f64,
+    jounce::analysis::periodic::PeriodicOrbit<VehicleMode, 4>,
+    Declared<Vehicle<4>, 4>,
+) {
+    let car = Vehicle::<4>::system(spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
+    let v = car.description();
+    let period = 1.0 / freq_hz;
+    let x0 = State::<4>::zeros();
+    let orbit = periodic_orbit(
+        &car,
+        period,
+        x0,
+        v.mode_at(0.0, &x0),
+        &PeriodicOptions::default(),
+    )
+    .unwrap();
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    let p = |x: State<4>| {
+        let ivp = Ivp {
+            t0: 0.0,
+            t_end: period,
+            x0: x,
+            mode: orbit.mode0,
+        };
+        let s = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();
+        (s.x_final, s.events.len())
+    };
+    let mut fd = jounce::nalgebra::SMatrix::<f64, 4, 4>::zeros();
+    let n_events = orbit.solution.events.len();
+    for k in 0..4 {
+        let h = 1e-7 * orbit.x0.amax();
+        let (mut a, mut b) = (orbit.x0, orbit.x0);
+        a[k] += h;
+        b[k] -= h;
+        let (pa, na) = p(a);
+        let (pb, nb) = p(b);
+        assert_eq!(
+            (na, nb),
+            (n_events, n_events),
+            "{freq_hz} Hz: the events changed"
+        );
+        fd.set_column(k, &((pa - pb) / (2.0 * h)));
+    }
+    let err = (orbit.monodromy - fd).amax() / fd.amax();
+    (err, orbit, car)
 }
 
 /// Two friction elements sticking at once (the half car's front and rear struts, coupled

@@ -1663,3 +1663,135 @@ fn friction_fields_are_refused_by_name() {
     assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn skyhook_fields_are_refused_by_name() {
+    let dir = scratch("skyhook");
+    let good = preset_file("quarter-car-skyhook");
+    let from = "c_on = 4000.0\nc_off = 600.0";
+    assert!(good.contains(from), "the preset has no `{from}`");
+    let line = good.lines().position(|l| l == "c_on = 4000.0").unwrap() + 1;
+    let head = "type = \"skyhook\"\ntop = \"body\"\nbottom = \"wheel\"";
+    assert!(good.contains(head), "the preset has no `{head}`");
+    let o = dir.join("out").to_str().unwrap().to_string();
+    let edits: Vec<(&str, &str, String, String)> = vec![
+        (
+            "neg",
+            from,
+            "c_on = -4000.0\nc_off = 600.0".into(),
+            format!("`elements[1].c_on` (line {line})"),
+        ),
+        (
+            "zero",
+            from,
+            "c_on = 0.0\nc_off = 0.0".into(),
+            "`elements[1].c_on`".into(),
+        ),
+        (
+            "nan",
+            from,
+            "c_on = nan\nc_off = 600.0".into(),
+            "`elements[1].c_on`".into(),
+        ),
+        (
+            "none",
+            from,
+            "c_off = 600.0".into(),
+            "`elements[1].c_on`".into(),
+        ),
+        (
+            "above",
+            from,
+            "c_on = 4000.0\nc_off = 5000.0".into(),
+            format!(
+                "`elements[1].c_off` (line {}): = 5000 N s/m: the damping while off must be at most `c_on`",
+                line + 1
+            ),
+        ),
+        (
+            "offneg",
+            from,
+            "c_on = 4000.0\nc_off = -1.0".into(),
+            "`elements[1].c_off`".into(),
+        ),
+        (
+            "offnan",
+            from,
+            "c_on = 4000.0\nc_off = nan".into(),
+            "`elements[1].c_off`".into(),
+        ),
+        (
+            "damping",
+            from,
+            "c_on = 4000.0\ndamping = 600.0".into(),
+            "a skyhook has no `damping`".into(),
+        ),
+        (
+            "road",
+            from,
+            "c_on = 4000.0\nc_off = 600.0\nroad = \"road\"".into(),
+            "a skyhook has no `road`".into(),
+        ),
+        (
+            "groundless",
+            head,
+            "type = \"groundhook\"\ntop = \"body\"".into(),
+            "`elements[1].bottom`".into(),
+        ),
+        (
+            "nobody",
+            head,
+            "type = \"skyhook\"\nbottom = \"wheel\"".into(),
+            "`elements[1].top`".into(),
+        ),
+        (
+            "onspring",
+            "stiffness = 22000.0",
+            "stiffness = 22000.0\nc_on = 10.0".into(),
+            "a spring has no `c_on`".into(),
+        ),
+    ];
+    let mut cases = Vec::new();
+    for (name, from, to, want) in &edits {
+        let p = dir.join(format!("{name}.toml"));
+        std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
+        let args = s(&[
+            "simulate",
+            "--model",
+            p.to_str().unwrap(),
+            "--freq-hz",
+            "1",
+            "--amplitude",
+            "0.01",
+            "--t-end",
+            "1",
+            "--out",
+            &o,
+        ]);
+        cases.push((args, 1u8, want.as_str()));
+    }
+    // Friction beside the skyhook: its force acts along the skyhook's, so the two cannot hold
+    // their motions at once.
+    let beside = good.clone()
+        + "\n[[elements]]\nname = \"strut_friction\"\ntype = \"friction\"\ntop = \"body\"\nbottom = \"wheel\"\nforce = 150.0\n";
+    let p = dir.join("beside.toml");
+    std::fs::write(&p, beside).unwrap();
+    let args = s(&[
+        "steady",
+        "--model",
+        p.to_str().unwrap(),
+        "--freq-hz",
+        "1",
+        "--amplitude",
+        "0.01",
+        "--out",
+        &o,
+    ]);
+    cases.push((
+        args,
+        1,
+        "friction `strut_friction` cannot hold its motion independently of the elements above it that hold theirs (`damper`)",
+    ));
+    assert_refused(&dir, &cases, 700);
+    let _ = std::fs::remove_dir_all(&dir);
+}

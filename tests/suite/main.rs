@@ -21,5 +21,6 @@ mod properties;
 mod ride;
 mod road;
 mod semantics;
+mod skyhook;
 mod steady_state;
 mod vehicle;

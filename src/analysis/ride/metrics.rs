@@ -151,6 +151,33 @@ fn element_metrics<const N: usize, const M: usize>(
                 "r.m.s. friction force (the holding force while it sticks)",
             ));
         }
+        ElementKind::Skyhook | ElementKind::Groundhook => {
+            let names = v.regime_names(e);
+            let share = |prefix: &str| {
+                (names.iter().enumerate())
+                    .filter(|(_, r)| r.starts_with(prefix))
+                    .map(|(r, _)| frac(r))
+                    .sum::<f64>()
+            };
+            metrics.push(metric(
+                &format!("{name}.on_fraction"),
+                share("on"),
+                "-",
+                "fraction of the time the damper is on, at c_on (from the events)",
+            ));
+            metrics.push(metric(
+                &format!("{name}.held_fraction"),
+                share("held"),
+                "-",
+                "fraction of the time the damper holds its hook point still (from the events)",
+            ));
+            metrics.push(metric(
+                &format!("{name}.force.rms"),
+                obs.load[e].rms(dt),
+                "N",
+                "r.m.s. damper force (the holding force while it holds)",
+            ));
+        }
         ElementKind::Tyre => {
             let s = static_f.abs();
             let rms = obs.load[e].rms(dt);

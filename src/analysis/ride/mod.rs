@@ -228,15 +228,18 @@ pub fn rest_on_road<const N: usize>(
     t: f64,
 ) -> Result<(State<N>, VehicleMode)> {
     let v = car.description();
-    if v.spec()
-        .elements
-        .iter()
-        .any(|e| e.kind == ElementKind::Friction)
-    {
-        // Friction holds any state of its static band; the rest taken is the one without it
-        // (as the static equilibrium under gravity is), where it sticks with no force.
+    let holds = |e: &crate::model::vehicle::ElementSpec| {
+        matches!(
+            e.kind,
+            ElementKind::Friction | ElementKind::Skyhook | ElementKind::Groundhook
+        )
+    };
+    if v.spec().elements.iter().any(holds) {
+        // Friction holds any state of its static band, and a skyhook or groundhook (a damper,
+        // with no force at rest) holds its point still; the rest taken is the one without
+        // them (as the static equilibrium under gravity is), where they hold with no force.
         let mut spec = v.spec().clone();
-        spec.elements.retain(|e| e.kind != ElementKind::Friction);
+        spec.elements.retain(|e| !holds(e));
         let free = Vehicle::<N>::system(&spec, v.road().clone())?;
         let (x, _) = rest_on_road(&free, t)?;
         return Ok((x, v.mode_at(t, &x)));

@@ -178,11 +178,11 @@ pub fn assemble(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Assembly> {
     super::friction::check(&elements, &dofs.mass)?;
     let (relative, q_static) = static_equilibrium(spec, &dofs, &mut elements)?;
     let (modes, guards) = number_modes(&mut elements)?;
-    let frictions = (0..elements.len())
-        .filter(|&i| elements[i].kind == ElementKind::Friction)
+    let holders = (0..elements.len())
+        .filter(|&i| elements[i].kind == ElementKind::Friction || elements[i].hook.is_some())
         .collect();
     Ok(Assembly {
-        frictions,
+        holders,
         relative,
         spec: described.clone(),
         bodies: spec.bodies.clone(),
@@ -461,6 +461,8 @@ fn element(
         ("lift_off", e.lift_off.is_some()),
         ("force", e.force.is_some()),
         ("static_force", e.static_force.is_some()),
+        ("c_on", e.c_on.is_some()),
+        ("c_off", e.c_off.is_some()),
     ];
     if let Some((field, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
         return Err(bad(
@@ -479,6 +481,10 @@ fn element(
             "the element's deflection does not depend on any degree of freedom (both ends on the same point?)",
         ));
     }
+    let hook = match e.kind {
+        ElementKind::Skyhook | ElementKind::Groundhook => Some(hook_row(spec, dofs, i, e)?),
+        _ => None,
+    };
     let Regimes {
         laws,
         names,
@@ -501,7 +507,29 @@ fn element(
         first_guard: 0,
         stride: 0,
         breakpoints,
+        hook,
     })
+}
+
+/// The row `h` with `dz/dt = h . dq/dt` of a skyhook's hook point (`top`) or a groundhook's
+/// (`bottom`, which it must have: the ground does not move).
+fn hook_row(spec: &VehicleSpec, dofs: &Dofs, i: usize, e: &ElementSpec) -> Result<DVector<f64>> {
+    let f = |name: &str| format!("elements[{i}].{name}");
+    let (field, point) = if e.kind == ElementKind::Skyhook {
+        ("top", &e.top)
+    } else {
+        ("bottom", &e.bottom)
+    };
+    let Some(point) = point else {
+        return Err(bad(
+            f(field),
+            format!(
+                "required: the {} point whose absolute velocity switches the damper, `<body>` or `<body>.<point>`",
+                if field == "top" { "body" } else { "wheel" }
+            ),
+        ));
+    };
+    point_row(&spec.bodies, &dofs.body, f(field), point)
 }
 
 /// `(track, s)` pairs: a deflection gains `s` times each track's height.

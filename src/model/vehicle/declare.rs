@@ -4,7 +4,7 @@
 
 use std::sync::Arc;
 
-use super::elements::{SLIP_UP, STICK};
+use super::elements::SLIP_UP;
 use super::*;
 use crate::model::profile::Profile;
 
@@ -32,22 +32,21 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
         let stuck = self.stuck(mode);
         let mut sum = SecondOrder::new(N / 2);
         let mut guards = Vec::new();
-        for (i, e) in self.elements.iter().enumerate() {
+        for e in &self.elements {
             let r = regime_of(e, mode);
             sum.add(e, e.laws[r], &self.tracks);
-            if !stuck.contains(&i) {
-                let tied = |id: usize| {
-                    stuck.iter().any(|&f| {
-                        let l = id - e.first_guard;
-                        friction::tied(e, l, &self.elements[f])
-                    })
-                };
-                guards.extend(
-                    self.element_guards(e, r, mode)
-                        .into_iter()
-                        .filter(|(id, _)| !tied(*id)),
-                );
-            }
+            // (a holding element's guards on its force are formed below, from the flow)
+            let tied = |id: usize| {
+                stuck.iter().any(|&f| {
+                    let l = id - e.first_guard;
+                    friction::tied(e, l, &self.elements[f])
+                })
+            };
+            guards.extend(
+                self.element_guards(e, r, mode)
+                    .into_iter()
+                    .filter(|(id, _)| !tied(*id)),
+            );
         }
         let n = N / 2;
         let mut a = SMatrix::<f64, N, N>::zeros();
@@ -72,12 +71,16 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
         let holding = friction::Holding::<N>::new(&self.elements, &stuck, &self.mass);
         for (k, &i) in stuck.iter().enumerate() {
             let e = &self.elements[i];
-            for &(l, dir, next) in &e.watch[STICK] {
+            for &(l, dir, next) in &e.watch[regime_of(e, mode)] {
+                if !e.guards[l].holding {
+                    continue;
+                }
                 let next_mode = self.breakaway(mode, i, next);
+                let edge = (e.laws[next].c, &e.j);
                 guards.push((
                     e.first_guard + l,
                     GuardSpec {
-                        guard: holding.guard(k, &a, &forcing, e.guards[l].offset),
+                        guard: holding.guard(k, &a, &forcing, edge, e.guards[l].offset),
                         direction: dir,
                         action: Transition::Exit { mode: next_mode },
                     },
@@ -104,12 +107,17 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
 }
 
 impl<const N: usize> Vehicle<N> {
-    /// The mode after friction element `f` breaks away from sticking in `mode` into its
-    /// regime `next`: the elements beside it (a damper between the same points) take the
-    /// regime of the motion's new sign, their rate's zero having been held, not crossed.
+    /// The mode after element `f` lets go of the motion it holds in `mode` into its regime
+    /// `next`. For friction breaking away, the elements beside it (a damper between the same
+    /// points) take the regime of the motion's new sign, their rate's zero having been held,
+    /// not crossed.
     fn breakaway(&self, mode: VehicleMode, f: usize, next: usize) -> VehicleMode {
         let fe = &self.elements[f];
-        let mut id = mode.0 - STICK as u32 * fe.stride + next as u32 * fe.stride;
+        let r = regime_of(fe, mode) as u32;
+        let mut id = mode.0 - r * fe.stride + next as u32 * fe.stride;
+        if fe.kind != ElementKind::Friction {
+            return VehicleMode(id);
+        }
         let dir = if next == SLIP_UP { 1.0 } else { -1.0 };
         for e in &self.elements {
             if e.laws.len() < 2 || e.kind != ElementKind::Damper {
@@ -117,7 +125,7 @@ impl<const N: usize> Vehicle<N> {
             }
             if let Some(s) = friction::beside(e, fe) {
                 let r = regime_of(e, VehicleMode(id));
-                let r2 = regime_at(e, 0.0, s * dir * f64::MIN_POSITIVE);
+                let r2 = regime_at(e, 0.0, s * dir * f64::MIN_POSITIVE, 0.0);
                 id = id - r as u32 * e.stride + r2 as u32 * e.stride;
             }
         }
@@ -136,12 +144,26 @@ impl<const N: usize> Vehicle<N> {
         let mut guards = Vec::with_capacity(e.watch[r].len());
         for &(l, dir, next) in &e.watch[r] {
             let lg = &e.guards[l];
-            let mut cv = State::<N>::zeros();
-            for i in 0..n {
-                cv[if lg.on_rate { n + i } else { i }] = lg.sign * e.j[i];
+            if lg.holding {
+                continue;
             }
-            let guard = LinearGuard::affine(cv, lg.offset)
-                .plus_time(self.time_terms(e, lg.on_rate, lg.sign));
+            let mut cv = State::<N>::zeros();
+            let guard = match (&e.hook, lg.hook) {
+                // a hook point's velocity: a body point's, no road in it
+                (Some(h), true) => {
+                    for i in 0..n {
+                        cv[n + i] = lg.sign * h[i];
+                    }
+                    LinearGuard::affine(cv, lg.offset)
+                }
+                _ => {
+                    for i in 0..n {
+                        cv[if lg.on_rate { n + i } else { i }] = lg.sign * e.j[i];
+                    }
+                    LinearGuard::affine(cv, lg.offset)
+                        .plus_time(self.time_terms(e, lg.on_rate, lg.sign))
+                }
+            };
             let next_mode = VehicleMode(mode.0 - r as u32 * e.stride + next as u32 * e.stride);
             guards.push((
                 e.first_guard + l,

@@ -5,8 +5,9 @@
 
 use super::*;
 
-/// The regime of element `e` at deflection `d` and extension rate `v`.
-pub(super) fn regime_at(e: &Element, d: f64, v: f64) -> usize {
+/// The regime of element `e` at deflection `d` and extension rate `v` (a skyhook's or
+/// groundhook's also at its hook point's velocity `p`).
+pub(super) fn regime_at(e: &Element, d: f64, v: f64, p: f64) -> usize {
     match e.kind {
         ElementKind::Damper => e.breakpoints.iter().filter(|&&b| b <= v).count(),
         ElementKind::BumpStop => e.breakpoints.iter().filter(|&&s| d + s < 0.0).count(),
@@ -17,6 +18,14 @@ pub(super) fn regime_at(e: &Element, d: f64, v: f64) -> usize {
             Some(std::cmp::Ordering::Greater) => SLIP_UP,
             _ => STICK,
         },
+        ElementKind::Skyhook | ElementKind::Groundhook => {
+            let up = usize::from(v > 0.0);
+            match p.partial_cmp(&0.0) {
+                Some(std::cmp::Ordering::Greater) => 2 + up,
+                Some(std::cmp::Ordering::Less) => up,
+                _ => HELD + up,
+            }
+        }
         _ => 0,
     }
 }
@@ -99,7 +108,98 @@ pub(super) fn regimes(e: &ElementSpec, i: usize) -> Result<Regimes> {
             finite_non_negative(f("damping"), e.damping, "the cushion's damping [N s/m]")?,
         ))),
         ElementKind::Friction => friction(e, i),
+        ElementKind::Skyhook | ElementKind::Groundhook => hook(e, i),
     }
+}
+
+/// A skyhook's or groundhook's first held regime (`held-`, extension rate negative; `held+`
+/// is the next). Its regimes below are `2 p + v` with `p`, `v` 1 where the hook point's
+/// velocity and the extension rate are positive: `--`, `-+`, `+-`, `++`.
+pub(super) const HELD: usize = 4;
+
+/// An on-off skyhook (groundhook) damper. Between the hook point's velocity `p` and the
+/// extension rate `v` the damping is `c_on` where `p v > 0` (`< 0` for a groundhook), `c_off`
+/// elsewhere. A crossing of `p = 0` enters the held regime of the rate's sign: the damper
+/// holds the hook point still with the force `H` that keeps `dp/dt = 0`, while `H` lies
+/// between the two sides' forces; it leaves to the side whose force `H` reaches (guards
+/// `<name>#release+` and `<name>#release-`, on `H` formed for each mode, `friction.rs`), at
+/// once if `H` is already beyond on entry ([`Transition::Exit`]): a crossing.
+fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
+    let f = |name: &str| format!("elements[{i}].{name}");
+    let on = finite_positive(f("c_on"), e.c_on, "the damping while on [N s/m]")?;
+    let off = finite_non_negative(f("c_off"), e.c_off, "the damping while off [N s/m]")?;
+    if off > on {
+        return Err(bad(
+            f("c_off"),
+            format!(
+                "= {} N s/m: the damping while off must be at most `c_on` ({} N s/m)",
+                num(off),
+                num(on)
+            ),
+        ));
+    }
+    let sky = e.kind == ElementKind::Skyhook;
+    let guard = |name: String, hook: bool, holding: bool| LocalGuard {
+        name,
+        on_rate: true,
+        hook,
+        holding,
+        sign: 1.0,
+        offset: 0.0,
+    };
+    // 2 p + v, p and v 1 where positive
+    let base = |p: usize, v: usize| 2 * p + v;
+    let mut laws = Vec::new();
+    let mut names = Vec::new();
+    let mut watch = Vec::new();
+    for p in 0..2 {
+        for v in 0..2 {
+            let on_now = (p == v) == sky;
+            laws.push(linear(0.0, if on_now { on } else { off }));
+            let sign = |b: usize| if b == 1 { '+' } else { '-' };
+            names.push(format!(
+                "{}{}{}",
+                if on_now { "on" } else { "off" },
+                sign(p),
+                sign(v)
+            ));
+            let cross = |b: usize| {
+                if b == 1 {
+                    Direction::Falling
+                } else {
+                    Direction::Rising
+                }
+            };
+            watch.push(vec![(0, cross(v), base(p, 1 - v)), (1, cross(p), HELD + v)]);
+        }
+    }
+    for v in 0..2 {
+        laws.push(linear(0.0, 0.0));
+        names.push(if v == 1 { "held+" } else { "held-" }.into());
+        let cross = if v == 1 {
+            Direction::Falling
+        } else {
+            Direction::Rising
+        };
+        watch.push(vec![
+            (0, cross, HELD + 1 - v),
+            (2, Direction::Rising, base(1, v)),
+            (3, Direction::Falling, base(0, v)),
+        ]);
+    }
+    Ok(Regimes {
+        laws,
+        names,
+        nominal: HELD,
+        guards: vec![
+            guard(e.name.clone(), false, false),
+            guard(format!("{}#hook", e.name), true, false),
+            guard(format!("{}#release+", e.name), false, true),
+            guard(format!("{}#release-", e.name), false, true),
+        ],
+        watch,
+        breakpoints: vec![0.0],
+    })
 }
 
 /// A friction element's regime while its extension rate is negative (force `-force`).
@@ -143,6 +243,8 @@ fn friction(e: &ElementSpec, i: usize) -> Result<Regimes> {
     let guard = |name: String, offset: f64| LocalGuard {
         name,
         on_rate: true,
+        hook: false,
+        holding: offset != 0.0,
         sign: 1.0,
         offset,
     };
@@ -295,6 +397,8 @@ fn stop(e: &ElementSpec, i: usize) -> Result<Regimes> {
                 format!("{}#{}", e.name, j + 1)
             },
             on_rate: false,
+            hook: false,
+            holding: false,
             sign: 1.0,
             offset: side * s,
         })
@@ -385,6 +489,8 @@ fn tyre(e: &ElementSpec, i: usize) -> Result<Regimes> {
         guards: vec![LocalGuard {
             name: e.name.clone(),
             on_rate: false,
+            hook: false,
+            holding: false,
             sign: -1.0,
             offset: 0.0,
         }],
@@ -412,6 +518,8 @@ fn pwl_damper(e: &ElementSpec, slopes: &[f64], bps: &[f64], i: usize) -> Result<
                 format!("{}#{}", e.name, k + 1)
             },
             on_rate: true,
+            hook: false,
+            holding: false,
             sign: 1.0,
             offset: -b,
         })

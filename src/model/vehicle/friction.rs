@@ -1,47 +1,66 @@
-//! Coulomb friction's sticking phase. While friction elements stick, the points each one
-//! joins move together: the forces that hold them are those that keep their extension rates
-//! at zero, `F = W (A x + f)` with `W = (J M^-1 J^T)^-1 C^T` (`J` the sticking elements'
-//! deflection rows, `C^T x` their rates), linear in the state and the input. The flow of such
-//! a mode is the free flow with those forces added, `dx/dt = P (A x + f)`, `P = I + B W`
-//! (`B` the columns the forces enter by): linear again, so every integrator, the exact one
-//! included, runs it like any other mode. Each sticking element's holding force, minus or
-//! plus its static force, is a guard of the mode (its breakaway). The derivation:
-//! `docs/vehicle-model.md`, *Friction*.
+//! Held motions: Coulomb friction's sticking phase, and a skyhook or groundhook holding its
+//! hook point still. While elements hold, the motion each one holds stays at zero: a sticking
+//! friction element's extension rate, a held hook's absolute velocity (its constraint row
+//! `c`, `c . dq/dt = 0`). The forces that hold them are those that keep those rates at zero,
+//! `F = W (A x + f)` with `W = G^-1 C^T`, `G = C M^-1 J^T` (`J` the holding elements'
+//! deflection rows, along which their forces act; `C` their constraint rows, `J` itself for
+//! friction), linear in the state and the input. The flow of such a mode is the free flow
+//! with those forces added, `dx/dt = P (A x + f)`, `P = I + B W` (`B` the columns the forces
+//! enter by): linear again, so every integrator, the exact one included, runs it like any
+//! other mode. Each holding element's force, against the band it may hold within, is a guard
+//! of the mode: friction's static force (its breakaway), a hook's forces on either side of
+//! its surface (its release). The derivation: `docs/vehicle-model.md`, *Friction* and
+//! *Skyhook and groundhook*.
 
-use nalgebra::{Complex, DMatrix, SMatrix};
+use nalgebra::{Complex, DMatrix, DVector, SMatrix};
 
-use super::elements::STICK;
+use super::elements::{HELD, STICK};
 use super::{Element, ElementKind, VehicleMode, regime_of};
 use crate::error::{Error, Result};
 use crate::model::State;
 use crate::model::pwl::{Forcing, InputTerm, LinearGuard};
 
 impl super::Assembly {
-    /// The sticking friction elements of `mode`, by index.
+    /// The elements holding a motion in `mode` (sticking friction, held hooks), by index.
     pub(super) fn stuck(&self, mode: VehicleMode) -> smallvec::SmallVec<[usize; 4]> {
-        (self.frictions.iter().copied())
-            .filter(|&i| regime_of(&self.elements[i], mode) == STICK)
+        (self.holders.iter().copied())
+            .filter(|&i| holds(&self.elements[i], regime_of(&self.elements[i], mode)))
             .collect()
     }
 
-    /// The holding forces of the elements sticking in `mode` from the forces of all the
-    /// others (`forces`, every element's, the sticking ones' entries overwritten): each
-    /// sticking element's force is the one that keeps its rate at zero against the others'
-    /// generalised forces, `G F = J M^-1 Q`. Nothing to do (and no work) without friction.
+    /// The holding forces of the elements holding in `mode` from the forces of all the
+    /// others (`forces`, every element's, the holding ones' entries overwritten): each
+    /// holding element's force is the one that keeps its held rate at zero against the
+    /// others' generalised forces, `G F = C M^-1 Q`. Nothing to do (and no work) without an
+    /// element that can hold.
     pub(super) fn hold(&self, mode: VehicleMode, forces: &mut [f64]) {
-        if self.frictions.is_empty() {
+        if self.holders.is_empty() {
             return;
         }
         hold(&self.elements, &self.mass, &self.stuck(mode), forces);
     }
 }
 
-/// `G = J M^-1 J^T` of the elements `which`.
+/// Whether element `e` holds a motion in its regime `r`.
+fn holds(e: &Element, r: usize) -> bool {
+    match e.kind {
+        ElementKind::Friction => r == STICK,
+        _ => e.hook.is_some() && r >= HELD,
+    }
+}
+
+/// The row of the rate element `e` holds at zero while it holds: a hook's point velocity,
+/// friction's own extension rate.
+fn constraint(e: &Element) -> &DVector<f64> {
+    e.hook.as_ref().unwrap_or(&e.j)
+}
+
+/// `G = C M^-1 J^T` of the elements `which` (row: a held rate; column: a holding force).
 fn gram(elements: &[Element], which: &[usize], mass: &[f64]) -> DMatrix<f64> {
     let k = which.len();
     DMatrix::<f64>::from_fn(k, k, |a, b| {
-        let (ja, jb) = (&elements[which[a]].j, &elements[which[b]].j);
-        (0..mass.len()).map(|i| ja[i] * jb[i] / mass[i]).sum()
+        let (ca, jb) = (constraint(&elements[which[a]]), &elements[which[b]].j);
+        (0..mass.len()).map(|i| ca[i] * jb[i] / mass[i]).sum()
     })
 }
 
@@ -50,10 +69,13 @@ fn gram_inverse(elements: &[Element], which: &[usize], mass: &[f64]) -> Option<D
     gram(elements, which, mass).try_inverse()
 }
 
-/// The holding forces of the sticking elements of one mode as linear forms of the free flow.
+/// The holding forces of the holding elements of one mode as linear forms of the free flow.
 pub(super) struct Holding<const N: usize> {
-    /// Per sticking element, `W_a`: its holding force is `W_a . (A x + f)`.
+    /// Per holding element, `W_a`: its holding force is `W_a . (A x + f)`.
     rows: Vec<State<N>>,
+    /// Per holding element, the sign of `(G^-1)_aa`: how its held rate's acceleration
+    /// follows its force once it lets go (`+1` for friction, `G` being positive definite).
+    signs: Vec<f64>,
     /// The projection `P = I + B W` of the free flow onto the sticking constraint.
     p: SMatrix<f64, N, N>,
 }
@@ -70,13 +92,16 @@ impl<const N: usize> Holding<N> {
             .map(|a| {
                 let mut w = State::<N>::zeros();
                 for b in 0..k {
-                    let jb = &elements[stuck[b]].j;
+                    let cb = constraint(&elements[stuck[b]]);
                     for i in 0..n {
-                        w[n + i] += s[(a, b)] * jb[i];
+                        w[n + i] += s[(a, b)] * cb[i];
                     }
                 }
                 w
             })
+            .collect();
+        let signs = (0..k)
+            .map(|a| if s[(a, a)] < 0.0 { -1.0 } else { 1.0 })
             .collect();
         let mut p = SMatrix::<f64, N, N>::identity();
         for (a, w) in rows.iter().enumerate() {
@@ -91,7 +116,7 @@ impl<const N: usize> Holding<N> {
                 }
             }
         }
-        Holding { rows, p }
+        Holding { rows, signs, p }
     }
 
     /// The sticking mode's matrix and forcing from the free ones: `P A`, `P f`.
@@ -111,17 +136,23 @@ impl<const N: usize> Holding<N> {
         (self.p * a, out)
     }
 
-    /// The holding force of sticking element `a` (its place in the list) as a guard
-    /// `F_a(t, x) + offset`, from the free matrix and forcing.
+    /// The holding force of holding element `a` (its place in the list) against the force
+    /// `c v + offset'` of the regime it would let go into, as a guard: `s (F_a(t, x) - c v_a)
+    /// + offset` with `s` the element's sign (`+1` for friction, whose regimes have `c = 0`:
+    /// `F_a + offset`), `v_a = j_a . dq/dt` its extension rate (rows `rate`), from the free
+    /// matrix and forcing.
     pub(super) fn guard(
         &self,
         a: usize,
         m: &SMatrix<f64, N, N>,
         f: &Forcing<N>,
+        (c, rate): (f64, &DVector<f64>),
         offset: f64,
     ) -> LinearGuard<N> {
         let w = &self.rows[a];
-        let mut g = LinearGuard::affine(m.transpose() * w, offset);
+        let flip = self.signs[a] < 0.0;
+        // (a positive element's offset is summed first, as friction's always was)
+        let mut g = LinearGuard::affine(m.transpose() * w, if flip { 0.0 } else { offset });
         for term in &f.terms {
             let c: Complex<f64> = (0..N).map(|i| term.coeff[i] * w[i]).sum();
             if term.rate == Complex::new(0.0, 0.0) && term.power == 0 {
@@ -142,6 +173,22 @@ impl<const N: usize> Holding<N> {
                     order: input.order,
                     coeff: State::<1>::new(c),
                 });
+            }
+        }
+        if c != 0.0 {
+            let n = N / 2;
+            for i in 0..n {
+                g.c[n + i] -= c * rate[i];
+            }
+        }
+        if flip {
+            g.c = -g.c;
+            g.d = -g.d + offset;
+            for t in &mut g.time.terms {
+                t.coeff = -t.coeff;
+            }
+            for t in &mut g.time.input {
+                t.coeff = -t.coeff;
             }
         }
         g
@@ -171,7 +218,7 @@ fn hold(elements: &[Element], mass: &[f64], stuck: &[usize], forces: &mut [f64])
         }
     }
     let rates: Vec<f64> = (stuck.iter())
-        .map(|&s| (0..n).map(|k| elements[s].j[k] * acc[k]).sum())
+        .map(|&s| (0..n).map(|k| constraint(&elements[s])[k] * acc[k]).sum())
         .collect();
     let Some(s) = gram_inverse(elements, stuck, mass) else {
         return;
@@ -214,6 +261,49 @@ pub(super) fn check(elements: &[Element], mass: &[f64]) -> Result<()> {
             });
         }
     }
+    check_holders(elements, mass)
+}
+
+/// Elements that hold motions (friction, skyhook, groundhook) but could not hold them all at
+/// once: a hook point whose velocity the holding elements above it already fix (a fourth
+/// corner of a body with heave, pitch and roll), or a hook and a friction element between the
+/// same points (their forces act along one line). While both hold their forces would be
+/// undetermined. Refused, naming the element.
+fn check_holders(elements: &[Element], mass: &[f64]) -> Result<()> {
+    let mut seen: Vec<usize> = Vec::new();
+    for (i, e) in elements.iter().enumerate() {
+        if e.kind != ElementKind::Friction && e.hook.is_none() {
+            continue;
+        }
+        seen.push(i);
+        if seen
+            .iter()
+            .all(|&o| elements[o].kind == ElementKind::Friction)
+        {
+            continue;
+        }
+        let g = gram(elements, &seen, mass);
+        let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let smallest = g
+            .singular_values()
+            .iter()
+            .fold(f64::INFINITY, |m, v| m.min(*v));
+        if smallest.is_nan() || smallest <= 1e-9 * scale {
+            let others: Vec<&str> = seen[..seen.len() - 1]
+                .iter()
+                .map(|&o| elements[o].name.as_str())
+                .collect();
+            return Err(Error::InvalidModel {
+                field: format!("elements[{i}]"),
+                why: format!(
+                    "{} `{}` cannot hold its motion independently of the elements above it that hold theirs (`{}`): a hook point whose velocity they already fix (at most one held point per degree of freedom of a body), or a hook and a friction element between the same points; while both hold, their forces are undetermined",
+                    e.kind.name(),
+                    e.name,
+                    others.join("`, `")
+                ),
+            });
+        }
+    }
     Ok(())
 }
 
@@ -236,5 +326,10 @@ pub(super) fn beside(e: &Element, f: &Element) -> Option<f64> {
 /// while `f` sticks, where rounding alone would make it chatter, so it is not watched then.
 pub(super) fn tied(e: &Element, l: usize, f: &Element) -> bool {
     let g = &e.guards[l];
-    g.on_rate && g.offset == 0.0 && beside(e, f).is_some()
+    f.kind == ElementKind::Friction
+        && g.on_rate
+        && !g.hook
+        && !g.holding
+        && g.offset == 0.0
+        && beside(e, f).is_some()
 }

@@ -70,11 +70,16 @@ struct Law {
     f: f64,
 }
 
-/// One of an element's guards: `sign * (d or v) + offset`.
+/// One of an element's guards: `sign * (d or v) + offset`; with `hook`, `sign * p + offset`
+/// (`p` the absolute velocity of a skyhook's or groundhook's hook point); with `holding`, on
+/// the force that holds a sticking friction element or a held hook (formed for each mode,
+/// `friction.rs`).
 #[derive(Debug, Clone)]
 struct LocalGuard {
     name: String,
     on_rate: bool,
+    hook: bool,
+    holding: bool,
     sign: f64,
     offset: f64,
 }
@@ -99,6 +104,8 @@ struct Element {
     stride: u32,
     /// Damper breakpoints, to find the regime of a velocity; stop/tyre threshold otherwise.
     breakpoints: Vec<f64>,
+    /// A skyhook's or groundhook's hook point: its vertical velocity is `hook . dq/dt`.
+    hook: Option<DVector<f64>>,
 }
 
 impl Element {
@@ -149,8 +156,8 @@ pub struct Assembly {
     bodies: Vec<BodySpec>,
     /// Coordinates holding the stiff elements' extensions, when the vehicle has any.
     relative: Option<relative::Relative>,
-    /// The friction elements, by index.
-    frictions: Vec<usize>,
+    /// The elements that can hold a motion (friction, skyhook, groundhook), by index.
+    holders: Vec<usize>,
 }
 
 /// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
@@ -318,6 +325,16 @@ impl<const N: usize> Vehicle<N> {
         (d, v)
     }
 
+    /// The absolute vertical velocity of element `e`'s hook point at `x` (0 for an element
+    /// without one).
+    #[inline]
+    fn hook_velocity(&self, e: &Element, x: &State<N>) -> f64 {
+        let n = N / 2;
+        e.hook
+            .as_ref()
+            .map_or(0.0, |h| (0..n).map(|i| h[i] * x[n + i]).sum())
+    }
+
     /// The force of element `e` in `mode` at deflection and rate `(d, v)`.
     #[inline]
     fn force(e: &Element, mode: VehicleMode, (d, v): (f64, f64)) -> f64 {
@@ -432,7 +449,7 @@ impl<const N: usize> Vehicle<N> {
                 continue;
             }
             let (d, v) = self.deflection_on(e, x, track);
-            id += regime_at(e, d, v) as u32 * e.stride;
+            id += regime_at(e, d, v, self.hook_velocity(e, x)) as u32 * e.stride;
         }
         VehicleMode(id)
     }
@@ -450,7 +467,7 @@ impl<const N: usize> Vehicle<N> {
                     return vec![0];
                 }
                 let (d, v) = self.deflection_on(e, &x, |_| (0.0, 0.0));
-                let r = regime_at(e, d, v);
+                let r = regime_at(e, d, v, 0.0);
                 let on_edge = match e.kind {
                     ElementKind::Damper => e.breakpoints.contains(&v),
                     ElementKind::BumpStop => d + e.breakpoints[0] == 0.0,

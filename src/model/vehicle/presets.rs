@@ -9,6 +9,7 @@
 //! | `full-car` | heave, pitch and roll on four corners with anti-roll bars; right track a quarter period ahead | 7 |
 //! | `half-car-seat` | `half-car` with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass; ride metrics at the seat | 5 |
 //! | `quarter-car-friction` | `quarter-car-stops` with 150 N of Coulomb friction (static 150 N) between body and wheel, beside the damper | 2 |
+//! | `quarter-car-skyhook` | `quarter-car-stops` with its damper an on-off skyhook (c_on 4000, c_off 600 N s/m; continuous-time controller) | 2 |
 
 use std::collections::BTreeMap;
 
@@ -17,23 +18,25 @@ use crate::error::{Error, Result};
 use crate::model::QuarterCarParams;
 
 /// The names of the presets, in order.
-pub const NAMES: [&str; 6] = [
+pub const NAMES: [&str; 7] = [
     "paper",
     "quarter-car-stops",
     "half-car",
     "full-car",
     "half-car-seat",
     "quarter-car-friction",
+    "quarter-car-skyhook",
 ];
 
 /// A one-line description of each preset (same order as [`NAMES`]).
-pub const DESCRIPTIONS: [&str; 6] = [
+pub const DESCRIPTIONS: [&str; 7] = [
     "the paper's asymmetric-damper quarter car on elements (units of the road amplitude, no gravity)",
     "SI quarter car with a four-slope damper, bump and rebound stops and tyre lift-off",
     "half car (heave, pitch) with asymmetric dampers, rear road delayed by (a + b) / V",
     "full car (heave, pitch, roll) with anti-roll bars, right track a quarter period ahead",
     "half car with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass",
     "quarter-car-stops with 150 N of Coulomb friction (static 150 N) between body and wheel",
+    "quarter-car-stops with its damper an on-off skyhook (c_on 4000, c_off 600 N s/m)",
 ];
 
 /// The preset named `name`.
@@ -45,10 +48,11 @@ pub fn preset(name: &str) -> Result<VehicleSpec> {
         "full-car" => Ok(full_car()),
         "half-car-seat" => Ok(half_car_seat()),
         "quarter-car-friction" => Ok(quarter_car_friction()),
+        "quarter-car-skyhook" => Ok(quarter_car_skyhook()),
         _ => Err(Error::InvalidOption {
             name: "preset",
             value: crate::error::clip(name),
-            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction",
+            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook",
         }),
     }
 }
@@ -230,6 +234,26 @@ pub fn quarter_car_friction() -> VehicleSpec {
     // static friction equal to the kinetic (the default), so that a sweep of `force` moves both
     friction.force = Some(STRUT_FRICTION);
     spec.elements.push(friction);
+    spec
+}
+
+/// The damping of `quarter-car-skyhook`'s damper while on and off \[N s/m\].
+pub const SKYHOOK_DAMPING: (f64, f64) = (4000.0, 600.0);
+
+/// `quarter-car-stops` with its damper replaced by an on-off skyhook of [`SKYHOOK_DAMPING`]
+/// (a continuous-time controller): on while the body's velocity and the extension rate have
+/// the same sign.
+pub fn quarter_car_skyhook() -> VehicleSpec {
+    let mut spec = quarter_car_stops();
+    spec.name = "quarter-car-skyhook".into();
+    spec.description = spec.description.replace(
+        "four-slope damper",
+        "on-off skyhook damper (c_on 4000 N s/m while the body's velocity and the extension rate have one sign, c_off 600 N s/m otherwise)",
+    );
+    let mut hook = ElementSpec::new("damper", ElementKind::Skyhook).between("body", Some("wheel"));
+    hook.c_on = Some(SKYHOOK_DAMPING.0);
+    hook.c_off = Some(SKYHOOK_DAMPING.1);
+    spec.elements[1] = hook;
     spec
 }
 

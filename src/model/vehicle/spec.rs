@@ -107,11 +107,21 @@ pub enum ElementKind {
     /// the relative motion while they slide, and sticking (the points moving together) while
     /// the force that holds them lies within `static_force` (default `force`).
     Friction,
+    /// An on–off skyhook damper between two body points (`top`, the body, and `bottom`):
+    /// damping `c_on` while the absolute vertical velocity of `top` and the extension rate
+    /// have the same sign, `c_off` otherwise; on the surface where `top` is still and the
+    /// damper can hold it there (the force needed lies between the two), it holds it.
+    Skyhook,
+    /// An on–off groundhook damper between two body points (`top` and `bottom`, the wheel):
+    /// damping `c_on` while the absolute vertical velocity of `bottom` and the extension rate
+    /// have opposite signs, `c_off` otherwise; it holds `bottom` still as the skyhook holds
+    /// its `top`.
+    Groundhook,
 }
 
 impl ElementKind {
     /// Every kind, in the order the model-file reference gives them.
-    pub const ALL: [ElementKind; 8] = [
+    pub const ALL: [ElementKind; 10] = [
         ElementKind::Spring,
         ElementKind::Damper,
         ElementKind::BumpStop,
@@ -120,6 +130,8 @@ impl ElementKind {
         ElementKind::AntiRollBar,
         ElementKind::Seat,
         ElementKind::Friction,
+        ElementKind::Skyhook,
+        ElementKind::Groundhook,
     ];
 
     /// The fields an element of this kind takes besides `name` and `type` (any other is
@@ -149,6 +161,7 @@ impl ElementKind {
             ElementKind::AntiRollBar => &["left", "right", "stiffness"],
             ElementKind::Seat => &["bottom", "mass", "stiffness", "damping"],
             ElementKind::Friction => &["top", "bottom", "force", "static_force"],
+            ElementKind::Skyhook | ElementKind::Groundhook => &["top", "bottom", "c_on", "c_off"],
         }
     }
 
@@ -163,6 +176,8 @@ impl ElementKind {
             ElementKind::AntiRollBar => "anti-roll-bar",
             ElementKind::Seat => "seat",
             ElementKind::Friction => "friction",
+            ElementKind::Skyhook => "skyhook",
+            ElementKind::Groundhook => "groundhook",
         }
     }
 }
@@ -233,6 +248,13 @@ pub struct ElementSpec {
     /// (at least `force`; default `force`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub static_force: Option<f64>,
+    /// Skyhook, groundhook: the damping while the controller has it on \[N s/m\].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_on: Option<f64>,
+    /// Skyhook, groundhook: the damping while the controller has it off \[N s/m\] (at most
+    /// `c_on`; default 0).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub c_off: Option<f64>,
 }
 
 /// A damper's measured points: the rows, or (in a model file) a CSV file holding them.
@@ -269,6 +291,8 @@ impl ElementSpec {
             lift_off: None,
             force: None,
             static_force: None,
+            c_on: None,
+            c_off: None,
         }
     }
     /// Between `top` and `bottom` (`None`: the ground).

@@ -1,0 +1,384 @@
+//! On-off skyhook and groundhook dampers against a hand-written quarter car: the car of
+//! `quarter-car-stops` (forces from the text) with its damper switched by its own
+//! logic, every switching surface located by bisection of a classical RK4 step of 10 us.
+//!
+//! The hand logic is Filippov's, written from the accelerations and not from the code's
+//! holding-force band: where the hook point's velocity `p` reaches zero, the hook point's
+//! acceleration under either side's damping decides. Both pointing into the surface, the
+//! point is held still (the damper's force the one that holds it); else the motion crosses.
+//! While held, it lets go to the side whose acceleration turns away from the surface.
+
+use jounce::exact::Exact;
+use jounce::integrators::Dopri5;
+use jounce::model::Labelled;
+use jounce::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleSpec, presets};
+use jounce::{SolveOptions, solve};
+
+use super::friction::{GRAV, MS, MU, hand_springs};
+
+const C_ON: f64 = 4000.0;
+const C_OFF: f64 = 600.0;
+
+/// The damper's phase: the signs of the hook point's velocity and of the extension rate, or
+/// held (with the rate's sign).
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Phase {
+    Free { p: bool, v: bool },
+    Held { v: bool },
+}
+
+/// The hand car: a skyhook (hook on the body) or a groundhook (on the wheel).
+#[derive(Clone, Copy)]
+struct Hand {
+    sky: bool,
+}
+
+impl Hand {
+    /// The damping on the side `p` of the surface with the rate's sign `v`: on where the
+    /// hook's velocity and the rate have one sign (a skyhook) or opposite signs (a groundhook).
+    fn damping(self, p: bool, v: bool) -> f64 {
+        if (p == v) == self.sky { C_ON } else { C_OFF }
+    }
+
+    /// The damper's force, positive in extension.
+    fn force(self, phase: Phase, zr: f64, x: &[f64; 4]) -> f64 {
+        let (up, tyre) = hand_springs(zr, x);
+        match phase {
+            Phase::Free { p, v } => self.damping(p, v) * (x[2] - x[3]),
+            // the force that keeps the hook point still: the body's balance, or the wheel's
+            Phase::Held { .. } if self.sky => up - MS * GRAV,
+            Phase::Held { .. } => up + MU * GRAV - tyre,
+        }
+    }
+
+    /// Body and wheel accelerations under the damper force `f`.
+    fn accelerations(zr: f64, x: &[f64; 4], f: f64) -> (f64, f64) {
+        let (up, tyre) = hand_springs(zr, x);
+        ((up - f - MS * GRAV) / MS, (tyre - up + f - MU * GRAV) / MU)
+    }
+
+    /// The hook point's acceleration on the side `p` of its surface.
+    fn hook_acceleration(self, p: bool, v: bool, zr: f64, x: &[f64; 4]) -> f64 {
+        let f = self.damping(p, v) * (x[2] - x[3]);
+        let (ab, aw) = Self::accelerations(zr, x, f);
+        if self.sky { ab } else { aw }
+    }
+
+    fn flow(self, phase: Phase, zr: f64, x: &[f64; 4]) -> [f64; 4] {
+        let (ab, aw) = Self::accelerations(zr, x, self.force(phase, zr, x));
+        match phase {
+            Phase::Held { .. } if self.sky => [x[2], x[3], 0.0, aw],
+            Phase::Held { .. } => [x[2], x[3], ab, 0.0],
+            Phase::Free { .. } => [x[2], x[3], ab, aw],
+        }
+    }
+
+    /// The switching functions in `phase` (1 where not watched): the rate, the hook's
+    /// velocity (free), the hook's accelerations on either side (held), the stops, the tyre.
+    fn surfaces(self, phase: Phase, zr: f64, x: &[f64; 4]) -> [f64; 7] {
+        let defl = x[0] - x[1];
+        let tyre = (MS + MU) * GRAV / 190e3 + zr - x[1];
+        let (hook, plus, minus) = match phase {
+            Phase::Free { .. } => (if self.sky { x[2] } else { x[3] }, 1.0, 1.0),
+            Phase::Held { v } => (
+                1.0,
+                self.hook_acceleration(true, v, zr, x),
+                self.hook_acceleration(false, v, zr, x),
+            ),
+        };
+        [
+            x[2] - x[3],
+            hook,
+            plus,
+            minus,
+            defl + 0.06,
+            defl - 0.09,
+            tyre,
+        ]
+    }
+
+    /// The phase the motion continues in at a point on the hook's surface with the rate's
+    /// sign `v`: held where both sides' accelerations point into it, else the side it leaves
+    /// to (`from`: the side it came from, when it crossed).
+    fn on_surface(self, v: bool, from: Option<bool>, zr: f64, x: &[f64; 4]) -> Phase {
+        let plus = self.hook_acceleration(true, v, zr, x);
+        let minus = self.hook_acceleration(false, v, zr, x);
+        if plus > 0.0 && from != Some(true) {
+            Phase::Free { p: true, v }
+        } else if minus < 0.0 && from != Some(false) {
+            Phase::Free { p: false, v }
+        } else if plus <= 0.0 && minus >= 0.0 {
+            Phase::Held { v }
+        } else {
+            // came from the side its acceleration still leaves to: it turns back
+            Phase::Free {
+                p: from.unwrap_or(true),
+                v,
+            }
+        }
+    }
+
+    fn rk4(
+        self,
+        phase: Phase,
+        road: &dyn Fn(f64) -> f64,
+        t: f64,
+        x: &[f64; 4],
+        h: f64,
+    ) -> [f64; 4] {
+        let f = |t: f64, x: &[f64; 4]| self.flow(phase, road(t), x);
+        let add = |x: &[f64; 4], k: &[f64; 4], s: f64| -> [f64; 4] {
+            std::array::from_fn(|i| x[i] + s * k[i])
+        };
+        let k1 = f(t, x);
+        let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
+        let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
+        let k4 = f(t + h, &add(x, &k3, h));
+        std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+    }
+
+    /// From rest to `t_end`, starting in `start`: the instants at which the damper's phase
+    /// changes, each with the phase it enters.
+    fn reference(self, road: &dyn Fn(f64) -> f64, start: Phase, t_end: f64) -> Vec<(f64, Phase)> {
+        let h0: f64 = 1e-5;
+        let (mut t, mut x, mut phase) = (0.0, [0.0; 4], start);
+        let mut log = Vec::new();
+        let crossed = |a: &[f64; 7], b: &[f64; 7], i: usize| {
+            a[i] * b[i] < 0.0 || (a[i] != 0.0 && b[i] == 0.0)
+        };
+        while t < t_end {
+            let h = h0.min(t_end - t);
+            let s0 = self.surfaces(phase, road(t), &x);
+            let x1 = self.rk4(phase, road, t, &x, h);
+            let any = |s: &[f64; 7]| (0..7).any(|i| crossed(&s0, s, i));
+            if !any(&self.surfaces(phase, road(t + h), &x1)) {
+                (t, x) = (t + h, x1);
+                continue;
+            }
+            let (mut lo, mut hi) = (0.0, h);
+            for _ in 0..200 {
+                let mid = 0.5 * (lo + hi);
+                if mid <= lo || mid >= hi {
+                    break;
+                }
+                let xm = self.rk4(phase, road, t, &x, mid);
+                if any(&self.surfaces(phase, road(t + mid), &xm)) {
+                    hi = mid;
+                } else {
+                    lo = mid;
+                }
+            }
+            let xe = self.rk4(phase, road, t, &x, hi);
+            let te = t + hi;
+            let zr = road(te);
+            let se = self.surfaces(phase, zr, &xe);
+            let next = match phase {
+                Phase::Free { p, v } if crossed(&s0, &se, 1) => {
+                    self.on_surface(v, Some(p), zr, &xe)
+                }
+                Phase::Free { p, v } if crossed(&s0, &se, 0) => Phase::Free { p, v: !v },
+                Phase::Held { v } if crossed(&s0, &se, 0) => self.on_surface(!v, None, zr, &xe),
+                Phase::Held { v } if crossed(&s0, &se, 2) => Phase::Free { p: true, v },
+                Phase::Held { v } if crossed(&s0, &se, 3) => Phase::Free { p: false, v },
+                p => p,
+            };
+            if next != phase {
+                log.push((te, next));
+                phase = next;
+            }
+            (t, x) = (te, xe);
+        }
+        log
+    }
+}
+
+/// The regime name jounce gives a phase of a hook.
+fn name(hand: Hand, phase: Phase) -> String {
+    let sign = |b: bool| if b { '+' } else { '-' };
+    match phase {
+        Phase::Free { p, v } => format!(
+            "{}{}{}",
+            if hand.damping(p, v) == C_ON {
+                "on"
+            } else {
+                "off"
+            },
+            sign(p),
+            sign(v)
+        ),
+        Phase::Held { v } => format!("held{}", sign(v)),
+    }
+}
+
+/// `quarter-car-stops` with its damper a skyhook (the preset) or a groundhook of the same
+/// damping.
+fn car(sky: bool) -> VehicleSpec {
+    let mut spec = presets::preset("quarter-car-skyhook").unwrap();
+    if !sky {
+        spec.elements[1].kind = ElementKind::Groundhook;
+    }
+    spec
+}
+
+#[test]
+fn skyhook_and_groundhook_switch_and_hold_where_a_hand_written_car_does() {
+    let amplitude = 0.04;
+    let t_end = 1.5;
+    // (roads on which each holds its point several times)
+    for (sky, freq_hz) in [(true, 5.0), (false, 2.0)] {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let road = move |t: f64| amplitude * (w * t).sin();
+        let hand = Hand { sky };
+        let spec = car(sky);
+        let sys = Vehicle::<4>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
+        let v = sys.description();
+        let d = v
+            .element_names()
+            .iter()
+            .position(|n| *n == "damper")
+            .unwrap();
+        let ivp = v.ivp_at_rest(t_end);
+        let opts = SolveOptions::default();
+        let runs = [
+            (
+                "exact",
+                solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap(),
+            ),
+            (
+                "rk45",
+                solve(
+                    &sys,
+                    &mut Dopri5::new().tolerances(1e-12, 1e-14),
+                    &ivp,
+                    &opts,
+                )
+                .unwrap(),
+            ),
+        ];
+        // From rest the road lifts the wheel (the rate turns negative) and the compressed
+        // spring lifts the body: a skyhook starts on the body's rising side, a groundhook
+        // on the wheel's.
+        let start = Phase::Free { p: true, v: false };
+        let reference = hand.reference(&road, start, t_end);
+        let holds = reference
+            .iter()
+            .filter(|(_, p)| matches!(p, Phase::Held { .. }))
+            .count();
+        assert!(
+            holds >= 3,
+            "sky {sky}: the reference holds {holds} times: {reference:?}"
+        );
+        for (method, sol) in &runs {
+            let first = v.regime_name(d, sol.mode_at(1e-9).unwrap());
+            assert_eq!(
+                first,
+                name(hand, start),
+                "sky {sky} {method}: the regime after the start"
+            );
+            let log: Vec<(f64, String)> = (sol.events.iter())
+                .filter(|e| v.regime_name(d, e.mode_before) != v.regime_name(d, e.mode_after))
+                .map(|e| (e.t, v.regime_name(d, e.mode_after).to_string()))
+                .collect();
+            let want: Vec<String> = reference.iter().map(|r| name(hand, r.1)).collect();
+            assert_eq!(
+                log.iter().map(|l| l.1.clone()).collect::<Vec<_>>(),
+                want,
+                "sky {sky} {method}"
+            );
+            let worst = (log.iter().zip(&reference))
+                .map(|(a, b)| (a.0 - b.0).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                worst < 1e-10,
+                "sky {sky} {method}: switching instants {worst:e} s apart"
+            );
+            println!(
+                "sky {sky} {method}: {} switches, {holds} holds, instants within {worst:.1e} s",
+                log.len()
+            );
+            // the damper's force written out: the law's while free, the holding force held
+            let col = sys
+                .output_names()
+                .iter()
+                .position(|n| n == "damper.force")
+                .unwrap();
+            for k in 0..reference.len().saturating_sub(1) {
+                let (t0, phase) = reference[k];
+                let tq = 0.5 * (t0 + reference[k + 1].0);
+                let x = sol.eval(tq).unwrap();
+                let mut out = Vec::new();
+                sys.outputs(sol.mode_at(tq).unwrap(), tq, &x, &mut out);
+                let want = hand.force(phase, road(tq), &[x[0], x[1], x[2], x[3]]);
+                assert!(
+                    (out[col] - want).abs() < 1e-6,
+                    "sky {sky} {method} at {tq}: {} vs {want}",
+                    out[col]
+                );
+            }
+        }
+    }
+}
+
+/// The Floquet multipliers of orbits on which the skyhook (the groundhook) holds its point,
+/// against central differences of the period map: the saltation matrices at entry to the
+/// held regime, at release, and at crossings straight through the surface are those of the
+/// flow.
+#[test]
+fn floquet_multipliers_of_held_orbits_match_finite_differences() {
+    for (sky, freq_hz) in [(true, 5.0), (false, 2.0)] {
+        let spec = car(sky);
+        let (err, orbit, sys) =
+            super::friction::monodromy_against_differences(&spec, freq_hz, 0.04);
+        let v = sys.description();
+        let d = v
+            .element_names()
+            .iter()
+            .position(|n| *n == "damper")
+            .unwrap();
+        let holds = (orbit.solution.events.iter())
+            .filter(|e| v.regime_name(d, e.mode_after).starts_with("held"))
+            .count();
+        assert!(holds >= 1, "sky {sky}: the orbit never holds");
+        assert!(
+            err < 1e-6,
+            "sky {sky} at {freq_hz} Hz ({holds} holds a period): monodromy vs finite differences {err:e}"
+        );
+        println!(
+            "sky {sky}: {holds} holds a period, monodromy within {err:.1e} of finite differences"
+        );
+    }
+}
+
+/// A body with heave, pitch and roll can have three of its points held still, not four: the
+/// full car with a skyhook at every corner is refused, naming the fourth; with three it
+/// assembles.
+#[test]
+fn a_fourth_hook_point_on_a_rigid_body_is_refused_by_name() {
+    let mut spec = presets::preset("full-car").unwrap();
+    let dampers: Vec<usize> = (0..spec.elements.len())
+        .filter(|&i| spec.elements[i].kind == ElementKind::Damper)
+        .collect();
+    assert_eq!(dampers.len(), 4);
+    for (k, &i) in dampers.iter().enumerate() {
+        let e = &mut spec.elements[i];
+        e.kind = ElementKind::Skyhook;
+        (e.slopes, e.breakpoints) = (None, None);
+        (e.c_on, e.c_off) = (Some(C_ON), Some(C_OFF));
+        let road = HarmonicRoad {
+            amplitude: 0.01,
+            freq_hz: 1.5,
+        };
+        let assembled = jounce::model::vehicle::assemble(&spec, road);
+        if k < 3 {
+            assert!(assembled.is_ok(), "{k} hooks: {:?}", assembled.err());
+        } else {
+            let err = assembled.unwrap_err().to_string();
+            let name = &spec.elements[i].name;
+            assert!(
+                err.contains(&format!("`elements[{i}]`"))
+                    && err.contains(&format!("skyhook `{name}` cannot hold its motion")),
+                "{err}"
+            );
+        }
+    }
+}
