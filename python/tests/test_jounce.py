@@ -51,7 +51,7 @@ def read_csv(path: Path):
 def test_presets_load_and_round_trip_through_toml(tmp_path):
     names = jounce.preset_names()
     assert names == ["paper", "paper-as-printed", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
-                     "quarter-car-friction", "quarter-car-skyhook"]
+                     "quarter-car-friction", "quarter-car-skyhook", "quarter-car-skyhook-100hz"]
     for name in names:
         m = jounce.preset(name)
         assert isinstance(m, jounce.Model)
@@ -757,7 +757,7 @@ def test_dir_lists_the_public_names_only():
 
 
 @pytest.mark.parametrize("preset", ["paper", "quarter-car-stops", "half-car", "full-car", "half-car-seat",
-                                    "quarter-car-friction", "quarter-car-skyhook"])
+                                    "quarter-car-friction", "quarter-car-skyhook", "quarter-car-skyhook-100hz"])
 def test_modes_match_the_command_line_number_for_number(preset):
     """`jounce.modes` and `jounce modes --json` are one computation: the same dict."""
     py = jounce.modes(preset)

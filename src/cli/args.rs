@@ -26,8 +26,8 @@ pub struct OutArgs {
 #[derive(Args, Debug, Clone)]
 pub(crate) struct CarArgs {
     /// Built-in model: paper (reproduces the paper's results), paper-as-printed,
-    /// quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction or
-    /// quarter-car-skyhook (see `jounce preset --list`).
+    /// quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction,
+    /// quarter-car-skyhook or quarter-car-skyhook-100hz (see `jounce preset --list`).
     #[arg(
         long,
         value_name = "NAME",

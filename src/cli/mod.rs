@@ -180,8 +180,8 @@ enum Command {
     /// Print a preset as a TOML model file (edit it and pass it with --model), or list them.
     Preset {
         /// Preset name: paper, quarter-car-stops, half-car, full-car, half-car-seat,
-        /// quarter-car-friction, quarter-car-skyhook (model files), or paper-as-printed (a
-        /// parameter file).
+        /// quarter-car-friction, quarter-car-skyhook, quarter-car-skyhook-100hz (model files),
+        /// or paper-as-printed (a parameter file).
         #[arg(required_unless_present = "list")]
         name: Option<String>,
         /// List the presets.

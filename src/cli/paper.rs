@@ -107,7 +107,7 @@ pub(crate) fn preset(name: Option<String>, list: bool, params: bool) -> Result<O
     let model = ModelSource::preset(&name).map_err(|_| Error::InvalidOption {
         name: "NAME",
         value: clip(&name),
-        why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook; see --list)",
+        why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook, quarter-car-skyhook-100hz; see --list)",
     })?;
     say_raw!("{}", to_toml(&model.spec)?)?;
     Ok(Outcome::Done)

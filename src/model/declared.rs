@@ -141,6 +141,12 @@ pub trait Declare<const N: usize>: Send + Sync {
     fn coordinates(&self, _mode: Self::Mode) -> Option<Coordinates<N>> {
         None
     }
+    /// The first instant after `t` of `mode`'s time events (a sampled controller's samples,
+    /// whose guards are zero there): every integrator ends a step there, as at a road
+    /// profile's knots, so that no step spans two of them. `None` (none) by default.
+    fn next_time_event(&self, _mode: Self::Mode, _t: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// The mode data as kept: guards indexed by id.
@@ -319,15 +325,25 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
         self.names.len()
     }
 
-    /// The first knot after `t` of the mode's signals. Knots of different signals within
+    /// The first knot after `t` of the mode's signals, or its first time event
+    /// ([`Declare::next_time_event`]) when that comes sooner. Knots of different signals within
     /// 8 ulps of each other (a rear wheel's delayed copy of the front's, rounded) count as
     /// one, the last of them: a sliver step between them would change nothing but the cost.
     fn next_breakpoint(&self, mode: D::Mode, t: f64) -> Option<f64> {
         let signals = &self.built(mode).signals;
-        let first = signals
+        let event = self.decl.next_time_event(mode, t);
+        let Some(first) = signals
             .iter()
             .filter_map(|s| s.next_knot(t))
-            .reduce(f64::min)?;
+            .reduce(f64::min)
+        else {
+            return event;
+        };
+        if let Some(e) = event
+            && e < first
+        {
+            return Some(e);
+        }
         let tol = 8.0 * f64::EPSILON * first.abs();
         Some(
             signals

@@ -83,6 +83,7 @@ pub fn field_unit(path: &str) -> &'static str {
         "damping" | "slopes" | "c_on" | "c_off" => "N s/m",
         "breakpoints" => "m/s",
         "force" | "static_force" => "N",
+        "sample_hz" => "Hz",
         "clearance" | "x" | "y" | "points" => "m",
         "gravity" => "m/s^2",
         "speed" => "m/s",

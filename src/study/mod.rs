@@ -42,7 +42,7 @@ use crate::model::{QuarterCarParams, load_params};
 use crate::{Error, Result};
 
 /// The presets, in the order `jounce preset --list` shows them.
-pub const PRESET_NAMES: [&str; 8] = [
+pub const PRESET_NAMES: [&str; 9] = [
     "paper",
     "paper-as-printed",
     "quarter-car-stops",
@@ -51,6 +51,7 @@ pub const PRESET_NAMES: [&str; 8] = [
     "half-car-seat",
     "quarter-car-friction",
     "quarter-car-skyhook",
+    "quarter-car-skyhook-100hz",
 ];
 
 /// Highest excitation frequency accepted \[Hz\].
@@ -88,7 +89,7 @@ impl ModelSource {
         let spec = presets::preset(name).map_err(|_| Error::InvalidOption {
             name: "preset",
             value: clip(name),
-            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook)",
+            why: "unknown preset (known: paper, paper-as-printed, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook, quarter-car-skyhook-100hz)",
         })?;
         Ok(if name == "paper" {
             ModelSource::paper_units(spec)

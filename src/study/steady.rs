@@ -113,8 +113,20 @@ pub fn orbit_from_rest_with<const N: usize>(
     cache: Option<&Arc<EigenCache>>,
     method: Method,
 ) -> Result<PeriodicOrbit<VehicleMode, N>> {
+    let v = car.description();
+    if v.sample_rates().iter().any(|&hz| {
+        let k = hz * period;
+        (k - k.round()).abs() > 1e-9 * k.max(1.0)
+    }) {
+        // (the samples recur with the road only then: else the motion is not periodic)
+        return Err(Error::InvalidOption {
+            name: "freq_hz",
+            value: format!("{}", 1.0 / period),
+            why: "a sampled controller's sample rate must be a whole multiple of the road's frequency for a periodic steady state (else its samples do not recur with the road)",
+        });
+    }
     let x0 = State::<N>::zeros();
-    let mode = car.description().mode_at(0.0, &x0);
+    let mode = v.mode_at(0.0, &x0);
     let opts = PeriodicOptions::default();
     let settings = MethodSettings {
         eigen_cache: cache.cloned(),

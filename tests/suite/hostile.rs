@@ -1750,6 +1750,39 @@ fn skyhook_fields_are_refused_by_name() {
             "stiffness = 22000.0\nc_on = 10.0".into(),
             "a spring has no `c_on`".into(),
         ),
+        (
+            "rate0",
+            from,
+            format!("{from}\nsample_hz = 0.0"),
+            format!(
+                "`elements[1].sample_hz` (line {}): = 0 Hz: the controller's sample rate must be finite, > 0 and at most 1e4 Hz",
+                line + 2
+            ),
+        ),
+        (
+            "rate1e12",
+            from,
+            format!("{from}\nsample_hz = 1e12"),
+            "`elements[1].sample_hz`".into(),
+        ),
+        (
+            "rateneg",
+            from,
+            format!("{from}\nsample_hz = -100.0"),
+            "`elements[1].sample_hz`".into(),
+        ),
+        (
+            "ratenan",
+            from,
+            format!("{from}\nsample_hz = nan"),
+            "`elements[1].sample_hz`".into(),
+        ),
+        (
+            "rateonspring",
+            "stiffness = 22000.0",
+            "stiffness = 22000.0\nsample_hz = 100.0".into(),
+            "a spring has no `sample_hz`".into(),
+        ),
     ];
     let mut cases = Vec::new();
     for (name, from, to, want) in &edits {
@@ -1791,6 +1824,24 @@ fn skyhook_fields_are_refused_by_name() {
         args,
         1,
         "friction `strut_friction` cannot hold its motion independently of the elements above it that hold theirs (`damper`)",
+    ));
+    // A sampled controller under a road whose period its samples do not divide has no
+    // periodic steady state: refused by the frequency's flag, not searched for.
+    let args = s(&[
+        "steady",
+        "--preset",
+        "quarter-car-skyhook-100hz",
+        "--freq-hz",
+        "1.5",
+        "--amplitude",
+        "0.04",
+        "--out",
+        &o,
+    ]);
+    cases.push((
+        args,
+        1,
+        "`--freq-hz` = 1.5: a sampled controller's sample rate must be a whole multiple of the road's frequency",
     ));
     assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);

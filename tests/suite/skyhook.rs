@@ -382,3 +382,173 @@ fn a_fourth_hook_point_on_a_rigid_body_is_refused_by_name() {
         }
     }
 }
+
+impl Hand {
+    /// The hand car with the controller sampled at `hz`: from rest (off) to `t_end`, the
+    /// setting decided at every `k / hz` from the signs of the hook point's velocity and the
+    /// rate there and held; every step ends at a sample, and the stops' and tyre's kinks inside
+    /// a step are located by bisection. The instants at which the setting changes, each with
+    /// the setting it takes, and the final state.
+    fn sampled_reference(
+        self,
+        road: &dyn Fn(f64) -> f64,
+        hz: f64,
+        t_end: f64,
+    ) -> (Vec<(f64, bool)>, [f64; 4]) {
+        let h0: f64 = 1e-5;
+        // The run starts at rest on a sample: as on every switching surface a run starts on,
+        // the sample takes the signs the motion departs with (the road lifts the wheel: the
+        // rate turns negative, the body and the wheel rise).
+        let (p, v) = (true, false);
+        let (mut t, mut x, mut on) = (0.0, [0.0; 4], self.damping(p, v) == C_ON);
+        let mut k = 1.0;
+        let mut log = Vec::new();
+        let flow = |on: bool, t: f64, x: &[f64; 4]| {
+            let c = if on { C_ON } else { C_OFF };
+            let (ab, aw) = Self::accelerations(road(t), x, c * (x[2] - x[3]));
+            [x[2], x[3], ab, aw]
+        };
+        let rk4 = |on: bool, t: f64, x: &[f64; 4], h: f64| -> [f64; 4] {
+            let add = |x: &[f64; 4], k: &[f64; 4], s: f64| -> [f64; 4] {
+                std::array::from_fn(|i| x[i] + s * k[i])
+            };
+            let k1 = flow(on, t, x);
+            let k2 = flow(on, t + 0.5 * h, &add(x, &k1, 0.5 * h));
+            let k3 = flow(on, t + 0.5 * h, &add(x, &k2, 0.5 * h));
+            let k4 = flow(on, t + h, &add(x, &k3, h));
+            std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+        };
+        let kinks = |t: f64, x: &[f64; 4]| {
+            let defl = x[0] - x[1];
+            [
+                defl + 0.06,
+                defl - 0.09,
+                (MS + MU) * GRAV / 190e3 + road(t) - x[1],
+            ]
+        };
+        while t < t_end {
+            let sample = k / hz;
+            let h = h0.min(sample - t).min(t_end - t);
+            let s0 = kinks(t, &x);
+            let crossed = |s: &[f64; 3]| (0..3).any(|i| s0[i] * s[i] < 0.0);
+            let x1 = rk4(on, t, &x, h);
+            let mut step = h;
+            if crossed(&kinks(t + h, &x1)) {
+                let (mut lo, mut hi) = (0.0, h);
+                for _ in 0..200 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid <= lo || mid >= hi {
+                        break;
+                    }
+                    if crossed(&kinks(t + mid, &rk4(on, t, &x, mid))) {
+                        hi = mid;
+                    } else {
+                        lo = mid;
+                    }
+                }
+                step = hi;
+            }
+            x = rk4(on, t, &x, step);
+            t = if step == sample - t { sample } else { t + step };
+            // (a sample at the end of the run is past it, as for the code under test)
+            if t == sample && t < t_end {
+                let p = if self.sky { x[2] } else { x[3] };
+                let now = if self.sky {
+                    p * (x[2] - x[3]) > 0.0
+                } else {
+                    p * (x[2] - x[3]) < 0.0
+                };
+                if now != on {
+                    log.push((t, now));
+                    on = now;
+                }
+                k += 1.0;
+            }
+        }
+        (log, x)
+    }
+}
+
+/// The sampled controller (`quarter-car-skyhook-100hz`, and a groundhook sampled alike): the
+/// setting changes at sample instants only, multiples of 10 ms to rounding, and where a
+/// hand-written car with a zero-order hold changes it; the final states agree.
+#[test]
+fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_does() {
+    let (amplitude, t_end, hz) = (0.04, 1.5, 100.0);
+    for (sky, freq_hz) in [(true, 5.0), (false, 2.0)] {
+        let w = 2.0 * std::f64::consts::PI * freq_hz;
+        let road = move |t: f64| amplitude * (w * t).sin();
+        let hand = Hand { sky };
+        let mut spec = presets::preset("quarter-car-skyhook-100hz").unwrap();
+        if !sky {
+            spec.elements[1].kind = ElementKind::Groundhook;
+        }
+        let sys = Vehicle::<4>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
+        let v = sys.description();
+        assert_eq!(v.sample_rates(), &[hz]);
+        let d = v
+            .element_names()
+            .iter()
+            .position(|n| *n == "damper")
+            .unwrap();
+        let ivp = v.ivp_at_rest(t_end);
+        let opts = SolveOptions::default();
+        let (reference, x_ref) = hand.sampled_reference(&road, hz, t_end);
+        assert!(reference.len() >= 8, "sky {sky}: {reference:?}");
+        for (method, sol) in [
+            (
+                "exact",
+                solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap(),
+            ),
+            (
+                "rk45",
+                solve(
+                    &sys,
+                    &mut Dopri5::new().tolerances(1e-12, 1e-14),
+                    &ivp,
+                    &opts,
+                )
+                .unwrap(),
+            ),
+        ] {
+            let setting = |m| v.regime_name(d, m).starts_with("on");
+            let log: Vec<(f64, bool)> = (sol.events.iter())
+                .filter(|e| setting(e.mode_before) != setting(e.mode_after))
+                .map(|e| (e.t, setting(e.mode_after)))
+                .collect();
+            for (t, _) in &log {
+                let k = (t * hz).round();
+                assert!(
+                    (t - k / hz).abs() <= 4.0 * f64::EPSILON * t,
+                    "sky {sky} {method}: a setting changed at {t}, off the samples"
+                );
+            }
+            assert_eq!(
+                log.iter()
+                    .map(|l| ((l.0 * hz).round() as u64, l.1))
+                    .collect::<Vec<_>>(),
+                reference
+                    .iter()
+                    .map(|l| ((l.0 * hz).round() as u64, l.1))
+                    .collect::<Vec<_>>(),
+                "sky {sky} {method}"
+            );
+            // every sample is an event (recorded where the setting stays)
+            let samples = (sol.events.iter())
+                .filter(|e| ((e.t * hz).round() / hz - e.t).abs() <= 4.0 * f64::EPSILON * e.t)
+                .count();
+            assert_eq!(samples, (t_end * hz) as usize - 1, "sky {sky} {method}");
+            let err = (0..4)
+                .map(|i| (sol.x_final[i] - x_ref[i]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                err < 1e-9,
+                "sky {sky} {method}: final state {err:e} from the hand car's"
+            );
+            println!(
+                "sky {sky} {method}: {} setting changes at the hand car's samples, final state within {err:.1e}",
+                log.len()
+            );
+        }
+    }
+}

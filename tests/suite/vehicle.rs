@@ -1192,6 +1192,9 @@ fn the_model_file_reference_holds_every_field_and_its_examples_build() {
     e.lift_off = Some(true);
     e.force = Some(1.0);
     e.static_force = Some(1.0);
+    e.c_on = Some(1.0);
+    e.c_off = Some(1.0);
+    e.sample_hz = Some(1.0);
     assert_eq!(any, keys(serde_json::to_value(&e).unwrap()));
 }
 

@@ -165,12 +165,15 @@ fn element_metrics<const N: usize, const M: usize>(
                 "-",
                 "fraction of the time the damper is on, at c_on (from the events)",
             ));
-            metrics.push(metric(
-                &format!("{name}.held_fraction"),
-                share("held"),
-                "-",
-                "fraction of the time the damper holds its hook point still (from the events)",
-            ));
+            // (a sampled controller holds nothing)
+            if names.iter().any(|r| r.starts_with("held")) {
+                metrics.push(metric(
+                    &format!("{name}.held_fraction"),
+                    share("held"),
+                    "-",
+                    "fraction of the time the damper holds its hook point still (from the events)",
+                ));
+            }
             metrics.push(metric(
                 &format!("{name}.force.rms"),
                 obs.load[e].rms(dt),

@@ -179,9 +179,19 @@ pub fn assemble(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Assembly> {
     let (relative, q_static) = static_equilibrium(spec, &dofs, &mut elements)?;
     let (modes, guards) = number_modes(&mut elements)?;
     let holders = (0..elements.len())
-        .filter(|&i| elements[i].kind == ElementKind::Friction || elements[i].hook.is_some())
+        .filter(|&i| {
+            let e = &elements[i];
+            e.kind == ElementKind::Friction || (e.hook.is_some() && e.clock.is_none())
+        })
         .collect();
+    let mut clocks: Vec<f64> = Vec::new();
+    for hz in elements.iter().filter_map(|e| e.clock) {
+        if !clocks.contains(&hz) {
+            clocks.push(hz);
+        }
+    }
     Ok(Assembly {
+        clocks,
         holders,
         relative,
         spec: described.clone(),
@@ -463,6 +473,7 @@ fn element(
         ("static_force", e.static_force.is_some()),
         ("c_on", e.c_on.is_some()),
         ("c_off", e.c_off.is_some()),
+        ("sample_hz", e.sample_hz.is_some()),
     ];
     if let Some((field, _)) = given.iter().find(|(k, g)| *g && !allowed.contains(k)) {
         return Err(bad(
@@ -508,6 +519,9 @@ fn element(
         stride: 0,
         breakpoints,
         hook,
+        clock: e
+            .sample_hz
+            .filter(|_| e.kind.fields().contains(&"sample_hz")),
     })
 }
 

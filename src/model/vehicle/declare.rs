@@ -72,7 +72,7 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
         for (k, &i) in stuck.iter().enumerate() {
             let e = &self.elements[i];
             for &(l, dir, next) in &e.watch[regime_of(e, mode)] {
-                if !e.guards[l].holding {
+                if e.guards[l].on != GuardOn::Holding {
                     continue;
                 }
                 let next_mode = self.breakaway(mode, i, next);
@@ -93,6 +93,20 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
             forcing,
             guards,
         }
+    }
+
+    /// The next sample instant `k / hz` after `t` of any sampled controller.
+    fn next_time_event(&self, _mode: VehicleMode, t: f64) -> Option<f64> {
+        self.clocks
+            .iter()
+            .map(|&hz| {
+                let mut k = (t * hz).floor() + 1.0;
+                while k / hz <= t {
+                    k += 1.0;
+                }
+                k / hz
+            })
+            .reduce(f64::min)
     }
 
     /// The stiff elements' relative coordinates; none in a mode where friction sticks (its
@@ -132,6 +146,46 @@ impl<const N: usize> Vehicle<N> {
         VehicleMode(id)
     }
 
+    /// The clock guard `l` of sampled element `e` (at `hz` samples a second) in `mode`, and
+    /// what a sample does: every sampled element of that rate takes the setting its
+    /// controller's rule gives for the signs it is at (a record only, when none changes). One
+    /// clock per rate: `None` for an element whose rate an element before it has (that one's
+    /// clock samples both).
+    fn sample(
+        &self,
+        e: &Element,
+        l: usize,
+        hz: f64,
+        mode: VehicleMode,
+    ) -> Option<(LinearGuard<N>, Transition<VehicleMode, N>)> {
+        let first = self.elements.iter().find(|o| o.clock == Some(hz))?;
+        if !std::ptr::eq(first, e) {
+            return None;
+        }
+        let mut id = mode.0;
+        for o in self.elements.iter().filter(|o| o.clock == Some(hz)) {
+            let r = regime_of(o, mode);
+            let next = super::elements::sampled(o, r);
+            id = id - r as u32 * o.stride + next as u32 * o.stride;
+        }
+        let lg = &e.guards[l];
+        // sin(pi hz t) = Re(-i e^{i pi hz t}): zero at every k / hz
+        let w = std::f64::consts::PI * hz;
+        let mut time = Forcing::none();
+        time.terms.push(ExpPolyTerm {
+            coeff: CVector::<1>::new(Complex::new(0.0, -lg.sign)),
+            rate: Complex::new(0.0, w),
+            power: 0,
+        });
+        let guard = LinearGuard::affine(State::<N>::zeros(), 0.0).plus_time(time);
+        let action = if id == mode.0 {
+            Transition::Record
+        } else {
+            Transition::to(VehicleMode(id))
+        };
+        Some((guard, action))
+    }
+
     /// The guards element `e` watches in its regime `r` of `mode`, each with the mode its
     /// crossing leads to.
     fn element_guards(
@@ -144,24 +198,35 @@ impl<const N: usize> Vehicle<N> {
         let mut guards = Vec::with_capacity(e.watch[r].len());
         for &(l, dir, next) in &e.watch[r] {
             let lg = &e.guards[l];
-            if lg.holding {
-                continue;
-            }
             let mut cv = State::<N>::zeros();
-            let guard = match (&e.hook, lg.hook) {
+            let guard = match (lg.on, &e.hook) {
+                (GuardOn::Holding, _) => continue,
+                (GuardOn::Clock { hz }, _) => {
+                    if let Some((g, action)) = self.sample(e, l, hz, mode) {
+                        guards.push((
+                            e.first_guard + l,
+                            GuardSpec {
+                                guard: g,
+                                direction: dir,
+                                action,
+                            },
+                        ));
+                    }
+                    continue;
+                }
                 // a hook point's velocity: a body point's, no road in it
-                (Some(h), true) => {
+                (GuardOn::Hook, Some(h)) => {
                     for i in 0..n {
                         cv[n + i] = lg.sign * h[i];
                     }
                     LinearGuard::affine(cv, lg.offset)
                 }
-                _ => {
+                (on, _) => {
+                    let rate = on != GuardOn::Deflection;
                     for i in 0..n {
-                        cv[if lg.on_rate { n + i } else { i }] = lg.sign * e.j[i];
+                        cv[if rate { n + i } else { i }] = lg.sign * e.j[i];
                     }
-                    LinearGuard::affine(cv, lg.offset)
-                        .plus_time(self.time_terms(e, lg.on_rate, lg.sign))
+                    LinearGuard::affine(cv, lg.offset).plus_time(self.time_terms(e, rate, lg.sign))
                 }
             };
             let next_mode = VehicleMode(mode.0 - r as u32 * e.stride + next as u32 * e.stride);

@@ -18,6 +18,15 @@ pub(super) fn regime_at(e: &Element, d: f64, v: f64, p: f64) -> usize {
             Some(std::cmp::Ordering::Greater) => SLIP_UP,
             _ => STICK,
         },
+        ElementKind::Skyhook | ElementKind::Groundhook if e.clock.is_some() => {
+            // the controller's setting for the signs it is at, strictly (off at rest)
+            let on = if e.kind == ElementKind::Skyhook {
+                p * v > 0.0
+            } else {
+                p * v < 0.0
+            };
+            4 * usize::from(on) + 2 * usize::from(p > 0.0) + usize::from(v > 0.0)
+        }
         ElementKind::Skyhook | ElementKind::Groundhook => {
             let up = usize::from(v > 0.0);
             match p.partial_cmp(&0.0) {
@@ -112,6 +121,70 @@ pub(super) fn regimes(e: &ElementSpec, i: usize) -> Result<Regimes> {
     }
 }
 
+/// A sampled skyhook (groundhook): the setting (`a`, 1 on) is decided at each sample from the
+/// signs of the hook point's velocity `p` and the extension rate `v`, and held until the
+/// next; regime `4 a + 2 p + v` (`p`, `v` 1 where positive), named by the setting and the
+/// signs it is at (`on+-`: on, though the signs now differ). The crossings of `p = 0` and
+/// `v = 0` change the signs only; the clock (`<name>#sample`, zero at every sample instant)
+/// sets the setting (formed for each mode, `declare.rs`).
+fn sampled_hook(e: &ElementSpec, on: f64, off: f64, hz: f64) -> Regimes {
+    let guard = |name: String, on: GuardOn| LocalGuard {
+        name,
+        on,
+        sign: 1.0,
+        offset: 0.0,
+    };
+    let cross = |b: usize| {
+        if b == 1 {
+            Direction::Falling
+        } else {
+            Direction::Rising
+        }
+    };
+    let sign = |b: usize| if b == 1 { '+' } else { '-' };
+    let (mut laws, mut names, mut watch) = (Vec::new(), Vec::new(), Vec::new());
+    for a in 0..2 {
+        for p in 0..2 {
+            for v in 0..2 {
+                let r = 4 * a + 2 * p + v;
+                laws.push(linear(0.0, if a == 1 { on } else { off }));
+                names.push(format!(
+                    "{}{}{}",
+                    if a == 1 { "on" } else { "off" },
+                    sign(p),
+                    sign(v)
+                ));
+                watch.push(vec![
+                    (0, cross(v), r - v + (1 - v)),
+                    (1, cross(p), r - 2 * p + 2 * (1 - p)),
+                    // (the setting a sample gives is formed for each mode)
+                    (2, Direction::Either, r),
+                ]);
+            }
+        }
+    }
+    Regimes {
+        laws,
+        names,
+        nominal: 0,
+        guards: vec![
+            guard(e.name.clone(), GuardOn::Rate),
+            guard(format!("{}#hook", e.name), GuardOn::Hook),
+            guard(format!("{}#sample", e.name), GuardOn::Clock { hz }),
+        ],
+        watch,
+        breakpoints: vec![0.0],
+    }
+}
+
+/// The regime a sample gives sampled element `e` in its regime `r`: the setting its rule
+/// gives for the signs of `r` (a skyhook on where they agree, a groundhook where they differ).
+pub(super) fn sampled(e: &Element, r: usize) -> usize {
+    let (p, v) = ((r >> 1) & 1, r & 1);
+    let on = (p == v) == (e.kind == ElementKind::Skyhook);
+    4 * usize::from(on) + 2 * p + v
+}
+
 /// A skyhook's or groundhook's first held regime (`held-`, extension rate negative; `held+`
 /// is the next). Its regimes below are `2 p + v` with `p`, `v` 1 where the hook point's
 /// velocity and the extension rate are positive: `--`, `-+`, `+-`, `++`.
@@ -139,11 +212,21 @@ fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
         ));
     }
     let sky = e.kind == ElementKind::Skyhook;
-    let guard = |name: String, hook: bool, holding: bool| LocalGuard {
+    if let Some(hz) = e.sample_hz {
+        if !(hz.is_finite() && hz > 0.0 && hz <= MAX_SAMPLE_HZ) {
+            return Err(bad(
+                f("sample_hz"),
+                format!(
+                    "= {} Hz: the controller's sample rate must be finite, > 0 and at most {MAX_SAMPLE_HZ:e} Hz",
+                    num(hz)
+                ),
+            ));
+        }
+        return Ok(sampled_hook(e, on, off, hz));
+    }
+    let guard = |name: String, on: GuardOn| LocalGuard {
         name,
-        on_rate: true,
-        hook,
-        holding,
+        on,
         sign: 1.0,
         offset: 0.0,
     };
@@ -192,10 +275,10 @@ fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
         names,
         nominal: HELD,
         guards: vec![
-            guard(e.name.clone(), false, false),
-            guard(format!("{}#hook", e.name), true, false),
-            guard(format!("{}#release+", e.name), false, true),
-            guard(format!("{}#release-", e.name), false, true),
+            guard(e.name.clone(), GuardOn::Rate),
+            guard(format!("{}#hook", e.name), GuardOn::Hook),
+            guard(format!("{}#release+", e.name), GuardOn::Holding),
+            guard(format!("{}#release-", e.name), GuardOn::Holding),
         ],
         watch,
         breakpoints: vec![0.0],
@@ -242,9 +325,11 @@ fn friction(e: &ElementSpec, i: usize) -> Result<Regimes> {
     }
     let guard = |name: String, offset: f64| LocalGuard {
         name,
-        on_rate: true,
-        hook: false,
-        holding: offset != 0.0,
+        on: if offset != 0.0 {
+            GuardOn::Holding
+        } else {
+            GuardOn::Rate
+        },
         sign: 1.0,
         offset,
     };
@@ -396,9 +481,7 @@ fn stop(e: &ElementSpec, i: usize) -> Result<Regimes> {
             } else {
                 format!("{}#{}", e.name, j + 1)
             },
-            on_rate: false,
-            hook: false,
-            holding: false,
+            on: GuardOn::Deflection,
             sign: 1.0,
             offset: side * s,
         })
@@ -488,9 +571,7 @@ fn tyre(e: &ElementSpec, i: usize) -> Result<Regimes> {
         nominal: 0,
         guards: vec![LocalGuard {
             name: e.name.clone(),
-            on_rate: false,
-            hook: false,
-            holding: false,
+            on: GuardOn::Deflection,
             sign: -1.0,
             offset: 0.0,
         }],
@@ -517,9 +598,7 @@ fn pwl_damper(e: &ElementSpec, slopes: &[f64], bps: &[f64], i: usize) -> Result<
             } else {
                 format!("{}#{}", e.name, k + 1)
             },
-            on_rate: true,
-            hook: false,
-            holding: false,
+            on: GuardOn::Rate,
             sign: 1.0,
             offset: -b,
         })

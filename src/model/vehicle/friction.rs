@@ -45,7 +45,7 @@ impl super::Assembly {
 fn holds(e: &Element, r: usize) -> bool {
     match e.kind {
         ElementKind::Friction => r == STICK,
-        _ => e.hook.is_some() && r >= HELD,
+        _ => e.hook.is_some() && e.clock.is_none() && r >= HELD,
     }
 }
 
@@ -272,7 +272,7 @@ pub(super) fn check(elements: &[Element], mass: &[f64]) -> Result<()> {
 fn check_holders(elements: &[Element], mass: &[f64]) -> Result<()> {
     let mut seen: Vec<usize> = Vec::new();
     for (i, e) in elements.iter().enumerate() {
-        if e.kind != ElementKind::Friction && e.hook.is_none() {
+        if e.kind != ElementKind::Friction && (e.hook.is_none() || e.clock.is_some()) {
             continue;
         }
         seen.push(i);
@@ -327,9 +327,7 @@ pub(super) fn beside(e: &Element, f: &Element) -> Option<f64> {
 pub(super) fn tied(e: &Element, l: usize, f: &Element) -> bool {
     let g = &e.guards[l];
     f.kind == ElementKind::Friction
-        && g.on_rate
-        && !g.hook
-        && !g.holding
+        && g.on == super::GuardOn::Rate
         && g.offset == 0.0
         && beside(e, f).is_some()
 }

@@ -70,16 +70,32 @@ struct Law {
     f: f64,
 }
 
-/// One of an element's guards: `sign * (d or v) + offset`; with `hook`, `sign * p + offset`
-/// (`p` the absolute velocity of a skyhook's or groundhook's hook point); with `holding`, on
-/// the force that holds a sticking friction element or a held hook (formed for each mode,
-/// `friction.rs`).
+/// What one of an element's guards is a function of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum GuardOn {
+    /// The deflection `d`: `sign * d + offset`.
+    Deflection,
+    /// The extension rate `v`: `sign * v + offset`.
+    Rate,
+    /// The absolute velocity `p` of a skyhook's or groundhook's hook point: `sign * p +
+    /// offset`.
+    Hook,
+    /// The force that holds a sticking friction element or a held hook, against the band it
+    /// holds within (formed for each mode, `friction.rs`).
+    Holding,
+    /// A sampled controller's clock at `hz` samples a second: `sin(pi hz t)`, zero at every
+    /// sample instant `k / hz`.
+    Clock {
+        /// Samples a second.
+        hz: f64,
+    },
+}
+
+/// One of an element's guards.
 #[derive(Debug, Clone)]
 struct LocalGuard {
     name: String,
-    on_rate: bool,
-    hook: bool,
-    holding: bool,
+    on: GuardOn,
     sign: f64,
     offset: f64,
 }
@@ -106,6 +122,8 @@ struct Element {
     breakpoints: Vec<f64>,
     /// A skyhook's or groundhook's hook point: its vertical velocity is `hook . dq/dt`.
     hook: Option<DVector<f64>>,
+    /// A sampled controller's rate \[Hz\] (its regimes then change at its samples only).
+    clock: Option<f64>,
 }
 
 impl Element {
@@ -156,8 +174,11 @@ pub struct Assembly {
     bodies: Vec<BodySpec>,
     /// Coordinates holding the stiff elements' extensions, when the vehicle has any.
     relative: Option<relative::Relative>,
-    /// The elements that can hold a motion (friction, skyhook, groundhook), by index.
+    /// The elements that can hold a motion (friction, continuous skyhook and groundhook), by
+    /// index.
     holders: Vec<usize>,
+    /// The sample rates of the sampled controllers, each once \[Hz\].
+    clocks: Vec<f64>,
 }
 
 /// A vehicle assembled from a [`VehicleSpec`] for the road input of a run; `N` is the state
@@ -185,6 +206,10 @@ impl<const N: usize> std::ops::Deref for Vehicle<N> {
 /// *Accuracy limits*): the exact integrator's state within 3e-13 after 0.2 s, with the
 /// reference's switch sequence over the first 0.065 s (472 damper switches).
 pub const MAX_STIFFNESS_RATIO: f64 = 1e12;
+
+/// Highest sample rate of a sampled skyhook or groundhook controller \[Hz\] (every sample is
+/// an event).
+pub const MAX_SAMPLE_HZ: f64 = 1e4;
 
 /// Fastest rate of motion a model may have \[1/s\]: `sqrt(k j^2 / m)` and `c j^2 / m` of every
 /// element on every degree of freedom it moves. A vehicle's fastest modes are below 1e6 1/s
@@ -413,6 +438,11 @@ impl<const N: usize> Vehicle<N> {
         self.relative
             .as_ref()
             .map_or_else(Vec::new, |r| r.pivots.iter().map(|&(e, _)| e).collect())
+    }
+
+    /// The sample rates of the sampled controllers, each once \[Hz\] (empty: none).
+    pub fn sample_rates(&self) -> &[f64] {
+        &self.clocks
     }
 
     /// The friction elements that stick in `mode`, by index (their points move together and

@@ -10,6 +10,7 @@
 //! | `half-car-seat` | `half-car` with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass; ride metrics at the seat | 5 |
 //! | `quarter-car-friction` | `quarter-car-stops` with 150 N of Coulomb friction (static 150 N) between body and wheel, beside the damper | 2 |
 //! | `quarter-car-skyhook` | `quarter-car-stops` with its damper an on-off skyhook (c_on 4000, c_off 600 N s/m; continuous-time controller) | 2 |
+//! | `quarter-car-skyhook-100hz` | `quarter-car-skyhook` with the controller sampled at 100 Hz (zero-order hold) | 2 |
 
 use std::collections::BTreeMap;
 
@@ -18,7 +19,7 @@ use crate::error::{Error, Result};
 use crate::model::QuarterCarParams;
 
 /// The names of the presets, in order.
-pub const NAMES: [&str; 7] = [
+pub const NAMES: [&str; 8] = [
     "paper",
     "quarter-car-stops",
     "half-car",
@@ -26,10 +27,11 @@ pub const NAMES: [&str; 7] = [
     "half-car-seat",
     "quarter-car-friction",
     "quarter-car-skyhook",
+    "quarter-car-skyhook-100hz",
 ];
 
 /// A one-line description of each preset (same order as [`NAMES`]).
-pub const DESCRIPTIONS: [&str; 7] = [
+pub const DESCRIPTIONS: [&str; 8] = [
     "the paper's asymmetric-damper quarter car on elements (units of the road amplitude, no gravity)",
     "SI quarter car with a four-slope damper, bump and rebound stops and tyre lift-off",
     "half car (heave, pitch) with asymmetric dampers, rear road delayed by (a + b) / V",
@@ -37,6 +39,7 @@ pub const DESCRIPTIONS: [&str; 7] = [
     "half car with a seat (80 kg on a 60 kN/m, 900 N s/m cushion) 0.3 m ahead of the centre of mass",
     "quarter-car-stops with 150 N of Coulomb friction (static 150 N) between body and wheel",
     "quarter-car-stops with its damper an on-off skyhook (c_on 4000, c_off 600 N s/m)",
+    "quarter-car-skyhook with its controller sampled at 100 Hz (zero-order hold)",
 ];
 
 /// The preset named `name`.
@@ -49,10 +52,11 @@ pub fn preset(name: &str) -> Result<VehicleSpec> {
         "half-car-seat" => Ok(half_car_seat()),
         "quarter-car-friction" => Ok(quarter_car_friction()),
         "quarter-car-skyhook" => Ok(quarter_car_skyhook()),
+        "quarter-car-skyhook-100hz" => Ok(quarter_car_skyhook_100hz()),
         _ => Err(Error::InvalidOption {
             name: "preset",
             value: crate::error::clip(name),
-            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook",
+            why: "unknown model preset; known: paper, quarter-car-stops, half-car, full-car, half-car-seat, quarter-car-friction, quarter-car-skyhook, quarter-car-skyhook-100hz",
         }),
     }
 }
@@ -254,6 +258,22 @@ pub fn quarter_car_skyhook() -> VehicleSpec {
     hook.c_on = Some(SKYHOOK_DAMPING.0);
     hook.c_off = Some(SKYHOOK_DAMPING.1);
     spec.elements[1] = hook;
+    spec
+}
+
+/// The sample rate of `quarter-car-skyhook-100hz`'s controller \[Hz\].
+pub const SKYHOOK_SAMPLE_HZ: f64 = 100.0;
+
+/// `quarter-car-skyhook` with its controller sampled at [`SKYHOOK_SAMPLE_HZ`]: the setting is
+/// decided from the state at every 10 ms and held until the next sample.
+pub fn quarter_car_skyhook_100hz() -> VehicleSpec {
+    let mut spec = quarter_car_skyhook();
+    spec.name = "quarter-car-skyhook-100hz".into();
+    spec.description = format!(
+        "{}; the skyhook's controller sampled at 100 Hz (the setting decided every 10 ms and held)",
+        spec.description
+    );
+    spec.elements[1].sample_hz = Some(SKYHOOK_SAMPLE_HZ);
     spec
 }
 

@@ -161,7 +161,9 @@ impl ElementKind {
             ElementKind::AntiRollBar => &["left", "right", "stiffness"],
             ElementKind::Seat => &["bottom", "mass", "stiffness", "damping"],
             ElementKind::Friction => &["top", "bottom", "force", "static_force"],
-            ElementKind::Skyhook | ElementKind::Groundhook => &["top", "bottom", "c_on", "c_off"],
+            ElementKind::Skyhook | ElementKind::Groundhook => {
+                &["top", "bottom", "c_on", "c_off", "sample_hz"]
+            }
         }
     }
 
@@ -255,6 +257,11 @@ pub struct ElementSpec {
     /// `c_on`; default 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub c_off: Option<f64>,
+    /// Skyhook, groundhook: a sampled controller's rate \[Hz\]: the setting is decided from
+    /// the state at each sample `k / sample_hz` and held until the next (absent: continuous
+    /// in time).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sample_hz: Option<f64>,
 }
 
 /// A damper's measured points: the rows, or (in a model file) a CSV file holding them.
@@ -293,6 +300,7 @@ impl ElementSpec {
             static_force: None,
             c_on: None,
             c_off: None,
+            sample_hz: None,
         }
     }
     /// Between `top` and `bottom` (`None`: the ground).
