@@ -791,6 +791,7 @@ def ride(
     atol: float = 1e-12,
     settle: Optional[float] = None,
     lead_in: float = 0.0,
+    rotational: bool = False,
 ) -> Ride:
     """A vehicle over a road at a speed (``jounce ride``).
 
@@ -812,6 +813,9 @@ def ride(
             then a lead-in of that length easing the road in from height and slope 0. The
             history includes the lead-in; ``road_start`` [s] is when the road proper starts,
             and the metrics start there.
+        rotational: also weight the pitch and roll of the weighted point's body with
+            ISO 2631-1's We and report the vibration total value ``<point>.vtv``
+            (``--rotational``; one more run per rotation).
     """
     return Ride(
         _jounce.ride(
@@ -834,6 +838,7 @@ def ride(
             atol=_num("atol", atol),
             settle=_opt_num("settle", settle),
             lead_in=_num("lead_in", lead_in),
+            rotational=bool(rotational),
         )
     )
 

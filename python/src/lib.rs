@@ -391,7 +391,7 @@ fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyRes
 
 /// A vehicle over a road (see `jounce.ride`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0))]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0, rotational=false))]
 #[allow(clippy::too_many_arguments)]
 fn ride<'py>(
     py: Python<'py>,
@@ -414,6 +414,7 @@ fn ride<'py>(
     atol: f64,
     settle: Option<f64>,
     lead_in: f64,
+    rotational: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let cubic = cubic(interp)?;
@@ -433,6 +434,7 @@ fn ride<'py>(
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
         settle,
         lead_in,
+        rotational,
     };
     let (report, names, rows, road_start) = interruptible(py, || -> jounce::Result<_> {
         let setup = prepare(&m, &req)?;
@@ -543,6 +545,7 @@ fn study_plan(
         method: jounce::study::method(method, rtol, atol).map_err(err)?,
         settle,
         lead_in,
+        rotational: false,
     };
     let axes = axes
         .into_iter()

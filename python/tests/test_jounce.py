@@ -646,6 +646,26 @@ def test_ride_over_a_bump_follows_the_bump_and_matches_the_cli(tmp_path):
         jounce.ride(road="iso8608:C", speed=10.0, length=10.0, interp="spline")
 
 
+def test_rotational_ride_metrics_are_the_command_lines_and_add_up_to_the_vtv(tmp_path):
+    """`rotational=True` and `--rotational` are one computation: the same metrics, bit for
+    bit; the vibration total value is the root sum of squares of the vertical Wk r.m.s. and
+    the We-weighted pitch r.m.s. times 0.40 m/rad (ISO 2631-1, seat surface)."""
+    kw = dict(road="iso8608:C", speed=20.0, length=100.0, seed=2, history=False)
+    r = jounce.ride(preset="half-car-seat", rotational=True, **kw)
+    out = tmp_path / "ride"
+    cli("ride", "--preset", "half-car-seat", "--road", "iso8608:C", "--speed", "20",
+        "--length", "100", "--seed", "2", "--rotational", "--out", str(out))
+    _, mrows = read_csv(out / "metrics.csv")
+    assert [m[0] for m in mrows] == list(r.metrics["name"])
+    assert np.array_equal(bits([float(m[1]) for m in mrows]), bits(r.metrics["value"]))
+    v = r._values
+    assert v["seat.vtv"] == pytest.approx(np.hypot(v["seat.acc.wk.rms"], 0.40 * v["body.pitch.acc.we.rms"]), rel=1e-15)
+    # without the flag: no rotational metrics, the others unchanged
+    plain = jounce.ride(preset="half-car-seat", **kw)
+    assert not [n for n in plain.metrics["name"] if ".we." in n or n.endswith(".vtv")]
+    assert plain._values["seat.acc.wk.rms"] == v["seat.acc.wk.rms"]
+
+
 def test_third_octave_is_the_command_lines_file_bit_for_bit(tmp_path):
     # ride: the Welch PSD's bands; frf: the response PSD's bands (`.psd` columns found).
     r = jounce.ride(preset="quarter-car-stops", road="iso8608:C", speed=20.0, length=100.0,

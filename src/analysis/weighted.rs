@@ -17,13 +17,25 @@ use std::sync::Arc;
 
 use nalgebra::{DMatrix, DVector, SMatrix};
 
-use super::weighting::Weighting;
+use super::weighting::{Section, Weighting};
 use crate::error::{Error, Result};
 use crate::model::{
     Coordinates, Direction, EventAction, ExpPolyTerm, Forcing, HybridSystem, InputTerm,
     LinearGuard, PiecewiseLinear, State,
 };
 use crate::numeric::Complex64;
+
+/// The section that passes its input unchanged, `(s^2 + a1 s + a0) / (s^2 + a1 s + a0)`, to
+/// fill an extended state: its realisation's output row is zero and its feedthrough one, so
+/// its states (a pole pair at 20 Hz, Q = 1/sqrt 2, apart from every weighting's poles)
+/// follow the input without reaching the output.
+pub const UNITY_SECTION: Section = Section {
+    num: [1.0, UNITY_W * std::f64::consts::SQRT_2, UNITY_W * UNITY_W],
+    den: [UNITY_W * std::f64::consts::SQRT_2, UNITY_W * UNITY_W],
+};
+
+/// The unity section's pole frequency \[rad/s\] (20 Hz).
+const UNITY_W: f64 = 2.0 * std::f64::consts::PI * 20.0;
 
 /// A piecewise-linear system with a frequency weighting of one linear output's time
 /// derivative appended to its state: `N` the system's dimension, `M = N + 2 x sections` the
@@ -41,9 +53,15 @@ pub struct Weighted<'a, S, const N: usize, const M: usize> {
 
 impl<'a, S: PiecewiseLinear<N>, const N: usize, const M: usize> Weighted<'a, S, N, M> {
     /// `sys` with `weighting` applied to `row . dx/dt` (for a vehicle: `row` selects the
-    /// velocity of a body point, so the filter sees its acceleration).
+    /// velocity of a body point, so the filter sees its acceleration). A weighting of fewer
+    /// sections than `M - N` states hold is followed by exact unity sections
+    /// ([`UNITY_SECTION`]: `(s^2 + a1 s + a0) / (s^2 + a1 s + a0)`, whose states the output
+    /// does not see), so that one extended dimension serves every weighting.
     pub fn new(sys: &'a S, row: State<N>, weighting: Weighting) -> Result<Self> {
-        let sections = weighting.sections();
+        let mut sections = weighting.sections();
+        while 2 * sections.len() + 2 <= M.saturating_sub(N) {
+            sections.push(UNITY_SECTION);
+        }
         let k = 2 * sections.len();
         if M != N + k {
             return Err(Error::InvalidOption {

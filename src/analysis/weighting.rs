@@ -1,5 +1,6 @@
 //! The ISO 2631-1 frequency weightings of whole-body vibration, `Wk` (vertical, seated,
-//! standing, recumbent) and `Wd` (horizontal), as exact rational transfer functions
+//! standing, recumbent), `Wd` (horizontal) and `We` (rotational: roll, pitch and yaw of a
+//! seated person), as exact rational transfer functions
 //! (ISO 2631-1:1997 Annex A; the parameters as ISO 8041 tabulates them).
 //!
 //! `W(s) = Hh(s) Hl(s) Ht(s) Hs(s)`, with `s` the Laplace variable \[rad/s\]:
@@ -8,7 +9,8 @@
 //!   (`Q1 = Q2 = 1/sqrt 2`): `Hh = s^2 / (s^2 + w1 s / Q1 + w1^2)`,
 //!   `Hl = w2^2 / (s^2 + w2 s / Q2 + w2^2)`;
 //! - acceleration–velocity transition: `Ht = (1 + s / w3) / (1 + s / (Q4 w4) + s^2 / w4^2)`;
-//! - upward step: `Hs = (s^2 + w5 s / Q5 + w5^2) / (s^2 + w6 s / Q6 + w6^2)` (absent for `Wd`).
+//! - upward step: `Hs = (s^2 + w5 s / Q5 + w5^2) / (s^2 + w6 s / Q6 + w6^2)` (absent for `Wd`
+//!   and `We`).
 //!
 //! Each section is also given as a second-order state-space system ([`Weighting::sections`]),
 //! so that the weighting can be appended to a linear model's state and solved exactly.
@@ -24,6 +26,9 @@ pub enum Weighting {
     Wk,
     /// `Wd`: horizontal (x, y) whole-body vibration.
     Wd,
+    /// `We`: rotational (roll, pitch, yaw) vibration of a seated person, on angular
+    /// acceleration \[rad/s^2\].
+    We,
 }
 
 /// The parameters of a weighting \[Hz\] (`None`: the section is absent).
@@ -78,15 +83,16 @@ impl Section {
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
 impl Weighting {
-    /// The weighting named `name` (`wk`, `wd`, case-insensitive).
+    /// The weighting named `name` (`wk`, `wd`, `we`, case-insensitive).
     pub fn from_name(name: &str) -> Result<Self> {
         match name.to_ascii_lowercase().as_str() {
             "wk" => Ok(Weighting::Wk),
             "wd" => Ok(Weighting::Wd),
+            "we" => Ok(Weighting::We),
             _ => Err(Error::InvalidOption {
                 name: "filter",
                 value: crate::error::clip(name),
-                why: "unknown weighting; known: wk, wd",
+                why: "unknown weighting; known: wk, wd, we",
             }),
         }
     }
@@ -96,6 +102,7 @@ impl Weighting {
         match self {
             Weighting::Wk => "wk",
             Weighting::Wd => "wd",
+            Weighting::We => "we",
         }
     }
 
@@ -115,6 +122,14 @@ impl Weighting {
                 f2: 100.0,
                 f3: 2.0,
                 f4: 2.0,
+                q4: 0.63,
+                step: None,
+            },
+            Weighting::We => WeightingParams {
+                f1: 0.4,
+                f2: 100.0,
+                f3: 1.0,
+                f4: 1.0,
                 q4: 0.63,
                 step: None,
             },

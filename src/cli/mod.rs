@@ -237,9 +237,9 @@ enum Command {
     /// and force in a CSV file) by least squares; prints the model-file fragment with the
     /// fit's r.m.s. and largest error (and with --out writes it, fit.csv and a figure).
     FitDamper(fit::FitArgs),
-    /// ISO 2631-1 frequency weighting magnitudes (Wk vertical, Wd horizontal).
+    /// ISO 2631-1 frequency weighting magnitudes (Wk vertical, Wd horizontal, We rotational).
     Weighting {
-        /// The weighting: wk or wd.
+        /// The weighting: wk, wd or we.
         #[arg(long, value_name = "NAME")]
         filter: String,
         /// Frequencies [Hz], comma-separated (default: the one-third-octave bands of

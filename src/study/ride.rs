@@ -167,6 +167,16 @@ pub struct RideRequest {
         )
     )]
     pub lead_in: f64,
+    /// Also weight the pitch and roll of the weighted point's body with ISO 2631-1's `We` and
+    /// report the vibration total value (one more run per rotation).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            help = "Also weight the pitch and roll of the weighted point's body with ISO 2631-1's rotational weighting We and report the vibration total value <point>.vtv (vertical Wk, pitch x 0.40 m/rad, roll x 0.63 m/rad); one more run per rotation"
+        )
+    )]
+    pub rotational: bool,
 }
 
 /// `--interp linear|cubic` as [`RideRequest::cubic`].
@@ -210,6 +220,7 @@ impl Default for RideRequest {
             method: Method::Exact,
             settle: None,
             lead_in: 0.0,
+            rotational: false,
         }
     }
 }
@@ -489,6 +500,7 @@ pub fn prepare(model: &ModelSource, r: &RideRequest) -> Result<RideSetup> {
         settle: road_start
             + r.settle
                 .unwrap_or_else(|| default_settle(&r.road, length / speed)),
+        rotational: r.rotational,
         ..RideOptions::default()
     };
     Ok(RideSetup {

@@ -39,9 +39,34 @@ fn weightings_match_the_standards_table() {
     }
 }
 
+/// ISO 8041-1:2017 Table B.4: the design-goal factors of the rotational weighting We at the
+/// exact one-third-octave centres `10^(n/10)` Hz, n = -10 .. 26, to four significant figures
+/// (ISO 2631-1 Table 3's We column is the same weighting rounded to three at the nominal
+/// frequencies).
+const WE_B4: [f64; 37] = [
+    0.06252, 0.09893, 0.156, 0.2435, 0.3715, 0.5394, 0.7198, 0.8635, 0.9389, 0.9423, 0.8798,
+    0.7683, 0.6372, 0.5127, 0.407, 0.3218, 0.2543, 0.2012, 0.1594, 0.1263, 0.1002, 0.07954,
+    0.06314, 0.05011, 0.03975, 0.03147, 0.02481, 0.01935, 0.01473, 0.01065, 0.007071, 0.004239,
+    0.002334, 0.001221, 0.0006232, 0.0003147, 0.0001582,
+];
+
+#[test]
+fn the_rotational_weighting_matches_iso_8041_table_b4() {
+    let mut worst: f64 = 0.0;
+    for (i, want) in WE_B4.iter().enumerate() {
+        let f = 10f64.powf((i as f64 - 10.0) / 10.0);
+        let got = Weighting::We.magnitude(f);
+        // four significant figures: within half a unit of the fourth
+        let rel = (got - want).abs() / want;
+        worst = worst.max(rel);
+        assert!(rel < 6e-4, "We at {f:.4} Hz: {got:.5} vs table {want}");
+    }
+    println!("We: worst relative difference from ISO 8041-1 Table B.4 {worst:.2e}");
+}
+
 #[test]
 fn state_space_sections_realise_the_transfer_function() {
-    for w in [Weighting::Wk, Weighting::Wd] {
+    for w in [Weighting::Wk, Weighting::Wd, Weighting::We] {
         for f in [0.3, 1.0, 4.0, 8.0, 40.0] {
             let s = jounce::nalgebra::Complex::new(0.0, 2.0 * std::f64::consts::PI * f);
             let mut h = jounce::nalgebra::Complex::new(1.0, 0.0);
@@ -124,4 +149,106 @@ fn iso8608_roads_have_the_class_variance() {
     assert!(HarmonicProfile::iso8608(c, 1.0, 0.5, 10, 1).is_err());
     assert!(HarmonicProfile::iso8608(c, 0.1, 1.0, 0, 1).is_err());
     assert!(Iso8608Class::from_name("Z").is_err());
+}
+
+/// The rotational ride metrics of a linear half car (the preset's dampers made linear, 1500
+/// and 1300 N s/m) on a harmonic road, in steady state: the We-weighted pitch acceleration
+/// and the vibration total value against the car's frequency response written out here
+/// (`(K + i w C - w^2 M) Q = F` of the four degrees of freedom, from the preset's numbers),
+/// weighted by the weightings' magnitudes: `rms = |W(f)| w^2 |Q| / sqrt 2`, `vtv =
+/// sqrt(a_wz^2 + (0.40 a_wpitch)^2)`. Exact and RK45.
+#[test]
+fn rotational_metrics_of_a_linear_half_car_match_its_frequency_response() {
+    use jounce::analysis::ride::{RideOptions, ride};
+    use jounce::integrators::Method;
+    use jounce::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, presets};
+    use jounce::nalgebra::{Complex, Matrix4, Vector4};
+    let mut spec = presets::preset("half-car").unwrap();
+    for (e, c) in spec
+        .elements
+        .iter_mut()
+        .filter(|e| e.kind == ElementKind::Damper)
+        .zip([1500.0, 1300.0])
+    {
+        (e.slopes, e.breakpoints, e.damping) = (None, None, Some(c));
+    }
+    let (amplitude, freq_hz) = (0.01, 1.7);
+    let car = Vehicle::<8>::system(&spec, HarmonicRoad { amplitude, freq_hz }).unwrap();
+    // by hand: q = (z, theta, z_front_wheel, z_rear_wheel); a = 1.3, b = 1.5 m, V = 20 m/s
+    let (a, b, tau) = (1.3, 1.5, 2.8 / 20.0);
+    let m = Matrix4::from_diagonal(&Vector4::new(690.0, 1222.0, 40.0, 45.0));
+    let front = Vector4::new(1.0, a, -1.0, 0.0);
+    let rear = Vector4::new(1.0, -b, 0.0, -1.0);
+    let (tf, tr) = (
+        Vector4::new(0.0, 0.0, 1.0, 0.0),
+        Vector4::new(0.0, 0.0, 0.0, 1.0),
+    );
+    let k = front * front.transpose() * 28e3
+        + rear * rear.transpose() * 24e3
+        + (tf * tf.transpose() + tr * tr.transpose()) * 200e3;
+    let c = front * front.transpose() * 1500.0 + rear * rear.transpose() * 1300.0;
+    let w = 2.0 * std::f64::consts::PI * freq_hz;
+    let i = Complex::new(0.0, 1.0);
+    // road A sin(w t) = Re(-i A e^{iwt}); the rear track tau later
+    let rf = -i * amplitude;
+    let rr = rf * (-i * w * tau).exp();
+    let f = Vector4::new(
+        Complex::new(0.0, 0.0),
+        Complex::new(0.0, 0.0),
+        rf * 200e3,
+        rr * 200e3,
+    );
+    let dyn_m = k.map(|v| Complex::new(v, 0.0)) + c.map(|v| i * w * v)
+        - m.map(|v| Complex::new(w * w * v, 0.0));
+    let q = dyn_m.lu().solve(&f).unwrap();
+    let acc = |j: usize| w * w * q[j].norm();
+    let heave = Weighting::Wk.magnitude(freq_hz) * acc(0) / 2f64.sqrt();
+    let pitch = Weighting::We.magnitude(freq_hz) * acc(1) / 2f64.sqrt();
+    let vtv = (heave * heave + (0.40 * pitch).powi(2)).sqrt();
+    let periods = 17.0;
+    let settle = 20.0;
+    let t_end = settle + periods / freq_hz;
+    for method in [
+        Method::Exact,
+        Method::Rk45 {
+            rtol: 1e-10,
+            atol: 1e-12,
+        },
+    ] {
+        let opts = RideOptions {
+            settle,
+            rotational: true,
+            method,
+            ..RideOptions::default()
+        };
+        let report = ride::<8, 16>(&car, t_end, &opts, None).unwrap();
+        let mut worst: f64 = 0.0;
+        let get = |name: &str| {
+            (report.metrics.iter())
+                .find(|x| x.name == name)
+                .unwrap_or_else(|| panic!("no metric {name}"))
+                .value
+        };
+        for (name, want) in [
+            ("body.acc.wk.rms", heave),
+            ("body.pitch.acc.we.rms", pitch),
+            ("body.vtv", vtv),
+        ] {
+            let got = get(name);
+            worst = worst.max((got - want).abs() / want);
+            assert!(
+                (got - want).abs() < 1e-6 * want,
+                "{}: {name} {got} vs the frequency response's {want}",
+                method.name()
+            );
+        }
+        assert!(
+            report.metrics.iter().all(|x| !x.name.contains("roll")),
+            "a half car has no roll"
+        );
+        println!(
+            "{}: pitch We r.m.s. {pitch:.6e} rad/s^2, vtv {vtv:.6e} m/s^2, within {worst:.1e} of the frequency response",
+            method.name()
+        );
+    }
 }

@@ -27,6 +27,7 @@ pub use super::welch::Welch;
 
 mod metrics;
 mod observer;
+mod rotation;
 
 use observer::RideObserver;
 
@@ -63,6 +64,9 @@ pub struct RideOptions {
     /// The first `settle` seconds are left out of every metric and spectrum (the time
     /// history keeps them) \[s\]; default 0.
     pub settle: f64,
+    /// Also weight the pitch and roll of the weighted point's body with `We` and report the
+    /// vibration total value (one more run per rotation); default false.
+    pub rotational: bool,
 }
 
 impl Default for RideOptions {
@@ -74,6 +78,7 @@ impl Default for RideOptions {
             segment: 8192,
             method: Method::Exact,
             settle: 0.0,
+            rotational: false,
         }
     }
 }
@@ -160,8 +165,26 @@ pub fn ride<'h, const N: usize, const M: usize>(
         obs.add_regime_time(m, t_final);
     }
     let wk = opts.weighting.name();
+    let mut metrics = metrics::metrics(v, &obs, &point, opts, t_final);
+    if opts.rotational {
+        let vertical = obs.accw.rms(opts.dt);
+        let run = |row: State<N>| -> Result<(f64, f64)> {
+            let w = Weighted::<_, N, M>::new(car, row, Weighting::We)?;
+            let mut o = rotation::RotationObserver::new(&w, opts);
+            let s = solve_method(&w, opts.method, &settings, &ivp, &solve_opts, &mut o)?;
+            if !matches!(s.stop, crate::StopReason::Finished) {
+                return Err(Error::RunStopped {
+                    what: "ride",
+                    t: s.t_final,
+                    reason: format!("{}", s.stop),
+                });
+            }
+            Ok(o.finish())
+        };
+        metrics.extend(rotation::metrics(v, &point, vertical, run)?);
+    }
     Ok(RideReport {
-        metrics: metrics::metrics(v, &obs, &point, opts, t_final),
+        metrics,
         psd_signals: vec![
             (format!("{point}.acc"), "(m/s^2)^2/Hz"),
             (format!("{point}.acc.{wk}"), "(m/s^2)^2/Hz"),
