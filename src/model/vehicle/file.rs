@@ -190,10 +190,11 @@ pub fn to_toml(spec: &VehicleSpec) -> Result<String> {
     })?;
     Ok(format!(
         "# jounce model `{}`: {}\n\
-         # Units: SI (m, kg, kg m^2, N, N/m, N s/m, m/s, rad). Displacements from static\n\
+         # Units: SI (m, kg, kg m^2, N, N/m, N s/m, m/s, Hz, rad). Displacements from static\n\
          # equilibrium, upwards positive; points [x, y] from the body's reference point, x forward,\n\
          # y to the left. Element types: spring, damper, bump-stop, rebound-stop, tyre,\n\
-         # anti-roll-bar, seat, friction, skyhook, groundhook. Run with: jounce simulate --model FILE --freq-hz F --amplitude A ...\n\n{body}",
+         # anti-roll-bar, seat, friction, skyhook, groundhook.\n\
+         # Run with: jounce simulate --model FILE --freq-hz F --amplitude A ...\n\n{body}",
         spec.name, spec.description
     ))
 }

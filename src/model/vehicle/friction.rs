@@ -137,10 +137,10 @@ impl<const N: usize> Holding<N> {
     }
 
     /// The holding force of holding element `a` (its place in the list) against the force
-    /// `c v + offset'` of the regime it would let go into, as a guard: `s (F_a(t, x) - c v_a)
-    /// + offset` with `s` the element's sign (`+1` for friction, whose regimes have `c = 0`:
-    /// `F_a + offset`), `v_a = j_a . dq/dt` its extension rate (rows `rate`), from the free
-    /// matrix and forcing.
+    /// of the regime it would let go into, as a guard `s (F_a(t, x) - c v_a) + offset`, from
+    /// the free matrix and forcing: `s` the element's sign (`+1` for friction, whose regimes
+    /// have `c = 0`, so `F_a + offset`), `c` the damping of that regime and `v_a = j_a .
+    /// dq/dt` its extension rate (`rate` the row `j_a`).
     pub(super) fn guard(
         &self,
         a: usize,
