@@ -304,9 +304,14 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
     /// The sign of the first non-vanishing time derivative of guard `guard` along `mode`'s
     /// flow at `(t, x)` (orders `1..=MAX_START_ORDER`), or 0 if all vanish (or the guard is
     /// not watched in `mode`).
+    ///
+    /// A guard of time alone (its state row zero: a time event, a sampled controller's clock)
+    /// gives 0: at the start of a run the mode given holds at that instant, and after an
+    /// event such a guard fires by its crossing only.
     pub fn start_sign(&self, mode: D::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {
         let b = self.built(mode);
         match b.guards.get(guard) {
+            Some(Some(g)) if g.guard.c.iter().all(|&c| c == 0.0) => 0.0,
             Some(Some(g)) => pwl_departure_sign(&b.matrix, &b.forcing, &g.guard, t, x),
             _ => 0.0,
         }

@@ -582,6 +582,15 @@ fn multi_slope_dampers(spec: &VehicleSpec) -> Result<Vec<MultiSlope>> {
             why: "a friction element has no equivalent linear damping here; `steady` and `ride` give the car's response with its sticking",
         });
     }
+    if let Some(e) = (spec.elements.iter())
+        .find(|e| matches!(e.kind, ElementKind::Skyhook | ElementKind::Groundhook))
+    {
+        return Err(Error::InvalidOption {
+            name: "regime",
+            value: format!("equivalent ({} `{}`)", e.kind.name(), clip(&e.name)),
+            why: "an on-off damper has no equivalent linear damping here (at rest it would stay held or off); `steady` and `ride` give the switching car's response, `--regime ELEMENT=on++` the damper fixed on",
+        });
+    }
     let mut out = Vec::new();
     for (i, e) in spec.elements.iter().enumerate() {
         if let Some((s, b)) = crate::model::vehicle::damper_slopes(e, i)?

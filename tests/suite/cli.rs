@@ -2875,7 +2875,7 @@ fn a_table_file_beside_the_model_is_its_rows() {
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains(
-            "`elements[1].table` (line 34): `dyno/damper.csv` line 3: `0,0,7` is not two numbers"
+            "`elements[1].table` (line 35): `dyno/damper.csv` line 3: `0,0,7` is not two numbers"
         ),
         "{}",
         stderr(&o)

@@ -1089,7 +1089,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             &long_type,
             "`tyre`, `anti-roll-bar`",
         ),
-        ("badfloat.toml", "mass = 45.0", "mass = 45.0.0", "line 17"),
+        ("badfloat.toml", "mass = 45.0", "mass = 45.0.0", "line 18"),
         (
             "unknown.toml",
             "mass = 45.0",
@@ -1100,7 +1100,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "tinywheel.toml",
             "mass = 45.0",
             "mass = 5e-324",
-            "`bodies[1].mass` (line 17)",
+            "`bodies[1].mass` (line 18)",
         ),
         (
             "smallwheel.toml",
@@ -1118,7 +1118,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "textmass.toml",
             "mass = 45.0",
             "mass = \"heavy\"",
-            "line 17",
+            "line 18",
         ),
         ("nomass.toml", "mass = 45.0\n", "", "mass"),
         (
@@ -1131,7 +1131,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "hugedamper.toml",
             slopes,
             "slopes = [1e300, 1800.0, 4500.0, 1500.0]",
-            "`elements[1].slopes` (line 34)",
+            "`elements[1].slopes` (line 35)",
         ),
         (
             "negslope.toml",
@@ -1151,30 +1151,30 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "breakpoints = [-0.1, 0.0]",
             "elements[1]",
         ),
-        // A damper's table in place of its slopes and breakpoints (line 34).
+        // A damper's table in place of its slopes and breakpoints (line 35).
         (
             "tableempty.toml",
             law,
             "table = []",
-            "`elements[1].table` (line 34): 0 rows",
+            "`elements[1].table` (line 35): 0 rows",
         ),
         (
             "tableone.toml",
             law,
             "table = [[0.0, 0.0]]",
-            "`elements[1].table` (line 34): 1 rows",
+            "`elements[1].table` (line 35): 1 rows",
         ),
         (
             "tablerow.toml",
             law,
             "table = [[0.0, 0.0], [0.1]]",
-            "line 34",
+            "line 35",
         ),
         (
             "tableorder.toml",
             law,
             "table = [[-0.1, -60.0], [0.2, 300.0], [0.0, 0.0]]",
-            "`elements[1].table[2]` (line 34): velocity 0 m/s after 0.2 m/s",
+            "`elements[1].table[2]` (line 35): velocity 0 m/s after 0.2 m/s",
         ),
         (
             "tabletwice.toml",
@@ -1186,105 +1186,105 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "tablefalls.toml",
             law,
             "table = [[-0.1, -60.0], [0.0, 0.0], [0.1, -5.0]]",
-            "`elements[1].table[2]` (line 34): the force goes from 0 N at 0 m/s to -5 N",
+            "`elements[1].table[2]` (line 35): the force goes from 0 N at 0 m/s to -5 N",
         ),
         (
             "tableoffset.toml",
             law,
             "table = [[-0.1, -60.0], [0.1, 300.0]]",
-            "`elements[1].table[1]` (line 34): the force at zero velocity (between rows 0 and 1) is 120 N",
+            "`elements[1].table[1]` (line 35): the force at zero velocity (between rows 0 and 1) is 120 N",
         ),
         (
             "tablerebound.toml",
             law,
             "table = [[0.1, 60.0], [0.2, 300.0]]",
-            "`elements[1].table` (line 34): its velocities run from 0.1 to 0.2 m/s",
+            "`elements[1].table` (line 35): its velocities run from 0.1 to 0.2 m/s",
         ),
         (
             "tablenan.toml",
             law,
             "table = [[-0.1, nan], [0.0, 0.0]]",
-            "`elements[1].table[0]` (line 34)",
+            "`elements[1].table[0]` (line 35)",
         ),
         (
             "tablefast.toml",
             law,
             "table = [[-1e9, -1.0], [0.0, 0.0]]",
-            "`elements[1].table[0]` (line 34)",
+            "`elements[1].table[0]` (line 35)",
         ),
         (
             "tablefile.toml",
             law,
             "table = \"nosuch.csv\"",
-            "`elements[1].table` (line 34): `nosuch.csv`: ",
+            "`elements[1].table` (line 35): `nosuch.csv`: ",
         ),
         (
             "tableboth.toml",
             breaks,
             "table = [[-0.1, -60.0], [0.0, 0.0]]",
-            "`elements[1].slopes` (line 34): give either `table`",
+            "`elements[1].slopes` (line 35): give either `table`",
         ),
         (
             "springtable.toml",
             "stiffness = 22000.0",
             "stiffness = 22000.0\ntable = [[0.0, 0.0], [0.1, 10.0]]",
-            "`elements[0].table` (line 28): a spring has no `table`",
+            "`elements[0].table` (line 29): a spring has no `table`",
         ),
         (
             "dampstages.toml",
             law,
             "damping = 1500.0\nstages = [[0.06, 250000.0]]",
-            "`elements[1].stages` (line 35): a damper has no `stages`",
+            "`elements[1].stages` (line 36): a damper has no `stages`",
         ),
-        // A seat put before the first element (its fields from line 23 on).
+        // A seat put before the first element (its fields from line 24 on).
         (
             "seatmass.toml",
             "[[elements]]\nname = \"spring\"",
             &seat_mass,
-            "`elements[0].mass` (line 26): = -80: the seated mass [kg]; must be finite and > 0",
+            "`elements[0].mass` (line 27): = -80: the seated mass [kg]; must be finite and > 0",
         ),
         (
             "seatname.toml",
             "[[elements]]\nname = \"spring\"",
             &seat_name,
-            "`elements[0].name` (line 23): `wheel` names a body already",
+            "`elements[0].name` (line 24): `wheel` names a body already",
         ),
         (
             "seattop.toml",
             "[[elements]]\nname = \"spring\"",
             &seat_top,
-            "`elements[0].top` (line 25): a seat has no `top`",
+            "`elements[0].top` (line 26): a seat has no `top`",
         ),
-        // A bump stop's stages in place of its stiffness (line 42) and clearance.
+        // A bump stop's stages in place of its stiffness (line 43) and clearance.
         (
             "stagesboth.toml",
             "clearance = 0.06",
             "stages = [[0.06, 250000.0]]",
-            "`elements[2].stiffness` (line 42): give either `stages`",
+            "`elements[2].stiffness` (line 43): give either `stages`",
         ),
         (
             "stagesnone.toml",
             "stiffness = 250000.0\nclearance = 0.06",
             "stages = []",
-            "`elements[2].stages` (line 42): 0 stages",
+            "`elements[2].stages` (line 43): 0 stages",
         ),
         (
             "stagesorder.toml",
             "stiffness = 250000.0\nclearance = 0.06",
             "stages = [[0.06, 250000.0], [0.05, 400000.0]]",
-            "`elements[2].stages[1]` (line 42): travel 0.05 m after 0.06 m",
+            "`elements[2].stages[1]` (line 43): travel 0.05 m after 0.06 m",
         ),
         (
             "stagesneg.toml",
             "stiffness = 250000.0\nclearance = 0.06",
             "stages = [[0.06, -250000.0]]",
-            "`elements[2].stages[0]` (line 42): stiffness -250000 N/m",
+            "`elements[2].stages[0]` (line 43): stiffness -250000 N/m",
         ),
         (
             "stageszero.toml",
             "stiffness = 250000.0\nclearance = 0.06",
             "stages = [[0.0, 250000.0]]",
-            "`elements[2].stages[0]` (line 42): travel 0 m",
+            "`elements[2].stages[0]` (line 43): travel 0 m",
         ),
         (
             "negclear.toml",
@@ -1320,9 +1320,9 @@ fn model_file_errors_are_one_line_and_name_the_field() {
             "openstring.toml",
             "name = \"spring\"",
             "name = \"spring",
-            "line 23",
+            "line 24",
         ),
-        ("badheader.toml", "[[elements]]", "[[elements]", "line 22"),
+        ("badheader.toml", "[[elements]]", "[[elements]", "line 23"),
     ];
     let tiny_wheel = edit("tinywheel.toml", "mass = 45.0", "mass = 5e-324");
     let bad_type = edit(
@@ -1380,7 +1380,7 @@ fn model_file_errors_are_one_line_and_name_the_field() {
         .collect();
     cases.extend([
         (sim(&bad_type), 1, "`dampingthing`"),
-        (sim(&all_huge), 1, "`elements[0].stiffness` (line 27)"),
+        (sim(&all_huge), 1, "`elements[0].stiffness` (line 28)"),
         (sim(&json_trunc), 1, "trunc.json"),
         (sim(&json_field), 1, "bodys"),
         // The same load, through the other commands.
@@ -1843,6 +1843,44 @@ fn skyhook_fields_are_refused_by_name() {
         1,
         "`--freq-hz` = 1.5: a sampled controller's sample rate must be a whole multiple of the road's frequency",
     ));
+    // The frequency responses that would take the damper in its regime at rest: refused.
+    for (preset, regime, want) in [
+        (
+            "quarter-car-skyhook",
+            "nominal",
+            "`--regime` = nominal (`damper` holds its point at rest)",
+        ),
+        (
+            "quarter-car-skyhook",
+            "equivalent",
+            "`--regime` = equivalent (skyhook `damper`): an on-off damper has no equivalent linear damping here",
+        ),
+        (
+            "quarter-car-skyhook-100hz",
+            "equivalent",
+            "`--regime` = equivalent (skyhook `damper`)",
+        ),
+    ] {
+        let mut args = s(&[
+            "frf",
+            "--preset",
+            preset,
+            "--outputs",
+            "body.z",
+            "--regime",
+            regime,
+            "--f-min",
+            "1",
+            "--f-max",
+            "10",
+            "--out",
+            &o,
+        ]);
+        if regime == "equivalent" {
+            args.extend(s(&["--amplitude", "0.02"]));
+        }
+        cases.push((args, 1, want));
+    }
     assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);
 }

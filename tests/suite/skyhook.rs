@@ -396,11 +396,8 @@ impl Hand {
         t_end: f64,
     ) -> (Vec<(f64, bool)>, [f64; 4]) {
         let h0: f64 = 1e-5;
-        // The run starts at rest on a sample: as on every switching surface a run starts on,
-        // the sample takes the signs the motion departs with (the road lifts the wheel: the
-        // rate turns negative, the body and the wheel rise).
-        let (p, v) = (true, false);
-        let (mut t, mut x, mut on) = (0.0, [0.0; 4], self.damping(p, v) == C_ON);
+        // The run starts at rest on a sample: the controller reads zero velocities, off.
+        let (mut t, mut x, mut on) = (0.0, [0.0; 4], false);
         let mut k = 1.0;
         let mut log = Vec::new();
         let flow = |on: bool, t: f64, x: &[f64; 4]| {
@@ -550,5 +547,99 @@ fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_doe
                 log.len()
             );
         }
+    }
+}
+
+/// A sampled controller is invariant under shifts by whole sample periods, and stays off at
+/// rest: the bump met after 0.2033 s of rest and met 0.1 s (ten samples) later give one
+/// response, shifted; before the bump every sample keeps the damper off.
+#[test]
+fn a_sampled_controller_is_invariant_under_whole_sample_shifts_and_off_at_rest() {
+    use jounce::model::profile::Profile;
+    use jounce::model::vehicle::{Road, Surface};
+    let speed = 15.0;
+    let mut spec = presets::preset("quarter-car-skyhook-100hz").unwrap();
+    spec.speed = Some(speed);
+    let x0 = 3.05;
+    let shift = 0.1;
+    let run = |x: f64, rk45: bool| {
+        let road = Road::surface(Surface::Profile(Profile::bump(x, 0.5, 0.08).unwrap()));
+        let sys = Vehicle::<4>::system(&spec, road).unwrap();
+        let ivp = sys.description().ivp_at_rest(1.5);
+        let opts = SolveOptions::default();
+        let sol = if rk45 {
+            solve(
+                &sys,
+                &mut Dopri5::new().tolerances(1e-12, 1e-14),
+                &ivp,
+                &opts,
+            )
+            .unwrap()
+        } else {
+            solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap()
+        };
+        (sys, sol)
+    };
+    for rk45 in [false, true] {
+        let (sys, a) = run(x0, rk45);
+        let (_, b) = run(x0 + shift * speed, rk45);
+        let v = sys.description();
+        let d = v
+            .element_names()
+            .iter()
+            .position(|n| *n == "damper")
+            .unwrap();
+        let t_bump = x0 / speed;
+        for e in a.events.iter().filter(|e| e.t < t_bump) {
+            assert!(
+                v.regime_name(d, e.mode_after).starts_with("off"),
+                "rk45 {rk45}: on at rest, t = {}",
+                e.t
+            );
+        }
+        let on: Vec<f64> = (a.events.iter())
+            .filter(|e| v.regime_name(d, e.mode_after).starts_with("on"))
+            .map(|e| e.t)
+            .collect();
+        assert!(!on.is_empty() && on[0] > t_bump, "rk45 {rk45}: {on:?}");
+        let scale = (0..=400)
+            .map(|k| a.eval(1.3 * k as f64 / 400.0).unwrap().amax())
+            .fold(0.0, f64::max);
+        let worst = (0..=400)
+            .map(|k| {
+                let t = 1.3 * k as f64 / 400.0;
+                (a.eval(t).unwrap() - b.eval(t + shift).unwrap()).amax() / scale
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9,
+            "rk45 {rk45}: shifted by ten samples, {worst:e} apart"
+        );
+        let changes = |s: &jounce::Solution<jounce::model::vehicle::VehicleMode, 4>, lag: f64| {
+            (s.events.iter())
+                .filter(|e| e.t - lag < 1.3)
+                .filter(|e| v.regime_name(d, e.mode_before) != v.regime_name(d, e.mode_after))
+                .map(|e| (e.t - lag, v.regime_name(d, e.mode_after).to_string()))
+                .collect::<Vec<_>>()
+        };
+        let (ca, cb) = (changes(&a, 0.0), changes(&b, shift));
+        assert_eq!(
+            ca.iter().map(|c| &c.1).collect::<Vec<_>>(),
+            cb.iter().map(|c| &c.1).collect::<Vec<_>>(),
+            "rk45 {rk45}"
+        );
+        for (p, q) in ca.iter().zip(&cb) {
+            assert!(
+                (p.0 - q.0).abs() < 1e-9,
+                "rk45 {rk45}: {} at {} vs {}",
+                p.1,
+                p.0,
+                q.0
+            );
+        }
+        println!(
+            "rk45 {rk45}: shifted by ten samples, within {worst:.1e}; first on at {:.4} s",
+            on[0]
+        );
     }
 }

@@ -19,13 +19,18 @@ pub(super) fn regime_at(e: &Element, d: f64, v: f64, p: f64) -> usize {
             _ => STICK,
         },
         ElementKind::Skyhook | ElementKind::Groundhook if e.clock.is_some() => {
-            // the controller's setting for the signs it is at, strictly (off at rest)
-            let on = if e.kind == ElementKind::Skyhook {
-                p * v > 0.0
-            } else {
-                p * v < 0.0
-            };
-            4 * usize::from(on) + 2 * usize::from(p > 0.0) + usize::from(v > 0.0)
+            // The controller's setting for the signs it is at, strictly: off where either is
+            // zero (at rest). The signs a zero takes are the ones the rule maps to off, so
+            // that a sample while it stays zero (the car at rest) keeps the damper off.
+            let sky = e.kind == ElementKind::Skyhook;
+            let on = if sky { p * v > 0.0 } else { p * v < 0.0 };
+            let (mut pb, mut vb) = (p > 0.0, v > 0.0);
+            if p == 0.0 {
+                pb = vb != sky;
+            } else if v == 0.0 {
+                vb = pb != sky;
+            }
+            4 * usize::from(on) + 2 * usize::from(pb) + usize::from(vb)
         }
         ElementKind::Skyhook | ElementKind::Groundhook => {
             let up = usize::from(v > 0.0);
