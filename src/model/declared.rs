@@ -297,6 +297,36 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
         mode
     }
 
+    /// The mode after the time events of `mode` that fall at `t` itself (guards of time
+    /// alone, zero at `t` to rounding), each applied once in guard order: a run that starts
+    /// on a time event takes it (a sampled controller's sample at the start, from the state
+    /// there). Their departure takes no part in settling the start ([`Declared::start_sign`]).
+    fn time_events_at(&self, mode: D::Mode, t: f64, x: &State<N>) -> D::Mode {
+        let mut mode = mode;
+        for g in 0..self.names.len() {
+            let Some(spec) = self.guard_spec(mode, g) else {
+                continue;
+            };
+            let lg = &spec.guard;
+            if lg.c.iter().any(|&c| c != 0.0) {
+                continue;
+            }
+            // rounding of the time function's value at t: each term's size times its
+            // argument's
+            let scale = lg.d.abs()
+                + (lg.e * t).abs()
+                + (lg.time.terms.iter())
+                    .map(|term| term.coeff[0].norm() * (1.0 + (term.rate * t).norm()))
+                    .sum::<f64>();
+            if lg.eval(t, x).abs() <= 8.0 * f64::EPSILON * scale
+                && let EventAction::Switch { mode: next, .. } = self.on_event(mode, g, t, x)
+            {
+                mode = next;
+            }
+        }
+        mode
+    }
+
     fn guard_spec(&self, mode: D::Mode, guard: usize) -> Option<&GuardSpec<D::Mode, N>> {
         self.built(mode).guards.get(guard)?.as_ref()
     }
@@ -306,8 +336,8 @@ impl<D: Declare<N>, const N: usize> Declared<D, N> {
     /// not watched in `mode`).
     ///
     /// A guard of time alone (its state row zero: a time event, a sampled controller's clock)
-    /// gives 0: at the start of a run the mode given holds at that instant, and after an
-    /// event such a guard fires by its crossing only.
+    /// gives 0: after an event such a guard fires by its crossing only, and at the start of
+    /// a run on it, it fires once whatever its direction (`time_events_at`).
     pub fn start_sign(&self, mode: D::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {
         let b = self.built(mode);
         match b.guards.get(guard) {
@@ -414,6 +444,7 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
     /// derivative along the flow decides; chains of such switches settle within
     /// `guard_count + 4` rounds.
     fn resolve_start_mode(&self, mode: D::Mode, t: f64, x: &State<N>) -> D::Mode {
+        let mode = self.time_events_at(mode, t, x);
         let mode = self.entered(mode, t, x);
         super::settle_start_mode(self, mode, t, x, self.names.len() + 4, |m, g| {
             self.start_sign(m, g, t, x)

@@ -643,3 +643,70 @@ fn a_sampled_controller_is_invariant_under_whole_sample_shifts_and_off_at_rest()
         );
     }
 }
+
+/// The steady state of the sampled controller is the long run's: every period ends on a
+/// sample, which the next period takes at its start (the period map restarts at `t = 0`).
+/// One run of 100 periods from the orbit's state stays on it; where the car from rest reaches
+/// that orbit (4 and 5 Hz; at 10 Hz the run from rest reaches a coexisting orbit of twice
+/// the period instead, and 20 and 25 Hz are checked from the orbit only), the state after
+/// the transient has died out (below 1e-15) is the orbit's.
+/// The monodromy against finite differences.
+#[test]
+fn the_sampled_controllers_steady_state_is_the_long_runs_limit() {
+    let spec = presets::preset("quarter-car-skyhook-100hz").unwrap();
+    let opts = SolveOptions {
+        dense: false,
+        ..SolveOptions::default()
+    };
+    // roads whose orbits change the setting at the sample that ends each period
+    for (freq_hz, from_rest) in [
+        (4.0, true),
+        (5.0, true),
+        (10.0, false),
+        (20.0, false),
+        (25.0, false),
+    ] {
+        let (err, orbit, sys) =
+            super::friction::monodromy_against_differences(&spec, freq_hz, 0.04);
+        assert!(
+            err < 1e-6,
+            "{freq_hz} Hz: monodromy vs finite differences {err:e}"
+        );
+        let v = sys.description();
+        let radius = (orbit.multipliers.iter())
+            .map(|m| m.norm())
+            .fold(0.0, f64::max);
+        assert!(radius < 0.95, "{freq_hz} Hz: spectral radius {radius}");
+        let stay = jounce::Ivp {
+            t0: 0.0,
+            t_end: 100.0 / freq_hz,
+            x0: orbit.x0,
+            mode: v.mode_at(0.0, &orbit.x0),
+        };
+        let on = solve(&sys, &mut Exact::new(), &stay, &opts).unwrap();
+        let drift = (on.x_final - orbit.x0).amax() / orbit.x0.amax();
+        assert!(
+            drift < 1e-9,
+            "{freq_hz} Hz: 100 periods from the orbit drift {drift:e}"
+        );
+        let mut gap = f64::NAN;
+        if from_rest {
+            let periods = (-35.0 / radius.ln()).ceil();
+            let long = solve(
+                &sys,
+                &mut Exact::new(),
+                &v.ivp_at_rest(periods / freq_hz),
+                &opts,
+            )
+            .unwrap();
+            gap = (long.x_final - orbit.x0).amax() / orbit.x0.amax();
+            assert!(
+                gap < 1e-9,
+                "{freq_hz} Hz: the orbit's state is {gap:e} from the long run's after {periods} periods"
+            );
+        }
+        println!(
+            "sampled orbit at {freq_hz} Hz: drift {drift:.1e} in 100 periods, {gap:.1e} from the run from rest, monodromy within {err:.1e}, radius {radius:.4}"
+        );
+    }
+}
