@@ -58,7 +58,8 @@ fn oscillator(m: f64, k: f64, force: f64, hold: f64, road: bool) -> VehicleSpec 
     }
 }
 
-fn both<const N: usize>(
+/// The run of `ivp` under the exact integrator and under RK45 at rtol 1e-12, by name.
+pub(super) fn both<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
     ivp: &Ivp<VehicleMode, N>,
 ) -> Vec<(&'static str, Solution<VehicleMode, N>)> {

@@ -238,23 +238,7 @@ fn skyhook_and_groundhook_switch_and_hold_where_a_hand_written_car_does() {
             .position(|n| *n == "damper")
             .unwrap();
         let ivp = v.ivp_at_rest(t_end);
-        let opts = SolveOptions::default();
-        let runs = [
-            (
-                "exact",
-                solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap(),
-            ),
-            (
-                "rk45",
-                solve(
-                    &sys,
-                    &mut Dopri5::new().tolerances(1e-12, 1e-14),
-                    &ivp,
-                    &opts,
-                )
-                .unwrap(),
-            ),
-        ];
+        let runs = super::friction::both(&sys, &ivp);
         // From rest the road lifts the wheel (the rate turns negative) and the compressed
         // spring lifts the body: a skyhook starts on the body's rising side, a groundhook
         // on the wheel's.
@@ -489,25 +473,9 @@ fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_doe
             .position(|n| *n == "damper")
             .unwrap();
         let ivp = v.ivp_at_rest(t_end);
-        let opts = SolveOptions::default();
         let (reference, x_ref) = hand.sampled_reference(&road, hz, t_end);
         assert!(reference.len() >= 8, "sky {sky}: {reference:?}");
-        for (method, sol) in [
-            (
-                "exact",
-                solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap(),
-            ),
-            (
-                "rk45",
-                solve(
-                    &sys,
-                    &mut Dopri5::new().tolerances(1e-12, 1e-14),
-                    &ivp,
-                    &opts,
-                )
-                .unwrap(),
-            ),
-        ] {
+        for (method, sol) in super::friction::both(&sys, &ivp) {
             let setting = |m| v.regime_name(d, m).starts_with("on");
             let log: Vec<(f64, bool)> = (sol.events.iter())
                 .filter(|e| setting(e.mode_before) != setting(e.mode_after))

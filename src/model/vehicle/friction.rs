@@ -228,81 +228,56 @@ fn hold(elements: &[Element], mass: &[f64], stuck: &[usize], forces: &mut [f64])
     }
 }
 
-/// Friction elements that cannot stick together: one whose motion the ones above it already
-/// fix (two in parallel between the same points, say) would leave the forces that hold them
-/// undetermined. Refused, naming the element.
+/// Elements that hold motions (friction, continuous skyhook and groundhook) but could not
+/// hold them all at once: a friction element along a motion the ones above it already fix
+/// (two in parallel between the same points), a hook point whose velocity the holding
+/// elements above it already fix (a fourth corner of a body with heave, pitch and roll), or a
+/// hook and a friction element between the same points (their forces act along one line).
+/// While both hold, the forces that hold them would be undetermined. Refused, naming the
+/// element.
 pub(super) fn check(elements: &[Element], mass: &[f64]) -> Result<()> {
-    let mut seen: Vec<usize> = Vec::new();
-    for (i, e) in elements.iter().enumerate() {
-        if e.kind != ElementKind::Friction {
-            continue;
-        }
-        seen.push(i);
-        // independent in the M^-1 metric: G's smallest pivot well above rounding of its
-        // diagonal
-        let g = gram(elements, &seen, mass);
-        let scale = g.diagonal().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let smallest = g
-            .symmetric_eigenvalues()
-            .iter()
-            .fold(f64::INFINITY, |m, v| m.min(*v));
-        if smallest.is_nan() || smallest <= 1e-9 * scale {
-            let others: Vec<&str> = seen[..seen.len() - 1]
-                .iter()
-                .map(|&o| elements[o].name.as_str())
-                .collect();
-            return Err(Error::InvalidModel {
-                field: format!("elements[{i}]"),
-                why: format!(
-                    "friction `{}` acts along a motion the friction elements above it (`{}`) already hold: while they stick, the forces between them are undetermined; join them into one element",
-                    e.name,
-                    others.join("`, `")
-                ),
-            });
-        }
-    }
-    check_holders(elements, mass)
-}
-
-/// Elements that hold motions (friction, skyhook, groundhook) but could not hold them all at
-/// once: a hook point whose velocity the holding elements above it already fix (a fourth
-/// corner of a body with heave, pitch and roll), or a hook and a friction element between the
-/// same points (their forces act along one line). While both hold their forces would be
-/// undetermined. Refused, naming the element.
-fn check_holders(elements: &[Element], mass: &[f64]) -> Result<()> {
     let mut seen: Vec<usize> = Vec::new();
     for (i, e) in elements.iter().enumerate() {
         if e.kind != ElementKind::Friction && (e.hook.is_none() || e.clock.is_some()) {
             continue;
         }
         seen.push(i);
-        if seen
-            .iter()
-            .all(|&o| elements[o].kind == ElementKind::Friction)
-        {
-            continue;
-        }
+        // independent in the M^-1 metric: G's smallest singular value well above rounding of
+        // its largest entry (for friction alone G is symmetric positive definite: its
+        // eigenvalues, and its largest entry on its diagonal)
         let g = gram(elements, &seen, mass);
         let scale = g.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let smallest = g
             .singular_values()
             .iter()
             .fold(f64::INFINITY, |m, v| m.min(*v));
-        if smallest.is_nan() || smallest <= 1e-9 * scale {
-            let others: Vec<&str> = seen[..seen.len() - 1]
-                .iter()
-                .map(|&o| elements[o].name.as_str())
-                .collect();
-            return Err(Error::InvalidModel {
-                field: format!("elements[{i}]"),
-                why: format!(
-                    "{} `{}` cannot hold its motion independently of the elements above it that hold theirs (`{}`): a hook point whose velocity they already fix (at most one held point per degree of freedom of a body), or a hook and a friction element between the same points; while both hold, their forces are undetermined",
-                    e.kind.name(),
-                    e.name,
-                    others.join("`, `")
-                ),
-            });
+        if smallest > 1e-9 * scale {
+            continue;
         }
+        let others = seen[..seen.len() - 1]
+            .iter()
+            .map(|&o| elements[o].name.as_str())
+            .collect::<Vec<_>>()
+            .join("`, `");
+        let why = if seen
+            .iter()
+            .all(|&o| elements[o].kind == ElementKind::Friction)
+        {
+            format!(
+                "friction `{}` acts along a motion the friction elements above it (`{others}`) already hold: while they stick, the forces between them are undetermined; join them into one element",
+                e.name
+            )
+        } else {
+            format!(
+                "{} `{}` cannot hold its motion independently of the elements above it that hold theirs (`{others}`): a hook point whose velocity they already fix (at most one held point per degree of freedom of a body), or a hook and a friction element between the same points; while both hold, their forces are undetermined",
+                e.kind.name(),
+                e.name
+            )
+        };
+        return Err(Error::InvalidModel {
+            field: format!("elements[{i}]"),
+            why,
+        });
     }
     Ok(())
 }
