@@ -58,6 +58,18 @@ fn oscillator(m: f64, k: f64, force: f64, hold: f64, road: bool) -> VehicleSpec 
     }
 }
 
+/// Output column `col` of `car`'s run `sol` at `t`.
+pub(super) fn output_at<const N: usize>(
+    car: &Declared<Vehicle<N>, N>,
+    sol: &Solution<VehicleMode, N>,
+    col: usize,
+    t: f64,
+) -> f64 {
+    let mut out = Vec::new();
+    car.outputs(sol.mode_at(t).unwrap(), t, &sol.eval(t).unwrap(), &mut out);
+    out[col]
+}
+
 /// The run of `ivp` under the exact integrator and under RK45 at rtol 1e-12, by name.
 pub(super) fn both<const N: usize>(
     car: &Declared<Vehicle<N>, N>,
@@ -470,18 +482,12 @@ fn quarter_car_friction_sticks_and_slips_where_a_hand_written_car_does() {
             .unwrap();
         for tq in [0.5, 1.1, 2.3] {
             let x = sol.eval(tq).unwrap();
-            let mode = sol.mode_at(tq).unwrap();
-            let mut out = Vec::new();
-            car.outputs(mode, tq, &x, &mut out);
+            let got = output_at(&car, &sol, col, tq);
             let xs = [x[0], x[1], x[2], x[3]];
-            let phase = phase_of(v.regime_name(fe, mode));
+            let phase = phase_of(v.regime_name(fe, sol.mode_at(tq).unwrap()));
             // the element's force is positive in extension: minus the upward force on the body
             let want = -hand_friction(phase, road(tq), &xs);
-            assert!(
-                (out[col] - want).abs() < 1e-6,
-                "{name} at {tq}: {} vs {want}",
-                out[col]
-            );
+            assert!((got - want).abs() < 1e-6, "{name} at {tq}: {got} vs {want}");
         }
     }
 }

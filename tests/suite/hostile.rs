@@ -1574,71 +1574,65 @@ fn friction_fields_are_refused_by_name() {
         .unwrap()
         + 2;
     let o = dir.join("out").to_str().unwrap().to_string();
-    let edits: Vec<(&str, String, String)> = vec![
-        ("neg", "force = -150.0".into(), "`elements[5].force`".into()),
-        ("zero", "force = 0.0".into(), "`elements[5].force`".into()),
-        ("nan", "force = nan".into(), "`elements[5].force`".into()),
+    let edits: Vec<(&str, &str, String, String)> = vec![
+        (
+            "neg",
+            from,
+            "force = -150.0".into(),
+            "`elements[5].force`".into(),
+        ),
+        (
+            "zero",
+            from,
+            "force = 0.0".into(),
+            "`elements[5].force`".into(),
+        ),
+        (
+            "nan",
+            from,
+            "force = nan".into(),
+            "`elements[5].force`".into(),
+        ),
         (
             "huge",
+            from,
             "force = 1e12".into(),
             "a friction force is at most 1e9 N".into(),
         ),
         (
             "below",
+            from,
             "force = 150.0\nstatic_force = 100.0".into(),
             format!("`elements[5].static_force` (line {}): 100 N", line + 1),
         ),
         (
             "staticnan",
+            from,
             "force = 150.0\nstatic_force = nan".into(),
             "`elements[5].static_force`".into(),
         ),
-        ("none", "".into(), "`elements[5].force`".into()),
+        ("none", from, "".into(), "`elements[5].force`".into()),
         (
             "damping",
+            from,
             "force = 150.0\ndamping = 300.0".into(),
             "a friction has no `damping`".into(),
         ),
         (
             "road",
+            from,
             "force = 150.0\nroad = \"road\"".into(),
             "a friction has no `road`".into(),
         ),
         (
             "forceonspring",
             // a force given to the spring (the first element) is refused, not ignored
-            "force = 150.0".into(),
+            "stiffness = 22000.0",
+            "stiffness = 22000.0\nforce = 10.0".into(),
             format!("`elements[0].force` (line {spring_line}): a spring has no `force`"),
         ),
     ];
-    let mut cases = Vec::new();
-    for (name, to, want) in &edits {
-        let text = if *name == "forceonspring" {
-            good.replacen(
-                "stiffness = 22000.0",
-                "stiffness = 22000.0\nforce = 10.0",
-                1,
-            )
-        } else {
-            good.replacen(from, to, 1)
-        };
-        let p = dir.join(format!("{name}.toml"));
-        std::fs::write(&p, text).unwrap();
-        let args = s(&[
-            "simulate",
-            "--model",
-            p.to_str().unwrap(),
-            "--freq-hz",
-            "1",
-            "--amplitude",
-            "0.01",
-            "--t-end",
-            "1",
-            "--out",
-            &o,
-        ]);
-        cases.push((args, 1u8, want.as_str()));
-    }
+    let mut cases = edited_models(&dir, &good, &edits, &o);
     // Two friction elements between the same points: undetermined while both stick.
     let twice = good.clone()
         + "\n[[elements]]\nname = \"seal_friction\"\ntype = \"friction\"\ntop = \"wheel\"\nbottom = \"body\"\nforce = 40.0\n";
@@ -1784,25 +1778,7 @@ fn skyhook_fields_are_refused_by_name() {
             "a spring has no `sample_hz`".into(),
         ),
     ];
-    let mut cases = Vec::new();
-    for (name, from, to, want) in &edits {
-        let p = dir.join(format!("{name}.toml"));
-        std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
-        let args = s(&[
-            "simulate",
-            "--model",
-            p.to_str().unwrap(),
-            "--freq-hz",
-            "1",
-            "--amplitude",
-            "0.01",
-            "--t-end",
-            "1",
-            "--out",
-            &o,
-        ]);
-        cases.push((args, 1u8, want.as_str()));
-    }
+    let mut cases = edited_models(&dir, &good, &edits, &o);
     // Friction beside the skyhook: its force acts along the skyhook's, so the two cannot hold
     // their motions at once.
     let beside = good.clone()
@@ -1883,4 +1859,36 @@ fn skyhook_fields_are_refused_by_name() {
     }
     assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// One `simulate` refusal case per edit of the model text `good`: (file name, the text
+/// replaced, its replacement, what the error must say), each model written to `dir`.
+fn edited_models<'a>(
+    dir: &std::path::Path,
+    good: &str,
+    edits: &'a [(&str, &str, String, String)],
+    out: &str,
+) -> Vec<(Vec<String>, u8, &'a str)> {
+    edits
+        .iter()
+        .map(|(name, from, to, want)| {
+            assert!(good.contains(from), "the model has no `{from}`");
+            let p = dir.join(format!("{name}.toml"));
+            std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
+            let args = s(&[
+                "simulate",
+                "--model",
+                p.to_str().unwrap(),
+                "--freq-hz",
+                "1",
+                "--amplitude",
+                "0.01",
+                "--t-end",
+                "1",
+                "--out",
+                out,
+            ]);
+            (args, 1u8, want.as_str())
+        })
+        .collect()
 }

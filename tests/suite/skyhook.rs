@@ -290,13 +290,11 @@ fn skyhook_and_groundhook_switch_and_hold_where_a_hand_written_car_does() {
                 let (t0, phase) = reference[k];
                 let tq = 0.5 * (t0 + reference[k + 1].0);
                 let x = sol.eval(tq).unwrap();
-                let mut out = Vec::new();
-                sys.outputs(sol.mode_at(tq).unwrap(), tq, &x, &mut out);
+                let got = super::friction::output_at(&sys, sol, col, tq);
                 let want = hand.force(phase, road(tq), &[x[0], x[1], x[2], x[3]]);
                 assert!(
-                    (out[col] - want).abs() < 1e-6,
-                    "sky {sky} {method} at {tq}: {} vs {want}",
-                    out[col]
+                    (got - want).abs() < 1e-6,
+                    "sky {sky} {method} at {tq}: {got} vs {want}"
                 );
             }
         }

@@ -153,13 +153,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
         ..MethodSettings::default()
     };
     let sol = solve_method(&w, opts.method, &settings, &ivp, &solve_opts, &mut obs)?;
-    if !matches!(sol.stop, crate::StopReason::Finished) {
-        return Err(Error::RunStopped {
-            what: "ride",
-            t: sol.t_final,
-            reason: format!("{}", sol.stop),
-        });
-    }
+    finished(&sol)?;
     let t_final = sol.t_final;
     if let Some(m) = obs.last_mode {
         obs.add_regime_time(m, t_final);
@@ -171,14 +165,14 @@ pub fn ride<'h, const N: usize, const M: usize>(
         let run = |row: State<N>| -> Result<(f64, f64)> {
             let w = Weighted::<_, N, M>::new(car, row, Weighting::We)?;
             let mut o = rotation::RotationObserver::new(&w, opts);
-            let s = solve_method(&w, opts.method, &settings, &ivp, &solve_opts, &mut o)?;
-            if !matches!(s.stop, crate::StopReason::Finished) {
-                return Err(Error::RunStopped {
-                    what: "ride",
-                    t: s.t_final,
-                    reason: format!("{}", s.stop),
-                });
-            }
+            finished(&solve_method(
+                &w,
+                opts.method,
+                &settings,
+                &ivp,
+                &solve_opts,
+                &mut o,
+            )?)?;
             Ok(o.finish())
         };
         metrics.extend(rotation::metrics(v, &point, vertical, run)?);
@@ -193,6 +187,19 @@ pub fn ride<'h, const N: usize, const M: usize>(
         psd_segments: obs.welch.segments(),
         events: obs.events,
     })
+}
+
+/// An error unless the ride's run `sol` reached its end.
+fn finished<const M: usize>(sol: &crate::Solution<VehicleMode, M>) -> Result<()> {
+    if matches!(sol.stop, crate::StopReason::Finished) {
+        Ok(())
+    } else {
+        Err(Error::RunStopped {
+            what: "ride",
+            t: sol.t_final,
+            reason: format!("{}", sol.stop),
+        })
+    }
 }
 
 /// The options of a ride of `t_end` seconds: sample spacing, length, settling time.

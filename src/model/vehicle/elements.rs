@@ -133,35 +133,16 @@ pub(super) fn regimes(e: &ElementSpec, i: usize) -> Result<Regimes> {
 /// `v = 0` change the signs only; the clock (`<name>#sample`, zero at every sample instant)
 /// sets the setting (formed for each mode, `declare.rs`).
 fn sampled_hook(e: &ElementSpec, on: f64, off: f64, hz: f64) -> Regimes {
-    let guard = |name: String, on: GuardOn| LocalGuard {
-        name,
-        on,
-        sign: 1.0,
-        offset: 0.0,
-    };
-    let cross = |b: usize| {
-        if b == 1 {
-            Direction::Falling
-        } else {
-            Direction::Rising
-        }
-    };
-    let sign = |b: usize| if b == 1 { '+' } else { '-' };
     let (mut laws, mut names, mut watch) = (Vec::new(), Vec::new(), Vec::new());
     for a in 0..2 {
         for p in 0..2 {
             for v in 0..2 {
                 let r = 4 * a + 2 * p + v;
                 laws.push(linear(0.0, if a == 1 { on } else { off }));
-                names.push(format!(
-                    "{}{}{}",
-                    if a == 1 { "on" } else { "off" },
-                    sign(p),
-                    sign(v)
-                ));
+                names.push(hook_regime_name(a == 1, p, v));
                 watch.push(vec![
-                    (0, cross(v), r - v + (1 - v)),
-                    (1, cross(p), r - 2 * p + 2 * (1 - p)),
+                    (0, leaving(v), r - v + (1 - v)),
+                    (1, leaving(p), r - 2 * p + 2 * (1 - p)),
                     // (the setting a sample gives is formed for each mode)
                     (2, Direction::Either, r),
                 ]);
@@ -173,13 +154,39 @@ fn sampled_hook(e: &ElementSpec, on: f64, off: f64, hz: f64) -> Regimes {
         names,
         nominal: 0,
         guards: vec![
-            guard(e.name.clone(), GuardOn::Rate),
-            guard(format!("{}#hook", e.name), GuardOn::Hook),
-            guard(format!("{}#sample", e.name), GuardOn::Clock { hz }),
+            hook_guard(e.name.clone(), GuardOn::Rate),
+            hook_guard(format!("{}#hook", e.name), GuardOn::Hook),
+            hook_guard(format!("{}#sample", e.name), GuardOn::Clock { hz }),
         ],
         watch,
         breakpoints: vec![0.0],
     }
+}
+
+/// A hook's guard `name` on `on` (sign 1, no offset).
+fn hook_guard(name: String, on: GuardOn) -> LocalGuard {
+    LocalGuard {
+        name,
+        on,
+        sign: 1.0,
+        offset: 0.0,
+    }
+}
+
+/// The crossing that leaves a sign (`b` 1: positive, falling; 0: negative, rising).
+fn leaving(b: usize) -> Direction {
+    if b == 1 {
+        Direction::Falling
+    } else {
+        Direction::Rising
+    }
+}
+
+/// A hook regime's name: the setting, then the signs of the hook point's velocity `p` and
+/// the extension rate `v` (1: positive), `on+-`.
+fn hook_regime_name(on: bool, p: usize, v: usize) -> String {
+    let sign = |b: usize| if b == 1 { '+' } else { '-' };
+    format!("{}{}{}", if on { "on" } else { "off" }, sign(p), sign(v))
 }
 
 /// The regime a sample gives sampled element `e` in its regime `r`: the setting its rule
@@ -229,12 +236,6 @@ fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
         }
         return Ok(sampled_hook(e, on, off, hz));
     }
-    let guard = |name: String, on: GuardOn| LocalGuard {
-        name,
-        on,
-        sign: 1.0,
-        offset: 0.0,
-    };
     // 2 p + v, p and v 1 where positive
     let base = |p: usize, v: usize| 2 * p + v;
     let mut laws = Vec::new();
@@ -244,33 +245,18 @@ fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
         for v in 0..2 {
             let on_now = (p == v) == sky;
             laws.push(linear(0.0, if on_now { on } else { off }));
-            let sign = |b: usize| if b == 1 { '+' } else { '-' };
-            names.push(format!(
-                "{}{}{}",
-                if on_now { "on" } else { "off" },
-                sign(p),
-                sign(v)
-            ));
-            let cross = |b: usize| {
-                if b == 1 {
-                    Direction::Falling
-                } else {
-                    Direction::Rising
-                }
-            };
-            watch.push(vec![(0, cross(v), base(p, 1 - v)), (1, cross(p), HELD + v)]);
+            names.push(hook_regime_name(on_now, p, v));
+            watch.push(vec![
+                (0, leaving(v), base(p, 1 - v)),
+                (1, leaving(p), HELD + v),
+            ]);
         }
     }
     for v in 0..2 {
         laws.push(linear(0.0, 0.0));
         names.push(if v == 1 { "held+" } else { "held-" }.into());
-        let cross = if v == 1 {
-            Direction::Falling
-        } else {
-            Direction::Rising
-        };
         watch.push(vec![
-            (0, cross, HELD + 1 - v),
+            (0, leaving(v), HELD + 1 - v),
             (2, Direction::Rising, base(1, v)),
             (3, Direction::Falling, base(0, v)),
         ]);
@@ -280,10 +266,10 @@ fn hook(e: &ElementSpec, i: usize) -> Result<Regimes> {
         names,
         nominal: HELD,
         guards: vec![
-            guard(e.name.clone(), GuardOn::Rate),
-            guard(format!("{}#hook", e.name), GuardOn::Hook),
-            guard(format!("{}#release+", e.name), GuardOn::Holding),
-            guard(format!("{}#release-", e.name), GuardOn::Holding),
+            hook_guard(e.name.clone(), GuardOn::Rate),
+            hook_guard(format!("{}#hook", e.name), GuardOn::Hook),
+            hook_guard(format!("{}#release+", e.name), GuardOn::Holding),
+            hook_guard(format!("{}#release-", e.name), GuardOn::Holding),
         ],
         watch,
         breakpoints: vec![0.0],
