@@ -63,8 +63,10 @@ pub enum StopReason {
         /// The resolution in force \[s\].
         resolution: f64,
     },
-    /// Both modes' flows push the state into a switching surface (a sliding mode, which needs a
-    /// Filippov model that this solver does not build); the run stops there.
+    /// Both modes' flows push the state into a switching surface (a sliding mode); the run
+    /// stops there. Wrapped in [`Filippov`](crate::model::Filippov), the same system slides
+    /// along the surface instead (the vehicle elements that stick or hold build their sliding
+    /// modes themselves).
     Sliding {
         /// The instant \[s\].
         t: f64,
@@ -119,7 +121,7 @@ impl std::fmt::Display for StopReason {
             ),
             StopReason::Sliding { t, guard } => write!(
                 f,
-                "sliding mode on guard {guard} at t = {t} s: both modes push the state into the surface"
+                "sliding mode on guard {guard} at t = {t} s: both modes push the state into the surface (wrap the system in `model::Filippov` to slide along it)"
             ),
         }
     }

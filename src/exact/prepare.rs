@@ -20,6 +20,7 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
         if let Some(i) = self.modes.iter().position(|p| p.mode == mode) {
             return Ok(&self.modes[i]);
         }
+        sys.check_linear(mode)?;
         let label = format!("{mode:?}");
         let a = sys.matrix(mode);
         let forcing = sys.forcing(mode);

@@ -13,6 +13,7 @@
 //! [exact integrator](crate::exact) can solve them in closed form.
 
 pub mod declared;
+pub mod filippov;
 pub mod iso8608;
 mod ivp;
 mod labelled;
@@ -23,6 +24,7 @@ pub mod testbed;
 pub mod vehicle;
 
 pub use declared::{Declare, Declared, GuardSpec, ModeSpec, ModeTable, Transition};
+pub use filippov::{Filippov, FilippovMode};
 pub use ivp::Ivp;
 pub use labelled::Labelled;
 pub use profile::Profile;
@@ -235,8 +237,21 @@ pub fn guard_rate_along_flow<S: HybridSystem<N> + ?Sized, const N: usize>(
     t: f64,
     x: &State<N>,
 ) -> f64 {
-    let dx = sys.flow(mode, t, x);
-    if let Some(r) = sys.guard_rate(mode, guard, t, x, &dx) {
+    guard_rate_along(sys, mode, guard, t, x, &sys.flow(mode, t, x))
+}
+
+/// Time derivative of guard `guard` of `mode` at `(t, x)` along a motion with state
+/// derivative `dx` (any flow's, not only `mode`'s): the system's [`HybridSystem::guard_rate`]
+/// if it gives one, else a central difference along `dx`.
+pub fn guard_rate_along<S: HybridSystem<N> + ?Sized, const N: usize>(
+    sys: &S,
+    mode: S::Mode,
+    guard: usize,
+    t: f64,
+    x: &State<N>,
+    dx: &State<N>,
+) -> f64 {
+    if let Some(r) = sys.guard_rate(mode, guard, t, x, dx) {
         return r;
     }
     let scale = x.amax().max(1.0) / dx.amax().max(1e-300);

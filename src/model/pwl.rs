@@ -407,6 +407,14 @@ pub trait PiecewiseLinear<const N: usize>: HybridSystem<N> {
     fn coordinates(&self, _mode: Self::Mode) -> Option<Coordinates<N>> {
         None
     }
+    /// Whether `mode`'s flow is linear, so that the exact integrator can take it; the error
+    /// says why not. Every mode of a system that is piecewise linear throughout is
+    /// (the default); a [`Filippov`](super::Filippov) system's sliding mode between two
+    /// modes of different matrices is not, and the exact integrator refuses it with this
+    /// error instead of integrating a flow the matrices do not describe.
+    fn check_linear(&self, _mode: Self::Mode) -> crate::Result<()> {
+        Ok(())
+    }
 }
 
 /// A change of coordinates `x = T y` and a mode's matrix in them, `T^-1 A_m T`, assembled

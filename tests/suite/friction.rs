@@ -158,7 +158,7 @@ fn a_coulomb_oscillator_decays_by_4f_over_k_a_cycle_and_stops_in_the_static_band
 /// `a sin(th) = r Xp sin p (1 + cos th)` (`th = pi / r`), the sum of the two end conditions
 /// gives `Xp sin p = (F/k) U`, `U = sin(th) / (r (1 + cos th))`, and their difference
 /// `X = -Xp cos p`: `X = sqrt(Xp^2 - (F U / k)^2)`.
-fn den_hartog(k: f64, p: f64, f: f64, r: f64) -> f64 {
+pub(super) fn den_hartog(k: f64, p: f64, f: f64, r: f64) -> f64 {
     let th = std::f64::consts::PI / r;
     let u = th.sin() / (r * (1.0 + th.cos()));
     let xp = p / (k * (1.0 - r * r));

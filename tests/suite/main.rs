@@ -10,6 +10,7 @@ mod departure;
 mod dopri5;
 mod events;
 mod exact;
+mod filippov;
 mod fit;
 mod frf;
 mod friction;
