@@ -5,8 +5,10 @@
 //! linear-interpolated profile every 0.05 m: a knot every 2.5 ms). The chain is a mode table
 //! written here, the same for every size, so the sizes differ in nothing but the state.
 //!
-//! Each size is run `ROUNDS` times, exact and Dopri5 alternately, and the least wall time of
-//! each is kept; the report gives the cost per simulated second, the ratio, and the exponent
+//! Each size is run `ROUNDS` times over 1 s and over 10 s, exact and Dopri5 alternately, and
+//! the least wall time of each is kept. The difference of the two lengths gives the marginal
+//! cost per simulated second (what a long ride costs), the rest the fixed cost of a run
+//! (preparing each mode's closed form). The report gives both, the ratio, and the exponent
 //! `p` of `cost ~ states^p` fitted by least squares on the log-log points (all sizes, and
 //! 8 to 32 states).
 //!
@@ -26,8 +28,11 @@ use jounce::{Ivp, SolveOptions, solve};
 /// Timed runs of each integrator per size (the least is kept).
 const ROUNDS: usize = 5;
 
-/// Simulated seconds.
+/// Simulated seconds of the long run.
 const T_END: f64 = 10.0;
+
+/// Simulated seconds of the short run (the fixed cost's).
+const T_SHORT: f64 = 1.0;
 
 /// The road under the tyre.
 #[derive(Clone)]
@@ -94,17 +99,28 @@ fn chain<const N: usize>(input: &Input) -> Declared<ModeTable<N>, N> {
     Declared::new(ModeTable::new(modes, vec!["top damper".into()]).unwrap()).unwrap()
 }
 
-/// One size's least wall times \[s\] of the exact and the Dopri5 run, and the exact run's
-/// events and steps.
-fn time<const N: usize>(input: &Input) -> (f64, f64, usize, usize) {
+/// One size's costs: for the exact integrator and Dopri5, the marginal cost per simulated
+/// second \[s/s\] (the least wall time of a run of `T_END` less that of a run of `T_SHORT`,
+/// over the difference) and the fixed cost of a run \[s\] (preparing the modes: the short
+/// run less its simulated time at the marginal cost); and the long exact run's events and
+/// steps.
+#[derive(Clone, Copy)]
+struct Costs {
+    exact: (f64, f64),
+    dopri: (f64, f64),
+    events: usize,
+    steps: usize,
+}
+
+fn time<const N: usize>(input: &Input) -> Costs {
     let sys = chain::<N>(input);
     // the top mass moving up at 0.05 m/s (in rebound): from rest, the top damper's rate
     // would leave zero at an order beyond the start rule's 12 in the longer chains
     let mut x0 = State::<N>::zeros();
     x0[N - 1] = 0.05;
-    let ivp = Ivp {
+    let ivp = |t_end| Ivp {
         t0: 0.0,
-        t_end: T_END,
+        t_end,
         x0,
         mode: 1,
     };
@@ -112,29 +128,40 @@ fn time<const N: usize>(input: &Input) -> (f64, f64, usize, usize) {
         dense: false,
         ..SolveOptions::default()
     };
-    let (mut exact, mut dopri) = (f64::INFINITY, f64::INFINITY);
+    let mut least = [f64::INFINITY; 4];
     let (mut events, mut steps) = (0, 0);
     for _ in 0..ROUNDS {
-        let t = Instant::now();
-        let sol = solve(&sys, &mut Exact::new(), &ivp, &opts).unwrap();
-        exact = exact.min(t.elapsed().as_secs_f64());
-        (events, steps) = (sol.events.len(), sol.stats.accepted_steps);
-        let t = Instant::now();
-        let d = solve(
-            &sys,
-            &mut Dopri5::new().tolerances(1e-10, 1e-12),
-            &ivp,
-            &opts,
-        )
-        .unwrap();
-        dopri = dopri.min(t.elapsed().as_secs_f64());
-        assert_eq!(
-            d.events.len(),
-            events,
-            "{N} states: the two runs' events differ"
-        );
+        for (i, t_end) in [T_SHORT, T_END].into_iter().enumerate() {
+            let t = Instant::now();
+            let sol = solve(&sys, &mut Exact::new(), &ivp(t_end), &opts).unwrap();
+            least[2 * i] = least[2 * i].min(t.elapsed().as_secs_f64());
+            let t = Instant::now();
+            let d = solve(
+                &sys,
+                &mut Dopri5::new().tolerances(1e-10, 1e-12),
+                &ivp(t_end),
+                &opts,
+            )
+            .unwrap();
+            least[2 * i + 1] = least[2 * i + 1].min(t.elapsed().as_secs_f64());
+            assert_eq!(
+                d.events.len(),
+                sol.events.len(),
+                "{N} states: the two runs' events differ"
+            );
+            (events, steps) = (sol.events.len(), sol.stats.accepted_steps);
+        }
     }
-    (exact, dopri, events, steps)
+    let split = |short: f64, long: f64| {
+        let marginal = (long - short) / (T_END - T_SHORT);
+        (marginal, (short - marginal * T_SHORT).max(0.0))
+    };
+    Costs {
+        exact: split(least[0], least[2]),
+        dopri: split(least[1], least[3]),
+        events,
+        steps,
+    }
 }
 
 /// The least-squares slope of `ln y` against `ln x`.
@@ -148,7 +175,7 @@ fn exponent(points: &[(f64, f64)]) -> f64 {
 }
 
 fn report(name: &str, input: &Input) {
-    let rows: Vec<(usize, (f64, f64, usize, usize))> = vec![
+    let rows: Vec<(usize, Costs)> = vec![
         (4, time::<4>(input)),
         (8, time::<8>(input)),
         (12, time::<12>(input)),
@@ -158,32 +185,39 @@ fn report(name: &str, input: &Input) {
         (28, time::<28>(input)),
         (32, time::<32>(input)),
     ];
-    println!("\n{name}, {T_END} s simulated, least of {ROUNDS} runs each\n");
     println!(
-        "| states | exact per simulated s | Dopri5 1e-10 per simulated s | Dopri5 / exact | events | exact steps |"
+        "\n{name}: runs of {T_SHORT} s and {T_END} s, least of {ROUNDS} each; marginal cost per simulated second, fixed cost per run\n"
     );
-    println!("|---|---|---|---|---|---|");
-    for (states, (e, d, events, steps)) in &rows {
+    println!(
+        "| states | exact per simulated s | Dopri5 1e-10 per simulated s | Dopri5 / exact | exact fixed | Dopri5 fixed | events | exact steps |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    for (states, c) in &rows {
         println!(
-            "| {states} | {:.3} ms | {:.3} ms | {:.1}x | {events} | {steps} |",
-            e / T_END * 1e3,
-            d / T_END * 1e3,
-            d / e
+            "| {states} | {:.3} ms | {:.3} ms | {:.1}x | {:.3} ms | {:.3} ms | {} | {} |",
+            c.exact.0 * 1e3,
+            c.dopri.0 * 1e3,
+            c.dopri.0 / c.exact.0,
+            c.exact.1 * 1e3,
+            c.dopri.1 * 1e3,
+            c.events,
+            c.steps
         );
     }
-    let fit = |from: usize, pick: fn(&(f64, f64, usize, usize)) -> f64| {
+    let fit = |from: usize, pick: fn(&Costs) -> f64| {
         let pts: Vec<(f64, f64)> = (rows.iter())
             .filter(|(s, _)| *s >= from)
-            .map(|(s, r)| (*s as f64, pick(r)))
+            .map(|(s, c)| (*s as f64, pick(c)))
             .collect();
         exponent(&pts)
     };
     println!(
-        "\nfitted exponent p (cost ~ states^p): exact {:.2} (all), {:.2} (8 to 32 states); Dopri5 {:.2} (all), {:.2} (8 to 32)",
-        fit(4, |r| r.0),
-        fit(8, |r| r.0),
-        fit(4, |r| r.1),
-        fit(8, |r| r.1)
+        "\nfitted exponent p (marginal cost ~ states^p): exact {:.2} (all), {:.2} (8 to 32 states); Dopri5 {:.2} (all), {:.2} (8 to 32); exact fixed cost {:.2} (8 to 32)",
+        fit(4, |c| c.exact.0),
+        fit(8, |c| c.exact.0),
+        fit(4, |c| c.dopri.0),
+        fit(8, |c| c.dopri.0),
+        fit(8, |c| c.exact.1.max(1e-9)),
     );
 }
 
