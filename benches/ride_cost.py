@@ -14,6 +14,8 @@ n = int(sys.argv[3]) if len(sys.argv) > 3 else 5
 RUNS = [
     "--preset half-car --road iso8608:C --speed 20 --length 1000",
     "--preset half-car --road iso8608:C --speed 20 --length 1000 --method rk45",
+    "--preset full-car --road iso8608:C --speed 20 --length 1000",
+    "--preset full-car --road iso8608:C --speed 20 --length 1000 --method rk45",
     "--preset quarter-car-stops --road bump:0.08:0.5 --speed 15 --length 30",
 ]
 print("| ride | old | new | new / old |")

@@ -17,7 +17,7 @@ use crate::exact::{Exact, ScanStep};
 use crate::integrators::Method;
 use crate::model::Ivp;
 use crate::model::declared::Declared;
-use crate::model::vehicle::{ElementKind, Vehicle, VehicleMode};
+use crate::model::vehicle::{ElementKind, ElementSignals, Vehicle, VehicleMode};
 use crate::model::{PiecewiseLinear, State};
 use crate::solution::SaveAt;
 use crate::solve::{MethodSettings, SolveOptions, solve_method};

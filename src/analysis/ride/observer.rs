@@ -72,6 +72,8 @@ pub(super) struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
     pub(super) settle: f64,
     /// Scratch of [`Observer::span`], kept between steps.
     pub(super) span_buf: [Vec<f64>; 4],
+    /// The elements' signals at the point [`Self::peak_signals`] reads (scratch).
+    pub(super) signals: std::cell::RefCell<ElementSignals>,
 }
 
 impl<'a, 'b, 'c, const N: usize, const M: usize> RideObserver<'a, 'b, 'c, N, M> {
@@ -108,6 +110,7 @@ impl<'a, 'b, 'c, const N: usize, const M: usize> RideObserver<'a, 'b, 'c, N, M> 
             events: 0,
             settle: opts.settle,
             span_buf: Default::default(),
+            signals: Default::default(),
         })
     }
 }
@@ -133,9 +136,14 @@ impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
         let xh = head::<N, M>(x);
         out.clear();
         out.push(self.w.weighted(x));
-        out.extend(v.deflections(t, &xh).iter().map(|(d, _)| *d));
-        let forces = v.forces(mode, t, &xh);
-        out.extend(forces.iter().zip(&self.static_f).map(|(f, s)| f - s));
+        let mut signals = self.signals.borrow_mut();
+        v.element_signals(mode, t, &xh, &mut signals);
+        out.extend(signals.deflections.iter().map(|(d, _)| *d));
+        out.extend(
+            (signals.forces.iter())
+                .zip(&self.static_f)
+                .map(|(f, s)| f - s),
+        );
     }
 
     /// The continuous peak of signal `i` so far.
@@ -264,9 +272,10 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         ga.clear();
         ga.extend(fa.iter().zip(&fb).map(|(x, y)| x.abs().max(y.abs())));
 
+        let probe = std::cell::RefCell::new(Vec::new());
         for (i, da, db) in turning {
             let f = |t: f64| {
-                let mut out = Vec::new();
+                let mut out = probe.borrow_mut();
                 at(t, &mut out);
                 out[i]
             };
@@ -295,9 +304,14 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         let xh = head::<N, M>(x);
         let a = self.w.output(mode, t, x);
         let aw = self.w.weighted(x);
-        let forces = v.forces(mode, t, &xh);
-        let heights: Vec<f64> = (0..self.road.len()).map(|i| v.track(i, t).0).collect();
-        let deflections = v.deflections(t, &xh);
+        let mut signals = self.signals.borrow_mut();
+        v.element_signals(mode, t, &xh, &mut signals);
+        let ElementSignals {
+            deflections,
+            forces,
+            ..
+        } = &*signals;
+        let heights = |i: usize| v.track(i, t).0;
         if t >= self.settle - 1e-9 * self.dt {
             self.acc.push(a);
             self.accw.push(aw);
@@ -305,16 +319,16 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
                 self.travel[e].push(*d);
                 self.load[e].push(forces[e] - self.static_f[e]);
             }
-            for (acc, &z) in self.road.iter_mut().zip(&heights) {
-                acc.push(z);
+            for (i, acc) in self.road.iter_mut().enumerate() {
+                acc.push(heights(i));
             }
             self.welch.push(&[a, aw], &mut self.planner);
         }
         if let Some(h) = self.history.as_mut() {
             self.row_buf.clear();
             self.row_buf.extend([t, a, aw]);
-            self.row_buf.extend(&forces);
-            self.row_buf.extend(&heights);
+            self.row_buf.extend(forces);
+            self.row_buf.extend((0..self.road.len()).map(heights));
             self.row_buf.extend(deflections.iter().map(|d| d.0));
             self.row_buf.extend(deflections.iter().map(|d| d.1));
             h(&self.row_buf)?;

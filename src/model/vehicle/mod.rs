@@ -133,6 +133,18 @@ impl Element {
     }
 }
 
+/// Buffers of [`Vehicle::element_signals`]: every element's deflection and rate and its
+/// force, kept between calls.
+#[derive(Debug, Clone, Default)]
+pub struct ElementSignals {
+    /// `(deflection m, rate m/s)` of every element.
+    pub deflections: Vec<(f64, f64)>,
+    /// The force of every element \[N\] (positive in tension, static loads included).
+    pub forces: Vec<f64>,
+    /// Height and rate of each track.
+    tracks: Vec<(f64, f64)>,
+}
+
 /// An element's deflection and law as linear forms ([`Vehicle::element_form`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ElementForm {
@@ -324,10 +336,6 @@ impl<const N: usize> Vehicle<N> {
         self.tracks.iter().map(|t| t.delay).collect()
     }
 
-    fn deflection(&self, e: &Element, t: f64, x: &State<N>) -> (f64, f64) {
-        self.deflection_on(e, x, |tr| self.track(tr, t))
-    }
-
     /// [`Self::deflection`] with the height and rate of each track from `track`.
     #[inline]
     fn deflection_on(
@@ -370,20 +378,55 @@ impl<const N: usize> Vehicle<N> {
     /// The deflection (extension from static, m) and its rate (m/s) of every element at
     /// `(t, x)`.
     pub fn deflections(&self, t: f64, x: &State<N>) -> Vec<(f64, f64)> {
-        self.elements
-            .iter()
-            .map(|e| self.deflection(e, t, x))
-            .collect()
+        let mut s = ElementSignals::default();
+        self.deflections_into(t, x, &mut s);
+        s.deflections
     }
 
     /// The force of every element at `(t, x)` in `mode` \[N\] (positive in tension, static
     /// loads included).
     pub fn forces(&self, mode: VehicleMode, t: f64, x: &State<N>) -> Vec<f64> {
-        let mut forces: Vec<f64> = (self.elements.iter())
-            .map(|e| Self::force(e, mode, self.deflection(e, t, x)))
-            .collect();
-        self.hold(mode, &mut forces);
-        forces
+        let mut s = ElementSignals::default();
+        self.element_signals(mode, t, x, &mut s);
+        s.forces
+    }
+
+    /// [`deflections`](Self::deflections) and [`forces`](Self::forces) at once into `out`'s
+    /// buffers (kept between calls: no allocation once they have grown), each track's road
+    /// read once and each deflection formed once; the same numbers, bit for bit.
+    pub fn element_signals(
+        &self,
+        mode: VehicleMode,
+        t: f64,
+        x: &State<N>,
+        out: &mut ElementSignals,
+    ) {
+        self.deflections_into(t, x, out);
+        let ElementSignals {
+            deflections,
+            forces,
+            ..
+        } = out;
+        forces.clear();
+        forces.extend(
+            (self.elements.iter())
+                .zip(deflections.iter())
+                .map(|(e, &d)| Self::force(e, mode, d)),
+        );
+        self.hold(mode, forces);
+    }
+
+    fn deflections_into(&self, t: f64, x: &State<N>, out: &mut ElementSignals) {
+        let ElementSignals {
+            deflections,
+            tracks,
+            ..
+        } = out;
+        tracks.clear();
+        tracks.extend((0..self.tracks.len()).map(|tr| self.track(tr, t)));
+        deflections.clear();
+        deflections
+            .extend((self.elements.iter()).map(|e| self.deflection_on(e, x, |tr| tracks[tr])));
     }
 
     /// Element `element` as linear forms, for frequency responses: its deflection
