@@ -12,6 +12,7 @@
 
 use crate::error::{Error, Result};
 use crate::model::profile::{MAX_KNOTS, Profile};
+use rayon::prelude::*;
 
 /// Reference spatial frequency of ISO 8608 \[cycles/m\].
 pub const N0: f64 = 0.1;
@@ -214,14 +215,17 @@ impl HarmonicProfile {
             });
         }
         let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();
-        // Up to 2e9 terms: a stop request ([`crate::cancel`]) is honoured along the way.
-        let mut z = Vec::with_capacity(x.len());
-        for (i, &xi) in x.iter().enumerate() {
-            if i % 1024 == 0 {
+        // Up to 2e9 terms, in blocks of 1,024 samples over the cores (each height summed as
+        // one thread would: the same numbers); a stop request ([`crate::cancel`]) is honoured
+        // before each block.
+        let blocks: Vec<Vec<f64>> = x
+            .par_chunks(1024)
+            .map(|block| {
                 crate::cancel::check()?;
-            }
-            z.push(self.height(xi));
-        }
+                Ok(block.iter().map(|&xi| self.height(xi)).collect())
+            })
+            .collect::<Result<_>>()?;
+        let z = blocks.concat();
         if cubic {
             Profile::cubic(&x, &z)
         } else {
