@@ -454,46 +454,45 @@ struct LinearSlide<const N: usize> {
     w: State<N>,
 }
 
-/// `c . f(t)` of a forcing, as a scalar time function.
-fn projected<const N: usize>(f: &Forcing<N>, c: &State<N>) -> Forcing<1> {
-    let cc = c.map(|a| Complex::new(a, 0.0));
+/// `f` with every coefficient mapped: exponential-polynomial terms by `term`, piecewise
+/// terms by `input` (rates, powers, signals and orders kept).
+fn mapped<const A: usize, const B: usize>(
+    f: &Forcing<A>,
+    term: impl Fn(&CVector<A>) -> CVector<B>,
+    input: impl Fn(&State<A>) -> State<B>,
+) -> Forcing<B> {
     Forcing {
         terms: (f.terms.iter())
-            .map(|term| ExpPolyTerm {
-                coeff: CVector::<1>::new(cc.dot(&term.coeff)),
-                rate: term.rate,
-                power: term.power,
+            .map(|t| ExpPolyTerm {
+                coeff: term(&t.coeff),
+                rate: t.rate,
+                power: t.power,
             })
             .collect(),
         input: (f.input.iter())
             .map(|i| InputTerm {
                 signal: i.signal.clone(),
                 order: i.order,
-                coeff: State::<1>::new(c.dot(&i.coeff)),
+                coeff: input(&i.coeff),
             })
             .collect(),
     }
 }
 
+/// `c . f(t)` of a forcing, as a scalar time function.
+fn projected<const N: usize>(f: &Forcing<N>, c: &State<N>) -> Forcing<1> {
+    let cc = c.map(|a| Complex::new(a, 0.0));
+    mapped(
+        f,
+        |k| CVector::<1>::new(cc.dot(k)),
+        |k| State::<1>::new(c.dot(k)),
+    )
+}
+
 /// `v h(t)` of a scalar time function `h`, as a forcing.
 fn along<const N: usize>(h: &Forcing<1>, v: &State<N>) -> Forcing<N> {
     let vc = v.map(|a| Complex::new(a, 0.0));
-    Forcing {
-        terms: (h.terms.iter())
-            .map(|term| ExpPolyTerm {
-                coeff: vc * term.coeff[0],
-                rate: term.rate,
-                power: term.power,
-            })
-            .collect(),
-        input: (h.input.iter())
-            .map(|i| InputTerm {
-                signal: i.signal.clone(),
-                order: i.order,
-                coeff: v * i.coeff[0],
-            })
-            .collect(),
-    }
+    mapped(h, |k| vc * k[0], |k| v * k[0])
 }
 
 fn sum<const N: usize>(a: &Forcing<N>, b: &Forcing<N>) -> Forcing<N> {
