@@ -350,61 +350,97 @@ fn surfaces(phase: Phase, zr: f64, x: &[f64; 4]) -> [f64; 7] {
     ]
 }
 
-/// One classical RK4 step of `h`.
-fn rk4(phase: Phase, road: &dyn Fn(f64) -> f64, t: f64, x: &[f64; 4], h: f64) -> [f64; 4] {
-    let f = |t: f64, x: &[f64; 4]| hand_flow(phase, road(t), x);
+/// One classical RK4 step of `h` of `dx/dt = flow(t, x)` from `(t, x)`.
+pub(super) fn rk4_step(
+    flow: impl Fn(f64, &[f64; 4]) -> [f64; 4],
+    t: f64,
+    x: &[f64; 4],
+    h: f64,
+) -> [f64; 4] {
     let add = |x: &[f64; 4], k: &[f64; 4], s: f64| -> [f64; 4] {
         std::array::from_fn(|i| x[i] + s * k[i])
     };
-    let k1 = f(t, x);
-    let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
-    let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
-    let k4 = f(t + h, &add(x, &k3, h));
+    let k1 = flow(t, x);
+    let k2 = flow(t + 0.5 * h, &add(x, &k1, 0.5 * h));
+    let k3 = flow(t + 0.5 * h, &add(x, &k2, 0.5 * h));
+    let k4 = flow(t + h, &add(x, &k3, h));
     std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
 }
 
-/// The hand model from rest to `t_end`: the instants at which the friction's phase changes,
-/// each with the phase it enters. Every surface crossing inside a step is located by
-/// bisection on the step's length (the step redone from its start), so no kink of the forces
-/// lies inside a step.
-fn hand_reference(road: &dyn Fn(f64) -> f64, t_end: f64) -> Vec<(f64, Phase)> {
+/// The step length in `(0, h]` at which `crossed` (of a step of that length from the step's
+/// start) first holds, by bisection to rounding, given that it holds at `h`.
+pub(super) fn first_crossing(h: f64, crossed: impl Fn(f64) -> bool) -> f64 {
+    let (mut lo, mut hi) = (0.0, h);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if crossed(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// A hand model from rest to `t_end` in steps of 10 µs, starting in phase `start`: the
+/// instants at which its phase changes, each with the phase it enters. `step` is an RK4 step
+/// of a phase, `surfaces` its switching functions at `(t, x)`; every surface crossing inside
+/// a step is located by bisection on the step's length (the step redone from its start), so
+/// no kink of the forces lies inside a step, and `next` decides the phase after it from the
+/// surfaces before and after and the crossing's `(t, x)`.
+pub(super) fn march<P: Copy + PartialEq>(
+    t_end: f64,
+    start: P,
+    step: impl Fn(P, f64, &[f64; 4], f64) -> [f64; 4],
+    surfaces: impl Fn(P, f64, &[f64; 4]) -> [f64; 7],
+    next: impl Fn(P, &[f64; 7], &[f64; 7], f64, &[f64; 4]) -> P,
+) -> Vec<(f64, P)> {
     let h0: f64 = 1e-5;
-    let (mut t, mut x, mut phase) = (0.0, [0.0; 4], Phase::Stick);
+    let (mut t, mut x, mut phase) = (0.0, [0.0; 4], start);
     let mut log = Vec::new();
     while t < t_end {
         let h = h0.min(t_end - t);
-        let s0 = surfaces(phase, road(t), &x);
-        let x1 = rk4(phase, road, t, &x, h);
-        let s1 = surfaces(phase, road(t + h), &x1);
-        let crossed = |a: &[f64; 7], b: &[f64; 7]| {
-            (0..7).any(|i| a[i] * b[i] < 0.0 || (a[i] != 0.0 && b[i] == 0.0))
-        };
-        if !crossed(&s0, &s1) {
+        let s0 = surfaces(phase, t, &x);
+        let crossed =
+            |b: &[f64; 7]| (0..7).any(|i| s0[i] * b[i] < 0.0 || (s0[i] != 0.0 && b[i] == 0.0));
+        let x1 = step(phase, t, &x, h);
+        if !crossed(&surfaces(phase, t + h, &x1)) {
             (t, x) = (t + h, x1);
             continue;
         }
         // the earliest crossing: bisect the step length
-        let (mut lo, mut hi) = (0.0, h);
-        for _ in 0..200 {
-            let mid = 0.5 * (lo + hi);
-            if mid <= lo || mid >= hi {
-                break;
-            }
-            let xm = rk4(phase, road, t, &x, mid);
-            if crossed(&s0, &surfaces(phase, road(t + mid), &xm)) {
-                hi = mid;
-            } else {
-                lo = mid;
-            }
-        }
-        let xe = rk4(phase, road, t, &x, hi);
+        let hi = first_crossing(h, |mid| {
+            crossed(&surfaces(phase, t + mid, &step(phase, t, &x, mid)))
+        });
+        let xe = step(phase, t, &x, hi);
         let te = t + hi;
-        let se = surfaces(phase, road(te), &xe);
+        let se = surfaces(phase, te, &xe);
+        let now = next(phase, &s0, &se, te, &xe);
+        if now != phase {
+            log.push((te, now));
+            phase = now;
+        }
+        (t, x) = (te, xe);
+    }
+    log
+}
+
+/// The hand model from rest to `t_end`: the instants at which the friction's phase changes,
+/// each with the phase it enters ([`march`]).
+fn hand_reference(road: &dyn Fn(f64) -> f64, t_end: f64) -> Vec<(f64, Phase)> {
+    march(
+        t_end,
+        Phase::Stick,
+        |phase, t, x, h| rk4_step(|t, x| hand_flow(phase, road(t), x), t, x, h),
+        |phase, t, x| surfaces(phase, road(t), x),
         // the friction's own surfaces decide its next phase; the others only end the step
-        let next = match phase {
+        |phase, s0, se, te, xe| match phase {
             Phase::Stick if s0[6] < 0.0 && se[6] >= 0.0 => {
                 // breaking away: the body slides the way the holding force would pull it
-                if hand_friction(Phase::Stick, road(te), &xe) > 0.0 {
+                if hand_friction(Phase::Stick, road(te), xe) > 0.0 {
                     // the friction would have to push the body up: it slides down
                     Phase::Down
                 } else {
@@ -412,7 +448,7 @@ fn hand_reference(road: &dyn Fn(f64) -> f64, t_end: f64) -> Vec<(f64, Phase)> {
                 }
             }
             Phase::Up | Phase::Down if s0[1] * se[1] < 0.0 || (s0[1] != 0.0 && se[1] == 0.0) => {
-                let fh = hand_friction(Phase::Stick, road(te), &xe);
+                let fh = hand_friction(Phase::Stick, road(te), xe);
                 if fh.abs() <= FRICTION {
                     Phase::Stick
                 } else if fh > 0.0 {
@@ -422,14 +458,8 @@ fn hand_reference(road: &dyn Fn(f64) -> f64, t_end: f64) -> Vec<(f64, Phase)> {
                 }
             }
             p => p,
-        };
-        if next != phase {
-            log.push((te, next));
-            phase = next;
-        }
-        (t, x) = (te, xe);
-    }
-    log
+        },
+    )
 }
 
 #[test]

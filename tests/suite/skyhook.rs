@@ -14,7 +14,7 @@ use jounce::model::Labelled;
 use jounce::model::vehicle::{ElementKind, HarmonicRoad, Vehicle, VehicleSpec, presets};
 use jounce::{SolveOptions, solve};
 
-use super::friction::{GRAV, MS, MU, hand_springs};
+use super::friction::{GRAV, MS, MU, first_crossing, hand_springs, march, rk4_step};
 
 const C_ON: f64 = 4000.0;
 const C_OFF: f64 = 600.0;
@@ -118,77 +118,31 @@ impl Hand {
         }
     }
 
-    fn rk4(
-        self,
-        phase: Phase,
-        road: &dyn Fn(f64) -> f64,
-        t: f64,
-        x: &[f64; 4],
-        h: f64,
-    ) -> [f64; 4] {
-        let f = |t: f64, x: &[f64; 4]| self.flow(phase, road(t), x);
-        let add = |x: &[f64; 4], k: &[f64; 4], s: f64| -> [f64; 4] {
-            std::array::from_fn(|i| x[i] + s * k[i])
-        };
-        let k1 = f(t, x);
-        let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
-        let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
-        let k4 = f(t + h, &add(x, &k3, h));
-        std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-    }
-
     /// From rest to `t_end`, starting in `start`: the instants at which the damper's phase
-    /// changes, each with the phase it enters.
+    /// changes, each with the phase it enters ([`march`]).
     fn reference(self, road: &dyn Fn(f64) -> f64, start: Phase, t_end: f64) -> Vec<(f64, Phase)> {
-        let h0: f64 = 1e-5;
-        let (mut t, mut x, mut phase) = (0.0, [0.0; 4], start);
-        let mut log = Vec::new();
         let crossed = |a: &[f64; 7], b: &[f64; 7], i: usize| {
             a[i] * b[i] < 0.0 || (a[i] != 0.0 && b[i] == 0.0)
         };
-        while t < t_end {
-            let h = h0.min(t_end - t);
-            let s0 = self.surfaces(phase, road(t), &x);
-            let x1 = self.rk4(phase, road, t, &x, h);
-            let any = |s: &[f64; 7]| (0..7).any(|i| crossed(&s0, s, i));
-            if !any(&self.surfaces(phase, road(t + h), &x1)) {
-                (t, x) = (t + h, x1);
-                continue;
-            }
-            let (mut lo, mut hi) = (0.0, h);
-            for _ in 0..200 {
-                let mid = 0.5 * (lo + hi);
-                if mid <= lo || mid >= hi {
-                    break;
+        march(
+            t_end,
+            start,
+            |phase, t, x, h| rk4_step(|t, x| self.flow(phase, road(t), x), t, x, h),
+            |phase, t, x| self.surfaces(phase, road(t), x),
+            |phase, s0, se, te, xe| {
+                let zr = road(te);
+                match phase {
+                    Phase::Free { p, v } if crossed(s0, se, 1) => {
+                        self.on_surface(v, Some(p), zr, xe)
+                    }
+                    Phase::Free { p, v } if crossed(s0, se, 0) => Phase::Free { p, v: !v },
+                    Phase::Held { v } if crossed(s0, se, 0) => self.on_surface(!v, None, zr, xe),
+                    Phase::Held { v } if crossed(s0, se, 2) => Phase::Free { p: true, v },
+                    Phase::Held { v } if crossed(s0, se, 3) => Phase::Free { p: false, v },
+                    p => p,
                 }
-                let xm = self.rk4(phase, road, t, &x, mid);
-                if any(&self.surfaces(phase, road(t + mid), &xm)) {
-                    hi = mid;
-                } else {
-                    lo = mid;
-                }
-            }
-            let xe = self.rk4(phase, road, t, &x, hi);
-            let te = t + hi;
-            let zr = road(te);
-            let se = self.surfaces(phase, zr, &xe);
-            let next = match phase {
-                Phase::Free { p, v } if crossed(&s0, &se, 1) => {
-                    self.on_surface(v, Some(p), zr, &xe)
-                }
-                Phase::Free { p, v } if crossed(&s0, &se, 0) => Phase::Free { p, v: !v },
-                Phase::Held { v } if crossed(&s0, &se, 0) => self.on_surface(!v, None, zr, &xe),
-                Phase::Held { v } if crossed(&s0, &se, 2) => Phase::Free { p: true, v },
-                Phase::Held { v } if crossed(&s0, &se, 3) => Phase::Free { p: false, v },
-                p => p,
-            };
-            if next != phase {
-                log.push((te, next));
-                phase = next;
-            }
-            (t, x) = (te, xe);
-        }
-        log
+            },
+        )
     }
 }
 
@@ -387,16 +341,7 @@ impl Hand {
             let (ab, aw) = Self::accelerations(road(t), x, c * (x[2] - x[3]));
             [x[2], x[3], ab, aw]
         };
-        let rk4 = |on: bool, t: f64, x: &[f64; 4], h: f64| -> [f64; 4] {
-            let add = |x: &[f64; 4], k: &[f64; 4], s: f64| -> [f64; 4] {
-                std::array::from_fn(|i| x[i] + s * k[i])
-            };
-            let k1 = flow(on, t, x);
-            let k2 = flow(on, t + 0.5 * h, &add(x, &k1, 0.5 * h));
-            let k3 = flow(on, t + 0.5 * h, &add(x, &k2, 0.5 * h));
-            let k4 = flow(on, t + h, &add(x, &k3, h));
-            std::array::from_fn(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-        };
+        let rk4 = |on: bool, t: f64, x: &[f64; 4], h: f64| rk4_step(|t, x| flow(on, t, x), t, x, h);
         let kinks = |t: f64, x: &[f64; 4]| {
             let defl = x[0] - x[1];
             [
@@ -413,19 +358,7 @@ impl Hand {
             let x1 = rk4(on, t, &x, h);
             let mut step = h;
             if crossed(&kinks(t + h, &x1)) {
-                let (mut lo, mut hi) = (0.0, h);
-                for _ in 0..200 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid <= lo || mid >= hi {
-                        break;
-                    }
-                    if crossed(&kinks(t + mid, &rk4(on, t, &x, mid))) {
-                        hi = mid;
-                    } else {
-                        lo = mid;
-                    }
-                }
-                step = hi;
+                step = first_crossing(h, |mid| crossed(&kinks(t + mid, &rk4(on, t, &x, mid))));
             }
             x = rk4(on, t, &x, step);
             t = if step == sample - t { sample } else { t + step };
