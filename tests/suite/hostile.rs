@@ -1636,21 +1636,8 @@ fn friction_fields_are_refused_by_name() {
     // Two friction elements between the same points: undetermined while both stick.
     let twice = good.clone()
         + "\n[[elements]]\nname = \"seal_friction\"\ntype = \"friction\"\ntop = \"wheel\"\nbottom = \"body\"\nforce = 40.0\n";
-    let p = dir.join("twice.toml");
-    std::fs::write(&p, twice).unwrap();
-    let args = s(&[
-        "steady",
-        "--model",
-        p.to_str().unwrap(),
-        "--freq-hz",
-        "1",
-        "--amplitude",
-        "0.01",
-        "--out",
-        &o,
-    ]);
     cases.push((
-        args,
+        steady_on(&dir, "twice", &twice, &o),
         1,
         "friction `seal_friction` acts along a motion the friction elements above it (`strut_friction`) already hold",
     ));
@@ -1783,21 +1770,8 @@ fn skyhook_fields_are_refused_by_name() {
     // their motions at once.
     let beside = good.clone()
         + "\n[[elements]]\nname = \"strut_friction\"\ntype = \"friction\"\ntop = \"body\"\nbottom = \"wheel\"\nforce = 150.0\n";
-    let p = dir.join("beside.toml");
-    std::fs::write(&p, beside).unwrap();
-    let args = s(&[
-        "steady",
-        "--model",
-        p.to_str().unwrap(),
-        "--freq-hz",
-        "1",
-        "--amplitude",
-        "0.01",
-        "--out",
-        &o,
-    ]);
     cases.push((
-        args,
+        steady_on(&dir, "beside", &beside, &o),
         1,
         "friction `strut_friction` cannot hold its motion independently of the elements above it that hold theirs (`damper`)",
     ));
@@ -1859,6 +1833,24 @@ fn skyhook_fields_are_refused_by_name() {
     }
     assert_refused(&dir, &cases, 700);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The arguments of `steady` at 1 Hz and 0.01 m on the model `text`, written to
+/// `dir/name.toml`.
+fn steady_on(dir: &std::path::Path, name: &str, text: &str, out: &str) -> Vec<String> {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    s(&[
+        "steady",
+        "--model",
+        p.to_str().unwrap(),
+        "--freq-hz",
+        "1",
+        "--amplitude",
+        "0.01",
+        "--out",
+        out,
+    ])
 }
 
 /// One `simulate` refusal case per edit of the model text `good`: (file name, the text
