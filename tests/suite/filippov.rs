@@ -829,3 +829,36 @@ fn a_wrapped_system_that_never_slides_runs_bit_for_bit_as_the_unwrapped_one() {
         assert_eq!(p.stats.accepted_steps, q.stats.accepted_steps, "run {i}");
     }
 }
+
+/// The same drive met one period later (from rest at `t0 = 2 pi / w`) gives the same
+/// sticks, slips and releases shifted by the period, under every integrator.
+#[test]
+fn the_stick_slip_response_is_the_same_one_drive_period_later() {
+    let f = Forced::new(1.0, 0.8, 40.0, 4.0, 10.0, 1.5);
+    let sys = Filippov::new(coulomb(f.m, f.c, f.k, f.force, f.p, f.w));
+    let period = 2.0 * PI / f.w;
+    let ivp = |t0: f64| Ivp {
+        t0,
+        t_end: t0 + 13.0,
+        x0: State::<2>::zeros(),
+        mode: FilippovMode::Mode(0),
+    };
+    for ((name, now, tol), (_, later, _)) in
+        three(&sys, &ivp(0.0), 1e-3)
+            .into_iter()
+            .zip(three(&sys, &ivp(period), 1e-3))
+    {
+        assert_eq!(now.events.len(), later.events.len(), "{name}");
+        assert!(now.events.len() >= 10, "{name}: {}", now.events.len());
+        for (a, b) in now.events.iter().zip(&later.events) {
+            assert_eq!(a.mode_after, b.mode_after, "{name}: at {}", a.t);
+            assert!(
+                (b.t - period - a.t).abs() < tol,
+                "{name}: {} vs {}",
+                b.t - period,
+                a.t
+            );
+        }
+        assert!((now.x_final - later.x_final).amax() < tol, "{name}");
+    }
+}
