@@ -978,3 +978,96 @@ fn a_lead_in_starts_on_level_ground_and_meets_the_same_road() {
         );
     }
 }
+
+/// Each element's signal rates (`Vehicle::element_rates`: the time derivatives of its
+/// deflection, rate and force along the mode's flow, from the signals' affine form) against a
+/// fourth-order central difference of `element_signals` along the exact solution, at the
+/// middle of steps (no knot or event inside the stencil): a quarter car through a pothole
+/// that throws its wheel off the road onto its bump stop, a friction damper that sticks, a
+/// skyhook that holds, and a full car on a different ISO 8608 road under each side (the anti-roll
+/// bars twist). The ride's continuous peaks find their turning points from these rates.
+#[test]
+fn element_rates_are_the_derivatives_of_the_element_signals() {
+    use jounce::model::vehicle::ElementSignals;
+    fn check<const N: usize>(name: &str, spec: &VehicleSpec, road: Road, t_end: f64) {
+        let car = Vehicle::<N>::system(spec, road).unwrap();
+        let v = car.description();
+        let sol = solve(&car, &mut Exact::new(), &v.ivp_at_rest(t_end), &dense()).unwrap();
+        let flat = |s: &ElementSignals| -> Vec<f64> {
+            let d = s.deflections.iter().flat_map(|&(d, r)| [d, r]);
+            d.chain(s.forces.iter().copied()).collect()
+        };
+        let mut s = ElementSignals::default();
+        let mut signal = |seg: &jounce::Segment<_, N>, t: f64| {
+            v.element_signals(seg.mode, t, &seg.eval(t), &mut s);
+            flat(&s)
+        };
+        let (mut worst, mut scale) = (Vec::new(), Vec::new());
+        let mut regimes = std::collections::BTreeSet::new();
+        for seg in sol.segments().iter().step_by(3) {
+            let (a, b) = (seg.t_start, seg.t_end);
+            if b - a < 1e-5 {
+                continue;
+            }
+            let (t, h) = (0.5 * (a + b), (b - a) / 64.0);
+            let mut d = |k: f64| {
+                let (p, m) = (signal(seg, t + k * h), signal(seg, t - k * h));
+                p.iter().zip(&m).map(|(p, m)| p - m).collect::<Vec<_>>()
+            };
+            let (d1, d2) = (d(1.0), d(2.0));
+            let x = seg.eval(t);
+            let mut r = ElementSignals::default();
+            v.element_rates(seg.mode, t, &car.flow(seg.mode, t, &x), &mut r);
+            let rates = flat(&r);
+            worst.resize(rates.len(), 0.0f64);
+            scale.resize(rates.len(), 0.0f64);
+            for (i, rate) in rates.iter().enumerate() {
+                let fd = (8.0 * d1[i] - d2[i]) / (12.0 * h);
+                worst[i] = worst[i].max((fd - rate).abs());
+                scale[i] = scale[i].max(rate.abs());
+            }
+            for (e, r) in v.regimes(seg.mode).into_iter().enumerate() {
+                regimes.insert(v.regime_names(e)[r].clone());
+            }
+        }
+        let rel = (worst.iter().zip(&scale))
+            .map(|(w, s)| w / s.max(f64::MIN_POSITIVE))
+            .fold(0.0, f64::max);
+        println!(
+            "{name}: rates within {rel:.1e} of each signal's largest rate; regimes {regimes:?}"
+        );
+        assert!(rel < 1e-7, "{name}: {worst:?} against {scale:?}");
+        let want: &[&str] = match name {
+            "quarter-car-stops" => &["airborne", "contact"],
+            "quarter-car-friction" => &["stick", "slip+", "slip-"],
+            "quarter-car-skyhook" => &["held+", "held-"],
+            _ => &[],
+        };
+        for w in want {
+            assert!(regimes.contains(*w), "{name}: no step in regime {w}");
+        }
+    }
+    let pothole = |speed: f64, spec: &mut VehicleSpec| {
+        spec.speed = Some(speed);
+        Road::surface(Surface::Profile(Profile::pothole(1.0, 0.4, 0.08).unwrap()))
+    };
+    for name in [
+        "quarter-car-stops",
+        "quarter-car-friction",
+        "quarter-car-skyhook",
+    ] {
+        let mut spec = presets::preset(name).unwrap();
+        let road = pothole(15.0, &mut spec);
+        check::<4>(name, &spec, road, 1.5);
+    }
+    let spec = presets::preset("full-car").unwrap();
+    let iso = |seed: u64| {
+        let h = HarmonicProfile::iso8608(Iso8608Class::C, 0.05, 2.0, 64, seed).unwrap();
+        Surface::Profile(h.sampled(60.0, 0.05, true).unwrap())
+    };
+    let mut road = Road::surface(iso(1));
+    for t in spec.tracks.iter().filter(|t| t.name.ends_with("right")) {
+        road = road.with_track(&t.name, iso(2));
+    }
+    check::<14>("full-car", &spec, road, 1.0);
+}

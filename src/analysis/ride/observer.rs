@@ -146,6 +146,20 @@ impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
         );
     }
 
+    /// The time derivatives of [`Self::peak_signals`] at `(t, x)` in `mode`, along the
+    /// mode's flow there (exact: see [`Vehicle::element_rates`]). The tracks and the flow are
+    /// read at `t`: pass the instant before a knot for the left limit at a piece's end.
+    fn peak_rates(&self, mode: VehicleMode, t: f64, x: &State<M>, out: &mut Vec<f64>) {
+        let v = self.w.inner().description();
+        let dx = crate::model::HybridSystem::flow(self.w, mode, t, x);
+        out.clear();
+        out.push(self.w.weighted(&dx));
+        let mut signals = self.signals.borrow_mut();
+        v.element_rates(mode, t, &head::<N, M>(&dx), &mut signals);
+        out.extend(signals.deflections.iter().map(|(d, _)| *d));
+        out.extend(signals.forces.iter().copied());
+    }
+
     /// The continuous peak of signal `i` so far.
     fn cpeak(&self, i: usize) -> f64 {
         let e = self.travel.len();
@@ -170,44 +184,34 @@ impl<const N: usize, const M: usize> RideObserver<'_, '_, '_, N, M> {
 /// Iterations of the turning-point search (each halves the bracket or better).
 const TURNING_ITERATIONS: usize = 80;
 
-/// The largest `|f|` over `[a, b]` of a signal that is smooth there, given `f` and its
-/// one-sided difference quotients at the two ends: the ends, and the turning point between
-/// them when the slope changes sign, located by the Illinois method on the centred difference
-/// quotient (a root of `f'` located on the step's continuous solution: its error in time
-/// changes the value only to second order).
+/// The largest `|f|` over `[a, b]` of a signal that is smooth there, given `f` and its slope
+/// at the two ends and `probe(t) = (f(t), f'(t))` inside: the ends, and the turning point
+/// between them when the slope changes sign, located by the Illinois method on the slope (a
+/// root of `f'` on the step's continuous solution: its error in time changes the value only
+/// to second order).
 fn turning_peak(
-    f: &impl Fn(f64) -> f64,
-    a: f64,
-    b: f64,
-    fa: f64,
-    fb: f64,
-    da: f64,
-    db: f64,
+    probe: &mut impl FnMut(f64) -> (f64, f64),
+    (a, b): (f64, f64),
+    (fa, fb): (f64, f64),
+    (da, db): (f64, f64),
 ) -> f64 {
     let ends = fa.abs().max(fb.abs());
-    let opposite = |p: f64, q: f64| p * q < 0.0;
-    if !opposite(da, db) {
+    if !(da * db < 0.0) || !(b > a) {
         return ends;
     }
-    let delta = 1e-7 * (b - a);
-    let slope = |t: f64| (f(t + delta) - f(t - delta)) / (2.0 * delta);
-    let (mut lo, mut hi) = (a + delta, b - delta);
-    if hi <= lo || hi.is_nan() || lo.is_nan() {
-        return ends;
-    }
-    let (mut slo, mut shi) = (slope(lo), slope(hi));
-    if !opposite(slo, shi) {
-        return ends;
-    }
+    let (mut lo, mut hi, mut slo, mut shi) = (a, b, da, db);
     let mut side = 0i8;
     let mut best = ends;
     for _ in 0..TURNING_ITERATIONS {
         let mut t = (lo * shi - hi * slo) / (shi - slo);
         if !(t > lo && t < hi) {
             t = 0.5 * (lo + hi);
+            if !(t > lo && t < hi) {
+                break;
+            }
         }
-        let st = slope(t);
-        best = best.max(f(t).abs());
+        let (ft, st) = probe(t);
+        best = best.max(ft.abs());
         if st == 0.0 || hi - lo <= 1e-12 * (b - a) {
             break;
         }
@@ -245,47 +249,47 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         }
         let t0 = dense.t_start();
         // (buffers kept between steps: this runs once per step)
-        let [mut fa, mut fb, mut ga, mut gb] = std::mem::take(&mut self.span_buf);
-        let at = |t: f64, out: &mut Vec<f64>| {
-            self.peak_signals(mode, t, &dense.eval(t - t0), out);
-        };
-        at(a, &mut fa);
-        at(t_b, &mut fb);
+        let [mut fa, mut fb, mut da, mut db] = std::mem::take(&mut self.span_buf);
+        let (xa, xb) = (dense.eval(a - t0), dense.eval(t_b - t0));
+        self.peak_signals(mode, a, &xa, &mut fa);
+        self.peak_signals(mode, t_b, &xb, &mut fb);
         let w = t_b - a;
-        let delta = 1e-6 * w;
         let mut turning = Vec::new();
-        if delta > 4.0 * f64::EPSILON * t_b.abs() {
-            at(a + delta, &mut ga);
-            at(t_b - delta, &mut gb);
+        if w > 0.0 {
+            // the slopes at the ends: from the right at `a`, from the left at `t_b` (a knot
+            // of the road may end the piece)
+            self.peak_rates(mode, a, &xa, &mut da);
+            self.peak_rates(mode, t_b.next_down().max(a), &xb, &mut db);
             for i in 0..fa.len() {
-                let da = (ga[i] - fa[i]) / delta;
-                let db = (fb[i] - gb[i]) / delta;
                 // the excursion past the ends of a slope that changes sign once, with a
                 // factor 2 of margin
-                let bound = fa[i].abs().max(fb[i].abs()) + w * da.abs().max(db.abs());
-                if da * db < 0.0 && bound > self.cpeak(i) {
-                    turning.push((i, da, db));
+                let bound = fa[i].abs().max(fb[i].abs()) + w * da[i].abs().max(db[i].abs());
+                if da[i] * db[i] < 0.0 && bound > self.cpeak(i) {
+                    turning.push((i, da[i], db[i]));
                 }
             }
         }
-        // the ends' peaks, kept in `ga` (its difference quotients are used up)
-        ga.clear();
-        ga.extend(fa.iter().zip(&fb).map(|(x, y)| x.abs().max(y.abs())));
+        // the ends' peaks, kept in `da` (the slopes are used up)
+        da.clear();
+        da.extend(fa.iter().zip(&fb).map(|(x, y)| x.abs().max(y.abs())));
 
-        let probe = std::cell::RefCell::new(Vec::new());
-        for (i, da, db) in turning {
-            let f = |t: f64| {
-                let mut out = probe.borrow_mut();
-                at(t, &mut out);
-                out[i]
+        let (mut value, mut rate) = (Vec::new(), Vec::new());
+        for (i, sa, sb) in turning {
+            let mut probe = |t: f64| {
+                let x = dense.eval(t - t0);
+                self.peak_signals(mode, t, &x, &mut value);
+                self.peak_rates(mode, t, &x, &mut rate);
+                (value[i], rate[i])
             };
-            ga[i] = ga[i].max(turning_peak(&f, a, t_b, fa[i], fb[i], da, db));
+            let p = turning_peak(&mut probe, (a, t_b), (fa[i], fb[i]), (sa, sb));
+            da[i] = da[i].max(p);
         }
+        let ga = da;
         for (i, &p) in ga.iter().enumerate() {
             let acc = self.peak_accum(i);
             acc.cpeak = acc.cpeak.max(p);
         }
-        self.span_buf = [fa, fb, ga, gb];
+        self.span_buf = [fa, fb, ga, db];
         Ok(())
     }
 

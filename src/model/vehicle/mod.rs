@@ -141,8 +141,10 @@ pub struct ElementSignals {
     pub deflections: Vec<(f64, f64)>,
     /// The force of every element \[N\] (positive in tension, static loads included).
     pub forces: Vec<f64>,
-    /// Height and rate of each track.
+    /// Height and rate of each track (rate and acceleration for [`Vehicle::element_rates`]).
     tracks: Vec<(f64, f64)>,
+    /// The forces' constant part in a mode (scratch of [`Vehicle::element_rates`]).
+    base: Vec<f64>,
 }
 
 /// An element's deflection and law as linear forms ([`Vehicle::element_form`]).
@@ -414,6 +416,54 @@ impl<const N: usize> Vehicle<N> {
                 .map(|(e, &d)| Self::force(e, mode, d)),
         );
         self.hold(mode, forces);
+    }
+
+    /// The time derivatives of [`element_signals`](Self::element_signals) along a motion of
+    /// the mode `mode` through the time `t` with state rate `dx = dx/dt` (the mode's flow):
+    /// each element's `(deflection rate m/s, rate's rate m/s^2)` in `out.deflections` and
+    /// its force rate \[N/s\] in `out.forces`.
+    ///
+    /// Within a mode every signal is an affine function of the state and of the tracks'
+    /// heights and rates (the laws are linear, and a hold's force a linear form of the
+    /// others), so its derivative is the same function of `dx` and of the tracks' rates and
+    /// accelerations, less its constant part: exact, with no difference quotient (whose
+    /// rounding, over a short span, would swamp a signal that is zero to rounding). The tracks
+    /// are read at `t`: pass the instant just before a knot for a left limit there.
+    pub fn element_rates(
+        &self,
+        mode: VehicleMode,
+        t: f64,
+        dx: &State<N>,
+        out: &mut ElementSignals,
+    ) {
+        let ElementSignals {
+            deflections,
+            forces,
+            tracks,
+            base,
+        } = out;
+        tracks.clear();
+        tracks.extend((self.tracks.iter()).map(|tr| tr.rates(t)));
+        deflections.clear();
+        deflections
+            .extend((self.elements.iter()).map(|e| self.deflection_on(e, dx, |tr| tracks[tr])));
+        forces.clear();
+        forces.extend(
+            (self.elements.iter())
+                .zip(deflections.iter())
+                .map(|(e, &d)| Self::force(e, mode, d)),
+        );
+        self.hold(mode, forces);
+        base.clear();
+        base.extend(
+            self.elements
+                .iter()
+                .map(|e| Self::force(e, mode, (0.0, 0.0))),
+        );
+        self.hold(mode, base);
+        for (f, b) in forces.iter_mut().zip(base.iter()) {
+            *f -= b;
+        }
     }
 
     fn deflections_into(&self, t: f64, x: &State<N>, out: &mut ElementSignals) {

@@ -126,6 +126,21 @@ impl TrackInput {
         (z, zd)
     }
 
+    /// Rate \[m/s\] and acceleration \[m/s^2\] at `t` (the derivatives of [`Self::at`]).
+    pub fn rates(&self, t: f64) -> (f64, f64) {
+        let (mut zd, mut zdd) = (0.0, 0.0);
+        for &(norm, arg, w) in &self.polar {
+            let (sin, cos) = (w * t + arg).sin_cos();
+            zd += norm * w * cos;
+            zdd -= norm * w * w * sin;
+        }
+        if let Some(pr) = &self.profile {
+            zd += pr.derivative(1, t);
+            zdd += pr.derivative(2, t);
+        }
+        (zd, zdd)
+    }
+
     /// Build the input of a track with phase `phase` and delay `delay` \[s\].
     pub fn new(
         road: &Road,
