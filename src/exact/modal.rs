@@ -103,9 +103,22 @@ struct Modal<const N: usize> {
     v_re: SMatrix<f64, N, N>,
     v_im: SMatrix<f64, N, N>,
     vinv: SMatrix<Complex64, N, N>,
+    /// `vinv`'s real and imaginary parts, for [`Modal::coordinates`].
+    vinv_re: SMatrix<f64, N, N>,
+    vinv_im: SMatrix<f64, N, N>,
     terms: Vec<ForcedResponse<N>>,
     /// The eigenvectors in the model's coordinates, when it gave them.
     y: Option<ModalY<N>>,
+}
+
+impl<const N: usize> Modal<N> {
+    /// The modal coordinates `V^-1 r` of a real vector, as two real products: the same
+    /// numbers as the complex product (each term's imaginary or real part times a zero adds
+    /// nothing), for a quarter of the work.
+    fn coordinates(&self, r: &State<N>) -> SVector<Complex64, N> {
+        let (re, im) = (self.vinv_re * r, self.vinv_im * r);
+        SVector::<Complex64, N>::from_fn(|i, _| Complex64::new(re[i], im[i]))
+    }
 }
 
 /// What evaluating the modal form inside one step needs, computed once per step on demand:
@@ -366,14 +379,14 @@ impl<const N: usize> ModeSolution<N> {
         for (term, &e) in m.terms.iter().zip(&e0) {
             xp0 += term.particular(e, t0);
         }
-        let mut z = m.vinv * (x0 - xp0).map(|v| Complex64::new(v, 0.0));
+        let mut z = m.coordinates(&(x0 - xp0));
         let (mut g, mut poly) = (None, None);
         if let Some(inp) = &self.input {
             let mut gm = inp.taylor(&self.forcing, t0).map(|gj| {
                 if gj.iter().all(|&v| v == 0.0) {
                     SVector::<Complex64, N>::zeros()
                 } else {
-                    m.vinv * gj.map(|v| Complex64::new(v, 0.0))
+                    m.coordinates(&gj)
                 }
             });
             let mut c = [SVector::<Complex64, N>::zeros(); 4];
@@ -527,7 +540,7 @@ impl<const N: usize> ModeSolution<N> {
         }
         match &self.form {
             Form::Modal(m) => {
-                let gm = g.map(|gj| m.vinv * gj.map(|v| Complex64::new(v, 0.0)));
+                let gm = g.map(|gj| m.coordinates(&gj));
                 InputForm::modal_response(&m.lambda, &m.conj_of, &m.v_re, &m.v_im, &gm, s)
             }
             Form::Augmented(_) => InputForm::augmented_response(&self.a, &g, s),

@@ -129,6 +129,8 @@ pub(super) fn modal_form<const N: usize>(
         conj_of,
         v_re: v.map(|z| z.re),
         v_im: v.map(|z| z.im),
+        vinv_re: vinv.map(|z| z.re),
+        vinv_im: vinv.map(|z| z.im),
         vinv,
         terms,
         y: modal_y,
