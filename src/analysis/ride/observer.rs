@@ -72,6 +72,9 @@ pub(super) struct RideObserver<'a, 'b, 'c, const N: usize, const M: usize> {
     pub(super) settle: f64,
     /// Scratch of [`Observer::span`], kept between steps.
     pub(super) span_buf: [Vec<f64>; 4],
+    /// Where the last piece ended (time, mode, state): its signals there, kept in
+    /// `span_buf[1]`, are the next piece's at its start when it starts there.
+    pub(super) span_end: Option<(f64, VehicleMode, State<M>)>,
     /// The elements' signals at the point [`Self::peak_signals`] reads (scratch).
     pub(super) signals: std::cell::RefCell<ElementSignals>,
 }
@@ -110,6 +113,7 @@ impl<'a, 'b, 'c, const N: usize, const M: usize> RideObserver<'a, 'b, 'c, N, M> 
             events: 0,
             settle: opts.settle,
             span_buf: Default::default(),
+            span_end: None,
             signals: Default::default(),
         })
     }
@@ -251,8 +255,16 @@ impl<const N: usize, const M: usize> Observer<VehicleMode, M> for RideObserver<'
         // (buffers kept between steps: this runs once per step)
         let [mut fa, mut fb, mut da, mut db] = std::mem::take(&mut self.span_buf);
         let (xa, xb) = (dense.eval(a - t0), dense.eval(t_b - t0));
-        self.peak_signals(mode, a, &xa, &mut fa);
+        let same = |(t, m, x): &(f64, VehicleMode, State<M>)| {
+            *t == a && *m == mode && x.iter().zip(&xa).all(|(p, q)| p.to_bits() == q.to_bits())
+        };
+        if self.span_end.as_ref().is_some_and(same) {
+            std::mem::swap(&mut fa, &mut fb);
+        } else {
+            self.peak_signals(mode, a, &xa, &mut fa);
+        }
         self.peak_signals(mode, t_b, &xb, &mut fb);
+        self.span_end = Some((t_b, mode, xb));
         let w = t_b - a;
         let mut turning = Vec::new();
         if w > 0.0 {
