@@ -20,6 +20,9 @@ pub const N0: f64 = 0.1;
 /// Most harmonic evaluations [`HarmonicProfile::sampled`] may do (harmonics times samples).
 pub const MAX_SAMPLED_TERMS: f64 = 2e9;
 
+/// Samples of a sampled profile synthesised from one start ([`HarmonicProfile::sampled`]).
+pub const SYNTHESIS_BLOCK: usize = 1024;
+
 /// Most harmonics a generated road may have.
 pub const MAX_HARMONICS: usize = 100_000;
 
@@ -181,9 +184,53 @@ impl HarmonicProfile {
             .sum()
     }
 
+    /// The heights at `x0 + j dx`, `j = 0..len`, given each harmonic's turn over one spacing
+    /// `(sin, cos)(2 pi n dx)`: each harmonic's phasor `exp(i (2 pi n x0 + phi))` from the sine
+    /// and cosine at `x0` (as [`height`](Self::height) takes them), then turned by its spacing's
+    /// rotation sample by sample. Each turn rounds to about an ulp, so over a block of
+    /// [`SYNTHESIS_BLOCK`] samples the heights stay within a few `1e-13` of the amplitudes' sum
+    /// from the direct cosines: below the direct sum's own error from rounding its arguments
+    /// `2 pi n x` (2e-12 rad at 1 km). A cosine costs about 50 instructions, a turn six
+    /// multiplications and additions. The harmonics are summed in four interleaved partial
+    /// sums, in a fixed order.
+    fn block_heights(&self, x0: f64, len: usize, (ts, tc): &(Vec<f64>, Vec<f64>)) -> Vec<f64> {
+        let tau = 2.0 * std::f64::consts::PI;
+        let (mut re, mut im): (Vec<f64>, Vec<f64>) = (self.n.iter())
+            .zip(&self.phase)
+            .map(|(&n, &p)| {
+                let (s, c) = (tau * n * x0 + p).sin_cos();
+                (c, s)
+            })
+            .unzip();
+        let a = &self.amplitude;
+        let k4 = a.len() / 4 * 4;
+        let mut out = Vec::with_capacity(len);
+        for _ in 0..len {
+            let mut acc = [0.0f64; 4];
+            for k in (0..k4).step_by(4) {
+                for l in 0..4 {
+                    acc[l] += a[k + l] * re[k + l];
+                }
+            }
+            let mut rest = 0.0;
+            for k in k4..a.len() {
+                rest += a[k] * re[k];
+            }
+            out.push(((acc[0] + acc[1]) + (acc[2] + acc[3])) + rest);
+            for k in 0..a.len() {
+                let (c, s) = (re[k], im[k]);
+                re[k] = c * tc[k] - s * ts[k];
+                im[k] = c * ts[k] + s * tc[k];
+            }
+        }
+        out
+    }
+
     /// The heights at `x_i = i dx`, `i = 0..=length/dx` (rounded to the nearest count),
     /// interpolated linearly (`cubic = false`) or by a natural cubic spline: a sampled
-    /// profile for the exact integrator, whose knots are forcing breakpoints.
+    /// profile for the exact integrator, whose knots are forcing breakpoints. The heights
+    /// are [`height`](Self::height)'s to within a few `1e-13` of the amplitudes' sum (turned
+    /// phasors; see `block_heights`).
     pub fn sampled(&self, length: f64, dx: f64, cubic: bool) -> Result<Profile> {
         if !(dx.is_finite() && dx > 0.0) {
             return Err(Error::InvalidParameter {
@@ -215,14 +262,16 @@ impl HarmonicProfile {
             });
         }
         let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();
-        // Up to 2e9 terms, in blocks of 1,024 samples over the cores (each height summed as
-        // one thread would: the same numbers); a stop request ([`crate::cancel`]) is honoured
-        // before each block.
+        // Up to 2e9 terms, in blocks of `SYNTHESIS_BLOCK` samples over the cores, each block
+        // from its own start (the same numbers on any pool); a stop request
+        // ([`crate::cancel`]) is honoured before each block.
+        let tau = 2.0 * std::f64::consts::PI;
+        let turn: (Vec<f64>, Vec<f64>) = self.n.iter().map(|&n| (tau * n * dx).sin_cos()).unzip();
         let blocks: Vec<Vec<f64>> = x
-            .par_chunks(1024)
+            .par_chunks(SYNTHESIS_BLOCK)
             .map(|block| {
                 crate::cancel::check()?;
-                Ok(block.iter().map(|&xi| self.height(xi)).collect())
+                Ok(self.block_heights(block[0], block.len(), &turn))
             })
             .collect::<Result<_>>()?;
         let z = blocks.concat();

@@ -1071,3 +1071,34 @@ fn element_rates_are_the_derivatives_of_the_element_signals() {
     }
     check::<14>("full-car", &spec, road, 1.0);
 }
+
+/// A sampled ISO 8608 road's heights at its knots (each block of samples from the harmonics'
+/// phasors at its start, turned by one spacing's rotation sample by sample) against the direct
+/// sum of cosines, `HarmonicProfile::height`, at every knot: 1 km of class C with 1,000
+/// harmonics every 5 cm (20,001 knots, 20 blocks), and 3 km with 250 harmonics every 1 cm,
+/// each within a small multiple of the rounding of the direct sum itself (whose arguments
+/// `2 pi n x` reach 1e5 rad, rounded to about 1e-11 rad).
+#[test]
+fn a_sampled_iso_road_is_the_sum_of_its_harmonics_at_every_knot() {
+    for (length, dx, count, seed) in [(1000.0, 0.05, 1000, 5), (3000.0, 0.01, 250, 9)] {
+        let iso = HarmonicProfile::iso8608(Iso8608Class::C, 0.011, 2.83, count, seed).unwrap();
+        let p = iso.sampled(length, dx, false).unwrap();
+        let amplitude: f64 = iso.amplitude.iter().sum();
+        let knots = (length / dx).round() as usize;
+        let mut worst = 0.0f64;
+        for i in 0..=knots {
+            let x = i as f64 * dx;
+            worst = worst.max((p.value(x) - iso.height(x)).abs());
+        }
+        // the direct sum's own rounding: its arguments are rounded to half an ulp of
+        // 2 pi n_max x at the far end
+        let argument = 0.5 * f64::EPSILON * 2.0 * std::f64::consts::PI * 2.83 * length;
+        println!(
+            "{length} m every {dx} m, {count} harmonics: within {:.2e} of the amplitudes' sum \
+             ({worst:.2e} m; argument rounding {argument:.1e} rad)",
+            worst / amplitude
+        );
+        assert!(worst < 4.0 * argument * amplitude, "{worst} of {amplitude}");
+        assert!(worst < 1e-12 * amplitude, "{worst} of {amplitude}");
+    }
+}
