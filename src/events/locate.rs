@@ -39,8 +39,18 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     let mut roots: SmallVec<[(usize, f64, f64, f64); 4]> = SmallVec::new();
     let mut best = f64::INFINITY;
     let mut x_best = None;
+    // Roots within a few ulps of the earliest one's absolute time, or within 1e-12 of the
+    // step, are the same instant whatever the tolerance: a symmetric car's left and right
+    // dampers (the same motion, rounded differently: their roots 1e-16 to 1e-15 s apart)
+    // cross together under every integrator, however finely it locates (the exact
+    // integrator's tolerance is 1e-15 of its step).
+    let span = dense.span();
+    let window = |best: f64| {
+        tol.max(4.0 * f64::EPSILON * (t_a.abs() + best.abs()))
+            .max(1e-12 * span)
+    };
     for c in candidates.iter() {
-        if c.lo > best + tol {
+        if c.lo > best + window(best) {
             break;
         }
         let g = c.guard;
@@ -82,7 +92,7 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         best = best.min(s_ev);
         roots.push((g, s_ev, width, -c.pre));
     }
-    roots.retain(|r| r.1 <= best + tol);
+    roots.retain(|r| r.1 <= best + window(best));
     // A guard whose own root lies farther than the tolerance from the earliest one, but which
     // already reads on its post-crossing side (or zero) at the state where that one is
     // located, crossed with the group (the two roots are within rounding of each other, as a

@@ -5,7 +5,9 @@
 //!    matching its [`Direction`](crate::model::Direction), trusting a certified step's end
 //!    signs;
 //! 2. **locate** — refine the brackets to the time tolerance; the earliest crossing wins and
-//!    the guards crossing within the tolerance of it form a group;
+//!    the guards crossing within the tolerance of it form a group (within the tolerance, a
+//!    few ulps of the time or 1e-12 of the step's length, whichever is largest: roots that
+//!    close are one instant under every integrator, however finely it locates);
 //! 3. **resolve** — run every member's action (lowest id first), follow resets that land on
 //!    further surfaces (at most [`MAX_CHAIN`] links), drop null events and grazes;
 //! 4. **record** — grid samples, dense segments, the event log and the user's

@@ -1102,3 +1102,45 @@ fn a_sampled_iso_road_is_the_sum_of_its_harmonics_at_every_knot() {
         assert!(worst < 1e-12 * amplitude, "{worst} of {amplitude}");
     }
 }
+
+/// The full car on one random path under both sides: its left and right dampers cross a few
+/// 1e-15 s apart (the same motion, rounded differently), and under every integrator they are
+/// one group, an event at one instant, however finely the integrator locates (the exact
+/// integrator's time tolerance is 1e-15 of its step, below an ulp of the time): no two events
+/// of a run within 1e-12 s of each other, and the same switches under exact and Dopri5.
+#[test]
+fn a_symmetric_cars_left_and_right_dampers_switch_as_one_event() {
+    let spec = presets::preset("full-car").unwrap();
+    let iso = HarmonicProfile::iso8608(Iso8608Class::C, 0.011, 2.83, 1000, 1).unwrap();
+    let road = Road::surface(Surface::Profile(iso.sampled(300.0, 0.05, false).unwrap()));
+    let car = Vehicle::<14>::system(&spec, road).unwrap();
+    let ivp = car.description().ivp_at_rest(300.0 / spec.speed.unwrap());
+    let opts = SolveOptions::default();
+    let ex = solve(&car, &mut Exact::new(), &ivp, &opts).unwrap();
+    let dp = solve(&car, &mut tight(), &ivp, &opts).unwrap();
+    for (name, sol) in [("exact", &ex), ("dopri5", &dp)] {
+        let close: Vec<_> = (sol.events.windows(2))
+            .filter(|w| w[1].t - w[0].t < 1e-12)
+            .map(|w| (w[0].t, w[1].t - w[0].t))
+            .collect();
+        let pairs = sol.events.iter().filter(|e| e.guards.len() >= 2).count();
+        println!(
+            "{name}: {} events, {pairs} of two or more guards, split pairs {close:?}",
+            sol.events.len()
+        );
+        assert!(close.is_empty(), "{name}: events split {close:?}");
+        assert!(
+            pairs * 10 >= sol.events.len() * 9,
+            "{name}: the pairs cross together"
+        );
+    }
+    assert_eq!(ex.events.len(), dp.events.len());
+    let worst = (ex.events.iter().zip(&dp.events))
+        .map(|(a, b)| {
+            assert_eq!(a.guards, b.guards, "at {}", a.t);
+            (a.t - b.t).abs()
+        })
+        .fold(0.0, f64::max);
+    println!("exact against dopri5: worst instant gap {worst:.2e} s");
+    assert!(worst < 1e-9, "{worst}");
+}
