@@ -258,7 +258,7 @@ impl HarmonicProfile {
             return Err(Error::InvalidParameter {
                 name: "dx",
                 value: dx,
-                why: "harmonics x samples exceeds 2e9 (about 20 s of work): fewer harmonics, a shorter road or a coarser dx",
+                why: "harmonics x samples exceeds 2e9 (several seconds of work): fewer harmonics, a shorter road or a coarser dx",
             });
         }
         let x: Vec<f64> = (0..=segments as usize).map(|i| i as f64 * dx).collect();

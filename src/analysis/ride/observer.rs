@@ -200,7 +200,9 @@ fn turning_peak(
     (da, db): (f64, f64),
 ) -> f64 {
     let ends = fa.abs().max(fb.abs());
-    if !(da * db < 0.0) || !(b > a) {
+    // (NaN slopes or an empty piece: the ends alone)
+    let turns = da * db < 0.0 && b > a;
+    if !turns {
         return ends;
     }
     let (mut lo, mut hi, mut slo, mut shi) = (a, b, da, db);
