@@ -409,11 +409,22 @@ impl<const N: usize> Vehicle<N> {
             forces,
             ..
         } = out;
+        self.forces_into(mode, deflections.iter().copied(), forces);
+    }
+
+    /// Every element's force in `mode` at its `(deflection, rate)` from `deflections`, holds
+    /// applied, into `forces`.
+    fn forces_into(
+        &self,
+        mode: VehicleMode,
+        deflections: impl Iterator<Item = (f64, f64)>,
+        forces: &mut Vec<f64>,
+    ) {
         forces.clear();
         forces.extend(
             (self.elements.iter())
-                .zip(deflections.iter())
-                .map(|(e, &d)| Self::force(e, mode, d)),
+                .zip(deflections)
+                .map(|(e, d)| Self::force(e, mode, d)),
         );
         self.hold(mode, forces);
     }
@@ -447,20 +458,8 @@ impl<const N: usize> Vehicle<N> {
         deflections.clear();
         deflections
             .extend((self.elements.iter()).map(|e| self.deflection_on(e, dx, |tr| tracks[tr])));
-        forces.clear();
-        forces.extend(
-            (self.elements.iter())
-                .zip(deflections.iter())
-                .map(|(e, &d)| Self::force(e, mode, d)),
-        );
-        self.hold(mode, forces);
-        base.clear();
-        base.extend(
-            self.elements
-                .iter()
-                .map(|e| Self::force(e, mode, (0.0, 0.0))),
-        );
-        self.hold(mode, base);
+        self.forces_into(mode, deflections.iter().copied(), forces);
+        self.forces_into(mode, std::iter::repeat((0.0, 0.0)), base);
         for (f, b) in forces.iter_mut().zip(base.iter()) {
             *f -= b;
         }
