@@ -1835,15 +1835,20 @@ fn skyhook_fields_are_refused_by_name() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The model `text` written to `dir/name.toml`; its path.
+fn model_file(dir: &std::path::Path, name: &str, text: &str) -> String {
+    let p = dir.join(format!("{name}.toml"));
+    std::fs::write(&p, text).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
 /// The arguments of `steady` at 1 Hz and 0.01 m on the model `text`, written to
 /// `dir/name.toml`.
 fn steady_on(dir: &std::path::Path, name: &str, text: &str, out: &str) -> Vec<String> {
-    let p = dir.join(format!("{name}.toml"));
-    std::fs::write(&p, text).unwrap();
     s(&[
         "steady",
         "--model",
-        p.to_str().unwrap(),
+        &model_file(dir, name, text),
         "--freq-hz",
         "1",
         "--amplitude",
@@ -1865,12 +1870,10 @@ fn edited_models<'a>(
         .iter()
         .map(|(name, from, to, want)| {
             assert!(good.contains(from), "the model has no `{from}`");
-            let p = dir.join(format!("{name}.toml"));
-            std::fs::write(&p, good.replacen(from, to, 1)).unwrap();
             let args = s(&[
                 "simulate",
                 "--model",
-                p.to_str().unwrap(),
+                &model_file(dir, name, &good.replacen(from, to, 1)),
                 "--freq-hz",
                 "1",
                 "--amplitude",
