@@ -4,7 +4,8 @@
 //! step's start ([`Forcing::input_taylor`], the mode's constant and polynomial terms folded
 //! in); its response from a zero state is `sum_j Psi_j(s) G_j` with
 //! `Psi_j(s) = integral_0^s exp(A (s - r)) r^j dr`, by `phi` functions in modal form and by a
-//! block exponential for a defective matrix, precomputed for the step lengths met most. The
+//! block exponential for a defective matrix; for the step lengths met most, precomputed as
+//! matrix `phi` functions ([`phi_functions`](super::matrix::phi_functions)). The
 //! derivation: `docs/exact-integrator.md`, "The response to a road profile".
 
 use nalgebra::{DMatrix, SMatrix, SVector};
@@ -113,23 +114,14 @@ impl<const N: usize> InputForm<N> {
         if !(h.is_finite() && h > 0.0) || self.props.iter().any(|p| p.h == h) {
             return;
         }
-        let n = 5 * N;
-        let mut k = DMatrix::<f64>::zeros(n, n);
-        for i in 0..N {
-            for j in 0..N {
-                k[(i, j)] = a[(i, j)] * h;
-            }
-            for b in 0..4 {
-                k[(b * N + i, (b + 1) * N + i)] = h;
-            }
-        }
-        let e = super::matrix::expm(&k);
-        let phi = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, j)]);
-        let mut psi = [SMatrix::<f64, N, N>::zeros(); 4];
-        for (jj, p) in psi.iter_mut().enumerate() {
-            let f = (1..=jj).map(|i| i as f64).product::<f64>();
-            *p = SMatrix::<f64, N, N>::from_fn(|i, j| e[(i, (jj + 1) * N + j)] * f);
-        }
+        let [phi, f1, f2, f3, f4] = super::matrix::phi_functions(&(a * h));
+        // Psi_j(h) = j! h^(j+1) phi_(j+1)(A h)
+        let psi = [
+            f1 * h,
+            f2 * (h * h),
+            f3 * (2.0 * h * h * h),
+            f4 * (6.0 * h * h * h * h),
+        ];
         if phi
             .iter()
             .chain(psi.iter().flatten())
