@@ -185,43 +185,53 @@ impl HarmonicProfile {
     }
 
     /// The heights at `x0 + j dx`, `j = 0..len`, given each harmonic's turn over one spacing
-    /// `(sin, cos)(2 pi n dx)`: each harmonic's phasor `exp(i (2 pi n x0 + phi))` from the sine
-    /// and cosine at `x0` (as [`height`](Self::height) takes them), then turned by its spacing's
-    /// rotation sample by sample. Each turn rounds to about an ulp, so over a block of
-    /// [`SYNTHESIS_BLOCK`] samples the heights stay within a few `1e-13` of the amplitudes' sum
-    /// from the direct cosines: below the direct sum's own error from rounding its arguments
-    /// `2 pi n x` (2e-12 rad at 1 km). A cosine costs about 50 instructions, a turn six
-    /// multiplications and additions. The harmonics are summed in four interleaved partial
-    /// sums, in a fixed order.
+    /// `(sin, cos)(2 pi n dx)`: each harmonic's phasor `a exp(i (2 pi n x0 + phi))` from the
+    /// sine and cosine at `x0` (as [`height`](Self::height) takes them), then turned by its
+    /// spacing's rotation sample by sample. Each turn rounds to about an ulp, so over a block
+    /// of [`SYNTHESIS_BLOCK`] samples the heights stay within a few `1e-13` of the amplitudes'
+    /// sum from the direct cosines: below the direct sum's own error from rounding its
+    /// arguments `2 pi n x` (2e-12 rad at 1 km). A cosine costs about 50 instructions, a turn
+    /// six multiplications and additions, in one pass with the sum over four lanes of
+    /// harmonics (interleaved partial sums in a fixed order, which the compiler keeps in
+    /// vector registers).
     fn block_heights(&self, x0: f64, len: usize, (ts, tc): &(Vec<f64>, Vec<f64>)) -> Vec<f64> {
+        const LANES: usize = 4;
         let tau = 2.0 * std::f64::consts::PI;
         let (mut re, mut im): (Vec<f64>, Vec<f64>) = (self.n.iter())
             .zip(&self.phase)
-            .map(|(&n, &p)| {
+            .zip(&self.amplitude)
+            .map(|((&n, &p), &a)| {
                 let (s, c) = (tau * n * x0 + p).sin_cos();
-                (c, s)
+                (a * c, a * s)
             })
             .unzip();
-        let a = &self.amplitude;
-        let k4 = a.len() / 4 * 4;
+        let k4 = re.len() / LANES * LANES;
         let mut out = Vec::with_capacity(len);
         for _ in 0..len {
-            let mut acc = [0.0f64; 4];
-            for k in (0..k4).step_by(4) {
-                for l in 0..4 {
-                    acc[l] += a[k + l] * re[k + l];
+            let mut acc = [0.0f64; LANES];
+            let lanes = (re[..k4].chunks_exact_mut(LANES))
+                .zip(im[..k4].chunks_exact_mut(LANES))
+                .zip(
+                    tc[..k4]
+                        .chunks_exact(LANES)
+                        .zip(ts[..k4].chunks_exact(LANES)),
+                );
+            for ((r, i), (c, s)) in lanes {
+                for l in 0..LANES {
+                    let (x, y) = (r[l], i[l]);
+                    acc[l] += x;
+                    r[l] = x * c[l] - y * s[l];
+                    i[l] = x * s[l] + y * c[l];
                 }
             }
             let mut rest = 0.0;
-            for k in k4..a.len() {
-                rest += a[k] * re[k];
+            for k in k4..re.len() {
+                let (x, y) = (re[k], im[k]);
+                rest += x;
+                re[k] = x * tc[k] - y * ts[k];
+                im[k] = x * ts[k] + y * tc[k];
             }
             out.push(((acc[0] + acc[1]) + (acc[2] + acc[3])) + rest);
-            for k in 0..a.len() {
-                let (c, s) = (re[k], im[k]);
-                re[k] = c * tc[k] - s * ts[k];
-                im[k] = c * ts[k] + s * tc[k];
-            }
         }
         out
     }
