@@ -5,6 +5,8 @@
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::mpsc::{SyncSender, sync_channel};
+use std::thread::JoinHandle;
 
 use crate::error::{Error, Result};
 use crate::events::Observer;
@@ -50,12 +52,23 @@ pub fn num(x: f64) -> String {
 /// buffer (floats in the shortest form that reads back to the same `f64`, by `ryu`), lines into
 /// a buffered file; [`finish`](Self::finish) flushes and syncs it. Memory does not grow with the
 /// number of rows.
+///
+/// [`create`](Self::create) formats on the calling thread;
+/// [`create_in_background`](Self::create_in_background) hands the fields to a writer thread
+/// in blocks over a bounded channel (four blocks of 8,192 fields queued, one filling and one
+/// being written: about 1.5 MB at most), so that a long run's formatting overlaps its computing. Both write the same bytes;
+/// a write error of the thread is returned by the next block's [`end_row`](Self::end_row) or
+/// by [`finish`](Self::finish), naming the file.
 pub struct CsvStream {
     path: PathBuf,
-    w: BufWriter<File>,
-    line: String,
-    fmt: ryu::Buffer,
+    out: Out,
     rows: u64,
+}
+
+/// Where a [`CsvStream`]'s fields are formatted.
+enum Out {
+    Here(Lines),
+    Thread(Worker),
 }
 
 impl std::fmt::Debug for CsvStream {
@@ -63,26 +76,124 @@ impl std::fmt::Debug for CsvStream {
         f.debug_struct("CsvStream")
             .field("path", &self.path)
             .field("rows", &self.rows)
+            .field("background", &matches!(self.out, Out::Thread(_)))
             .finish()
     }
 }
 
 impl CsvStream {
-    /// Create `path` and write the header.
+    /// Create `path` and write the header; rows are formatted on the calling thread.
     pub fn create(path: &Path, header: &[&str]) -> Result<Self> {
-        let mut s = CsvStream {
+        Ok(CsvStream {
+            path: path.to_path_buf(),
+            out: Out::Here(Lines::open(path, header)?),
+            rows: 0,
+        })
+    }
+
+    /// Create `path` and write the header; rows are formatted and written by a writer
+    /// thread of this stream (for long outputs: a ride's history, a trajectory).
+    pub fn create_in_background(path: &Path, header: &[&str]) -> Result<Self> {
+        Ok(CsvStream {
+            path: path.to_path_buf(),
+            out: Out::Thread(Worker::spawn(Lines::open(path, header)?)?),
+            rows: 0,
+        })
+    }
+
+    /// Append a number.
+    #[inline]
+    pub fn num(&mut self, x: f64) {
+        match &mut self.out {
+            Out::Here(l) => l.num(x),
+            Out::Thread(w) => w.block.push(Cell::Num(x)),
+        }
+    }
+
+    /// Append a text field, quoted as RFC 4180 asks when it holds a comma, a quote or a line
+    /// break (quotes doubled), so that every CSV reader sees one field.
+    pub fn text(&mut self, s: &str) {
+        match &mut self.out {
+            Out::Here(l) => l.text(s),
+            Out::Thread(w) => w.block.push(Cell::Text(s.to_string())),
+        }
+    }
+
+    /// Append an integer.
+    pub fn int(&mut self, n: u64) {
+        match &mut self.out {
+            Out::Here(l) => l.int(n),
+            Out::Thread(w) => w.block.push(Cell::Int(n)),
+        }
+    }
+
+    /// End the row and write it (in the background: hand a full block over).
+    pub fn end_row(&mut self) -> Result<()> {
+        self.rows += 1;
+        match &mut self.out {
+            Out::Here(l) => l.end_row(),
+            Out::Thread(w) => {
+                w.block.push(Cell::End);
+                if w.block.len() >= BLOCK_CELLS {
+                    w.send(&self.path, false)
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+
+    /// Rows written (the header not counted).
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Flush and sync the file to disk (in the background: after the thread wrote every
+    /// row, and with its error if it had one).
+    pub fn finish(self) -> Result<()> {
+        match self.out {
+            Out::Here(l) => l.finish(),
+            Out::Thread(mut w) => w.send(&self.path, true),
+        }
+    }
+}
+
+/// Cells per block a background [`CsvStream`] hands its writer thread.
+const BLOCK_CELLS: usize = 8192;
+/// Blocks queued for a background writer: the memory bound (with [`BLOCK_CELLS`] fields of
+/// 32 bytes, 1 MB queued) behind which the run waits for the disk.
+const BLOCKS_IN_FLIGHT: usize = 4;
+
+/// One field of a row, or its end, on its way to a background writer.
+enum Cell {
+    Num(f64),
+    Int(u64),
+    Text(String),
+    End,
+}
+
+/// The formatting half of a [`CsvStream`]: one reused line buffer into a buffered file.
+struct Lines {
+    path: PathBuf,
+    w: BufWriter<File>,
+    line: String,
+    fmt: ryu::Buffer,
+}
+
+impl Lines {
+    /// Create `path` and write the header row.
+    fn open(path: &Path, header: &[&str]) -> Result<Self> {
+        let mut l = Lines {
             path: path.to_path_buf(),
             w: create(path)?,
             line: String::with_capacity(256),
             fmt: ryu::Buffer::new(),
-            rows: 0,
         };
         for h in header {
-            s.text(h);
+            l.text(h);
         }
-        s.end_row()?;
-        s.rows = 0;
-        Ok(s)
+        l.end_row()?;
+        Ok(l)
     }
 
     fn sep(&mut self) {
@@ -91,17 +202,14 @@ impl CsvStream {
         }
     }
 
-    /// Append a number.
     #[inline]
-    pub fn num(&mut self, x: f64) {
+    fn num(&mut self, x: f64) {
         self.sep();
         let s = self.fmt.format(x);
         self.line.push_str(s);
     }
 
-    /// Append a text field, quoted as RFC 4180 asks when it holds a comma, a quote or a line
-    /// break (quotes doubled), so that every CSV reader sees one field.
-    pub fn text(&mut self, s: &str) {
+    fn text(&mut self, s: &str) {
         self.sep();
         if s.contains([',', '"', '\n', '\r']) {
             self.line.push('"');
@@ -117,38 +225,100 @@ impl CsvStream {
         }
     }
 
-    /// Append an integer.
-    pub fn int(&mut self, n: u64) {
+    fn int(&mut self, n: u64) {
         self.sep();
         let _ = std::fmt::Write::write_fmt(&mut self.line, format_args!("{n}"));
     }
 
-    /// End the row and write it.
-    pub fn end_row(&mut self) -> Result<()> {
+    fn end_row(&mut self) -> Result<()> {
         self.line.push('\n');
         let r = self.w.write_all(self.line.as_bytes());
         self.line.clear();
-        self.rows += 1;
-        r.map_err(|source| Error::Io {
+        r.map_err(|source| self.io(source))
+    }
+
+    fn io(&self, source: std::io::Error) -> Error {
+        Error::Io {
             path: self.path.clone(),
             source,
+        }
+    }
+
+    fn finish(mut self) -> Result<()> {
+        self.w.flush().map_err(|e| self.io(e))?;
+        self.w.get_ref().sync_all().map_err(|e| self.io(e))
+    }
+}
+
+/// A writer thread formatting a [`CsvStream`]'s cells, fed in blocks over a bounded channel.
+struct Worker {
+    block: Vec<Cell>,
+    tx: Option<SyncSender<Vec<Cell>>>,
+    handle: Option<JoinHandle<Result<()>>>,
+}
+
+impl Worker {
+    fn spawn(mut lines: Lines) -> Result<Self> {
+        let (tx, rx) = sync_channel::<Vec<Cell>>(BLOCKS_IN_FLIGHT);
+        let path = lines.path.clone();
+        let handle = std::thread::Builder::new()
+            .name("csv writer".into())
+            .spawn(move || {
+                for block in rx {
+                    for cell in block {
+                        match cell {
+                            Cell::Num(x) => lines.num(x),
+                            Cell::Int(n) => lines.int(n),
+                            Cell::Text(s) => lines.text(&s),
+                            Cell::End => lines.end_row()?,
+                        }
+                    }
+                }
+                lines.finish()
+            })
+            .map_err(|source| Error::Io { path, source })?;
+        Ok(Worker {
+            block: Vec::with_capacity(BLOCK_CELLS),
+            tx: Some(tx),
+            handle: Some(handle),
         })
     }
 
-    /// Rows written (the header not counted).
-    pub fn rows(&self) -> u64 {
-        self.rows
-    }
-
-    /// Flush and sync the file to disk.
-    pub fn finish(mut self) -> Result<()> {
-        let path = self.path.clone();
-        let io = |source| Error::Io {
-            path: path.clone(),
-            source,
+    /// Hand the block over (`last`: and close the channel); on a closed channel, the
+    /// thread's error.
+    fn send(&mut self, path: &Path, last: bool) -> Result<()> {
+        let block = std::mem::replace(
+            &mut self.block,
+            Vec::with_capacity(if last { 0 } else { BLOCK_CELLS }),
+        );
+        let sent = match &self.tx {
+            Some(tx) if !block.is_empty() => tx.send(block).is_ok(),
+            Some(_) => true,
+            None => false,
         };
-        self.w.flush().map_err(io)?;
-        self.w.get_ref().sync_all().map_err(io)
+        if sent && !last {
+            return Ok(());
+        }
+        self.tx = None;
+        let stopped = || Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other("the CSV writer thread stopped"),
+        };
+        match self.handle.take().map(JoinHandle::join) {
+            Some(Ok(r)) => r.and_then(|()| if sent { Ok(()) } else { Err(stopped()) }),
+            _ => Err(stopped()),
+        }
+    }
+}
+
+impl Drop for Worker {
+    fn drop(&mut self) {
+        // a stream dropped unfinished (the run failed): close the channel and wait for the
+        // thread, so that no writer outlives its stream
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
     }
 }
 
@@ -208,8 +378,8 @@ impl<'a, S: Labelled<N>, const N: usize> SystemCsv<'a, S, N> {
         let eh: Vec<&str> = eh.iter().map(String::as_str).collect();
         Ok(SystemCsv {
             sys,
-            trajectory: CsvStream::create(trajectory, &th)?,
-            events: CsvStream::create(events, &eh)?,
+            trajectory: CsvStream::create_in_background(trajectory, &th)?,
+            events: CsvStream::create_in_background(events, &eh)?,
             buf: Vec::new(),
             t_written: f64::NEG_INFINITY,
         })
@@ -352,4 +522,80 @@ pub fn system_columns<S: Labelled<N>, const N: usize>(sys: &S) -> ColumnDocs {
     }
     d.add(ev, "bracket_s", "s", "width of the final root bracket");
     d
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of every kind of field: numbers of every form, quoted and plain text, integers.
+    fn write_rows(w: &mut CsvStream, rows: usize) -> Result<()> {
+        for i in 0..rows {
+            let x = i as f64;
+            w.num(x);
+            w.num(-x * 1e-300);
+            w.num(1.0 / (x + 3.0));
+            w.num(if i % 7 == 0 { f64::NAN } else { x * 1e20 });
+            w.text(if i % 3 == 0 { "a,\"b\"" } else { "plain" });
+            w.int(i as u64);
+            w.end_row()?;
+        }
+        Ok(())
+    }
+
+    fn temp(name: &str) -> PathBuf {
+        std::env::temp_dir().join(format!("jounce-io-{}-{name}.csv", std::process::id()))
+    }
+
+    #[test]
+    fn a_background_stream_writes_the_same_bytes_as_one_formatted_here() {
+        assert!(
+            std::mem::size_of::<Cell>() <= 32,
+            "the memory bound's field size"
+        );
+        // 5,000 rows of 7 fields: several blocks and a partial last one
+        let header = ["x", "tiny", "inverse", "big", "label", "count"];
+        let (here, there) = (temp("here"), temp("there"));
+        let mut a = CsvStream::create(&here, &header).unwrap();
+        let mut b = CsvStream::create_in_background(&there, &header).unwrap();
+        write_rows(&mut a, 5000).unwrap();
+        write_rows(&mut b, 5000).unwrap();
+        assert_eq!((a.rows(), b.rows()), (5000, 5000));
+        a.finish().unwrap();
+        b.finish().unwrap();
+        let (x, y) = (
+            std::fs::read(&here).unwrap(),
+            std::fs::read(&there).unwrap(),
+        );
+        let _ = (std::fs::remove_file(&here), std::fs::remove_file(&there));
+        assert_eq!(x.len(), y.len());
+        assert!(x == y, "the two files differ");
+        let text = String::from_utf8(x).unwrap();
+        assert_eq!(text.lines().count(), 5001);
+        assert!(text.starts_with(
+            "x,tiny,inverse,big,label,count\n0.0,-0.0,0.3333333333333333,NaN,\"a,\"\"b\"\"\",0\n"
+        ));
+    }
+
+    #[test]
+    fn a_full_disk_is_an_error_naming_the_file_in_either_stream() {
+        let full = Path::new("/dev/full");
+        if std::fs::OpenOptions::new().write(true).open(full).is_err() {
+            return; // no such device here
+        }
+        for background in [false, true] {
+            let mut w = if background {
+                CsvStream::create_in_background(full, &["a", "b"])
+            } else {
+                CsvStream::create(full, &["a", "b"])
+            }
+            .unwrap();
+            // 1 MB of rows: past the file buffer and the blocks in flight
+            let r = write_rows(&mut w, 20_000).and_then(|()| w.finish());
+            match r {
+                Err(Error::Io { path, .. }) => assert_eq!(path, full, "background {background}"),
+                other => panic!("background {background}: {other:?}"),
+            }
+        }
+    }
 }

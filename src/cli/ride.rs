@@ -85,7 +85,7 @@ pub(super) fn run(a: &RideArgs) -> Result<(), Error> {
     let picked = plotted(&a.plot, &names)?;
     let dir = OutDir::create(&a.out.out, a.out.force)?;
     let header_refs: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
-    let mut hist = CsvStream::create(&dir.path().join("history.csv"), &header_refs)?;
+    let mut hist = CsvStream::create_in_background(&dir.path().join("history.csv"), &header_refs)?;
     let pb = super::time_bar("ride [{bar:40}] {percent}% ({elapsed}, eta {eta})");
     // Time histories for the figures: the envelope of at most 2000 runs of rows.
     let stride = ((t_end / a.road.request.dt) / 2000.0).ceil().max(1.0) as usize;
