@@ -518,7 +518,8 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         if let Some(g) = &cache.g {
-            x += InputForm::modal_response(&m.lambda, &m.conj_of, &m.v_re, &m.v_im, g, s);
+            // the input's response in the same coordinates, on the same exponentials
+            w += InputForm::modal_coordinates(&m.lambda, &m.conj_of, &e, g, s);
         }
         x + m.v_re * w.map(|c| c.re) - m.v_im * w.map(|c| c.im)
     }

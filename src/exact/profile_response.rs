@@ -164,14 +164,32 @@ impl<const N: usize> InputForm<N> {
         g: &[SVector<Complex64, N>; 4],
         s: f64,
     ) -> State<N> {
+        let mut e = SVector::<Complex64, N>::zeros();
+        for k in 0..N {
+            if conj_of[k] == usize::MAX {
+                e[k] = (lambda[k] * s).exp();
+            }
+        }
+        let w = Self::modal_coordinates(lambda, conj_of, &e, g, s);
+        v_re * w.map(|c| c.re) - v_im * w.map(|c| c.im)
+    }
+
+    /// [`modal_response`](Self::modal_response) in modal coordinates, given `e_k =
+    /// exp(lambda_k s)` (read only where `conj_of[k]` is `usize::MAX`).
+    pub fn modal_coordinates(
+        lambda: &SVector<Complex64, N>,
+        conj_of: &[usize; N],
+        e: &SVector<Complex64, N>,
+        g: &[SVector<Complex64, N>; 4],
+        s: f64,
+    ) -> SVector<Complex64, N> {
         let mut w = SVector::<Complex64, N>::zeros();
         for k in 0..N {
             if conj_of[k] != usize::MAX {
                 w[k] = w[conj_of[k]].conj();
                 continue;
             }
-            let z = lambda[k] * s;
-            let p = phis(z, z.exp());
+            let p = phis(lambda[k] * s, e[k]);
             // j! s^(j+1) phi_(j+1)
             let mut sj = s;
             let mut jf = 1.0;
@@ -185,7 +203,7 @@ impl<const N: usize> InputForm<N> {
             }
             w[k] = acc;
         }
-        v_re * w.map(|c| c.re) - v_im * w.map(|c| c.im)
+        w
     }
 
     /// The response at offset `s` from a zero state, for any matrix: the exponential of
