@@ -792,6 +792,7 @@ def ride(
     settle: Optional[float] = None,
     lead_in: float = 0.0,
     rotational: bool = False,
+    max_steps: Optional[int] = None,
 ) -> Ride:
     """A vehicle over a road at a speed (``jounce ride``).
 
@@ -816,6 +817,8 @@ def ride(
         rotational: also weight the pitch and roll of the weighted point's body with
             ISO 2631-1's We and report the vibration total value ``<point>.vtv``
             (``--rotational``; one more run per rotation).
+        max_steps: most integrator steps of each run (``--max-steps``; None: 50,000 per
+            simulated second, at least 1,000,000); a run that needs more raises.
     """
     return Ride(
         _jounce.ride(
@@ -839,6 +842,7 @@ def ride(
             settle=_opt_num("settle", settle),
             lead_in=_num("lead_in", lead_in),
             rotational=bool(rotational),
+            max_steps=_opt_count("max_steps", max_steps, 1),
         )
     )
 
@@ -874,7 +878,8 @@ def ride_study(
     if len(seeds) > 1_000_000:
         raise InvalidInputError(f"invalid option `seeds`: {len(seeds)} seeds; at most 1e6 per study")
     allowed = {"road", "speed", "length", "right_seed", "dx", "interp", "n_min", "n_max",
-               "harmonics", "point", "dt", "method", "rtol", "atol", "settle", "lead_in"}
+               "harmonics", "point", "dt", "method", "rtol", "atol", "settle", "lead_in",
+               "max_steps"}
     unknown = sorted(set(kwargs) - allowed)
     if unknown:
         raise InvalidInputError(f"ride_study: unknown keyword {', '.join(unknown)}")
@@ -888,6 +893,8 @@ def ride_study(
     for k in ("harmonics", "right_seed"):
         if rk.get(k) is not None:
             rk[k] = _count(k, rk[k])
+    if rk.get("max_steps") is not None:
+        rk["max_steps"] = _count("max_steps", rk["max_steps"], 1)
     if rk.get("settle") is not None:
         rk["settle"] = _num("settle", rk["settle"])
     if client is None:

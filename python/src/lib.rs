@@ -391,7 +391,7 @@ fn write_sweep_csv(plan_json: &str, rows: Vec<Vec<f64>>, path: PathBuf) -> PyRes
 
 /// A vehicle over a road (see `jounce.ride`).
 #[pyfunction]
-#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0, rotational=false))]
+#[pyo3(signature = (model_json, road, speed, length, seed=1, right_seed=None, dx=0.05, interp="linear", n_min=0.011, n_max=2.83, harmonics=1000, point=None, dt=1e-3, history=true, method="exact", rtol=1e-10, atol=1e-12, settle=None, lead_in=0.0, rotational=false, max_steps=None))]
 #[allow(clippy::too_many_arguments)]
 fn ride<'py>(
     py: Python<'py>,
@@ -415,6 +415,7 @@ fn ride<'py>(
     settle: Option<f64>,
     lead_in: f64,
     rotational: bool,
+    max_steps: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(model_json)?;
     let cubic = cubic(interp)?;
@@ -435,6 +436,7 @@ fn ride<'py>(
         settle,
         lead_in,
         rotational,
+        max_steps,
     };
     let (report, names, rows, road_start) = interruptible(py, || -> jounce::Result<_> {
         let setup = prepare(&m, &req)?;
@@ -546,6 +548,7 @@ fn study_plan(
         settle,
         lead_in,
         rotational: false,
+        max_steps: None,
     };
     let axes = axes
         .into_iter()

@@ -806,3 +806,19 @@ def test_a_seat_is_where_the_ride_is_weighted():
     assert list(default["value"]) != list(body["value"])
     names = list(default["name"])
     assert any(n.startswith("seat.") for n in names), names
+
+
+def test_ride_max_steps_is_the_flags_budget():
+    # the keyword is checked as --max-steps is, and a budget the run outgrows stops it
+    with pytest.raises(jounce.InvalidInputError, match="`max_steps`"):
+        jounce.ride("quarter-car-stops", road="bump:0.05:0.3", speed=10, length=20, max_steps=0)
+    with pytest.raises(jounce.JounceError, match=r"budget of 50;"):
+        jounce.ride("quarter-car-stops", road="iso8608:C", speed=20, length=50, max_steps=50,
+                    history=False)
+    r = jounce.ride("quarter-car-stops", road="iso8608:C", speed=20, length=50, history=False)
+    q = jounce.ride("quarter-car-stops", road="iso8608:C", speed=20, length=50, history=False,
+                    max_steps=10_000_000)
+    assert r.metrics.equals(q.metrics)
+    with pytest.raises(jounce.InvalidInputError, match="`max_steps`"):
+        jounce.ride_study("quarter-car-stops", seeds=[1], road="iso8608:C", speed=20,
+                          length=50, max_steps=-3)

@@ -177,6 +177,17 @@ pub struct RideRequest {
         )
     )]
     pub rotational: bool,
+    /// Most integrator steps of each run (`None`: 50,000 per simulated second, at least
+    /// 1,000,000; [`default_max_steps`](crate::analysis::ride::default_max_steps)).
+    #[cfg_attr(
+        feature = "cli",
+        arg(
+            long,
+            value_name = "N",
+            help = "Most integrator steps of each run; default 50,000 per simulated second, at least 1,000,000 (RK45 at rtol 1e-10 takes about 4,500 per second over an ISO road at 20 m/s). A run that needs more stops with an error"
+        )
+    )]
+    pub max_steps: Option<usize>,
 }
 
 /// `--interp linear|cubic` as [`RideRequest::cubic`].
@@ -221,6 +232,7 @@ impl Default for RideRequest {
             settle: None,
             lead_in: 0.0,
             rotational: false,
+            max_steps: None,
         }
     }
 }
@@ -501,6 +513,7 @@ pub fn prepare(model: &ModelSource, r: &RideRequest) -> Result<RideSetup> {
             + r.settle
                 .unwrap_or_else(|| default_settle(&r.road, length / speed)),
         rotational: r.rotational,
+        max_steps: r.max_steps,
         ..RideOptions::default()
     };
     Ok(RideSetup {

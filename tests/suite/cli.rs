@@ -1243,6 +1243,45 @@ fn ride_writes_metrics_spectra_and_histories() {
     }
 }
 
+/// A ride's step budget grows with the ride: 5 km of ISO road at 20 m/s take RK45 more than
+/// the integrators' default of a million steps (the run below stops at that budget when it
+/// is asked for), and the ride's own default lets it finish; the error a budget ends in
+/// names a flag that `ride` has.
+#[test]
+fn a_long_rk45_ride_finishes_within_its_default_budget_and_a_set_one_stops_it() {
+    let ride = |extra: &[&str]| {
+        let dir = scratch("ride-budget");
+        let mut args = vec![
+            "ride",
+            "--preset",
+            "quarter-car-stops",
+            "--road",
+            "iso8608:C",
+            "--speed",
+            "20",
+            "--length",
+            "5000",
+            "--method",
+            "rk45",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = jounce(&args);
+        let _ = std::fs::remove_dir_all(&dir);
+        o
+    };
+    let o = ride(&[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ride(&["--max-steps", "1000000"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("step budget of 1000000 steps"), "{e}");
+    assert!(e.contains("--max-steps"), "{e}");
+    let help = stdout(&jounce(&["ride", "--help"]));
+    assert!(help.contains("--max-steps <N>"), "{help}");
+}
+
 #[test]
 fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
     let missing = scratch("nope").join("missing.csv");
@@ -1334,6 +1373,19 @@ fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
                 "100000",
             ],
             "harmonics x samples",
+        ),
+        (
+            vec![
+                "--road",
+                "iso8608:C",
+                "--speed",
+                "20",
+                "--length",
+                "100",
+                "--max-steps",
+                "0",
+            ],
+            "--max-steps",
         ),
     ] {
         let dir = scratch("ride-bad");

@@ -67,6 +67,21 @@ pub struct RideOptions {
     /// Also weight the pitch and roll of the weighted point's body with `We` and report the
     /// vibration total value (one more run per rotation); default false.
     pub rotational: bool,
+    /// Most integrator steps of each run (`None`: [`default_max_steps`] of the run's
+    /// length).
+    pub max_steps: Option<usize>,
+}
+
+/// Integrator steps per simulated second a ride's budget allows by default: ten times what
+/// RK45 at rtol 1e-10 takes over an ISO 8608 class C road at 20 m/s (about 4,500 per second,
+/// every knot of the profile ending a step), and twenty times the exact integrator's.
+pub const RIDE_STEPS_PER_SECOND: f64 = 50_000.0;
+
+/// The step budget of a ride of `t_end` seconds when none is given: [`RIDE_STEPS_PER_SECOND`]
+/// of it, and at least the integrators' own default of 1,000,000 (a 5 km ride at 20 m/s
+/// takes RK45 about 1.1 million steps).
+pub fn default_max_steps(t_end: f64) -> usize {
+    (RIDE_STEPS_PER_SECOND * t_end).ceil().clamp(1e6, 1e12) as usize
 }
 
 impl Default for RideOptions {
@@ -79,6 +94,7 @@ impl Default for RideOptions {
             method: Method::Exact,
             settle: 0.0,
             rotational: false,
+            max_steps: None,
         }
     }
 }
@@ -150,6 +166,7 @@ pub fn ride<'h, const N: usize, const M: usize>(
             Method::Exact => Some(ScanStep::Fixed(scan_step(car, ivp_n.mode)?)),
             Method::Rk45 { .. } => None,
         },
+        max_steps: Some(opts.max_steps.unwrap_or_else(|| default_max_steps(t_end))),
         ..MethodSettings::default()
     };
     let sol = solve_method(&w, opts.method, &settings, &ivp, &solve_opts, &mut obs)?;
@@ -216,6 +233,13 @@ fn check_options(t_end: f64, opts: &RideOptions) -> Result<()> {
             name: "duration",
             value: format!("{t_end}"),
             why: "the run must be finite, > 0 s and at most 1e7 samples of dt long",
+        });
+    }
+    if opts.max_steps == Some(0) {
+        return Err(Error::InvalidOption {
+            name: "max_steps",
+            value: "0".into(),
+            why: "the step budget must be at least 1",
         });
     }
     if !(opts.settle.is_finite() && opts.settle >= 0.0 && opts.settle < t_end) {
