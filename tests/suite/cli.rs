@@ -1251,21 +1251,9 @@ fn ride_writes_metrics_spectra_and_histories() {
 fn a_long_rk45_ride_finishes_within_its_default_budget_and_a_set_one_stops_it() {
     let ride = |extra: &[&str]| {
         let dir = scratch("ride-budget");
-        let mut args = vec![
-            "ride",
-            "--preset",
-            "quarter-car-stops",
-            "--road",
-            "iso8608:C",
-            "--speed",
-            "20",
-            "--length",
-            "5000",
-            "--method",
-            "rk45",
-            "--out",
-            dir.to_str().unwrap(),
-        ];
+        let run = "ride --preset quarter-car-stops --road iso8608:C --speed 20 --length 5000";
+        let mut args: Vec<&str> = run.split(' ').collect();
+        args.extend(["--method", "rk45", "--out", dir.to_str().unwrap()]);
         args.extend(extra);
         let o = jounce(&args);
         let _ = std::fs::remove_dir_all(&dir);
@@ -1375,16 +1363,9 @@ fn ride_bad_input_names_the_flag_and_leaves_no_folder() {
             "harmonics x samples",
         ),
         (
-            vec![
-                "--road",
-                "iso8608:C",
-                "--speed",
-                "20",
-                "--length",
-                "100",
-                "--max-steps",
-                "0",
-            ],
+            "--road iso8608:C --speed 20 --length 100 --max-steps 0"
+                .split(' ')
+                .collect(),
             "--max-steps",
         ),
     ] {
