@@ -284,29 +284,26 @@ impl Worker {
         })
     }
 
-    /// Hand the block over (`last`: and close the channel); on a closed channel, the
-    /// thread's error.
+    /// Hand the block over (`last`: then close the channel and wait for the thread); on a
+    /// closed channel, the thread's error.
     fn send(&mut self, path: &Path, last: bool) -> Result<()> {
         let block = std::mem::replace(
             &mut self.block,
             Vec::with_capacity(if last { 0 } else { BLOCK_CELLS }),
         );
-        let sent = match &self.tx {
-            Some(tx) if !block.is_empty() => tx.send(block).is_ok(),
-            Some(_) => true,
-            None => false,
-        };
-        if sent && !last {
+        let delivered =
+            block.is_empty() || self.tx.as_ref().is_some_and(|tx| tx.send(block).is_ok());
+        if delivered && !last {
             return Ok(());
         }
         self.tx = None;
-        let stopped = || Error::Io {
-            path: path.to_path_buf(),
-            source: std::io::Error::other("the CSV writer thread stopped"),
-        };
         match self.handle.take().map(JoinHandle::join) {
-            Some(Ok(r)) => r.and_then(|()| if sent { Ok(()) } else { Err(stopped()) }),
-            _ => Err(stopped()),
+            Some(Ok(Err(e))) => Err(e),
+            Some(Ok(Ok(()))) if delivered => Ok(()),
+            _ => Err(Error::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::other("the CSV writer thread stopped"),
+            }),
         }
     }
 }

@@ -132,19 +132,22 @@ pub(crate) fn phi_functions<const N: usize>(x: &SMatrix<f64, N, N>) -> [SMatrix<
             *fk += power * inv_fact[i + k];
         }
     }
-    for _ in 0..s {
+    for doubling in 1..=s {
+        // from phi_4 down, so that every phi_j read is still the one of Y
         let e = f[0];
-        let mut next = [e * e; 5];
-        for k in 1..5 {
+        for k in (1..5).rev() {
             let mut acc = e * f[k];
             for j in 1..=k {
                 acc += f[j] * inv_fact[k - j];
             }
-            next[k] = acc * 0.5f64.powi(k as i32);
+            f[k] = acc * 0.5f64.powi(k as i32);
         }
-        f = next;
+        // exp(X) itself is taken below: its last square is not needed
+        if doubling < s {
+            f[0] = e * e;
+        }
     }
-    for fk in &mut f {
+    for fk in &mut f[1..] {
         for i in 0..N {
             for j in 0..N {
                 fk[(i, j)] *= d[i] / d[j];
@@ -217,7 +220,7 @@ mod tests {
     fn phi_functions_are_the_block_exponentials_row() {
         // Both are scalings and squarings, whose rounding grows with the squarings: at the
         // steps the integrator precomputes (a knot spacing, a scan step) the two agree to
-        // rounding; over 40 s of a car, or 1 s of a 1e11 N/m tyre (15 to 20 squarings of a
+        // rounding; over 40 s of a car, or 1 s of a 1e11 N/m tyre (many squarings of a
         // fast-decaying exponential), each is within 4e-13 of a 60-digit exponential.
         let mut seen = Vec::new();
         for (k_tyre, h, tol) in [

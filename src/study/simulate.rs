@@ -130,12 +130,8 @@ pub fn check_times(r: &SimulateRequest) -> Result<(f64, f64)> {
             why: "gives more trajectory rows than {max_rows}; choose a coarser {dt}, a shorter {t_end}, or raise {max_rows}",
         });
     }
-    if r.max_steps == Some(0) {
-        return Err(Error::InvalidOption {
-            name: "max_steps",
-            value: "0".into(),
-            why: "must be >= 1",
-        });
+    if let Some(n) = r.max_steps {
+        crate::error::nonzero_count("max_steps", n)?;
     }
     Ok((r.t_end, dt))
 }

@@ -74,7 +74,8 @@ pub struct RideOptions {
 
 /// Integrator steps per simulated second a ride's budget allows by default: ten times what
 /// RK45 at rtol 1e-10 takes over an ISO 8608 class C road at 20 m/s (about 4,500 per second,
-/// every knot of the profile ending a step), and twenty times the exact integrator's.
+/// every knot of the profile ending a step), and over a hundred times the exact integrator's
+/// (about 400 per second there: one step per knot).
 pub const RIDE_STEPS_PER_SECOND: f64 = 50_000.0;
 
 /// The step budget of a ride of `t_end` seconds when none is given: [`RIDE_STEPS_PER_SECOND`]
@@ -235,12 +236,8 @@ fn check_options(t_end: f64, opts: &RideOptions) -> Result<()> {
             why: "the run must be finite, > 0 s and at most 1e7 samples of dt long",
         });
     }
-    if opts.max_steps == Some(0) {
-        return Err(Error::InvalidOption {
-            name: "max_steps",
-            value: "0".into(),
-            why: "the step budget must be at least 1",
-        });
+    if let Some(n) = opts.max_steps {
+        crate::error::nonzero_count("max_steps", n)?;
     }
     if !(opts.settle.is_finite() && opts.settle >= 0.0 && opts.settle < t_end) {
         return Err(Error::InvalidOption {
