@@ -173,6 +173,13 @@ pub struct ModeSolution<const N: usize> {
     aug_grid: Option<(DMatrix<f64>, f64, f64)>,
     /// The piecewise-polynomial part of the forcing, when it has one.
     input: Option<InputForm<N>>,
+    /// Modal form: the modal coordinates `V^-1 d` of the piecewise-polynomial part's
+    /// directions ([`InputForm::directions`]; empty when there are none, or as many as the
+    /// states).
+    modal_dirs: Vec<SVector<Complex64, N>>,
+    /// Modal form with a piecewise-polynomial part: per eigenvalue, whether its response to
+    /// that part takes the phi functions (`|lambda| h_nominal <` [`POLY_PARTICULAR_MIN`]).
+    phi_response: [bool; N],
 }
 
 fn fact(q: u32) -> f64 {
@@ -307,11 +314,21 @@ impl<const N: usize> ModeSolution<N> {
             aug_h: None,
             aug_grid: None,
             input,
+            modal_dirs: Vec::new(),
+            phi_response: [false; N],
         };
         if let Some(inp) = &mut ms.input {
             inp.precompute(&a, h_nominal);
             for i in &ms.forcing.input {
                 inp.precompute(&a, i.signal.typical_spacing());
+            }
+            if let Form::Modal(m) = &ms.form {
+                if let Some(dirs) = inp.directions() {
+                    ms.modal_dirs = dirs.iter().map(|d| m.coordinates(d)).collect();
+                }
+                for k in 0..N {
+                    ms.phi_response[k] = m.lambda[k].norm() * h_nominal < POLY_PARTICULAR_MIN;
+                }
             }
         }
         ms.propagators(coords, label)?;
@@ -382,21 +399,36 @@ impl<const N: usize> ModeSolution<N> {
         let mut z = m.coordinates(&(x0 - xp0));
         let (mut g, mut poly) = (None, None);
         if let Some(inp) = &self.input {
-            let mut gm = inp.taylor(&self.forcing, t0).map(|gj| {
-                if gj.iter().all(|&v| v == 0.0) {
-                    SVector::<Complex64, N>::zeros()
-                } else {
-                    m.coordinates(&gj)
+            let mut gm = if self.modal_dirs.is_empty() {
+                inp.taylor(&self.forcing, t0).map(|gj| {
+                    if gj.iter().all(|&v| v == 0.0) {
+                        SVector::<Complex64, N>::zeros()
+                    } else {
+                        m.coordinates(&gj)
+                    }
+                })
+            } else {
+                // on the directions' modal coordinates, taken once for the mode
+                let mut gm = [SVector::<Complex64, N>::zeros(); 4];
+                for (d, wd) in self.modal_dirs.iter().zip(&inp.weights(&self.forcing, t0)) {
+                    for (gmj, &wdj) in gm.iter_mut().zip(wd) {
+                        if wdj != 0.0 {
+                            for k in 0..N {
+                                gmj[k] += d[k] * wdj;
+                            }
+                        }
+                    }
                 }
-            });
+                gm
+            };
             let mut c = [SVector::<Complex64, N>::zeros(); 4];
             let mut any_phi = false;
             for k in 0..N {
-                let l = m.lambda[k];
-                if l.norm() * self.h_nominal < POLY_PARTICULAR_MIN {
+                if self.phi_response[k] {
                     any_phi = true;
                     continue;
                 }
+                let l = m.lambda[k];
                 // lambda c_j = (j + 1) c_(j+1) - g_j, from the top.
                 let mut next = Complex64::new(0.0, 0.0);
                 for j in (0..4).rev() {
@@ -535,10 +567,12 @@ impl<const N: usize> ModeSolution<N> {
         let Some(inp) = &self.input else {
             return State::<N>::zeros();
         };
-        let g = inp.taylor(&self.forcing, t0);
         if let Some(p) = inp.matched(s, t0 + s) {
-            return p.psi[0] * g[0] + p.psi[1] * g[1] + p.psi[2] * g[2] + p.psi[3] * g[3];
+            return p.input_response(&inp.weights(&self.forcing, t0), || {
+                inp.taylor(&self.forcing, t0)
+            });
         }
+        let g = inp.taylor(&self.forcing, t0);
         match &self.form {
             Form::Modal(m) => {
                 let gm = g.map(|gj| m.coordinates(&gj));
@@ -554,14 +588,12 @@ impl<const N: usize> ModeSolution<N> {
     pub fn step_precomputed(&self, t0: f64, x0: &State<N>, h: f64) -> Option<State<N>> {
         let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
         let p = inp.matched(h, t0 + h)?;
-        let g = inp.taylor(&self.forcing, t0);
-        let mut x = p.phi * x0;
-        for (psi, gj) in p.psi.iter().zip(&g) {
-            if gj.iter().any(|&v| v != 0.0) {
-                x += psi * gj;
-            }
-        }
-        Some(x)
+        let w = if p.psi_dirs.is_empty() {
+            Default::default()
+        } else {
+            inp.weights(&self.forcing, t0)
+        };
+        Some(p.phi * x0 + p.input_response(&w, || inp.taylor(&self.forcing, t0)))
     }
 
     /// The state at offset `s` after `(t0, x0)`.

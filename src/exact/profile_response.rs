@@ -13,6 +13,9 @@ use nalgebra::{DMatrix, SMatrix, SVector};
 use crate::model::{Forcing, State};
 use crate::numeric::Complex64;
 
+/// The weights of `G_0..G_3` on the forcing's directions (see [`InputForm::weights`]).
+pub(crate) type Weights = smallvec::SmallVec<[[f64; 4]; 16]>;
+
 /// Precomputed propagators of one step length `h`.
 #[derive(Debug, Clone)]
 pub(crate) struct Propagator<const N: usize> {
@@ -21,6 +24,33 @@ pub(crate) struct Propagator<const N: usize> {
     pub phi: SMatrix<f64, N, N>,
     /// `Psi_j(h)`, j = 0..=3.
     pub psi: [SMatrix<f64, N, N>; 4],
+    /// `Psi_j(h) d` for each direction `d` of the forcing ([`InputForm::directions`]), when
+    /// there are fewer directions than states (else empty, and the response takes `psi`).
+    pub psi_dirs: Vec<[State<N>; 4]>,
+}
+
+impl<const N: usize> Propagator<N> {
+    /// `sum_j Psi_j(h) G_j` from the weights of `G` on the forcing's directions
+    /// ([`InputForm::weights`]) when the propagator holds `Psi_j(h) d`, else from `G`.
+    pub fn input_response(&self, w: &[[f64; 4]], g: impl FnOnce() -> [State<N>; 4]) -> State<N> {
+        let mut x = State::<N>::zeros();
+        if self.psi_dirs.is_empty() {
+            for (psi, gj) in self.psi.iter().zip(&g()) {
+                if gj.iter().any(|&v| v != 0.0) {
+                    x += psi * gj;
+                }
+            }
+        } else {
+            for (pd, wd) in self.psi_dirs.iter().zip(w) {
+                for (pdj, &wdj) in pd.iter().zip(wd) {
+                    if wdj != 0.0 {
+                        x.axpy(wdj, pdj, 1.0);
+                    }
+                }
+            }
+        }
+        x
+    }
 }
 
 /// The piecewise-polynomial part of a mode's forcing.
@@ -28,6 +58,11 @@ pub(crate) struct Propagator<const N: usize> {
 pub(crate) struct InputForm<const N: usize> {
     /// The forcing's own polynomial terms `Re(c) t^p` (p <= 3), folded into `G`.
     poly: Vec<(u32, State<N>)>,
+    /// The directions of the piecewise-polynomial part: each input term's vector, then each
+    /// polynomial term's. `G_j = sum_d d w_dj` ([`weights`](Self::weights)), so that a
+    /// product by a fixed matrix can be taken of the directions once, when they are fewer
+    /// than the states.
+    dirs: Vec<State<N>>,
     /// Whether every exponential-polynomial term was folded (the forcing is then piecewise
     /// polynomial throughout and a matched step is `phi x0 + sum psi_j G_j`).
     pub all_polynomial: bool,
@@ -99,9 +134,13 @@ impl<const N: usize> InputForm<N> {
             }
         }
         let all_polynomial = rest.terms.is_empty();
+        let dirs = (forcing.input.iter().map(|i| i.coeff))
+            .chain(poly.iter().map(|&(_, c)| c))
+            .collect();
         (
             InputForm {
                 poly,
+                dirs,
                 all_polynomial,
                 props: Vec::new(),
             },
@@ -127,8 +166,49 @@ impl<const N: usize> InputForm<N> {
             .chain(psi.iter().flatten())
             .all(|v| v.is_finite())
         {
-            self.props.push(Propagator { h, phi, psi });
+            let psi_dirs = match self.directions() {
+                Some(dirs) => dirs
+                    .iter()
+                    .map(|d| [psi[0] * d, psi[1] * d, psi[2] * d, psi[3] * d])
+                    .collect(),
+                None => Vec::new(),
+            };
+            self.props.push(Propagator {
+                h,
+                phi,
+                psi,
+                psi_dirs,
+            });
         }
+    }
+
+    /// The forcing's directions, when they are fewer than the states (a product by a fixed
+    /// matrix is then cheaper taken of each direction once than of `G_0..G_3` at every step).
+    pub fn directions(&self) -> Option<&[State<N>]> {
+        (self.dirs.len() < N).then_some(&self.dirs[..])
+    }
+
+    /// The weights `w_dj` of `G_j = sum_d d w_dj` about `t0`, one row per direction
+    /// ([`directions`](Self::directions)): an input term's Taylor coefficients, a polynomial
+    /// term's `binom(p, j) t0^(p - j)`.
+    pub fn weights(&self, forcing: &Forcing<N>, t0: f64) -> Weights {
+        let mut out = Weights::new();
+        for i in &forcing.input {
+            out.push(crate::model::profile::differentiate(
+                &i.signal.taylor(t0),
+                i.order,
+            ));
+        }
+        for &(p, _) in &self.poly {
+            let mut w = [0.0; 4];
+            let mut binom = 1.0;
+            for (j, wj) in w.iter_mut().enumerate().take(p as usize + 1) {
+                *wj = binom * t0.powi(p as i32 - j as i32);
+                binom = binom * (p as usize - j) as f64 / (j + 1) as f64;
+            }
+            out.push(w);
+        }
+        out
     }
 
     /// `G_0..G_3` of the piecewise-polynomial part about `t0`.
