@@ -138,10 +138,14 @@ pub struct ModalCache<const N: usize> {
     grid: Vec<DVector<f64>>,
 }
 
-/// An eigenvalue with `|lambda| h_nominal` at least this takes the piecewise-polynomial
-/// forcing's response from its polynomial particular solution (a few multiplications);
-/// smaller ones (near-rigid motion) from the phi functions, which need no division by lambda.
-pub const POLY_PARTICULAR_MIN: f64 = 1e-3;
+/// An eigenvalue with `|lambda| h` at least this, `h` the shorter of the nominal step and the
+/// input's knot spacing, takes the piecewise-polynomial forcing's response inside a step from
+/// its polynomial particular solution (a few multiplications); the others from the phi
+/// functions. The particular solution's coefficients reach `j! G_j / lambda^(j+1)`, which
+/// cancel against the homogeneous part when `|lambda| h` is small: at a threshold of 1e-3, a
+/// quarter car's readings on a road were 1.3e-11 off the augmented exponential (relative to
+/// the state), at 0.1 9e-14, at 1 5e-15 (`a_road_step_on_the_forcings_directions_...`).
+pub const POLY_PARTICULAR_MIN: f64 = 1.0;
 
 #[derive(Debug, Clone)]
 enum Form<const N: usize> {
@@ -178,7 +182,7 @@ pub struct ModeSolution<const N: usize> {
     /// states).
     modal_dirs: Vec<SVector<Complex64, N>>,
     /// Modal form with a piecewise-polynomial part: per eigenvalue, whether its response to
-    /// that part takes the phi functions (`|lambda| h_nominal <` [`POLY_PARTICULAR_MIN`]).
+    /// that part takes the phi functions (`|lambda| h <` [`POLY_PARTICULAR_MIN`]).
     phi_response: [bool; N],
 }
 
@@ -326,8 +330,13 @@ impl<const N: usize> ModeSolution<N> {
                 if let Some(dirs) = inp.directions() {
                     ms.modal_dirs = dirs.iter().map(|d| m.coordinates(d)).collect();
                 }
+                // (a step ends at the next knot: it is no longer than the knots' spacing)
+                let h_ref = (ms.forcing.input.iter())
+                    .map(|i| i.signal.typical_spacing())
+                    .filter(|h| h.is_finite() && *h > 0.0)
+                    .fold(h_nominal, f64::min);
                 for k in 0..N {
-                    ms.phi_response[k] = m.lambda[k].norm() * h_nominal < POLY_PARTICULAR_MIN;
+                    ms.phi_response[k] = m.lambda[k].norm() * h_ref < POLY_PARTICULAR_MIN;
                 }
             }
         }

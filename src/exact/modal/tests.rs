@@ -261,3 +261,77 @@ fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
     // The good matrix itself is accepted.
     assert!(prepare(a, Forcing::none()).is_ok());
 }
+
+/// A quarter car (4 states) driven by a cubic-spline road through its tyre's spring and
+/// damper, with gravity: three forcing directions, fewer than the states, so that a road
+/// step takes `Psi_j(h) d` and the modal cache `V^-1 d` (precomputed once per mode). Steps of
+/// the precomputed lengths and readings inside them agree with the augmented formulation's
+/// matrix exponential (an independent code path, itself within 5e-15 of RK4 at 1e-7 s steps)
+/// to rounding: on a soft tyre, whose eigenvalues all take the phi functions inside a step,
+/// and on a stiff one, whose wheel hop (about 1,000 rad/s) takes the polynomial particular
+/// solution.
+#[test]
+fn a_road_step_on_the_forcings_directions_matches_the_augmented_exponential() {
+    for kt in [2.0e5, 4.0e7] {
+        road_step_against_the_augmented_exponential(kt);
+    }
+}
+
+fn road_step_against_the_augmented_exponential(kt: f64) {
+    use crate::model::Profile;
+    let (ms_, mu, ks, cs, ct) = (400.0, 40.0, 2.0e4, 1.5e3, 200.0);
+    #[rustfmt::skip]
+    let a = SMatrix::<f64, 4, 4>::from_row_slice(&[
+        0.0, 0.0, 1.0, 0.0,
+        0.0, 0.0, 0.0, 1.0,
+        -ks / ms_, ks / ms_, -cs / ms_, cs / ms_,
+        ks / mu, -(ks + kt) / mu, cs / mu, -(cs + ct) / mu,
+    ]);
+    let knots: Vec<f64> = (0..=200).map(|i| i as f64 * 0.0025).collect();
+    let heights: Vec<f64> = (0..=200)
+        .map(|i| 0.01 * (0.37 * i as f64).sin() + 0.004 * (1.3 * i as f64).cos())
+        .collect();
+    let road = Arc::new(Profile::cubic(&knots, &heights).unwrap());
+    let forcing = Forcing::<4>::none()
+        .with_input(road.clone(), 0, State::<4>::new(0.0, 0.0, 0.0, kt / mu))
+        .with_input(road.clone(), 1, State::<4>::new(0.0, 0.0, 0.0, ct / mu))
+        .with(crate::model::ExpPolyTerm::constant(State::<4>::new(
+            0.0, 0.0, -9.81, -9.81,
+        )));
+    // (a nominal step longer than the knots' spacing: the knots bound the steps)
+    let scan = |w: f64| 4.0 / w;
+    let modal = ModeSolution::new(a, forcing.clone(), FormulationChoice::Modal, scan, "m").unwrap();
+    let aug = ModeSolution::new(a, forcing, FormulationChoice::Augmented, scan, "m").unwrap();
+    let inp = modal.input.as_ref().unwrap();
+    assert_eq!(inp.directions().map(<[_]>::len), Some(3));
+    assert_eq!(modal.modal_dirs.len(), 3);
+    let poly = modal.phi_response.iter().filter(|p| !**p).count();
+    assert_eq!(poly, if kt > 1e6 { 2 } else { 0 }, "{kt}");
+    let h = 0.0025;
+    assert_eq!(inp.matched(h, 1.0).map(|p| p.psi_dirs.len()), Some(3));
+    let mut x = State::<4>::new(-0.01, -0.002, 0.05, -0.3);
+    let rel = |p: &State<4>, q: &State<4>| (p - q).amax() / q.amax();
+    let mut worst = (0.0f64, 0.0f64);
+    for k in 0..120 {
+        let t0 = k as f64 * h;
+        let x1 = modal
+            .step_precomputed(t0, &x, h)
+            .expect("a precomputed length");
+        worst.0 = worst.0.max(rel(&x1, &aug.eval(t0, &x, h)));
+        for s in [0.3e-3, 1.1e-3, 2.2e-3] {
+            worst.1 = worst
+                .1
+                .max(rel(&modal.eval(t0, &x, s), &aug.eval(t0, &x, s)));
+        }
+        x = x1;
+    }
+    // Rounding grows with `|A h|` (the stiff tyre's is 2,500). The soft tyre's bound is
+    // 4.8e-14: its readings from the polynomial particular solution, which its eigenvalues
+    // took below `|lambda| h_nominal = 1e-3` before, were 1.3e-11 off (the coefficients, up
+    // to `6 G_3 / lambda^4`, cancel against the homogeneous part).
+    let bound = 16.0 * f64::EPSILON * (1.0 + a.abs().row_sum().max() * h);
+    assert!(
+        worst.0 < bound && worst.1 < bound,
+        "{kt}: {worst:?} > {bound:.1e}"
+    );
+}
