@@ -180,6 +180,9 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> HybridSystem<M>
     ) -> Option<f64> {
         self.sys.guard_rate(mode, guard, t, &head(x), &head(dx))
     }
+    fn guard_sensitivity(&self, mode: S::Mode, guard: usize) -> Option<f64> {
+        self.sys.guard_sensitivity(mode, guard)
+    }
     fn on_event(
         &self,
         mode: S::Mode,

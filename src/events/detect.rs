@@ -439,6 +439,22 @@ fn interval_crossing<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
     stats: &mut Stats,
 ) -> Option<(f64, f64, f64)> {
     let t_a = dense.t_start();
+    // A guard exactly at zero whose rate opposes its side, and turns within the step, dips
+    // below zero by about `rl^2 / (2 k)` (`k` the curvature the two rates give): when that is
+    // within the state's rounding of zero (`GROUP_ROUNDING * sensitivity * |x|_inf`), the
+    // dip is no crossing, as the grouping of roots takes such values for zero (a car at rest:
+    // a damper's rate of -1.9e-15 m/s^2 against its departure side, a dip of 5e-29 m/s, which
+    // RK45's turning-point search took for a crossing and a crossing back 4e-9 s later).
+    let rl = match (rl, rr) {
+        (Some(a), Some(b)) if vl == 0.0 && sign(a) == -ls && sign(b) == ls && sr > sl => {
+            let depth = a * a * (sr - sl) / (2.0 * (b - a).abs());
+            let below_rounding = sys
+                .guard_sensitivity(mode, g)
+                .is_some_and(|l| depth <= super::GROUP_ROUNDING * l * dense.eval(sl).amax());
+            if below_rounding { None } else { rl }
+        }
+        _ => rl,
+    };
     let plain = vr != 0.0 && ls != 0.0 && sign(vr) != ls;
     if plain && !dir.accepts(ls, vr) {
         return None;

@@ -9,6 +9,15 @@ use crate::numeric::{find_root, newton_bracket, settle, sign};
 use crate::solution::Stats;
 use smallvec::SmallVec;
 
+/// The rounding of a state, relative to its largest component, within which a guard that
+/// crosses later in the same step is taken to cross with the earliest one (see
+/// [`HybridSystem::guard_sensitivity`]): 1024 ulps. Measured on the half and full car over
+/// 1 km of ISO C (one path under both sides): at the earliest root, a twin damper's guard read
+/// up to 1.9e-14 `|c|_1 |x|_inf` from zero under the exact integrator (its modal readings
+/// round with the eigenvector matrix's condition, 1.3e5 for the ride's modes) and 5e-17 under
+/// RK45; a distinct guard crossing later in the same step, 1.8e-3 or more.
+pub const GROUP_ROUNDING: f64 = 1024.0 * f64::EPSILON;
+
 /// The earliest crossing of a step.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Crossing<const N: usize> {
@@ -93,19 +102,26 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         roots.push((g, s_ev, width, -c.pre));
     }
     roots.retain(|r| r.1 <= best + window(best));
-    // A guard whose own root lies farther than the tolerance from the earliest one, but which
-    // already reads on its post-crossing side (or zero) at the state where that one is
-    // located, crossed with the group (the two roots are within rounding of each other, as a
-    // symmetric car's left and right dampers are): handled now, it would never be seen again.
+    // A guard whose own root lies farther than the window from the earliest one crossed with
+    // the group when, at the state where that one is located, it already reads on its
+    // post-crossing side (or zero) — handled now, it would never be seen again — or reads
+    // within the state's rounding of zero (`GROUP_ROUNDING * sensitivity * |x|_inf`): its
+    // root is then only rounding away, as a symmetric car's left and right dampers' are
+    // (their roots were up to 7e-13 s apart on a slow crossing, whatever the integrator).
     if candidates.len() > roots.len() {
         let x = x_best.unwrap_or_else(|| dense.eval(best));
+        let x_max = x.amax();
         for c in candidates.iter() {
             if roots.iter().any(|r| r.0 == c.guard) {
                 continue;
             }
             let v = sys.guard(mode, c.guard, t_a + best, &x);
             stats.guard_evals += 1;
-            if v == 0.0 || sign(v) == -c.pre {
+            let rounding = || {
+                sys.guard_sensitivity(mode, c.guard)
+                    .is_some_and(|l| v.abs() <= GROUP_ROUNDING * l * x_max)
+            };
+            if v == 0.0 || sign(v) == -c.pre || rounding() {
                 roots.push((c.guard, best, 0.0, -c.pre));
             }
         }
@@ -185,6 +201,76 @@ mod tests {
     use crate::events::detect::GuardWatch;
     use crate::events::detect::tests::{Levels, SinStep};
     use crate::model::Direction;
+
+    /// Guards `x - level_g`, rising, on `x = sin t`, with a sensitivity when given.
+    struct Twins {
+        levels: [f64; 2],
+        sensitivity: Option<f64>,
+    }
+
+    impl HybridSystem<1> for Twins {
+        type Mode = ();
+        fn flow(&self, _m: (), t: f64, _x: &State<1>) -> State<1> {
+            State::<1>::new(t.cos())
+        }
+        fn guard_count(&self) -> usize {
+            2
+        }
+        fn guard_direction(&self, _m: (), _g: usize) -> Option<Direction> {
+            Some(Direction::Rising)
+        }
+        fn guard(&self, _m: (), g: usize, _t: f64, x: &State<1>) -> f64 {
+            x[0] - self.levels[g]
+        }
+        fn guard_rate(
+            &self,
+            _m: (),
+            _g: usize,
+            _t: f64,
+            _x: &State<1>,
+            dx: &State<1>,
+        ) -> Option<f64> {
+            Some(dx[0])
+        }
+        fn guard_sensitivity(&self, _m: (), _g: usize) -> Option<f64> {
+            self.sensitivity
+        }
+    }
+
+    /// Near the top of the sine (a slow crossing, rate 4.5e-3), two levels 1e-14 apart have
+    /// roots 2.2e-12 s apart, beyond the window of the step (1.2e-13 s): with the guards'
+    /// sensitivity they cross as one event (the second reads within `GROUP_ROUNDING` of zero
+    /// at the first's root), without it as two; levels 1e-9 apart cross as two either way.
+    #[test]
+    fn a_guard_within_the_states_rounding_of_zero_crosses_with_the_earliest() {
+        let step = SinStep { t0: 1.45, h: 0.12 };
+        let run = |levels: [f64; 2], sensitivity: Option<f64>| {
+            let sys = Twins {
+                levels,
+                sensitivity,
+            };
+            let mut tr = GuardWatch::<1>::new(2);
+            let mut stats = Stats::default();
+            tr.init(&sys, (), step.t0, &step.eval(0.0), &[], &mut stats);
+            let opts = EventOptions::default();
+            let end = step.eval(step.h);
+            tr.detect(&sys, (), &step, 0.0, &end, &opts, 1e-15, &mut stats);
+            assert_eq!(tr.candidates.len(), 2);
+            let cx = locate(&sys, (), &step, &mut tr.candidates, 1e-15, &mut stats).unwrap();
+            let roots: Vec<f64> = levels.iter().map(|l| l.asin() - step.t0).collect();
+            assert!((cx.s - roots[0]).abs() < 1e-13, "{} vs {}", cx.s, roots[0]);
+            (
+                cx.guards.iter().map(|g| g.0).collect::<Vec<_>>(),
+                roots[1] - roots[0],
+            )
+        };
+        let l = 0.99999;
+        let (twins, split) = run([l, l + 1e-14], Some(1.0));
+        assert!(split > 1e-12, "{split}");
+        assert_eq!(twins, [0, 1]);
+        assert_eq!(run([l, l + 1e-14], None).0, [0]);
+        assert_eq!(run([l, l + 1e-9], Some(1.0)).0, [0]);
+    }
 
     #[test]
     fn the_earliest_crossing_wins_and_simultaneous_guards_group() {

@@ -7,7 +7,10 @@
 //! 2. **locate** — refine the brackets to the time tolerance; the earliest crossing wins and
 //!    the guards crossing within the tolerance of it form a group (within the tolerance, a
 //!    few ulps of the time or 1e-12 of the step's length, whichever is largest: roots that
-//!    close are one instant under every integrator, however finely it locates);
+//!    close are one instant under every integrator, however finely it locates), joined by
+//!    the guards crossing later in the step that read, at the located state, on their
+//!    post-crossing side or within the state's rounding of zero ([`GROUP_ROUNDING`], for
+//!    systems that give [`guard_sensitivity`](crate::model::HybridSystem::guard_sensitivity));
 //! 3. **resolve** — run every member's action (lowest id first), follow resets that land on
 //!    further surfaces (at most [`MAX_CHAIN`] links), drop null events and grazes;
 //! 4. **record** — grid samples, dense segments, the event log and the user's
@@ -23,6 +26,7 @@ mod zeno;
 
 pub use detect::AUTO_INTERIOR_SAMPLES;
 pub(crate) use detect::GuardWatch;
+pub use locate::GROUP_ROUNDING;
 pub(crate) use locate::{Crossing, locate};
 pub use record::Observer;
 pub(crate) use record::Recorder;

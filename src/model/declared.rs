@@ -409,6 +409,11 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
         self.guard_spec(mode, guard).map(|g| g.guard.rate_at(t, dx))
     }
 
+    fn guard_sensitivity(&self, mode: D::Mode, guard: usize) -> Option<f64> {
+        self.guard_spec(mode, guard)
+            .map(|g| g.guard.c.iter().map(|c| c.abs()).sum())
+    }
+
     fn on_event(
         &self,
         mode: D::Mode,

@@ -314,6 +314,17 @@ impl<S: HybridSystem<N>, const N: usize> HybridSystem<N> for Filippov<S, N> {
         }
     }
 
+    fn guard_sensitivity(&self, mode: Self::Mode, guard: usize) -> Option<f64> {
+        // (the sliding mode's own exit guards are not linear in the state)
+        if guard >= self.sys.guard_count() {
+            return None;
+        }
+        match mode {
+            FilippovMode::Mode(m) => self.sys.guard_sensitivity(m, guard),
+            FilippovMode::Sliding { from, .. } => self.sys.guard_sensitivity(from, guard),
+        }
+    }
+
     fn guard_rate(
         &self,
         mode: Self::Mode,

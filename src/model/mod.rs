@@ -130,6 +130,20 @@ pub trait HybridSystem<const N: usize> {
         None
     }
 
+    /// How much guard `guard`'s value can move per unit move of every state component, in
+    /// `mode`: `|c|_1` for a linear guard `c · x + d(t)`. Optional: when given, a guard that
+    /// crosses in the same step as the earliest crossing and reads within the state's rounding
+    /// of zero at it ([`GROUP_ROUNDING`](crate::events::GROUP_ROUNDING) `* sensitivity *
+    /// |x|_inf`) crosses with it, as one event: the twin guards of a symmetric model, whose
+    /// roots only rounding tells apart, then cross together under every integrator, however
+    /// slowly they cross. And a guard exactly at zero whose dip below it, from a rate that
+    /// opposes its departure side, stays within that rounding is not taken for a crossing
+    /// and a crossing back (`docs/event-semantics.md`). Default: `None` (only the time
+    /// window groups).
+    fn guard_sensitivity(&self, _mode: Self::Mode, _guard: usize) -> Option<f64> {
+        None
+    }
+
     /// What a crossing of `guard` in `mode` at `(t, x)` does. Default: [`EventAction::Record`].
     fn on_event(
         &self,

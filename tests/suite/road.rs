@@ -1144,3 +1144,37 @@ fn a_symmetric_cars_left_and_right_dampers_switch_as_one_event() {
     println!("exact against dopri5: worst instant gap {worst:.2e} s");
     assert!(worst < 1e-9, "{worst}");
 }
+
+/// The half and the full car over 1 km of ISO C at 20 m/s from rest, the full car on one path
+/// under both sides: its left and right dampers are twins, whose guards only rounding tells
+/// apart. Each pair crosses as one event under every integrator, and no damper dips through
+/// zero by rounding as the car leaves rest, so the exact integrator and RK45 at two tolerances
+/// log the same number of events. (Before, the exact integrator split up to four pairs of the
+/// full car, on slow crossings 1e-15 to 7e-13 s apart, and logged 2,088 or 2,089 events
+/// against RK45's 2,086; and RK45 at 1e-12 logged a crossing and a crossing back in the half
+/// car's first 4e-9 s, from a damper's rate of -1.9e-15 m/s^2 at rest: 2,087 against 2,085.)
+#[test]
+fn twin_dampers_cross_as_one_event_under_every_integrator() {
+    use jounce::integrators::Method;
+    use jounce::study::ModelSource;
+    use jounce::study::ride::prepare;
+    for car in ["half-car", "full-car"] {
+        let model = ModelSource::preset(car).unwrap();
+        let events = |method: Method| {
+            let req = jounce::study::ride::RideRequest {
+                method,
+                ..iso_ride(1000.0, 1, None)
+            };
+            prepare(&model, &req).unwrap().run(None).unwrap().events
+        };
+        let exact = events(Method::Exact);
+        for rtol in [1e-10, 1e-12] {
+            let rk45 = events(Method::Rk45 {
+                rtol,
+                atol: rtol * 1e-2,
+            });
+            assert_eq!(exact, rk45, "{car}: exact against RK45 at rtol {rtol}");
+        }
+        assert!(exact > 1000, "{car}: {exact} events");
+    }
+}
