@@ -75,7 +75,8 @@ fn inv_fact(k: usize) -> f64 {
     (1..=k).fold(1.0, |acc, i| acc / i as f64)
 }
 
-/// `1 / (4 + i)!` for i = 0..SERIES: the series of `phi_4`.
+/// `1 / (4 + i)!` for i = 0..SERIES: the series of `phi_4` (20 terms: `2^20 / 24!` is 0.04
+/// ulps of `1/24`).
 const SERIES: usize = 20;
 const PHI4_SERIES: [f64; SERIES] = {
     let mut c = [0.0; SERIES];
@@ -89,17 +90,26 @@ const PHI4_SERIES: [f64; SERIES] = {
     c
 };
 
-/// `phi_1(z) .. phi_4(z)`, given `e = exp(z)`. For `|z| < 1`, `phi_4` by its series (20
-/// terms: 1/24! < 1e-23) and the others by the stable backward recurrence
-/// `phi_k = z phi_(k+1) + 1/k!`; beyond, forward from `phi_1 = (e - 1)/z`.
+/// `phi_1(z) .. phi_4(z)`, given `e = exp(z)`. For `|z| < 2`, `phi_4` by its series and the
+/// others by the stable backward recurrence `phi_k = z phi_(k+1) + 1/k!`; beyond, forward from
+/// `phi_1 = (e - 1)/z`. The series takes terms enough for `|z|^n / (n + 4)!` below half an
+/// ulp of `phi_4(0) = 1/24` at the top of each band of `|z|` (8 up to 1/16, 11 up to 1/4, 13
+/// up to 1/2, 16 up to 1, 20 up to 2). The forward recurrence divides by `z` four times and
+/// loses up to `4! / |z|^4` of `phi_4`'s precision: against 40-digit values, 12 ulps at
+/// `|z| = 1` where it took over before, and 10 ulps at `|z| = 1/16` from a series cut at 7
+/// terms; now at most 1.3 ulps on the series, 3.4 on the recurrence at `|z| = 2.7` (unit
+/// test `phi_functions_match_40_digit_values`).
 pub(crate) fn phis(z: Complex64, e: Complex64) -> [Complex64; 4] {
     let r2 = z.norm_sqr();
-    if r2 < 1.0 {
-        // Terms enough for |z|^n / (n + 4)! below 1e-18 / 24.
+    if r2 < 4.0 {
         let n = if r2 < 1.0 / 256.0 {
-            7
+            8
         } else if r2 < 1.0 / 16.0 {
-            10
+            11
+        } else if r2 < 0.25 {
+            13
+        } else if r2 < 1.0 {
+            16
         } else {
             SERIES
         };
@@ -316,6 +326,36 @@ impl<const N: usize> InputForm<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `phi_1 .. phi_4` against their series summed to 40 digits (mpmath, `nsum` of
+    /// `z^i / (i + k)!`), on every band of `|z|` and both branches: within 4 ulps (the
+    /// forward recurrence at `|z| = 2.7` loses about `4! / |z|^4` of its four divisions' and
+    /// `exp`'s rounding: 3.4 ulps; the series at most 1.3). Before, 12 ulps at `|z| = 1` and 10
+    /// at `|z| = 1/16`.
+    #[test]
+    fn phi_functions_match_40_digit_values() {
+        #[rustfmt::skip]
+        let cases: [((f64, f64), [(f64, f64); 4]); 9] = [
+            ((0.06, 0.01), [(1.0305916742063712, 0.005204529191949806), (0.51014749845993783, 0.0017175701225071267), (0.16919611049225441, 0.00042681695974304357), (0.042171567333160788, 0.000085021440190594615)]),
+            ((-0.0624, 0.0), [(0.96943896126636185, 0.0), (0.48976023611599598, 0.0), (0.16409878019237205, 0.0), (0.041152026831644553, 0.0)]),
+            ((0.2, -0.13), [(1.1037416746769384, -0.0742454081971107), (0.53427483305820847, -0.023948399497717979), (0.17518907814314641, -0.0058690966955447211), (0.043364936128589855, -0.0011582749941401985)]),
+            ((1.0, 0.0), [(1.7182818284590452, 0.0), (0.71828182845904524, 0.0), (0.21828182845904524, 0.0), (0.051615161792378569, 0.0)]),
+            ((-1.2, 0.5), [(0.56509630348845173, 0.1151232953947916), (0.34286750503624481, 0.046925380936109007), (0.12545661800269866, 0.013169106721033602), (0.033157758436259416, 0.0028414770809134215)]),
+            ((1.5, 0.7), [(2.0666808994152061, 0.96033782548065434), (0.82929117772236028, 0.25322266738333479), (0.2449608152379105, 0.054500064477864964), (0.056785134303420156, 0.0098336469769805714)]),
+            ((1.99, 0.0), [(3.1736350564369681, 0.0), (1.0922789228326473, 0.0), (0.29762759941339059, 0.0), (0.065809513943077351, 0.0)]),
+            ((0.0, -1.9), [(0.49805267773021819, -0.69646819308605442), (0.36656220688739708, -0.26418280119462202), (0.13904357957611686, -0.07023041742768575), (0.036963377593518818, -0.014538466889763058)]),
+            ((2.5, -1.0), [(3.3388674670360463, -2.7649390893973428), (1.1878769319982702, -0.63082486295962907), (0.3242092679938351, -0.12264623798631759), (0.0712417574212743, -0.020561792226017316)]),
+        ];
+        for ((re, im), want) in cases {
+            let z = Complex64::new(re, im);
+            let got = phis(z, z.exp());
+            for (k, (g, &(wr, wi))) in got.iter().zip(&want).enumerate() {
+                let w = Complex64::new(wr, wi);
+                let ulps = (g - w).norm() / w.norm() / f64::EPSILON;
+                assert!(ulps <= 4.0, "phi_{} at {z}: {ulps:.1} ulps", k + 1);
+            }
+        }
+    }
 
     #[test]
     fn phi_functions_match_their_definitions_on_both_branches() {
