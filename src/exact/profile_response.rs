@@ -327,15 +327,20 @@ impl<const N: usize> InputForm<N> {
 mod tests {
     use super::*;
 
+    /// A point `z` and `phi_1(z) .. phi_4(z)`, as (real, imaginary) pairs.
+    type PhiCase = ((f64, f64), [(f64, f64); 4]);
+
     /// `phi_1 .. phi_4` against their series summed to 40 digits (mpmath, `nsum` of
     /// `z^i / (i + k)!`), on every band of `|z|` and both branches: within 4 ulps (the
     /// forward recurrence at `|z| = 2.7` loses about `4! / |z|^4` of its four divisions' and
     /// `exp`'s rounding: 3.4 ulps; the series at most 1.3). Before, 12 ulps at `|z| = 1` and 10
     /// at `|z| = 1/16`.
+    // (the references are mpmath's values to 17 digits, as printed)
+    #[allow(clippy::excessive_precision)]
     #[test]
     fn phi_functions_match_40_digit_values() {
         #[rustfmt::skip]
-        let cases: [((f64, f64), [(f64, f64); 4]); 9] = [
+        let cases: [PhiCase; 9] = [
             ((0.06, 0.01), [(1.0305916742063712, 0.005204529191949806), (0.51014749845993783, 0.0017175701225071267), (0.16919611049225441, 0.00042681695974304357), (0.042171567333160788, 0.000085021440190594615)]),
             ((-0.0624, 0.0), [(0.96943896126636185, 0.0), (0.48976023611599598, 0.0), (0.16409878019237205, 0.0), (0.041152026831644553, 0.0)]),
             ((0.2, -0.13), [(1.1037416746769384, -0.0742454081971107), (0.53427483305820847, -0.023948399497717979), (0.17518907814314641, -0.0058690966955447211), (0.043364936128589855, -0.0011582749941401985)]),
