@@ -577,9 +577,7 @@ impl<const N: usize> ModeSolution<N> {
             return State::<N>::zeros();
         };
         if let Some(p) = inp.matched(s, t0 + s) {
-            return p.input_response(&inp.weights(&self.forcing, t0), || {
-                inp.taylor(&self.forcing, t0)
-            });
+            return inp.matched_response(p, &self.forcing, t0);
         }
         let g = inp.taylor(&self.forcing, t0);
         match &self.form {
@@ -597,12 +595,7 @@ impl<const N: usize> ModeSolution<N> {
     pub fn step_precomputed(&self, t0: f64, x0: &State<N>, h: f64) -> Option<State<N>> {
         let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
         let p = inp.matched(h, t0 + h)?;
-        let w = if p.psi_dirs.is_empty() {
-            Default::default()
-        } else {
-            inp.weights(&self.forcing, t0)
-        };
-        Some(p.phi * x0 + p.input_response(&w, || inp.taylor(&self.forcing, t0)))
+        Some(p.phi * x0 + inp.matched_response(p, &self.forcing, t0))
     }
 
     /// The state at offset `s` after `(t0, x0)`.

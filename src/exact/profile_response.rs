@@ -25,32 +25,9 @@ pub(crate) struct Propagator<const N: usize> {
     /// `Psi_j(h)`, j = 0..=3.
     pub psi: [SMatrix<f64, N, N>; 4],
     /// `Psi_j(h) d` for each direction `d` of the forcing ([`InputForm::directions`]), when
-    /// there are fewer directions than states (else empty, and the response takes `psi`).
+    /// there are fewer directions than states (else empty, and
+    /// [`InputForm::matched_response`] takes `psi`).
     pub psi_dirs: Vec<[State<N>; 4]>,
-}
-
-impl<const N: usize> Propagator<N> {
-    /// `sum_j Psi_j(h) G_j` from the weights of `G` on the forcing's directions
-    /// ([`InputForm::weights`]) when the propagator holds `Psi_j(h) d`, else from `G`.
-    pub fn input_response(&self, w: &[[f64; 4]], g: impl FnOnce() -> [State<N>; 4]) -> State<N> {
-        let mut x = State::<N>::zeros();
-        if self.psi_dirs.is_empty() {
-            for (psi, gj) in self.psi.iter().zip(&g()) {
-                if gj.iter().any(|&v| v != 0.0) {
-                    x += psi * gj;
-                }
-            }
-        } else {
-            for (pd, wd) in self.psi_dirs.iter().zip(w) {
-                for (pdj, &wdj) in pd.iter().zip(wd) {
-                    if wdj != 0.0 {
-                        x.axpy(wdj, pdj, 1.0);
-                    }
-                }
-            }
-        }
-        x
-    }
 }
 
 /// The piecewise-polynomial part of a mode's forcing.
@@ -190,6 +167,29 @@ impl<const N: usize> InputForm<N> {
                 psi_dirs,
             });
         }
+    }
+
+    /// `sum_j Psi_j(h) G_j` about `t0` over the matched step `p`: from the weights of `G` on
+    /// the forcing's directions ([`weights`](Self::weights)) when `p` holds `Psi_j(h) d`,
+    /// else from `G`.
+    pub fn matched_response(&self, p: &Propagator<N>, forcing: &Forcing<N>, t0: f64) -> State<N> {
+        let mut x = State::<N>::zeros();
+        if p.psi_dirs.is_empty() {
+            for (psi, gj) in p.psi.iter().zip(&self.taylor(forcing, t0)) {
+                if gj.iter().any(|&v| v != 0.0) {
+                    x += psi * gj;
+                }
+            }
+        } else {
+            for (pd, wd) in p.psi_dirs.iter().zip(&self.weights(forcing, t0)) {
+                for (pdj, &wdj) in pd.iter().zip(wd) {
+                    if wdj != 0.0 {
+                        x.axpy(wdj, pdj, 1.0);
+                    }
+                }
+            }
+        }
+        x
     }
 
     /// The forcing's directions, when they are fewer than the states (a product by a fixed
