@@ -539,6 +539,9 @@ impl<const N: usize> DenseOutput<N> for StoredDense<N> {
     fn eval(&self, s: f64) -> State<N> {
         self.inner().eval(s)
     }
+    fn eval_row(&self, s: f64) -> State<N> {
+        self.inner().eval_row(s)
+    }
     fn eval_derivative(&self, s: f64) -> State<N> {
         self.inner().eval_derivative(s)
     }

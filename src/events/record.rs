@@ -185,7 +185,7 @@ impl<'a, M: Copy, O: Observer<M, N>, const N: usize> Recorder<'a, M, O, N> {
         }
         while let Some(t) = self.grid.peek() {
             if t < t_b || (t_b >= self.t_end && t <= t_b) {
-                self.sample(t, dense.eval(t - t_a), mode)?;
+                self.sample(t, dense.eval_row(t - t_a), mode)?;
                 self.grid.advance();
             } else {
                 break;

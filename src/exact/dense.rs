@@ -150,6 +150,19 @@ impl<const N: usize> DenseOutput<N> for ExactDense<N> {
             None => m.eval(self.t0, &self.x0, s),
         }
     }
+    fn eval_row(&self, s: f64) -> State<N> {
+        if s == 0.0 || s == self.h || self.scan_step.is_some() {
+            return self.eval(s);
+        }
+        match self
+            .mode
+            .as_ref()
+            .and_then(|m| m.read_recurring(self.t0, &self.x0, s))
+        {
+            Some(x) => x,
+            None => self.eval(s),
+        }
+    }
     fn eval_derivative(&self, s: f64) -> State<N> {
         if let Some(f) = &self.scan_step {
             return f.mode.derivative(&f.mode.advance(&f.p0, s));

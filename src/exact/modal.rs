@@ -6,7 +6,7 @@ use nalgebra::{DMatrix, DVector, SMatrix, SVector};
 use std::sync::Arc;
 
 use super::matrix::{balance, expm};
-use super::profile_response::InputForm;
+use super::profile_response::{InputForm, Recurring};
 use super::scan::{
     CertifiedGuard, CertifiedMode, InputCert, LADDER, MAX_CERTIFIED_TERMS, cexp, weights,
 };
@@ -184,6 +184,8 @@ pub struct ModeSolution<const N: usize> {
     /// Modal form with a piecewise-polynomial part: per eigenvalue, whether its response to
     /// that part takes the phi functions (`|lambda| h <` [`POLY_PARTICULAR_MIN`]).
     phi_response: [bool; N],
+    /// Propagators over the offsets at which grid rows recur ([`read_recurring`](Self::read_recurring)).
+    recurring: Recurring<N>,
 }
 
 fn fact(q: u32) -> f64 {
@@ -320,6 +322,7 @@ impl<const N: usize> ModeSolution<N> {
             input,
             modal_dirs: Vec::new(),
             phi_response: [false; N],
+            recurring: Recurring::default(),
         };
         if let Some(inp) = &mut ms.input {
             inp.precompute(&a, h_nominal);
@@ -577,7 +580,13 @@ impl<const N: usize> ModeSolution<N> {
             return State::<N>::zeros();
         };
         if let Some(p) = inp.matched(s, t0 + s) {
-            return inp.matched_response(p, &self.forcing, t0);
+            if s == p.h {
+                return inp.matched_response(p, &self.forcing, t0);
+            }
+            // moved on from the precomputed length to `s` along the response's own flow,
+            // `r' = A r + f` (see `propagate`)
+            let (r, f) = inp.matched_response_and_forcing(p, &self.forcing, t0);
+            return r + (self.a * r + f) * (s - p.h);
         }
         let g = inp.taylor(&self.forcing, t0);
         match &self.form {
@@ -591,11 +600,55 @@ impl<const N: usize> ModeSolution<N> {
 
     /// A step of length `h` from `(t0, x0)` by precomputed propagators alone, when the
     /// forcing is piecewise polynomial throughout and `h` is one of the precomputed lengths
-    /// (the nominal step or the profile's knot spacing).
+    /// (the nominal step or the profile's knot spacing), within 8 ulps of `t0 + h`: the state
+    /// is moved on from the precomputed length to `h` along the flow, so that the time
+    /// shifts do not add up from knot to knot (see [`read_recurring`](Self::read_recurring)).
     pub fn step_precomputed(&self, t0: f64, x0: &State<N>, h: f64) -> Option<State<N>> {
         let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
         let p = inp.matched(h, t0 + h)?;
-        Some(p.phi * x0 + inp.matched_response(p, &self.forcing, t0))
+        Some(self.propagate(inp, p, t0, x0, h))
+    }
+
+    /// The state at offset `s` of a step from `(t0, x0)` that ends at or before the next knot,
+    /// for a grid row, when the forcing is piecewise polynomial throughout: by propagators
+    /// over `s` (as [`step_precomputed`](Self::step_precomputed)) when `s` is a precomputed
+    /// length or an offset whose readings recur (learnt on the 32nd reading there, at most 8
+    /// offsets per mode); else `None`. A length within 8 ulps of `t0 + s` of `s` serves: the
+    /// state is moved on from it to `s` along the flow, `+ (s - h) (A x + f(t0 + h))`, exact
+    /// to second order in the shift.
+    pub fn read_recurring(&self, t0: f64, x0: &State<N>, s: f64) -> Option<State<N>> {
+        let inp = self.input.as_ref().filter(|i| i.all_polynomial)?;
+        if !(s > 0.0 && s.is_finite()) {
+            return None;
+        }
+        if let Some(p) = inp.matched(s, t0 + s) {
+            return Some(self.propagate(inp, p, t0, x0, s));
+        }
+        let tol = 8.0 * f64::EPSILON * (t0 + s).abs().max(s);
+        let p = (self.recurring).get_or_learn(s, tol, |h| inp.propagator(&self.a, h))?;
+        Some(self.propagate(inp, &p, t0, x0, s))
+    }
+
+    /// The state at offset `s` after `(t0, x0)` by the propagators `p` over a length `h`
+    /// within 8 ulps of `t0 + s` of `s`: `Phi(h) x0 + sum_j Psi_j(h) G_j`, moved on from `h`
+    /// to `s` along the flow, `+ (s - h) (A x + f(t0 + h))`, so that it is the state at `s`
+    /// to second order in the shift. (Without the move, the grid rows of the full car's ride
+    /// over 1 km of ISO C moved by up to 5.8e-13 of each signal's largest value from the
+    /// modal readings, 2.6e-13 the median over the signals; with it 1.9e-13 and 2.0e-15.)
+    fn propagate(
+        &self,
+        inp: &InputForm<N>,
+        p: &super::profile_response::Propagator<N>,
+        t0: f64,
+        x0: &State<N>,
+        s: f64,
+    ) -> State<N> {
+        if s == p.h {
+            return p.phi * x0 + inp.matched_response(p, &self.forcing, t0);
+        }
+        let (r, f) = inp.matched_response_and_forcing(p, &self.forcing, t0);
+        let x = p.phi * x0 + r;
+        x + (self.a * x + f) * (s - p.h)
     }
 
     /// The state at offset `s` after `(t0, x0)`.

@@ -30,6 +30,117 @@ pub(crate) struct Propagator<const N: usize> {
     pub psi_dirs: Vec<[State<N>; 4]>,
 }
 
+/// Readings at one offset inside a step are counted this many times before the propagators
+/// over that offset are computed (one matrix phi-function evaluation: on the full car's 22
+/// states, 1.7 million instructions, about two hundred readings by the modal form).
+pub const LEARN_AFTER: u32 = 32;
+
+/// Most offsets of one mode with learnt propagators (each holds five `N x N` matrices).
+pub const MAX_LEARNT: usize = 8;
+
+/// Most offsets counted at once; when full, the least seen (the oldest of those) is
+/// forgotten.
+const MAX_CANDIDATES: usize = 16;
+
+/// Propagators over the offsets inside a step at which grid rows recur, learnt as they are
+/// met: a uniform grid against a road's uniform knots meets a few offsets from each knot
+/// over and over (a 1 ms grid against 2.5 ms knots: 0.5, 1, 1.5 and 2 ms). A reading there
+/// is then `Phi(s) x0 + sum_j Psi_j(s) G_j`, as a step of that length
+/// ([`InputForm::matched_response`]), instead of a modal transform and the phi functions of
+/// every eigenvalue. Bounded: at most [`MAX_LEARNT`] offsets and [`MAX_CANDIDATES`] counts.
+#[derive(Debug, Default)]
+pub(crate) struct Recurring<const N: usize> {
+    inner: std::sync::Mutex<RecurringTable<N>>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct RecurringTable<const N: usize> {
+    /// Offsets counted, and how often each was read.
+    candidates: Vec<(f64, u32)>,
+    learnt: Vec<std::sync::Arc<Propagator<N>>>,
+    /// A build failed (a propagator overflowed): nothing more is learnt.
+    refused: bool,
+}
+
+impl<const N: usize> Clone for Recurring<N> {
+    fn clone(&self) -> Self {
+        Recurring {
+            inner: std::sync::Mutex::new(self.table().clone()),
+        }
+    }
+}
+
+impl<const N: usize> Recurring<N> {
+    fn table(&self) -> std::sync::MutexGuard<'_, RecurringTable<N>> {
+        // (the table holds no invariant a panic elsewhere could break)
+        self.inner
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// The propagators learnt for an offset within `tol` of `s`; else `s` is counted, and
+    /// `build(s)` gives its propagators on the [`LEARN_AFTER`]th reading (`None` until then,
+    /// when [`MAX_LEARNT`] offsets are learnt, or when `build` fails: then nothing more is
+    /// learnt).
+    pub fn get_or_learn(
+        &self,
+        s: f64,
+        tol: f64,
+        build: impl FnOnce(f64) -> Option<Propagator<N>>,
+    ) -> Option<std::sync::Arc<Propagator<N>>> {
+        let near = |x: f64| (x - s).abs() <= tol;
+        let mut table = self.table();
+        if let Some(p) = table.learnt.iter().find(|p| near(p.h)) {
+            return Some(p.clone());
+        }
+        if table.learnt.len() >= MAX_LEARNT || table.refused {
+            return None;
+        }
+        match table.candidates.iter().position(|c| near(c.0)) {
+            Some(i) if table.candidates[i].1 + 1 >= LEARN_AFTER => {
+                let (h, _) = table.candidates.remove(i);
+                drop(table);
+                // (built outside the lock; another thread may have built it meanwhile)
+                let built = build(h);
+                let mut table = self.table();
+                let Some(p) = built.map(std::sync::Arc::new) else {
+                    table.refused = true;
+                    return None;
+                };
+                if let Some(q) = table.learnt.iter().find(|q| near(q.h)) {
+                    return Some(q.clone());
+                }
+                if table.learnt.len() < MAX_LEARNT {
+                    table.learnt.push(p.clone());
+                }
+                Some(p)
+            }
+            Some(i) => {
+                table.candidates[i].1 += 1;
+                None
+            }
+            None => {
+                if table.candidates.len() >= MAX_CANDIDATES {
+                    // forget the least seen, the oldest of those (offsets met once, after
+                    // events, make way for each other before a recurring one)
+                    let least = (table.candidates.iter().enumerate())
+                        .min_by_key(|(i, c)| (c.1, *i))
+                        .map_or(0, |(i, _)| i);
+                    table.candidates.remove(least);
+                }
+                table.candidates.push((s, 1));
+                None
+            }
+        }
+    }
+
+    /// How many offsets have learnt propagators.
+    #[cfg(test)]
+    pub fn learnt(&self) -> usize {
+        self.table().learnt.len()
+    }
+}
+
 /// The piecewise-polynomial part of a mode's forcing.
 #[derive(Debug, Clone)]
 pub(crate) struct InputForm<const N: usize> {
@@ -140,6 +251,14 @@ impl<const N: usize> InputForm<N> {
         if !(h.is_finite() && h > 0.0) || self.props.iter().any(|p| p.h == h) {
             return;
         }
+        if let Some(p) = self.propagator(a, h) {
+            self.props.push(p);
+        }
+    }
+
+    /// The propagators over a length `h` (finite and > 0) of the mode with matrix `a`, by the
+    /// matrix phi functions of `a h`; `None` when one overflows.
+    pub fn propagator(&self, a: &SMatrix<f64, N, N>, h: f64) -> Option<Propagator<N>> {
         let [phi, f1, f2, f3, f4] = super::matrix::phi_functions(&(a * h));
         // Psi_j(h) = j! h^(j+1) phi_(j+1)(A h)
         let psi = [
@@ -148,48 +267,83 @@ impl<const N: usize> InputForm<N> {
             f3 * (2.0 * h * h * h),
             f4 * (6.0 * h * h * h * h),
         ];
-        if phi
+        if !phi
             .iter()
             .chain(psi.iter().flatten())
             .all(|v| v.is_finite())
         {
-            let psi_dirs = match self.directions() {
-                Some(dirs) => dirs
-                    .iter()
-                    .map(|d| [psi[0] * d, psi[1] * d, psi[2] * d, psi[3] * d])
-                    .collect(),
-                None => Vec::new(),
-            };
-            self.props.push(Propagator {
-                h,
-                phi,
-                psi,
-                psi_dirs,
-            });
+            return None;
         }
+        let psi_dirs = match self.directions() {
+            Some(dirs) => dirs
+                .iter()
+                .map(|d| [psi[0] * d, psi[1] * d, psi[2] * d, psi[3] * d])
+                .collect(),
+            None => Vec::new(),
+        };
+        Some(Propagator {
+            h,
+            phi,
+            psi,
+            psi_dirs,
+        })
     }
 
     /// `sum_j Psi_j(h) G_j` about `t0` over the matched step `p`: from the weights of `G` on
     /// the forcing's directions ([`weights`](Self::weights)) when `p` holds `Psi_j(h) d`,
     /// else from `G`.
     pub fn matched_response(&self, p: &Propagator<N>, forcing: &Forcing<N>, t0: f64) -> State<N> {
+        self.matched_parts(p, forcing, t0, false).0
+    }
+
+    /// [`matched_response`](Self::matched_response), and the forcing at `t0 + h`, `sum_j G_j
+    /// h^j` (the forcing is piecewise polynomial throughout), from the same coefficients.
+    pub fn matched_response_and_forcing(
+        &self,
+        p: &Propagator<N>,
+        forcing: &Forcing<N>,
+        t0: f64,
+    ) -> (State<N>, State<N>) {
+        self.matched_parts(p, forcing, t0, true)
+    }
+
+    fn matched_parts(
+        &self,
+        p: &Propagator<N>,
+        forcing: &Forcing<N>,
+        t0: f64,
+        with_forcing: bool,
+    ) -> (State<N>, State<N>) {
         let mut x = State::<N>::zeros();
+        let mut f = State::<N>::zeros();
+        let h = p.h;
         if p.psi_dirs.is_empty() {
-            for (psi, gj) in p.psi.iter().zip(&self.taylor(forcing, t0)) {
+            let g = self.taylor(forcing, t0);
+            for (psi, gj) in p.psi.iter().zip(&g) {
                 if gj.iter().any(|&v| v != 0.0) {
                     x += psi * gj;
                 }
             }
+            if with_forcing {
+                for gj in g.iter().rev() {
+                    f = f * h + gj;
+                }
+            }
         } else {
-            for (pd, wd) in p.psi_dirs.iter().zip(&self.weights(forcing, t0)) {
+            let dirs = self.directions().unwrap_or(&[]);
+            for ((pd, wd), d) in p.psi_dirs.iter().zip(&self.weights(forcing, t0)).zip(dirs) {
                 for (pdj, &wdj) in pd.iter().zip(wd) {
                     if wdj != 0.0 {
                         x.axpy(wdj, pdj, 1.0);
                     }
                 }
+                if with_forcing {
+                    let wh = ((wd[3] * h + wd[2]) * h + wd[1]) * h + wd[0];
+                    f.axpy(wh, d, 1.0);
+                }
             }
         }
-        x
+        (x, f)
     }
 
     /// The forcing's directions, when they are fewer than the states (a product by a fixed

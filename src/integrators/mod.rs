@@ -31,6 +31,13 @@ pub trait DenseOutput<const N: usize>: Debug + Send + Sync {
     fn span(&self) -> f64;
     /// The state at offset `s` from the start of the step.
     fn eval(&self, s: f64) -> State<N>;
+    /// The state at offset `s` for a row of an output grid, whose offsets from the steps'
+    /// starts may recur from step to step (a uniform grid against a road's uniform knots).
+    /// The default is [`eval`](Self::eval); the exact integrator reads recurring offsets by
+    /// propagators it learns, which agree with `eval` to rounding.
+    fn eval_row(&self, s: f64) -> State<N> {
+        self.eval(s)
+    }
     /// The time derivative of the state at offset `s`.
     fn eval_derivative(&self, s: f64) -> State<N>;
     /// A boxed copy, for storing in a [`Solution`](crate::Solution) (the built-in integrators'

@@ -265,19 +265,27 @@ fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
 /// A quarter car (4 states) driven by a cubic-spline road through its tyre's spring and
 /// damper, with gravity: three forcing directions, fewer than the states, so that a road
 /// step takes `Psi_j(h) d` and the modal cache `V^-1 d` (precomputed once per mode). Steps of
-/// the precomputed lengths and readings inside them agree with the augmented formulation's
-/// matrix exponential (an independent code path, itself within 5e-15 of RK4 at 1e-7 s steps)
-/// to rounding: on a soft tyre, whose eigenvalues all take the phi functions inside a step,
+/// the precomputed lengths and readings inside them agree with the matrix exponential of the
+/// augmented system at the step's or the reading's own length (an independent code path,
+/// itself within 5e-15 of RK4 at 1e-7 s steps) to rounding: on a soft tyre, whose eigenvalues all take the phi functions inside a step,
 /// and on a stiff one, whose wheel hop (about 1,000 rad/s) takes the polynomial particular
 /// solution.
+///
+/// Also late in a run (from 1,000 s, where an ulp of the time is 1.1e-13 s), where the steps
+/// between knots and the offsets of grid rows differ from the precomputed lengths by ulps of
+/// the time: the state is moved on along the flow by the difference (before, a soft tyre's
+/// step was 1.3e-12 off there, 28 times the bound).
 #[test]
 fn a_road_step_on_the_forcings_directions_matches_the_augmented_exponential() {
-    for kt in [2.0e5, 4.0e7] {
-        road_step_against_the_augmented_exponential(kt);
+    for t_start in [0.0, 1000.0] {
+        for kt in [2.0e5, 4.0e7] {
+            road_step_against_the_augmented_exponential(kt, t_start);
+        }
     }
 }
 
-fn road_step_against_the_augmented_exponential(kt: f64) {
+fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
+    use crate::exact::profile_response::LEARN_AFTER;
     use crate::model::Profile;
     let (ms_, mu, ks, cs, ct) = (400.0, 40.0, 2.0e4, 1.5e3, 200.0);
     #[rustfmt::skip]
@@ -287,7 +295,7 @@ fn road_step_against_the_augmented_exponential(kt: f64) {
         -ks / ms_, ks / ms_, -cs / ms_, cs / ms_,
         ks / mu, -(ks + kt) / mu, cs / mu, -(cs + ct) / mu,
     ]);
-    let knots: Vec<f64> = (0..=200).map(|i| i as f64 * 0.0025).collect();
+    let knots: Vec<f64> = (0..=200).map(|i| t_start + i as f64 * 0.0025).collect();
     let heights: Vec<f64> = (0..=200)
         .map(|i| 0.01 * (0.37 * i as f64).sin() + 0.004 * (1.3 * i as f64).cos())
         .collect();
@@ -301,37 +309,81 @@ fn road_step_against_the_augmented_exponential(kt: f64) {
     // (a nominal step longer than the knots' spacing: the knots bound the steps)
     let scan = |w: f64| 4.0 / w;
     let modal = ModeSolution::new(a, forcing.clone(), FormulationChoice::Modal, scan, "m").unwrap();
-    let aug = ModeSolution::new(a, forcing, FormulationChoice::Augmented, scan, "m").unwrap();
     let inp = modal.input.as_ref().unwrap();
+    // the reference: `exp(A s) x0` and the block exponential of `[[A, H], [0, J]] s` at the
+    // offset itself (no precomputed propagator)
+    let reference = |t0: f64, x: &State<4>, s: f64| {
+        let e = crate::exact::matrix::expm(&DMatrix::from_fn(4, 4, |i, j| a[(i, j)] * s));
+        let free = e * DVector::from_column_slice(x.as_slice());
+        State::<4>::from_fn(|i, _| free[i])
+            + InputForm::augmented_response(&a, &inp.taylor(&forcing, t0), s)
+    };
     assert_eq!(inp.directions().map(<[_]>::len), Some(3));
     assert_eq!(modal.modal_dirs.len(), 3);
     let poly = modal.phi_response.iter().filter(|p| !**p).count();
     assert_eq!(poly, if kt > 1e6 { 2 } else { 0 }, "{kt}");
     let h = 0.0025;
-    assert_eq!(inp.matched(h, 1.0).map(|p| p.psi_dirs.len()), Some(3));
+    assert_eq!(
+        inp.matched(h, t_start + 1.0).map(|p| p.psi_dirs.len()),
+        Some(3)
+    );
     let mut x = State::<4>::new(-0.01, -0.002, 0.05, -0.3);
     let rel = |p: &State<4>, q: &State<4>| (p - q).amax() / q.amax();
-    let mut worst = (0.0f64, 0.0f64);
+    let mut worst = (0.0f64, 0.0f64, 0.0f64);
     for k in 0..120 {
-        let t0 = k as f64 * h;
+        // (the knots' times as the road gives them: steps a few ulps of the time off `h`)
+        let (t0, hk) = (knots[k], knots[k + 1] - knots[k]);
         let x1 = modal
-            .step_precomputed(t0, &x, h)
+            .step_precomputed(t0, &x, hk)
             .expect("a precomputed length");
-        worst.0 = worst.0.max(rel(&x1, &aug.eval(t0, &x, h)));
-        for s in [0.3e-3, 1.1e-3, 2.2e-3] {
-            worst.1 = worst
-                .1
-                .max(rel(&modal.eval(t0, &x, s), &aug.eval(t0, &x, s)));
+        worst.0 = worst.0.max(rel(&x1, &reference(t0, &x, hk)));
+        for nominal in [0.3e-3, 1.1e-3, 2.2e-3] {
+            // a grid row's offset: its time less the step's start
+            let s = (t0 + nominal) - t0;
+            let want = reference(t0, &x, s);
+            worst.1 = worst.1.max(rel(&modal.eval(t0, &x, s), &want));
+            // grid rows at offsets that recur from knot to knot: by learnt propagators from
+            // the 32nd reading on, between readings at offsets met once (after an event)
+            let row = modal.read_recurring(t0, &x, s);
+            assert_eq!(row.is_some(), k + 1 >= LEARN_AFTER as usize, "{kt}, {k}");
+            if let Some(row) = row {
+                worst.2 = worst.2.max(rel(&row, &want));
+            }
+            let once = 1.037e-4 + 1e-6 * (3 * k) as f64 + nominal;
+            assert!(modal.read_recurring(t0, &x, once).is_none());
+        }
+        // the knots' spacing is precomputed: read from the first
+        assert!(modal.read_recurring(t0, &x, hk).is_some());
+        // rows of a 1 ms grid, whose times and the knots' round apart: their offsets (0.5,
+        // 1, 1.5 and 2 ms, met every other step) differ by ulps of the time from those
+        // learnt
+        let first = (((t0 - t_start) / 1e-3).ceil() as usize).max(1);
+        for j in first.. {
+            let g = t_start + j as f64 * 1e-3;
+            if g >= t0 + hk {
+                break;
+            }
+            // (a row on the knot, at an offset of an ulp or none, is read from the step's
+            // start)
+            if g - t0 < 1e-9 {
+                continue;
+            }
+            let row = modal.read_recurring(t0, &x, g - t0);
+            assert!(row.is_some() || k < 2 * LEARN_AFTER as usize + 2, "{k}");
+            if let Some(row) = row {
+                worst.2 = worst.2.max(rel(&row, &reference(t0, &x, g - t0)));
+            }
         }
         x = x1;
     }
+    assert_eq!(modal.recurring.learnt(), 7);
     // Rounding grows with `|A h|` (the stiff tyre's is 2,500). The soft tyre's bound is
     // 4.8e-14: its readings from the polynomial particular solution, which its eigenvalues
     // took below `|lambda| h_nominal = 1e-3` before, were 1.3e-11 off (the coefficients, up
     // to `6 G_3 / lambda^4`, cancel against the homogeneous part).
     let bound = 16.0 * f64::EPSILON * (1.0 + a.abs().row_sum().max() * h);
     assert!(
-        worst.0 < bound && worst.1 < bound,
-        "{kt}: {worst:?} > {bound:.1e}"
+        worst.0 < bound && worst.1 < bound && worst.2 < bound,
+        "{kt}, from {t_start} s: {worst:?} > {bound:.1e}"
     );
 }
