@@ -64,6 +64,14 @@ impl Default for ScanStep {
 
 /// The exact integrator. `M` is the system's mode type, `N` the state dimension.
 ///
+/// It prepares each mode on first use and keeps it; on a road, each prepared mode also learns
+/// the offsets inside a step at which grid rows recur (`DenseOutput::eval_row`; see
+/// `docs/exact-integrator.md`). A run on a fresh integrator is reproducible bit for bit; an
+/// integrator reused for another run, or cloned (the clones share the prepared modes), starts
+/// with the offsets learnt before, so that the later run's grid rows may differ from a fresh
+/// integrator's in the last bits (they agree to rounding; the steps and events do not depend
+/// on it).
+///
 /// ```
 /// use jounce::{solve, SolveOptions};
 /// use jounce::exact::Exact;
