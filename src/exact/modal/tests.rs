@@ -273,8 +273,9 @@ fn non_finite_or_oversized_input_is_an_error_not_a_hang() {
 ///
 /// Also late in a run (from 1,000 s, where an ulp of the time is 1.1e-13 s), where the steps
 /// between knots and the offsets of grid rows differ from the precomputed lengths by ulps of
-/// the time: the state is moved on along the flow by the difference (before, a soft tyre's
-/// step was 1.3e-12 off there, 28 times the bound).
+/// the time: the state is moved on along the flow by the difference. Without the move, a
+/// soft tyre's steps were 9.2e-11 off there, its grid rows 1.0e-11 and the augmented form's
+/// readings over a step (its input part matched) 7.2e-11, against a bound of 5.3e-14.
 #[test]
 fn a_road_step_on_the_forcings_directions_matches_the_augmented_exponential() {
     for t_start in [0.0, 1000.0] {
@@ -309,6 +310,8 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
     // (a nominal step longer than the knots' spacing: the knots bound the steps)
     let scan = |w: f64| 4.0 / w;
     let modal = ModeSolution::new(a, forcing.clone(), FormulationChoice::Modal, scan, "m").unwrap();
+    let aug =
+        ModeSolution::new(a, forcing.clone(), FormulationChoice::Augmented, scan, "m").unwrap();
     let inp = modal.input.as_ref().unwrap();
     // the reference: `exp(A s) x0` and the block exponential of `[[A, H], [0, J]] s` at the
     // offset itself (no precomputed propagator)
@@ -329,14 +332,18 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
     );
     let mut x = State::<4>::new(-0.01, -0.002, 0.05, -0.3);
     let rel = |p: &State<4>, q: &State<4>| (p - q).amax() / q.amax();
-    let mut worst = (0.0f64, 0.0f64, 0.0f64);
+    let mut worst = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
     for k in 0..120 {
         // (the knots' times as the road gives them: steps a few ulps of the time off `h`)
         let (t0, hk) = (knots[k], knots[k + 1] - knots[k]);
         let x1 = modal
             .step_precomputed(t0, &x, hk)
             .expect("a precomputed length");
-        worst.0 = worst.0.max(rel(&x1, &reference(t0, &x, hk)));
+        let want = reference(t0, &x, hk);
+        worst.0 = worst.0.max(rel(&x1, &want));
+        // the augmented form's reading over the step: its input part by the matched
+        // propagators, moved on
+        worst.3 = worst.3.max(rel(&aug.eval(t0, &x, hk), &want));
         for nominal in [0.3e-3, 1.1e-3, 2.2e-3] {
             // a grid row's offset: its time less the step's start
             let s = (t0 + nominal) - t0;
@@ -383,7 +390,7 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
     // to `6 G_3 / lambda^4`, cancel against the homogeneous part).
     let bound = 16.0 * f64::EPSILON * (1.0 + a.abs().row_sum().max() * h);
     assert!(
-        worst.0 < bound && worst.1 < bound && worst.2 < bound,
+        worst.0 < bound && worst.1 < bound && worst.2 < bound && worst.3 < bound,
         "{kt}, from {t_start} s: {worst:?} > {bound:.1e}"
     );
 }
