@@ -580,13 +580,8 @@ impl<const N: usize> ModeSolution<N> {
             return State::<N>::zeros();
         };
         if let Some(p) = inp.matched(s, t0 + s) {
-            if s == p.h {
-                return inp.matched_response(p, &self.forcing, t0);
-            }
-            // moved on from the precomputed length to `s` along the response's own flow,
-            // `r' = A r + f` (see `propagate`)
-            let (r, f) = inp.matched_response_and_forcing(p, &self.forcing, t0);
-            return r + (self.a * r + f) * (s - p.h);
+            // (the response's own flow is `r' = A r + f`)
+            return self.moved_on(inp, p, t0, State::<N>::zeros(), s);
         }
         let g = inp.taylor(&self.forcing, t0);
         match &self.form {
@@ -630,11 +625,10 @@ impl<const N: usize> ModeSolution<N> {
     }
 
     /// The state at offset `s` after `(t0, x0)` by the propagators `p` over a length `h`
-    /// within 8 ulps of `t0 + s` of `s`: `Phi(h) x0 + sum_j Psi_j(h) G_j`, moved on from `h`
-    /// to `s` along the flow, `+ (s - h) (A x + f(t0 + h))`, so that it is the state at `s`
-    /// to second order in the shift. (Without the move, the grid rows of the full car's ride
-    /// over 1 km of ISO C moved by up to 5.8e-13 of each signal's largest value from the
-    /// modal readings, 2.6e-13 the median over the signals; with it 1.9e-13 and 2.0e-15.)
+    /// within 8 ulps of `t0 + s` of `s` (see [`moved_on`](Self::moved_on)). (Without the
+    /// move, the grid rows of the full car's ride over 1 km of ISO C, its steps as before,
+    /// moved by up to 5.8e-13 of each signal's largest value from the modal readings, 2.6e-13
+    /// the median over the signals; with it 1.9e-13 and 2.0e-15.)
     fn propagate(
         &self,
         inp: &InputForm<N>,
@@ -643,11 +637,26 @@ impl<const N: usize> ModeSolution<N> {
         x0: &State<N>,
         s: f64,
     ) -> State<N> {
+        self.moved_on(inp, p, t0, p.phi * x0, s)
+    }
+
+    /// `free + sum_j Psi_j(h) G_j` about `t0` (`free` the homogeneous part over `h`, zero
+    /// for the input's response alone), moved on from the propagators' length `h` to `s`
+    /// along the flow, `+ (s - h) (A x + f(t0 + h))`: the value at `s` to second order in the
+    /// shift.
+    fn moved_on(
+        &self,
+        inp: &InputForm<N>,
+        p: &super::profile_response::Propagator<N>,
+        t0: f64,
+        free: State<N>,
+        s: f64,
+    ) -> State<N> {
         if s == p.h {
-            return p.phi * x0 + inp.matched_response(p, &self.forcing, t0);
+            return free + inp.matched_response(p, &self.forcing, t0);
         }
         let (r, f) = inp.matched_response_and_forcing(p, &self.forcing, t0);
-        let x = p.phi * x0 + r;
+        let x = free + r;
         x + (self.a * x + f) * (s - p.h)
     }
 
