@@ -2,7 +2,7 @@
 //! `exp(lambda_k t)` from the eigendecomposition of `A`, the paper's Eqs. 8–11 in matrix form)
 //! and, where that is ill-conditioned, the matrix exponential of an augmented system.
 
-use nalgebra::{DMatrix, DVector, SMatrix, SVector};
+use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut, SMatrix, SVector};
 use std::sync::Arc;
 
 use super::matrix::{balance, expm};
@@ -133,9 +133,9 @@ pub struct ModalCache<const N: usize> {
     /// Per eigenvalue, the polynomial particular solution `sum_j c_j s^j` of the piecewise
     /// part (its value at 0 already taken from `z`); zero where the phi functions are used.
     poly: Option<[SVector<Complex64, N>; 4]>,
-    /// Augmented form: the augmented state at the points `j delta` of the step (see
-    /// [`ModeSolution::step_cache`]); empty for the modal form.
-    grid: Vec<DVector<f64>>,
+    /// Augmented form: the augmented states at the points `j delta` of the step, one after
+    /// the other in one buffer (see [`ModeSolution::step_cache`]); empty for the modal form.
+    grid: Vec<f64>,
 }
 
 /// An eigenvalue with `|lambda| h` at least this, `h` the shorter of the nominal step and the
@@ -480,10 +480,15 @@ impl<const N: usize> ModeSolution<N> {
         if points.is_nan() || points > AUG_GRID_MAX as f64 {
             return None;
         }
-        let mut grid = Vec::with_capacity(points as usize + 1);
-        grid.push(g.initial(t0, x0));
+        // (one buffer for the whole grid: a step's cache costs one allocation)
+        let n = g.m.nrows();
+        let mut grid = vec![0.0; (points as usize + 1) * n];
+        g.initial_into(t0, x0, &mut grid[..n]);
         for j in 0..points as usize {
-            grid.push(e * &grid[j]);
+            let (done, rest) = grid.split_at_mut((j + 1) * n);
+            let prev = DVectorView::from_slice(&done[j * n..], n);
+            // `e w_j`, the product `e * w_j` computes, written in place
+            DVectorViewMut::from_slice(&mut rest[..n], n).gemv(1.0, e, &prev, 0.0);
         }
         Some(ModalCache {
             z: SVector::<Complex64, N>::zeros(),
@@ -499,24 +504,37 @@ impl<const N: usize> ModeSolution<N> {
     /// [`AUG_TAYLOR_REACH`]: each term at most half the one before, summed until the rest is
     /// below a quarter of an ulp of the result).
     fn eval_grid(&self, g: &Augmented, cache: &ModalCache<N>, t0: f64, s: f64) -> State<N> {
-        let Some(w0) = cache.grid.first() else {
+        let n = g.m.nrows();
+        let points = cache.grid.len() / n.max(1);
+        if points == 0 {
             return State::<N>::from_element(f64::NAN); // not a cache of this form
-        };
+        }
+        let point = |j: usize| DVectorView::from_slice(&cache.grid[j * n..(j + 1) * n], n);
         let Some((_, delta, norm)) = &self.aug_grid else {
-            return self.eval_expm(g, t0, w0, s);
+            return self.eval_expm(g, t0, &point(0), s);
         };
-        let last = cache.grid.len() - 1;
+        let last = points - 1;
         let j = ((s / delta).floor().max(0.0) as usize).min(last);
         let r = s - j as f64 * delta;
         if !(r >= 0.0 && norm * r <= 1.0001 * AUG_TAYLOR_REACH) {
-            return self.eval_expm(g, t0, w0, s);
+            return self.eval_expm(g, t0, &point(0), s);
         }
-        let mut sum = cache.grid[j].clone();
-        let mut term = sum.clone();
-        let mut next = sum.clone();
+        // the sum, the current term and the next, on the stack for up to 85 augmented states
+        let mut buf: smallvec::SmallVec<[f64; 256]> = smallvec::SmallVec::from_elem(0.0, 3 * n);
+        let (sum, rest) = buf.split_at_mut(n);
+        let (mut term, mut next) = rest.split_at_mut(n);
+        sum.copy_from_slice(&cache.grid[j * n..(j + 1) * n]);
+        term.copy_from_slice(sum);
+        let mut sum = DVectorViewMut::from_slice(sum, n);
         for k in 1..=AUG_TAYLOR_TERMS {
-            next.gemv(r / k as f64, &g.m, &term, 0.0);
+            DVectorViewMut::from_slice(next, n).gemv(
+                r / k as f64,
+                &g.m,
+                &DVectorView::from_slice(term, n),
+                0.0,
+            );
             std::mem::swap(&mut term, &mut next);
+            let term = DVectorView::from_slice(term, n);
             sum += &term;
             // The terms shrink at least geometrically by half (in the 1-norm), so the rest of
             // the series is below this term's 1-norm.
@@ -529,7 +547,7 @@ impl<const N: usize> ModeSolution<N> {
 
     /// Augmented form: the state at offset `s` from the augmented state `w0` at `t0`, by a
     /// fresh matrix exponential.
-    fn eval_expm(&self, g: &Augmented, t0: f64, w0: &DVector<f64>, s: f64) -> State<N> {
+    fn eval_expm(&self, g: &Augmented, t0: f64, w0: &DVectorView<f64>, s: f64) -> State<N> {
         let w = expm(&(&g.m * s)) * w0;
         State::<N>::from_fn(|i, _| w[i]) + self.input_response(t0, s)
     }
@@ -667,7 +685,7 @@ impl<const N: usize> ModeSolution<N> {
                 let cache = self.cache(t0, x0).expect("modal form");
                 self.eval_cached(&cache, t0, s)
             }
-            Form::Augmented(g) => self.eval_expm(g, t0, &g.initial(t0, x0), s),
+            Form::Augmented(g) => self.eval_expm(g, t0, &g.initial(t0, x0).as_view(), s),
         }
     }
 

@@ -73,9 +73,13 @@ impl Augmented {
 
     pub(super) fn initial<const N: usize>(&self, t0: f64, x0: &State<N>) -> DVector<f64> {
         let mut w = DVector::<f64>::zeros(self.m.nrows());
-        for i in 0..N {
-            w[i] = x0[i];
-        }
+        self.initial_into(t0, x0, w.as_mut_slice());
+        w
+    }
+
+    /// [`initial`](Self::initial) written into `w` (of the augmented state's length).
+    pub(super) fn initial_into<const N: usize>(&self, t0: f64, x0: &State<N>, w: &mut [f64]) {
+        w[..N].copy_from_slice(x0.as_slice());
         let mut off = N;
         for &(mu, p) in &self.chains {
             let e = (mu * t0).exp();
@@ -86,6 +90,5 @@ impl Augmented {
             }
             off += 2 * (p as usize + 1);
         }
-        w
     }
 }
