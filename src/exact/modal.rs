@@ -149,7 +149,7 @@ pub const POLY_PARTICULAR_MIN: f64 = 1.0;
 
 #[derive(Debug, Clone)]
 enum Form<const N: usize> {
-    Modal(Modal<N>),
+    Modal(Box<Modal<N>>),
     Augmented(Augmented),
 }
 

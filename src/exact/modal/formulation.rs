@@ -124,7 +124,8 @@ pub(super) fn modal_form<const N: usize>(
         .map(|term| forced_response(term, &lambda, &v, &vinv, modal_y.as_ref(), h_nominal, label))
         .collect::<Result<Vec<_>>>()?;
     let conj_of = conjugates(&lambda);
-    Ok(Form::Modal(Modal {
+    // (boxed: a mode's solution is moved a few times on its way into its `Arc`)
+    Ok(Form::Modal(Box::new(Modal {
         lambda,
         conj_of,
         v_re: v.map(|z| z.re),
@@ -134,5 +135,5 @@ pub(super) fn modal_form<const N: usize>(
         vinv,
         terms,
         y: modal_y,
-    }))
+    })))
 }
