@@ -379,6 +379,9 @@ where
         };
         let span = t_stop - self.t;
         let nominal = self.t + 1.000001 * ms.h_nominal < t_stop;
+        if nominal && !ms.nominal_step_ok() {
+            return Err(modal::overflow(&format!("{mode:?}")));
+        }
         let (h, (x1, f0, f1)) = if nominal {
             if self.phase_age >= PHASE_REFRESH {
                 self.phase = ms.phases(self.t);

@@ -3,7 +3,7 @@
 //! and, where that is ill-conditioned, the matrix exponential of an augmented system.
 
 use nalgebra::{DMatrix, DVector, DVectorView, DVectorViewMut, SMatrix, SVector};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use super::matrix::{balance, expm};
 use super::profile_response::{InputForm, Recurring};
@@ -169,8 +169,14 @@ pub struct ModeSolution<const N: usize> {
     /// The nominal scan step \[s\].
     pub h_nominal: f64,
     form: Form<N>,
-    /// Propagator over `h_nominal`: `exp(A h)` (modal) or `exp(M h)` (augmented).
-    phi_h: SMatrix<f64, N, N>,
+    /// Modal form: the propagator over `h_nominal`, `exp(A h)`, taken on the first nominal
+    /// step ([`nominal_propagator`](Self::nominal_propagator)): a certified mode, or one
+    /// under a road, never takes it.
+    /// `None` when it overflows.
+    phi_h: OnceLock<Option<SMatrix<f64, N, N>>>,
+    /// The model's coordinates of the mode, for [`phi_h`](Self::nominal_propagator).
+    coords: Option<Box<Coordinates<N>>>,
+    /// Augmented form: the propagator over `h_nominal`, `exp(M h)`.
     aug_h: Option<DMatrix<f64>>,
     /// Augmented form: `exp(M delta)`, `delta` and `|M|_1`, for evaluations inside a step
     /// from a grid of spacing `delta` (see [`step_cache`](Self::step_cache)).
@@ -186,6 +192,14 @@ pub struct ModeSolution<const N: usize> {
     phi_response: [bool; N],
     /// Propagators over the offsets at which grid rows recur ([`read_recurring`](Self::read_recurring)).
     recurring: Recurring<N>,
+}
+
+/// The error of a propagator over one nominal step of mode `label` that overflows.
+pub(super) fn overflow(label: &str) -> Error {
+    Error::LinearAlgebra {
+        mode: label.into(),
+        what: "the propagator over one scan step overflows; choose a smaller scan step",
+    }
 }
 
 fn fact(q: u32) -> f64 {
@@ -316,7 +330,8 @@ impl<const N: usize> ModeSolution<N> {
             },
             h_nominal,
             form,
-            phi_h: SMatrix::<f64, N, N>::identity(),
+            phi_h: OnceLock::new(),
+            coords: coords.map(|c| Box::new(c.clone())),
             aug_h: None,
             aug_grid: None,
             input,
@@ -343,44 +358,55 @@ impl<const N: usize> ModeSolution<N> {
                 }
             }
         }
-        ms.propagators(coords, label)?;
+        ms.propagators(label)?;
         Ok(ms)
     }
 
-    /// The propagators over one nominal scan step: the balanced exponential of the modal
-    /// form (in `coords`), or the augmented system's exponential and its grid step.
-    fn propagators(&mut self, coords: Option<&Coordinates<N>>, label: &str) -> Result<()> {
-        match &self.form {
-            Form::Modal(_) => {
-                // The uncertified scan iterates this propagator, so its rounding
-                // accumulates: take it from the balanced exponential, not from
-                // V exp(Lambda h) V^-1, whose rounding grows with the eigenvector matrix's
-                // condition (measured against a 40-digit exponential: 1.2e-13 relative per
-                // step for a quarter car with a 1e11 N/m spring).
-                self.phi_h = expm_mode(&self.a, coords, self.h_nominal);
+    /// The augmented form's propagators over one nominal scan step: the augmented system's
+    /// exponential and its grid step (the modal form's is taken on first use:
+    /// [`nominal_propagator`](Self::nominal_propagator)).
+    fn propagators(&mut self, label: &str) -> Result<()> {
+        if let Form::Augmented(g) = &self.form {
+            let aug_h = expm(&(&g.m * self.h_nominal));
+            if aug_h.iter().any(|v| !v.is_finite()) {
+                return Err(overflow(label));
             }
-            Form::Augmented(g) => {
-                self.aug_h = Some(expm(&(&g.m * self.h_nominal)));
-                let norm = g.m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
-                let delta =
-                    (self.h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
-                if delta > 0.0 && delta.is_finite() {
-                    self.aug_grid = Some((expm(&(&g.m * delta)), delta, norm));
-                }
+            self.aug_h = Some(aug_h);
+            let norm = g.m.column_iter().map(|c| c.lp_norm(1)).fold(0.0, f64::max);
+            let delta =
+                (self.h_nominal / AUG_GRID).min(AUG_TAYLOR_REACH / norm.max(f64::MIN_POSITIVE));
+            if delta > 0.0 && delta.is_finite() {
+                self.aug_grid = Some((expm(&(&g.m * delta)), delta, norm));
             }
-        }
-        if self.phi_h.iter().any(|v| !v.is_finite())
-            || self
-                .aug_h
-                .as_ref()
-                .is_some_and(|m| m.iter().any(|v| !v.is_finite()))
-        {
-            return Err(Error::LinearAlgebra {
-                mode: label.into(),
-                what: "the propagator over one scan step overflows; choose a smaller scan step",
-            });
         }
         Ok(())
+    }
+
+    /// Whether a nominal scan step can be taken: always in the augmented form (its
+    /// propagator is checked when the mode is prepared); in the modal form, when its
+    /// propagator over the step, `exp(A h)`, is finite. That propagator is computed here on
+    /// the first call and kept (a mode whose steps are all certified, or all end at a road's
+    /// knots, never takes one). The uncertified scan iterates it, so its rounding
+    /// accumulates: it is the balanced exponential (in the model's coordinates), not
+    /// `V exp(Lambda h) V^-1`, whose rounding grows with the eigenvector matrix's condition
+    /// (measured against a 40-digit exponential: 1.2e-13 relative per step for a quarter car
+    /// with a 1e11 N/m spring).
+    pub fn nominal_step_ok(&self) -> bool {
+        match &self.form {
+            Form::Modal(_) => self.phi().is_some(),
+            Form::Augmented(_) => true,
+        }
+    }
+
+    /// The modal form's propagator over one nominal step (see
+    /// [`nominal_step_ok`](Self::nominal_step_ok)).
+    fn phi(&self) -> Option<&SMatrix<f64, N, N>> {
+        self.phi_h
+            .get_or_init(|| {
+                let e = expm_mode(&self.a, self.coords.as_deref(), self.h_nominal);
+                e.iter().all(|v| v.is_finite()).then_some(e)
+            })
+            .as_ref()
     }
 
     /// The mode's matrix.
@@ -696,6 +722,8 @@ impl<const N: usize> ModeSolution<N> {
 
     /// One nominal scan step after `(t0, x0)`: the state at its end, and the forcing at its
     /// start and end (for the derivatives there). One complex exponential per forcing term.
+    /// The state is NaN where the step's propagator overflows
+    /// ([`nominal_step_ok`](Self::nominal_step_ok)).
     pub fn step_nominal_full(&self, t0: f64, x0: &State<N>) -> (State<N>, State<N>, State<N>) {
         let mut phase = self.phases(t0);
         self.step_nominal_phased(t0, x0, &mut phase)
@@ -743,7 +771,10 @@ impl<const N: usize> ModeSolution<N> {
                     *e = e1;
                 }
                 (
-                    xp1 + self.phi_h * (x0 - xp0) + self.input_response(t0, h),
+                    match self.phi() {
+                        Some(phi) => xp1 + phi * (x0 - xp0) + self.input_response(t0, h),
+                        None => State::<N>::from_element(f64::NAN),
+                    },
                     f0,
                     f1,
                 )
@@ -756,7 +787,8 @@ impl<const N: usize> ModeSolution<N> {
         }
     }
 
-    /// The state one nominal scan step after `(t0, x0)`, with the precomputed propagator.
+    /// The state one nominal scan step after `(t0, x0)`, with the precomputed propagator
+    /// (NaN where it overflows: [`nominal_step_ok`](Self::nominal_step_ok)).
     pub fn step_nominal(&self, t0: f64, x0: &State<N>) -> State<N> {
         match &self.form {
             Form::Modal(_) => self.step_nominal_full(t0, x0).0,

@@ -614,3 +614,50 @@ fn each_switch_costs_at_most_three_closed_form_evaluations() {
         "{evals} root evaluations for {switches} switches: {mean:.2} each"
     );
 }
+
+/// The modal form's propagator over a nominal scan step is taken on the first nominal step,
+/// not when the mode is prepared (a certified mode, or one under a road, never takes it). A
+/// growing mode whose `exp(A h)` overflows at a scan step of 1 s runs for 0.5 s under both
+/// scans (checked against the closed form `x0 exp(lambda t)`; before, both failed when the
+/// mode was prepared), and over 1.5 s the uncertified scan fails with the propagator's error
+/// on its first nominal step.
+#[test]
+fn the_nominal_propagator_is_taken_on_the_first_nominal_step() {
+    let sys = Linear2 {
+        a: SMatrix::<f64, 2, 2>::new(800.0, 0.0, 0.0, -1.0),
+        f: Forcing::none(),
+    };
+    let ivp = |t_end: f64| jounce::Ivp {
+        t0: 0.0,
+        t_end,
+        x0: State::<2>::new(1e-300, 1.0),
+        mode: (),
+    };
+    let scan = ScanStep::Fixed(1.0);
+    for certified in [true, false] {
+        let mut exact = Exact::new().scan_step(scan).certified(certified);
+        let sol = solve(&sys, &mut exact, &ivp(0.5), &SolveOptions::default()).unwrap();
+        let x = sol.eval(0.5).unwrap();
+        let want = [1e-300 * (800.0f64 * 0.5).exp(), (-0.5f64).exp()];
+        for i in 0..2 {
+            let rel = (x[i] - want[i]).abs() / want[i];
+            assert!(
+                rel < 1e-12,
+                "certified {certified}, state {i}: {} against {}: {rel:e}",
+                x[i],
+                want[i]
+            );
+        }
+    }
+    let err = solve(
+        &sys,
+        &mut Exact::new().scan_step(scan).certified(false),
+        &ivp(1.5),
+        &SolveOptions::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&err, Error::LinearAlgebra { what, .. } if what.contains("overflows")),
+        "{err}"
+    );
+}
