@@ -169,12 +169,11 @@ pub struct ModeSolution<const N: usize> {
     /// The nominal scan step \[s\].
     pub h_nominal: f64,
     form: Form<N>,
-    /// Modal form: the propagator over `h_nominal`, `exp(A h)`, taken on the first nominal
-    /// step ([`nominal_propagator`](Self::nominal_propagator)): a certified mode, or one
-    /// under a road, never takes it.
-    /// `None` when it overflows.
+    /// Modal form: the propagator over `h_nominal`, `exp(A h)`, computed on the first
+    /// nominal step ([`nominal_step_ok`](Self::nominal_step_ok); a certified mode, or one
+    /// under a road, never takes it), `None` when it overflows.
     phi_h: OnceLock<Option<SMatrix<f64, N, N>>>,
-    /// The model's coordinates of the mode, for [`phi_h`](Self::nominal_propagator).
+    /// The model's coordinates of the mode, for `phi_h`.
     coords: Option<Box<Coordinates<N>>>,
     /// Augmented form: the propagator over `h_nominal`, `exp(M h)`.
     aug_h: Option<DMatrix<f64>>,
@@ -363,8 +362,8 @@ impl<const N: usize> ModeSolution<N> {
     }
 
     /// The augmented form's propagators over one nominal scan step: the augmented system's
-    /// exponential and its grid step (the modal form's is taken on first use:
-    /// [`nominal_propagator`](Self::nominal_propagator)).
+    /// exponential and its grid step (the modal form's is computed on first use:
+    /// [`nominal_step_ok`](Self::nominal_step_ok)).
     fn propagators(&mut self, label: &str) -> Result<()> {
         if let Form::Augmented(g) = &self.form {
             let aug_h = expm(&(&g.m * self.h_nominal));
@@ -787,8 +786,9 @@ impl<const N: usize> ModeSolution<N> {
         }
     }
 
-    /// The state one nominal scan step after `(t0, x0)`, with the precomputed propagator
-    /// (NaN where it overflows: [`nominal_step_ok`](Self::nominal_step_ok)).
+    /// The state one nominal scan step after `(t0, x0)`, with the propagator over the step
+    /// (computed on first use, and NaN where it overflows:
+    /// [`nominal_step_ok`](Self::nominal_step_ok)).
     pub fn step_nominal(&self, t0: f64, x0: &State<N>) -> State<N> {
         match &self.form {
             Form::Modal(_) => self.step_nominal_full(t0, x0).0,
