@@ -136,6 +136,119 @@ pub struct ModalCache<const N: usize> {
     /// Augmented form: the augmented states at the points `j delta` of the step, one after
     /// the other in one buffer (see [`ModeSolution::step_cache`]); empty for the modal form.
     grid: Vec<f64>,
+    /// The modal coordinates of the eigenvalues that take the phi functions, free and
+    /// forced, as power series in the offset over the step ([`PhiSeries`]), when the step's
+    /// length is known and every series is short enough.
+    series: Option<PhiSeries<N>>,
+}
+
+/// Per eigenvalue whose response to the piecewise-polynomial forcing takes the phi functions,
+/// its modal coordinate over one step, `z exp(lambda s) + sum_j j! s^(j+1) phi_(j+1)(lambda s)
+/// gamma_j`, as its power series `sum_n a_n s^n`, `a_0 = z`, `n a_n = lambda a_(n-1) +
+/// gamma_(n-1)` (`gamma_j = 0` for `j > 3`): a reading is then a Horner sum in the real
+/// offset, where the closed form takes a complex exponential, a complex series in `lambda s`
+/// for the phi functions and four complex products.
+#[derive(Debug, Clone)]
+struct PhiSeries<const N: usize> {
+    /// `a_0, a_1, ..` of every eigenvalue, one after the other.
+    coeffs: Vec<Complex64>,
+    /// Per eigenvalue, where its coefficients start in `coeffs` and how many there are (none
+    /// for one whose response is its polynomial particular solution, or a conjugate partner).
+    at: [(u16, u16); N],
+    /// The step's length: readings from 0 to it take the series.
+    h: f64,
+}
+
+/// Most terms of a [`PhiSeries`] (`|lambda| h` of 2 needs 24).
+const MAX_SERIES_TERMS: usize = 28;
+
+/// The powers of the offset beyond the constant a [`PhiSeries`] needs over offsets up to `s`
+/// with `|lambda| s <= z`: the least `n >= 4` at which the rest of the slowest series,
+/// `3! s^4 phi_4(lambda s) gamma_3`'s, is below a quarter of an ulp of its first term
+/// (`4! z^(n-3) / (n+1)!`, the first left-out term relative to the first, times a geometric
+/// sum that is below 2 for `z` below 2): the phi functions' own truncation rule, taken over
+/// the whole step. The exponential's series, `z^(n+1) / (n+1)!` at its first left-out term,
+/// is then shorter still (`z^4 < 4!`).
+fn series_terms(z: f64) -> Option<usize> {
+    let mut rest = 24.0 / 120.0 * z;
+    for n in 4..=MAX_SERIES_TERMS {
+        if 2.0 * rest <= 0.25 * f64::EPSILON {
+            return Some(n);
+        }
+        rest *= z / (n + 2) as f64;
+    }
+    None
+}
+
+impl<const N: usize> PhiSeries<N> {
+    /// The series over a step of length `h` for the eigenvalues `lambda` marked in `phi`
+    /// (conjugate partners skipped), from their coordinates `z` at the step's start and
+    /// those of the forcing's Taylor coefficients, `gm`; `None` when one needs more than
+    /// [`MAX_SERIES_TERMS`] powers.
+    fn new(
+        lambda: &SVector<Complex64, N>,
+        conj_of: &[usize; N],
+        phi: &[bool; N],
+        z: &SVector<Complex64, N>,
+        gm: &[SVector<Complex64, N>; 4],
+        h: f64,
+    ) -> Option<Self> {
+        if !(h >= 0.0 && h.is_finite()) {
+            return None;
+        }
+        let mut coeffs = Vec::new();
+        let mut at = [(0u16, 0u16); N];
+        for k in 0..N {
+            if !phi[k] || conj_of[k] != usize::MAX {
+                continue;
+            }
+            let n = series_terms(lambda[k].norm() * h)?;
+            let start = coeffs.len();
+            let mut a = z[k];
+            coeffs.push(a);
+            for i in 1..=n {
+                let g = if i <= 4 {
+                    gm[i - 1][k]
+                } else {
+                    Complex64::new(0.0, 0.0)
+                };
+                a = (lambda[k] * a + g) / i as f64;
+                coeffs.push(a);
+            }
+            at[k] = (u16::try_from(start).ok()?, n as u16 + 1);
+        }
+        Some(PhiSeries { coeffs, at, h })
+    }
+
+    /// Whether eigenvalue `k` (or the partner it is the conjugate of) has a series.
+    fn covers(&self, conj_of: &[usize; N], k: usize) -> bool {
+        let j = if conj_of[k] == usize::MAX {
+            k
+        } else {
+            conj_of[k]
+        };
+        self.at[j].1 > 0
+    }
+
+    /// The modal coordinates at offset `s` (within the step) of the eigenvalues with a
+    /// series, zero for the others; conjugate partners' the conjugates of theirs.
+    fn eval(&self, conj_of: &[usize; N], s: f64) -> SVector<Complex64, N> {
+        let mut w = SVector::<Complex64, N>::zeros();
+        for k in 0..N {
+            if conj_of[k] != usize::MAX {
+                w[k] = w[conj_of[k]].conj();
+                continue;
+            }
+            let (start, n) = self.at[k];
+            let b = &self.coeffs[start as usize..start as usize + n as usize];
+            let mut acc = Complex64::new(0.0, 0.0);
+            for &c in b.iter().rev() {
+                acc = acc * s + c;
+            }
+            w[k] = acc;
+        }
+        w
+    }
 }
 
 /// An eigenvalue with `|lambda| h` at least this, `h` the shorter of the nominal step and the
@@ -425,6 +538,12 @@ impl<const N: usize> ModeSolution<N> {
 
     /// The per-step cache of the modal form (`None` for the augmented form).
     pub fn cache(&self, t0: f64, x0: &State<N>) -> Option<ModalCache<N>> {
+        self.cache_over(t0, x0, None)
+    }
+
+    /// [`cache`](Self::cache), for a step of length `h` when given: the response to the
+    /// piecewise-polynomial part is then also taken as power series over the step.
+    fn cache_over(&self, t0: f64, x0: &State<N>, h: Option<f64>) -> Option<ModalCache<N>> {
         let Form::Modal(m) = &self.form else {
             return None;
         };
@@ -434,7 +553,7 @@ impl<const N: usize> ModeSolution<N> {
             xp0 += term.particular(e, t0);
         }
         let mut z = m.coordinates(&(x0 - xp0));
-        let (mut g, mut poly) = (None, None);
+        let (mut g, mut poly, mut series) = (None, None, None);
         if let Some(inp) = &self.input {
             let mut gm = if self.modal_dirs.is_empty() {
                 inp.taylor(&self.forcing, t0).map(|gj| {
@@ -478,6 +597,9 @@ impl<const N: usize> ModeSolution<N> {
             }
             poly = Some(c);
             if any_phi {
+                series = h.and_then(|h| {
+                    PhiSeries::new(&m.lambda, &m.conj_of, &self.phi_response, &z, &gm, h)
+                });
                 g = Some(gm);
             }
         }
@@ -487,6 +609,7 @@ impl<const N: usize> ModeSolution<N> {
             g,
             poly,
             grid: Vec::new(),
+            series,
         })
     }
 
@@ -498,7 +621,7 @@ impl<const N: usize> ModeSolution<N> {
     /// spacings (then every evaluation takes the matrix exponential).
     pub fn step_cache(&self, t0: f64, x0: &State<N>, h: f64) -> Option<ModalCache<N>> {
         let Form::Augmented(g) = &self.form else {
-            return self.cache(t0, x0);
+            return self.cache_over(t0, x0, Some(h));
         };
         let (e, delta, _) = self.aug_grid.as_ref()?;
         let points = (h / delta).ceil();
@@ -521,6 +644,7 @@ impl<const N: usize> ModeSolution<N> {
             g: None,
             poly: None,
             grid,
+            series: None,
         })
     }
 
@@ -590,9 +714,15 @@ impl<const N: usize> ModeSolution<N> {
         for (term, &e0) in m.terms.iter().zip(&cache.e0) {
             x += term.particular(e0 * cexp(term.mu * s), t);
         }
+        // (the eigenvalues with a series over the step take no exponential: the series holds
+        // their free part)
+        let series = (cache.series.as_ref()).filter(|ser| (0.0..=ser.h).contains(&s));
         let mut e = SVector::<Complex64, N>::zeros();
         for k in 0..N {
             e[k] = match m.conj_of[k] {
+                _ if series.is_some_and(|ser| ser.covers(&m.conj_of, k)) => {
+                    Complex64::new(0.0, 0.0)
+                }
                 usize::MAX => (m.lambda[k] * s).exp(),
                 j => e[j].conj(),
             };
@@ -605,8 +735,12 @@ impl<const N: usize> ModeSolution<N> {
             }
         }
         if let Some(g) = &cache.g {
-            // the input's response in the same coordinates, on the same exponentials
-            w += InputForm::modal_coordinates(&m.lambda, &m.conj_of, &e, g, s);
+            // the input's response in the same coordinates: by the step's series inside it
+            // (with the free part), else by the phi functions on the same exponentials
+            match series {
+                Some(ser) => w += ser.eval(&m.conj_of, s),
+                None => w += InputForm::modal_coordinates(&m.lambda, &m.conj_of, &e, g, s),
+            }
         }
         x + m.v_re * w.map(|c| c.re) - m.v_im * w.map(|c| c.im)
     }

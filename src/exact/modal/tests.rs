@@ -336,6 +336,9 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
     for k in 0..120 {
         // (the knots' times as the road gives them: steps a few ulps of the time off `h`)
         let (t0, hk) = (knots[k], knots[k + 1] - knots[k]);
+        // the step's cache, whose phi responses are power series over the step
+        let cache = modal.step_cache(t0, &x, hk).expect("the modal form");
+        assert_eq!(cache.series.is_some(), poly < 4, "{kt}");
         let x1 = modal
             .step_precomputed(t0, &x, hk)
             .expect("a precomputed length");
@@ -349,6 +352,7 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
             let s = (t0 + nominal) - t0;
             let want = reference(t0, &x, s);
             worst.1 = worst.1.max(rel(&modal.eval(t0, &x, s), &want));
+            worst.1 = worst.1.max(rel(&modal.eval_cached(&cache, t0, s), &want));
             // grid rows at offsets that recur from knot to knot: by learnt propagators from
             // the 32nd reading on, between readings at offsets met once (after an event)
             let row = modal.read_recurring(t0, &x, s);
@@ -393,4 +397,77 @@ fn road_step_against_the_augmented_exponential(kt: f64, t_start: f64) {
         worst.0 < bound && worst.1 < bound && worst.2 < bound && worst.3 < bound,
         "{kt}, from {t_start} s: {worst:?} > {bound:.1e}"
     );
+}
+
+/// A step's modal coordinates as power series in the offset ([`PhiSeries`]) agree with the
+/// closed form, the exponential of the free part and the phi functions (themselves checked
+/// against 40-digit values) of the forced one, to a few ulps of their terms, for `|lambda| h`
+/// from 0 to 2, free and with each power of the input alone and together; a conjugate
+/// partner's reading is the conjugate of its partner's.
+#[test]
+fn phi_series_over_a_step_match_the_phi_functions() {
+    use crate::exact::profile_response::InputForm;
+    let h = 2.5e-3;
+    for zh in [0.0, 1e-3, 0.1, 0.7, 1.0, 2.0] {
+        let r = zh / h;
+        let l = Complex64::new(-0.3 * r, 0.95 * r);
+        let lambda = SVector::<Complex64, 3>::new(l, l.conj(), Complex64::new(-r, 0.0));
+        let conj_of = [usize::MAX, 0, usize::MAX];
+        let z0 = SVector::<Complex64, 3>::new(
+            Complex64::new(0.3, -1.2),
+            Complex64::new(0.3, 1.2),
+            Complex64::new(-0.8, 0.0),
+        );
+        let cases = [
+            ([false; 4], z0),
+            (
+                [true, false, false, false],
+                SVector::<Complex64, 3>::zeros(),
+            ),
+            (
+                [false, false, false, true],
+                SVector::<Complex64, 3>::zeros(),
+            ),
+            ([true; 4], z0),
+        ];
+        for (powers, z) in cases {
+            let mut gm = [SVector::<Complex64, 3>::zeros(); 4];
+            for (j, g) in gm.iter_mut().enumerate() {
+                if powers[j] {
+                    let v = Complex64::new(0.7 + j as f64, -0.2 * j as f64) * 10f64.powi(j as i32);
+                    *g = SVector::<Complex64, 3>::new(v, v.conj(), v * 0.5);
+                }
+            }
+            let ser = PhiSeries::new(&lambda, &conj_of, &[true; 3], &z, &gm, h).expect("a series");
+            assert!(
+                ser.at
+                    .iter()
+                    .all(|&(_, n)| (n as usize) <= MAX_SERIES_TERMS)
+            );
+            for s in [1e-7, 3e-4, 1.1e-3, 2.2e-3, h] {
+                let e = lambda.map(|l| (l * s).exp());
+                let want = z.component_mul(&e)
+                    + InputForm::modal_coordinates(&lambda, &conj_of, &e, &gm, s);
+                let got = ser.eval(&conj_of, s);
+                for k in 0..3 {
+                    // the size of the terms: the free part's and each power's own
+                    let scale: f64 = (0..4)
+                        .map(|j| gm[j][k].norm() * s.powi(j as i32 + 1))
+                        .sum::<f64>()
+                        .max(z[k].norm())
+                        * (zh + 1.0).exp();
+                    let err = (got[k] - want[k]).norm();
+                    assert!(
+                        err <= 8.0 * f64::EPSILON * scale,
+                        "|lambda h| {zh}, s {s}, {powers:?}, k {k}: {err:.2e} of {scale:.2e}"
+                    );
+                }
+                assert_eq!(got[1], got[0].conj());
+                assert!(ser.covers(&conj_of, 1) && ser.covers(&conj_of, 2));
+            }
+        }
+    }
+    // beyond the terms allowed, no series (the phi functions then serve)
+    assert_eq!(series_terms(0.0), Some(4));
+    assert!(series_terms(2.0).is_some() && series_terms(8.0).is_none());
 }
