@@ -164,7 +164,7 @@ pub(crate) struct Probe {
 
 /// Safeguarded Halley iteration for a root of `f` in `[lo, hi]` with `f(lo)` of sign `pre`,
 /// for callers that check the result on the system's own guard (as
-/// [`settle`](crate::events::settle) does): the returned bracket may be *predicted* rather
+/// [`settle`](fn@crate::numeric::settle) does): the returned bracket may be *predicted* rather
 /// than probed.
 ///
 /// Each iterate keeps the bracket; the correction is Halley's, `-v d / (d^2 - v d2 / 2)`

@@ -106,7 +106,7 @@ pub(crate) struct ExpSum<const N: usize> {
     pub b1: f64,
 }
 
-/// What [`ExpSum::certify`] proves over `[0, length]`.
+/// What the bounds prove over `[0, length]` ([`certify_from`]; the tests' `ExpSum::certify`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Certificate {
     /// `g` has at most one root in `[0, length]` (it keeps its sign, or is strictly monotone).

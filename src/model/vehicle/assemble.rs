@@ -94,7 +94,7 @@ impl VehicleSpec {
 }
 
 impl<const N: usize> Vehicle<N> {
-    /// Assemble `spec` for the road input `road` ([`assemble`]) as a vehicle of `N` states.
+    /// Assemble `spec` for the road input `road` ([`assemble`](fn@assemble)) as a vehicle of `N` states.
     /// Every field is checked; an error names the first bad one by its path
     /// (`elements[2].stiffness`).
     pub fn new(spec: &VehicleSpec, road: impl Into<Road>) -> Result<Self> {

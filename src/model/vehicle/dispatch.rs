@@ -23,7 +23,7 @@ pub trait OnVehicle {
     ) -> Result<Self::Output>;
 }
 
-/// Assemble `spec` for `road` ([`assemble`]) and run `job` on the vehicle of its state
+/// Assemble `spec` for `road` ([`assemble`](fn@assemble)) and run `job` on the vehicle of its state
 /// dimension; an error of the assembly (naming the field) or of the job.
 ///
 /// ```

@@ -780,7 +780,7 @@ pub fn damper_force(slopes: &[f64], breakpoints: &[f64], v: f64) -> f64 {
 }
 
 /// The laws of a piecewise-linear damper and the regime holding v = 0. Regime r holds
-/// b[r-1] <= v < b[r]; the one holding v = 0 has zero offset, and the others follow by
+/// `b[r-1] <= v < b[r]`; the one holding v = 0 has zero offset, and the others follow by
 /// continuity at the breakpoints, outwards.
 fn pwl_laws(slopes: &[f64], bps: &[f64]) -> (Vec<Law>, usize) {
     let n = slopes.len();

@@ -161,7 +161,7 @@ pub struct ElementForm {
 }
 
 /// A [`VehicleSpec`] checked and assembled for the road input of a run, before its state
-/// dimension is a type: [`assemble`] builds it (every check a model gets is made there, so
+/// dimension is a type: [`assemble`](fn@assemble) builds it (every check a model gets is made there, so
 /// validating a model is assembling it once), and [`Vehicle::from_assembly`] or
 /// [`with_vehicle`] make it a [`Vehicle`] of its dimension. Its methods are the
 /// [`Vehicle`]'s own (a vehicle dereferences to its assembly).
@@ -338,7 +338,8 @@ impl<const N: usize> Vehicle<N> {
         self.tracks.iter().map(|t| t.delay).collect()
     }
 
-    /// [`Self::deflection`] with the height and rate of each track from `track`.
+    /// Element `e`'s deflection and its rate at `x`, with the height and rate of each track
+    /// from `track`.
     #[inline]
     fn deflection_on(
         &self,
