@@ -231,7 +231,9 @@ impl<const N: usize> PhiSeries<N> {
     }
 
     /// The modal coordinates at offset `s` (within the step) of the eigenvalues with a
-    /// series, zero for the others; conjugate partners' the conjugates of theirs.
+    /// series, zero for the others; conjugate partners' the conjugates of theirs (a real
+    /// state's coordinates, and a real forcing's, on conjugate eigenvectors are conjugate,
+    /// as the closed form takes the partners' exponentials and phi responses).
     fn eval(&self, conj_of: &[usize; N], s: f64) -> SVector<Complex64, N> {
         let mut w = SVector::<Complex64, N>::zeros();
         for k in 0..N {
@@ -541,8 +543,9 @@ impl<const N: usize> ModeSolution<N> {
         self.cache_over(t0, x0, None)
     }
 
-    /// [`cache`](Self::cache), for a step of length `h` when given: the response to the
-    /// piecewise-polynomial part is then also taken as power series over the step.
+    /// [`cache`](Self::cache), for a step of length `h` when given: the modal coordinates of
+    /// the eigenvalues that take the phi functions, free and forced, are then also taken as
+    /// power series over the step ([`PhiSeries`]).
     fn cache_over(&self, t0: f64, x0: &State<N>, h: Option<f64>) -> Option<ModalCache<N>> {
         let Form::Modal(m) = &self.form else {
             return None;
