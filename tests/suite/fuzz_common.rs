@@ -1,16 +1,18 @@
-//! Shared by the fuzz tests: a reproducible seed and a watchdog that turns a hung case into a
-//! failure that prints the case.
-
-#![allow(dead_code)]
+//! Shared by the fuzz tests: a reproducible seed, a watchdog that turns a hung case into a
+//! failure that prints the case, and the slowest case's time.
 
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 /// The case being run and when it started, for the watchdog.
-pub static CURRENT: Mutex<Option<(Instant, String)>> = Mutex::new(None);
+static CURRENT: Mutex<Option<(Instant, String)>> = Mutex::new(None);
 
-/// A case still running after this long is a hang: print it and fail the whole test binary
-/// (a hung case cannot be interrupted in-process).
+/// The slowest case so far \[s\] (the bits of an `f64`).
+static SLOWEST: AtomicU64 = AtomicU64::new(0);
+
+/// A case still running after this long is a hang: print it and end the process (a hung
+/// case cannot be interrupted in-process; the fuzzers run in processes of their own).
 const HANG: Duration = Duration::from_secs(30);
 
 pub fn start_watchdog() {
@@ -48,6 +50,19 @@ pub fn seed() -> u64 {
 /// Mark the start of a case (`None`: no case running).
 pub fn running(what: Option<String>) {
     *CURRENT.lock().unwrap() = what.map(|w| (Instant::now(), w));
+}
+
+/// The seconds since `start`, kept if they are the slowest case's.
+pub fn took(start: Instant) -> f64 {
+    let secs = start.elapsed().as_secs_f64();
+    // Non-negative floats order as their bits do.
+    SLOWEST.fetch_max(secs.to_bits(), Ordering::Relaxed);
+    secs
+}
+
+/// The slowest case's time \[s\].
+pub fn slowest() -> f64 {
+    f64::from_bits(SLOWEST.load(Ordering::Relaxed))
 }
 
 /// A proptest runner of `cases` cases seeded by [`seed`] (printed), with no persistence.

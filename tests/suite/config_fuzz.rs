@@ -1,14 +1,14 @@
 //! Generated parameter files, valid and hostile: 10,000 cases through the same parser and
 //! validation the CLI uses, each valid one run under both integrators with a step budget.
 //! No case may panic or take longer than 2 s; a watchdog turns a case that hangs into a
-//! failure that prints the file, instead of a test that never ends.
+//! failure that prints the file, instead of a test that never ends. The test runs in a
+//! process of its own (the watchdog ends the process on a hang).
 //!
 //! The seed is fixed so that a run is reproducible; `JOUNCE_FUZZ_SEED=<u64>` picks another
 //! and `JOUNCE_FUZZ_SEED=random` draws one (printed either way).
 
-mod common;
-
-use common::{CURRENT, start_watchdog};
+use crate::fuzz_common::{self, running, start_watchdog};
+use crate::process::in_own_process;
 use std::time::Instant;
 
 use jounce::exact::Exact;
@@ -87,7 +87,7 @@ fn config() -> impl Strategy<Value = (String, bool)> {
 /// the file was valid (so that the test can check it ran enough valid ones).
 fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
     let start = Instant::now();
-    *CURRENT.lock().unwrap() = Some((start, format!("{text} (f = {f} Hz, json = {json})")));
+    running(Some(format!("{text} (f = {f} Hz, json = {json})")));
     let mut ran = false;
     match parse_params(text, json) {
         Err(msg) => prop_assert!(msg.chars().count() < 400, "{msg}"),
@@ -112,15 +112,18 @@ fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
             }
         }
     }
-    *CURRENT.lock().unwrap() = None;
-    let secs = start.elapsed().as_secs_f64();
+    running(None);
+    let secs = fuzz_common::took(start);
     prop_assert!(secs < 2.0, "case took {secs} s: {text}");
     Ok(ran)
 }
 
 #[test]
 fn generated_configs_never_panic_or_hang() {
-    let mut runner = common::runner(10_000);
+    if !in_own_process("config_fuzz::generated_configs_never_panic_or_hang") {
+        return;
+    }
+    let mut runner = fuzz_common::runner(10_000);
     start_watchdog();
     let valid = AtomicUsize::new(0);
     let freq = prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5]);
@@ -133,7 +136,10 @@ fn generated_configs_never_panic_or_hang() {
         })
         .unwrap();
     let valid = valid.into_inner();
-    println!("{valid} of 10000 generated files were valid and ran");
+    println!(
+        "{valid} of 10000 generated files were valid and ran; the slowest case took {:.3} s",
+        fuzz_common::slowest()
+    );
     // The generator must keep producing runnable files, or the run half of the test is empty.
     assert!(valid >= 500, "{valid}");
 }

@@ -1,5 +1,5 @@
 //! `jounce::cancel`: a request ends a run at its next step with `Error::Cancelled`, and the
-//! next claim clears it. (A test binary of its own: the flag is one for the whole process.)
+//! next claim clears it. (In a process of its own: the flag is one for the whole process.)
 
 use jounce::exact::Exact;
 use jounce::model::QuarterCarParams;
@@ -8,6 +8,9 @@ use jounce::{Error, SolveOptions, cancel, solve};
 
 #[test]
 fn a_request_stops_a_run_and_a_new_claim_clears_it() {
+    if !crate::process::in_own_process("cancel::a_request_stops_a_run_and_a_new_claim_clears_it") {
+        return;
+    }
     let car = QuarterCar::new(QuarterCarParams::default(), 2.0).unwrap();
     let ivp = car.ivp_from_rest(1.0);
     let g = cancel::Guard::new();

@@ -2,14 +2,14 @@
 //! extreme, non-finite or mistyped ones, lines dropped or garbage added, through the same
 //! parser and checks the CLI uses; each valid one is run under both integrators with a step
 //! budget. No case may panic or take longer than 2 s; a watchdog turns a hang into a failure
-//! that prints the file. The seed is fixed (`JOUNCE_FUZZ_SEED` as in `config_fuzz`).
-
-mod common;
+//! that prints the file. The seed is fixed (`JOUNCE_FUZZ_SEED` as in `config_fuzz`). The test
+//! runs in a process of its own (the watchdog ends the process on a hang).
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use common::{running, start_watchdog};
+use crate::fuzz_common::{self, running, start_watchdog};
+use crate::process::in_own_process;
 use jounce::exact::Exact;
 use jounce::integrators::Dopri5;
 use jounce::model::Declared;
@@ -118,15 +118,18 @@ fn case(text: &str, amplitude: f64, freq_hz: f64) -> Result<bool, TestCaseError>
         }
     }
     running(None);
-    let secs = start.elapsed().as_secs_f64();
+    let secs = fuzz_common::took(start);
     prop_assert!(secs < 2.0, "case took {secs} s: {text}");
     Ok(ran)
 }
 
 #[test]
 fn generated_model_files_never_panic_or_hang() {
+    if !in_own_process("model_fuzz::generated_model_files_never_panic_or_hang") {
+        return;
+    }
     let cases = 1500;
-    let mut runner = common::runner(cases);
+    let mut runner = fuzz_common::runner(cases);
     start_watchdog();
     let valid = AtomicUsize::new(0);
     let amplitude = prop::sample::select(vec![0.0, 0.01, 0.05, 1.0, 1e3]);
@@ -140,6 +143,9 @@ fn generated_model_files_never_panic_or_hang() {
         })
         .unwrap();
     let valid = valid.into_inner();
-    println!("{valid} of {cases} generated model files were valid and ran");
+    println!(
+        "{valid} of {cases} generated model files were valid and ran; the slowest case took {:.3} s",
+        fuzz_common::slowest()
+    );
     assert!(valid >= 200, "{valid}");
 }
