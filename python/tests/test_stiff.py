@@ -74,6 +74,29 @@ def flow(m, y, dt):
     raise RuntimeError("Taylor series did not converge")
 
 
+def taylor(m, y, dt):
+    """The Taylor coefficients M^n y / n! of the flow from y, as many as exp(M dt) y takes by
+    `flow`'s rule (a term at s = dt below 1e-55 of the state). The same coefficients serve
+    every s in [0, dt], so that locating a crossing sums scalar series instead of running a
+    7x7 series per trial point."""
+    term, coefs = list(y), [list(y)]
+    scale = max(abs(v) for v in y)
+    for n in range(1, 4000):
+        term = [v / n for v in matvec(m, term)]
+        coefs.append(term)
+        if n > 8 and max(abs(v) for v in term) * abs(dt) ** n < mpmath.mpf(10) ** -55 * scale:
+            return coefs
+    raise RuntimeError("Taylor series did not converge")
+
+
+def horner(c, s):
+    """The series sum(c[n] s^n)."""
+    acc = c[-1]
+    for v in reversed(c[:-1]):
+        acc = acc * s + v
+    return acc
+
+
 def bisect(f, a, b, fa, tol):
     """A root of f in [a, b] (f(a) has sign fa's, f(b) the other), to tol: the bracket's end
     on f(b)'s side, so that a crossing's state is past the crossing and the next regime does
@@ -132,6 +155,14 @@ def reference(k: float, t_end: float):
     def rel(y):
         return y[2] - y[3]
 
+    # the relative velocity's rate: the difference of the flow's two velocity rows
+    rows = [[a - b for a, b in zip(m[2], m[3])] for m in ms]
+
+    def rel_rate(j, y):
+        return mpmath.fsum(r * v for r, v in zip(rows[j], y) if r)
+
+    r_end = None
+
     while t < t_end:
         m = ms[j]
         dt = min(h, t_end - t)
@@ -143,25 +174,35 @@ def reference(k: float, t_end: float):
         else:
             y1 = flow(m, y, dt)
         first = None
-        rate = (matvec(m, y), matvec(m, y1))
+        # the relative velocity's rate at both ends (the end's serves the next step's start)
+        r0 = r_end if r_end is not None else rel_rate(j, y)
+        r_end = rel_rate(j, y1)
+        series = []  # the step's Taylor coefficients, formed when a crossing is looked for
+
+        def coefs(y=y, m=m, dt=dt):
+            if not series:
+                c = taylor(m, y, dt)
+                rel_c = [a[2] - a[3] for a in c]
+                # the state, the relative velocity and its rate along the step, in the time from t
+                series.extend((c, rel_c, [n * v for n, v in enumerate(rel_c)][1:]))
+            return series
+
         for side, bp in ((-1, b[j - 1] if j > 0 else None), (1, b[j] if j < len(b) else None)):
             if bp is None:
                 continue
 
             def g(s, side=side, bp=bp):
-                return side * (rel(flow(m, y, s)) - bp)
+                return side * (horner(coefs()[1], s) - bp)
 
             def dg(s, side=side):
-                d = matvec(m, flow(m, y, s))
-                return side * (d[2] - d[3])
+                return side * horner(coefs()[2], s)
 
             g0, g1 = side * (rel(y) - bp), side * (rel(y1) - bp)
             root = None
             if g1 > 0:
                 root = bisect(g, mpmath.mpf(0), dt, g0, tol)
             else:
-                r0, r1 = rate[0], rate[1]
-                d0, d1 = side * (r0[2] - r0[3]), side * (r1[2] - r1[3])
+                d0, d1 = side * r0, side * r_end
                 if d0 > 0 and d1 < 0:
                     # an interior maximum; located unless the Hermite cubic (error ~1e-6 of the
                     # scale at 40 points per period) puts it far below the breakpoint
@@ -177,7 +218,8 @@ def reference(k: float, t_end: float):
             y, t = y1, t + dt
             continue
         s, side = first
-        y, t = flow(m, y, s), t + s
+        r_end = None  # a new regime from a new state
+        y, t = [horner([a[i] for a in coefs()[0]], s) for i in range(7)], t + s
         events.append((t, REGIMES[j], REGIMES[j + side]))
         j += side
     return events, [float(v) for v in y[:4]]
