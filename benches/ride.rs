@@ -1,9 +1,11 @@
 //! `ride` in process (the metrics, continuous peaks and spectra of a run, no files): the half
 //! car and the full car over 1 km of an ISO 8608 class C road at 20 m/s (1,000 harmonics
 //! sampled every 0.05 m, the road built once before timing), exact against RK45 (Dopri5) at
-//! rtol 1e-10, side by side. Before timing, each is scored against RK45 at rtol 1e-13: the
-//! largest relative difference over every metric (peaks, rms, VDV, crest factors, regime
-//! shares).
+//! rtol 1e-10, side by side. The full car runs twice: with every track on one path (the
+//! default, as `jounce ride` runs it: the car never rolls) and with the right tracks on a road
+//! of their own (`right_seed`, `--right-seed`: roll, and anti-roll bars that twist). Before
+//! timing, each is scored against RK45 at rtol 1e-13: the largest relative difference over
+//! every metric (peaks, rms, VDV, crest factors, regime shares).
 //!
 //! `cargo bench --bench ride`
 
@@ -12,12 +14,13 @@ use jounce::integrators::Method;
 use jounce::study::ModelSource;
 use jounce::study::ride::{RideRequest, prepare};
 
-fn request(method: Method) -> RideRequest {
+fn request(method: Method, right_seed: Option<u64>) -> RideRequest {
     RideRequest {
         road: "iso8608:C".into(),
         speed: 20.0,
         length: 1000.0,
         method,
+        right_seed,
         ..RideRequest::default()
     }
 }
@@ -27,17 +30,29 @@ fn rides(c: &mut Criterion) {
         rtol,
         atol: rtol * 1e-2,
     };
-    for car in ["half-car", "full-car"] {
-        let model = ModelSource::preset(car).unwrap();
-        let reference = prepare(&model, &request(rk45(1e-13)))
+    let cases = [
+        ("half-car", None, "half-car"),
+        ("full-car", None, "full-car"),
+        (
+            "full-car",
+            Some(2),
+            "full-car, right tracks on their own road",
+        ),
+    ];
+    for (preset, right, car) in cases {
+        let model = ModelSource::preset(preset).unwrap();
+        let reference = prepare(&model, &request(rk45(1e-13), right))
             .unwrap()
             .run(None)
             .unwrap();
         let setups = [
-            ("exact", prepare(&model, &request(Method::Exact)).unwrap()),
+            (
+                "exact",
+                prepare(&model, &request(Method::Exact, right)).unwrap(),
+            ),
             (
                 "rk45 1e-10",
-                prepare(&model, &request(rk45(1e-10))).unwrap(),
+                prepare(&model, &request(rk45(1e-10), right)).unwrap(),
             ),
         ];
         for (name, setup) in &setups {
