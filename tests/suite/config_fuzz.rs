@@ -7,18 +7,14 @@
 //! The seed is fixed so that a run is reproducible; `JOUNCE_FUZZ_SEED=<u64>` picks another
 //! and `JOUNCE_FUZZ_SEED=random` draws one (printed either way).
 
-use crate::fuzz_common::{self, running, start_watchdog};
+use crate::fuzz_common::{self, running};
 use crate::process::in_own_process;
 use std::time::Instant;
 
-use jounce::exact::Exact;
-use jounce::integrators::Dopri5;
 use jounce::model::parse_params;
 use jounce::paper::QuarterCar;
-use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 const FIELDS: [&str; 9] = [
     "m1",
@@ -95,26 +91,12 @@ fn case(text: &str, json: bool, f: f64) -> Result<bool, TestCaseError> {
             if p.validate().is_ok()
                 && let Ok(car) = QuarterCar::new(p, f)
             {
-                let ivp = car.ivp_from_rest(0.5);
-                let opts = SolveOptions {
-                    dense: false,
-                    ..SolveOptions::default()
-                };
-                // Either result is fine; a panic or a hang is not.
-                let _ = solve(&car, &mut Exact::new().max_steps(50_000), &ivp, &opts);
-                let _ = solve(
-                    &car,
-                    &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),
-                    &ivp,
-                    &opts,
-                );
+                fuzz_common::both_integrators(&car, &car.ivp_from_rest(0.5));
                 ran = true;
             }
         }
     }
-    running(None);
-    let secs = fuzz_common::took(start);
-    prop_assert!(secs < 2.0, "case took {secs} s: {text}");
+    fuzz_common::done(start, text)?;
     Ok(ran)
 }
 
@@ -123,23 +105,10 @@ fn generated_configs_never_panic_or_hang() {
     if !in_own_process("config_fuzz::generated_configs_never_panic_or_hang") {
         return;
     }
-    let mut runner = fuzz_common::runner(10_000);
-    start_watchdog();
-    let valid = AtomicUsize::new(0);
     let freq = prop::sample::select(vec![1e-3, 0.5, 2.0, 15.0, 1e3, 1e5]);
-    runner
-        .run(&(config(), freq), |((text, json), f)| {
-            if case(&text, json, f)? {
-                valid.fetch_add(1, Ordering::Relaxed);
-            }
-            Ok(())
-        })
-        .unwrap();
-    let valid = valid.into_inner();
-    println!(
-        "{valid} of 10000 generated files were valid and ran; the slowest case took {:.3} s",
-        fuzz_common::slowest()
-    );
+    let valid = fuzz_common::run_cases(10_000, "files", &(config(), freq), |((text, json), f)| {
+        case(&text, json, f)
+    });
     // The generator must keep producing runnable files, or the run half of the test is empty.
     assert!(valid >= 500, "{valid}");
 }

@@ -5,17 +5,13 @@
 //! that prints the file. The seed is fixed (`JOUNCE_FUZZ_SEED` as in `config_fuzz`). The test
 //! runs in a process of its own (the watchdog ends the process on a hang).
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
-use crate::fuzz_common::{self, running, start_watchdog};
+use crate::fuzz_common::{self, running};
 use crate::process::in_own_process;
-use jounce::exact::Exact;
-use jounce::integrators::Dopri5;
 use jounce::model::Declared;
 use jounce::model::vehicle::file::{parse_model, to_toml};
 use jounce::model::vehicle::{HarmonicRoad, OnVehicle, Vehicle, presets, with_vehicle};
-use jounce::{SolveOptions, solve};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -88,18 +84,7 @@ impl OnVehicle for BothIntegrators {
         self,
         car: Declared<Vehicle<N>, N>,
     ) -> jounce::Result<()> {
-        let ivp = car.description().ivp_at_rest(0.5);
-        let opts = SolveOptions {
-            dense: false,
-            ..SolveOptions::default()
-        };
-        let _ = solve(&car, &mut Exact::new().max_steps(50_000), &ivp, &opts);
-        let _ = solve(
-            &car,
-            &mut Dopri5::new().tolerances(1e-8, 1e-10).max_steps(20_000),
-            &ivp,
-            &opts,
-        );
+        fuzz_common::both_integrators(&car, &car.description().ivp_at_rest(0.5));
         Ok(())
     }
 }
@@ -117,9 +102,7 @@ fn case(text: &str, amplitude: f64, freq_hz: f64) -> Result<bool, TestCaseError>
             ran = with_vehicle(&spec, road, BothIntegrators).is_ok();
         }
     }
-    running(None);
-    let secs = fuzz_common::took(start);
-    prop_assert!(secs < 2.0, "case took {secs} s: {text}");
+    fuzz_common::done(start, text)?;
     Ok(ran)
 }
 
@@ -128,24 +111,11 @@ fn generated_model_files_never_panic_or_hang() {
     if !in_own_process("model_fuzz::generated_model_files_never_panic_or_hang") {
         return;
     }
-    let cases = 1500;
-    let mut runner = fuzz_common::runner(cases);
-    start_watchdog();
-    let valid = AtomicUsize::new(0);
     let amplitude = prop::sample::select(vec![0.0, 0.01, 0.05, 1.0, 1e3]);
     let freq = prop::sample::select(vec![1e-3, 1.5, 15.0, 1e3]);
-    runner
-        .run(&(model(), amplitude, freq), |(text, a, f)| {
-            if case(&text, a, f)? {
-                valid.fetch_add(1, Ordering::Relaxed);
-            }
-            Ok(())
-        })
-        .unwrap();
-    let valid = valid.into_inner();
-    println!(
-        "{valid} of {cases} generated model files were valid and ran; the slowest case took {:.3} s",
-        fuzz_common::slowest()
-    );
+    let strategy = (model(), amplitude, freq);
+    let valid = fuzz_common::run_cases(1500, "model files", &strategy, |(text, a, f)| {
+        case(&text, a, f)
+    });
     assert!(valid >= 200, "{valid}");
 }
