@@ -62,23 +62,10 @@ def matvec(m, y):
     return [mpmath.fsum(m[i][j] * y[j] for j in range(7) if m[i][j]) for i in range(7)]
 
 
-def flow(m, y, dt):
-    """exp(M dt) y by its Taylor series, summed until a term is below 1e-55 of the state."""
-    term, acc = list(y), list(y)
-    scale = max(abs(v) for v in y)
-    for n in range(1, 4000):
-        term = [v * dt / n for v in matvec(m, term)]
-        acc = [a + v for a, v in zip(acc, term)]
-        if n > 8 and max(abs(v) for v in term) < mpmath.mpf(10) ** -55 * scale:
-            return acc
-    raise RuntimeError("Taylor series did not converge")
-
-
 def taylor(m, y, dt):
-    """The Taylor coefficients M^n y / n! of the flow from y, as many as exp(M dt) y takes by
-    `flow`'s rule (a term at s = dt below 1e-55 of the state). The same coefficients serve
-    every s in [0, dt], so that locating a crossing sums scalar series instead of running a
-    7x7 series per trial point."""
+    """The Taylor coefficients M^n y / n! of the flow from y, as many as exp(M dt) y takes (a
+    term at s = dt below 1e-55 of the state). The same coefficients serve every s in [0, dt],
+    so that locating a crossing sums scalar series instead of a 7x7 series per trial point."""
     term, coefs = list(y), [list(y)]
     scale = max(abs(v) for v in y)
     for n in range(1, 4000):
@@ -95,6 +82,16 @@ def horner(c, s):
     for v in reversed(c[:-1]):
         acc = acc * s + v
     return acc
+
+
+def state_at(coefs, s):
+    """The state at offset s from the Taylor coefficients of `taylor`."""
+    return [horner([a[i] for a in coefs], s) for i in range(len(coefs[0]))]
+
+
+def flow(m, y, dt):
+    """exp(M dt) y by its Taylor series."""
+    return state_at(taylor(m, y, dt), dt)
 
 
 def bisect(f, a, b, fa, tol):
@@ -219,7 +216,7 @@ def reference(k: float, t_end: float):
             continue
         s, side = first
         r_end = None  # a new regime from a new state
-        y, t = [horner([a[i] for a in coefs()[0]], s) for i in range(7)], t + s
+        y, t = state_at(coefs()[0], s), t + s
         events.append((t, REGIMES[j], REGIMES[j + side]))
         j += side
     return events, [float(v) for v in y[:4]]

@@ -31,7 +31,8 @@ fn start_watchdog() {
 
 const DEFAULT_SEED: u64 = 0x6a6f_756e_6365;
 
-pub fn seed() -> u64 {
+/// The fuzzers' seed: `JOUNCE_FUZZ_SEED` (a `u64` or `random`), else a fixed one.
+fn seed() -> u64 {
     match std::env::var("JOUNCE_FUZZ_SEED").as_deref() {
         Err(_) => DEFAULT_SEED,
         Ok("random") => {
