@@ -270,6 +270,7 @@ impl<'a, M: Copy + PartialEq, O: Observer<M, N>, const N: usize> Run<'a, M, O, N
     ) -> Self {
         let mut stats = Stats::default();
         let mut tracks = GuardWatch::<N>::new(sys.guard_count());
+        tracks.run_end = ivp.t_end;
         tracks.init(sys, mode, ivp.t0, &ivp.x0, &[], &mut stats);
         let rec = Recorder::new(
             opts.save_at.as_ref(),
@@ -310,6 +311,7 @@ impl<'a, M: Copy + PartialEq, O: Observer<M, N>, const N: usize> Run<'a, M, O, N
     {
         let dense = integrator.dense();
         let (t_a, h, x_end) = (dense.t_start(), dense.span(), *integrator.state());
+        let t_end = integrator.t();
         let tol = ev_opts
             .time_tol
             .or_else(|| integrator.suggested_time_tol())
@@ -317,8 +319,16 @@ impl<'a, M: Copy + PartialEq, O: Observer<M, N>, const N: usize> Run<'a, M, O, N
         let mut s_from = 0.0;
         loop {
             let (mode, stats) = (self.mode, &mut self.stats);
-            self.tracks
-                .detect(sys, mode, dense, s_from, &x_end, ev_opts, tol, stats);
+            self.tracks.detect(
+                sys,
+                mode,
+                dense,
+                s_from,
+                (t_end, &x_end),
+                ev_opts,
+                tol,
+                stats,
+            );
             let Some(cx) = locate(sys, mode, dense, &mut self.tracks.candidates, tol, stats) else {
                 return Ok(Next::EndOfStep);
             };

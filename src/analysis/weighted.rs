@@ -212,6 +212,9 @@ impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> HybridSystem<M>
     fn next_breakpoint(&self, mode: S::Mode, t: f64) -> Option<f64> {
         self.sys.next_breakpoint(mode, t)
     }
+    fn clock_instant(&self, mode: S::Mode, guard: usize, t: f64) -> Option<f64> {
+        self.sys.clock_instant(mode, guard, t)
+    }
 }
 
 impl<S: PiecewiseLinear<N>, const N: usize, const M: usize> PiecewiseLinear<M>

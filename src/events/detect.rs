@@ -27,10 +27,14 @@ pub(crate) struct GuardState {
     pub rate: Option<f64>,
     /// Whether the system gives this guard's analytic rate.
     pub has_rate: bool,
+    /// Whether the guard is a [clock](HybridSystem::clock_instant) in the current mode: fired
+    /// at its instants, never scanned, and without memory (its value, sign and rate unused).
+    pub clock: bool,
 }
 
 /// A crossing found in a step, before refinement: the guard changes sign from `pre` somewhere
-/// in the offsets `(lo, hi]`.
+/// in the offsets `(lo, hi]`. A clock's instant is a candidate with `lo == hi` (the instant's
+/// offset, exact) and `pre` 0: a clock has no sides.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Candidate {
     pub guard: usize,
@@ -40,6 +44,8 @@ pub(crate) struct Candidate {
     /// The guard's values at `lo` and `hi` when the scan knows them (a plain sign change
     /// between two samples), so that locating need not evaluate them again.
     pub ends: Option<(f64, f64)>,
+    /// A clock's instant: located already (`lo == hi`, the exact offset).
+    pub clock: bool,
 }
 
 /// The memory of every guard, and the scratch buffers of the scan (allocated once per run).
@@ -52,6 +58,12 @@ pub(crate) struct GuardWatch<const N: usize> {
     /// Guard value, rate and sign at the end of the scanned part of the step.
     end: Vec<(f64, Option<f64>, f64)>,
     pub candidates: Vec<Candidate>,
+    /// The end of the run: a clock fires at its instants before it only. A run takes the
+    /// instant at its start (a [`Declared`](crate::model::Declared) system's start mode is
+    /// the one after the time events there) and leaves the one at its end to a run that goes
+    /// on from there, so that chained runs (a period map's) take every instant once.
+    /// Unbounded by default.
+    pub run_end: f64,
 }
 
 impl<const N: usize> GuardWatch<N> {
@@ -63,6 +75,7 @@ impl<const N: usize> GuardWatch<N> {
             dx_pts: Vec::new(),
             end: vec![(0.0, None, 0.0); n_guards],
             candidates: Vec::new(),
+            run_end: f64::INFINITY,
         }
     }
 
@@ -86,7 +99,8 @@ impl<const N: usize> GuardWatch<N> {
         for (g, tr) in self.g.iter_mut().enumerate() {
             tr.dir = sys.guard_direction(mode, g);
             tr.rate = None;
-            if tr.dir.is_none() {
+            tr.clock = tr.dir.is_some() && sys.clock_instant(mode, g, t).is_some();
+            if tr.dir.is_none() || tr.clock {
                 continue;
             }
             tr.value = sys.guard(mode, g, t, x);
@@ -121,7 +135,7 @@ impl<const N: usize> GuardWatch<N> {
         let mut out = SmallVec::new();
         for (g, tr) in self.g.iter_mut().enumerate() {
             let Some(dir) = tr.dir else { continue };
-            if tr.value != 0.0 || tr.sign != 0.0 {
+            if tr.clock || tr.value != 0.0 || tr.sign != 0.0 {
                 continue;
             }
             let side = sys.departure_sign(mode, g, t, x);
@@ -160,13 +174,13 @@ impl<const N: usize> GuardWatch<N> {
         stats: &mut Stats,
     ) {
         let t = dense.t_start() + s;
-        let dx = if self.g.iter().any(|tr| tr.dir.is_some() && tr.has_rate) {
+        let dx = if self.g.iter().any(|tr| tr.scanned() && tr.has_rate) {
             dense.eval_derivative(s)
         } else {
             State::<N>::zeros()
         };
         for (g, tr) in self.g.iter_mut().enumerate() {
-            if tr.dir.is_none() {
+            if !tr.scanned() {
                 continue;
             }
             tr.value = sys.guard(mode, g, t, x);
@@ -196,7 +210,7 @@ impl<const N: usize> GuardWatch<N> {
     fn commit_end(&mut self) {
         if self.candidates.is_empty() {
             for (tr, &(value, rate, sign)) in self.g.iter_mut().zip(&self.end) {
-                if tr.dir.is_some() {
+                if tr.scanned() {
                     tr.value = value;
                     tr.rate = rate;
                     tr.sign = sign;
@@ -208,7 +222,7 @@ impl<const N: usize> GuardWatch<N> {
     /// How many interior samples a step gets.
     fn interior(&self, opts: &EventOptions) -> usize {
         opts.interior_samples.unwrap_or_else(|| {
-            if self.g.iter().any(|t| t.dir.is_some() && !t.has_rate) {
+            if self.g.iter().any(|t| t.scanned() && !t.has_rate) {
                 AUTO_INTERIOR_SAMPLES
             } else {
                 0
@@ -223,6 +237,9 @@ impl<const N: usize> GuardWatch<N> {
     ///
     /// A turning point whose extreme value is within rounding of zero (below 64 ulps of the
     /// guard's size on the step) is a graze, not a pair of crossings.
+    ///
+    /// A [clock](HybridSystem::clock_instant) is not scanned: its instant in the step (the
+    /// step's end `t_end`, where the step ended on it) is a candidate at that exact offset.
     #[allow(clippy::too_many_arguments)]
     pub fn detect<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
         &mut self,
@@ -230,14 +247,15 @@ impl<const N: usize> GuardWatch<N> {
         mode: S::Mode,
         dense: &D,
         s_from: f64,
-        x_end: &State<N>,
+        (t_end, x_end): (f64, &State<N>),
         opts: &EventOptions,
         tol: f64,
         stats: &mut Stats,
     ) {
         self.candidates.clear();
-        if !self.g.iter().any(|t| t.dir.is_some()) {
-            return;
+        self.clocks(sys, mode, dense, s_from, t_end);
+        if !self.g.iter().any(|t| t.scanned()) {
+            return self.commit_end();
         }
         // A certified step needs no interior samples: the end signs decide.
         let m = if dense.certified_guards() {
@@ -259,7 +277,57 @@ impl<const N: usize> GuardWatch<N> {
     }
 }
 
+impl GuardState {
+    /// Whether the scan watches the guard's values: watched, and not a clock.
+    fn scanned(&self) -> bool {
+        self.dir.is_some() && !self.clock
+    }
+}
+
 impl<const N: usize> GuardWatch<N> {
+    /// Every clock's instant in the part of the step after offset `s_from` (the step ends at
+    /// `t_end`) and before the run's end, as a candidate at its exact offset: the step's end
+    /// when the instant is `t_end` itself (the step ended on it, as a breakpoint), else the
+    /// instant's offset from the step's start.
+    fn clocks<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized>(
+        &mut self,
+        sys: &S,
+        mode: S::Mode,
+        dense: &D,
+        s_from: f64,
+        t_end: f64,
+    ) {
+        let (t_a, h) = (dense.t_start(), dense.span());
+        for (g, tr) in self.g.iter().enumerate() {
+            if !tr.clock {
+                continue;
+            }
+            let mut next = sys.clock_instant(mode, g, t_a + s_from);
+            // (an instant just handled inside the step may round to after `t_a + s_from`:
+            // then the one after it)
+            if let Some(ti) = next
+                && ti != t_end
+                && ti - t_a <= s_from
+            {
+                next = sys.clock_instant(mode, g, ti);
+            }
+            let Some(ti) = next else {
+                continue;
+            };
+            let s = if ti == t_end { h } else { ti - t_a };
+            if ti <= t_end && ti < self.run_end && s > s_from && s <= h {
+                self.candidates.push(Candidate {
+                    guard: g,
+                    lo: s,
+                    hi: s,
+                    pre: 0.0,
+                    ends: None,
+                    clock: true,
+                });
+            }
+        }
+    }
+
     /// The `m` sample points of the step `dense` from offset `s_from` to its end, equally
     /// spaced: their states, and their derivatives where a guard's analytic rate will need
     /// them (`turning`: turning points are looked for).
@@ -280,8 +348,8 @@ impl<const N: usize> GuardWatch<N> {
         for j in 1..m - 1 {
             self.s_pts[j] = s_from + (h - s_from) * j as f64 / (m - 1) as f64;
         }
-        let need_left = turning && self.g.iter().any(|t| t.dir.is_some() && t.rate.is_none());
-        let any_rate = turning && self.g.iter().any(|t| t.dir.is_some() && t.has_rate);
+        let need_left = turning && self.g.iter().any(|t| t.scanned() && t.rate.is_none());
+        let any_rate = turning && self.g.iter().any(|t| t.scanned() && t.has_rate);
         for j in 0..m {
             self.x_pts[j] = if j == m - 1 {
                 *x_end
@@ -309,7 +377,7 @@ impl<const N: usize> GuardWatch<N> {
         stats: &mut Stats,
     ) -> Option<Candidate> {
         let tr = self.g[g];
-        let dir = tr.dir?;
+        let dir = tr.dir.filter(|_| !tr.clock)?;
         let t_a = dense.t_start();
         let m = self.s_pts.len();
         let rate_at = |j: usize| -> Option<f64> {
@@ -345,6 +413,7 @@ impl<const N: usize> GuardWatch<N> {
                     hi,
                     pre,
                     ends: (lo == sl && hi == sr).then_some((vl, vr)),
+                    clock: false,
                 });
             }
             if vr != 0.0 {
@@ -376,11 +445,13 @@ impl<const N: usize> GuardWatch<N> {
         let h = dense.span();
         let t_b = t_a + h;
         let turning = opts.turning_points && !dense.certified_guards();
-        let dx_end = (turning && self.g.iter().any(|t| t.dir.is_some() && t.has_rate))
+        let dx_end = (turning && self.g.iter().any(|t| t.scanned() && t.has_rate))
             .then(|| dense.eval_derivative(h));
         for g in 0..self.g.len() {
             let tr = self.g[g];
-            let Some(dir) = tr.dir else { continue };
+            let Some(dir) = tr.dir.filter(|_| !tr.clock) else {
+                continue;
+            };
             let vl = tr.value;
             let ls = if vl != 0.0 { sign(vl) } else { tr.sign };
             let rl = if turning && tr.has_rate {
@@ -413,6 +484,7 @@ impl<const N: usize> GuardWatch<N> {
                     hi,
                     pre,
                     ends: (lo == 0.0 && hi == h).then_some((vl, vr)),
+                    clock: false,
                 });
             }
             self.end[g] = (vr, rr, if vr != 0.0 { sign(vr) } else { ls });

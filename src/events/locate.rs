@@ -63,6 +63,15 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
             break;
         }
         let g = c.guard;
+        if c.clock {
+            // a clock fires at its instant exactly: nothing to refine
+            if c.hi < best {
+                x_best = None;
+            }
+            best = best.min(c.hi);
+            roots.push((g, c.hi, 0.0, 0.0));
+            continue;
+        }
         let f = |s: f64| sys.guard(mode, g, t_a + s, &dense.eval(s));
         // On a closed form of the guard when the dense output has one, from the secant
         // through the bracket's ends (the scan's values when it saw a plain sign change, else
@@ -112,7 +121,8 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         let x = x_best.unwrap_or_else(|| dense.eval(best));
         let x_max = x.amax();
         for c in candidates.iter() {
-            if roots.iter().any(|r| r.0 == c.guard) {
+            // (a clock crosses at its instant only)
+            if c.clock || roots.iter().any(|r| r.0 == c.guard) {
                 continue;
             }
             let v = sys.guard(mode, c.guard, t_a + best, &x);
@@ -254,7 +264,16 @@ mod tests {
             tr.init(&sys, (), step.t0, &step.eval(0.0), &[], &mut stats);
             let opts = EventOptions::default();
             let end = step.eval(step.h);
-            tr.detect(&sys, (), &step, 0.0, &end, &opts, 1e-15, &mut stats);
+            tr.detect(
+                &sys,
+                (),
+                &step,
+                0.0,
+                (step.t0 + step.h, &end),
+                &opts,
+                1e-15,
+                &mut stats,
+            );
             assert_eq!(tr.candidates.len(), 2);
             let cx = locate(&sys, (), &step, &mut tr.candidates, 1e-15, &mut stats).unwrap();
             let roots: Vec<f64> = levels.iter().map(|l| l.asin() - step.t0).collect();
@@ -293,7 +312,7 @@ mod tests {
             (),
             &step,
             0.0,
-            &step.eval(1.2),
+            (1.2, &step.eval(1.2)),
             &opts,
             1e-15,
             &mut stats,

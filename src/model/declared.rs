@@ -147,6 +147,12 @@ pub trait Declare<const N: usize>: Send + Sync {
     fn next_time_event(&self, _mode: Self::Mode, _t: f64) -> Option<f64> {
         None
     }
+    /// For guard `guard` watched in `mode` when it is a clock (zero exactly at some of the
+    /// time events, [`next_time_event`](Self::next_time_event)): its first instant after `t`
+    /// (see [`HybridSystem::clock_instant`]). `None` (not a clock) by default.
+    fn clock_instant(&self, _mode: Self::Mode, _guard: usize, _t: f64) -> Option<f64> {
+        None
+    }
 }
 
 /// The mode data as kept: guards indexed by id.
@@ -391,6 +397,11 @@ impl<D: Declare<N>, const N: usize> HybridSystem<N> for Declared<D, N> {
 
     fn guard_direction(&self, mode: D::Mode, guard: usize) -> Option<Direction> {
         self.guard_spec(mode, guard).map(|g| g.direction)
+    }
+
+    fn clock_instant(&self, mode: D::Mode, guard: usize, t: f64) -> Option<f64> {
+        self.guard_spec(mode, guard)?;
+        self.decl.clock_instant(mode, guard, t)
     }
 
     fn guard(&self, mode: D::Mode, guard: usize, t: f64, x: &State<N>) -> f64 {

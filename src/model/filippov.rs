@@ -409,6 +409,19 @@ impl<S: HybridSystem<N>, const N: usize> HybridSystem<N> for Filippov<S, N> {
         }
     }
 
+    fn clock_instant(&self, mode: Self::Mode, guard: usize, t: f64) -> Option<f64> {
+        if guard >= self.sys.guard_count() {
+            return None;
+        }
+        match mode {
+            FilippovMode::Mode(m) => self.sys.clock_instant(m, guard, t),
+            FilippovMode::Sliding { from, guard: g, .. } if g != guard => {
+                self.sys.clock_instant(from, guard, t)
+            }
+            FilippovMode::Sliding { .. } => None,
+        }
+    }
+
     fn guard_name(&self, guard: usize) -> String {
         let n = self.sys.guard_count();
         match guard {

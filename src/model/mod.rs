@@ -163,6 +163,17 @@ pub trait HybridSystem<const N: usize> {
         None
     }
 
+    /// For a guard that is a *clock* (a guard of time alone whose zeros are instants the
+    /// model defines, such as a sampled controller's samples): its first instant after `t`.
+    /// The event driver fires a clock exactly at its instants, in the step that holds one
+    /// (each instant must be a [breakpoint](Self::next_breakpoint), so that a step ends
+    /// there: it then fires at the step's end, with the step's end state), whatever its
+    /// direction, and never locates it from its values, which round to noise of either sign
+    /// around each zero. `None` (a guard located from its values) by default.
+    fn clock_instant(&self, _mode: Self::Mode, _guard: usize, _t: f64) -> Option<f64> {
+        None
+    }
+
     /// A short name of the guard for event logs and files. Default: `g<id>`.
     fn guard_name(&self, guard: usize) -> String {
         format!("g{guard}")

@@ -1261,3 +1261,122 @@ fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
         assert!(s.events.is_empty(), "{name}");
     }
 }
+
+/// `x' = cos(7 t)` watching a clock at `hz` samples a second (guard 0, `sin(pi hz t)`, zero
+/// at every `k / hz`, record-only) and `x = 0.1` rising (guard 1, a switch to the other
+/// mode), with the clock's instants as breakpoints or not.
+struct Clocked {
+    hz: f64,
+    breakpoints: bool,
+}
+
+impl Clocked {
+    fn next(&self, t: f64) -> f64 {
+        let mut k = (t * self.hz).floor() + 1.0;
+        while k / self.hz <= t {
+            k += 1.0;
+        }
+        k / self.hz
+    }
+}
+
+impl HybridSystem<1> for Clocked {
+    type Mode = u8;
+    fn flow(&self, _m: u8, t: f64, _x: &State<1>) -> State<1> {
+        State::<1>::new((7.0 * t).cos())
+    }
+    fn guard_count(&self) -> usize {
+        2
+    }
+    fn guard_direction(&self, m: u8, g: usize) -> Option<Direction> {
+        match g {
+            0 => Some(Direction::Either),
+            _ => (m == 0).then_some(Direction::Rising),
+        }
+    }
+    fn guard(&self, _m: u8, g: usize, t: f64, x: &State<1>) -> f64 {
+        match g {
+            0 => (PI * self.hz * t).sin(),
+            _ => x[0] - 0.1,
+        }
+    }
+    fn on_event(&self, m: u8, g: usize, _t: f64, x: &State<1>) -> EventAction<u8, 1> {
+        match g {
+            0 => EventAction::Record,
+            _ => EventAction::Switch {
+                mode: 1 - m,
+                state: *x,
+            },
+        }
+    }
+    fn next_breakpoint(&self, _m: u8, t: f64) -> Option<f64> {
+        self.breakpoints.then(|| self.next(t))
+    }
+    fn clock_instant(&self, _m: u8, g: usize, t: f64) -> Option<f64> {
+        (g == 0).then(|| self.next(t))
+    }
+}
+
+/// A clock fires at each of its instants exactly (the instant itself where a step ends
+/// there; within the rounding of the step's start plus the instant's offset where a step
+/// spans it), once, whatever the integrator, and not at the run's end (a run that goes on
+/// from there takes it); an ordinary guard crossing between two instants fires as before.
+#[test]
+fn a_clock_fires_at_each_of_its_instants_once_and_not_at_the_runs_end() {
+    let hz = 10.0;
+    let ivp = Ivp {
+        t0: 0.0,
+        t_end: 1.0,
+        x0: State::<1>::new(0.0),
+        mode: 0u8,
+    };
+    let want: Vec<f64> = (1..10).map(|k| k as f64 / hz).collect();
+    // x = sin(7 t) / 7 reaches 0.1 where sin(7 t) = 0.7
+    let crossing = 0.7f64.asin() / 7.0;
+    assert!(crossing > 0.1 && crossing < 0.2, "{crossing}");
+    for breakpoints in [true, false] {
+        let sys = Clocked { hz, breakpoints };
+        for (name, sol) in [
+            (
+                "dopri5",
+                solve(
+                    &sys,
+                    &mut Dopri5::new().tolerances(1e-12, 1e-14),
+                    &ivp,
+                    &SolveOptions::default(),
+                )
+                .unwrap(),
+            ),
+            (
+                "rk4",
+                solve(&sys, &mut Rk4::new(1e-3), &ivp, &SolveOptions::default()).unwrap(),
+            ),
+        ] {
+            let clock: Vec<f64> = (sol.events.iter())
+                .filter(|e| e.guards.as_slice() == [0])
+                .map(|e| e.t)
+                .collect();
+            assert_eq!(clock.len(), want.len(), "{name} {breakpoints}: {clock:?}");
+            for (t, w) in clock.iter().zip(&want) {
+                if breakpoints {
+                    assert_eq!(t, w, "{name}: a clock on a breakpoint fires on it");
+                } else {
+                    assert!(
+                        (t - w).abs() <= 2.0 * f64::EPSILON * w,
+                        "{name}: {t} vs {w}"
+                    );
+                }
+            }
+            let switch: Vec<f64> = (sol.events.iter())
+                .filter(|e| e.guards.as_slice() == [1])
+                .map(|e| e.t)
+                .collect();
+            assert_eq!(switch.len(), 1, "{name} {breakpoints}: {switch:?}");
+            assert!(
+                (switch[0] - crossing).abs() < 1e-9,
+                "{name} {breakpoints}: {} vs {crossing}",
+                switch[0]
+            );
+        }
+    }
+}

@@ -382,8 +382,9 @@ impl Hand {
 }
 
 /// The sampled controller (`quarter-car-skyhook-100hz`, and a groundhook sampled alike): the
-/// setting changes at sample instants only, multiples of 10 ms to rounding, and where a
-/// hand-written car with a zero-order hold changes it; the final states agree.
+/// setting changes at sample instants only, each exactly `k / hz` (the float the step ends
+/// on), and where a hand-written car with a zero-order hold changes it; the final states
+/// agree.
 #[test]
 fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_does() {
     let (amplitude, t_end, hz) = (0.04, 1.5, 100.0);
@@ -414,8 +415,9 @@ fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_doe
                 .collect();
             for (t, _) in &log {
                 let k = (t * hz).round();
-                assert!(
-                    (t - k / hz).abs() <= 4.0 * f64::EPSILON * t,
+                assert_eq!(
+                    *t,
+                    k / hz,
                     "sky {sky} {method}: a setting changed at {t}, off the samples"
                 );
             }
@@ -429,9 +431,11 @@ fn a_sampled_controller_changes_its_setting_at_samples_as_a_hand_written_car_doe
                     .collect::<Vec<_>>(),
                 "sky {sky} {method}"
             );
-            // every sample is an event (recorded where the setting stays)
+            // every sample is an event (recorded where the setting stays), at its instant
+            // `k / hz` exactly (the step ends there), and the one at the run's end is left
+            // to a run that goes on from there
             let samples = (sol.events.iter())
-                .filter(|e| ((e.t * hz).round() / hz - e.t).abs() <= 4.0 * f64::EPSILON * e.t)
+                .filter(|e| (e.t * hz).round() / hz == e.t)
                 .count();
             assert_eq!(samples, (t_end * hz) as usize - 1, "sky {sky} {method}");
             let err = (0..4)

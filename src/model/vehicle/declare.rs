@@ -99,14 +99,18 @@ impl<const N: usize> Declare<N> for Vehicle<N> {
     fn next_time_event(&self, _mode: VehicleMode, t: f64) -> Option<f64> {
         self.clocks
             .iter()
-            .map(|&hz| {
-                let mut k = (t * hz).floor() + 1.0;
-                while k / hz <= t {
-                    k += 1.0;
-                }
-                k / hz
-            })
+            .map(|&hz| next_sample(hz, t))
             .reduce(f64::min)
+    }
+
+    /// A sampled controller's clock guard (`<name>#sample`) is a clock: its next sample
+    /// instant `k / hz` after `t`, the time event that ends a step there.
+    fn clock_instant(&self, _mode: VehicleMode, guard: usize, t: f64) -> Option<f64> {
+        let e = (self.elements.iter())
+            .find(|e| (e.first_guard..e.first_guard + e.guards.len()).contains(&guard))?;
+        let hz = e.clock?;
+        matches!(e.guards[guard - e.first_guard].on, GuardOn::Clock { .. })
+            .then(|| next_sample(hz, t))
     }
 
     /// The stiff elements' relative coordinates; none in a mode where friction sticks (its
@@ -450,4 +454,14 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
             join(&|i| v.regime_name(i, after).to_string()),
         )
     }
+}
+
+/// The first sample instant `k / hz` after `t` (as the float `k / hz` rounds: the instant a
+/// step ends on and a sample fires at).
+fn next_sample(hz: f64, t: f64) -> f64 {
+    let mut k = (t * hz).floor() + 1.0;
+    while k / hz <= t {
+        k += 1.0;
+    }
+    k / hz
 }
