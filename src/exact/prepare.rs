@@ -64,8 +64,12 @@ impl<M: Copy + PartialEq + std::fmt::Debug, const N: usize> Exact<M, N> {
             self.eigen.as_deref(),
         )?;
         let (certified_mode, cert) = if self.certified {
+            // (a clock is fired at its instants, not scanned: nothing to certify)
             let guards: Vec<_> = (0..sys.guard_count())
-                .filter(|&g| sys.guard_direction(mode, g).is_some())
+                .filter(|&g| {
+                    sys.guard_direction(mode, g).is_some()
+                        && sys.clock_instant(mode, g, 0.0).is_none()
+                })
                 .map(|g| (g, sys.linear_guard(mode, g)))
                 .collect();
             (

@@ -457,11 +457,15 @@ impl<const N: usize> crate::model::Labelled<N> for Declared<Vehicle<N>, N> {
 }
 
 /// The first sample instant `k / hz` after `t` (as the float `k / hz` rounds: the instant a
-/// step ends on and a sample fires at).
+/// step ends on and a sample fires at). Past `2^53` samples, where consecutive `k` no longer
+/// differ, the next float after `t`, so that a run still moves on.
 fn next_sample(hz: f64, t: f64) -> f64 {
     let mut k = (t * hz).floor() + 1.0;
-    while k / hz <= t {
+    for _ in 0..4 {
+        if k / hz > t {
+            return k / hz;
+        }
         k += 1.0;
     }
-    k / hz
+    t.next_up()
 }
