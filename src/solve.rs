@@ -332,6 +332,7 @@ impl<'a, M: Copy + PartialEq, O: Observer<M, N>, const N: usize> Run<'a, M, O, N
             let Some(cx) = locate(sys, mode, dense, &mut self.tracks.candidates, tol, stats) else {
                 return Ok(Next::EndOfStep);
             };
+            self.tracks.clocks_fired(&cx.guards);
             let at_end = cx.s == h;
             let t_ev = if at_end { integrator.t() } else { t_a + cx.s };
             let x_minus = match cx.x {

@@ -30,6 +30,9 @@ pub(crate) struct GuardState {
     /// Whether the guard is a [clock](HybridSystem::clock_instant) in the current mode: fired
     /// at its instants, never scanned, and without memory (its value, sign and rate unused).
     pub clock: bool,
+    /// The last instant a clock fired for (kept across restarts): a clock that fired with a
+    /// group a few ulps before its instant does not fire again at the instant itself.
+    pub fired: f64,
 }
 
 /// A crossing found in a step, before refinement: the guard changes sign from `pre` somewhere
@@ -44,8 +47,8 @@ pub(crate) struct Candidate {
     /// The guard's values at `lo` and `hi` when the scan knows them (a plain sign change
     /// between two samples), so that locating need not evaluate them again.
     pub ends: Option<(f64, f64)>,
-    /// A clock's instant: located already (`lo == hi`, the exact offset).
-    pub clock: bool,
+    /// A clock's instant (`lo == hi` is its exact offset): located already.
+    pub clock: Option<f64>,
 }
 
 /// The memory of every guard, and the scratch buffers of the scan (allocated once per run).
@@ -69,7 +72,13 @@ pub(crate) struct GuardWatch<const N: usize> {
 impl<const N: usize> GuardWatch<N> {
     pub fn new(n_guards: usize) -> Self {
         GuardWatch {
-            g: vec![GuardState::default(); n_guards],
+            g: vec![
+                GuardState {
+                    fired: f64::NEG_INFINITY,
+                    ..GuardState::default()
+                };
+                n_guards
+            ],
             s_pts: Vec::new(),
             x_pts: Vec::new(),
             dx_pts: Vec::new(),
@@ -147,6 +156,18 @@ impl<const N: usize> GuardWatch<N> {
             }
         }
         out
+    }
+
+    /// Remember the instants of the clocks among `group` (a located crossing's guards) as
+    /// fired, from this scan's candidates.
+    pub fn clocks_fired(&mut self, group: &[(usize, f64)]) {
+        for c in &self.candidates {
+            if let Some(ti) = c.clock
+                && group.iter().any(|m| m.0 == c.guard)
+            {
+                self.g[c.guard].fired = ti;
+            }
+        }
     }
 
     /// Give the guards of `handled` (a crossing that changed nothing) their post-crossing
@@ -303,13 +324,11 @@ impl<const N: usize> GuardWatch<N> {
                 continue;
             }
             let mut next = sys.clock_instant(mode, g, t_a + s_from);
-            // (an instant just handled inside the step may round to after `t_a + s_from`:
-            // then the one after it)
+            // (an instant it fired for already, with a group a few ulps before it: the next)
             if let Some(ti) = next
-                && ti != t_end
-                && ti - t_a <= s_from
+                && ti <= tr.fired
             {
-                next = sys.clock_instant(mode, g, ti);
+                next = sys.clock_instant(mode, g, tr.fired);
             }
             let Some(ti) = next else {
                 continue;
@@ -322,7 +341,7 @@ impl<const N: usize> GuardWatch<N> {
                     hi: s,
                     pre: 0.0,
                     ends: None,
-                    clock: true,
+                    clock: Some(ti),
                 });
             }
         }
@@ -413,7 +432,7 @@ impl<const N: usize> GuardWatch<N> {
                     hi,
                     pre,
                     ends: (lo == sl && hi == sr).then_some((vl, vr)),
-                    clock: false,
+                    clock: None,
                 });
             }
             if vr != 0.0 {
@@ -484,7 +503,7 @@ impl<const N: usize> GuardWatch<N> {
                     hi,
                     pre,
                     ends: (lo == 0.0 && hi == h).then_some((vl, vr)),
-                    clock: false,
+                    clock: None,
                 });
             }
             self.end[g] = (vr, rr, if vr != 0.0 { sign(vr) } else { ls });

@@ -63,7 +63,7 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
             break;
         }
         let g = c.guard;
-        if c.clock {
+        if c.clock.is_some() {
             // a clock fires at its instant exactly: nothing to refine
             if c.hi < best {
                 x_best = None;
@@ -111,6 +111,18 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         roots.push((g, s_ev, width, -c.pre));
     }
     roots.retain(|r| r.1 <= best + window(best));
+    // A clock in the group sets the group's instant: its other members' roots are that
+    // instant within the window, and the clock fires at its own exactly.
+    let clock_at = (candidates.iter())
+        .filter(|c| c.clock.is_some() && roots.iter().any(|r| r.0 == c.guard))
+        .map(|c| c.hi)
+        .reduce(f64::min);
+    if let Some(s) = clock_at
+        && s != best
+    {
+        best = s;
+        x_best = None;
+    }
     // A guard whose own root lies farther than the window from the earliest one crossed with
     // the group when, at the state where that one is located, it already reads on its
     // post-crossing side (or zero) — handled now, it would never be seen again — or reads
@@ -122,7 +134,7 @@ pub(crate) fn locate<S: HybridSystem<N>, D: DenseOutput<N> + ?Sized, const N: us
         let x_max = x.amax();
         for c in candidates.iter() {
             // (a clock crosses at its instant only)
-            if c.clock || roots.iter().any(|r| r.0 == c.guard) {
+            if c.clock.is_some() || roots.iter().any(|r| r.0 == c.guard) {
                 continue;
             }
             let v = sys.guard(mode, c.guard, t_a + best, &x);

@@ -1264,10 +1264,12 @@ fn an_exit_guard_fires_when_crossed_and_when_its_mode_is_entered_beyond_it() {
 
 /// `x' = cos(7 t)` watching a clock at `hz` samples a second (guard 0, `sin(pi hz t)`, zero
 /// at every `k / hz`, record-only) and `x = 0.1` rising (guard 1, a switch to the other
-/// mode), with the clock's instants as breakpoints or not.
+/// mode), with the clock's instants as breakpoints or not; or, `coincide`, `x' = 1` and
+/// `x = 0.3 - 2 ulps`: a crossing within the time tolerance of an instant, but before it.
 struct Clocked {
     hz: f64,
     breakpoints: bool,
+    coincide: bool,
 }
 
 impl Clocked {
@@ -1283,7 +1285,7 @@ impl Clocked {
 impl HybridSystem<1> for Clocked {
     type Mode = u8;
     fn flow(&self, _m: u8, t: f64, _x: &State<1>) -> State<1> {
-        State::<1>::new((7.0 * t).cos())
+        State::<1>::new(if self.coincide { 1.0 } else { (7.0 * t).cos() })
     }
     fn guard_count(&self) -> usize {
         2
@@ -1297,7 +1299,7 @@ impl HybridSystem<1> for Clocked {
     fn guard(&self, _m: u8, g: usize, t: f64, x: &State<1>) -> f64 {
         match g {
             0 => (PI * self.hz * t).sin(),
-            _ => x[0] - 0.1,
+            _ => x[0] - if self.coincide { LEVEL_ON_INSTANT } else { 0.1 },
         }
     }
     fn on_event(&self, m: u8, g: usize, _t: f64, x: &State<1>) -> EventAction<u8, 1> {
@@ -1317,10 +1319,15 @@ impl HybridSystem<1> for Clocked {
     }
 }
 
+/// Two ulps before the clock's instant at 0.3 s.
+const LEVEL_ON_INSTANT: f64 = 0.2999999999999999;
+
 /// A clock fires at each of its instants exactly (the instant itself where a step ends
 /// there; within the rounding of the step's start plus the instant's offset where a step
 /// spans it), once, whatever the integrator, and not at the run's end (a run that goes on
-/// from there takes it); an ordinary guard crossing between two instants fires as before.
+/// from there takes it); an ordinary guard crossing between two instants fires as before,
+/// and one crossing within the tolerance of an instant groups with the clock there, at the
+/// instant: the clock fires once, not a second time at its instant after the group.
 #[test]
 fn a_clock_fires_at_each_of_its_instants_once_and_not_at_the_runs_end() {
     let hz = 10.0;
@@ -1331,11 +1338,19 @@ fn a_clock_fires_at_each_of_its_instants_once_and_not_at_the_runs_end() {
         mode: 0u8,
     };
     let want: Vec<f64> = (1..10).map(|k| k as f64 / hz).collect();
-    // x = sin(7 t) / 7 reaches 0.1 where sin(7 t) = 0.7
-    let crossing = 0.7f64.asin() / 7.0;
-    assert!(crossing > 0.1 && crossing < 0.2, "{crossing}");
-    for breakpoints in [true, false] {
-        let sys = Clocked { hz, breakpoints };
+    assert_eq!(LEVEL_ON_INSTANT, 0.3f64.next_down().next_down());
+    for (breakpoints, coincide) in [(true, false), (false, false), (true, true), (false, true)] {
+        // x = sin(7 t) / 7 reaches 0.1 where sin(7 t) = 0.7; x = t reaches its level there
+        let crossing = if coincide {
+            LEVEL_ON_INSTANT
+        } else {
+            0.7f64.asin() / 7.0
+        };
+        let sys = Clocked {
+            hz,
+            breakpoints,
+            coincide,
+        };
         for (name, sol) in [
             (
                 "dopri5",
@@ -1353,7 +1368,7 @@ fn a_clock_fires_at_each_of_its_instants_once_and_not_at_the_runs_end() {
             ),
         ] {
             let clock: Vec<f64> = (sol.events.iter())
-                .filter(|e| e.guards.as_slice() == [0])
+                .filter(|e| e.guards.contains(&0))
                 .map(|e| e.t)
                 .collect();
             assert_eq!(clock.len(), want.len(), "{name} {breakpoints}: {clock:?}");
@@ -1368,7 +1383,7 @@ fn a_clock_fires_at_each_of_its_instants_once_and_not_at_the_runs_end() {
                 }
             }
             let switch: Vec<f64> = (sol.events.iter())
-                .filter(|e| e.guards.as_slice() == [1])
+                .filter(|e| e.guards.contains(&1))
                 .map(|e| e.t)
                 .collect();
             assert_eq!(switch.len(), 1, "{name} {breakpoints}: {switch:?}");
