@@ -1,10 +1,13 @@
 //! Interrupting runs from outside them: a Python `KeyboardInterrupt`, a stop button.
 //!
-//! [`request`] makes every run of this process that is inside the step loop end at its next
-//! step with [`Error::Cancelled`](crate::error::Error::Cancelled) (each point of a parallel sweep
-//! included), so the caller gets control back within one step. The flag is one for the whole
-//! process: [`Guard`] clears it when the first of several concurrent callers starts, and a
-//! request stops every run then in flight.
+//! [`request`] makes every run of this process end with
+//! [`Error::Cancelled`](crate::error::Error::Cancelled) (each point of a parallel sweep
+//! included) at its next check, so the caller gets control back within a few milliseconds of
+//! work. The checks: each step of the step loop, each block of a random road's synthesis, and
+//! each track of a vehicle's assembly (a track of a long road profile is converted to time
+//! knot by knot). The flag is one for the whole process: [`Guard`] clears it when the first of
+//! several concurrent callers starts and when the last one ends, and a request stops every run
+//! then in flight.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -31,7 +34,9 @@ pub(crate) fn check() -> crate::error::Result<()> {
 }
 
 /// A caller's claim on runs that may be cancelled: the first claim of a quiet process clears
-/// an old request; the flag stays as it is while any claim is held.
+/// an old request, and so does the last claim's end (a request never outlives the runs it
+/// stopped, so work done outside any claim, such as checking a model, is never refused as
+/// cancelled); the flag stays as it is while any claim is held.
 #[derive(Debug)]
 pub struct Guard(());
 
@@ -53,6 +58,8 @@ impl Default for Guard {
 
 impl Drop for Guard {
     fn drop(&mut self) {
-        ACTIVE.fetch_sub(1, Ordering::AcqRel);
+        if ACTIVE.fetch_sub(1, Ordering::AcqRel) == 1 {
+            REQUESTED.store(false, Ordering::Relaxed);
+        }
     }
 }

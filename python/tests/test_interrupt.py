@@ -1,6 +1,6 @@
 """Ctrl-C reaches a run: SIGINT during a long call raises KeyboardInterrupt within a fraction
 of a second (not when the run ends, not as a panic), in the first call of a process too, and
-the next call runs normally.
+the next calls run normally (one that builds a car outside any run included).
 
 Each case runs in a fresh interpreter, so that the signal reaches that process only.
 """
@@ -36,7 +36,9 @@ SCRIPT = textwrap.dedent(
         print("FINISHED", time.monotonic() - t0)
     except KeyboardInterrupt:
         print("INTERRUPTED", time.monotonic() - t0)
-    # The next call runs as usual (the stop request does not linger).
+    # The next call runs as usual (the stop request does not linger), one outside any run
+    # (the modes assemble the car) included.
+    print("MODES", len(jounce.modes("full-car")["regimes"]))
     r = jounce.simulate("paper", freq_hz=2.0, t_end=1.0)
     print("NEXT", len(r.events))
     """
@@ -57,4 +59,5 @@ def test_ctrl_c_interrupts_a_run_at_once(call):
     assert "INTERRUPTED" in lines, p.stdout + p.stderr
     # SIGINT at 1 s; KeyboardInterrupt well within half a second of it.
     assert float(lines["INTERRUPTED"]) < 1.5, p.stdout
+    assert int(lines["MODES"]) > 0
     assert int(lines["NEXT"]) > 0

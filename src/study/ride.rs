@@ -629,7 +629,9 @@ fn welch_segment(samples: usize) -> usize {
 
 impl RideSetup {
     /// Names and units of the columns `history` receives from [`RideSetup::run`]: time, the
-    /// point's acceleration, its weighted acceleration, element forces, road heights.
+    /// point's acceleration, its weighted acceleration, element forces, road heights. (They
+    /// depend on the model alone: the car is assembled on level ground for them, so that a
+    /// long road's tracks are converted to time once, by the run.)
     pub fn history_names(&self) -> Result<Vec<(String, &'static str)>> {
         struct Names<'a>(&'a RideOptions);
         impl OnVehicle for Names<'_> {
@@ -641,7 +643,7 @@ impl RideSetup {
                 Ok(ride_history_names(&car, self.0))
             }
         }
-        with_vehicle(&self.spec, self.road.clone(), Names(&self.opts))
+        with_vehicle(&self.spec, Road::surface(Surface::Flat), Names(&self.opts))
     }
 
     /// Run the ride; `history`, when given, receives every grid row.

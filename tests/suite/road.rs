@@ -733,6 +733,49 @@ fn static_loads(setup: &jounce::study::ride::RideSetup) -> jounce::Result<Vec<(S
     with_vehicle(&setup.spec, setup.road.clone(), StaticLoads)
 }
 
+/// `RideSetup::history_names` assembles the car on level ground (a long road's tracks are
+/// converted to time once, by the run): its names are those of the car on the ride's own road,
+/// and every row the run writes has one value per name, on the full car with a second seed
+/// under the right wheels and on the half car with a seat (a body the file does not list).
+#[test]
+fn a_rides_history_names_are_those_of_the_car_on_its_road() {
+    use jounce::analysis::ride::ride_history_names;
+    use jounce::study::ModelSource;
+    use jounce::study::ride::prepare;
+    struct Names<'a>(&'a RideOptions);
+    impl OnVehicle for Names<'_> {
+        type Output = Vec<(String, &'static str)>;
+        fn run<const N: usize, const W: usize>(
+            self,
+            car: Declared<Vehicle<N>, N>,
+        ) -> jounce::Result<Self::Output> {
+            Ok(ride_history_names(&car, self.0))
+        }
+    }
+    for (preset, right_seed) in [("full-car", Some(7)), ("half-car-seat", None)] {
+        let req = jounce::study::ride::RideRequest {
+            right_seed,
+            ..iso_ride(20.0, 1, None)
+        };
+        let setup = prepare(&ModelSource::preset(preset).unwrap(), &req).unwrap();
+        let names = setup.history_names().unwrap();
+        let on_road = with_vehicle(&setup.spec, setup.road.clone(), Names(&setup.opts)).unwrap();
+        assert_eq!(names, on_road, "{preset}");
+        assert!(names.iter().any(|n| n.0.starts_with("road.")), "{preset}");
+        let mut widths = std::collections::BTreeSet::new();
+        let mut sink = |row: &[f64]| {
+            widths.insert(row.len());
+            Ok(())
+        };
+        setup.run(Some(&mut sink)).unwrap();
+        assert_eq!(
+            widths.into_iter().collect::<Vec<_>>(),
+            [names.len()],
+            "{preset}"
+        );
+    }
+}
+
 /// A ride starts at rest on the road as it is at the start (each track at its wheelbase
 /// delay): on ISO class C roads whose height at the start is tens of millimetres off zero,
 /// the tyre loads of the first grid row are the static loads (the weight each tyre carries,

@@ -433,6 +433,9 @@ fn tracks(spec: &VehicleSpec, road: &Road) -> Result<Vec<TrackInput>> {
                 }
             }
         };
+        // A track of a long profile is tens of milliseconds of work: a stop request
+        // ([`crate::cancel`]) is honoured between tracks.
+        crate::cancel::check()?;
         tracks.push(TrackInput::new(road, &t.name, t.phase, delay, spec.speed)?);
     }
     Ok(tracks)
