@@ -373,7 +373,8 @@ class SteadyState:
             ``rms_alternating``, ``half_peak_to_peak``, ``min``, ``max`` (over 4096 points of
             one period), then ``h1_amp``, ``h1_phase_deg`` ... ``h5_phase_deg``: the value is
             ``mean + sum_k hk_amp cos(2 pi k f t + hk_phase_deg)`` from phase 0 (the columns of
-            statistics.csv).
+            statistics.csv); a phase is NaN where its amplitude is at most 1e-9 of the row's
+            largest magnitude (rounding, not the orbit, sets such a phase).
         period: one period of every state and output at 512 phases: ``phase`` (0 to 1),
             ``t`` [s], every name, ``mode`` (the columns of period.csv).
         loops: the dampers' force–velocity loops at the same phases: ``phase``, ``t``, then

@@ -9,7 +9,9 @@ use jounce::integrators::Method;
 use jounce::io::{ColumnDocs, CsvStream};
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec};
 use jounce::plot::{Chart, Series, colors, render};
-use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, SteadyReport, harmonic_names};
+use jounce::study::steady::{
+    HARMONICS, PHASE_FLOOR, STAT_MEANINGS, STAT_NAMES, SteadyReport, harmonic_names,
+};
 
 use super::OutArgs;
 use super::out::OutDir;
@@ -100,7 +102,7 @@ fn statistics(dir: &Path, r: &SteadyReport, docs: &mut ColumnDocs) -> Result<(),
             st,
             &format!("h{k}_phase_deg"),
             "deg",
-            &format!("phase of harmonic {k} at t = 0, where the road is amplitude sin(2 pi f t)"),
+            &format!("phase of harmonic {k} at t = 0, where the road is amplitude sin(2 pi f t); NaN where h{k}_amp is at most {PHASE_FLOOR:e} of the row's largest magnitude over the period (rounding and the search's tolerance set such a phase, not the orbit)"),
         );
     }
     Ok(())

@@ -798,6 +798,8 @@ fn steady_harmonics_and_one_period_match_the_linear_closed_form() {
                 at(name, &format!("h{k}_amp")) < 1e-12 * amp,
                 "{name}: harmonic {k}"
             );
+            // a vanishing harmonic's phase is rounding: left out (NaN), not printed
+            assert!(at(name, &format!("h{k}_phase_deg")).is_nan(), "{name}: {k}");
         }
     }
     // period.csv: the mean and the harmonics at every phase, and 512 rows from phase 0.
@@ -812,7 +814,10 @@ fn steady_harmonics_and_one_period_match_the_linear_closed_form() {
             for k in 1..=5 {
                 let w = 2.0 * std::f64::consts::PI * f * k as f64;
                 let phase = at(name, &format!("h{k}_phase_deg")).to_radians();
-                x += at(name, &format!("h{k}_amp")) * (w * t + phase).cos();
+                // (a harmonic without a phase is below 1e-9 of the row: it adds nothing)
+                if !phase.is_nan() {
+                    x += at(name, &format!("h{k}_amp")) * (w * t + phase).cos();
+                }
             }
             let scale = at(name, "h1_amp");
             assert!((x - v).abs() < 1e-9 * scale, "{name} at {t}: {x} vs {v}");
@@ -1665,6 +1670,11 @@ fn method_rk45_is_honoured_by_sweep_steady_ride_and_study() {
                     // A harmonic is compared as the complex amplitude hk_amp e^{i hk_phase}: the
                     // phase of a vanishing harmonic is rounding noise.
                     if let Some(k) = name.strip_suffix("_phase_deg") {
+                        // (a harmonic too small for a phase in either run: its amplitude
+                        // column is compared)
+                        if q.is_nan() {
+                            continue;
+                        }
                         let amp = ha.iter().position(|n| *n == format!("{k}_amp")).unwrap();
                         let z = |a: f64, deg: f64| {
                             let r = deg.to_radians();

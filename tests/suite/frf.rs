@@ -144,6 +144,13 @@ fn a_half_cars_response_is_the_first_harmonic_of_its_steady_state() {
                 "{name} at {f} Hz: steady {got} vs frf {want}"
             );
             assert!(st.harmonics[i][2] < 1e-9 * scale.max(amp), "{name}: h2");
+            // The first harmonic's phase is given; those of the vanishing ones are not (NaN):
+            // rounding sets them.
+            assert!(phase.is_finite(), "{name}: h1 phase");
+            for k in 2..=jounce::study::steady::HARMONICS {
+                let p = st.harmonics[i][2 * k - 1];
+                assert!(p.is_nan(), "{name} at {f} Hz: h{k} phase {p}");
+            }
         }
     }
 }

@@ -147,3 +147,108 @@ fn sweep_is_identical_whatever_the_thread_count() {
     assert!(frequency_grid(5.0, 1.0, 10).is_err());
     assert!(frequency_grid(1.0, 5.0, 1).is_err());
 }
+
+/// `steady`'s harmonics (`jounce::study::steady`) on the hopping quarter car, whose orbit has
+/// every harmonic (stops, a wheel in the air): each is the discrete Fourier transform of the
+/// last period of a plain run from rest 300 periods long (an independent route: the step loop,
+/// a grid of 512 samples a period), amplitude and phase as one complex number; every phase is
+/// given. The road's own higher harmonics and the forces of a stop that never engages (a
+/// smaller amplitude) are rounding or zero: their phases are NaN, not numbers set by rounding.
+#[test]
+fn harmonic_phases_are_given_where_the_orbit_sets_them_and_nan_where_rounding_would() {
+    use jounce::model::vehicle::{HarmonicRoad, presets};
+    use jounce::study::ModelSource;
+    use jounce::study::simulate::{SimulateRequest, simulate};
+    use jounce::study::steady::{HARMONICS, steady};
+    let spec = presets::quarter_car_stops();
+    let (f, a) = (1.5, 0.04);
+    let road = HarmonicRoad {
+        amplitude: a,
+        freq_hz: f,
+    };
+    let st = steady(&spec, road, Method::Exact).unwrap();
+    let period = 1.0 / f;
+    let n = 512;
+    let run = simulate(
+        &ModelSource::from(spec.clone()),
+        &SimulateRequest {
+            freq_hz: f,
+            t_end: 300.0 * period,
+            dt: Some(period / n as f64),
+            max_steps: None,
+            max_rows: 1_000_000,
+            amplitude: Some(a),
+            event_rows: false,
+            method: Method::Exact,
+        },
+    )
+    .unwrap();
+    let width = run.columns.len();
+    let first = run.t.len() - 1 - n; // the rows of [299 T, 300 T)
+    assert!(
+        (run.t[first] - 299.0 * period).abs() < 1e-9,
+        "{}",
+        run.t[first]
+    );
+    for name in ["body.z", "wheel.z", "body.vz", "wheel.vz"] {
+        let c = run.columns.iter().position(|x| x == name).unwrap();
+        let s = st.names.iter().position(|x| x == name).unwrap();
+        let x: Vec<f64> = (first..first + n)
+            .map(|i| run.values[i * width + c])
+            .collect();
+        let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in 1..=HARMONICS {
+            let (mut re, mut im) = (0.0, 0.0);
+            for (i, v) in x.iter().enumerate() {
+                let arg = -2.0 * std::f64::consts::PI * (k * i) as f64 / n as f64;
+                re += v * arg.cos();
+                im += v * arg.sin();
+            }
+            let want = nalgebra::Complex::new(2.0 * re / n as f64, 2.0 * im / n as f64);
+            let (amp, phase) = (st.harmonics[s][2 * k - 2], st.harmonics[s][2 * k - 1]);
+            assert!(phase.is_finite(), "{name} h{k}: amplitude {amp}, no phase");
+            let got = nalgebra::Complex::from_polar(amp, phase.to_radians());
+            assert!(
+                (got - want).norm() < 1e-6 * largest,
+                "{name} h{k}: steady {got} vs the run's {want}"
+            );
+            // (the orbit's own harmonics, far above the floor)
+            assert!(amp > 1e-3 * largest, "{name} h{k}: {amp}");
+        }
+    }
+    let r = st.names.iter().position(|x| x == "road.road").unwrap();
+    assert!(
+        (st.harmonics[r][0] - a).abs() < 1e-14,
+        "{}",
+        st.harmonics[r][0]
+    );
+    assert!(
+        (st.harmonics[r][1] + 90.0).abs() < 1e-9,
+        "{}",
+        st.harmonics[r][1]
+    );
+    for k in 2..=HARMONICS {
+        assert!(st.harmonics[r][2 * k - 2] < 1e-15 * a);
+        assert!(st.harmonics[r][2 * k - 1].is_nan(), "road h{k}");
+    }
+    // At 5 mm nothing reaches the bump stop: its force is zero all period, with no phase.
+    let small = steady(
+        &spec,
+        HarmonicRoad {
+            amplitude: 0.005,
+            ..road
+        },
+        Method::Exact,
+    )
+    .unwrap();
+    let b = small
+        .names
+        .iter()
+        .position(|x| x == "bump_stop.force")
+        .unwrap();
+    assert_eq!(small.stats[b][3..], [0.0, 0.0], "the stop engages");
+    for k in 1..=HARMONICS {
+        assert_eq!(small.harmonics[b][2 * k - 2], 0.0);
+        assert!(small.harmonics[b][2 * k - 1].is_nan(), "bump stop h{k}");
+    }
+}
