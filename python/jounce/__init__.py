@@ -456,7 +456,8 @@ class FrequencyResponse:
 
     Attributes:
         table: the columns of the command's ``frf.csv``: ``f_hz``, then ``<output>.mag``
-            (per metre of road) and ``<output>.phase_deg`` per output, ``<output>.psd`` on
+            (per metre of road) and ``<output>.phase_deg`` per output (NaN where the response
+            is rounding, at most 1e-9 of the terms it sums), ``<output>.psd`` on
             a road, ``<damper>.c_eq`` with ``regime="equivalent"``.
         units: column name to unit (as in ``columns.csv``).
         rms: output name to its r.m.s. over the band on the road (``None`` without a road).

@@ -156,6 +156,27 @@ pub fn linear_output<const N: usize>(
     })
 }
 
+/// One output's response at one frequency: its complex amplitude and the size of what it was
+/// computed from, so that a response that is rounding (the roll of a symmetric car under an
+/// in-phase road) is told from a small one.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Response {
+    /// The complex amplitude, in the output's unit per metre of road.
+    pub value: Complex64,
+    /// The size of the terms summed into it: `sum_j |row_j| max_j |x_j|` over the state's
+    /// response `x`, plus each road term's magnitude (times `w` for a rate). Rounding leaves
+    /// `value` at a few `1e-16` of it, whatever the true response.
+    pub scale: f64,
+}
+
+impl Response {
+    /// Whether the phase means anything: the magnitude exceeds
+    /// [`PHASE_FLOOR`](super::PHASE_FLOOR) of [`scale`](Self::scale).
+    pub fn phase_resolved(&self) -> bool {
+        self.value.norm() > super::PHASE_FLOOR * self.scale
+    }
+}
+
 /// The frequency response of every output in `outputs` of `car` in `mode` to `input`, per
 /// frequency in `freqs` \[Hz\] (`result[k][i]`: output `i` at `freqs[k]`, in the output's
 /// unit per metre of road). Refused where `i w I - A` is singular (a rigid-body mode at
@@ -166,7 +187,7 @@ pub fn frequency_response<const N: usize>(
     input: &RoadInput,
     outputs: &[LinearOutput],
     freqs: &[f64],
-) -> Result<Vec<Vec<Complex64>>> {
+) -> Result<Vec<Vec<Response>>> {
     let v = car.description();
     let tracks = v.spec().tracks.len();
     match input {
@@ -215,14 +236,25 @@ pub fn frequency_response<const N: usize>(
                 value: format!("{f}"),
                 why: "i w I - A is singular at this frequency (a rigid-body mode at 0 Hz): start above 0",
             })?;
+            let largest = x.iter().fold(0.0f64, |m, xi| m.max(xi.norm()));
             Ok(outputs
                 .iter()
                 .map(|o| {
                     let mut y: Complex64 = o.row.iter().zip(x.iter()).map(|(r, xi)| xi * *r).sum();
+                    let mut scale = o.row.iter().map(|r| r.abs()).sum::<f64>() * largest;
                     for &(t, dz, dzd) in &o.road {
-                        y += u[t] * (Complex64::new(dz, 0.0) + iw * dzd);
+                        let term = u[t] * (Complex64::new(dz, 0.0) + iw * dzd);
+                        y += term;
+                        scale += term.norm();
                     }
-                    if o.rate { y * iw } else { y }
+                    if o.rate {
+                        Response {
+                            value: y * iw,
+                            scale: scale * w,
+                        }
+                    } else {
+                        Response { value: y, scale }
+                    }
                 })
                 .collect())
         })

@@ -5,13 +5,12 @@
 use std::path::Path;
 
 use jounce::Error;
+use jounce::analysis::PHASE_FLOOR;
 use jounce::integrators::Method;
 use jounce::io::{ColumnDocs, CsvStream};
 use jounce::model::vehicle::{HarmonicRoad, VehicleSpec};
 use jounce::plot::{Chart, Series, colors, render};
-use jounce::study::steady::{
-    HARMONICS, PHASE_FLOOR, STAT_MEANINGS, STAT_NAMES, SteadyReport, harmonic_names,
-};
+use jounce::study::steady::{HARMONICS, STAT_MEANINGS, STAT_NAMES, SteadyReport, harmonic_names};
 
 use super::OutArgs;
 use super::out::OutDir;

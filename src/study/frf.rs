@@ -13,7 +13,7 @@ use nalgebra::Complex;
 
 use super::{ModelSource, check, check_freq};
 use crate::analysis::frf::{
-    LinearOutput, RoadInput, equivalent_damping, frequency_response, linear_output,
+    LinearOutput, Response, RoadInput, equivalent_damping, frequency_response, linear_output,
 };
 use crate::analysis::modes::{Regimes, given_regimes};
 use crate::error::clip;
@@ -156,6 +156,9 @@ pub struct FrfReport {
     pub outputs: Vec<LinearOutput>,
     /// `response[k][i]`: output `i` at `freqs[k]` per metre of road.
     pub response: Vec<Vec<Complex<f64>>>,
+    /// `phase_resolved[k][i]`: whether that response's phase means anything
+    /// ([`Response::phase_resolved`]); frf.csv leaves the others' phases NaN.
+    pub phase_resolved: Vec<Vec<bool>>,
     /// The linear system: the regimes' label, or `equivalent at A m`.
     pub regime: String,
     /// What drives it (`the road under every track at 20 m/s`, `track front`).
@@ -202,8 +205,9 @@ impl FrfReport {
             d.push((
                 "deg".into(),
                 format!(
-                    "phase of `{}` relative to the road height, in (-180, 180]",
-                    o.name
+                    "phase of `{}` relative to the road height, in (-180, 180]; NaN where the response is rounding (its magnitude at most {:e} of the terms it sums)",
+                    o.name,
+                    crate::analysis::PHASE_FLOOR
                 ),
             ));
         }
@@ -234,9 +238,9 @@ impl FrfReport {
         (0..self.freqs.len())
             .map(|k| {
                 let mut r = vec![self.freqs[k]];
-                for h in &self.response[k] {
+                for (h, &resolved) in self.response[k].iter().zip(&self.phase_resolved[k]) {
                     r.push(h.norm());
-                    r.push(phase_deg(*h));
+                    r.push(if resolved { phase_deg(*h) } else { f64::NAN });
                 }
                 if let Some(p) = &self.psd {
                     r.extend_from_slice(&p[k]);
@@ -399,6 +403,14 @@ fn frf_of<const N: usize>(
         let resp = frequency_response(car, mode, &input, &outputs, &freqs)?;
         (resp, v.mode_label(mode), Vec::new(), outputs)
     };
+    let phase_resolved = response
+        .iter()
+        .map(|r| r.iter().map(Response::phase_resolved).collect())
+        .collect();
+    let response: Vec<Vec<Complex<f64>>> = response
+        .iter()
+        .map(|r| r.iter().map(|h| h.value).collect())
+        .collect();
     let (psd, rms) = match road {
         None => (None, None),
         Some((class, s)) => {
@@ -411,6 +423,7 @@ fn frf_of<const N: usize>(
         freqs,
         outputs,
         response,
+        phase_resolved,
         regime: label,
         input: input_text,
         equivalent,
@@ -603,7 +616,7 @@ fn multi_slope_dampers(spec: &VehicleSpec) -> Result<Vec<MultiSlope>> {
 }
 
 type Responses = (
-    Vec<Vec<Complex<f64>>>,
+    Vec<Vec<Response>>,
     Vec<(String, Vec<f64>)>,
     Vec<LinearOutput>,
 );
@@ -704,7 +717,7 @@ fn settle_equivalent<const N: usize>(
             .iter()
             .zip(&h[0])
             .map(|((_, s, b), hd)| {
-                equivalent_damping(s, b, (w * a * hd.norm()).max(f64::MIN_POSITIVE))
+                equivalent_damping(s, b, (w * a * hd.value.norm()).max(f64::MIN_POSITIVE))
             })
             .collect::<Result<_>>()?;
         let change = c

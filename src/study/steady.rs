@@ -68,7 +68,7 @@ pub struct SteadyReport {
     /// Per name: amplitude and phase \[deg\] of harmonics 1 to [`HARMONICS`]
     /// ([`harmonic_names`]), from the discrete Fourier transform of the same samples (exact for
     /// a response that holds no higher harmonic than half their number); the phase is NaN
-    /// where the amplitude is too small for it to mean anything ([`PHASE_FLOOR`]).
+    /// where the amplitude is too small for it to mean anything ([`PHASE_FLOOR`](crate::analysis::PHASE_FLOOR)).
     pub harmonics: Vec<Vec<f64>>,
     /// The times of the one-period waveform \[s\] ([`PERIOD_POINTS`] from phase 0).
     pub period_t: Vec<f64>,
@@ -244,17 +244,9 @@ fn table_statistics(k: usize, table: &[f64]) -> Vec<[f64; 5]> {
         .collect()
 }
 
-/// A harmonic's phase is reported only when its amplitude exceeds this fraction of its
-/// column's largest magnitude over the period; below, the phase is NaN. A harmonic that small
-/// is at the level of the orbit search's tolerance (a relative change of 1e-11 over a period)
-/// and of rounding, so its phase is set by them, not by the orbit: the even harmonics of a
-/// symmetric orbit, computed as 1e-18 m, had phases that changed by 160 degrees between two
-/// builds. The amplitude is reported as computed.
-pub const PHASE_FLOOR: f64 = 1e-9;
-
 /// Per column of an [`orbit_table`]: amplitude and phase \[deg\] of harmonics 1 to
 /// [`HARMONICS`] (`c_k = 2/n sum_i x_i exp(-2 pi i k i/n)`, amplitude `|c_k|`, phase
-/// `arg c_k`; NaN where the amplitude is at most [`PHASE_FLOOR`] of the column's largest
+/// `arg c_k`; NaN where the amplitude is at most [`PHASE_FLOOR`](crate::analysis::PHASE_FLOOR) of the column's largest
 /// magnitude).
 fn table_harmonics(k: usize, table: &[f64]) -> Vec<Vec<f64>> {
     let n = STEADY_SAMPLES;
@@ -287,7 +279,7 @@ fn table_harmonics(k: usize, table: &[f64]) -> Vec<Vec<f64>> {
                     let (re, im) = acc[j * HARMONICS + h];
                     let (re, im) = (2.0 * re / n as f64, 2.0 * im / n as f64);
                     let amp = re.hypot(im);
-                    let phase = if amp > PHASE_FLOOR * largest[j] {
+                    let phase = if amp > crate::analysis::PHASE_FLOOR * largest[j] {
                         im.atan2(re).to_degrees()
                     } else {
                         f64::NAN

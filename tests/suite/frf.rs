@@ -324,3 +324,48 @@ fn the_psd_rms_is_what_a_long_ride_measures() {
         "road {road} vs band {band}"
     );
 }
+
+/// A phase is given only where the response is more than rounding: the symmetric full car
+/// under the same road at every track (each axle at its delay) neither rolls nor loads its
+/// anti-roll bars, and the LU solve leaves those responses at 1e-17 to 1e-11 of their units;
+/// frf.csv gives their magnitudes and NaN for their phases, at every frequency. The body's
+/// heave and pitch keep theirs, and with the road under one wheel alone the roll and the bar
+/// are real responses with phases. The heave's phase is the same either way it is computed
+/// (the rows and the complex responses).
+#[test]
+fn a_phase_is_nan_where_the_response_is_rounding() {
+    let model = ModelSource::preset("full-car").unwrap();
+    let zero = ["body.roll", "body.roll.acc", "front_anti_roll_bar.force"];
+    let real = ["body.z", "body.pitch", "front_left_tyre.force"];
+    let names: Vec<&str> = zero.iter().chain(&real).copied().collect();
+    let rep = frf(&model, &request(&names, "nominal")).unwrap();
+    let rows = rep.rows();
+    let col = |name: &str, what: &str| {
+        rep.columns()
+            .iter()
+            .position(|c| *c == format!("{name}.{what}"))
+            .unwrap()
+    };
+    for (k, row) in rows.iter().enumerate() {
+        for name in zero {
+            let (mag, phase) = (row[col(name, "mag")], row[col(name, "phase_deg")]);
+            assert!(mag < 1e-9, "{name} at {} Hz: {mag}", row[0]);
+            assert!(phase.is_nan(), "{name} at {} Hz: phase {phase}", row[0]);
+        }
+        for (i, name) in real.iter().enumerate() {
+            let phase = row[col(name, "phase_deg")];
+            assert!(phase.is_finite(), "{name} at {} Hz", row[0]);
+            let h = rep.response[k][zero.len() + i];
+            assert_eq!(phase, h.arg().to_degrees(), "{name}");
+        }
+    }
+    let one = FrfRequest {
+        track: Some("front_left".into()),
+        ..request(&names, "nominal")
+    };
+    let rep = frf(&model, &one).unwrap();
+    assert!(rep.phase_resolved.iter().flatten().all(|&r| r));
+    for row in rep.rows() {
+        assert!(row[1..].iter().all(|v| v.is_finite()), "{row:?}");
+    }
+}
