@@ -235,7 +235,8 @@ def modes(
     ``eigenvalue`` [1/s, rad/s], ``damped_hz``, ``undamped_hz``, ``damping_ratio`` (None
     unless oscillatory), ``label`` (heave, pitch, roll, ``<body> hop``) and ``shape`` (per
     degree of freedom: ``dof``, ``unit``, ``amplitude`` and ``phase_deg`` relative to the
-    dominant one, ``energy`` share).
+    dominant one, ``energy`` share; ``phase_deg`` is None where the amplitude is at most 1e-9,
+    a part that is rounding).
 
     regime: ``"rest"`` (every regime the model can take at rest, the one it is in first),
     ``"nominal"``, ``"all"``, or ``"ELEMENT=REGIME,..."``, as ``--regime``.

@@ -69,7 +69,9 @@ pub struct DofShare {
     pub unit: &'static str,
     /// `|phi_i / phi_k|`, `k` the dominant degree of freedom.
     pub amplitude: f64,
-    /// `arg(phi_i / phi_k)` \[deg\].
+    /// `arg(phi_i / phi_k)` \[deg\]; NaN where the amplitude is at most
+    /// [`PHASE_FLOOR`](super::PHASE_FLOOR), a part that is rounding (the roll in the heave
+    /// mode of a symmetric car), whose phase rounding sets (`null` in JSON).
     pub phase_deg: f64,
     /// Share of the mode's kinetic energy, `m_i |phi_i|^2 / sum m_j |phi_j|^2`.
     pub energy: f64,
@@ -358,11 +360,16 @@ fn mode_shape(
             } else {
                 Complex::new(0.0, 0.0)
             };
+            let amplitude = r.norm();
             DofShare {
                 dof: dofs[i].clone(),
                 unit: units[i],
-                amplitude: r.norm(),
-                phase_deg: r.im.atan2(r.re).to_degrees(),
+                amplitude,
+                phase_deg: if amplitude > super::PHASE_FLOOR {
+                    r.im.atan2(r.re).to_degrees()
+                } else {
+                    f64::NAN
+                },
                 energy: if total > 0.0 { energy[i] / total } else { 0.0 },
             }
         })

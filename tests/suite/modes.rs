@@ -261,3 +261,42 @@ fn the_car_in_the_air_has_a_rigid_mode_and_the_reduced_mass_on_the_suspension() 
         ms[0]
     );
 }
+
+/// A mode shape's phase is given only for a part above rounding: in the symmetric full car's
+/// heave and pitch modes the roll is 1e-16 to 1e-15 of the dominant part, and in its roll mode
+/// heave and pitch are; those phases are NaN (`null` in JSON), where they were -20 degrees and
+/// the like. Every part above 1e-6 has its phase, and the left and right wheels of the heave
+/// mode move in phase (the car is symmetric), as do their amplitudes.
+#[test]
+fn a_mode_shapes_phase_is_nan_where_its_part_is_rounding() {
+    let r = modes(&ModelSource::preset("full-car").unwrap(), "nominal").unwrap();
+    let m = &r.regimes[0].modes;
+    let label = |l: &str| m.iter().find(|x| x.label == l).unwrap();
+    for (mode, zero) in [
+        ("heave", vec!["body.roll"]),
+        ("pitch", vec!["body.roll"]),
+        ("roll", vec!["body.z", "body.pitch"]),
+    ] {
+        let mode = label(mode);
+        for s in &mode.shape {
+            if zero.contains(&s.dof.as_str()) {
+                assert!(s.amplitude < 1e-12, "{}: {s:?}", mode.label);
+                assert!(s.phase_deg.is_nan(), "{}: {s:?}", mode.label);
+            } else {
+                assert!(s.amplitude > 1e-6, "{}: {s:?}", mode.label);
+                assert!(s.phase_deg.is_finite(), "{}: {s:?}", mode.label);
+            }
+        }
+    }
+    let heave = label("heave");
+    let (left, right) = (
+        share(heave, "front_left_wheel.z"),
+        share(heave, "front_right_wheel.z"),
+    );
+    assert!(
+        close(left.0, right.0, 1e-12) && (left.1 - right.1).abs() < 1e-9,
+        "{left:?} {right:?}"
+    );
+    let json = serde_json::to_value(&r).unwrap();
+    assert!(json.to_string().contains("\"phase_deg\":null"));
+}
