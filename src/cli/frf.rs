@@ -136,9 +136,17 @@ fn write_road(
 /// PSD.
 fn figures(r: &FrfReport, rows: &[Vec<f64>], i: usize, dir: &std::path::Path) -> Result<(), Error> {
     let o = &r.outputs[i];
+    // Where the response is rounding its phase is NaN and left out: the title says so (the
+    // subtitle is full on a full car).
+    let unresolved = r.phase_resolved.iter().filter(|k| !k[i]).count();
+    let rounding = match unresolved {
+        0 => String::new(),
+        n if n == r.freqs.len() => " (rounding at every frequency: no phase)".to_string(),
+        n => format!(" (rounding at {n} frequencies: no phase there)"),
+    };
     let bode = Bode {
         title: format!(
-            "{}: {} per metre of road height",
+            "{}: {} per metre of road height{rounding}",
             r.model,
             jounce::plot::readable(&o.name)
         ),

@@ -1726,6 +1726,56 @@ fn method_rk45_is_honoured_by_sweep_steady_ride_and_study() {
     }
 }
 
+/// `jounce frf` on the symmetric full car under the same road at every wheel: the roll is
+/// rounding, so frf.csv has its magnitudes and `NaN` for its phases, and its Bode figure's
+/// title says that it has no phase; the heave keeps its phases and says nothing of rounding.
+#[test]
+fn frf_says_where_a_response_is_rounding_and_has_no_phase() {
+    let dir = scratch("frf-rounding");
+    let out = dir.join("out");
+    let o = jounce(&[
+        "frf",
+        "--preset",
+        "full-car",
+        "--outputs",
+        "body.roll,body.z",
+        "--f-min",
+        "1",
+        "--f-max",
+        "10",
+        "--points",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("frf.csv")).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "f_hz,body.roll.mag,body.roll.phase_deg,body.z.mag,body.z.phase_deg"
+    );
+    for line in lines {
+        let cells: Vec<&str> = line.split(',').collect();
+        let mag: f64 = cells[1].parse().unwrap();
+        assert!(mag < 1e-12, "{line}");
+        assert_eq!(cells[2], "NaN", "{line}");
+        let phase: f64 = cells[4].parse().unwrap();
+        assert!(
+            phase.is_finite() && cells[3].parse::<f64>().unwrap() > 1e-3,
+            "{line}"
+        );
+    }
+    let roll = std::fs::read_to_string(out.join("bode_body_roll.svg")).unwrap();
+    assert!(
+        roll.contains("(rounding at every frequency: no phase)"),
+        "roll figure"
+    );
+    let z = std::fs::read_to_string(out.join("bode_body_z.svg")).unwrap();
+    assert!(!z.contains("rounding"), "heave figure");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// `jounce frf` writes frf.csv with the documented columns and units, the numbers of
 /// `study::frf` bit for bit, rms.csv on a road, and a Bode figure per output whose SVG holds
 /// its title as text; errors name the flag.
