@@ -171,9 +171,10 @@ pub struct Response {
 
 impl Response {
     /// Whether the phase means anything: the magnitude exceeds
-    /// [`PHASE_FLOOR`](super::PHASE_FLOOR) of [`scale`](Self::scale).
+    /// [`PHASE_FLOOR`](super::PHASE_FLOOR) of [`scale`](Self::scale)
+    /// ([`super::phase_resolved`]).
     pub fn phase_resolved(&self) -> bool {
-        self.value.norm() > super::PHASE_FLOOR * self.scale
+        super::phase_resolved(self.value.norm(), self.scale)
     }
 }
 

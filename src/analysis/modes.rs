@@ -365,7 +365,7 @@ fn mode_shape(
                 dof: dofs[i].clone(),
                 unit: units[i],
                 amplitude,
-                phase_deg: if amplitude > super::PHASE_FLOOR {
+                phase_deg: if super::phase_resolved(amplitude, 1.0) {
                     r.im.atan2(r.re).to_degrees()
                 } else {
                     f64::NAN

@@ -279,7 +279,7 @@ fn table_harmonics(k: usize, table: &[f64]) -> Vec<Vec<f64>> {
                     let (re, im) = acc[j * HARMONICS + h];
                     let (re, im) = (2.0 * re / n as f64, 2.0 * im / n as f64);
                     let amp = re.hypot(im);
-                    let phase = if amp > crate::analysis::PHASE_FLOOR * largest[j] {
+                    let phase = if crate::analysis::phase_resolved(amp, largest[j]) {
                         im.atan2(re).to_degrees()
                     } else {
                         f64::NAN
